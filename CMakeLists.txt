@@ -1,0 +1,113 @@
+cmake_minimum_required(VERSION 3.22)
+project(orthocal VERSION 0.1.0 LANGUAGES CXX)
+
+# orthocal: calibrate a camera as a coordinate-and-brightness measuring device with
+# polynomials orthonormal on the calibration lattice (V. P. Sizov's method).
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(ORTHOCAL_WERROR "Treat compiler warnings as errors (CI does)" OFF)
+option(ORTHOCAL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(ORTHOCAL_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(ORTHOCAL_BUILD_BENCH "Build the Google Benchmark programs" ON)
+
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(Ceres 2.1 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
+
+# Warnings for our own code only; third-party headers come in as SYSTEM through their targets.
+add_library(orthocal_warnings INTERFACE)
+target_compile_options(orthocal_warnings INTERFACE -Wall -Wextra -Wpedantic)
+if(ORTHOCAL_WERROR)
+  target_compile_options(orthocal_warnings INTERFACE -Werror)
+endif()
+if(ORTHOCAL_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# orthocal_add_module(NAME SOURCES ... [PUBLIC ...] [PRIVATE ...])
+# One library per module: orthocal_<name>, aliased orthocal::<name>, headers in include/orthocal/<name>/.
+function(orthocal_add_module name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;PUBLIC;PRIVATE" ${ARGN})
+  add_library(orthocal_${name} ${ARG_SOURCES})
+  add_library(orthocal::${name} ALIAS orthocal_${name})
+  set_target_properties(orthocal_${name} PROPERTIES EXPORT_NAME ${name} POSITION_INDEPENDENT_CODE ON)
+  target_include_directories(orthocal_${name} PUBLIC
+    $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+  target_link_libraries(orthocal_${name} PUBLIC ${ARG_PUBLIC} PRIVATE ${ARG_PRIVATE}
+    $<BUILD_INTERFACE:orthocal_warnings>)
+  install(TARGETS orthocal_${name} EXPORT orthocalTargets
+    ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+    LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+  install(DIRECTORY include/orthocal/${name} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/orthocal)
+endfunction()
+
+orthocal_add_module(core
+  SOURCES
+    src/core/axis_scaling.cc
+    src/core/monomials.cc
+    src/core/exponent_set.cc
+    src/core/orthonormal_polynomials_1d.cc
+    src/core/orthonormal_basis.cc
+    src/core/polynomial_map.cc
+    src/core/recursive_estimator.cc
+    src/core/lattice.cc
+    src/core/polynomial_fit.cc
+  PUBLIC Eigen3::Eigen)
+
+orthocal_add_module(crosscheck
+  SOURCES src/crosscheck/ceres_polynomial_fit.cc
+  PUBLIC orthocal::core
+  PRIVATE Ceres::ceres)
+
+orthocal_add_module(sim
+  SOURCES src/sim/gaussian_noise.cc src/sim/paper_sensor.cc
+  PUBLIC orthocal::core)
+
+orthocal_add_module(paper
+  SOURCES src/paper/paper_example.cc
+  PUBLIC orthocal::core orthocal::sim
+  PRIVATE orthocal::crosscheck)
+
+# The command-line tool: build/orthocal.
+add_executable(orthocal
+  tools/orthocal/main.cc
+  tools/orthocal/cli_support.cc
+  tools/orthocal/paper_command.cc)
+target_link_libraries(orthocal PRIVATE orthocal::paper CLI11::CLI11 nlohmann_json::nlohmann_json
+  orthocal_warnings)
+set_target_properties(orthocal PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+install(TARGETS orthocal RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+# Package config, so that other projects can find_package(orthocal) and link orthocal::<module>.
+install(TARGETS orthocal_warnings EXPORT orthocalTargets)
+install(EXPORT orthocalTargets NAMESPACE orthocal:: FILE orthocalTargets.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/orthocal)
+configure_package_config_file(cmake/orthocalConfig.cmake.in
+  ${PROJECT_BINARY_DIR}/orthocalConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/orthocal)
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/orthocalConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${PROJECT_BINARY_DIR}/orthocalConfig.cmake ${PROJECT_BINARY_DIR}/orthocalConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/orthocal)
+
+if(ORTHOCAL_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(ORTHOCAL_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,72 @@
+#include "orthocal/core/monomials.h"
+
+#include <cmath>
+
+namespace orthocal {
+
+int MonomialScratchSize(const ExponentSet& exponents) {
+  int size = 0;
+  for (int s : exponents.max_degrees()) size += s + 1;
+  return size;
+}
+
+void EvaluateMonomials(const ExponentSet& exponents, const double* t, double* powers, double* out) {
+  const int dims = exponents.dims();
+  const std::vector<int>& s = exponents.max_degrees();
+  // powers holds t_j^0..t_j^{s_j} for each axis in turn.
+  double* axis_powers[16];
+  std::vector<double*> many;
+  double** offsets = axis_powers;
+  if (dims > 16) {
+    many.resize(dims);
+    offsets = many.data();
+  }
+  double* p = powers;
+  for (int j = 0; j < dims; ++j) {
+    offsets[j] = p;
+    p[0] = 1.0;
+    for (int e = 1; e <= s[j]; ++e) p[e] = p[e - 1] * t[j];
+    p += s[j] + 1;
+  }
+  const int terms = exponents.size();
+  for (int i = 0; i < terms; ++i) {
+    double v = offsets[0][exponents.exponent(i, 0)];
+    for (int j = 1; j < dims; ++j) v *= offsets[j][exponents.exponent(i, j)];
+    out[i] = v;
+  }
+}
+
+Eigen::MatrixXd ScaledToOriginalMonomials(const ExponentSet& exponents, const AxisScaling& scaling) {
+  const int m = exponents.size();
+  const int dims = exponents.dims();
+  Eigen::MatrixXd T = Eigen::MatrixXd::Zero(m, m);
+  // ((x − c)/h)^e = Σ_l C(e, l) x^l (−c)^{e−l} / h^e, per axis; then multiply the axes out.
+  auto binomial = [](int n, int k) {
+    double r = 1.0;
+    for (int i = 1; i <= k; ++i) r = r * (n - k + i) / i;
+    return r;
+  };
+  for (int i = 0; i < m; ++i) {
+    const MultiIndex e = exponents.term(i);
+    MultiIndex l(dims, 0);
+    // Enumerate all l ≤ e componentwise.
+    while (true) {
+      double coef = 1.0;
+      for (int j = 0; j < dims; ++j) {
+        const double c = scaling.center()[j];
+        const double h = scaling.half_range()[j];
+        coef *= binomial(e[j], l[j]) * std::pow(-c, e[j] - l[j]) / std::pow(h, e[j]);
+      }
+      // A downward-closed set holds every divisor of its terms.
+      const std::optional<int> target = exponents.Find(l);
+      T(i, *target) += coef;
+      int j = 0;
+      while (j < dims && l[j] == e[j]) l[j++] = 0;
+      if (j == dims) break;
+      ++l[j];
+    }
+  }
+  return T;
+}
+
+}  // namespace orthocal

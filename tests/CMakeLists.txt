@@ -1,0 +1,37 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# orthocal_add_test(<module> <concept> LIBS ...): tests/<module>/<concept>_test.cc
+function(orthocal_add_test module concept)
+  cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})
+  set(target ${module}_${concept}_test)
+  add_executable(${target} ${module}/${concept}_test.cc)
+  target_link_libraries(${target} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main orthocal_warnings)
+  target_include_directories(${target} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(${target} PRIVATE
+    ORTHOCAL_BINARY="$<TARGET_FILE:orthocal>"
+    ORTHOCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  gtest_discover_tests(${target} DISCOVERY_MODE PRE_TEST TEST_PREFIX "${module}." )
+endfunction()
+
+orthocal_add_test(core exponent_set LIBS orthocal::core)
+orthocal_add_test(core axis_scaling LIBS orthocal::core)
+orthocal_add_test(core orthonormal_polynomials_1d LIBS orthocal::core)
+orthocal_add_test(core orthonormal_basis LIBS orthocal::core)
+orthocal_add_test(core recursive_estimator LIBS orthocal::core orthocal::sim)
+orthocal_add_test(core polynomial_fit LIBS orthocal::core orthocal::sim)
+orthocal_add_test(crosscheck ceres_polynomial_fit LIBS orthocal::crosscheck orthocal::sim)
+orthocal_add_test(sim gaussian_noise LIBS orthocal::sim)
+orthocal_add_test(paper paper_example LIBS orthocal::paper)
+orthocal_add_test(cli paper_command LIBS nlohmann_json::nlohmann_json)
+add_dependencies(cli_paper_command_test orthocal)
+
+# The exported package: install into a scratch prefix and build a consumer with find_package.
+add_test(NAME install.find_package
+  COMMAND ${CMAKE_COMMAND}
+    -DBUILD_DIR=${PROJECT_BINARY_DIR}
+    -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/install/consumer
+    -DWORK_DIR=${PROJECT_BINARY_DIR}/install_test
+    -DGENERATOR=${CMAKE_GENERATOR}
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/install/run_install_test.cmake)
+set_tests_properties(install.find_package PROPERTIES LABELS install TIMEOUT 600)

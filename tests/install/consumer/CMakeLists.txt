@@ -1,0 +1,6 @@
+cmake_minimum_required(VERSION 3.22)
+project(orthocal_consumer LANGUAGES CXX)
+set(CMAKE_CXX_STANDARD 17)
+find_package(orthocal REQUIRED)
+add_executable(consumer consumer.cc)
+target_link_libraries(consumer PRIVATE orthocal::core orthocal::crosscheck)
