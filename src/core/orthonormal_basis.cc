@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include <Eigen/Cholesky>
 #include <Eigen/QR>
 
 #include "orthocal/core/error.h"
@@ -155,12 +156,22 @@ OrthonormalBasis OrthonormalBasis::OnPoints(const ExponentSet& exponents,
     }
   }
   Eigen::MatrixXd gamma = InverseTransposeWithPositiveDiagonal(r);
-  // Second pass: orthonormalise the first pass's values once more, which removes the loss of
-  // orthogonality that the conditioning of A caused in the first.
-  const Eigen::MatrixXd u = a * gamma.transpose();
-  Eigen::HouseholderQR<Eigen::MatrixXd> qr2(u);
-  const Eigen::MatrixXd r2 = qr2.matrixQR().topRows(m).triangularView<Eigen::Upper>();
-  gamma = InverseTransposeWithPositiveDiagonal(r2) * gamma;
+  // Second pass: orthonormalise the first pass's values U = AΓᵀ once more, which removes the
+  // loss of orthogonality that the conditioning of A caused in the first. U is orthonormal to
+  // ~eps·cond(A), so the Cholesky factor of UᵀU = LLᵀ is as good as a second QR at a third of
+  // its cost (CholeskyQR on an almost orthonormal matrix); u ← L⁻¹u.
+  const Eigen::MatrixXd u = a * gamma.transpose().triangularView<Eigen::Upper>();
+  Eigen::MatrixXd gram = Eigen::MatrixXd::Zero(m, m);
+  gram.selfadjointView<Eigen::Lower>().rankUpdate(u.transpose());
+  const Eigen::LLT<Eigen::MatrixXd> llt(gram);
+  if (llt.info() == Eigen::Success) {
+    gamma = llt.matrixL().solve(gamma);
+  } else {
+    // Not positive definite to rounding: the first pass was too far off. QR copes.
+    Eigen::HouseholderQR<Eigen::MatrixXd> qr2(u);
+    const Eigen::MatrixXd r2 = qr2.matrixQR().topRows(m).triangularView<Eigen::Upper>();
+    gamma = InverseTransposeWithPositiveDiagonal(r2) * gamma;
+  }
 
   OrthonormalBasis basis;
   basis.exponents_ = exponents;

@@ -142,7 +142,7 @@ std::string Fixed(double v, int decimals = 4) {
 }
 
 void PrintRow(const std::string& label, const std::string& ours, const std::string& paper_value) {
-  std::printf("  %-44s %-24s %s\n", label.c_str(), ours.c_str(), paper_value.c_str());
+  std::printf("  %-48s %-24s %s\n", label.c_str(), ours.c_str(), paper_value.c_str());
 }
 
 void PrintTable(const paper::Reproduction& r, int seeds) {
@@ -164,7 +164,7 @@ void PrintTable(const paper::Reproduction& r, int seeds) {
   PrintRow("gamma-bar 16,0 ; 16,1 on noise-free y(n)",
            Fixed(r.inverse_gamma_16_true_y[0], 3) + " ; " + Fixed(r.inverse_gamma_16_true_y[1], 3),
            "0 ; 2.009");
-  PrintRow("gamma-bar 16,0 ; 16,1 on estimated y(n), seed " + std::to_string(r.seed),
+  PrintRow("gamma-bar 16,0 ; 16,1 on estimated y(n), seed " + std::to_string(r.seed).substr(0, 6),
            Fixed(r.inverse_gamma_16_estimated_y[0], 3) + " ; " +
                Fixed(r.inverse_gamma_16_estimated_y[1], 3),
            "");
