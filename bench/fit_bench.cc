@@ -90,15 +90,7 @@ Eigen::MatrixXd OrthonormalGeneral(const Problem& p) {
 }
 
 Eigen::MatrixXd MonomialMatrix(const Problem& p) {
-  Eigen::MatrixXd e(p.x.rows(), p.exponents.size());
-  std::vector<double> powers(MonomialScratchSize(p.exponents));
-  Eigen::VectorXd row(p.exponents.size());
-  for (Eigen::Index n = 0; n < p.x.rows(); ++n) {
-    const Eigen::Vector3d t = p.scaling.ToUnit(p.x.row(n).transpose());
-    EvaluateMonomials(p.exponents, t.data(), powers.data(), row.data());
-    e.row(n) = row.transpose();
-  }
-  return e;
+  return orthocal::MonomialMatrix(p.exponents, p.scaling, p.x);
 }
 
 Eigen::MatrixXd EigenQr(const Problem& p) { return MonomialMatrix(p).householderQr().solve(p.z); }

@@ -36,6 +36,19 @@ void EvaluateMonomials(const ExponentSet& exponents, const double* t, double* po
   }
 }
 
+Eigen::MatrixXd MonomialMatrix(const ExponentSet& exponents, const AxisScaling& scaling,
+                               const Eigen::MatrixXd& points) {
+  Eigen::MatrixXd out(points.rows(), exponents.size());
+  std::vector<double> t(exponents.dims()), powers(MonomialScratchSize(exponents));
+  Eigen::VectorXd row(exponents.size());
+  for (Eigen::Index n = 0; n < points.rows(); ++n) {
+    for (int j = 0; j < exponents.dims(); ++j) t[j] = scaling.ToUnit(j, points(n, j));
+    EvaluateMonomials(exponents, t.data(), powers.data(), row.data());
+    out.row(n) = row.transpose();
+  }
+  return out;
+}
+
 Eigen::MatrixXd ScaledToOriginalMonomials(const ExponentSet& exponents, const AxisScaling& scaling) {
   const int m = exponents.size();
   const int dims = exponents.dims();

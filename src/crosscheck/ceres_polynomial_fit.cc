@@ -90,12 +90,7 @@ CeresFitResult FitWithCeres(const OrthonormalBasis& basis, const Eigen::MatrixXd
   }
 
   // Scaled monomials of every point, computed once and shared by the components.
-  std::vector<Eigen::VectorXd> monomials(x.rows(), Eigen::VectorXd(m));
-  std::vector<double> t(k), powers(MonomialScratchSize(basis.exponents()));
-  for (Eigen::Index n = 0; n < x.rows(); ++n) {
-    for (int j = 0; j < k; ++j) t[j] = basis.scaling().ToUnit(j, x(n, j));
-    EvaluateMonomials(basis.exponents(), t.data(), powers.data(), monomials[n].data());
-  }
+  const Eigen::MatrixXd monomials = MonomialMatrix(basis.exponents(), basis.scaling(), x);
   // G = Γ^{-T}: c = G a, since a = Γᵀ c.
   Eigen::MatrixXd g;
   if (options.q > 0.0) {
@@ -116,7 +111,7 @@ CeresFitResult FitWithCeres(const OrthonormalBasis& basis, const Eigen::MatrixXd
       ceres::LossFunction* loss = nullptr;
       if (options.loss == RobustLoss::kHuber) loss = new ceres::HuberLoss(options.loss_scale);
       if (options.loss == RobustLoss::kCauchy) loss = new ceres::CauchyLoss(options.loss_scale);
-      problem.AddResidualBlock(new MonomialResidual(monomials[n], z(n, c)), loss, a);
+      problem.AddResidualBlock(new MonomialResidual(monomials.row(n).transpose(), z(n, c)), loss, a);
     }
     if (options.q > 0.0) {
       const double root_q = std::sqrt(options.q);

@@ -128,14 +128,7 @@ TEST(PolynomialFit, IncompleteLatticeIsExactLeastSquares) {
   const Eigen::MatrixXd m = u.transpose() * u / static_cast<double>(x.rows());
   EXPECT_LT((m - Eigen::MatrixXd::Identity(e.size(), e.size())).cwiseAbs().maxCoeff(), 1e-12);
   // Independent truth: column-pivoting QR on the scaled monomials.
-  Eigen::MatrixXd mono(x.rows(), e.size());
-  std::vector<double> powers(MonomialScratchSize(e));
-  for (Eigen::Index n = 0; n < x.rows(); ++n) {
-    const Eigen::VectorXd t = fit.map().scaling().ToUnit(x.row(n).transpose());
-    Eigen::VectorXd row(e.size());
-    EvaluateMonomials(e, t.data(), powers.data(), row.data());
-    mono.row(n) = row.transpose();
-  }
+  const Eigen::MatrixXd mono = MonomialMatrix(e, fit.map().scaling(), x);
   const Eigen::MatrixXd a = mono.colPivHouseholderQr().solve(z);
   EXPECT_LT((fit.map().coefficients() - a).cwiseAbs().maxCoeff(), 1e-8 * a.cwiseAbs().maxCoeff());
 }

@@ -20,18 +20,6 @@ using ::orthocal::testing::ErrorOf;
 using ::orthocal::testing::RandomAxisValues;
 using ::testing::HasSubstr;
 
-Eigen::MatrixXd MonomialMatrix(const ExponentSet& e, const AxisScaling& s, const Eigen::MatrixXd& x) {
-  Eigen::MatrixXd out(x.rows(), e.size());
-  std::vector<double> powers(MonomialScratchSize(e));
-  for (Eigen::Index n = 0; n < x.rows(); ++n) {
-    const Eigen::VectorXd t = s.ToUnit(x.row(n).transpose());
-    Eigen::VectorXd row(e.size());
-    EvaluateMonomials(e, t.data(), powers.data(), row.data());
-    out.row(n) = row.transpose();
-  }
-  return out;
-}
-
 // min ‖z − E a‖² + q ‖G a − c0‖² with G = Γ^{-T}, solved through its normal equations.
 Eigen::MatrixXd BatchRidge(const Eigen::MatrixXd& e, const Eigen::MatrixXd& z,
                            const Eigen::MatrixXd& gamma, double q, const Eigen::MatrixXd& c0) {

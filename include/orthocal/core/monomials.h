@@ -16,6 +16,10 @@ namespace orthocal {
 void EvaluateMonomials(const ExponentSet& exponents, const double* t, double* powers, double* out);
 int MonomialScratchSize(const ExponentSet& exponents);
 
+// e(t(x_n))ᵀ for every row x_n of `points` (original units): the n × size() monomial matrix.
+Eigen::MatrixXd MonomialMatrix(const ExponentSet& exponents, const AxisScaling& scaling,
+                               const Eigen::MatrixXd& points);
+
 // The matrix T with e(t(x)) = T · e(x) for t = scaling.ToUnit(x): row i expands the scaled
 // monomial e_i(t) into original monomials, by the binomial theorem. A downward-closed set maps
 // into itself, so T is square and lower triangular. A polynomial with scaled coefficients a has
