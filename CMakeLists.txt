@@ -24,6 +24,10 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(Ceres 2.1 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
+find_path(APRILTAG_INCLUDE_DIR apriltag/apriltag.h REQUIRED)
+find_library(APRILTAG_LIBRARY apriltag REQUIRED)
+find_library(APRILTAG_UTILS_LIBRARY apriltag-utils REQUIRED)  # image_u8 helpers live here
 
 # Warnings for our own code only; third-party headers come in as SYSTEM through their targets.
 add_library(orthocal_warnings INTERFACE)
@@ -72,9 +76,31 @@ orthocal_add_module(crosscheck
   PUBLIC orthocal::core
   PRIVATE Ceres::ceres)
 
+orthocal_add_module(io
+  SOURCES src/io/atomic_file.cc
+  PUBLIC orthocal::core opencv_core
+  PRIVATE opencv_imgcodecs)
+
+orthocal_add_module(target
+  SOURCES
+    src/target/target_spec.cc
+    src/target/tag_family.cc
+    src/target/board_geometry.cc
+    src/target/target_render.cc
+  PUBLIC orthocal::core orthocal::io opencv_core
+  PRIVATE nlohmann_json::nlohmann_json ${APRILTAG_LIBRARY} ${APRILTAG_UTILS_LIBRARY})
+target_include_directories(orthocal_target SYSTEM PRIVATE ${APRILTAG_INCLUDE_DIR})
+
 orthocal_add_module(sim
-  SOURCES src/sim/gaussian_noise.cc src/sim/paper_sensor.cc
-  PUBLIC orthocal::core)
+  SOURCES
+    src/sim/gaussian_noise.cc
+    src/sim/paper_sensor.cc
+    src/sim/camera_model.cc
+    src/sim/scene.cc
+    src/sim/ground_truth.cc
+    src/sim/simulate.cc
+  PUBLIC orthocal::core orthocal::target orthocal::io opencv_core
+  PRIVATE opencv_imgproc nlohmann_json::nlohmann_json)
 
 orthocal_add_module(paper
   SOURCES src/paper/paper_example.cc
@@ -85,8 +111,10 @@ orthocal_add_module(paper
 add_executable(orthocal
   tools/orthocal/main.cc
   tools/orthocal/cli_support.cc
-  tools/orthocal/paper_command.cc)
-target_link_libraries(orthocal PRIVATE orthocal::paper CLI11::CLI11 nlohmann_json::nlohmann_json
+  tools/orthocal/paper_command.cc
+  tools/orthocal/target_command.cc
+  tools/orthocal/simulate_command.cc)
+target_link_libraries(orthocal PRIVATE orthocal::paper orthocal::target CLI11::CLI11 nlohmann_json::nlohmann_json
   orthocal_warnings)
 set_target_properties(orthocal PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 install(TARGETS orthocal RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -36,3 +36,13 @@ add_test(NAME install.find_package
     "-DCONSUMER_FLAGS=$<$<BOOL:${ORTHOCAL_SANITIZE}>:-fsanitize=address,undefined>"
     -P ${CMAKE_CURRENT_SOURCE_DIR}/install/run_install_test.cmake)
 set_tests_properties(install.find_package PROPERTIES LABELS install TIMEOUT 600)
+
+orthocal_add_test(io atomic_file LIBS orthocal::io)
+orthocal_add_test(target target_spec LIBS orthocal::target)
+orthocal_add_test(target board_geometry LIBS orthocal::target)
+orthocal_add_test(target target_render LIBS orthocal::target opencv_imgcodecs ${APRILTAG_LIBRARY})
+target_include_directories(target_target_render_test SYSTEM PRIVATE ${APRILTAG_INCLUDE_DIR})
+orthocal_add_test(sim camera_model LIBS orthocal::sim)
+orthocal_add_test(sim simulate LIBS orthocal::sim opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json)
+orthocal_add_test(cli target_command LIBS orthocal::io)
+add_dependencies(cli_target_command_test orthocal)

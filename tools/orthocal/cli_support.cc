@@ -16,6 +16,8 @@ int RunMain(int argc, char** argv) {
   app.set_version_flag("--version", "orthocal 0.1.0");
   std::vector<Command> commands;
   commands.push_back(AddPaperCommand(app));
+  commands.push_back(AddTargetCommand(app));
+  commands.push_back(AddSimulateCommand(app));
 
   try {
     app.parse(argc, argv);

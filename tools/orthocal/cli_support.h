@@ -23,6 +23,8 @@ struct Command {
 
 // Each subcommand registers itself on the top-level app.
 Command AddPaperCommand(CLI::App& app);
+Command AddTargetCommand(CLI::App& app);
+Command AddSimulateCommand(CLI::App& app);
 
 // Parses argv, runs the chosen subcommand, and maps every error to one line on stderr and its
 // exit code.

@@ -1,0 +1,49 @@
+#pragma once
+// The target spec (design.md, contract): what grid of AprilTags is on the board.
+//
+//   { "type": "aprilgrid", "family": "tag36h11", "rows": 6, "cols": 6,
+//     "tag_size": 0.088, "tag_spacing": 0.3, "border_bits": 2, "corner_squares": true,
+//     "first_id": 0, "units": "m" }
+//
+// tag_size is the outer black edge of one tag; tag_spacing is the gap between tags divided by
+// tag_size (Kalibr's convention). border_bits 2 with corner squares is Kalibr's aprilgrid;
+// border_bits 1 without squares is a grid of AprilRobotics tag images. Kalibr's own target yaml
+// (target_type: 'aprilgrid', tagRows/tagCols or tag_rows/tag_cols, tagSize, tagSpacing) is read
+// as well, and means border_bits 2 with corner squares.
+
+#include <string>
+
+namespace orthocal::target {
+
+struct TargetSpec {
+  std::string type = "aprilgrid";
+  std::string family = "tag36h11";
+  int rows = 6;
+  int cols = 6;
+  double tag_size = 0.088;
+  double tag_spacing = 0.3;
+  int border_bits = 2;
+  bool corner_squares = true;
+  int first_id = 0;
+  std::string units = "m";
+
+  double gap() const { return tag_spacing * tag_size; }
+  double pitch() const { return tag_size * (1.0 + tag_spacing); }
+  int tag_count() const { return rows * cols; }
+};
+
+// Parses a spec from JSON or Kalibr yaml text; `source` names it in messages (a path, or
+// "manifest.json: target"). Throws InputError for malformed text, a wrong type, an unknown
+// family or field, and everything Validate rejects.
+TargetSpec ParseTargetSpec(const std::string& text, const std::string& source);
+// Reads and parses a file (.json, or .yaml/.yml for Kalibr).
+TargetSpec LoadTargetSpec(const std::string& path);
+// Throws InputError naming `source` and the field for: an unknown family, rows or cols < 1,
+// tag_size or tag_spacing <= 0 or not finite, border_bits other than 1 or 2 (2 only for
+// the classic square families), corner squares on a family whose bits reach outside its border,
+// first_id < 0, or ids beyond the family's size.
+void Validate(const TargetSpec& spec, const std::string& source);
+// The spec as JSON text (the contract format), for manifests and truth files.
+std::string ToJson(const TargetSpec& spec);
+
+}  // namespace orthocal::target

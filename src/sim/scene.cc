@@ -1,0 +1,234 @@
+#include "orthocal/sim/scene.h"
+
+#include <cmath>
+#include <filesystem>
+#include <set>
+
+#include <nlohmann/json.hpp>
+
+#include "orthocal/core/error.h"
+#include "orthocal/io/atomic_file.h"
+
+namespace orthocal::sim {
+namespace {
+
+using Json = nlohmann::json;
+
+// Reads typed fields of one JSON object and rejects the ones it does not know.
+class Fields {
+ public:
+  Fields(const Json& j, std::string where, std::set<std::string> known)
+      : j_(j), where_(std::move(where)) {
+    if (!j_.is_object()) throw InputError(where_ + " must be a JSON object");
+    for (const auto& item : j_.items()) {
+      if (!known.count(item.key())) {
+        std::string list;
+        for (const std::string& k : known) list += (list.empty() ? "" : ", ") + k;
+        throw InputError(where_ + ": unknown field '" + item.key() + "'; known: " + list);
+      }
+    }
+  }
+  bool Has(const char* key) const { return j_.contains(key); }
+  const Json& Raw(const char* key) const { return j_.at(key); }
+  std::string Name(const char* key) const { return where_ + "." + key; }
+
+  double Number(const char* key, double fallback) const {
+    if (!Has(key)) return fallback;
+    const Json& v = j_.at(key);
+    if (!v.is_number() || !std::isfinite(v.get<double>())) {
+      throw InputError(Name(key) + " must be a finite number");
+    }
+    return v.get<double>();
+  }
+  int Integer(const char* key, int fallback) const {
+    if (!Has(key)) return fallback;
+    const Json& v = j_.at(key);
+    if (!v.is_number_integer()) throw InputError(Name(key) + " must be an integer");
+    return v.get<int>();
+  }
+  bool Boolean(const char* key, bool fallback) const {
+    if (!Has(key)) return fallback;
+    if (!j_.at(key).is_boolean()) throw InputError(Name(key) + " must be true or false");
+    return j_.at(key).get<bool>();
+  }
+  std::string String(const char* key, const std::string& fallback) const {
+    if (!Has(key)) return fallback;
+    if (!j_.at(key).is_string()) throw InputError(Name(key) + " must be a string");
+    return j_.at(key).get<std::string>();
+  }
+  std::vector<double> Numbers(const char* key, size_t size) const {
+    const Json& v = j_.at(key);
+    if (!v.is_array() || (size && v.size() != size)) {
+      throw InputError(Name(key) + " must be a list of " +
+                       (size ? std::to_string(size) + " numbers" : std::string("numbers")));
+    }
+    std::vector<double> out;
+    for (const Json& e : v) {
+      if (!e.is_number() || !std::isfinite(e.get<double>())) {
+        throw InputError(Name(key) + " must hold finite numbers");
+      }
+      out.push_back(e.get<double>());
+    }
+    return out;
+  }
+
+ private:
+  const Json& j_;
+  std::string where_;
+};
+
+void Require(bool ok, const std::string& message) {
+  if (!ok) throw InputError(message);
+}
+
+}  // namespace
+
+Scene ParseScene(const std::string& text, const std::string& source, const std::string& base_dir) {
+  Json j;
+  try {
+    j = Json::parse(text);
+  } catch (const Json::parse_error& e) {
+    throw InputError(source + ": not valid JSON (" + std::string(e.what()) + ")");
+  }
+  const Fields top(j, source,
+                   {"type", "target", "camera", "pose", "levels", "repeats", "black_reflectance",
+                    "vignetting", "response", "noise", "blur_sigma", "bit_depth", "flats",
+                    "dark_frame", "shift_per_level", "supersample", "seed", "sigma", "cycles"});
+  Scene s;
+  s.type = top.String("type", "camera");
+  if (s.type == "paper_sensor") {
+    s.paper_sigma = top.Number("sigma", s.paper_sigma);
+    s.paper_cycles = top.Integer("cycles", s.paper_cycles);
+    s.seed = static_cast<std::uint64_t>(top.Integer("seed", 1));
+    Require(s.paper_sigma >= 0, top.Name("sigma") + " must be >= 0");
+    Require(s.paper_cycles >= 1 && s.paper_cycles <= 1000, top.Name("cycles") + " must be 1..1000");
+    return s;
+  }
+  Require(s.type == "camera", top.Name("type") + " must be \"camera\" or \"paper_sensor\", got '" + s.type + "'");
+
+  Require(top.Has("target"), source + ": missing 'target' (a spec object or a file name)");
+  if (top.Raw("target").is_string()) {
+    const std::filesystem::path p = std::filesystem::path(base_dir) / top.Raw("target").get<std::string>();
+    s.target = target::LoadTargetSpec(p.string());
+  } else {
+    s.target = target::ParseTargetSpec(top.Raw("target").dump(), top.Name("target"));
+  }
+
+  Require(top.Has("camera"), source + ": missing 'camera'");
+  const Fields cam(top.Raw("camera"), top.Name("camera"),
+                   {"width", "height", "fx", "fy", "cx", "cy", "model", "k1", "k2", "k3", "k4", "p1", "p2"});
+  CameraModel& c = s.camera;
+  c.width = cam.Integer("width", c.width);
+  c.height = cam.Integer("height", c.height);
+  c.fx = cam.Number("fx", c.fx);
+  c.fy = cam.Number("fy", c.fx);
+  c.cx = cam.Number("cx", (c.width - 1) / 2.0);
+  c.cy = cam.Number("cy", (c.height - 1) / 2.0);
+  const std::string model = cam.String("model", "pinhole");
+  if (model == "pinhole") {
+    c.distortion = CameraModel::Distortion::kNone;
+  } else if (model == "brown_conrady") {
+    c.distortion = CameraModel::Distortion::kBrownConrady;
+  } else if (model == "kannala_brandt") {
+    c.distortion = CameraModel::Distortion::kKannalaBrandt;
+  } else {
+    throw InputError(cam.Name("model") + " must be pinhole, brown_conrady or kannala_brandt, got '" + model + "'");
+  }
+  c.k1 = cam.Number("k1", 0);
+  c.k2 = cam.Number("k2", 0);
+  c.k3 = cam.Number("k3", 0);
+  c.k4 = cam.Number("k4", 0);
+  c.p1 = cam.Number("p1", 0);
+  c.p2 = cam.Number("p2", 0);
+  Require(c.distortion == CameraModel::Distortion::kKannalaBrandt || c.k4 == 0,
+          cam.Name("k4") + " is a Kannala-Brandt coefficient; brown_conrady uses k1, k2, k3, p1, p2");
+  Require(c.distortion != CameraModel::Distortion::kKannalaBrandt || (c.p1 == 0 && c.p2 == 0),
+          cam.Name("p1") + "/p2 are Brown-Conrady coefficients; kannala_brandt uses k1..k4");
+  c.Validate(top.Name("camera"));
+
+  if (top.Has("pose")) {
+    const Fields pose(top.Raw("pose"), top.Name("pose"), {"distance", "rotation_deg", "offset"});
+    s.distance = pose.Number("distance", 0.0);
+    if (pose.Has("rotation_deg")) {
+      const auto r = pose.Numbers("rotation_deg", 3);
+      s.rotation_deg = Eigen::Vector3d(r[0], r[1], r[2]);
+      for (double a : r) Require(std::abs(a) < 80, pose.Name("rotation_deg") + " angles must be within ±80 degrees");
+    }
+    if (pose.Has("offset")) {
+      const auto o = pose.Numbers("offset", 2);
+      s.offset = Eigen::Vector2d(o[0], o[1]);
+    }
+    Require(s.distance >= 0, pose.Name("distance") + " must be > 0 (or 0 for automatic)");
+  }
+
+  if (top.Has("levels")) s.levels = top.Numbers("levels", 0);
+  Require(!s.levels.empty(), top.Name("levels") + " must list at least one level");
+  for (double l : s.levels) Require(l > 0 && l <= 10, top.Name("levels") + " must be relative radiances in (0, 10]");
+  s.repeats = top.Integer("repeats", s.repeats);
+  Require(s.repeats >= 1 && s.repeats <= 100, top.Name("repeats") + " must be 1..100");
+  s.black_reflectance = top.Number("black_reflectance", s.black_reflectance);
+  Require(s.black_reflectance >= 0 && s.black_reflectance < 1, top.Name("black_reflectance") + " must be in [0, 1)");
+
+  if (top.Has("vignetting")) {
+    const Fields v(top.Raw("vignetting"), top.Name("vignetting"), {"v2", "v4", "v6", "center"});
+    s.v2 = v.Number("v2", 0);
+    s.v4 = v.Number("v4", 0);
+    s.v6 = v.Number("v6", 0);
+    if (v.Has("center")) {
+      const auto cc = v.Numbers("center", 2);
+      s.vignetting_center_set = true;
+      s.vignetting_center = Eigen::Vector2d(cc[0], cc[1]);
+    }
+  }
+
+  s.bit_depth = top.Integer("bit_depth", s.bit_depth);
+  Require(s.bit_depth == 8 || s.bit_depth == 16, top.Name("bit_depth") + " must be 8 or 16");
+  const double full = s.bit_depth == 8 ? 255.0 : 65535.0;
+  s.saturation = full;
+  if (top.Has("response")) {
+    const Fields r(top.Raw("response"), top.Name("response"),
+                   {"model", "gamma", "coefficients", "gain", "dark", "saturation"});
+    s.response = r.String("model", "gamma");
+    s.gamma = r.Number("gamma", 1.0);
+    s.gain = r.Number("gain", s.gain);
+    s.dark = r.Number("dark", s.dark);
+    s.saturation = r.Number("saturation", full);
+    if (s.response == "polynomial") {
+      Require(r.Has("coefficients"), r.Name("coefficients") + " is required for a polynomial response");
+      s.polynomial = r.Numbers("coefficients", 0);
+      Require(!s.polynomial.empty(), r.Name("coefficients") + " must not be empty");
+    } else {
+      Require(s.response == "gamma", r.Name("model") + " must be gamma or polynomial, got '" + s.response + "'");
+      Require(s.gamma > 0, r.Name("gamma") + " must be > 0");
+    }
+    Require(s.gain > 0, r.Name("gain") + " must be > 0");
+    Require(s.dark >= 0 && s.dark < s.saturation, r.Name("dark") + " must be in [0, saturation)");
+    Require(s.saturation > 0 && s.saturation <= full,
+            r.Name("saturation") + " must be in (0, " + std::to_string(static_cast<int>(full)) + "]");
+  }
+  if (top.Has("noise")) {
+    const Fields n(top.Raw("noise"), top.Name("noise"), {"read", "electrons_per_dn", "seed"});
+    s.read_noise = n.Number("read", 0);
+    s.electrons_per_dn = n.Number("electrons_per_dn", 0);
+    s.seed = static_cast<std::uint64_t>(n.Integer("seed", 1));
+    Require(s.read_noise >= 0, n.Name("read") + " must be >= 0");
+    Require(s.electrons_per_dn >= 0, n.Name("electrons_per_dn") + " must be >= 0 (0: no shot noise)");
+  }
+  s.blur_sigma = top.Number("blur_sigma", 0);
+  Require(s.blur_sigma >= 0 && s.blur_sigma <= 20, top.Name("blur_sigma") + " must be in [0, 20] px");
+  s.flats = top.Boolean("flats", true);
+  s.dark_frame = top.Boolean("dark_frame", true);
+  if (top.Has("shift_per_level")) {
+    const auto v = top.Numbers("shift_per_level", 2);
+    s.shift_per_level = Eigen::Vector2d(v[0], v[1]);
+  }
+  s.supersample = top.Integer("supersample", s.supersample);
+  Require(s.supersample >= 1 && s.supersample <= 16, top.Name("supersample") + " must be 1..16");
+  return s;
+}
+
+Scene LoadScene(const std::string& path) {
+  return ParseScene(io::ReadFile(path), path, std::filesystem::path(path).parent_path().string());
+}
+
+}  // namespace orthocal::sim

@@ -1,0 +1,227 @@
+#include "orthocal/target/target_spec.h"
+
+#include <cmath>
+#include <map>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "orthocal/core/error.h"
+#include "orthocal/io/atomic_file.h"
+#include "orthocal/target/tag_family.h"
+
+namespace orthocal::target {
+namespace {
+
+using Json = nlohmann::json;
+
+std::string Trim(const std::string& s) {
+  const size_t b = s.find_first_not_of(" \t\r\n");
+  if (b == std::string::npos) return "";
+  const size_t e = s.find_last_not_of(" \t\r\n");
+  return s.substr(b, e - b + 1);
+}
+
+// Kalibr's target yaml is flat `key: value` lines; that is all this reads.
+std::map<std::string, std::string> ParseFlatYaml(const std::string& text, const std::string& source) {
+  std::map<std::string, std::string> out;
+  std::istringstream in(text);
+  std::string line;
+  int number = 0;
+  while (std::getline(in, line)) {
+    ++number;
+    const size_t hash = line.find('#');
+    if (hash != std::string::npos) line = line.substr(0, hash);
+    line = Trim(line);
+    if (line.empty() || line == "---") continue;
+    const size_t colon = line.find(':');
+    if (colon == std::string::npos) {
+      throw InputError(source + ": line " + std::to_string(number) +
+                       " is not 'key: value'; Kalibr target files are flat key: value lines");
+    }
+    std::string value = Trim(line.substr(colon + 1));
+    if (value.size() >= 2 && (value.front() == '\'' || value.front() == '"') &&
+        value.back() == value.front()) {
+      value = value.substr(1, value.size() - 2);
+    }
+    out[Trim(line.substr(0, colon))] = value;
+  }
+  return out;
+}
+
+double YamlNumber(const std::map<std::string, std::string>& y, const std::string& key,
+                  const std::string& source) {
+  const auto it = y.find(key);
+  if (it == y.end()) throw InputError(source + ": missing '" + key + "'");
+  try {
+    size_t used = 0;
+    const double v = std::stod(it->second, &used);
+    if (used != it->second.size()) throw std::invalid_argument("trailing");
+    return v;
+  } catch (const std::exception&) {
+    throw InputError(source + ": '" + key + "' must be a number, got '" + it->second + "'");
+  }
+}
+
+TargetSpec FromKalibrYaml(const std::string& text, const std::string& source) {
+  const auto y = ParseFlatYaml(text, source);
+  const auto type = y.find("target_type");
+  if (type == y.end()) throw InputError(source + ": missing 'target_type'");
+  if (type->second != "aprilgrid") {
+    throw InputError(source + ": target_type '" + type->second +
+                     "' is not supported; orthocal reads Kalibr 'aprilgrid' targets");
+  }
+  auto pick = [&](const char* a, const char* b) {
+    return y.count(a) ? YamlNumber(y, a, source) : YamlNumber(y, b, source);
+  };
+  TargetSpec spec;
+  spec.rows = static_cast<int>(pick("tagRows", "tag_rows"));
+  spec.cols = static_cast<int>(pick("tagCols", "tag_cols"));
+  spec.tag_size = pick("tagSize", "tag_size");
+  spec.tag_spacing = pick("tagSpacing", "tag_spacing");
+  spec.family = "tag36h11";
+  spec.border_bits = 2;
+  spec.corner_squares = true;
+  spec.units = "m";
+  return spec;
+}
+
+template <typename T>
+T Field(const Json& j, const char* key, const T& fallback, const std::string& source) {
+  if (!j.contains(key)) return fallback;
+  try {
+    return j.at(key).get<T>();
+  } catch (const std::exception&) {
+    throw InputError(source + ": field '" + key + "' has the wrong type");
+  }
+}
+
+TargetSpec FromJson(const Json& j, const std::string& source) {
+  if (!j.is_object()) throw InputError(source + ": a target spec must be a JSON object");
+  static const char* kKnown[] = {"type", "family", "rows", "cols", "tag_size", "tag_spacing",
+                                 "border_bits", "corner_squares", "first_id", "units"};
+  for (const auto& item : j.items()) {
+    bool known = false;
+    for (const char* k : kKnown) known = known || item.key() == k;
+    if (!known) {
+      throw InputError(source + ": unknown field '" + item.key() +
+                       "'; a target spec has type, family, rows, cols, tag_size, tag_spacing, "
+                       "border_bits, corner_squares, first_id, units");
+    }
+  }
+  for (const char* required : {"rows", "cols", "tag_size", "tag_spacing"}) {
+    if (!j.contains(required)) throw InputError(source + ": missing field '" + required + "'");
+  }
+  TargetSpec spec;
+  spec.type = Field<std::string>(j, "type", spec.type, source);
+  spec.family = Field<std::string>(j, "family", spec.family, source);
+  spec.rows = Field<int>(j, "rows", spec.rows, source);
+  spec.cols = Field<int>(j, "cols", spec.cols, source);
+  spec.tag_size = Field<double>(j, "tag_size", spec.tag_size, source);
+  spec.tag_spacing = Field<double>(j, "tag_spacing", spec.tag_spacing, source);
+  spec.border_bits = Field<int>(j, "border_bits", spec.border_bits, source);
+  spec.corner_squares = Field<bool>(j, "corner_squares", spec.border_bits == 2, source);
+  spec.first_id = Field<int>(j, "first_id", spec.first_id, source);
+  spec.units = Field<std::string>(j, "units", spec.units, source);
+  return spec;
+}
+
+}  // namespace
+
+TargetSpec ParseTargetSpec(const std::string& text, const std::string& source) {
+  const std::string trimmed = Trim(text);
+  TargetSpec spec;
+  if (!trimmed.empty() && trimmed.front() == '{') {
+    Json j;
+    try {
+      j = Json::parse(trimmed);
+    } catch (const Json::parse_error& e) {
+      throw InputError(source + ": not valid JSON (" + std::string(e.what()) + ")");
+    }
+    spec = FromJson(j, source);
+  } else if (trimmed.find("target_type") != std::string::npos) {
+    spec = FromKalibrYaml(trimmed, source);
+  } else {
+    throw InputError(source + ": neither a JSON target spec nor a Kalibr aprilgrid yaml");
+  }
+  Validate(spec, source);
+  return spec;
+}
+
+TargetSpec LoadTargetSpec(const std::string& path) { return ParseTargetSpec(io::ReadFile(path), path); }
+
+void Validate(const TargetSpec& spec, const std::string& source) {
+  if (spec.type != "aprilgrid") {
+    throw InputError(source + ": type '" + spec.type + "' is not supported; use \"aprilgrid\"");
+  }
+  TagFamilyInfo family;
+  try {
+    family = GetTagFamily(spec.family);
+  } catch (const InputError& e) {
+    throw InputError(source + ": family: " + e.what());
+  }
+  if (spec.rows < 1 || spec.cols < 1) {
+    throw InputError(source + ": rows and cols must be at least 1, got " +
+                     std::to_string(spec.rows) + " x " + std::to_string(spec.cols));
+  }
+  if (!(std::isfinite(spec.tag_size) && spec.tag_size > 0)) {
+    throw InputError(source + ": tag_size must be a positive length, got " +
+                     std::to_string(spec.tag_size));
+  }
+  if (!(std::isfinite(spec.tag_spacing) && spec.tag_spacing > 0)) {
+    throw InputError(source + ": tag_spacing must be > 0 (the gap divided by tag_size, e.g. 0.3), got " +
+                     std::to_string(spec.tag_spacing));
+  }
+  if (spec.border_bits != 1 && spec.border_bits != 2) {
+    throw InputError(source + ": border_bits must be 1 (AprilRobotics) or 2 (Kalibr), got " +
+                     std::to_string(spec.border_bits));
+  }
+  if (spec.border_bits == 2 && !family.classic()) {
+    throw InputError(source + ": border_bits 2 needs a classic family (tag36h11, tag36h10, tag25h9, "
+                     "tag16h5); " + spec.family + " has data outside its border");
+  }
+  if (!family.classic()) {
+    if (spec.corner_squares) {
+      throw InputError(source + ": corner_squares need a classic family; " + spec.family +
+                       " draws bits where the squares would be");
+    }
+    const double outside = (family.total_width - family.width_at_border) / 2.0;
+    const double needed = 2.0 * outside / family.width_at_border;
+    if (spec.tag_spacing < needed) {
+      throw InputError(source + ": tag_spacing " + std::to_string(spec.tag_spacing) + " is too small for " +
+                       spec.family + ", whose bits reach outside the border; use at least " +
+                       std::to_string(needed));
+    }
+  }
+  if (spec.first_id < 0) {
+    throw InputError(source + ": first_id must be >= 0, got " + std::to_string(spec.first_id));
+  }
+  const long last = static_cast<long>(spec.first_id) + static_cast<long>(spec.rows) * spec.cols - 1;
+  if (last >= family.codes) {
+    throw InputError(source + ": ids " + std::to_string(spec.first_id) + ".." + std::to_string(last) +
+                     " go beyond " + spec.family + "'s " + std::to_string(family.codes) +
+                     " tags; use fewer rows or cols, or a lower first_id");
+  }
+  static const char* kUnits[] = {"m", "cm", "mm", "in", "px", "unit"};
+  bool known_unit = false;
+  for (const char* u : kUnits) known_unit = known_unit || spec.units == u;
+  if (!known_unit) {
+    throw InputError(source + ": units '" + spec.units + "' unknown; use m, cm, mm, in, px or unit");
+  }
+}
+
+std::string ToJson(const TargetSpec& spec) {
+  nlohmann::ordered_json j = {{"type", spec.type},
+                              {"family", spec.family},
+                              {"rows", spec.rows},
+                              {"cols", spec.cols},
+                              {"tag_size", spec.tag_size},
+                              {"tag_spacing", spec.tag_spacing},
+                              {"border_bits", spec.border_bits},
+                              {"corner_squares", spec.corner_squares},
+                              {"first_id", spec.first_id},
+                              {"units", spec.units}};
+  return j.dump(2);
+}
+
+}  // namespace orthocal::target

@@ -1,0 +1,57 @@
+// orthocal simulate: renders a synthetic capture set with exact ground truth.
+#include <unistd.h>
+
+#include <cstdio>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "cli_support.h"
+#include "orthocal/sim/scene.h"
+#include "orthocal/sim/simulate.h"
+
+namespace orthocal::cli {
+namespace {
+
+struct SimulateArgs {
+  std::string scene;
+  std::string output;
+  std::optional<std::uint64_t> seed;
+};
+
+int RunSimulate(const SimulateArgs& a) {
+  sim::Scene scene = sim::LoadScene(a.scene);
+  if (a.seed) scene.seed = *a.seed;
+  const bool tty = isatty(fileno(stderr));
+  const sim::SimulationOutput out = sim::Simulate(scene, a.output, [&](int done, int total) {
+    if (tty) std::fprintf(stderr, "\rorthocal simulate: image %d of %d", done, total);
+  });
+  if (tty) std::fprintf(stderr, "\n");
+  if (scene.type == "paper_sensor") {
+    std::printf("orthocal simulate: paper sensor (18), %d lattice points x %d cycles, sigma %g\n"
+                "  %s/observations.csv\n  %s\n",
+                out.points, scene.paper_cycles, scene.paper_sigma, a.output.c_str(), out.truth.c_str());
+    return kExitOk;
+  }
+  std::printf("orthocal simulate: %d captures and %d flats (%d x %d, %d-bit) in %s\n"
+              "  manifest: %s\n  truth:    %s (%d lattice points)\n",
+              out.captures, out.flats, scene.camera.width, scene.camera.height, scene.bit_depth,
+              a.output.c_str(), out.manifest.c_str(), out.truth.c_str(), out.points);
+  return kExitOk;
+}
+
+}  // namespace
+
+Command AddSimulateCommand(CLI::App& app) {
+  auto a = std::make_shared<SimulateArgs>();
+  CLI::App* sub = app.add_subcommand(
+      "simulate",
+      "Render a synthetic capture set from a scene file (docs/scene-format.md): the images, "
+      "manifest.json and truth.json with the exact pixel and intensity of every lattice point.");
+  sub->add_option("scene", a->scene, "Scene file (.json)")->required();
+  sub->add_option("-o,--output", a->output, "Output folder (created if missing)")->required();
+  sub->add_option("--seed", a->seed, "Noise seed, overriding the scene's");
+  return {sub, [a]() { return RunSimulate(*a); }};
+}
+
+}  // namespace orthocal::cli
