@@ -12,10 +12,11 @@
 //    from 1-D polynomials orthonormal on each axis's edge points. Only k small 1-D problems are
 //    solved, and u(x) is evaluated as a product of 1-D recurrences. Any downward-closed
 //    exponent set works, not only the box.
-//  * General: Householder QR of the weighted monomial matrix, repeated once on its own result
-//    ("twice is enough"), so that orthonormality holds to rounding even when the monomials are
-//    poorly conditioned on the points. Used for incomplete lattices and for the inverse map,
-//    whose points ŷ(n) never form an orthogonal lattice.
+//  * General: Householder QR of the weighted monomial matrix, then one re-orthonormalisation of
+//    its result (Cholesky of the nearly-identity Gram matrix; "twice is enough"), so that
+//    orthonormality holds to rounding even when the monomials are poorly conditioned on the
+//    points. Used for incomplete lattices and for the inverse map, whose points ŷ(n) never form
+//    an orthogonal lattice.
 //
 // Both are unique given the order of the terms and γ_i'i' > 0, which is why they agree.
 
