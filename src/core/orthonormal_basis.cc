@@ -15,6 +15,8 @@ namespace {
 // A monomial whose QR pivot is this small relative to its own norm on the points adds nothing
 // the earlier terms do not already span: the point set cannot determine it.
 constexpr double kSingularPivot = 1e-10;
+// Below this relative Cholesky pivot the first pass leaves Cholesky for Householder QR.
+constexpr double kCholeskyPivot = 1e-6;
 
 // Γ from the upper-triangular factor of a QR with positive diagonal: u = R^{-T} e.
 Eigen::MatrixXd InverseTransposeWithPositiveDiagonal(Eigen::MatrixXd r) {
@@ -143,19 +145,42 @@ OrthonormalBasis OrthonormalBasis::OnPoints(const ExponentSet& exponents,
     a.row(n) = std::sqrt(node_weight[n] / total) * e.transpose();
   }
 
-  Eigen::HouseholderQR<Eigen::MatrixXd> qr(a);
-  const Eigen::MatrixXd r = qr.matrixQR().topRows(m).triangularView<Eigen::Upper>();
-  for (int i = 0; i < m; ++i) {
-    const double column_norm = a.col(i).norm();
-    if (!(std::abs(r(i, i)) > kSingularPivot * column_norm)) {
-      throw InputError("term " + exponents.TermName(i, axis_names) +
-                       " is linearly dependent on the lower terms on these " +
-                       std::to_string(distinct) +
-                       " distinct points, so the point set is singular for this exponent set; " +
-                       "lower the degrees or add points that vary along every axis");
+  Eigen::MatrixXd gamma;
+  // First pass. When A is well conditioned, Cholesky of the Gram matrix AᵀA = LLᵀ gives
+  // u = L⁻¹e at a quarter of the cost of Householder QR (CholeskyQR); the second pass below then
+  // restores orthogonality to rounding. A pivot under 1e-6 of its column's norm means the
+  // squared conditioning could hide a dependent term, so such sets, and any Gram matrix that is
+  // not positive definite to rounding, take Householder QR, which also finds the dependent term.
+  {
+    Eigen::MatrixXd gram = Eigen::MatrixXd::Zero(m, m);
+    gram.selfadjointView<Eigen::Lower>().rankUpdate(a.transpose());
+    const Eigen::LLT<Eigen::MatrixXd> llt(gram);
+    bool well_conditioned = llt.info() == Eigen::Success;
+    if (well_conditioned) {
+      const Eigen::MatrixXd l = llt.matrixL();
+      for (int i = 0; i < m && well_conditioned; ++i) {
+        well_conditioned = l(i, i) > kCholeskyPivot * std::sqrt(gram(i, i));
+      }
+      if (well_conditioned) {
+        gamma = l.triangularView<Eigen::Lower>().solve(Eigen::MatrixXd::Identity(m, m));
+      }
+    }
+    if (!well_conditioned) {
+      Eigen::HouseholderQR<Eigen::MatrixXd> qr(a);
+      const Eigen::MatrixXd r = qr.matrixQR().topRows(m).triangularView<Eigen::Upper>();
+      for (int i = 0; i < m; ++i) {
+        const double column_norm = a.col(i).norm();
+        if (!(std::abs(r(i, i)) > kSingularPivot * column_norm)) {
+          throw InputError("term " + exponents.TermName(i, axis_names) +
+                           " is linearly dependent on the lower terms on these " +
+                           std::to_string(distinct) +
+                           " distinct points, so the point set is singular for this exponent set; " +
+                           "lower the degrees or add points that vary along every axis");
+        }
+      }
+      gamma = InverseTransposeWithPositiveDiagonal(r);
     }
   }
-  Eigen::MatrixXd gamma = InverseTransposeWithPositiveDiagonal(r);
   // Second pass: orthonormalise the first pass's values U = AΓᵀ once more, which removes the
   // loss of orthogonality that the conditioning of A caused in the first. U is orthonormal to
   // ~eps·cond(A), so the Cholesky factor of UᵀU = LLᵀ is as good as a second QR at a third of
