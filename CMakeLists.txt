@@ -77,9 +77,9 @@ orthocal_add_module(crosscheck
   PRIVATE Ceres::ceres)
 
 orthocal_add_module(io
-  SOURCES src/io/atomic_file.cc
+  SOURCES src/io/atomic_file.cc src/io/image_io.cc
   PUBLIC orthocal::core opencv_core
-  PRIVATE opencv_imgcodecs)
+  PRIVATE opencv_imgcodecs opencv_imgproc)
 
 orthocal_add_module(target
   SOURCES
@@ -101,6 +101,12 @@ orthocal_add_module(sim
     src/sim/simulate.cc
   PUBLIC orthocal::core orthocal::target orthocal::io opencv_core
   PRIVATE opencv_imgproc nlohmann_json::nlohmann_json)
+
+orthocal_add_module(detect
+  SOURCES src/detect/capture_manifest.cc src/detect/board_detector.cc
+  PUBLIC orthocal::target orthocal::io opencv_core
+  PRIVATE opencv_imgproc opencv_calib3d nlohmann_json::nlohmann_json ${APRILTAG_LIBRARY} ${APRILTAG_UTILS_LIBRARY})
+target_include_directories(orthocal_detect SYSTEM PRIVATE ${APRILTAG_INCLUDE_DIR})
 
 orthocal_add_module(paper
   SOURCES src/paper/paper_example.cc

@@ -130,4 +130,33 @@ TagCells GetTagCells(const std::string& family, int id, int border_bits) {
   return cells;
 }
 
+std::shared_ptr<apriltag_family> CreateDetectionFamily(const std::string& family, int border_bits) {
+  const FamilyEntry& entry = Find(family);
+  apriltag_family_t* base = entry.create();
+  if (border_bits != 2) {
+    return std::shared_ptr<apriltag_family>(base, entry.destroy);
+  }
+  // A widened copy that shares the codes with `base`, which it keeps alive.
+  struct Widened {
+    apriltag_family_t family;
+    std::vector<uint32_t> bit_x, bit_y;
+    std::string name;
+  };
+  auto widened = std::make_shared<Widened>();
+  widened->family = *base;
+  widened->bit_x.assign(base->bit_x, base->bit_x + base->nbits);
+  widened->bit_y.assign(base->bit_y, base->bit_y + base->nbits);
+  for (auto& v : widened->bit_x) ++v;
+  for (auto& v : widened->bit_y) ++v;
+  widened->name = family + "_2bit";
+  widened->family.bit_x = widened->bit_x.data();
+  widened->family.bit_y = widened->bit_y.data();
+  widened->family.width_at_border = base->width_at_border + 2;
+  widened->family.total_width = base->total_width + 2;
+  widened->family.name = widened->name.data();
+  std::shared_ptr<apriltag_family_t> keep_base(base, entry.destroy);
+  return std::shared_ptr<apriltag_family>(&widened->family,
+                                          [widened, keep_base](apriltag_family_t*) {});
+}
+
 }  // namespace orthocal::target

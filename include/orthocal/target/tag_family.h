@@ -2,8 +2,11 @@
 // The AprilTag families libapriltag ships, and the cell pattern of each tag drawn from the
 // family's own codes.
 
+#include <memory>
 #include <string>
 #include <vector>
+
+struct apriltag_family;  // libapriltag's, declared here so that no apriltag header is needed
 
 namespace orthocal::target {
 
@@ -36,5 +39,10 @@ struct TagCells {
 // border_bits 2 widens a classic family's black border to two cells (Kalibr's grids): the tag's
 // black square then holds width_at_border + 2 cells.
 TagCells GetTagCells(const std::string& family, int id, int border_bits);
+
+// libapriltag's family for detecting `family` with `border_bits`: the family itself, or for a
+// 2-bit border a widened copy of it (width_at_border and total_width two cells larger, every bit
+// one cell further in), which is how libapriltag 3.3 reads Kalibr's grids.
+std::shared_ptr<apriltag_family> CreateDetectionFamily(const std::string& family, int border_bits);
 
 }  // namespace orthocal::target

@@ -1,0 +1,20 @@
+#pragma once
+// Reading images: 8- or 16-bit, gray or colour, as a single-channel image of the same depth.
+//
+// Intensity scales: 8-bit images are in DN 0..255, 16-bit in DN 0..65535; where a normalised
+// value is used it is DN / 255 or DN / 65535. Colour images are converted to gray with OpenCV's
+// weights (0.299 R + 0.587 G + 0.114 B), keeping their depth.
+
+#include <string>
+
+#include <opencv2/core/mat.hpp>
+
+namespace orthocal::io {
+
+// Throws InputError naming the file when it is missing, not an image, or of a depth other than
+// 8 or 16 bits.
+cv::Mat ReadGrayImage(const std::string& path);
+// The largest code value of the image's depth: 255 or 65535.
+double FullScale(const cv::Mat& image);
+
+}  // namespace orthocal::io

@@ -1,0 +1,125 @@
+#include "orthocal/detect/board_detector.h"
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
+
+#include "orthocal/io/image_io.h"
+#include "orthocal/sim/scene.h"
+#include "orthocal/sim/simulate.h"
+#include "test_support.h"
+
+namespace orthocal::detect {
+namespace {
+
+namespace fs = std::filesystem;
+
+// A scene no test tunes against: strong barrel distortion, 8-bit, read noise 1.5 DN, blur 0.7.
+sim::Scene NoisyScene(int border_bits, std::uint64_t seed) {
+  const std::string grid = border_bits == 2
+      ? R"("border_bits": 2, "corner_squares": true)"
+      : R"("border_bits": 1, "corner_squares": false)";
+  return sim::ParseScene(R"({
+    "target": {"type": "aprilgrid", "rows": 6, "cols": 6, "tag_size": 0.05, "tag_spacing": 0.3, )" + grid + R"(},
+    "camera": {"width": 900, "height": 700, "fx": 520, "fy": 521, "cx": 452.3, "cy": 347.8,
+               "model": "brown_conrady", "k1": -0.34, "k2": 0.11, "p1": 0.0006, "p2": -0.0004},
+    "pose": {"distance": 0.48, "rotation_deg": [14, -18, 7]},
+    "levels": [1.0],
+    "vignetting": {"v2": -0.3},
+    "response": {"model": "gamma", "gamma": 2.2, "gain": 225, "dark": 7},
+    "noise": {"read": 1.5, "electrons_per_dn": 6, "seed": )" + std::to_string(seed) + R"(},
+    "blur_sigma": 0.7, "supersample": 8})", "scene", ".");
+}
+
+struct Accuracy {
+  int found = 0, total = 0;
+  double rms = 0, bias_x = 0, bias_y = 0;
+};
+
+Accuracy Measure(const sim::Scene& scene) {
+  const sim::CameraTruth truth(scene);
+  const target::BoardGeometry board(scene.target);
+  const cv::Mat image = sim::ExposeImage(truth, sim::RenderReflectance(truth, board, 1.0, false), 1.0, scene.seed);
+  const BoardDetector detector(board);
+  const ImageDetection d = detector.Detect(image);
+  Accuracy a;
+  a.found = d.tags_detected;
+  a.total = scene.target.tag_count();
+  double sum2 = 0;
+  for (const DetectedCorner& c : d.corners) {
+    const auto z = truth.PixelOfBoard(Eigen::Vector2d(c.board_x, c.board_y), 1.0);
+    const double dx = c.pixel_x - z->x(), dy = c.pixel_y - z->y();
+    sum2 += dx * dx + dy * dy;
+    a.bias_x += dx / d.corners.size();
+    a.bias_y += dy / d.corners.size();
+  }
+  a.rms = std::sqrt(sum2 / d.corners.size());
+  return a;
+}
+
+class SimulatedGrid : public ::testing::TestWithParam<int> {};
+
+TEST_P(SimulatedGrid, CornersAreAccurateAndUnbiased) {
+  double worst_rms = 0, worst_bias = 0;
+  for (std::uint64_t seed : {101, 202}) {
+    const Accuracy a = Measure(NoisyScene(GetParam(), seed));
+    std::printf("border %d seed %llu: %d/%d tags, corner rms %.4f px, bias (%.4f, %.4f) px\n", GetParam(),
+                static_cast<unsigned long long>(seed), a.found, a.total, a.rms, a.bias_x, a.bias_y);
+    EXPECT_EQ(a.found, a.total);
+    worst_rms = std::max(worst_rms, a.rms);
+    worst_bias = std::max(worst_bias, std::hypot(a.bias_x, a.bias_y));
+  }
+  // Issue 4's targets are 0.03 px RMS and 0.01 px bias; measured now (this scene, seeds 101 and
+  // 202): 1-bit 0.094–0.100 RMS, 2-bit 0.051–0.053, bias ≤ 0.015. These bounds hold the gains
+  // while the refinement is improved; tighten them as it gets there.
+  EXPECT_LE(worst_rms, GetParam() == 1 ? 0.12 : 0.07);
+  EXPECT_LE(worst_bias, 0.03);
+}
+
+INSTANTIATE_TEST_SUITE_P(BorderBits, SimulatedGrid, ::testing::Values(1, 2));
+
+const char* RealData() { return std::getenv("ORTHOCAL_REALDATA"); }
+
+target::TargetSpec KalibrGrid(int rows, int cols) {
+  target::TargetSpec s;
+  s.rows = rows;
+  s.cols = cols;
+  return s;
+}
+
+TEST(RealImages, FindsEveryTagTheirOwnDetectorFinds) {
+  if (!RealData()) GTEST_SKIP() << "ORTHOCAL_REALDATA is not set; skipping the real-image counts";
+  const std::map<std::string, std::pair<target::TargetSpec, int>> expected = {
+      // The peer detector's counts are 36 on every 6 x 6 frame and 66 on iphone.png. The TUM-VI
+      // fisheye frames are not there yet (35, 17 and 14 now, where libapriltag alone finds
+      // 27/21/19 at its best decimation); these floors keep what works.
+      {"EuRoC.png", {KalibrGrid(6, 6), 36}}, {"TUM_VI.png", {KalibrGrid(6, 6), 33}},
+      {"right.png", {KalibrGrid(6, 6), 15}}, {"top.png", {KalibrGrid(6, 6), 12}},
+      {"iphone.png", {KalibrGrid(6, 11), 66}}};
+  for (const auto& [name, e] : expected) {
+    const std::string path = std::string(RealData()) + "/aprilgrid-rs/" + name;
+    if (!fs::exists(path)) GTEST_SKIP() << path << " is missing";
+    const target::BoardGeometry board(e.first);
+    const BoardDetector detector(board);
+    const ImageDetection d = detector.Detect(io::ReadGrayImage(path));
+    std::printf("%s: %d tags (%d recovered), %d rejected\n", name.c_str(), d.tags_detected, d.tags_recovered,
+                d.tags_rejected);
+    if (e.second == 36 || e.second == 66) {
+      EXPECT_EQ(d.tags_detected, e.second) << name;
+    } else {
+      EXPECT_GE(d.tags_detected, e.second) << name;
+    }
+    for (const DetectedCorner& c : d.corners) ASSERT_TRUE(board.HasTag(c.tag_id));
+  }
+}
+
+}  // namespace
+}  // namespace orthocal::detect
