@@ -103,10 +103,14 @@ orthocal_add_module(sim
   PRIVATE opencv_imgproc nlohmann_json::nlohmann_json)
 
 orthocal_add_module(detect
-  SOURCES src/detect/capture_manifest.cc src/detect/board_detector.cc
+  SOURCES src/detect/capture_manifest.cc src/detect/board_detector.cc src/detect/manifest_detection.cc
   PUBLIC orthocal::target orthocal::io opencv_core
   PRIVATE opencv_imgproc opencv_calib3d nlohmann_json::nlohmann_json ${APRILTAG_LIBRARY} ${APRILTAG_UTILS_LIBRARY})
 target_include_directories(orthocal_detect SYSTEM PRIVATE ${APRILTAG_INCLUDE_DIR})
+
+orthocal_add_module(calib
+  SOURCES src/calib/lattice_assembly.cc
+  PUBLIC orthocal::core orthocal::detect)
 
 orthocal_add_module(paper
   SOURCES src/paper/paper_example.cc
@@ -119,8 +123,9 @@ add_executable(orthocal
   tools/orthocal/cli_support.cc
   tools/orthocal/paper_command.cc
   tools/orthocal/target_command.cc
-  tools/orthocal/simulate_command.cc)
-target_link_libraries(orthocal PRIVATE orthocal::paper orthocal::target CLI11::CLI11 nlohmann_json::nlohmann_json
+  tools/orthocal/simulate_command.cc
+  tools/orthocal/detect_command.cc)
+target_link_libraries(orthocal PRIVATE orthocal::paper orthocal::target orthocal::calib opencv_imgproc CLI11::CLI11 nlohmann_json::nlohmann_json
   orthocal_warnings)
 set_target_properties(orthocal PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 install(TARGETS orthocal RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <map>
 #include <sstream>
+#include <array>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -119,6 +120,114 @@ TEST(RealImages, FindsEveryTagTheirOwnDetectorFinds) {
     }
     for (const DetectedCorner& c : d.corners) ASSERT_TRUE(board.HasTag(c.tag_id));
   }
+}
+
+std::vector<std::string> SplitCsv(const std::string& line) {
+  std::vector<std::string> f;
+  std::stringstream ss(line);
+  std::string cell;
+  while (std::getline(ss, cell, ',')) f.push_back(cell);
+  return f;
+}
+
+TEST(RealImages, AgreesWithYacOnItsMocapImages) {
+  if (!RealData()) GTEST_SKIP() << "ORTHOCAL_REALDATA is not set; skipping the yac comparison";
+  const fs::path root = fs::path(RealData()) / "yac/mocap";
+  if (!fs::exists(root)) GTEST_SKIP() << root << " is missing";
+  const target::BoardGeometry board(KalibrGrid(6, 6));
+  const BoardDetector detector(board);
+  std::vector<double> distances;
+  int images = 0;
+  for (const auto& entry : fs::directory_iterator(root / "corners/data")) {
+    const fs::path image = root / "images/data" / (entry.path().stem().string() + ".jpg");
+    if (!fs::exists(image)) continue;
+    const ImageDetection d = detector.Detect(io::ReadGrayImage(image.string()));
+    std::map<std::pair<int, int>, const DetectedCorner*> ours;
+    for (const DetectedCorner& c : d.corners) ours[{c.tag_id, c.corner}] = &c;
+    std::ifstream in(entry.path());
+    std::string line;
+    while (std::getline(in, line)) {
+      if (line.empty() || line[0] == '#') continue;
+      const auto f = SplitCsv(line);
+      const auto it = ours.find({std::stoi(f[10]), std::stoi(f[11])});
+      if (it == ours.end()) continue;
+      // Board coordinates identical; yac's pixels are libapriltag's minus half a pixel, i.e. OpenCV's.
+      EXPECT_NEAR(it->second->board_x, std::stod(f[7]), 1e-6);
+      EXPECT_NEAR(it->second->board_y, std::stod(f[8]), 1e-6);
+      distances.push_back(std::hypot(it->second->pixel_x - std::stod(f[5]), it->second->pixel_y - std::stod(f[6])));
+    }
+    ++images;
+  }
+  ASSERT_GT(distances.size(), 500u);
+  std::sort(distances.begin(), distances.end());
+  const double median = distances[distances.size() / 2];
+  std::printf("yac mocap: %d images, %zu shared corners, median distance %.3f px\n", images, distances.size(), median);
+  EXPECT_LE(median, 0.3);
+}
+
+TEST(RealImages, MatchesAprilRoboticsExpectedOutput) {
+  if (!RealData()) GTEST_SKIP() << "ORTHOCAL_REALDATA is not set; skipping the apriltag photos";
+  const fs::path dir = fs::path(RealData()) / "apriltag";
+  if (!fs::exists(dir)) GTEST_SKIP() << dir << " is missing";
+  target::TargetSpec spec;  // stock tag36h11 with a 1-bit border; the board itself is irrelevant
+  spec.border_bits = 1;
+  spec.corner_squares = false;
+  spec.rows = spec.cols = 1;
+  const BoardDetector detector{target::BoardGeometry(spec)};
+  int photos = 0, coordinates = 0, within = 0;
+  double worst = 0;
+  for (const auto& entry : fs::directory_iterator(dir)) {
+    if (entry.path().extension() != ".jpg") continue;
+    // The luma plane as the JPEG stores it, as apriltag's own decoder takes it.
+    cv::Mat gray = cv::imread(entry.path().string(), cv::IMREAD_GRAYSCALE);
+    // apriltag's own test: quad_decimate 1, refine_edges off, the rest at their defaults.
+    std::vector<RawTag> found = detector.DetectRaw(gray, 1.0, false);
+    std::vector<std::array<double, 9>> ours, theirs;
+    for (const RawTag& t : found) {
+      ours.push_back({double(t.id), t.corners[0][0], t.corners[0][1], t.corners[1][0], t.corners[1][1],
+                      t.corners[2][0], t.corners[2][1], t.corners[3][0], t.corners[3][1]});
+    }
+    std::ifstream in(fs::path(entry.path()).replace_extension(".txt"));
+    std::string line;
+    while (std::getline(in, line)) {
+      std::array<double, 9> v{};
+      if (std::sscanf(line.c_str(), "%lf, (%lf %lf), (%lf %lf), (%lf %lf), (%lf %lf)", &v[0], &v[1], &v[2], &v[3],
+                      &v[4], &v[5], &v[6], &v[7], &v[8]) == 9) {
+        theirs.push_back(v);
+      }
+    }
+    std::sort(ours.begin(), ours.end());
+    std::sort(theirs.begin(), theirs.end());
+    ASSERT_EQ(ours.size(), theirs.size()) << entry.path();
+    for (size_t i = 0; i < ours.size(); ++i) {
+      for (int k = 1; k < 9; ++k) {
+        const double diff = std::abs(ours[i][k] - theirs[i][k]);
+        worst = std::max(worst, diff);
+        ++coordinates;
+        within += diff <= 0.1;
+      }
+      EXPECT_EQ(ours[i][0], theirs[i][0]);
+    }
+    ++photos;
+  }
+  std::printf("apriltag photos: %d, worst corner difference %.4f px, %d of %d coordinates within 0.1 px\n",
+              photos, worst, within, coordinates);
+  EXPECT_EQ(photos, 3);
+  // The same tags and ids everywhere. Corners: all but a few within apriltag's own 0.1 px; the rest
+  // differ because OpenCV's JPEG decoder (libjpeg-turbo) and apriltag's pjpeg decode a few pixel
+  // values differently, which moves an unrefined corner by up to 0.14 px.
+  EXPECT_GE(within, coordinates * 97 / 100);
+  EXPECT_LE(worst, 0.2);
+}
+
+TEST(RealImages, AnImageWithoutATargetGivesNoDetections) {
+  if (!RealData()) GTEST_SKIP() << "ORTHOCAL_REALDATA is not set; skipping the no-target image";
+  const fs::path path = fs::path(RealData()) / "opencv/left01.jpg";  // a chessboard, no tags
+  if (!fs::exists(path)) GTEST_SKIP() << path << " is missing";
+  const BoardDetector detector{target::BoardGeometry(KalibrGrid(6, 6))};
+  const ImageDetection d = detector.Detect(io::ReadGrayImage(path.string()));
+  EXPECT_EQ(d.tags_detected, 0);
+  EXPECT_TRUE(d.corners.empty());
 }
 
 }  // namespace

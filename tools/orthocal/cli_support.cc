@@ -18,6 +18,7 @@ int RunMain(int argc, char** argv) {
   commands.push_back(AddPaperCommand(app));
   commands.push_back(AddTargetCommand(app));
   commands.push_back(AddSimulateCommand(app));
+  commands.push_back(AddDetectCommand(app));
 
   try {
     app.parse(argc, argv);

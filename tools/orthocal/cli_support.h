@@ -25,6 +25,7 @@ struct Command {
 Command AddPaperCommand(CLI::App& app);
 Command AddTargetCommand(CLI::App& app);
 Command AddSimulateCommand(CLI::App& app);
+Command AddDetectCommand(CLI::App& app);
 
 // Parses argv, runs the chosen subcommand, and maps every error to one line on stderr and its
 // exit code.

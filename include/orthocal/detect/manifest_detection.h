@@ -1,0 +1,52 @@
+#pragma once
+// Detection over a whole capture manifest: every capture on both cores (results in manifest
+// order), and the intensity of every lattice point:
+//
+//  * with a flat at the capture's level: the flat's median over 5 × 5 pixels at the corner's
+//    pixel, saturated and clipped pixels (0 or full scale) left out and counted;
+//  * without one: no corner intensities; instead the target's white gaps (three points per gap)
+//    are sampled in the capture itself, through the nearest found tag's homography. These
+//    points are not on the corner lattice.
+//
+// Intensities are in the image's DN: 0..255 for 8-bit, 0..65535 for 16-bit.
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "orthocal/detect/board_detector.h"
+#include "orthocal/detect/capture_manifest.h"
+
+namespace orthocal::detect {
+
+struct WhiteSample {
+  double board_x = 0, board_y = 0, pixel_x = 0, pixel_y = 0, intensity = 0;
+};
+
+struct CaptureDetection {
+  std::string image;  // as named in the manifest
+  double level = 1.0;
+  int width = 0, height = 0, bit_depth = 8;
+  ImageDetection detection;
+  std::vector<int> missing_tags;
+  std::string intensity_source;  // "flat", "white_gaps" or "none"
+  int intensity_excluded = 0;     // saturated or clipped pixels left out
+  std::vector<WhiteSample> white_samples;
+};
+
+struct ManifestDetection {
+  std::string manifest;
+  target::TargetSpec target;
+  std::vector<CaptureDetection> captures;
+};
+
+// Reads and detects every capture. Throws InputError naming the image for a missing or corrupt
+// file, or a flat whose size differs from its capture. `progress(done, total)` may be empty.
+ManifestDetection DetectManifest(const CaptureManifest& manifest, const DetectorOptions& options = {},
+                                 const std::function<void(int, int)>& progress = {});
+
+// The contract JSON (docs/formats.md): {"images": [{image, level, tags_detected, tags_rejected,
+// corners: [{tag_id, corner, board_x, board_y, pixel_x, pixel_y, intensity?}]}…], …}.
+std::string ToJson(const ManifestDetection& detections);
+
+}  // namespace orthocal::detect

@@ -1,0 +1,175 @@
+#include "orthocal/detect/manifest_detection.h"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <map>
+#include <mutex>
+
+#include <nlohmann/json.hpp>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core.hpp>
+
+#include "orthocal/core/error.h"
+#include "orthocal/io/image_io.h"
+
+namespace orthocal::detect {
+namespace {
+
+// White gaps, sampled in the capture through the nearest found tag's homography.
+std::vector<WhiteSample> SampleWhiteGaps(const cv::Mat& image, const target::BoardGeometry& board,
+                                         const ImageDetection& d, int* excluded) {
+  std::map<int, cv::Matx33d> homographies;
+  for (size_t i = 0; i + 3 < d.corners.size(); i += 4) {
+    std::vector<cv::Point2d> b, p;
+    for (size_t k = i; k < i + 4; ++k) {
+      b.emplace_back(d.corners[k].board_x, d.corners[k].board_y);
+      p.emplace_back(d.corners[k].pixel_x, d.corners[k].pixel_y);
+    }
+    const cv::Mat h = cv::findHomography(b, p, 0);
+    if (!h.empty()) homographies[d.corners[i].tag_id] = cv::Matx33d(h);
+  }
+  std::vector<WhiteSample> out;
+  if (homographies.empty()) return out;
+  const target::TargetSpec& spec = board.spec();
+  for (const Eigen::Vector2d& w : board.white_points()) {
+    // The nearest tag by its centre.
+    int best = -1;
+    double best_d = 1e300;
+    for (const auto& [id, h] : homographies) {
+      const int row = (id - spec.first_id) / spec.cols, col = (id - spec.first_id) % spec.cols;
+      const double cx = col * spec.pitch() + 0.5 * spec.tag_size, cy = row * spec.pitch() + 0.5 * spec.tag_size;
+      const double dist = std::hypot(w.x() - cx, w.y() - cy);
+      if (dist < best_d) {
+        best_d = dist;
+        best = id;
+      }
+    }
+    if (best_d > 1.5 * spec.pitch()) continue;
+    const cv::Matx33d& h = homographies.at(best);
+    const double s = h(2, 0) * w.x() + h(2, 1) * w.y() + h(2, 2);
+    const double px = (h(0, 0) * w.x() + h(0, 1) * w.y() + h(0, 2)) / s;
+    const double py = (h(1, 0) * w.x() + h(1, 1) * w.y() + h(1, 2)) / s;
+    const auto v = SampleFlat(image, px, py, excluded);
+    if (v) out.push_back({w.x(), w.y(), px, py, *v});
+  }
+  return out;
+}
+
+}  // namespace
+
+ManifestDetection DetectManifest(const CaptureManifest& manifest, const DetectorOptions& options,
+                                 const std::function<void(int, int)>& progress) {
+  const target::BoardGeometry board(manifest.target);
+  const BoardDetector detector(board, options);
+  ManifestDetection out;
+  out.manifest = manifest.path;
+  out.target = manifest.target;
+  out.captures.resize(manifest.captures.size());
+  // Flats are read once per level, on demand.
+  std::mutex flat_mutex;
+  std::map<double, cv::Mat> flats;
+  auto flat_at = [&](double level) -> cv::Mat {
+    const ManifestImage* f = manifest.FlatAt(level);
+    if (!f) return cv::Mat();
+    std::lock_guard<std::mutex> lock(flat_mutex);
+    auto it = flats.find(level);
+    if (it == flats.end()) it = flats.emplace(level, io::ReadGrayImage(f->path)).first;
+    return it->second;
+  };
+  std::atomic<int> done{0};
+  std::mutex error_mutex, progress_mutex;
+  std::string first_error;
+  cv::parallel_for_(cv::Range(0, static_cast<int>(manifest.captures.size())), [&](const cv::Range& range) {
+    for (int i = range.start; i < range.end; ++i) {
+      try {
+        const ManifestImage& m = manifest.captures[i];
+        CaptureDetection& c = out.captures[i];
+        const cv::Mat image = io::ReadGrayImage(m.path);
+        c.image = m.name;
+        c.level = m.level;
+        c.width = image.cols;
+        c.height = image.rows;
+        c.bit_depth = image.depth() == CV_16U ? 16 : 8;
+        c.detection = detector.Detect(image);
+        for (int id = manifest.target.first_id; id < manifest.target.first_id + manifest.target.tag_count(); ++id) {
+          if (!std::binary_search(c.detection.tag_ids.begin(), c.detection.tag_ids.end(), id)) c.missing_tags.push_back(id);
+        }
+        const cv::Mat flat = flat_at(m.level);
+        if (!flat.empty()) {
+          if (flat.size() != image.size()) {
+            throw InputError(manifest.FlatAt(m.level)->path + ": the flat is " + std::to_string(flat.cols) + "x" +
+                             std::to_string(flat.rows) + " but " + m.path + " is " + std::to_string(image.cols) +
+                             "x" + std::to_string(image.rows) + "; flats must come from the same camera");
+          }
+          c.intensity_source = "flat";
+          for (DetectedCorner& corner : c.detection.corners) {
+            corner.intensity = SampleFlat(flat, corner.pixel_x, corner.pixel_y, &c.intensity_excluded);
+          }
+        } else {
+          c.intensity_source = "white_gaps";
+          c.white_samples = SampleWhiteGaps(image, board, c.detection, &c.intensity_excluded);
+        }
+      } catch (const std::exception& e) {
+        std::lock_guard<std::mutex> lock(error_mutex);
+        if (first_error.empty()) first_error = e.what();
+      }
+      const int n = ++done;
+      if (progress) {
+        std::lock_guard<std::mutex> lock(progress_mutex);
+        progress(n, static_cast<int>(manifest.captures.size()));
+      }
+    }
+  });
+  if (!first_error.empty()) throw InputError(first_error);
+  return out;
+}
+
+std::string ToJson(const ManifestDetection& d) {
+  using Json = nlohmann::ordered_json;
+  Json images = Json::array();
+  for (const CaptureDetection& c : d.captures) {
+    Json corners = Json::array();
+    for (const DetectedCorner& k : c.detection.corners) {
+      Json j = {{"tag_id", k.tag_id}, {"corner", k.corner}, {"board_x", k.board_x}, {"board_y", k.board_y},
+                {"pixel_x", k.pixel_x}, {"pixel_y", k.pixel_y}};
+      if (k.intensity) j["intensity"] = *k.intensity;
+      j["refined"] = k.refined;
+      corners.push_back(j);
+    }
+    Json rejections = Json::array();
+    for (const TagRejection& r : c.detection.rejections) rejections.push_back({{"tag_id", r.tag_id}, {"reason", r.reason}});
+    Json image = {{"image", c.image},
+                  {"level", c.level},
+                  {"width", c.width},
+                  {"height", c.height},
+                  {"bit_depth", c.bit_depth},
+                  {"tags_detected", c.detection.tags_detected},
+                  {"tags_recovered", c.detection.tags_recovered},
+                  {"tags_rejected", c.detection.tags_rejected},
+                  {"missing_tags", c.missing_tags},
+                  {"rejections", rejections},
+                  {"intensity_source", c.intensity_source},
+                  {"intensity_excluded_pixels", c.intensity_excluded},
+                  {"corners", corners}};
+    if (!c.white_samples.empty()) {
+      Json white = Json::array();
+      for (const WhiteSample& w : c.white_samples) {
+        white.push_back({{"board_x", w.board_x}, {"board_y", w.board_y}, {"pixel_x", w.pixel_x},
+                         {"pixel_y", w.pixel_y}, {"intensity", w.intensity}});
+      }
+      image["white_samples"] = white;
+    }
+    images.push_back(image);
+  }
+  Json j = {{"format", "orthocal-detections"},
+            {"version", 1},
+            {"pixel_convention", "OpenCV: (0,0) is the centre of the top-left pixel"},
+            {"intensity_unit", "DN of the image: 0..255 (8-bit) or 0..65535 (16-bit)"},
+            {"manifest", d.manifest},
+            {"target", Json::parse(target::ToJson(d.target))},
+            {"images", images}};
+  return j.dump(1) + "\n";
+}
+
+}  // namespace orthocal::detect

@@ -1,0 +1,127 @@
+// orthocal detect: finds the target in every capture of a manifest.
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <string>
+
+#include <opencv2/imgproc.hpp>
+
+#include "cli_support.h"
+#include "orthocal/calib/lattice_assembly.h"
+#include "orthocal/core/error.h"
+#include "orthocal/detect/manifest_detection.h"
+#include "orthocal/io/atomic_file.h"
+#include "orthocal/io/image_io.h"
+
+namespace orthocal::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct DetectArgs {
+  std::string manifest;
+  std::string output;
+  std::string overlay;
+  bool json = false;
+  bool no_refine = false;
+  bool no_second_pass = false;
+};
+
+// The capture with its corners (green: refined, yellow: not) and ids drawn.
+void WriteOverlay(const std::string& dir, const detect::ManifestDetection& all, size_t index,
+                  const std::string& image_path) {
+  const detect::CaptureDetection& c = all.captures[index];
+  cv::Mat gray = io::ReadGrayImage(image_path), view;
+  if (gray.depth() == CV_16U) gray.convertTo(gray, CV_8U, 1.0 / 257.0);
+  cv::cvtColor(gray, view, cv::COLOR_GRAY2BGR);
+  const int scale = std::max(1, view.cols / 800);
+  for (size_t i = 0; i + 3 < c.detection.corners.size(); i += 4) {
+    cv::Point2d centre(0, 0);
+    for (size_t k = i; k < i + 4; ++k) {
+      const detect::DetectedCorner& d = c.detection.corners[k];
+      const cv::Point2d p(d.pixel_x, d.pixel_y);
+      centre += p / 4.0;
+      const cv::Point2d q(c.detection.corners[i + (k - i + 1) % 4].pixel_x, c.detection.corners[i + (k - i + 1) % 4].pixel_y);
+      cv::line(view, p, q, cv::Scalar(255, 160, 0), 1, cv::LINE_AA);
+      cv::circle(view, p, 3 * scale, d.refined ? cv::Scalar(0, 220, 0) : cv::Scalar(0, 220, 255), 1, cv::LINE_AA);
+    }
+    cv::putText(view, std::to_string(c.detection.corners[i].tag_id), centre - cv::Point2d(6 * scale, -4 * scale),
+                cv::FONT_HERSHEY_SIMPLEX, 0.4 * scale, cv::Scalar(0, 0, 255), scale, cv::LINE_AA);
+  }
+  const std::string name = fs::path(c.image).stem().string() + "_overlay.png";
+  io::WriteImageAtomically((fs::path(dir) / fs::path(c.image).parent_path() / name).string(), view);
+}
+
+int RunDetect(const DetectArgs& a) {
+  const detect::CaptureManifest manifest = detect::LoadManifest(a.manifest);
+  if (!a.output.empty()) io::CheckNotAnInput(a.output, a.manifest);
+  detect::DetectorOptions options;
+  options.refine = !a.no_refine;
+  options.second_pass = !a.no_second_pass;
+  const bool tty = isatty(fileno(stderr));
+  const detect::ManifestDetection d = detect::DetectManifest(manifest, options, [&](int done, int total) {
+    if (tty) std::fprintf(stderr, "\rorthocal detect: image %d of %d", done, total);
+  });
+  if (tty) std::fprintf(stderr, "\n");
+  const std::string json = detect::ToJson(d);
+  if (!a.output.empty()) io::WriteFileAtomically(a.output, json);
+  if (!a.overlay.empty()) {
+    for (size_t i = 0; i < d.captures.size(); ++i) WriteOverlay(a.overlay, d, i, manifest.captures[i].path);
+  }
+  if (a.json) {
+    std::fputs(json.c_str(), stdout);
+    return kExitOk;
+  }
+  const int tags = manifest.target.tag_count();
+  std::printf("orthocal detect: %zu captures of a %d x %d %s grid (%d tags)\n", d.captures.size(),
+              manifest.target.rows, manifest.target.cols, manifest.target.family.c_str(), tags);
+  std::printf("  %-36s %7s %6s %10s %9s  %s\n", "image", "level", "tags", "recovered", "rejected", "intensity");
+  for (const detect::CaptureDetection& c : d.captures) {
+    std::string intensity = c.intensity_source == "flat" ? "flat" : "white gaps";
+    if (c.intensity_excluded) intensity += " (" + std::to_string(c.intensity_excluded) + " clipped px left out)";
+    std::printf("  %-36s %7.4g %3d/%-3d %9d %9d  %s\n", c.image.c_str(), c.level, c.detection.tags_detected, tags,
+                c.detection.tags_recovered, c.detection.tags_rejected, intensity.c_str());
+    if (c.detection.tags_detected == 0) {
+      std::printf("    no target found in %s: check that the whole board is in view and the spec matches it\n",
+                  c.image.c_str());
+    }
+  }
+  try {
+    const calib::LatticeObservations lattice = calib::AssembleLattice(d, false);
+    std::printf("lattice: %ld observations at %zu levels, %s\n", static_cast<long>(lattice.x.rows()),
+                lattice.levels.size(),
+                lattice.complete ? "complete (tensor basis)" : "incomplete (general basis)");
+    for (const calib::LevelCompleteness& l : lattice.levels) {
+      if (l.missing_tags.empty()) continue;
+      std::string ids;
+      for (int id : l.missing_tags) ids += (ids.empty() ? "" : " ") + std::to_string(id);
+      std::printf("  level %g: tags missing in some capture: %s\n", l.level, ids.c_str());
+    }
+  } catch (const InputError&) {
+    std::printf("lattice: empty, no tags were detected\n");
+  }
+  if (!a.output.empty()) std::printf("wrote %s\n", a.output.c_str());
+  if (!a.overlay.empty()) std::printf("wrote overlays into %s\n", a.overlay.c_str());
+  return kExitOk;
+}
+
+}  // namespace
+
+Command AddDetectCommand(CLI::App& app) {
+  auto a = std::make_shared<DetectArgs>();
+  CLI::App* sub = app.add_subcommand(
+      "detect",
+      "Detect the target in every capture of a manifest: tags, subpixel corners, the intensity of "
+      "every corner (from flats) or of the white gaps, and the lattice's completeness.");
+  sub->add_option("manifest", a->manifest, "Capture manifest (.json)")->required();
+  sub->add_option("-o,--output", a->output, "Write the detections (contract JSON) here");
+  sub->add_option("--overlay", a->overlay, "Write each capture with its corners and ids drawn into this folder");
+  sub->add_flag("--json", a->json, "Print the detections JSON on stdout instead of the table");
+  sub->add_flag("--no-refine", a->no_refine, "Keep libapriltag's corners (no subpixel refinement)");
+  sub->add_flag("--no-second-pass", a->no_second_pass, "Do not recover tags predicted from their neighbours");
+  return {sub, [a]() { return RunDetect(*a); }};
+}
+
+}  // namespace orthocal::cli
