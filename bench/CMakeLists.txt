@@ -7,3 +7,6 @@ target_include_directories(orthocal_bench_support PUBLIC ${CMAKE_CURRENT_SOURCE_
 add_executable(fit_bench fit_bench.cc)
 target_link_libraries(fit_bench PRIVATE orthocal::core orthocal::crosscheck orthocal_bench_support
   orthocal_warnings)
+
+add_executable(detect_bench detect_bench.cc)
+target_link_libraries(detect_bench PRIVATE orthocal::detect orthocal::sim orthocal_bench_support orthocal_warnings)

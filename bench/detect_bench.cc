@@ -1,0 +1,74 @@
+// Detection speed on a 1280 x 960 8-bit image: orthocal's whole per-image work (libapriltag,
+// checks, second pass, subpixel refinement, flat sampling) against libapriltag's bare detection
+// of the same image in the same process. docs/performance.md records the ratio.
+#include <cstdio>
+
+#include <benchmark/benchmark.h>
+
+#include "bench_ratios.h"
+#include "orthocal/detect/board_detector.h"
+#include "orthocal/sim/scene.h"
+#include "orthocal/sim/simulate.h"
+
+namespace orthocal {
+namespace {
+
+struct Frame {
+  sim::Scene scene;
+  cv::Mat image, flat;
+};
+
+const Frame& TheFrame() {
+  static const Frame f = [] {
+    Frame f;
+    f.scene = sim::ParseScene(R"({
+      "target": {"type": "aprilgrid", "rows": 6, "cols": 6, "tag_size": 0.088, "tag_spacing": 0.3},
+      "camera": {"width": 1280, "height": 960, "fx": 900, "model": "brown_conrady", "k1": -0.2, "k2": 0.05},
+      "pose": {"distance": 0.9, "rotation_deg": [12, -10, 4]},
+      "levels": [1.0], "vignetting": {"v2": -0.3},
+      "response": {"model": "gamma", "gamma": 2.2, "gain": 220, "dark": 6},
+      "noise": {"read": 1.5, "electrons_per_dn": 5, "seed": 3}, "blur_sigma": 0.7, "supersample": 2})",
+                              "bench", ".");
+    const sim::CameraTruth truth(f.scene);
+    const target::BoardGeometry board(f.scene.target);
+    f.image = sim::ExposeImage(truth, sim::RenderReflectance(truth, board, 1.0, false), 1.0, 1);
+    f.flat = sim::ExposeImage(truth, sim::RenderReflectance(truth, board, 1.0, true), 1.0, 2);
+    return f;
+  }();
+  return f;
+}
+
+const detect::BoardDetector& Detector() {
+  static const detect::BoardDetector d{target::BoardGeometry(TheFrame().scene.target)};
+  return d;
+}
+
+void BM_LibapriltagBare(benchmark::State& state) {
+  const Frame& f = TheFrame();
+  for (auto _ : state) benchmark::DoNotOptimize(Detector().DetectRaw(f.image, 1.0, true));
+}
+BENCHMARK(BM_LibapriltagBare)->Name("Detect/libapriltag_bare")->Unit(benchmark::kMillisecond);
+
+void BM_OrthocalFull(benchmark::State& state) {
+  const Frame& f = TheFrame();
+  for (auto _ : state) {
+    detect::ImageDetection d = Detector().Detect(f.image);
+    int excluded = 0;
+    for (detect::DetectedCorner& c : d.corners) c.intensity = detect::SampleFlat(f.flat, c.pixel_x, c.pixel_y, &excluded);
+    benchmark::DoNotOptimize(d);
+  }
+}
+BENCHMARK(BM_OrthocalFull)->Name("Detect/orthocal_full")->Unit(benchmark::kMillisecond);
+
+}  // namespace
+}  // namespace orthocal
+
+int main(int argc, char** argv) {
+  const orthocal::detect::ImageDetection d = orthocal::Detector().Detect(orthocal::TheFrame().image);
+  std::printf("check: orthocal finds %d of 36 tags, libapriltag alone %zu\n", d.tags_detected,
+              orthocal::Detector().DetectRaw(orthocal::TheFrame().image, 1.0, true).size());
+  return orthocal::bench::RunWithRatios(
+      argc, argv,
+      {{"orthocal detect + refine + sample / libapriltag bare, 1280 x 960", "Detect/orthocal_full",
+        "Detect/libapriltag_bare"}});
+}
