@@ -1,6 +1,7 @@
 #include "orthocal/detect/board_detector.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <map>
 #include <mutex>
@@ -225,7 +226,7 @@ ImageDetection BoardDetector::Detect(const cv::Mat& image) const {
             worst = std::max(worst, (Apply(*h, b.x, b.y) - it->second.corners[k]).norm());
           }
         }
-        agree += h && worst < 0.35 * tag_pixels(t);
+        agree += h && worst < 0.6 * tag_pixels(t);  // generous: a fisheye bends one pitch away
       }
       if (!h || (seen >= 2 && agree == 0)) reject.push_back(id);
     }
@@ -234,6 +235,58 @@ ImageDetection BoardDetector::Detect(const cv::Mat& image) const {
       result.rejections.push_back({id, "geometry disagrees with its neighbours"});
     }
   }
+
+  // libapriltag on the region where tag `id` should be, upsampled 2×; its corners in the image
+  // (OpenCV convention), or nullopt.
+  auto DetectInPatch = [&](const cv::Mat& view8, const cv::Matx33d& h, int id) -> std::optional<std::array<Eigen::Vector2d, 4>> {
+    double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
+    for (int k = 0; k < 4; ++k) {
+      const cv::Point2d bc = board_corner(id, k);
+      const Eigen::Vector2d q = Apply(h, bc.x, bc.y);
+      x0 = std::min(x0, q.x()), y0 = std::min(y0, q.y()), x1 = std::max(x1, q.x()), y1 = std::max(y1, q.y());
+    }
+    const double margin = 0.6 * std::max(x1 - x0, y1 - y0);
+    const cv::Rect box = cv::Rect(cv::Point(static_cast<int>(x0 - margin), static_cast<int>(y0 - margin)),
+                                  cv::Point(static_cast<int>(x1 + margin) + 1, static_cast<int>(y1 + margin) + 1)) &
+                         cv::Rect(0, 0, view8.cols, view8.rows);
+    if (box.width < 8 || box.height < 8 || box.area() > 400 * 400) return std::nullopt;
+    cv::Mat patch = view8(box).clone();
+    if (spec.corner_squares) {
+      // Corner squares touch the tag's corners and merge with its border into one blob, which
+      // is why libapriltag missed it: paint them over with the patch's white.
+      std::vector<uchar> values(patch.begin<uchar>(), patch.end<uchar>());
+      std::nth_element(values.begin(), values.begin() + values.size() * 9 / 10, values.end());
+      const uchar white = values[values.size() * 9 / 10];
+      const auto [row, col] = row_col(id);
+      const double g = spec.gap();
+      for (int cy = row; cy <= row + 1; ++cy) {
+        for (int cx = col; cx <= col + 1; ++cx) {
+          const double sx0 = cx * p - g, sy0 = cy * p - g;
+          std::vector<cv::Point> polygon;
+          for (const auto& [ux, uy] : {std::pair<double, double>{0, 0}, {1, 0}, {1, 1}, {0, 1}}) {
+            // 1.5 × the square about its centre: the prediction is rough, and a sliver of square
+            // left touching the tag would merge them again.
+            const double bx = sx0 + g * (0.5 + 1.5 * (ux - 0.5)), by = sy0 + g * (0.5 + 1.5 * (uy - 0.5));
+            const Eigen::Vector2d q = Apply(h, bx, by);
+            polygon.emplace_back(static_cast<int>(std::lround(q.x() - box.x)), static_cast<int>(std::lround(q.y() - box.y)));
+          }
+          cv::fillConvexPoly(patch, polygon, cv::Scalar(white), cv::LINE_8);
+        }
+      }
+    }
+    cv::resize(patch, patch, cv::Size(), 2.0, 2.0, cv::INTER_CUBIC);
+    for (const RawTag& raw : DetectRaw(patch, 1.0, true)) {
+      if (raw.id != id) continue;
+      std::array<Eigen::Vector2d, 4> corners;
+      for (int k = 0; k < 4; ++k) {
+        // Native → OpenCV in the patch, then undo the 2× resize (pixel areas aligned) and the crop.
+        corners[k] = Eigen::Vector2d((raw.corners[k][0] - 0.5 + 0.5) / 2.0 - 0.5 + box.x,
+                                     (raw.corners[k][1] - 0.5 + 0.5) / 2.0 - 0.5 + box.y);
+      }
+      return corners;
+    }
+    return std::nullopt;
+  };
 
   // 3. Second pass: predict each missing tag from its found neighbours, and check its code.
   if (options_.second_pass && !tags.empty()) {
@@ -275,17 +328,24 @@ ImageDetection BoardDetector::Detect(const cv::Mat& image) const {
         for (const auto& sv : samples) values.push_back(sv.first);
         std::sort(values.begin(), values.end());
         const double dark = values[values.size() / 8], bright = values[values.size() * 7 / 8];
-        if (bright - dark < 0.08 * (image.depth() == CV_16U ? 65535.0 : 255.0)) continue;
+        if (bright - dark < 0.03 * full_scale) continue;
         const double threshold = 0.5 * (dark + bright);
         int mismatches = 0;
         for (const auto& [v, expected] : samples) mismatches += (v < threshold) != (expected == 1);
-        if (mismatches > options_.max_code_mismatches) continue;
         Tag t;
         t.id = id;
         t.recovered = true;
-        for (int k = 0; k < 4; ++k) {
-          const cv::Point2d bc = board_corner(id, k);
-          t.corners[k] = Apply(*h, bc.x, bc.y);
+        if (mismatches <= options_.max_code_mismatches) {
+          for (int k = 0; k < 4; ++k) {
+            const cv::Point2d bc = board_corner(id, k);
+            t.corners[k] = Apply(*h, bc.x, bc.y);
+          }
+        } else {
+          // The prediction is too rough to read the cells (a fisheye bends the grid between
+          // neighbours): look for the tag with libapriltag in the predicted region, enlarged.
+          const auto found = DetectInPatch(view, *h, id);
+          if (!found) continue;
+          for (int k = 0; k < 4; ++k) t.corners[k] = (*found)[k];
         }
         tags[id] = t;
         added = true;
@@ -340,9 +400,10 @@ ImageDetection BoardDetector::Detect(const cv::Mat& image) const {
         int black_side;  // +1: black towards `inward`
       };
       std::vector<Candidate> candidates;
-      for (double tc = 0.6; tc <= reach + 1e-9; tc += 0.3) candidates.push_back({tc, 0.0, +1});
-      for (double tc = 0.6; tc <= std::min(reach, square) + 1e-9; tc += 0.3) candidates.push_back({-tc, 0.0, -1});
-      for (double tc = border + 0.4; tc <= std::max(reach, border + 2.0) + 1e-9; tc += 0.3) {
+      const double step_cells = std::max(0.1, std::min(0.3, 1.0 / px_per_cell));  // about 1 px apart
+      for (double tc = 0.6; tc <= reach + 1e-9; tc += step_cells) candidates.push_back({tc, 0.0, +1});
+      for (double tc = 0.6; tc <= std::min(reach, square) + 1e-9; tc += step_cells) candidates.push_back({-tc, 0.0, -1});
+      for (double tc = border + 0.4; tc <= std::max(reach, border + 2.0) + 1e-9; tc += step_cells) {
         const double bx = c.x + d.x() * tc * cell + inward.x() * (border + 0.5) * cell;
         const double by = c.y + d.y() * tc * cell + inward.y() * (border + 0.5) * cell;
         // Away from the ends of a white run, where the inner edge turns a corner.
@@ -363,11 +424,15 @@ ImageDetection BoardDetector::Detect(const cv::Mat& image) const {
         const int steps = static_cast<int>(std::ceil(local_search / 0.2));
         std::vector<double> prof;
         bool ok = true;
+        // Each profile value averages three samples spread 0.4 px along the edge.
+        const Eigen::Vector2d spread = 0.4 * Eigen::Vector2d(-nq.y(), nq.x());
         for (int i = -steps; i <= steps && ok; ++i) {
           const Eigen::Vector2d x = q + (i * 0.2) * nq;
-          const auto v = Sample(gray, x.x(), x.y());
-          if (!v) ok = false;
-          else prof.push_back(*v);
+          const auto v0 = Sample(gray, x.x(), x.y());
+          const auto v1 = Sample(gray, x.x() - spread.x(), x.y() - spread.y());
+          const auto v2 = Sample(gray, x.x() + spread.x(), x.y() + spread.y());
+          if (!v0 || !v1 || !v2) ok = false;
+          else prof.push_back((*v0 + *v1 + *v2) / 3.0);
         }
         if (!ok || prof.size() < 7) continue;
         const double lo_end = (prof[0] + prof[1] + prof[2]) / 3.0;

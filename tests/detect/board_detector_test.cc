@@ -79,7 +79,7 @@ TEST_P(SimulatedGrid, CornersAreAccurateAndUnbiased) {
     worst_bias = std::max(worst_bias, std::hypot(a.bias_x, a.bias_y));
   }
   // Issue 4's targets are 0.03 px RMS and 0.01 px bias; measured now (this scene, seeds 101 and
-  // 202): 1-bit 0.094–0.100 RMS, 2-bit 0.051–0.053, bias ≤ 0.015. These bounds hold the gains
+  // 202): 1-bit 0.084–0.090 RMS, 2-bit 0.051–0.053, bias ≤ 0.015. These bounds hold the gains
   // while the refinement is improved; tighten them as it gets there.
   EXPECT_LE(worst_rms, GetParam() == 1 ? 0.12 : 0.07);
   EXPECT_LE(worst_bias, 0.03);
@@ -99,11 +99,10 @@ target::TargetSpec KalibrGrid(int rows, int cols) {
 TEST(RealImages, FindsEveryTagTheirOwnDetectorFinds) {
   if (!RealData()) GTEST_SKIP() << "ORTHOCAL_REALDATA is not set; skipping the real-image counts";
   const std::map<std::string, std::pair<target::TargetSpec, int>> expected = {
-      // The peer detector's counts are 36 on every 6 x 6 frame and 66 on iphone.png. The TUM-VI
-      // fisheye frames are not there yet (35, 17 and 14 now, where libapriltag alone finds
-      // 27/21/19 at its best decimation); these floors keep what works.
-      {"EuRoC.png", {KalibrGrid(6, 6), 36}}, {"TUM_VI.png", {KalibrGrid(6, 6), 33}},
-      {"right.png", {KalibrGrid(6, 6), 15}}, {"top.png", {KalibrGrid(6, 6), 12}},
+      // The peer detector's counts are 36 on every 6 x 6 frame and 66 on iphone.png. top.png is
+      // not there yet (22 now; libapriltag alone finds 19 at its best); its floor keeps what works.
+      {"EuRoC.png", {KalibrGrid(6, 6), 36}}, {"TUM_VI.png", {KalibrGrid(6, 6), 36}},
+      {"right.png", {KalibrGrid(6, 6), 36}}, {"top.png", {KalibrGrid(6, 6), 20}},
       {"iphone.png", {KalibrGrid(6, 11), 66}}};
   for (const auto& [name, e] : expected) {
     const std::string path = std::string(RealData()) + "/aprilgrid-rs/" + name;

@@ -50,8 +50,13 @@ void WriteOverlay(const std::string& dir, const detect::ManifestDetection& all, 
     cv::putText(view, std::to_string(c.detection.corners[i].tag_id), centre - cv::Point2d(6 * scale, -4 * scale),
                 cv::FONT_HERSHEY_SIMPLEX, 0.4 * scale, cv::Scalar(0, 0, 255), scale, cv::LINE_AA);
   }
-  const std::string name = fs::path(c.image).stem().string() + "_overlay.png";
-  io::WriteImageAtomically((fs::path(dir) / fs::path(c.image).parent_path() / name).string(), view);
+  // Mirror the manifest's relative layout inside DIR; an absolute or upward path keeps its name only,
+  // so that nothing is ever written outside DIR.
+  const fs::path image(c.image);
+  fs::path sub = image.parent_path();
+  if (image.is_absolute() || image.lexically_normal().string().rfind("..", 0) == 0) sub.clear();
+  const std::string name = image.stem().string() + "_overlay.png";
+  io::WriteImageAtomically((fs::path(dir) / sub / name).string(), view);
 }
 
 int RunDetect(const DetectArgs& a) {

@@ -34,7 +34,7 @@ struct DetectorOptions {
   double quad_decimate = 1.0;  // libapriltag's; 1 keeps small tags
   bool refine = true;          // subpixel edge refinement (step 4)
   bool second_pass = true;     // recovery of missing tags (step 3)
-  int max_code_mismatches = 4; // cells of a predicted tag allowed to disagree with its code
+  int max_code_mismatches = 8; // cells of a predicted tag allowed to disagree with its code
 };
 
 struct DetectedCorner {
