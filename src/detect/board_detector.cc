@@ -521,6 +521,20 @@ ImageDetection BoardDetector::Detect(const cv::Mat& image) const {
   for (auto& [id, t] : tags) {
     const auto h = tag_homography(t);
     bool refined[4] = {false, false, false, false};
+    // The homography of the neighbours' corners, to repair a corner libapriltag misplaced.
+    std::optional<cv::Matx33d> neighbour_h;
+    {
+      std::vector<cv::Point2d> b, i;
+      for (int n : neighbours(id)) {
+        const auto it = tags.find(n);
+        if (it == tags.end()) continue;
+        for (int k = 0; k < 4; ++k) {
+          b.push_back(board_corner(n, k));
+          i.emplace_back(it->second.corners[k].x(), it->second.corners[k].y());
+        }
+      }
+      neighbour_h = FitHomography(b, i);
+    }
     if (options_.refine && h) {
       // Twice: then with the homography of the refined corners and the tag's edge shift.
       cv::Matx33d hh = *h;
@@ -530,6 +544,16 @@ ImageDetection BoardDetector::Detect(const cv::Mat& image) const {
         std::vector<double> deltas;
         for (int k = 0; k < 4; ++k) {
           refined[k] = refine_corner(t, hh, k, &next[k], delta, &deltas);
+          if (!refined[k] && neighbour_h) {
+            // libapriltag sometimes puts one corner of a quad on a corner square's far corner;
+            // start again from where the neighbours put it, with this tag's other corners.
+            Tag moved = t;
+            const cv::Point2d bc = board_corner(id, k);
+            moved.corners[k] = Apply(*neighbour_h, bc.x, bc.y);
+            if (const auto hm = tag_homography(moved)) {
+              refined[k] = refine_corner(moved, *hm, k, &next[k], delta, nullptr);
+            }
+          }
           if (!refined[k]) next[k] = t.corners[k];
         }
         for (int k = 0; k < 4; ++k) t.corners[k] = next[k];
