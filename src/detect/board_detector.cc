@@ -75,12 +75,17 @@ struct EdgeCurve {
 }  // namespace
 
 struct BoardDetector::Impl {
-  std::shared_ptr<apriltag_family> family;
+  std::string family_name;
+  int border_bits = 1;
   std::mutex mutex;
   std::vector<apriltag_detector_t*> all, idle;
+  // One family object per detector: libapriltag keeps its decoding table in the family, so a
+  // family shared by two detectors would have its table replaced (and leaked) by the second.
+  std::vector<std::shared_ptr<apriltag_family>> families;
 
   ~Impl() {
-    for (apriltag_detector_t* td : all) apriltag_detector_destroy(td);
+    for (apriltag_detector_t* td : all) apriltag_detector_destroy(td);  // frees the tables
+    families.clear();
   }
   apriltag_detector_t* Acquire(double decimate, bool refine_edges) {
     apriltag_detector_t* td = nullptr;
@@ -92,11 +97,13 @@ struct BoardDetector::Impl {
       }
     }
     if (td == nullptr) {
+      std::shared_ptr<apriltag_family> family = target::CreateDetectionFamily(family_name, border_bits);
       td = apriltag_detector_create();
       apriltag_detector_add_family_bits(td, family.get(), 2);
       td->nthreads = 1;
       std::lock_guard<std::mutex> lock(mutex);
       all.push_back(td);
+      families.push_back(std::move(family));
     }
     td->quad_decimate = static_cast<float>(decimate);
     td->refine_edges = refine_edges;
@@ -110,7 +117,9 @@ struct BoardDetector::Impl {
 
 BoardDetector::BoardDetector(const target::BoardGeometry& board, DetectorOptions options)
     : board_(board), options_(options), impl_(std::make_unique<Impl>()) {
-  impl_->family = target::CreateDetectionFamily(board.spec().family, board.spec().border_bits);
+  impl_->family_name = board.spec().family;
+  impl_->border_bits = board.spec().border_bits;
+  target::GetTagFamily(impl_->family_name);  // an unknown family fails here, not in a worker
 }
 
 BoardDetector::~BoardDetector() = default;
