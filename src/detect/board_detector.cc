@@ -245,6 +245,20 @@ ImageDetection BoardDetector::Detect(const cv::Mat& image) const {
     }
   }
 
+  // The board → image homography of the found tags around `id` (nullopt with none).
+  auto neighbour_homography = [&](int id) {
+    std::vector<cv::Point2d> b, i;
+    for (int n : neighbours(id)) {
+      const auto it = tags.find(n);
+      if (it == tags.end()) continue;
+      for (int k = 0; k < 4; ++k) {
+        b.push_back(board_corner(n, k));
+        i.emplace_back(it->second.corners[k].x(), it->second.corners[k].y());
+      }
+    }
+    return FitHomography(b, i);
+  };
+
   // libapriltag on the region where tag `id` should be, upsampled 2×; its corners in the image
   // (OpenCV convention), or nullopt.
   auto DetectInPatch = [&](const cv::Mat& view8, const cv::Matx33d& h, int id) -> std::optional<std::array<Eigen::Vector2d, 4>> {
@@ -304,16 +318,7 @@ ImageDetection BoardDetector::Detect(const cv::Mat& image) const {
       added = false;
       for (int id = spec.first_id; id < spec.first_id + spec.tag_count(); ++id) {
         if (tags.count(id)) continue;
-        std::vector<cv::Point2d> b, i;
-        for (int n : neighbours(id)) {
-          const auto it = tags.find(n);
-          if (it == tags.end()) continue;
-          for (int k = 0; k < 4; ++k) {
-            b.push_back(board_corner(n, k));
-            i.emplace_back(it->second.corners[k].x(), it->second.corners[k].y());
-          }
-        }
-        const auto h = FitHomography(b, i);
+        const auto h = neighbour_homography(id);
         if (!h) continue;
         const target::TagCells cells = target::GetTagCells(spec.family, id, spec.border_bits);
         const auto [row, col] = row_col(id);
@@ -531,19 +536,7 @@ ImageDetection BoardDetector::Detect(const cv::Mat& image) const {
     const auto h = tag_homography(t);
     bool refined[4] = {false, false, false, false};
     // The homography of the neighbours' corners, to repair a corner libapriltag misplaced.
-    std::optional<cv::Matx33d> neighbour_h;
-    {
-      std::vector<cv::Point2d> b, i;
-      for (int n : neighbours(id)) {
-        const auto it = tags.find(n);
-        if (it == tags.end()) continue;
-        for (int k = 0; k < 4; ++k) {
-          b.push_back(board_corner(n, k));
-          i.emplace_back(it->second.corners[k].x(), it->second.corners[k].y());
-        }
-      }
-      neighbour_h = FitHomography(b, i);
-    }
+    const std::optional<cv::Matx33d> neighbour_h = neighbour_homography(id);
     if (options_.refine && h) {
       // Twice: then with the homography of the refined corners and the tag's edge shift.
       cv::Matx33d hh = *h;
