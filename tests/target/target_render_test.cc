@@ -6,7 +6,6 @@
 #include <memory>
 
 #include <apriltag/apriltag.h>
-#include <apriltag/tag36h11.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <opencv2/core.hpp>
@@ -19,36 +18,16 @@ namespace {
 using ::orthocal::testing::ErrorOf;
 using ::testing::HasSubstr;
 
-// libapriltag's tag36h11, or the same codes with a 2-cell border: every bit one cell further in
-// and the border square two cells wider (MANIFEST.md: how Kalibr grids are detected).
-struct Family {
-  apriltag_family_t* base = tag36h11_create();
-  apriltag_family_t widened = *base;
-  std::vector<uint32_t> bx, by;
-  explicit Family(int border_bits) {
-    if (border_bits == 2) {
-      bx.assign(base->bit_x, base->bit_x + base->nbits);
-      by.assign(base->bit_y, base->bit_y + base->nbits);
-      for (auto& v : bx) ++v;
-      for (auto& v : by) ++v;
-      widened.bit_x = bx.data();
-      widened.bit_y = by.data();
-      widened.width_at_border = base->width_at_border + 2;
-      widened.total_width = base->total_width + 2;
-    }
-  }
-  ~Family() { tag36h11_destroy(base); }
-};
-
 struct Detection {
   int id;
   double corners[4][2];
 };
 
 std::vector<Detection> Detect(const cv::Mat& gray, int border_bits) {
-  Family family(border_bits);
+  // The library's own detection family: tag36h11, widened for a 2-bit border.
+  const std::shared_ptr<apriltag_family> family = CreateDetectionFamily("tag36h11", border_bits);
   apriltag_detector_t* td = apriltag_detector_create();
-  apriltag_detector_add_family_bits(td, &family.widened, 1);
+  apriltag_detector_add_family_bits(td, family.get(), 1);
   td->quad_decimate = 1.0;
   td->nthreads = 1;
   image_u8_t im = {gray.cols, gray.rows, static_cast<int32_t>(gray.step), const_cast<uint8_t*>(gray.data)};
