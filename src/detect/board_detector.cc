@@ -72,6 +72,39 @@ struct EdgeCurve {
   Eigen::Vector2d Tangent(double t) const { return (along + (b[1] + 2 * t * b[2]) * normal).normalized(); }
 };
 
+// Where a smooth map predicts pixel(at), from the (board, pixel) pairs of nearby points: a
+// quadratic in board coordinates, fitted, cleared of the pairs it does not explain, and fitted
+// again. `scale` is the board distance that maps to one unit. nullopt with too few pairs.
+std::optional<Eigen::Vector2d> PredictLocally(const std::vector<cv::Point2d>& board,
+                                              const std::vector<cv::Point2d>& pixel,
+                                              const Eigen::Vector2d& at, double scale) {
+  std::vector<int> use(board.size());
+  for (size_t i = 0; i < use.size(); ++i) use[i] = static_cast<int>(i);
+  Eigen::Matrix<double, 10, 2> coef;
+  for (int round = 0; round < 2; ++round) {
+    if (use.size() < 16) return std::nullopt;
+    Eigen::MatrixXd a(use.size(), 10), b(use.size(), 2);
+    for (size_t i = 0; i < use.size(); ++i) {
+      const Eigen::Vector2d u = (Eigen::Vector2d(board[use[i]].x, board[use[i]].y) - at) / scale;
+      a.row(i) << 1, u.x(), u.y(), u.x() * u.x(), u.x() * u.y(), u.y() * u.y(), u.x() * u.x() * u.x(),
+          u.x() * u.x() * u.y(), u.x() * u.y() * u.y(), u.y() * u.y() * u.y();
+      b.row(i) << pixel[use[i]].x, pixel[use[i]].y;
+    }
+    coef = a.colPivHouseholderQr().solve(b);
+    if (round == 1) break;
+    const Eigen::VectorXd r = (a * coef - b).rowwise().norm();
+    std::vector<double> sorted(r.data(), r.data() + r.size());
+    std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+    const double limit = std::max(0.2, 4.0 * sorted[sorted.size() / 2]);
+    std::vector<int> keep;
+    for (size_t i = 0; i < use.size(); ++i) {
+      if (r[i] <= limit) keep.push_back(use[i]);
+    }
+    use = keep;
+  }
+  return Eigen::Vector2d(coef(0, 0), coef(0, 1));
+}
+
 }  // namespace
 
 struct BoardDetector::Impl {
@@ -246,16 +279,21 @@ ImageDetection BoardDetector::Detect(const cv::Mat& image) const {
   }
 
   // The board → image homography of the found tags around `id` (nullopt with none).
-  auto neighbour_homography = [&](int id) {
-    std::vector<cv::Point2d> b, i;
+  // The board and image corners of the found tags around `id`.
+  auto neighbour_corners = [&](int id, std::vector<cv::Point2d>* b, std::vector<cv::Point2d>* i) {
     for (int n : neighbours(id)) {
       const auto it = tags.find(n);
       if (it == tags.end()) continue;
       for (int k = 0; k < 4; ++k) {
-        b.push_back(board_corner(n, k));
-        i.emplace_back(it->second.corners[k].x(), it->second.corners[k].y());
+        b->push_back(board_corner(n, k));
+        i->emplace_back(it->second.corners[k].x(), it->second.corners[k].y());
       }
     }
+  };
+  // Their board → image homography (nullopt with none).
+  auto neighbour_homography = [&](int id) {
+    std::vector<cv::Point2d> b, i;
+    neighbour_corners(id, &b, &i);
     return FitHomography(b, i);
   };
 
@@ -472,7 +510,7 @@ ImageDetection BoardDetector::Detect(const cv::Mat& image) const {
         offset.push_back((q - q_outer).dot(curve.normal));
       }
       if (points.size() < 4) return false;
-      bool both = false;
+      bool both = false;  // fit δ here, where both polarities are seen
       for (size_t i = 1; i < polarity.size(); ++i) both = both || polarity[i] != polarity[0];
       const int order = points.size() >= 7 ? 2 : 1;
       const int cols = order + 1 + (both ? 1 : 0);
@@ -532,44 +570,85 @@ ImageDetection BoardDetector::Detect(const cv::Mat& image) const {
     return true;
   };
 
-  for (auto& [id, t] : tags) {
-    const auto h = tag_homography(t);
-    bool refined[4] = {false, false, false, false};
-    // The homography of the neighbours' corners, to repair a corner libapriltag misplaced.
-    const std::optional<cv::Matx33d> neighbour_h = neighbour_homography(id);
-    if (options_.refine && h) {
-      // Twice: then with the homography of the refined corners and the tag's edge shift.
-      cv::Matx33d hh = *h;
-      std::optional<double> delta;
-      for (int pass = 0; pass < 2; ++pass) {
-        Eigen::Vector2d next[4];
+  // Twice over all tags: first from libapriltag's corners, then from the refined ones.
+  std::map<int, std::array<bool, 4>> refined;
+  for (auto& [id, t] : tags) refined[id] = {false, false, false, false};
+  if (options_.refine) {
+    std::map<int, double> tag_delta;
+    std::optional<double> image_delta;
+    for (int pass = 0; pass < 2; ++pass) {
+      std::vector<double> all_deltas;
+      for (auto& [id, t] : tags) {
+        const auto h = tag_homography(t);
+        if (!h) continue;
+        // Edges seen with both polarities fit their own δ; the others take the tag's median from
+        // the first pass, or the image's. (One δ for the whole image is better with a linear
+        // response, worse under gamma 2.2: measured on the simulator, see docs/detection.md.)
+        std::optional<double> delta;
+        if (pass == 1) delta = tag_delta.count(id) ? std::optional<double>(tag_delta[id]) : image_delta;
         std::vector<double> deltas;
+        // The homography of the neighbours' corners, to repair a corner libapriltag misplaced.
+        const std::optional<cv::Matx33d> neighbour_h = pass == 0 ? neighbour_homography(id) : std::nullopt;
+        Eigen::Vector2d next[4];
         for (int k = 0; k < 4; ++k) {
-          refined[k] = refine_corner(t, hh, k, &next[k], delta, &deltas);
-          if (!refined[k] && neighbour_h) {
+          bool& ok = refined[id][k];
+          ok = refine_corner(t, *h, k, &next[k], delta, &deltas);
+          if (!ok && neighbour_h) {
             // libapriltag sometimes puts one corner of a quad on a corner square's far corner;
             // start again from where the neighbours put it, with this tag's other corners.
             Tag moved = t;
             const cv::Point2d bc = board_corner(id, k);
             moved.corners[k] = Apply(*neighbour_h, bc.x, bc.y);
-            if (const auto hm = tag_homography(moved)) {
-              refined[k] = refine_corner(moved, *hm, k, &next[k], delta, nullptr);
-            }
+            if (const auto hm = tag_homography(moved)) ok = refine_corner(moved, *hm, k, &next[k], delta, nullptr);
           }
-          if (!refined[k]) next[k] = t.corners[k];
+          if (!ok) next[k] = t.corners[k];
         }
         for (int k = 0; k < 4; ++k) t.corners[k] = next[k];
-        if (!deltas.empty()) {
+        if (pass == 0 && !deltas.empty()) {
+          all_deltas.insert(all_deltas.end(), deltas.begin(), deltas.end());
           std::nth_element(deltas.begin(), deltas.begin() + deltas.size() / 2, deltas.end());
-          delta = deltas[deltas.size() / 2];
+          tag_delta[id] = deltas[deltas.size() / 2];
         }
-        const auto h2 = tag_homography(t);
-        if (!h2) break;
-        hh = *h2;
+      }
+      if (!all_deltas.empty()) {
+        std::nth_element(all_deltas.begin(), all_deltas.begin() + all_deltas.size() / 2, all_deltas.end());
+        image_delta = all_deltas[all_deltas.size() / 2];
       }
     }
+  }
+  // 5. Each corner against a smooth map of its neighbours' (the 3×3 tags around it; a cubic in
+  // board coordinates interpolates it to about 0.2 px under strong barrel distortion). A corner
+  // far from it locked onto the wrong structure: it is refined again from the prediction, and
+  // dropped if that fails too. A wrong corner costs a calibration far more than a missing one.
+  std::map<int, std::array<bool, 4>> dropped;
+  for (auto& [id, t] : tags) dropped[id] = {false, false, false, false};
+  if (options_.refine) {
+    for (auto& [id, t] : tags) {
+      std::vector<cv::Point2d> nb, np;
+      neighbour_corners(id, &nb, &np);
+      const double limit = std::max(0.35, 0.07 * tag_pixels(t) * cell / s);
+      for (int k = 0; k < 4; ++k) {
+        const cv::Point2d bc = board_corner(id, k);
+        const auto predicted = PredictLocally(nb, np, Eigen::Vector2d(bc.x, bc.y), p);
+        if (!predicted || (*predicted - t.corners[k]).norm() <= limit) continue;
+        Tag moved = t;
+        moved.corners[k] = *predicted;
+        Eigen::Vector2d again;
+        const auto hm = tag_homography(moved);
+        if (hm && refine_corner(moved, *hm, k, &again, std::nullopt, nullptr) && (again - *predicted).norm() <= limit) {
+          t.corners[k] = again;
+          refined[id][k] = true;
+        } else {
+          dropped[id][k] = true;
+          ++result.corners_dropped;
+        }
+      }
+    }
+  }
+  for (auto& [id, t] : tags) {
     result.tag_ids.push_back(id);
     for (int k = 0; k < 4; ++k) {
+      if (dropped[id][k]) continue;
       DetectedCorner dc;
       const target::BoardCorner bc = board_.Corner(id, k);
       dc.tag_id = id;
@@ -578,7 +657,7 @@ ImageDetection BoardDetector::Detect(const cv::Mat& image) const {
       dc.board_y = bc.y;
       dc.pixel_x = t.corners[k].x();
       dc.pixel_y = t.corners[k].y();
-      dc.refined = refined[k];
+      dc.refined = refined[id][k];
       result.corners.push_back(dc);
     }
   }

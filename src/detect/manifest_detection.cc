@@ -147,6 +147,7 @@ std::string ToJson(const ManifestDetection& d) {
                   {"tags_detected", c.detection.tags_detected},
                   {"tags_recovered", c.detection.tags_recovered},
                   {"tags_rejected", c.detection.tags_rejected},
+                  {"corners_dropped", c.detection.corners_dropped},
                   {"missing_tags", c.missing_tags},
                   {"rejections", rejections},
                   {"intensity_source", c.intensity_source},

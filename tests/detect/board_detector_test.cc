@@ -24,7 +24,7 @@ namespace {
 namespace fs = std::filesystem;
 
 // A scene no test tunes against: strong barrel distortion, 8-bit, read noise 1.5 DN, blur 0.7.
-sim::Scene NoisyScene(int border_bits, std::uint64_t seed) {
+sim::Scene NoisyScene(int border_bits, std::uint64_t seed, double gamma = 2.2) {
   const std::string grid = border_bits == 2
       ? R"("border_bits": 2, "corner_squares": true)"
       : R"("border_bits": 1, "corner_squares": false)";
@@ -35,14 +35,15 @@ sim::Scene NoisyScene(int border_bits, std::uint64_t seed) {
     "pose": {"distance": 0.48, "rotation_deg": [14, -18, 7]},
     "levels": [1.0],
     "vignetting": {"v2": -0.3},
-    "response": {"model": "gamma", "gamma": 2.2, "gain": 225, "dark": 7},
+    "response": {"model": "gamma", "gamma": )" + std::to_string(gamma) + R"(, "gain": 225, "dark": 7},
     "noise": {"read": 1.5, "electrons_per_dn": 6, "seed": )" + std::to_string(seed) + R"(},
     "blur_sigma": 0.7, "supersample": 8})", "scene", ".");
 }
 
 struct Accuracy {
   int found = 0, total = 0;
-  double rms = 0, bias_x = 0, bias_y = 0;
+  double rms = 0, max = 0, bias_x = 0, bias_y = 0;
+  int dropped = 0;
 };
 
 Accuracy Measure(const sim::Scene& scene) {
@@ -53,12 +54,14 @@ Accuracy Measure(const sim::Scene& scene) {
   const ImageDetection d = detector.Detect(image);
   Accuracy a;
   a.found = d.tags_detected;
+  a.dropped = d.corners_dropped;
   a.total = scene.target.tag_count();
   double sum2 = 0;
   for (const DetectedCorner& c : d.corners) {
     const auto z = truth.PixelOfBoard(Eigen::Vector2d(c.board_x, c.board_y), 1.0);
     const double dx = c.pixel_x - z->x(), dy = c.pixel_y - z->y();
     sum2 += dx * dx + dy * dy;
+    a.max = std::max(a.max, std::hypot(dx, dy));
     a.bias_x += dx / d.corners.size();
     a.bias_y += dy / d.corners.size();
   }
@@ -83,6 +86,22 @@ TEST_P(SimulatedGrid, CornersAreAccurateAndUnbiased) {
   // while the refinement is improved; tighten them as it gets there.
   EXPECT_LE(worst_rms, GetParam() == 1 ? 0.12 : 0.07);
   EXPECT_LE(worst_bias, 0.03);
+}
+
+// With a linear response, the refinement used to lock some corners of the Kalibr grid onto a
+// corner square's edge, up to 22 px away (seed 101). The check against the neighbours' grid
+// refines them again; none may be far off, and none need be dropped here.
+TEST_P(SimulatedGrid, NoCornerIsFarOffWithEitherResponse) {
+  for (double gamma : {1.0, 2.2}) {
+    for (std::uint64_t seed : {101}) {
+      const Accuracy a = Measure(NoisyScene(GetParam(), seed, gamma));
+      std::printf("border %d gamma %.1f seed %llu: rms %.4f px, max %.4f px, %d dropped\n", GetParam(), gamma,
+                  static_cast<unsigned long long>(seed), a.rms, a.max, a.dropped);
+      EXPECT_EQ(a.found, a.total);
+      EXPECT_LE(a.max, 0.35);
+      EXPECT_EQ(a.dropped, 0);
+    }
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(BorderBits, SimulatedGrid, ::testing::Values(1, 2));

@@ -86,6 +86,9 @@ int RunDetect(const DetectArgs& a) {
   for (const detect::CaptureDetection& c : d.captures) {
     std::string intensity = c.intensity_source == "flat" ? "flat" : "white gaps";
     if (c.intensity_excluded) intensity += " (" + std::to_string(c.intensity_excluded) + " clipped px left out)";
+    if (c.detection.corners_dropped) {
+      intensity += "; " + std::to_string(c.detection.corners_dropped) + " corners dropped (off their neighbours' grid)";
+    }
     std::printf("  %-36s %7.4g %3d/%-3d %9d %9d  %s\n", c.image.c_str(), c.level, c.detection.tags_detected, tags,
                 c.detection.tags_recovered, c.detection.tags_rejected, intensity.c_str());
     if (c.detection.tags_detected == 0) {

@@ -55,9 +55,10 @@ struct ImageDetection {
   int tags_detected = 0;   // accepted tags, recovered ones included
   int tags_recovered = 0;  // of those, found by the second pass
   int tags_rejected = 0;
+  int corners_dropped = 0;  // of accepted tags, corners far from where their neighbours put them
   std::vector<int> tag_ids;  // accepted, ascending
   std::vector<TagRejection> rejections;
-  std::vector<DetectedCorner> corners;  // by tag id, then corner 0..3
+  std::vector<DetectedCorner> corners;  // by tag id, then corner 0..3; dropped ones left out
 };
 
 // One tag as libapriltag reports it, in its native convention (for comparisons with its own
