@@ -512,7 +512,11 @@ ImageDetection BoardDetector::Detect(const cv::Mat& image) const {
       if (points.size() < 4) return false;
       bool both = false;  // fit δ here, where both polarities are seen
       for (size_t i = 1; i < polarity.size(); ++i) both = both || polarity[i] != polarity[0];
-      const int order = points.size() >= 7 ? 2 : 1;
+      // A line where the corner squares continue the edge through the corner, so that the fit
+      // interpolates it: the curvature over ±2.4 cells costs less than a quadratic's noise there
+      // (simulated 2-bit grid, noise 1.5 DN: 0.051 -> 0.036 px RMS). A quadratic where the
+      // corner is extrapolated from one side, over most of the tag's side.
+      const int order = !spec.corner_squares && points.size() >= 7 ? 2 : 1;
       const int cols = order + 1 + (both ? 1 : 0);
       Eigen::MatrixXd a(points.size(), cols);
       Eigen::VectorXd w(points.size());

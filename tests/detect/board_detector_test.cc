@@ -82,9 +82,9 @@ TEST_P(SimulatedGrid, CornersAreAccurateAndUnbiased) {
     worst_bias = std::max(worst_bias, std::hypot(a.bias_x, a.bias_y));
   }
   // Issue 4's targets are 0.03 px RMS and 0.01 px bias; measured now (this scene, seeds 101 and
-  // 202): 1-bit 0.084–0.090 RMS, 2-bit 0.051–0.053, bias ≤ 0.015. These bounds hold the gains
-  // while the refinement is improved; tighten them as it gets there.
-  EXPECT_LE(worst_rms, GetParam() == 1 ? 0.12 : 0.07);
+  // 202): 1-bit 0.084–0.090 RMS, bias ≤ 0.015; 2-bit 0.036–0.039, bias ≤ 0.004. These bounds
+  // hold the gains while the refinement is improved; tighten them as it gets there.
+  EXPECT_LE(worst_rms, GetParam() == 1 ? 0.12 : 0.05);
   EXPECT_LE(worst_bias, 0.03);
 }
 
