@@ -109,8 +109,14 @@ orthocal_add_module(detect
 target_include_directories(orthocal_detect SYSTEM PRIVATE ${APRILTAG_INCLUDE_DIR})
 
 orthocal_add_module(calib
-  SOURCES src/calib/lattice_assembly.cc
-  PUBLIC orthocal::core orthocal::detect)
+  SOURCES src/calib/lattice_assembly.cc src/calib/calibration.cc src/calib/calibration_file.cc
+  PUBLIC orthocal::core orthocal::detect
+  PRIVATE nlohmann_json::nlohmann_json)
+
+orthocal_add_module(report
+  SOURCES src/report/calibration_report.cc
+  PUBLIC orthocal::calib
+  PRIVATE opencv_imgproc)
 
 orthocal_add_module(paper
   SOURCES src/paper/paper_example.cc
@@ -124,8 +130,9 @@ add_executable(orthocal
   tools/orthocal/paper_command.cc
   tools/orthocal/target_command.cc
   tools/orthocal/simulate_command.cc
-  tools/orthocal/detect_command.cc)
-target_link_libraries(orthocal PRIVATE orthocal::paper orthocal::target orthocal::calib opencv_imgproc CLI11::CLI11 nlohmann_json::nlohmann_json
+  tools/orthocal/detect_command.cc
+  tools/orthocal/calibrate_command.cc)
+target_link_libraries(orthocal PRIVATE orthocal::paper orthocal::target orthocal::calib orthocal::report opencv_imgproc CLI11::CLI11 nlohmann_json::nlohmann_json
   orthocal_warnings)
 set_target_properties(orthocal PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 install(TARGETS orthocal RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

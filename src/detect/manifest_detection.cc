@@ -106,6 +106,14 @@ ManifestDetection DetectManifest(const CaptureManifest& manifest, const Detector
           for (DetectedCorner& corner : c.detection.corners) {
             corner.intensity = SampleFlat(flat, corner.pixel_x, corner.pixel_y, &c.intensity_excluded);
           }
+          // The dark frame at the same pixels: the level-0 plane of the intensity lattice.
+          const cv::Mat dark = m.level > 0 ? flat_at(0.0) : cv::Mat();
+          if (!dark.empty() && dark.size() == image.size()) {
+            int ignored = 0;
+            for (DetectedCorner& corner : c.detection.corners) {
+              corner.dark_intensity = SampleFlat(dark, corner.pixel_x, corner.pixel_y, &ignored);
+            }
+          }
         } else {
           c.intensity_source = "white_gaps";
           c.white_samples = SampleWhiteGaps(image, board, c.detection, &c.intensity_excluded);

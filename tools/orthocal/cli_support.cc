@@ -19,6 +19,7 @@ int RunMain(int argc, char** argv) {
   commands.push_back(AddTargetCommand(app));
   commands.push_back(AddSimulateCommand(app));
   commands.push_back(AddDetectCommand(app));
+  commands.push_back(AddCalibrateCommand(app));
 
   try {
     app.parse(argc, argv);

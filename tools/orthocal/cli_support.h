@@ -26,6 +26,7 @@ Command AddPaperCommand(CLI::App& app);
 Command AddTargetCommand(CLI::App& app);
 Command AddSimulateCommand(CLI::App& app);
 Command AddDetectCommand(CLI::App& app);
+Command AddCalibrateCommand(CLI::App& app);
 
 // Parses argv, runs the chosen subcommand, and maps every error to one line on stderr and its
 // exit code.

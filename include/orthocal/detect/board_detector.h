@@ -44,6 +44,7 @@ struct DetectedCorner {
   double pixel_x = 0, pixel_y = 0;  // OpenCV convention
   bool refined = false;
   std::optional<double> intensity;  // DN, where sampled
+  std::optional<double> dark_intensity;  // DN in the dark frame (a flat at level 0), where there is one
 };
 
 struct TagRejection {
