@@ -133,6 +133,18 @@ FittedComponent FitComponent(const ComponentSpec& spec, const Observations& o, c
   std::vector<int> rows(o.size());
   for (int i = 0; i < o.size(); ++i) rows[i] = i;
   const int groups = static_cast<int>(std::set<int>(o.group.begin(), o.group.end()).size());
+  std::set<std::pair<double, double>> board_points;
+  std::set<std::array<double, 3>> nodes;
+  for (const auto& x : o.x) {
+    board_points.insert({x[0], x[1]});
+    nodes.insert(x);
+  }
+  // Enough points: at most half as many terms as distinct nodes, and as board (or pixel) points
+  // for the terms over the first two axes, so that leaving a tag out stays meaningful.
+  auto supported = [&](const std::vector<int>& d) {
+    return Terms(d) <= std::max<int>(1, static_cast<int>(nodes.size()) / 2) &&
+           (d[0] + 1) * (d[1] + 1) <= std::max<int>(1, static_cast<int>(board_points.size()) / 2);
+  };
   FittedComponent out;
   out.name = spec.name;
   out.unit = spec.unit;
@@ -144,14 +156,13 @@ FittedComponent FitComponent(const ComponentSpec& spec, const Observations& o, c
                        std::to_string(spec.dims) + " inputs; give S1,S2,S3");
     }
   } else {
-    // Coordinate search from the diagonal, keeping every trial. Terms are capped at half the
-    // corners, so that the leave-one-corner-out error stays meaningful.
+    // Coordinate search from the diagonal, keeping every trial.
     std::map<std::vector<int>, double> tried;
     auto evaluate = [&](const std::vector<int>& d) {
       const auto it = tried.find(d);
       if (it != tried.end()) return it->second;
       double loo = std::numeric_limits<double>::infinity();
-      if (Terms(d) <= std::max(1, groups / 2)) {
+      if (supported(d)) {
         loo = FitWith(d, o, rows, spec.dims, spec.input_names, spec.name, options.q).loo_rms;
       }
       tried[d] = loo;
@@ -181,7 +192,7 @@ FittedComponent FitComponent(const ComponentSpec& spec, const Observations& o, c
     }
     if (!std::isfinite(best_loo)) {
       throw InputError(spec.name + ": too few points to fit even the lowest degrees (" + std::to_string(o.size()) +
-                       " observations at " + std::to_string(groups) + " corners)");
+                       " observations on " + std::to_string(groups) + " tags)");
     }
     // The fewest terms within 1 % of the best error.
     for (const auto& [d, loo] : tried) {
@@ -196,7 +207,7 @@ FittedComponent FitComponent(const ComponentSpec& spec, const Observations& o, c
     throw InputError((explicit_degrees ? "--degrees " : "") + DegreesText(degrees) + " for " + spec.name +
                      ": the lattice cannot support it (" + t.error + ")");
   }
-  // Outliers: far beyond the robust spread of the leave-one-corner-out residuals.
+  // Outliers: far beyond the robust spread of the leave-one-tag-out residuals.
   for (int round = 0; round < 3 && options.outlier_sigma > 0; ++round) {
     std::vector<double> a(t.loo.data(), t.loo.data() + t.loo.size());
     for (double& v : a) v = std::abs(v);
@@ -344,8 +355,11 @@ Calibration Calibrate(const detect::ManifestDetection& detections, const Calibra
     const detect::CaptureDetection& c = detections.captures[i];
     const int cap = static_cast<int>(i);
     for (const detect::DetectedCorner& k : c.detection.corners) {
-      const int g = k.tag_id * corners_per_tag + k.corner;
-      corner_ids.insert(g);
+      // Leave-out groups are tags: a tag's four corners share its refinement (homography, edge
+      // shift), so their errors are correlated, and leaving out one corner alone would let a
+      // high degree follow the other three.
+      const int g = k.tag_id;
+      corner_ids.insert(k.tag_id * corners_per_tag + k.corner);
       const std::array<double, 3> x = {k.board_x, k.board_y, c.level};
       geometry_x.Add(x, k.pixel_x, g, cap, k.tag_id, k.corner);
       geometry_y.Add(x, k.pixel_y, g, cap, k.tag_id, k.corner);
@@ -412,8 +426,10 @@ Calibration Calibrate(const detect::ManifestDetection& detections, const Calibra
 
   // The inverse, on the forward estimates at the distinct (corner, level) nodes.
   say("fitting the inverse");
-  std::map<int, std::array<double, 2>> corner_board;
-  for (int i = 0; i < geometry_x.size(); ++i) corner_board[geometry_x.group[i]] = {geometry_x.x[i][0], geometry_x.x[i][1]};
+  std::map<int, std::array<double, 2>> corner_board;  // by tag_id · 4 + corner
+  for (int i = 0; i < geometry_x.size(); ++i) {
+    corner_board[geometry_x.tag[i] * corners_per_tag + geometry_x.corner[i]] = {geometry_x.x[i][0], geometry_x.x[i][1]};
+  }
   std::set<double> inverse_levels(cal.levels.begin(), cal.levels.end());
   if (cal.dark_used) inverse_levels.insert(0.0);
   const bool with_intensity = intensity.size() > 0;
@@ -430,11 +446,12 @@ Calibration Calibrate(const detect::ManifestDetection& detections, const Calibra
       const std::array<double, 3> y_hat = {cal.forward[0].fit.map().Evaluate(xg)[0],
                                            cal.forward[1].fit.map().Evaluate(xg)[0],
                                            with_intensity ? cal.forward[2].fit.map().Evaluate(x)[0] : 0.0};
+      const int tag = g / corners_per_tag, corner = g % corners_per_tag;
       if (!dark) {
-        inv_bx.Add(y_hat, b[0], g, -1, g / corners_per_tag, g % corners_per_tag);
-        inv_by.Add(y_hat, b[1], g, -1, g / corners_per_tag, g % corners_per_tag);
+        inv_bx.Add(y_hat, b[0], tag, -1, tag, corner);
+        inv_by.Add(y_hat, b[1], tag, -1, tag, corner);
       }
-      inv_level.Add(y_hat, level, g, -1, g / corners_per_tag, g % corners_per_tag);
+      inv_level.Add(y_hat, level, tag, -1, tag, corner);
     }
   }
   const int intensity_levels = static_cast<int>(inverse_levels.size());

@@ -171,7 +171,7 @@ cv::Mat Vignetting(const calib::Calibration& cal, double zoom, double* lo, doubl
 
 cv::Mat DegreePlot(const calib::FittedComponent& c) {
   cv::Mat m(240, 420, CV_8UC3, cv::Scalar(255, 255, 255));
-  cv::putText(m, c.name + ": leave-one-corner-out RMS by terms", {12, 22}, cv::FONT_HERSHEY_SIMPLEX, 0.5, kInk, 1, cv::LINE_AA);
+  cv::putText(m, c.name + ": leave-one-tag-out RMS by terms", {12, 22}, cv::FONT_HERSHEY_SIMPLEX, 0.5, kInk, 1, cv::LINE_AA);
   if (c.trials.empty()) return m;
   double lo = 1e300, hi = -1e300;
   int tmax = 1;
@@ -281,7 +281,7 @@ std::string WriteCalibrationReport(const std::string& dir, const calib::Calibrat
       << "<img src=\"vignetting.png\" alt=\"vignetting map\">\n";
   }
   h << "<h2>Degree choice</h2>\n<p>Every degree the search tried, by its number of terms and its "
-    << "leave-one-corner-out RMS (log scale). The chosen one is red.</p>\n<img src=\"degrees.png\" alt=\"degree search\">\n";
+    << "leave-one-tag-out RMS (log scale). The chosen one is red.</p>\n<img src=\"degrees.png\" alt=\"degree search\">\n";
   if (!cal.outliers.empty()) {
     h << "<h2>Outliers excluded</h2>\n<table><tr><th>component</th><th>image</th><th>tag</th><th>corner</th>"
       << "<th>LOO residual</th><th>robust &sigma;</th></tr>\n";

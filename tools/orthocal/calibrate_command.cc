@@ -152,7 +152,7 @@ Command AddCalibrateCommand(CLI::App& app) {
   sub->add_option("-o,--output", a->output, "Write the calibration here (calib.json)")->required();
   sub->add_option("--degrees", a->degrees,
                   "Forward degrees S1,S2,S3 (board x, board y, level) for every component, or 'auto' "
-                  "(per component, lowest leave-one-corner-out error)")
+                  "(per component, lowest leave-one-tag-out error)")
       ->capture_default_str();
   sub->add_option("--inverse-degrees", a->inverse_degrees,
                   "Inverse degrees S1,S2,S3 (pixel x, pixel y, intensity), or 'auto'")

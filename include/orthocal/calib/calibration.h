@@ -13,9 +13,10 @@
 //    (conclusion 3 of the method), fitted to the known x(n). The level inverse needs two levels
 //    and an intensity; with one level there is none.
 //
-// Degrees: `auto` searches, per component, for the lowest leave-one-corner-out RMS (all
-// observations of a board corner, every level and repeat, left out together: repeats of a pose
-// would otherwise hide over-fitting). Explicit degrees are checked against the lattice.
+// Degrees: `auto` searches, per component, for the lowest leave-one-tag-out RMS (all
+// observations of a tag's four corners, every level and repeat, left out together: repeats of a
+// pose, and the shared refinement of a tag's corners, would otherwise hide over-fitting).
+// Explicit degrees are checked against the lattice.
 //
 // Outliers: an observation whose leave-one-out residual exceeds outlier_sigma × σ̂ is reported
 // and excluded, and the component refitted (at most three rounds).
@@ -48,7 +49,7 @@ struct CalibrationOptions {
 struct DegreeTrial {
   std::vector<int> degrees;
   int terms = 0;
-  double loo_rms = 0;  // leave-one-corner-out
+  double loo_rms = 0;  // leave-one-tag-out
 };
 
 struct FittedComponent {
@@ -56,7 +57,7 @@ struct FittedComponent {
   std::string unit;  // px, DN, board units, level
   std::vector<int> degrees;
   PolynomialFit fit;
-  double loo_rms = 0;   // leave-one-corner-out
+  double loo_rms = 0;   // leave-one-tag-out
   double loo_max = 0;
   std::vector<DegreeTrial> trials;  // empty with explicit degrees
   int outliers = 0;

@@ -1,0 +1,275 @@
+// The main job against the simulator's ground truth, on scenes no other test tunes against.
+#include "orthocal/calib/calibration.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <string>
+
+#include "orthocal/calib/calibration_file.h"
+#include "orthocal/core/error.h"
+#include "orthocal/detect/capture_manifest.h"
+#include "orthocal/detect/manifest_detection.h"
+#include "orthocal/sim/ground_truth.h"
+#include "orthocal/sim/scene.h"
+#include "orthocal/sim/simulate.h"
+
+namespace orthocal::calib {
+namespace {
+
+namespace fs = std::filesystem;
+
+// Strong barrel distortion, 8-bit, read noise 1.5 DN with shot noise, blur 0.7 px, gamma 2.2,
+// strong vignetting, four levels with flats and a dark frame.
+std::string StrongBarrelScene(bool flats, bool noise) {
+  return std::string(R"({
+    "target": {"type": "aprilgrid", "rows": 6, "cols": 7, "tag_size": 0.05, "tag_spacing": 0.3,
+               "border_bits": 2, "corner_squares": true},
+    "camera": {"width": 960, "height": 720, "fx": 540, "fy": 541, "cx": 478.6, "cy": 362.1,
+               "model": "brown_conrady", "k1": -0.36, "k2": 0.13, "p1": -0.0004, "p2": 0.0003},
+    "pose": {"distance": 0.52, "rotation_deg": [-11, 15, -4]},
+    "levels": [0.3, 0.55, 0.8, 1.0],
+    "vignetting": {"v2": -0.42, "v4": 0.05},
+    "response": {"model": "gamma", "gamma": 2.2, "gain": 220, "dark": 8},
+    )") + (noise ? R"("noise": {"read": 1.5, "electrons_per_dn": 6, "seed": 4711},)" : "") + R"(
+    "flats": )" + (flats ? "true" : "false") + R"(, "dark_frame": )" + (flats ? "true" : "false") + R"(,
+    "blur_sigma": 0.7, "supersample": 4})";
+}
+
+struct Simulated {
+  sim::Scene scene;
+  std::unique_ptr<sim::CameraTruth> truth;
+  detect::ManifestDetection detections;
+};
+
+Simulated SimulateAndDetect(const std::string& scene_text, const std::string& name) {
+  Simulated s;
+  s.scene = sim::ParseScene(scene_text, name, ".");
+  const fs::path dir = fs::temp_directory_path() / ("orthocal_calib_" + name + "_" + std::to_string(::getpid()));
+  const sim::SimulationOutput out = sim::Simulate(s.scene, dir.string());
+  s.truth = std::make_unique<sim::CameraTruth>(s.scene);
+  s.detections = detect::DetectManifest(detect::LoadManifest(out.manifest));
+  fs::remove_all(dir);
+  return s;
+}
+
+struct Errors {
+  double forward_rms = 0, round_trip_rms = 0, brightness_rms = 0, brightness_max = 0;
+};
+
+// Against the truth over the whole board (a dense grid inside the corners' box), at the given
+// levels: the forward pixel error, the inverse round trip (true pixel → inverse → board → true
+// pixel), and the level recovered from the true intensity, relative to the level.
+Errors Measure(const CalibrationModel& m, const sim::CameraTruth& truth, const std::vector<double>& levels) {
+  Errors e;
+  int n = 0, nb = 0;
+  double f2 = 0, r2 = 0, b2 = 0;
+  for (double level : levels) {
+    for (int j = 0; j <= 30; ++j) {
+      for (int i = 0; i <= 30; ++i) {
+        const Eigen::Vector2d b(m.board_min.x() + (m.board_max.x() - m.board_min.x()) * i / 30.0,
+                                m.board_min.y() + (m.board_max.y() - m.board_min.y()) * j / 30.0);
+        const auto z = truth.Forward(Eigen::Vector3d(b.x(), b.y(), level));
+        if (!z) continue;
+        const Eigen::Vector3d f = m.Forward(Eigen::Vector3d(b.x(), b.y(), level));
+        f2 += (f.head(2) - z->head(2)).squaredNorm();
+        const Eigen::Vector3d x = m.Inverse(*z);
+        const auto back = truth.PixelOfBoard(x.head(2), level);
+        r2 += back ? (*back - z->head(2)).squaredNorm() : 1e6;
+        ++n;
+        if (m.has_level_inverse()) {
+          const double rel = (x[2] - level) / level;
+          b2 += rel * rel;
+          e.brightness_max = std::max(e.brightness_max, std::abs(rel));
+          ++nb;
+        }
+      }
+    }
+  }
+  e.forward_rms = std::sqrt(f2 / n);
+  e.round_trip_rms = std::sqrt(r2 / n);
+  e.brightness_rms = nb ? std::sqrt(b2 / nb) : 0;
+  return e;
+}
+
+class StrongBarrel : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() { data_ = new Simulated(SimulateAndDetect(StrongBarrelScene(true, true), "barrel")); }
+  static void TearDownTestSuite() {
+    delete data_;
+    data_ = nullptr;
+  }
+  static Simulated* data_;
+};
+Simulated* StrongBarrel::data_ = nullptr;
+
+TEST_F(StrongBarrel, GeometryAndBrightnessMeetTheTargets) {
+  const Calibration cal = Calibrate(data_->detections);
+  const CalibrationModel m = ModelOf(cal);
+  ASSERT_TRUE(m.has_level_inverse());
+  const Errors at_levels = Measure(m, *data_->truth, cal.levels);
+  const Errors between = Measure(m, *data_->truth, {0.35, 0.45, 0.65, 0.9});
+  std::printf("forward %.4f px, round trip %.4f px; brightness at the levels %.3f %% RMS (max %.3f %%), "
+              "between them %.3f %% RMS (max %.3f %%)\n",
+              at_levels.forward_rms, at_levels.round_trip_rms, 100 * at_levels.brightness_rms,
+              100 * at_levels.brightness_max, 100 * between.brightness_rms, 100 * between.brightness_max);
+  for (const FittedComponent& c : cal.forward) {
+    std::printf("  forward %s degrees %d,%d,%d LOO %.4g\n", c.name.c_str(), c.degrees[0], c.degrees[1], c.degrees[2], c.loo_rms);
+  }
+  for (const FittedComponent& c : cal.inverse) {
+    std::printf("  inverse %s degrees %d,%d,%d LOO %.4g\n", c.name.c_str(), c.degrees[0], c.degrees[1], c.degrees[2], c.loo_rms);
+  }
+  // Issue 5's targets.
+  EXPECT_LE(at_levels.forward_rms, 0.05);
+  EXPECT_LE(at_levels.round_trip_rms, 0.05);
+  EXPECT_LE(at_levels.brightness_rms, 0.005);
+  EXPECT_LE(between.brightness_rms, 0.005);
+}
+
+TEST_F(StrongBarrel, TheFileEvaluatesExactlyAsTheFits) {
+  const Calibration cal = Calibrate(data_->detections);
+  const fs::path path = fs::temp_directory_path() / ("orthocal_calib_roundtrip_" + std::to_string(::getpid()) + ".json");
+  {
+    std::FILE* f = std::fopen(path.c_str(), "w");
+    const std::string text = ToJson(cal);
+    std::fwrite(text.data(), 1, text.size(), f);
+    std::fclose(f);
+  }
+  const CalibrationModel loaded = LoadCalibration(path.string());
+  fs::remove(path);
+  for (double bx : {0.0, 0.13, 0.31}) {
+    for (double level : {0.3, 0.77}) {
+      const Eigen::Vector3d x(bx, 0.7 * bx + 0.02, level);
+      for (size_t c = 0; c < cal.forward.size(); ++c) {
+        EXPECT_NEAR(loaded.Forward(x)[c], cal.forward[c].fit.Predict(x.transpose())(0, 0), 1e-9);
+      }
+      const Eigen::Vector3d z = loaded.Forward(x);
+      for (size_t c = 0; c < cal.inverse.size(); ++c) {
+        EXPECT_NEAR(loaded.Inverse(z)[c], cal.inverse[c].fit.Predict(z.transpose())(0, 0), 1e-12);
+      }
+    }
+  }
+  EXPECT_EQ(loaded.width, 960);
+  EXPECT_EQ(loaded.levels.size(), 4u);
+}
+
+TEST_F(StrongBarrel, ExplicitDegreesAreHonouredOrRefusedWithTheReason) {
+  CalibrationOptions o;
+  o.forward_degrees = std::vector<int>{5, 5, 1};
+  const Calibration cal = Calibrate(data_->detections, o);
+  EXPECT_EQ(cal.forward[0].degrees, (std::vector<int>{5, 5, 1}));
+  EXPECT_TRUE(cal.forward[0].trials.empty());
+  // 7 tag columns give 14 distinct corner x values: degree 14 cannot be supported.
+  o.forward_degrees = std::vector<int>{14, 3, 0};
+  try {
+    Calibrate(data_->detections, o);
+    ADD_FAILURE() << "degree 14 on 14 values was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("cannot support"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(ParseDegrees("4,4", "--degrees"), InputError);
+  EXPECT_THROW(ParseDegrees("4,x,1", "--degrees"), InputError);
+  EXPECT_FALSE(ParseDegrees("auto", "--degrees").has_value());
+}
+
+TEST_F(StrongBarrel, AMisplacedCornerIsReportedAndExcluded) {
+  detect::ManifestDetection d = data_->detections;
+  detect::DetectedCorner& bad = d.captures[1].detection.corners[37];
+  bad.pixel_x += 2.5;
+  const Calibration cal = Calibrate(d);
+  bool found = false;
+  for (const Outlier& o : cal.outliers) {
+    found = found || (o.component == "pixel_x" && o.tag_id == bad.tag_id && o.corner == bad.corner &&
+                      o.image == d.captures[1].image);
+  }
+  EXPECT_TRUE(found);
+  // Excluded, the fit is as good as without the fault.
+  const Errors e = Measure(ModelOf(cal), *data_->truth, cal.levels);
+  EXPECT_LE(e.forward_rms, 0.05);
+  CalibrationOptions keep;
+  keep.outlier_sigma = 0;
+  EXPECT_TRUE(Calibrate(d, keep).outliers.empty());
+}
+
+TEST(Calibration, WithoutFlatsTheWhiteGapsGiveTheBrightness) {
+  const Simulated s = SimulateAndDetect(StrongBarrelScene(false, true), "noflats");
+  const Calibration cal = Calibrate(s.detections);
+  EXPECT_EQ(cal.intensity_source, "white_gaps");
+  const CalibrationModel m = ModelOf(cal);
+  ASSERT_TRUE(m.has_level_inverse());
+  const Errors e = Measure(m, *s.truth, cal.levels);
+  std::printf("without flats: forward %.4f px, brightness %.3f %% RMS (max %.3f %%)\n", e.forward_rms,
+              100 * e.brightness_rms, 100 * e.brightness_max);
+  EXPECT_LE(e.forward_rms, 0.05);
+  // Measured 1.1 % RMS: the gaps sit between the corners, with blur from the tags beside them.
+  EXPECT_LE(e.brightness_rms, 0.03);
+}
+
+// Noise-free, the error is the polynomial's alone; leave-one-tag-out must pick a degree within
+// one of the one that is truly best.
+TEST(Calibration, LeaveOneTagOutPicksADegreeWithinOneOfTheBest) {
+  const Simulated s = SimulateAndDetect(StrongBarrelScene(true, false), "noisefree");
+  const Calibration automatic = Calibrate(s.detections);
+  int best_degree = 0;
+  double best = 1e300;
+  for (int d = 2; d <= 8; ++d) {
+    CalibrationOptions o;
+    o.forward_degrees = std::vector<int>{d, d, 0};
+    const double e = Measure(ModelOf(Calibrate(s.detections, o)), *s.truth, {1.0}).forward_rms;
+    std::printf("degree %d,%d,0: truth error %.4f px\n", d, d, e);
+    if (e < best) best = e, best_degree = d;
+  }
+  for (int component = 0; component < 2; ++component) {
+    const std::vector<int>& chosen = automatic.forward[component].degrees;
+    std::printf("%s: auto chose %d,%d,%d; the best diagonal degree by the truth is %d\n",
+                automatic.forward[component].name.c_str(), chosen[0], chosen[1], chosen[2], best_degree);
+    EXPECT_LE(std::abs(std::max(chosen[0], chosen[1]) - best_degree), 1);
+  }
+}
+
+TEST(Calibration, OneImageIsATwoDimensionalLattice) {
+  std::string text = StrongBarrelScene(true, true);
+  const std::string levels = R"("levels": [0.3, 0.55, 0.8, 1.0])";
+  text.replace(text.find(levels), levels.size(), R"("levels": [1.0])");
+  const Simulated s = SimulateAndDetect(text, "single");
+  detect::ManifestDetection d = s.detections;
+  ASSERT_EQ(d.captures.size(), 1u);
+  const Calibration cal = Calibrate(d);
+  EXPECT_EQ(cal.levels.size(), 1u);
+  EXPECT_EQ(cal.forward[0].degrees[2], 0);
+  ASSERT_NE(cal.Forward("intensity"), nullptr);  // the vignetting map at that level
+  const Errors e = Measure(ModelOf(cal), *s.truth, {1.0});
+  EXPECT_LE(e.forward_rms, 0.05);
+}
+
+// Issue 5's real-data target: EuRoC.png, one level, geometric leave-one-tag-out RMS ≤ 0.12 px.
+TEST(RealImages, EuRoCCalibratesToTheTarget) {
+  const char* root = std::getenv("ORTHOCAL_REALDATA");
+  if (!root) GTEST_SKIP() << "ORTHOCAL_REALDATA is not set; skipping EuRoC.png";
+  const fs::path image = fs::path(root) / "aprilgrid-rs" / "EuRoC.png";
+  if (!fs::exists(image)) GTEST_SKIP() << image << " is missing";
+  const fs::path manifest = fs::temp_directory_path() / ("orthocal_euroc_" + std::to_string(::getpid()) + ".json");
+  {
+    std::FILE* f = std::fopen(manifest.c_str(), "w");
+    std::fprintf(f, R"({"target": {"type": "aprilgrid", "rows": 6, "cols": 6, "tag_size": 0.088, "tag_spacing": 0.3,
+                  "border_bits": 2, "corner_squares": true}, "captures": [{"image": "%s"}]})",
+                 image.c_str());
+    std::fclose(f);
+  }
+  const detect::ManifestDetection d = detect::DetectManifest(detect::LoadManifest(manifest.string()));
+  fs::remove(manifest);
+  const Calibration cal = Calibrate(d);
+  const double lx = cal.forward[0].loo_rms, ly = cal.forward[1].loo_rms;
+  const double geometric = std::sqrt(lx * lx + ly * ly);
+  std::printf("EuRoC.png: %d corners; LOO RMS pixel_x %.4f, pixel_y %.4f, as a distance %.4f px\n", cal.corner_points, lx,
+              ly, geometric);
+  EXPECT_EQ(cal.corner_points, 144);
+  EXPECT_LE(geometric, 0.12);
+}
+
+}  // namespace
+}  // namespace orthocal::calib
