@@ -77,7 +77,7 @@ orthocal_add_module(crosscheck
   PRIVATE Ceres::ceres)
 
 orthocal_add_module(io
-  SOURCES src/io/atomic_file.cc src/io/image_io.cc
+  SOURCES src/io/atomic_file.cc src/io/image_io.cc src/io/csv.cc
   PUBLIC orthocal::core opencv_core
   PRIVATE opencv_imgcodecs opencv_imgproc)
 
@@ -113,6 +113,11 @@ orthocal_add_module(calib
   PUBLIC orthocal::core orthocal::detect
   PRIVATE nlohmann_json::nlohmann_json)
 
+orthocal_add_module(correct
+  SOURCES src/correct/undistort.cc
+  PUBLIC orthocal::calib opencv_core
+  PRIVATE opencv_imgproc)
+
 orthocal_add_module(report
   SOURCES src/report/calibration_report.cc
   PUBLIC orthocal::calib
@@ -131,8 +136,10 @@ add_executable(orthocal
   tools/orthocal/target_command.cc
   tools/orthocal/simulate_command.cc
   tools/orthocal/detect_command.cc
-  tools/orthocal/calibrate_command.cc)
-target_link_libraries(orthocal PRIVATE orthocal::paper orthocal::target orthocal::calib orthocal::report opencv_imgproc CLI11::CLI11 nlohmann_json::nlohmann_json
+  tools/orthocal/calibrate_command.cc
+  tools/orthocal/undistort_command.cc
+  tools/orthocal/map_command.cc)
+target_link_libraries(orthocal PRIVATE orthocal::paper orthocal::target orthocal::calib orthocal::report orthocal::correct opencv_imgproc CLI11::CLI11 nlohmann_json::nlohmann_json
   orthocal_warnings)
 set_target_properties(orthocal PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 install(TARGETS orthocal RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -9,7 +9,7 @@
 
 namespace orthocal::io {
 
-cv::Mat ReadGrayImage(const std::string& path) {
+cv::Mat ReadImage(const std::string& path) {
   if (!std::filesystem::exists(path)) {
     throw InputError(path + ": no such image; check the path in the manifest (paths are relative to it)");
   }
@@ -25,13 +25,16 @@ cv::Mat ReadGrayImage(const std::string& path) {
   if (image.depth() != CV_8U && image.depth() != CV_16U) {
     throw InputError(path + ": only 8- and 16-bit images are supported; convert it first");
   }
-  if (image.channels() == 3) {
-    cv::cvtColor(image, image, cv::COLOR_BGR2GRAY);
-  } else if (image.channels() == 4) {
-    cv::cvtColor(image, image, cv::COLOR_BGRA2GRAY);
-  } else if (image.channels() != 1) {
+  if (image.channels() == 4) cv::cvtColor(image, image, cv::COLOR_BGRA2BGR);
+  if (image.channels() != 1 && image.channels() != 3) {
     throw InputError(path + ": " + std::to_string(image.channels()) + " channels; expected gray or colour");
   }
+  return image;
+}
+
+cv::Mat ReadGrayImage(const std::string& path) {
+  cv::Mat image = ReadImage(path);
+  if (image.channels() == 3) cv::cvtColor(image, image, cv::COLOR_BGR2GRAY);
   return image;
 }
 

@@ -20,6 +20,8 @@ int RunMain(int argc, char** argv) {
   commands.push_back(AddSimulateCommand(app));
   commands.push_back(AddDetectCommand(app));
   commands.push_back(AddCalibrateCommand(app));
+  commands.push_back(AddUndistortCommand(app));
+  commands.push_back(AddMapCommand(app));
 
   try {
     app.parse(argc, argv);

@@ -27,6 +27,8 @@ Command AddTargetCommand(CLI::App& app);
 Command AddSimulateCommand(CLI::App& app);
 Command AddDetectCommand(CLI::App& app);
 Command AddCalibrateCommand(CLI::App& app);
+Command AddUndistortCommand(CLI::App& app);
+Command AddMapCommand(CLI::App& app);
 
 // Parses argv, runs the chosen subcommand, and maps every error to one line on stderr and its
 // exit code.

@@ -14,6 +14,8 @@ namespace orthocal::io {
 // Throws InputError naming the file when it is missing, not an image, or of a depth other than
 // 8 or 16 bits.
 cv::Mat ReadGrayImage(const std::string& path);
+// The same checks, keeping the channels: gray, or colour as BGR (alpha dropped).
+cv::Mat ReadImage(const std::string& path);
 // The largest code value of the image's depth: 255 or 65535.
 double FullScale(const cv::Mat& image);
 
