@@ -4,6 +4,9 @@
 #include <cmath>
 #include <limits>
 #include <vector>
+#include <cstring>
+#include <atomic>
+#include <type_traits>
 
 #include <Eigen/Dense>
 #include <opencv2/imgproc.hpp>
@@ -58,36 +61,9 @@ double Evaluate(const Poly2& p, double x1, double x2) {
 
 using Poly1 = std::vector<double>;  // coefficients, low to high
 
-Poly1 Multiply(const Poly1& a, const Poly1& b) {
-  Poly1 c(a.size() + b.size() - 1, 0.0);
-  for (size_t i = 0; i < a.size(); ++i) {
-    for (size_t j = 0; j < b.size(); ++j) c[i + j] += a[i] * b[j];
-  }
-  return c;
-}
-
-// Powers 0..n of the linear polynomial (slope·u + intercept).
-std::vector<Poly1> Powers(double slope, double intercept, int n) {
-  std::vector<Poly1> out(n + 1);
-  out[0] = {1.0};
-  for (int k = 1; k <= n; ++k) out[k] = Multiply(out[k - 1], {intercept, slope});
-  return out;
-}
-
 double Scaled(const calib::CalibrationModel& m, int component, double level) {
   const AxisScaling& s = m.forward[component].map.scaling();
   return s.dims() > 2 ? s.ToUnit(2, level) : 0.0;
-}
-
-// w^n by squaring.
-inline double IntPower(double w, int n) {
-  double r = 1.0;
-  while (n > 0) {
-    if (n & 1) r *= w;
-    w *= w;
-    n >>= 1;
-  }
-  return r;
 }
 
 }  // namespace
@@ -116,86 +92,170 @@ Undistorter::Undistorter(const calib::CalibrationModel& model, const UndistortOp
     case Geometry::kNone: BuildIdentityMaps(); break;
   }
   outside_ = static_cast<int>(inside_.total()) - cv::countNonZero(inside_);
-  cv::convertMaps(map_x_, map_y_, fixed_xy_, fixed_frac_, CV_16SC2);
+  if (fixed_xy_.empty()) cv::convertMaps(map_x_, map_y_, fixed_xy_, fixed_frac_, CV_16SC2);
   if (options.photometric) BuildPhotometricMaps();
 }
+
+namespace {
+
+// Cubic Lagrange interpolation on a grid of nodes: for each position, the first of its four
+// nodes (shifted inwards at the ends) and the four weights. Exact for cubics.
+struct CubicTable {
+  std::vector<int> first;
+  std::vector<double> weight;  // 4 per position
+};
+
+CubicTable Cubic(const std::vector<int>& nodes, int positions) {
+  CubicTable t;
+  t.first.resize(positions);
+  t.weight.assign(4 * positions, 0.0);
+  const int n = static_cast<int>(nodes.size()), m = std::min(4, n);
+  int segment = 0;
+  for (int x = 0; x < positions; ++x) {
+    while (segment + 2 < n && nodes[segment + 1] <= x) ++segment;
+    const int k0 = std::clamp(segment - 1, 0, std::max(0, n - 4));
+    t.first[x] = k0;
+    for (int q = 0; q < m; ++q) {
+      double l = 1.0;
+      for (int r = 0; r < m; ++r) {
+        if (r != q) l *= static_cast<double>(x - nodes[k0 + r]) / (nodes[k0 + q] - nodes[k0 + r]);
+      }
+      t.weight[4 * x + q] = l;
+    }
+  }
+  return t;
+}
+
+std::vector<int> Nodes(int size, int step) {
+  std::vector<int> n;
+  for (int i = 0; i < size - 1; i += step) n.push_back(i);
+  n.push_back(size - 1);
+  return n;
+}
+
+}  // namespace
 
 void Undistorter::BuildCameraMaps() {
   const int width = model_.width, height = model_.height;
   size_ = {width, height};
-  map_x_.create(size_, CV_32FC1);
-  map_y_.create(size_, CV_32FC1);
+  // The float maps only on request: remap needs the fixed-point ones, and writing 16 MB more of
+  // fresh memory costs more than computing them.
+  const bool keep_float = options_.float_maps;
+  if (keep_float) {
+    map_x_.create(size_, CV_32FC1);
+    map_y_.create(size_, CV_32FC1);
+  }
   inside_.create(size_, CV_8UC1);
+  fixed_xy_.create(size_, CV_16SC2);
+  fixed_frac_.create(size_, CV_16UC1);
   const Poly2 px = Collapse(model_.forward[0].map, Scaled(model_, 0, level_), -1);
   const Poly2 py = Collapse(model_.forward[1].map, Scaled(model_, 1, level_), -1);
-  const int degree = std::max(px.n1 + px.n2, py.n1 + py.n2);
   const Eigen::Matrix3d hinv = model_.board_to_pixel.inverse();
-  const double cu = 0.5 * (width - 1), hu = std::max(1.0, 0.5 * (width - 1));
   const double limit = 1.0 + 2.0 * options_.margin;
-  std::vector<double> u(width), w(width), ax(width), ay(width);
-  // Along row v: with u = cu + hu·s, board x = (X(s), Y(s)) / Wh(s), all linear in s. Both
-  // components use the same board scaling (the corners' box), so t1 = (A1·s + B1)/w and
-  // t2 = (A2·s + B2)/w, with w = Wh normalised to 1 at the row's centre.
-  for (int i = 0; i < width; ++i) u[i] = (i - cu) / hu;
-  for (int v = 0; v < height; ++v) {
-    const double wh_slope = hinv(2, 0) * hu, wh_mid = hinv(2, 0) * cu + hinv(2, 1) * v + hinv(2, 2);
-    const double x_slope = hinv(0, 0) * hu, x_mid = hinv(0, 0) * cu + hinv(0, 1) * v + hinv(0, 2);
-    const double y_slope = hinv(1, 0) * hu, y_mid = hinv(1, 0) * cu + hinv(1, 1) * v + hinv(1, 2);
-    const double z = std::abs(wh_mid) > 1e-300 ? wh_mid : 1e-300;
-    const double wa = wh_slope / z, wb = wh_mid / z;
-    const std::vector<Poly1> pw = Powers(wa, wb, degree);
-    // t1 = (A1·s + B1)/w and t2 = (A2·s + B2)/w in the component's own scaling.
-    auto line1 = [&](const Poly2& p) {
-      return std::make_pair((x_slope - p.c1 * wh_slope) / (p.h1 * z), (x_mid - p.c1 * wh_mid) / (p.h1 * z));
-    };
-    auto line2 = [&](const Poly2& p) {
-      return std::make_pair((y_slope - p.c2 * wh_slope) / (p.h2 * z), (y_mid - p.c2 * wh_mid) / (p.h2 * z));
-    };
-    const auto [a1, b1] = line1(px);
-    const auto [a2, b2] = line2(px);
-    auto row_polynomial = [&](const Poly2& p) {
-      const auto [pa1, pb1] = line1(p);
-      const auto [pa2, pb2] = line2(p);
-      const std::vector<Poly1> p1 = Powers(pa1, pb1, degree), p2 = Powers(pa2, pb2, degree);
-      Poly1 n(degree + 1, 0.0);
-      for (int j = 0; j <= p.n2; ++j) {
-        for (int i = 0; i <= p.n1; ++i) {
-          if (p.at(i, j) == 0.0) continue;
-          const Poly1 term = Multiply(Multiply(p1[i], p2[j]), pw[degree - i - j]);
-          for (size_t k = 0; k < term.size(); ++k) n[k] += p.at(i, j) * term[k];
+  // The exact map P(H⁻¹u) at a grid of nodes 16 px apart (Horner in each board axis), and the
+  // separable bicubic through them elsewhere: first down the columns to the row, then along the
+  // row. The maps are smooth polynomials, so the cubic's error is about 1e-4 px, under the
+  // calibration's own error by two orders (a test checks 1e-3 px against per-pixel evaluation).
+  const std::vector<int> gx = Nodes(width, std::max(1, std::min(12, (width - 1) / 3)));
+  const std::vector<int> gy = Nodes(height, std::max(1, std::min(12, (height - 1) / 3)));
+  const int nx = static_cast<int>(gx.size()), ny = static_cast<int>(gy.size());
+  std::vector<double> ex(nx * ny), ey(nx * ny);
+  cv::parallel_for_(cv::Range(0, ny), [&](const cv::Range& range) {
+    for (int r = range.start; r < range.end; ++r) {
+      for (int c = 0; c < nx; ++c) {
+        const Eigen::Vector3d b = hinv * Eigen::Vector3d(gx[c], gy[r], 1.0);
+        ex[r * nx + c] = Evaluate(px, b.x() / b.z(), b.y() / b.z());
+        ey[r * nx + c] = Evaluate(py, b.x() / b.z(), b.y() / b.z());
+      }
+    }
+  });
+  const CubicTable cols = Cubic(gx, width), rows_table = Cubic(gy, height);
+  // The domain in the scaling of pixel_x: t = (board − c)/h within ±limit, in front of the plane
+  // (the side of it the image centre sees).
+  const double sign = (hinv.row(2).dot(Eigen::Vector3d(0.5 * width, 0.5 * height, 1.0)) > 0) ? 1.0 : -1.0;
+  // The column weights, one array per tap.
+  std::vector<float> w0s(width), w1s(width), w2s(width), w3s(width);
+  for (int i = 0; i < width; ++i) {
+    w0s[i] = static_cast<float>(cols.weight[4 * i]), w1s[i] = static_cast<float>(cols.weight[4 * i + 1]);
+    w2s[i] = static_cast<float>(cols.weight[4 * i + 2]), w3s[i] = static_cast<float>(cols.weight[4 * i + 3]);
+  }
+  const bool four = nx >= 4 && ny >= 4;
+  if (!four) throw InputError("the image is too small to undistort (" + std::to_string(width) + "x" + std::to_string(height) + ")");
+  cv::parallel_for_(cv::Range(0, height), [&](const cv::Range& range) {
+    std::vector<double> kx(nx), ky(nx);
+    std::vector<float> sxs(width), sys(width);
+    for (int v = range.start; v < range.end; ++v) {
+      const int r0 = rows_table.first[v];
+      const double* wv = &rows_table.weight[4 * v];
+      for (int c = 0; c < nx; ++c) {
+        const double* e0 = &ex[r0 * nx + c];
+        const double* f0 = &ey[r0 * nx + c];
+        kx[c] = wv[0] * e0[0] + wv[1] * e0[nx] + wv[2] * e0[2 * nx] + wv[3] * e0[3 * nx];
+        ky[c] = wv[0] * f0[0] + wv[1] * f0[nx] + wv[2] * f0[2 * nx] + wv[3] * f0[3 * nx];
+      }
+      float* mx = keep_float ? map_x_.ptr<float>(v) : nullptr;
+      float* my = keep_float ? map_y_.ptr<float>(v) : nullptr;
+      uchar* in = inside_.ptr<uchar>(v);
+      short* xy = fixed_xy_.ptr<short>(v);
+      ushort* frac = fixed_frac_.ptr<ushort>(v);
+      // The calibrated pixels of the row: the board box maps to a convex quadrilateral, so they
+      // are one interval [first, last], where five linear conditions in i hold (in front of the
+      // plane, and |t1|, |t2| ≤ limit, multiplied through by the positive w).
+      const double x0 = (hinv(0, 1) * v + hinv(0, 2)) * sign, y0 = (hinv(1, 1) * v + hinv(1, 2)) * sign;
+      const double w0 = (hinv(2, 1) * v + hinv(2, 2)) * sign;
+      const double xi = hinv(0, 0) * sign, yi = hinv(1, 0) * sign, wi = hinv(2, 0) * sign;
+      double lower = 0, upper = width - 1;
+      auto require = [&](double a, double b) {  // a + b·i ≤ 0
+        if (b > 0) upper = std::min(upper, -a / b);
+        else if (b < 0) lower = std::max(lower, -a / b);
+        else if (a > 0) upper = -1;
+      };
+      require(1e-12 - w0, -wi);  // w > 0
+      const double l1 = limit * px.h1, l2 = limit * px.h2;
+      require((x0 - px.c1 * w0) - l1 * w0, (xi - px.c1 * wi) - l1 * wi);
+      require(-(x0 - px.c1 * w0) - l1 * w0, -(xi - px.c1 * wi) - l1 * wi);
+      require((y0 - px.c2 * w0) - l2 * w0, (yi - px.c2 * wi) - l2 * wi);
+      require(-(y0 - px.c2 * w0) - l2 * w0, -(yi - px.c2 * wi) - l2 * wi);
+      const int first = static_cast<int>(std::ceil(lower)), last = static_cast<int>(std::floor(upper));
+      // Segment by segment, so that the four node values are fixed and the loop vectorises.
+      const float* __restrict q0 = w0s.data();
+      const float* __restrict q1 = w1s.data();
+      const float* __restrict q2 = w2s.data();
+      const float* __restrict q3 = w3s.data();
+      float* __restrict out_x = sxs.data();
+      float* __restrict out_y = sys.data();
+      for (int seg = 0; seg + 1 < nx; ++seg) {
+        const int start = gx[seg], end = seg + 2 == nx ? width : gx[seg + 1];
+        const int c0 = cols.first[start];
+        const float ax0 = static_cast<float>(kx[c0]), ax1 = static_cast<float>(kx[c0 + 1]);
+        const float ax2 = static_cast<float>(kx[c0 + 2]), ax3 = static_cast<float>(kx[c0 + 3]);
+        const float ay0 = static_cast<float>(ky[c0]), ay1 = static_cast<float>(ky[c0 + 1]);
+        const float ay2 = static_cast<float>(ky[c0 + 2]), ay3 = static_cast<float>(ky[c0 + 3]);
+        for (int i = start; i < end; ++i) {
+          out_x[i] = q0[i] * ax0 + q1[i] * ax1 + q2[i] * ax2 + q3[i] * ax3;
+          out_y[i] = q0[i] * ay0 + q1[i] * ay1 + q2[i] * ay2 + q3[i] * ay3;
         }
       }
-      return n;
-    };
-    const Poly1 nx = row_polynomial(px), ny = row_polynomial(py);
-    // Horner along the row, term by term across the row (so that the loops vectorise).
-    std::fill(ax.begin(), ax.end(), nx[degree]);
-    std::fill(ay.begin(), ay.end(), ny[degree]);
-    for (int k = degree - 1; k >= 0; --k) {
-      const double cx = nx[k], cy = ny[k];
+      // Outside the interval: −1, which remap reads as the border (the fill).
+      std::memset(in, 0, width);
+      if (first <= last) std::memset(in + first, 255, last - first + 1);
+      for (int i = 0; i < std::min(first, width); ++i) sxs[i] = sys[i] = -1.0f;
+      for (int i = std::max(0, last + 1); i < width; ++i) sxs[i] = sys[i] = -1.0f;
+      if (keep_float) {
+        std::copy(sxs.begin(), sxs.end(), mx);
+        std::copy(sys.begin(), sys.end(), my);
+      }
+      // remap's fixed-point form (as cv::convertMaps writes CV_16SC2 maps): 1/32 px steps,
+      // rounded half up (the offset keeps the truncation a floor for x > −1024).
       for (int i = 0; i < width; ++i) {
-        ax[i] = ax[i] * u[i] + cx;
-        ay[i] = ay[i] * u[i] + cy;
+        const int ix = static_cast<int>(sxs[i] * cv::INTER_TAB_SIZE + 32768.5f) - 32768;
+        const int iy = static_cast<int>(sys[i] * cv::INTER_TAB_SIZE + 32768.5f) - 32768;
+        xy[2 * i] = static_cast<short>(ix >> cv::INTER_BITS);
+        xy[2 * i + 1] = static_cast<short>(iy >> cv::INTER_BITS);
+        frac[i] = static_cast<ushort>((iy & (cv::INTER_TAB_SIZE - 1)) * cv::INTER_TAB_SIZE + (ix & (cv::INTER_TAB_SIZE - 1)));
       }
     }
-    float* mx = map_x_.ptr<float>(v);
-    float* my = map_y_.ptr<float>(v);
-    uchar* in = inside_.ptr<uchar>(v);
-    for (int i = 0; i < width; ++i) {
-      const double wi = wa * u[i] + wb;
-      w[i] = wi;
-      const double inv = 1.0 / IntPower(wi, degree);
-      mx[i] = static_cast<float>(ax[i] * inv);
-      my[i] = static_cast<float>(ay[i] * inv);
-    }
-    for (int i = 0; i < width; ++i) {
-      // On the row centre's side of the horizon (w is 1 there), and inside the box.
-      const double t1 = (a1 * u[i] + b1) / w[i], t2 = (a2 * u[i] + b2) / w[i];
-      const bool front = w[i] > 1e-9;
-      in[i] = front && std::abs(t1) <= limit && std::abs(t2) <= limit ? 255 : 0;
-      if (!in[i]) mx[i] = my[i] = -1.0f;
-    }
-  }
+  });
 }
 
 void Undistorter::BuildPlaneMaps() {
@@ -299,10 +359,14 @@ void Undistorter::BuildPhotometricMaps() {
   const Poly2& p0 = parts[0];
   std::vector<double> pow1(p0.n1 + 1), pow2(p0.n2 + 1);
   for (int v = 0; v < size_.height; ++v) {
-    const float* mx = map_x_.ptr<float>(v);
-    const float* my = map_y_.ptr<float>(v);
+    // The source pixel from remap's fixed-point maps, to 1/32 px: ample for the level's slow
+    // variation over the image.
+    const short* xy = fixed_xy_.ptr<short>(v);
+    const ushort* frac = fixed_frac_.ptr<ushort>(v);
     for (int i = 0; i < size_.width; ++i) {
-      const double t1 = (mx[i] - p0.c1) / p0.h1, t2 = (my[i] - p0.c2) / p0.h2;
+      const double sx = xy[2 * i] + (frac[i] & (cv::INTER_TAB_SIZE - 1)) / static_cast<double>(cv::INTER_TAB_SIZE);
+      const double sy = xy[2 * i + 1] + (frac[i] >> cv::INTER_BITS) / static_cast<double>(cv::INTER_TAB_SIZE);
+      const double t1 = (sx - p0.c1) / p0.h1, t2 = (sy - p0.c2) / p0.h2;
       pow1[0] = pow2[0] = 1.0;
       for (int a = 1; a <= p0.n1; ++a) pow1[a] = pow1[a - 1] * t1;
       for (int b = 1; b <= p0.n2; ++b) pow2[b] = pow2[b - 1] * t2;
@@ -340,11 +404,8 @@ cv::Mat Undistorter::Apply(const cv::Mat& image, ApplyReport* report) const {
     throw InputError("the image is " + std::to_string(bits) + "-bit but the calibration's intensities are " +
                      std::to_string(model_.bit_depth) + "-bit; photometric correction needs the same scale");
   }
-  // Interpolate in 16 bits (8-bit input × 256) so that the remap keeps sub-DN precision.
-  cv::Mat source = image, resampled;
-  const double to_dn = bits == 8 ? 1.0 / 256.0 : 1.0;
-  if (bits == 8) image.convertTo(source, CV_16U, 256.0);
-  cv::remap(source, resampled, fixed_xy_, fixed_frac_, cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar::all(0));
+  // One pass per row: remap's bilinear sample at the fixed-point source position (1/32 px, as
+  // cv::remap), in float so that no precision is lost to rounding, then the Horner in intensity.
   const int channels = image.channels();
   cv::Mat out(size_, CV_32FC(channels));
   // Noise puts a bright pixel a little above the brightest calibrated white: 5 % of the range
@@ -352,30 +413,57 @@ cv::Mat Undistorter::Apply(const cv::Mat& image, ApplyReport* report) const {
   const double tolerance = 0.05 * (model_.intensity_max - model_.intensity_min);
   const float lo = static_cast<float>(model_.intensity_min - tolerance);
   const float hi = static_cast<float>(model_.intensity_max + tolerance);
-  const float scale = static_cast<float>(to_dn / intensity_half_range_);
+  const float scale = static_cast<float>(1.0 / intensity_half_range_);
   const float offset = static_cast<float>(-intensity_center_ / intensity_half_range_);
-  const float dn = static_cast<float>(to_dn), fill = static_cast<float>(options_.fill);
+  const float fill = static_cast<float>(options_.fill);
   const int degree = static_cast<int>(level_coefficients_.size()) - 1;
-  int outside_intensity = 0;
-  std::vector<const float*> c(degree + 1);
-  for (int v = 0; v < size_.height; ++v) {
-    const uint16_t* in = resampled.ptr<uint16_t>(v);
-    const uchar* mask = inside_.ptr<uchar>(v);
-    float* o = out.ptr<float>(v);
-    for (int k = 0; k <= degree; ++k) c[k] = level_coefficients_[k].ptr<float>(v);
-    for (int i = 0; i < size_.width; ++i) {
-      for (int ch = 0; ch < channels; ++ch) {
-        const float value = in[i * channels + ch];
-        const float i_dn = value * dn;
-        const float t = value * scale + offset;
-        float level = c[degree][i];
-        for (int k = degree - 1; k >= 0; --k) level = level * t + c[k][i];
-        const bool in_range = i_dn >= lo && i_dn <= hi;
-        outside_intensity += mask[i] && !in_range;
-        o[i * channels + ch] = mask[i] && in_range ? level : fill;
-      }
+  float weights[cv::INTER_TAB_SIZE * cv::INTER_TAB_SIZE][4];
+  for (int fy = 0; fy < cv::INTER_TAB_SIZE; ++fy) {
+    for (int fx = 0; fx < cv::INTER_TAB_SIZE; ++fx) {
+      const float ax = fx / static_cast<float>(cv::INTER_TAB_SIZE), ay = fy / static_cast<float>(cv::INTER_TAB_SIZE);
+      float* w = weights[fy * cv::INTER_TAB_SIZE + fx];
+      w[0] = (1 - ax) * (1 - ay), w[1] = ax * (1 - ay), w[2] = (1 - ax) * ay, w[3] = ax * ay;
     }
   }
+  std::atomic<int> outside_intensity{0};
+  auto run = [&](const auto* pixels) {
+    using T = std::remove_const_t<std::remove_pointer_t<decltype(pixels)>>;
+    const size_t step = image.step1();
+    cv::parallel_for_(cv::Range(0, size_.height), [&](const cv::Range& range) {
+      int outside = 0;
+      std::vector<const float*> c(degree + 1);
+      for (int v = range.start; v < range.end; ++v) {
+        const short* xy = fixed_xy_.ptr<short>(v);
+        const ushort* frac = fixed_frac_.ptr<ushort>(v);
+        const uchar* mask = inside_.ptr<uchar>(v);
+        float* o = out.ptr<float>(v);
+        for (int k = 0; k <= degree; ++k) c[k] = level_coefficients_[k].ptr<float>(v);
+        for (int i = 0; i < size_.width; ++i) {
+          const int x = xy[2 * i], y = xy[2 * i + 1];
+          const bool inside = mask[i] && x >= 0 && y >= 0 && x + 1 < image.cols && y + 1 < image.rows;
+          if (!inside) {
+            for (int ch = 0; ch < channels; ++ch) o[i * channels + ch] = fill;
+            continue;
+          }
+          const float* w = weights[frac[i]];
+          const T* p0 = pixels + static_cast<size_t>(y) * step + static_cast<size_t>(x) * channels;
+          const T* p1 = p0 + step;
+          for (int ch = 0; ch < channels; ++ch) {
+            const float value = w[0] * p0[ch] + w[1] * p0[ch + channels] + w[2] * p1[ch] + w[3] * p1[ch + channels];
+            const float t = value * scale + offset;
+            float level = c[degree][i];
+            for (int k = degree - 1; k >= 0; --k) level = level * t + c[k][i];
+            const bool in_range = value >= lo && value <= hi;
+            outside += !in_range;
+            o[i * channels + ch] = in_range ? level : fill;
+          }
+        }
+      }
+      outside_intensity += outside;
+    });
+  };
+  if (bits == 8) run(image.ptr<uchar>());
+  else run(image.ptr<uint16_t>());
   if (iterate_level_) {
     // The geometry depends on the level: refine each pixel's source and level together.
     for (int v = 0; v < size_.height; ++v) {
@@ -399,13 +487,16 @@ cv::Mat Undistorter::Apply(const cv::Mat& image, ApplyReport* report) const {
           }
           const Eigen::Vector3d z = model_.Forward(Eigen::Vector3d(board.x(), board.y(), level));
           const int x0 = static_cast<int>(std::floor(z.x())), y0 = static_cast<int>(std::floor(z.y()));
-          if (x0 < 0 || y0 < 0 || x0 + 1 >= source.cols || y0 + 1 >= source.rows) break;
+          if (x0 < 0 || y0 < 0 || x0 + 1 >= image.cols || y0 + 1 >= image.rows) break;
           const double fx = z.x() - x0, fy = z.y() - y0;
           for (int ch = 0; ch < channels; ++ch) {
-            auto at = [&](int yy, int xx) { return static_cast<double>(source.ptr<uint16_t>(yy)[xx * channels + ch]); };
+            auto at = [&](int yy, int xx) {
+              return bits == 8 ? static_cast<double>(image.ptr<uchar>(yy)[xx * channels + ch])
+                               : static_cast<double>(image.ptr<uint16_t>(yy)[xx * channels + ch]);
+            };
             const double value = (1 - fy) * ((1 - fx) * at(y0, x0) + fx * at(y0, x0 + 1)) +
                                  fy * ((1 - fx) * at(y0 + 1, x0) + fx * at(y0 + 1, x0 + 1));
-            y = Eigen::Vector3d(z.x(), z.y(), value * to_dn);
+            y = Eigen::Vector3d(z.x(), z.y(), value);
             const double l = model_.Inverse(y)[2];
             if (ch == 0) level = l;
             o[i * channels + ch] = static_cast<float>(l);

@@ -66,8 +66,14 @@ calib::CalibrationModel* Undistort::model_ = nullptr;
 
 // Camera frame: board point b appears at H·b in the output, so straight board lines are straight.
 // The map at H·b must point at b's true pixel.
+UndistortOptions WithFloatMaps() {
+  UndistortOptions o;
+  o.float_maps = true;
+  return o;
+}
+
 TEST_F(Undistort, CameraFrameSendsEveryBoardPointToItsHomographyImage) {
-  const Undistorter u(*model_, {});
+  const Undistorter u(*model_, WithFloatMaps());
   double sum2 = 0;
   int n = 0;
   for (int j = 0; j <= 20; ++j) {
@@ -88,8 +94,8 @@ TEST_F(Undistort, CameraFrameSendsEveryBoardPointToItsHomographyImage) {
   EXPECT_GT(u.outside_domain(), 0);  // the frame beyond the board is not calibrated, and says so
 }
 
-TEST_F(Undistort, RowWiseMapsEqualPerPixelEvaluation) {
-  const Undistorter u(*model_, {});
+TEST_F(Undistort, InterpolatedMapsEqualPerPixelEvaluation) {
+  const Undistorter u(*model_, WithFloatMaps());
   cv::Mat dx, dy;
   CameraMapsDirect(*model_, model_->levels.back(), &dx, &dy);
   double worst = 0;
@@ -99,7 +105,7 @@ TEST_F(Undistort, RowWiseMapsEqualPerPixelEvaluation) {
       worst = std::max<double>(worst, std::hypot(u.map_x().at<float>(v, i) - dx.at<float>(v, i), u.map_y().at<float>(v, i) - dy.at<float>(v, i)));
     }
   }
-  std::printf("row-wise against per-pixel maps: worst %.2e px\n", worst);
+  std::printf("grid-interpolated against per-pixel maps: worst %.2e px\n", worst);
   EXPECT_LE(worst, 1e-3);  // float storage of ~1000 px
 }
 

@@ -3,9 +3,11 @@
 // photometry (measured intensity → true relative radiance, in level units).
 //
 //  * camera: output pixel u → board x = H⁻¹u → source pixel y = P(x, level). Straight lines of the
-//    board plane come out straight, in the camera's own frame. Maps are built row by row: along a
-//    row, x = H⁻¹u is a ratio of linear functions of u, so P(H⁻¹u) = N(u) / w(u)^D for one
-//    polynomial N of degree D per row, evaluated by Horner along the row.
+//    board plane come out straight, in the camera's own frame. P(H⁻¹u) is evaluated exactly (Horner
+//    in each board axis) on a grid of nodes 12 px apart and by the separable bicubic through them
+//    elsewhere, down the columns then along each row: the maps are smooth polynomials, so this
+//    differs from per-pixel evaluation by under 1e-3 px (tested), while costing a few operations
+//    per pixel. The fixed-point maps remap uses are written in the same pass.
 //  * plane: an orthophoto of the board plane, `plane_scale` px per board unit, board y up. Along
 //    a row board y is fixed, so P collapses to a polynomial in board x (Horner again).
 //  * none: the geometry is left as it is.
@@ -40,6 +42,7 @@ struct UndistortOptions {
   double plane_scale = 0;       // px per board unit for kPlane (0: about the image's own resolution)
   double margin = 0;            // fraction of the corners' box beyond it still treated as calibrated
   double fill = 0;              // value of pixels outside the calibrated domain
+  bool float_maps = false;      // keep the float maps (map_x, map_y) of the camera geometry too
 };
 
 struct ApplyReport {
@@ -54,11 +57,14 @@ class Undistorter {
   Undistorter(const calib::CalibrationModel& model, const UndistortOptions& options);
 
   cv::Size output_size() const { return size_; }
-  // Source pixel of every output pixel (CV_32FC1), and the calibrated-domain mask (CV_8UC1, 255
-  // inside).
+  // Source pixel of every output pixel (CV_32FC1; for the camera geometry only with
+  // float_maps), and the calibrated-domain mask (CV_8UC1, 255 inside).
   const cv::Mat& map_x() const { return map_x_; }
   const cv::Mat& map_y() const { return map_y_; }
   const cv::Mat& inside() const { return inside_; }
+  // remap's fixed-point maps (CV_16SC2 and CV_16UC1, as cv::convertMaps writes them).
+  const cv::Mat& fixed_xy() const { return fixed_xy_; }
+  const cv::Mat& fixed_frac() const { return fixed_frac_; }
   int outside_domain() const { return outside_; }
   double plane_scale() const { return plane_scale_; }
   double level() const { return level_; }

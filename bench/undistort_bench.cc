@@ -1,0 +1,160 @@
+// Undistortion speed at 1920 x 1080 (docs/performance.md):
+//  * building camera-frame maps: orthocal's row-wise polynomial against OpenCV's
+//    initUndistortRectifyMap for a 5-coefficient model, same size, same process;
+//  * applying geometric + photometric correction to an 8-bit frame against cv::remap alone with
+//    the same maps.
+// The calibration is fitted to exact corner positions and intensities of a simulated camera
+// (no rendering), with the degrees auto chooses.
+#include <cstdio>
+
+#include <benchmark/benchmark.h>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "bench_ratios.h"
+#include "orthocal/calib/calibration.h"
+#include "orthocal/calib/calibration_file.h"
+#include "orthocal/correct/undistort.h"
+#include "orthocal/sim/ground_truth.h"
+#include "orthocal/sim/scene.h"
+#include "orthocal/target/board_geometry.h"
+
+namespace orthocal {
+namespace {
+
+const sim::Scene& TheScene() {
+  static const sim::Scene s = sim::ParseScene(R"({
+    "target": {"type": "aprilgrid", "rows": 8, "cols": 12, "tag_size": 0.04, "tag_spacing": 0.3},
+    "camera": {"width": 1920, "height": 1080, "fx": 1150, "fy": 1150, "cx": 955, "cy": 541,
+               "model": "brown_conrady", "k1": -0.3, "k2": 0.1, "p1": 0.0005, "p2": -0.0003},
+    "pose": {"distance": 0.5, "rotation_deg": [6, -5, 2]},
+    "levels": [0.25, 0.5, 1.0], "vignetting": {"v2": -0.35},
+    "response": {"model": "gamma", "gamma": 2.2, "gain": 220, "dark": 6}})",
+                                              "bench", ".");
+  return s;
+}
+
+// Detections at the truth: every corner at every level, its intensity that of a flat, and the
+// dark frame's.
+detect::ManifestDetection TruthDetections(const sim::Scene& scene) {
+  const sim::CameraTruth truth(scene);
+  const target::BoardGeometry board(scene.target);
+  detect::ManifestDetection d;
+  d.manifest = "bench";
+  d.target = scene.target;
+  for (double level : scene.levels) {
+    detect::CaptureDetection c;
+    c.image = "level_" + std::to_string(level);
+    c.level = level;
+    c.width = scene.camera.width;
+    c.height = scene.camera.height;
+    c.intensity_source = "flat";
+    for (int id = scene.target.first_id; id < scene.target.first_id + scene.target.tag_count(); ++id) {
+      for (int k = 0; k < 4; ++k) {
+        const target::BoardCorner b = board.Corner(id, k);
+        const auto z = truth.Forward(Eigen::Vector3d(b.x, b.y, level));
+        if (!z) continue;
+        detect::DetectedCorner dc;
+        dc.tag_id = id, dc.corner = k, dc.board_x = b.x, dc.board_y = b.y;
+        dc.pixel_x = z->x(), dc.pixel_y = z->y(), dc.intensity = z->z(), dc.refined = true;
+        dc.dark_intensity = truth.Response(0.0);
+        c.detection.corners.push_back(dc);
+      }
+    }
+    c.detection.tags_detected = scene.target.tag_count();
+    d.captures.push_back(c);
+  }
+  return d;
+}
+
+const calib::CalibrationModel& Model() {
+  static const calib::CalibrationModel m = calib::ModelOf(calib::Calibrate(TruthDetections(TheScene())));
+  return m;
+}
+
+void BM_OpenCvInitUndistortRectifyMap(benchmark::State& state) {
+  const sim::Scene& s = TheScene();
+  const cv::Matx33d k(s.camera.fx, 0, s.camera.cx, 0, s.camera.fy, s.camera.cy, 0, 0, 1);
+  const cv::Vec<double, 5> dist(s.camera.k1, s.camera.k2, s.camera.p1, s.camera.p2, 0.0);
+  for (auto _ : state) {
+    // Fixed-point maps ready for remap, as orthocal builds them too; fresh buffers each time,
+    // as orthocal's.
+    cv::Mat mx, my;
+    cv::initUndistortRectifyMap(k, dist, cv::noArray(), k, cv::Size(s.camera.width, s.camera.height), CV_16SC2, mx, my);
+    benchmark::DoNotOptimize(mx.data);
+  }
+}
+BENCHMARK(BM_OpenCvInitUndistortRectifyMap)->Name("Maps/opencv_initUndistortRectifyMap")->Unit(benchmark::kMillisecond);
+
+void BM_OrthocalCameraMaps(benchmark::State& state) {
+  for (auto _ : state) {
+    const correct::Undistorter u(Model(), {});
+    benchmark::DoNotOptimize(u.map_x().data);
+  }
+}
+BENCHMARK(BM_OrthocalCameraMaps)->Name("Maps/orthocal_camera")->Unit(benchmark::kMillisecond);
+
+cv::Mat Frame8() {
+  cv::Mat f(TheScene().camera.height, TheScene().camera.width, CV_8UC1);
+  cv::randu(f, 60, 230);
+  cv::GaussianBlur(f, f, cv::Size(5, 5), 1.5);
+  return f;
+}
+
+void BM_OpenCvRemap(benchmark::State& state) {
+  const correct::Undistorter u(Model(), {});
+  const cv::Mat frame = Frame8();
+  cv::Mat out;
+  for (auto _ : state) {
+    cv::remap(frame, out, u.fixed_xy(), u.fixed_frac(), cv::INTER_LINEAR, cv::BORDER_CONSTANT);
+    benchmark::DoNotOptimize(out.data);
+  }
+}
+BENCHMARK(BM_OpenCvRemap)->Name("Apply/opencv_remap")->Unit(benchmark::kMillisecond);
+
+void BM_OrthocalGeometricPhotometric(benchmark::State& state) {
+  correct::UndistortOptions o;
+  o.photometric = true;
+  const correct::Undistorter u(Model(), o);
+  const cv::Mat frame = Frame8();
+  for (auto _ : state) benchmark::DoNotOptimize(u.Apply(frame).data);
+}
+BENCHMARK(BM_OrthocalGeometricPhotometric)->Name("Apply/orthocal_geometric_photometric")->Unit(benchmark::kMillisecond);
+
+// The same with the domain widened (--margin 1) so that nearly every output pixel is evaluated
+// rather than filled: the worst case.
+void BM_OrthocalGeometricPhotometricWholeFrame(benchmark::State& state) {
+  correct::UndistortOptions o;
+  o.photometric = true;
+  o.margin = 1.0;
+  const correct::Undistorter u(Model(), o);
+  const cv::Mat frame = Frame8();
+  for (auto _ : state) benchmark::DoNotOptimize(u.Apply(frame).data);
+}
+BENCHMARK(BM_OrthocalGeometricPhotometricWholeFrame)->Name("Apply/orthocal_geometric_photometric_whole_frame")->Unit(benchmark::kMillisecond);
+
+}  // namespace
+}  // namespace orthocal
+
+int main(int argc, char** argv) {
+  const orthocal::calib::CalibrationModel& m = orthocal::Model();
+  const orthocal::correct::Undistorter u(m, {});
+  orthocal::correct::UndistortOptions wide;
+  wide.margin = 1.0;
+  const orthocal::correct::Undistorter w(m, wide);
+  std::printf("the calibrated board covers %.0f %% of the frame (%.0f %% with --margin 1)\n",
+              100.0 - 100.0 * u.outside_domain() / u.output_size().area(),
+              100.0 - 100.0 * w.outside_domain() / w.output_size().area());
+  std::printf("calibration: forward degrees pixel_x %d,%d; level inverse %d,%d,%d\n",
+              m.forward[0].map.exponents().max_degrees()[0], m.forward[0].map.exponents().max_degrees()[1],
+              m.inverse[2].map.exponents().max_degrees()[0], m.inverse[2].map.exponents().max_degrees()[1],
+              m.inverse[2].map.exponents().max_degrees()[2]);
+  return orthocal::bench::RunWithRatios(
+      argc, argv,
+      {{"orthocal camera maps / OpenCV initUndistortRectifyMap, 1920 x 1080", "Maps/orthocal_camera",
+        "Maps/opencv_initUndistortRectifyMap"},
+       {"orthocal geometric + photometric / cv::remap alone, 1920 x 1080 8-bit", "Apply/orthocal_geometric_photometric",
+        "Apply/opencv_remap"},
+       {"the same, domain widened to the whole frame / cv::remap alone", "Apply/orthocal_geometric_photometric_whole_frame",
+        "Apply/opencv_remap"}});
+}
