@@ -77,7 +77,8 @@ double Rms(const Eigen::VectorXd& v) { return v.size() ? std::sqrt(v.squaredNorm
 
 struct Trial {
   std::optional<PolynomialFit> fit;
-  Eigen::VectorXd loo;
+  Eigen::VectorXd loo;         // leave-one-tag-out
+  Eigen::VectorXd corner_loo;  // leave-one-corner-out
   double loo_rms = std::numeric_limits<double>::infinity();
   std::string error;
 };
@@ -104,6 +105,14 @@ Trial FitWith(const std::vector<int>& degrees, const Observations& o, const std:
   }
   t.loo = GroupLoo(*t.fit, x, groups);
   t.loo_rms = Rms(t.loo);
+  // Per corner (all its observations): what the outlier test uses. Leaving out a whole tag
+  // extrapolates to the board's own corners, which would look like outliers there.
+  std::vector<int> corners(rows.size());
+  for (size_t r = 0; r < rows.size(); ++r) {
+    const int i = rows[r];
+    corners[r] = o.tag[i] >= 0 ? o.tag[i] * 4 + o.corner[i] : -1 - o.group[i];
+  }
+  t.corner_loo = GroupLoo(*t.fit, x, corners);
   return t;
 }
 
@@ -207,16 +216,16 @@ FittedComponent FitComponent(const ComponentSpec& spec, const Observations& o, c
     throw InputError((explicit_degrees ? "--degrees " : "") + DegreesText(degrees) + " for " + spec.name +
                      ": the lattice cannot support it (" + t.error + ")");
   }
-  // Outliers: far beyond the robust spread of the leave-one-tag-out residuals.
+  // Outliers: far beyond the robust spread of the leave-one-corner-out residuals.
   for (int round = 0; round < 3 && options.outlier_sigma > 0; ++round) {
-    std::vector<double> a(t.loo.data(), t.loo.data() + t.loo.size());
+    std::vector<double> a(t.corner_loo.data(), t.corner_loo.data() + t.corner_loo.size());
     for (double& v : a) v = std::abs(v);
     std::nth_element(a.begin(), a.begin() + a.size() / 2, a.end());
     const double sigma = 1.4826 * a[a.size() / 2];
     if (!(sigma > 0)) break;
     std::vector<int> keep;
     for (size_t r = 0; r < rows.size(); ++r) {
-      const double e = t.loo[static_cast<Eigen::Index>(r)];
+      const double e = t.corner_loo[static_cast<Eigen::Index>(r)];
       if (std::abs(e) > options.outlier_sigma * sigma) {
         const int i = rows[r];
         Outlier x;

@@ -323,26 +323,31 @@ void Undistorter::BuildIdentityMaps() {
   size_ = {model_.width, model_.height};
   map_x_.create(size_, CV_32FC1);
   map_y_.create(size_, CV_32FC1);
-  inside_.create(size_, CV_8UC1);
-  // The domain: pixels whose board point, by the inverse, is inside the corners' box.
-  const Poly2 bx = Collapse(model_.inverse[0].map, 0.0, 0), by = Collapse(model_.inverse[1].map, 0.0, 0);
-  const double limit = options_.margin;
-  const Eigen::Vector2d span = model_.board_max - model_.board_min;
   for (int v = 0; v < size_.height; ++v) {
     float* mx = map_x_.ptr<float>(v);
     float* my = map_y_.ptr<float>(v);
-    uchar* in = inside_.ptr<uchar>(v);
-    for (int i = 0; i < size_.width; ++i) {
-      mx[i] = static_cast<float>(i);
-      my[i] = static_cast<float>(v);
-      // The geometric inverse at the intensity axis' centre (its degree there is usually 0).
-      const double x = Evaluate(bx, i, v), y = Evaluate(by, i, v);
-      in[i] = x >= model_.board_min.x() - limit * span.x() && x <= model_.board_max.x() + limit * span.x() &&
-                      y >= model_.board_min.y() - limit * span.y() && y <= model_.board_max.y() + limit * span.y()
-                  ? 255
-                  : 0;
+    for (int i = 0; i < size_.width; ++i) mx[i] = static_cast<float>(i), my[i] = static_cast<float>(v);
+  }
+  // The domain: the corners' box (widened by the margin) mapped forward into the image, its
+  // boundary traced densely. (Not the inverse map's verdict per pixel: far from the board the
+  // inverse polynomial extrapolates, and can fold back into the box.)
+  const Poly2 px = Collapse(model_.forward[0].map, Scaled(model_, 0, level_), -1);
+  const Poly2 py = Collapse(model_.forward[1].map, Scaled(model_, 1, level_), -1);
+  const Eigen::Vector2d span = model_.board_max - model_.board_min;
+  const Eigen::Vector2d lo = model_.board_min - options_.margin * span, hi = model_.board_max + options_.margin * span;
+  const int per_side = 256;
+  std::vector<cv::Point> boundary;
+  const Eigen::Vector2d corners[5] = {{lo.x(), lo.y()}, {hi.x(), lo.y()}, {hi.x(), hi.y()}, {lo.x(), hi.y()}, {lo.x(), lo.y()}};
+  constexpr int kShift = 4;  // fillPoly's subpixel bits
+  for (int side = 0; side < 4; ++side) {
+    for (int k = 0; k < per_side; ++k) {
+      const Eigen::Vector2d b = corners[side] + (corners[side + 1] - corners[side]) * (k / static_cast<double>(per_side));
+      boundary.emplace_back(static_cast<int>(std::lround(Evaluate(px, b.x(), b.y()) * (1 << kShift))),
+                            static_cast<int>(std::lround(Evaluate(py, b.x(), b.y()) * (1 << kShift))));
     }
   }
+  inside_ = cv::Mat::zeros(size_, CV_8UC1);
+  cv::fillPoly(inside_, std::vector<std::vector<cv::Point>>{boundary}, cv::Scalar(255), cv::LINE_8, kShift);
 }
 
 void Undistorter::BuildPhotometricMaps() {

@@ -155,6 +155,16 @@ TEST_F(Undistort, PhotometricCorrectionFlattensAFlatToItsLevel) {
       ++count[q];
     }
   }
+  // The domain is where the board is: no pixel of the mask sees a point off the corners' box.
+  int strays = 0;
+  for (int v = 0; v < level.rows; v += 7) {
+    for (int i = 0; i < level.cols; i += 7) {
+      if (!u.inside().at<uchar>(v, i)) continue;
+      const auto b = truth_->BoardOfPixel(Eigen::Vector2d(i, v), 0.55);
+      strays += !b || !model_->InBoardDomain(b->x(), b->y(), 0.01);
+    }
+  }
+  EXPECT_EQ(strays, 0);
   double lo = 1e9, hi = -1e9, raw_lo = 1e9, raw_hi = -1e9;
   for (int q = 0; q < 4; ++q) {
     ASSERT_GT(count[q], 100);

@@ -18,8 +18,9 @@
 // pose, and the shared refinement of a tag's corners, would otherwise hide over-fitting).
 // Explicit degrees are checked against the lattice.
 //
-// Outliers: an observation whose leave-one-out residual exceeds outlier_sigma × σ̂ is reported
-// and excluded, and the component refitted (at most three rounds).
+// Outliers: an observation whose leave-one-corner-out residual exceeds outlier_sigma robust
+// sigmas (1.4826 × the median absolute value) is reported and excluded, and the component
+// refitted with the same degrees (at most three rounds).
 
 #include <optional>
 #include <string>
