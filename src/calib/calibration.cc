@@ -46,13 +46,17 @@ Eigen::MatrixXd InputMatrix(const Observations& o, const std::vector<int>& rows,
 
 // Leave-one-group-out residuals in closed form: for the rows G of a group, (I − H_GG)⁻¹ e_G with
 // H = U Uᵀ / (q + n) in the fit's orthonormal basis. Infinite where I − H_GG is singular.
-Eigen::VectorXd GroupLoo(const PolynomialFit& fit, const Eigen::MatrixXd& x, const std::vector<int>& groups) {
+// `variance`, if given, receives diag (I − H_GG)⁻¹: each residual's variance in units of σ²
+// (large where leaving the group out means extrapolating to it).
+Eigen::VectorXd GroupLoo(const PolynomialFit& fit, const Eigen::MatrixXd& x, const std::vector<int>& groups,
+                         Eigen::VectorXd* variance = nullptr) {
   const Eigen::MatrixXd u = fit.basis().EvaluateRows(x);
   const double denominator = fit.q() + static_cast<double>(x.rows());
   const Eigen::VectorXd e = fit.residuals().col(0);
   std::map<int, std::vector<int>> members;
   for (size_t i = 0; i < groups.size(); ++i) members[groups[i]].push_back(static_cast<int>(i));
   Eigen::VectorXd loo(e.size());
+  if (variance) variance->resize(e.size());
   for (const auto& [g, rows] : members) {
     const int k = static_cast<int>(rows.size());
     Eigen::MatrixXd a = Eigen::MatrixXd::Identity(k, k);
@@ -69,6 +73,11 @@ Eigen::VectorXd GroupLoo(const PolynomialFit& fit, const Eigen::MatrixXd& x, con
       r = lu.solve(eg);
     }
     for (int i = 0; i < k; ++i) loo[rows[i]] = r[i];
+    if (variance) {
+      const Eigen::MatrixXd inv = lu.rank() < k ? Eigen::MatrixXd::Constant(k, k, std::numeric_limits<double>::infinity())
+                                                : Eigen::MatrixXd(lu.inverse());
+      for (int i = 0; i < k; ++i) (*variance)[rows[i]] = inv(i, i);
+    }
   }
   return loo;
 }
@@ -79,6 +88,7 @@ struct Trial {
   std::optional<PolynomialFit> fit;
   Eigen::VectorXd loo;         // leave-one-tag-out
   Eigen::VectorXd corner_loo;  // leave-one-corner-out
+  Eigen::VectorXd corner_z;    // the same over its standard deviation in units of σ
   double loo_rms = std::numeric_limits<double>::infinity();
   std::string error;
 };
@@ -112,7 +122,11 @@ Trial FitWith(const std::vector<int>& degrees, const Observations& o, const std:
     const int i = rows[r];
     corners[r] = o.tag[i] >= 0 ? o.tag[i] * 4 + o.corner[i] : -1 - o.group[i];
   }
-  t.corner_loo = GroupLoo(*t.fit, x, corners);
+  Eigen::VectorXd variance;
+  t.corner_loo = GroupLoo(*t.fit, x, corners, &variance);
+  // Studentised: the residual over its own spread, so that a corner the others extrapolate to
+  // is judged by what extrapolation allows.
+  t.corner_z = t.corner_loo.array() / variance.array().sqrt();
   return t;
 }
 
@@ -216,9 +230,9 @@ FittedComponent FitComponent(const ComponentSpec& spec, const Observations& o, c
     throw InputError((explicit_degrees ? "--degrees " : "") + DegreesText(degrees) + " for " + spec.name +
                      ": the lattice cannot support it (" + t.error + ")");
   }
-  // Outliers: far beyond the robust spread of the leave-one-corner-out residuals.
+  // Outliers: far beyond the robust spread of the studentised leave-one-corner-out residuals.
   for (int round = 0; round < 3 && options.outlier_sigma > 0; ++round) {
-    std::vector<double> a(t.corner_loo.data(), t.corner_loo.data() + t.corner_loo.size());
+    std::vector<double> a(t.corner_z.data(), t.corner_z.data() + t.corner_z.size());
     for (double& v : a) v = std::abs(v);
     std::nth_element(a.begin(), a.begin() + a.size() / 2, a.end());
     const double sigma = 1.4826 * a[a.size() / 2];
@@ -226,7 +240,7 @@ FittedComponent FitComponent(const ComponentSpec& spec, const Observations& o, c
     std::vector<int> keep;
     for (size_t r = 0; r < rows.size(); ++r) {
       const double e = t.corner_loo[static_cast<Eigen::Index>(r)];
-      if (std::abs(e) > options.outlier_sigma * sigma) {
+      if (std::abs(t.corner_z[static_cast<Eigen::Index>(r)]) > options.outlier_sigma * sigma) {
         const int i = rows[r];
         Outlier x;
         x.component = spec.name;
@@ -235,7 +249,8 @@ FittedComponent FitComponent(const ComponentSpec& spec, const Observations& o, c
         x.corner = o.corner[i];
         x.board_x = o.x[i][0], x.board_y = o.x[i][1], x.level = o.x[i][2];
         x.loo_residual = e;
-        x.sigma = sigma;
+        // The robust spread of this residual: σ_robust × its own standard-deviation factor.
+        x.sigma = sigma * e / t.corner_z[static_cast<Eigen::Index>(r)];
         outliers->push_back(x);
         ++out.outliers;
       } else {

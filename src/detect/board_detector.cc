@@ -434,6 +434,42 @@ ImageDetection BoardDetector::Detect(const cv::Mat& image) const {
       return cc >= 0 && rr >= 0 && cc < cells.cells && rr < cells.cells && cells.at(rr, cc) == 0;
     };
     const int border = cells.offset == 0 ? (spec.border_bits == 2 ? 2 : 1) : 1;
+    // The tag's black and white levels, each a plane in the image (vignetting varies across a
+    // tag): black at the centres of the border's outer ring of cells, white in the gap beside
+    // each side, away from the corners. Their mean is each edge point's threshold. The ends of
+    // an edge's own profile would be biased where the border is thin: a 1-bit border is one cell,
+    // and its far edge's blur reaches into the profile.
+    std::optional<Eigen::Vector3d> black_plane, white_plane;
+    {
+      auto fit_plane = [](const std::vector<Eigen::Vector3d>& pts) -> std::optional<Eigen::Vector3d> {
+        if (pts.size() < 8) return std::nullopt;
+        Eigen::MatrixXd a(pts.size(), 3);
+        Eigen::VectorXd b(pts.size());
+        for (size_t i = 0; i < pts.size(); ++i) a.row(i) << 1.0, pts[i].x(), pts[i].y(), b[i] = pts[i].z();
+        return Eigen::Vector3d(a.colPivHouseholderQr().solve(b));
+      };
+      std::vector<Eigen::Vector3d> black, white;
+      const int n = cells.border_cells;
+      for (int r = 0; r < n; ++r) {
+        for (int q = 0; q < n; ++q) {
+          if (r != 0 && r != n - 1 && q != 0 && q != n - 1) continue;
+          const double bx = tcol * p + (q + 0.5) * cell, by = trow * p + s - (r + 0.5) * cell;
+          const Eigen::Vector2d px = Apply(h, bx, by);
+          if (const auto v = Sample(gray, px.x(), px.y())) black.emplace_back(px.x(), px.y(), *v);
+        }
+      }
+      const double out = std::min(0.5 * spec.gap(), cell);
+      for (int side = 0; side < 4; ++side) {
+        for (double u = 1.5 * cell; u <= s - 1.5 * cell + 1e-9; u += cell) {
+          const double bx = tcol * p + (side == 0 ? u : side == 1 ? s + out : side == 2 ? u : -out);
+          const double by = trow * p + (side == 0 ? -out : side == 1 ? u : side == 2 ? s + out : u);
+          const Eigen::Vector2d px = Apply(h, bx, by);
+          if (const auto v = Sample(gray, px.x(), px.y())) white.emplace_back(px.x(), px.y(), *v);
+        }
+      }
+      black_plane = fit_plane(black);
+      white_plane = fit_plane(white);
+    }
     for (int e = 0; e < 2; ++e) {
       const Eigen::Vector2d d = dirs[e], inward = dirs[1 - e];
       const Eigen::Vector2d along_img = (Apply(h, c.x + d.x() * cell, c.y + d.y() * cell) - start).normalized();
@@ -492,7 +528,11 @@ ImageDetection BoardDetector::Detect(const cv::Mat& image) const {
         // The black side must be where the board says it is.
         if ((cand.black_side > 0) != (hi_end < lo_end)) continue;
         if (std::abs(hi_end - lo_end) < 0.05 * full_scale) continue;
-        const double mid = 0.5 * (lo_end + hi_end);
+        double mid = 0.5 * (lo_end + hi_end);
+        if (black_plane && white_plane) {
+          const Eigen::Vector3d at(1.0, q.x(), q.y());
+          mid = 0.5 * (at.dot(*black_plane) + at.dot(*white_plane));
+        }
         double best = 1e9;
         for (size_t i = 0; i + 1 < prof.size(); ++i) {
           const double a = prof[i] - mid, b = prof[i + 1] - mid;

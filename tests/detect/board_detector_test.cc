@@ -82,10 +82,10 @@ TEST_P(SimulatedGrid, CornersAreAccurateAndUnbiased) {
     worst_bias = std::max(worst_bias, std::hypot(a.bias_x, a.bias_y));
   }
   // Issue 4's targets are 0.03 px RMS and 0.01 px bias; measured now (this scene, seeds 101 and
-  // 202): 1-bit 0.084–0.090 RMS, bias ≤ 0.015; 2-bit 0.036–0.039, bias ≤ 0.004. These bounds
-  // hold the gains while the refinement is improved; tighten them as it gets there.
-  EXPECT_LE(worst_rms, GetParam() == 1 ? 0.12 : 0.05);
-  EXPECT_LE(worst_bias, 0.03);
+  // 202): 2-bit 0.027–0.028 RMS, bias ≤ 0.006, which meets them; 1-bit 0.078–0.079, bias ≤ 0.017,
+  // which does not yet. The 1-bit bounds hold the gains while its refinement is improved.
+  EXPECT_LE(worst_rms, GetParam() == 1 ? 0.10 : 0.03);
+  EXPECT_LE(worst_bias, GetParam() == 1 ? 0.03 : 0.01);
 }
 
 // With a linear response, the refinement used to lock some corners of the Kalibr grid onto a
@@ -98,7 +98,7 @@ TEST_P(SimulatedGrid, NoCornerIsFarOffWithEitherResponse) {
       std::printf("border %d gamma %.1f seed %llu: rms %.4f px, max %.4f px, %d dropped\n", GetParam(), gamma,
                   static_cast<unsigned long long>(seed), a.rms, a.max, a.dropped);
       EXPECT_EQ(a.found, a.total);
-      EXPECT_LE(a.max, 0.35);
+      EXPECT_LE(a.max, GetParam() == 1 ? 0.3 : 0.1);
       EXPECT_EQ(a.dropped, 0);
     }
   }

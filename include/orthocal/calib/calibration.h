@@ -18,9 +18,10 @@
 // pose, and the shared refinement of a tag's corners, would otherwise hide over-fitting).
 // Explicit degrees are checked against the lattice.
 //
-// Outliers: an observation whose leave-one-corner-out residual exceeds outlier_sigma robust
-// sigmas (1.4826 × the median absolute value) is reported and excluded, and the component
-// refitted with the same degrees (at most three rounds).
+// Outliers: an observation whose studentised leave-one-corner-out residual (over its own standard
+// deviation, which is large where leaving the corner out means extrapolating to it) exceeds
+// outlier_sigma robust sigmas (1.4826 × the median absolute value) is reported and excluded, and
+// the component refitted with the same degrees (at most three rounds).
 
 #include <optional>
 #include <string>
@@ -71,7 +72,7 @@ struct Outlier {
   int corner = -1;
   double board_x = 0, board_y = 0, level = 0;
   double loo_residual = 0;  // in the component's unit
-  double sigma = 0;
+  double sigma = 0;          // the robust spread this residual was judged against
 };
 
 struct Calibration {
