@@ -148,6 +148,11 @@ TEST_F(Commands, MapRoundTripsThroughTheInverse) {
     EXPECT_NEAR(b.rows[i][1], expected[i][1], 1e-4);
     EXPECT_NEAR(b.rows[i][2], expected[i][2], 0.005 * expected[i][2] + 1e-3);
   }
+  // A pixel far from the board is mapped, and the output says it was extrapolated.
+  orthocal::io::WriteFileAtomically(pixels, "pixel_x,pixel_y,intensity\n5,5,120\n");
+  r = RunOrthocal("map " + *calib_ + " --inverse " + pixels + " -o " + back);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("1 points lie outside the calibrated domain"));
   // A missing column is named.
   orthocal::io::WriteFileAtomically(board, "board_x,board_y\n0.1,0.1\n");
   r = RunOrthocal("map " + *calib_ + " --forward " + board + " -o " + pixels);

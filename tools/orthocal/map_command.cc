@@ -60,8 +60,13 @@ int RunMap(const MapArgs& a) {
     for (const auto& row : in.rows) {
       const double intensity = in_col >= 0 ? row[in_col] : 0.0;
       const Eigen::Vector3d x = m.Inverse(Eigen::Vector3d(row[px], row[py], intensity));
+      // Outside: off the board box, at an intensity outside the calibrated range, or where the
+      // forward map does not lead back to the pixel (the inverse extrapolated and folded back).
+      const double level = m.has_level_inverse() ? x.z() : m.levels.back();
+      const Eigen::Vector3d back = m.Forward(Eigen::Vector3d(x.x(), x.y(), level));
       outside += !m.InBoardDomain(x.x(), x.y()) ||
-                 (needs_intensity && (intensity < m.intensity_min || intensity > m.intensity_max));
+                 (needs_intensity && (intensity < m.intensity_min || intensity > m.intensity_max)) ||
+                 std::hypot(back.x() - row[px], back.y() - row[py]) > 1.0;
       std::vector<double> r = {x.x(), x.y()};
       if (m.has_level_inverse()) r.push_back(x.z());
       out.rows.push_back(r);
