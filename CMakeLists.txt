@@ -38,6 +38,12 @@ endif()
 if(ORTHOCAL_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=address,undefined)
+  # Under ASan, Eigen switches to its own aligned allocator, but Debian's libceres.a (built
+  # without ASan) carries an out-of-line copy of Eigen's aligned_malloc using plain malloc, and
+  # the linker keeps one copy for everybody: memory from one scheme was freed by the other.
+  # ASan's malloc is 16-byte aligned, which is all Eigen needs, so every translation unit is told
+  # so and all use the plain scheme.
+  add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
 endif()
 
 # orthocal_add_module(NAME SOURCES ... [PUBLIC ...] [PRIVATE ...])

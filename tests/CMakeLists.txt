@@ -33,7 +33,7 @@ add_test(NAME install.find_package
     -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/install/consumer
     -DWORK_DIR=${PROJECT_BINARY_DIR}/install_test
     -DGENERATOR=${CMAKE_GENERATOR}
-    "-DCONSUMER_FLAGS=$<$<BOOL:${ORTHOCAL_SANITIZE}>:-fsanitize=address,undefined>"
+    "-DCONSUMER_FLAGS=$<$<BOOL:${ORTHOCAL_SANITIZE}>:-fsanitize=address,undefined -DEIGEN_MALLOC_ALREADY_ALIGNED=1>"
     -P ${CMAKE_CURRENT_SOURCE_DIR}/install/run_install_test.cmake)
 set_tests_properties(install.find_package PROPERTIES LABELS install TIMEOUT 600)
 

@@ -445,7 +445,10 @@ ImageDetection BoardDetector::Detect(const cv::Mat& image) const {
         if (pts.size() < 8) return std::nullopt;
         Eigen::MatrixXd a(pts.size(), 3);
         Eigen::VectorXd b(pts.size());
-        for (size_t i = 0; i < pts.size(); ++i) a.row(i) << 1.0, pts[i].x(), pts[i].y(), b[i] = pts[i].z();
+        for (size_t i = 0; i < pts.size(); ++i) {
+          a.row(i) << 1.0, pts[i].x(), pts[i].y();
+          b[i] = pts[i].z();
+        }
         return Eigen::Vector3d(a.colPivHouseholderQr().solve(b));
       };
       std::vector<Eigen::Vector3d> black, white;

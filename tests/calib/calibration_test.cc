@@ -33,11 +33,8 @@ struct Simulated {
 Simulated SimulateAndDetect(const std::string& scene_text, const std::string& name) {
   Simulated s;
   s.scene = sim::ParseScene(scene_text, name, ".");
-  const fs::path dir = fs::temp_directory_path() / ("orthocal_calib_" + name + "_" + std::to_string(::getpid()));
-  const sim::SimulationOutput out = sim::Simulate(s.scene, dir.string());
   s.truth = std::make_unique<sim::CameraTruth>(s.scene);
-  s.detections = detect::DetectManifest(detect::LoadManifest(out.manifest));
-  fs::remove_all(dir);
+  s.detections = detect::DetectManifest(detect::LoadManifest(CachedSimulation(scene_text, name)));
   return s;
 }
 

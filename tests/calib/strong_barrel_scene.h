@@ -1,7 +1,16 @@
 #pragma once
 // The simulator scene of the calibration and correction tests: no test tunes against it.
 
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <functional>
 #include <string>
+
+#include "orthocal/sim/scene.h"
+#include "orthocal/sim/simulate.h"
 
 namespace orthocal {
 
@@ -20,6 +29,28 @@ inline std::string StrongBarrelScene(bool flats, bool noise) {
     )") + (noise ? R"("noise": {"read": 1.5, "electrons_per_dn": 6, "seed": 4711},)" : "") + R"(
     "flats": )" + (flats ? "true" : "false") + R"(, "dark_frame": )" + (flats ? "true" : "false") + R"(,
     "blur_sigma": 0.7, "supersample": 4})";
+}
+
+// Renders `scene_text` once per test binary build and returns the manifest's path. ctest runs
+// every test in a process of its own, and rendering is the slow part (minutes under the
+// sanitizers), so the capture set is kept in the temporary folder under a name from the scene
+// and this binary's modification time (a rebuilt simulator renders afresh). Rendering is
+// deterministic, so every process would render the same files; the first to finish renames its
+// folder into place, the others use it.
+inline std::string CachedSimulation(const std::string& scene_text, const std::string& name) {
+  namespace fs = std::filesystem;
+  struct stat self {};
+  ::stat("/proc/self/exe", &self);
+  const std::string key = std::to_string(std::hash<std::string>{}(scene_text)) + "_" + std::to_string(self.st_mtime);
+  const fs::path cache = fs::temp_directory_path() / ("orthocal_simcache_" + name + "_" + key);
+  if (!fs::exists(cache / "manifest.json")) {
+    const fs::path scratch = cache.string() + ".tmp" + std::to_string(::getpid());
+    sim::Simulate(sim::ParseScene(scene_text, name, "."), scratch.string());
+    std::error_code ec;
+    fs::rename(scratch, cache, ec);  // fails if another process got there first
+    fs::remove_all(scratch, ec);
+  }
+  return (cache / "manifest.json").string();
 }
 
 }  // namespace orthocal

@@ -31,14 +31,13 @@ class Undistort : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     scene_ = new sim::Scene(sim::ParseScene(StrongBarrelScene(true, true), "scene", "."));
-    dir_ = new fs::path(fs::temp_directory_path() / ("orthocal_undistort_" + std::to_string(::getpid())));
-    const sim::SimulationOutput out = sim::Simulate(*scene_, dir_->string());
+    const std::string manifest = CachedSimulation(StrongBarrelScene(true, true), "barrel");
+    dir_ = new fs::path(fs::path(manifest).parent_path());
     truth_ = new sim::CameraTruth(*scene_);
-    const calib::Calibration cal = calib::Calibrate(detect::DetectManifest(detect::LoadManifest(out.manifest)));
+    const calib::Calibration cal = calib::Calibrate(detect::DetectManifest(detect::LoadManifest(manifest)));
     model_ = new calib::CalibrationModel(calib::ModelOf(cal));
   }
   static void TearDownTestSuite() {
-    fs::remove_all(*dir_);
     delete model_;
     delete truth_;
     delete dir_;

@@ -78,6 +78,8 @@ TEST_P(SimulatedGrid, CornersAreAccurateAndUnbiased) {
     std::printf("border %d seed %llu: %d/%d tags, corner rms %.4f px, bias (%.4f, %.4f) px\n", GetParam(),
                 static_cast<unsigned long long>(seed), a.found, a.total, a.rms, a.bias_x, a.bias_y);
     EXPECT_EQ(a.found, a.total);
+    EXPECT_LE(a.max, GetParam() == 1 ? 0.3 : 0.1);
+    EXPECT_EQ(a.dropped, 0);
     worst_rms = std::max(worst_rms, a.rms);
     worst_bias = std::max(worst_bias, std::hypot(a.bias_x, a.bias_y));
   }
@@ -90,18 +92,13 @@ TEST_P(SimulatedGrid, CornersAreAccurateAndUnbiased) {
 
 // With a linear response, the refinement used to lock some corners of the Kalibr grid onto a
 // corner square's edge, up to 22 px away (seed 101). The check against the neighbours' grid
-// refines them again; none may be far off, and none need be dropped here.
-TEST_P(SimulatedGrid, NoCornerIsFarOffWithEitherResponse) {
-  for (double gamma : {1.0, 2.2}) {
-    for (std::uint64_t seed : {101}) {
-      const Accuracy a = Measure(NoisyScene(GetParam(), seed, gamma));
-      std::printf("border %d gamma %.1f seed %llu: rms %.4f px, max %.4f px, %d dropped\n", GetParam(), gamma,
-                  static_cast<unsigned long long>(seed), a.rms, a.max, a.dropped);
-      EXPECT_EQ(a.found, a.total);
-      EXPECT_LE(a.max, GetParam() == 1 ? 0.3 : 0.1);
-      EXPECT_EQ(a.dropped, 0);
-    }
-  }
+// refines them again; none may be far off, and none need be dropped here. (Gamma 2.2: above.)
+TEST_P(SimulatedGrid, NoCornerIsFarOffWithALinearResponse) {
+  const Accuracy a = Measure(NoisyScene(GetParam(), 101, 1.0));
+  std::printf("border %d gamma 1: rms %.4f px, max %.4f px, %d dropped\n", GetParam(), a.rms, a.max, a.dropped);
+  EXPECT_EQ(a.found, a.total);
+  EXPECT_LE(a.max, GetParam() == 1 ? 0.3 : 0.1);
+  EXPECT_EQ(a.dropped, 0);
 }
 
 INSTANTIATE_TEST_SUITE_P(BorderBits, SimulatedGrid, ::testing::Values(1, 2));
