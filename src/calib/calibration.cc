@@ -303,20 +303,6 @@ double Ms(std::chrono::steady_clock::time_point t0) {
 
 }  // namespace
 
-const FittedComponent* Calibration::Forward(const std::string& name) const {
-  for (const FittedComponent& c : forward) {
-    if (c.name == name) return &c;
-  }
-  return nullptr;
-}
-
-const FittedComponent* Calibration::Inverse(const std::string& name) const {
-  for (const FittedComponent& c : inverse) {
-    if (c.name == name) return &c;
-  }
-  return nullptr;
-}
-
 std::optional<std::vector<int>> ParseDegrees(const std::string& text, const std::string& flag) {
   if (text.empty() || text == "auto") return std::nullopt;
   std::vector<int> out;

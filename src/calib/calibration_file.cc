@@ -141,20 +141,6 @@ std::string ToJson(const Calibration& cal) {
   return j.dump(2) + "\n";
 }
 
-const ModelComponent* CalibrationModel::FindForward(const std::string& name) const {
-  for (const ModelComponent& c : forward) {
-    if (c.name == name) return &c;
-  }
-  return nullptr;
-}
-
-const ModelComponent* CalibrationModel::FindInverse(const std::string& name) const {
-  for (const ModelComponent& c : inverse) {
-    if (c.name == name) return &c;
-  }
-  return nullptr;
-}
-
 Eigen::Vector3d CalibrationModel::Forward(const Eigen::Vector3d& x) const {
   Eigen::Vector3d z(0, 0, 0);
   for (size_t i = 0; i < forward.size() && i < 3; ++i) z[static_cast<Eigen::Index>(i)] = forward[i].map.Evaluate(x)[0];

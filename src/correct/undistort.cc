@@ -72,8 +72,7 @@ Undistorter::Undistorter(const calib::CalibrationModel& model, const UndistortOp
     : model_(model), options_(options) {
   level_ = options.level ? *options.level : model.levels.back();
   if (!std::isfinite(level_) || level_ < 0) throw InputError("--level must be a finite level ≥ 0");
-  const double span = model.level_max - model.level_min;
-  if (level_ < model.levels.front() - 1e-9 - 0.0 * span || level_ > model.levels.back() + 1e-9) {
+  if (level_ < model.levels.front() - 1e-9 || level_ > model.levels.back() + 1e-9) {
     throw InputError("--level " + std::to_string(level_) + " is outside the calibrated levels [" +
                      std::to_string(model.levels.front()) + ", " + std::to_string(model.levels.back()) + "]");
   }
@@ -471,6 +470,7 @@ cv::Mat Undistorter::Apply(const cv::Mat& image, ApplyReport* report) const {
   else run(image.ptr<uint16_t>());
   if (iterate_level_) {
     // The geometry depends on the level: refine each pixel's source and level together.
+    const Eigen::Matrix3d hinv = model_.board_to_pixel.inverse();
     for (int v = 0; v < size_.height; ++v) {
       float* o = out.ptr<float>(v);
       for (int i = 0; i < size_.width; ++i) {
@@ -481,7 +481,7 @@ cv::Mat Undistorter::Apply(const cv::Mat& image, ApplyReport* report) const {
           // Source pixel at this level: the board point of the output pixel, mapped forward.
           Eigen::Vector2d board;
           if (options_.geometry == Geometry::kCamera) {
-            const Eigen::Vector3d b = model_.board_to_pixel.inverse() * Eigen::Vector3d(i, v, 1.0);
+            const Eigen::Vector3d b = hinv * Eigen::Vector3d(i, v, 1.0);
             board = b.head(2) / b.z();
           } else if (options_.geometry == Geometry::kPlane) {
             const Eigen::Vector2d span = model_.board_max - model_.board_min;

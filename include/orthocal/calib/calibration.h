@@ -75,6 +75,15 @@ struct Outlier {
   double sigma = 0;          // the robust spread this residual was judged against
 };
 
+// The element of `items` (components) named `name`, or nullptr.
+template <class T>
+const T* FindByName(const std::vector<T>& items, const std::string& name) {
+  for (const T& item : items) {
+    if (item.name == name) return &item;
+  }
+  return nullptr;
+}
+
 struct Calibration {
   std::string manifest;
   target::TargetSpec target;
@@ -92,8 +101,8 @@ struct Calibration {
   Eigen::Matrix3d board_to_pixel = Eigen::Matrix3d::Identity();  // least-squares homography
   std::vector<Outlier> outliers;
   double q = 0;
-  const FittedComponent* Forward(const std::string& name) const;
-  const FittedComponent* Inverse(const std::string& name) const;
+  const FittedComponent* Forward(const std::string& name) const { return FindByName(forward, name); }
+  const FittedComponent* Inverse(const std::string& name) const { return FindByName(inverse, name); }
 };
 
 // Throws InputError for explicit degrees the lattice cannot support, or data that cannot be

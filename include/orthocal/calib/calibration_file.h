@@ -43,8 +43,8 @@ struct CalibrationModel {
 
   bool has_intensity() const { return forward.size() > 2; }
   bool has_level_inverse() const { return inverse.size() > 2; }
-  const ModelComponent* FindForward(const std::string& name) const;
-  const ModelComponent* FindInverse(const std::string& name) const;
+  const ModelComponent* FindForward(const std::string& name) const { return FindByName(forward, name); }
+  const ModelComponent* FindInverse(const std::string& name) const { return FindByName(inverse, name); }
   // (pixel_x, pixel_y, intensity) at (board_x, board_y, level); intensity 0 without one.
   Eigen::Vector3d Forward(const Eigen::Vector3d& x) const;
   // (board_x, board_y, level) at (pixel_x, pixel_y, intensity); level NaN without a level
