@@ -24,7 +24,7 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(Ceres 2.1 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
-find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d photo)
 find_path(APRILTAG_INCLUDE_DIR apriltag/apriltag.h REQUIRED)
 find_library(APRILTAG_LIBRARY apriltag REQUIRED)
 find_library(APRILTAG_UTILS_LIBRARY apriltag-utils REQUIRED)  # image_u8 helpers live here
@@ -110,6 +110,7 @@ orthocal_add_module(sim
 
 orthocal_add_module(detect
   SOURCES src/detect/capture_manifest.cc src/detect/board_detector.cc src/detect/manifest_detection.cc
+    src/detect/chessboard_detector.cc
   PUBLIC orthocal::target orthocal::io opencv_core
   PRIVATE opencv_imgproc opencv_imgcodecs opencv_calib3d nlohmann_json::nlohmann_json ${APRILTAG_LIBRARY} ${APRILTAG_UTILS_LIBRARY})
 target_include_directories(orthocal_detect SYSTEM PRIVATE ${APRILTAG_INCLUDE_DIR})
@@ -124,9 +125,14 @@ orthocal_add_module(correct
   PUBLIC orthocal::calib opencv_core
   PRIVATE opencv_imgproc)
 
+orthocal_add_module(classical
+  SOURCES src/classical/opencv_camera.cc src/classical/response_curve.cc src/classical/comparison.cc
+  PUBLIC orthocal::calib opencv_core
+  PRIVATE orthocal::crosscheck orthocal::io opencv_imgproc opencv_calib3d opencv_photo nlohmann_json::nlohmann_json)
+
 orthocal_add_module(report
-  SOURCES src/report/calibration_report.cc
-  PUBLIC orthocal::calib
+  SOURCES src/report/calibration_report.cc src/report/comparison_report.cc
+  PUBLIC orthocal::calib orthocal::classical
   PRIVATE opencv_imgproc)
 
 orthocal_add_module(paper
@@ -144,8 +150,9 @@ add_executable(orthocal
   tools/orthocal/detect_command.cc
   tools/orthocal/calibrate_command.cc
   tools/orthocal/undistort_command.cc
-  tools/orthocal/map_command.cc)
-target_link_libraries(orthocal PRIVATE orthocal::paper orthocal::target orthocal::calib orthocal::report orthocal::correct opencv_imgproc CLI11::CLI11 nlohmann_json::nlohmann_json
+  tools/orthocal/map_command.cc
+  tools/orthocal/compare_command.cc)
+target_link_libraries(orthocal PRIVATE orthocal::classical orthocal::paper orthocal::target orthocal::calib orthocal::report orthocal::correct opencv_imgproc CLI11::CLI11 nlohmann_json::nlohmann_json
   orthocal_warnings)
 set_target_properties(orthocal PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 install(TARGETS orthocal RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -2,7 +2,7 @@
 # the usual table and then the ratios against its same-process baselines (docs/performance.md).
 add_library(orthocal_bench_support STATIC bench_ratios.cc)
 target_link_libraries(orthocal_bench_support PUBLIC benchmark::benchmark orthocal_warnings)
-target_include_directories(orthocal_bench_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(orthocal_bench_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/tests)
 
 add_executable(fit_bench fit_bench.cc)
 target_link_libraries(fit_bench PRIVATE orthocal::core orthocal::crosscheck orthocal_bench_support

@@ -12,6 +12,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "bench_ratios.h"
+#include "support/truth_detections.h"
 #include "orthocal/calib/calibration.h"
 #include "orthocal/calib/calibration_file.h"
 #include "orthocal/correct/undistort.h"
@@ -32,39 +33,6 @@ const sim::Scene& TheScene() {
     "response": {"model": "gamma", "gamma": 2.2, "gain": 220, "dark": 6}})",
                                               "bench", ".");
   return s;
-}
-
-// Detections at the truth: every corner at every level, its intensity that of a flat, and the
-// dark frame's.
-detect::ManifestDetection TruthDetections(const sim::Scene& scene) {
-  const sim::CameraTruth truth(scene);
-  const target::BoardGeometry board(scene.target);
-  detect::ManifestDetection d;
-  d.manifest = "bench";
-  d.target = scene.target;
-  for (double level : scene.levels) {
-    detect::CaptureDetection c;
-    c.image = "level_" + std::to_string(level);
-    c.level = level;
-    c.width = scene.camera.width;
-    c.height = scene.camera.height;
-    c.intensity_source = "flat";
-    for (int id = scene.target.first_id; id < scene.target.first_id + scene.target.tag_count(); ++id) {
-      for (int k = 0; k < 4; ++k) {
-        const target::BoardCorner b = board.Corner(id, k);
-        const auto z = truth.Forward(Eigen::Vector3d(b.x, b.y, level));
-        if (!z) continue;
-        detect::DetectedCorner dc;
-        dc.tag_id = id, dc.corner = k, dc.board_x = b.x, dc.board_y = b.y;
-        dc.pixel_x = z->x(), dc.pixel_y = z->y(), dc.intensity = z->z(), dc.refined = true;
-        dc.dark_intensity = truth.Response(0.0);
-        c.detection.corners.push_back(dc);
-      }
-    }
-    c.detection.tags_detected = scene.target.tag_count();
-    d.captures.push_back(c);
-  }
-  return d;
 }
 
 const calib::CalibrationModel& Model() {

@@ -55,3 +55,7 @@ orthocal_add_test(calib calibration LIBS orthocal::calib orthocal::sim)
 orthocal_add_test(correct undistort LIBS orthocal::correct orthocal::sim opencv_imgcodecs)
 orthocal_add_test(cli calibrate_command LIBS orthocal::io nlohmann_json::nlohmann_json opencv_imgcodecs)
 add_dependencies(cli_calibrate_command_test orthocal)
+
+orthocal_add_test(classical opencv_camera LIBS orthocal::classical orthocal::sim)
+orthocal_add_test(classical comparison LIBS orthocal::classical orthocal::sim)
+orthocal_add_test(cli compare_command LIBS orthocal::io nlohmann_json::nlohmann_json)

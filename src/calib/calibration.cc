@@ -332,6 +332,10 @@ Calibration Calibrate(const detect::ManifestDetection& detections, const Calibra
     throw InputError("--outlier-sigma must be a finite number ≥ 0 (0 keeps every point)");
   }
   if (detections.captures.empty()) throw InputError(detections.manifest + ": no captures");
+  if (detections.multi_pose) {
+    throw InputError(detections.manifest + ": \"poses\": \"multi\" (one pose per capture) is for the classical solvers of "
+                     "'orthocal compare'; orthocal's maps are for one fixed pose: calibrate each pose's manifest on its own");
+  }
   Calibration cal;
   cal.manifest = detections.manifest;
   cal.target = detections.target;
@@ -426,6 +430,7 @@ Calibration Calibrate(const detect::ManifestDetection& detections, const Calibra
   say("fitting pixel_y");
   cal.forward.push_back(FitComponent(forward_spec("pixel_y", "px", geometry_y, 2, 1), geometry_y, options,
                                      options.forward_degrees, detections, &cal.outliers));
+  if (options.geometry_only) intensity = Observations();
   if (intensity.size() > 0) {
     say("fitting intensity");
     ComponentSpec s = forward_spec("intensity", "DN", intensity, 8, 0);
@@ -435,7 +440,7 @@ Calibration Calibrate(const detect::ManifestDetection& detections, const Calibra
   }
 
   // The inverse, on the forward estimates at the distinct (corner, level) nodes.
-  say("fitting the inverse");
+  if (!options.geometry_only) say("fitting the inverse");
   std::map<int, std::array<double, 2>> corner_board;  // by tag_id · 4 + corner
   for (int i = 0; i < geometry_x.size(); ++i) {
     corner_board[geometry_x.tag[i] * corners_per_tag + geometry_x.corner[i]] = {geometry_x.x[i][0], geometry_x.x[i][1]};
@@ -483,11 +488,13 @@ Calibration Calibrate(const detect::ManifestDetection& detections, const Calibra
   if (inverse_degrees && !with_intensity) inverse_degrees->resize(2);
   CalibrationOptions inverse_options = options;
   inverse_options.outlier_sigma = 0;  // the forward estimates are smooth: nothing to exclude
-  cal.inverse.push_back(FitComponent(inverse_spec("board_x", board_unit, 2, 1, capture_levels), inv_bx, inverse_options, inverse_degrees,
-                                     detections, &cal.outliers));
-  cal.inverse.push_back(FitComponent(inverse_spec("board_y", board_unit, 2, 1, capture_levels), inv_by, inverse_options, inverse_degrees,
-                                     detections, &cal.outliers));
-  if (with_intensity && intensity_levels >= 2) {
+  if (!options.geometry_only) {
+    cal.inverse.push_back(FitComponent(inverse_spec("board_x", board_unit, 2, 1, capture_levels), inv_bx, inverse_options,
+                                       inverse_degrees, detections, &cal.outliers));
+    cal.inverse.push_back(FitComponent(inverse_spec("board_y", board_unit, 2, 1, capture_levels), inv_by, inverse_options,
+                                       inverse_degrees, detections, &cal.outliers));
+  }
+  if (!options.geometry_only && with_intensity && intensity_levels >= 2) {
     ComponentSpec s = inverse_spec("level", "level", 8, 0, intensity_levels);
     s.max_degree[0] = std::min(s.max_degree[0], 6);
     s.max_degree[1] = std::min(s.max_degree[1], 6);

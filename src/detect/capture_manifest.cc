@@ -76,6 +76,14 @@ CaptureManifest LoadManifest(const std::string& path) {
                      "level, or none for a single-level set");
   }
   m.levels_given = with_level != 0;
+  if (j.contains("poses")) {
+    const Json& poses = j.at("poses");
+    if (!poses.is_string() || (poses != "single" && poses != "multi")) {
+      throw InputError(path + ": 'poses' must be \"single\" (every capture one pose, the default) or \"multi\" "
+                       "(one board pose per capture, for compare's classical solvers)");
+    }
+    m.multi_pose = poses == "multi";
+  }
   if (flat_levels != static_cast<int>(m.flats.size())) {
     throw InputError(path + ": every flat needs its level (0 for a dark frame)");
   }

@@ -5,12 +5,14 @@
 #include <cmath>
 #include <map>
 #include <mutex>
+#include <optional>
 
 #include <nlohmann/json.hpp>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
 
 #include "orthocal/core/error.h"
+#include "orthocal/detect/chessboard_detector.h"
 #include "orthocal/io/image_io.h"
 
 namespace orthocal::detect {
@@ -60,11 +62,18 @@ std::vector<WhiteSample> SampleWhiteGaps(const cv::Mat& image, const target::Boa
 
 ManifestDetection DetectManifest(const CaptureManifest& manifest, const DetectorOptions& options,
                                  const std::function<void(int, int)>& progress) {
-  const target::BoardGeometry board(manifest.target);
-  const BoardDetector detector(board, options);
+  // Aprilgrids through the board detector; chessboards through OpenCV (no white gaps to sample).
+  const bool chessboard = manifest.target.is_chessboard();
+  std::optional<target::BoardGeometry> board;
+  std::optional<BoardDetector> detector;
+  if (!chessboard) {
+    board.emplace(manifest.target);
+    detector.emplace(*board, options);
+  }
   ManifestDetection out;
   out.manifest = manifest.path;
   out.target = manifest.target;
+  out.multi_pose = manifest.multi_pose;
   out.captures.resize(manifest.captures.size());
   // Flats are read once per level, on demand.
   std::mutex flat_mutex;
@@ -91,7 +100,7 @@ ManifestDetection DetectManifest(const CaptureManifest& manifest, const Detector
         c.width = image.cols;
         c.height = image.rows;
         c.bit_depth = image.depth() == CV_16U ? 16 : 8;
-        c.detection = detector.Detect(image);
+        c.detection = chessboard ? DetectChessboard(image, manifest.target) : detector->Detect(image);
         for (int id = manifest.target.first_id; id < manifest.target.first_id + manifest.target.tag_count(); ++id) {
           if (!std::binary_search(c.detection.tag_ids.begin(), c.detection.tag_ids.end(), id)) c.missing_tags.push_back(id);
         }
@@ -114,9 +123,11 @@ ManifestDetection DetectManifest(const CaptureManifest& manifest, const Detector
               corner.dark_intensity = SampleFlat(dark, corner.pixel_x, corner.pixel_y, &ignored);
             }
           }
+        } else if (chessboard) {
+          c.intensity_source = "none";
         } else {
           c.intensity_source = "white_gaps";
-          c.white_samples = SampleWhiteGaps(image, board, c.detection, &c.intensity_excluded);
+          c.white_samples = SampleWhiteGaps(image, *board, c.detection, &c.intensity_excluded);
         }
       } catch (const std::exception& e) {
         std::lock_guard<std::mutex> lock(error_mutex);
@@ -177,6 +188,7 @@ std::string ToJson(const ManifestDetection& d) {
             {"intensity_unit", "DN of the image: 0..255 (8-bit) or 0..65535 (16-bit)"},
             {"manifest", d.manifest},
             {"target", Json::parse(target::ToJson(d.target))},
+            {"poses", d.multi_pose ? "multi" : "single"},
             {"images", images}};
   return j.dump(1) + "\n";
 }

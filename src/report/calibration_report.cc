@@ -10,6 +10,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "orthocal/io/atomic_file.h"
+#include "html.h"
 
 namespace orthocal::report {
 namespace {
@@ -195,17 +196,6 @@ cv::Mat DegreePlot(const calib::FittedComponent& c) {
   return m;
 }
 
-std::string Html(const std::string& s) {
-  std::string o;
-  for (char c : s) {
-    if (c == '<') o += "&lt;";
-    else if (c == '>') o += "&gt;";
-    else if (c == '&') o += "&amp;";
-    else o += c;
-  }
-  return o;
-}
-
 }  // namespace
 
 std::string WriteCalibrationReport(const std::string& dir, const calib::Calibration& cal,
@@ -245,9 +235,7 @@ std::string WriteCalibrationReport(const std::string& dir, const calib::Calibrat
 
   std::ostringstream h;
   h << "<!doctype html>\n<html><head><meta charset=\"utf-8\"><title>orthocal calibration report</title>\n"
-    << "<style>body{font-family:sans-serif;max-width:1000px;margin:2em auto;color:#222}"
-    << "table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:3px 8px;text-align:right}"
-    << "th{background:#f3f3f3}td:first-child{text-align:left}img{max-width:100%}</style></head><body>\n"
+    << kStyle << "</head><body>\n"
     << "<h1>orthocal calibration report</h1>\n<p>Manifest <code>" << Html(cal.manifest) << "</code>: "
     << d.captures.size() << " captures, " << cal.width << "&times;" << cal.height << ", " << cal.bit_depth
     << "-bit; " << cal.corner_points << " corner points, " << cal.observations << " observations, "

@@ -96,8 +96,34 @@ T Field(const Json& j, const char* key, const T& fallback, const std::string& so
   }
 }
 
+// {"type": "chessboard", "cols": 9, "rows": 6, "square": 0.025, "units": "m"}: cols × rows inner
+// corners.
+TargetSpec ChessboardFromJson(const Json& j, const std::string& source) {
+  for (const auto& item : j.items()) {
+    const std::string& k = item.key();
+    if (k != "type" && k != "rows" && k != "cols" && k != "square" && k != "units" && k != "detector") {
+      throw InputError(source + ": unknown field '" + k + "'; a chessboard spec has type, cols, rows (inner corners), square, units, detector");
+    }
+  }
+  for (const char* required : {"rows", "cols", "square"}) {
+    if (!j.contains(required)) throw InputError(source + ": missing field '" + required + "' (chessboard: cols × rows inner corners, square side)");
+  }
+  TargetSpec spec;
+  spec.type = "chessboard";
+  spec.rows = Field<int>(j, "rows", 0, source);
+  spec.cols = Field<int>(j, "cols", 0, source);
+  spec.square = Field<double>(j, "square", 0.0, source);
+  spec.units = Field<std::string>(j, "units", spec.units, source);
+  spec.detector = Field<std::string>(j, "detector", "sb", source);
+  spec.family.clear();
+  spec.border_bits = 0;
+  spec.corner_squares = false;
+  return spec;
+}
+
 TargetSpec FromJson(const Json& j, const std::string& source) {
   if (!j.is_object()) throw InputError(source + ": a target spec must be a JSON object");
+  if (j.contains("type") && j.at("type") == "chessboard") return ChessboardFromJson(j, source);
   static const char* kKnown[] = {"type", "family", "rows", "cols", "tag_size", "tag_spacing",
                                  "border_bits", "corner_squares", "first_id", "units"};
   for (const auto& item : j.items()) {
@@ -150,9 +176,38 @@ TargetSpec ParseTargetSpec(const std::string& text, const std::string& source) {
 
 TargetSpec LoadTargetSpec(const std::string& path) { return ParseTargetSpec(io::ReadFile(path), path); }
 
+namespace {
+
+void ValidateUnits(const TargetSpec& spec, const std::string& source) {
+  static const char* kUnits[] = {"m", "cm", "mm", "in", "px", "unit"};
+  bool known_unit = false;
+  for (const char* u : kUnits) known_unit = known_unit || spec.units == u;
+  if (!known_unit) {
+    throw InputError(source + ": units '" + spec.units + "' unknown; use m, cm, mm, in, px or unit");
+  }
+}
+
+}  // namespace
+
 void Validate(const TargetSpec& spec, const std::string& source) {
+  if (spec.type == "chessboard") {
+    if (spec.rows < 2 || spec.cols < 2) {
+      throw InputError(source + ": a chessboard needs at least 2 x 2 inner corners (cols, rows), got " +
+                       std::to_string(spec.cols) + " x " + std::to_string(spec.rows));
+    }
+    if (!(std::isfinite(spec.square) && spec.square > 0)) {
+      throw InputError(source + ": square must be a positive length (the side of one square), got " +
+                       std::to_string(spec.square));
+    }
+    if (spec.detector != "sb" && spec.detector != "classic") {
+      throw InputError(source + ": detector '" + spec.detector + "' unknown; use \"sb\" (findChessboardCornersSB) or "
+                       "\"classic\" (findChessboardCorners + cornerSubPix, as OpenCV's sample calibration)");
+    }
+    ValidateUnits(spec, source);
+    return;
+  }
   if (spec.type != "aprilgrid") {
-    throw InputError(source + ": type '" + spec.type + "' is not supported; use \"aprilgrid\"");
+    throw InputError(source + ": type '" + spec.type + "' is not supported; use \"aprilgrid\" or \"chessboard\"");
   }
   TagFamilyInfo family;
   try {
@@ -202,15 +257,15 @@ void Validate(const TargetSpec& spec, const std::string& source) {
                      " go beyond " + spec.family + "'s " + std::to_string(family.codes) +
                      " tags; use fewer rows or cols, or a lower first_id");
   }
-  static const char* kUnits[] = {"m", "cm", "mm", "in", "px", "unit"};
-  bool known_unit = false;
-  for (const char* u : kUnits) known_unit = known_unit || spec.units == u;
-  if (!known_unit) {
-    throw InputError(source + ": units '" + spec.units + "' unknown; use m, cm, mm, in, px or unit");
-  }
+  ValidateUnits(spec, source);
 }
 
 std::string ToJson(const TargetSpec& spec) {
+  if (spec.type == "chessboard") {
+    const nlohmann::ordered_json j = {{"type", spec.type}, {"cols", spec.cols}, {"rows", spec.rows},
+                                      {"square", spec.square}, {"units", spec.units}, {"detector", spec.detector}};
+    return j.dump(2);
+  }
   nlohmann::ordered_json j = {{"type", spec.type},
                               {"family", spec.family},
                               {"rows", spec.rows},

@@ -114,3 +114,36 @@ TEST(TargetSpec, RejectionsNameTheField) {
 
 }  // namespace
 }  // namespace orthocal::target
+
+namespace orthocal::target {
+namespace {
+
+TEST(TargetSpec, ReadsAChessboardAndWritesItBack) {
+  const TargetSpec s = ParseTargetSpec(R"({"type": "chessboard", "cols": 9, "rows": 6, "square": 0.025, "units": "m"})", "cb.json");
+  EXPECT_TRUE(s.is_chessboard());
+  EXPECT_EQ(s.cols, 9);
+  EXPECT_EQ(s.rows, 6);
+  EXPECT_DOUBLE_EQ(s.square, 0.025);
+  EXPECT_EQ(s.detector, "sb");
+  const TargetSpec again = ParseTargetSpec(ToJson(s), "again");
+  EXPECT_TRUE(again.is_chessboard());
+  EXPECT_DOUBLE_EQ(again.square, 0.025);
+}
+
+TEST(TargetSpec, RejectsBadChessboards) {
+  EXPECT_THAT(orthocal::testing::ErrorOf([] { ParseTargetSpec(R"({"type": "chessboard", "cols": 9, "rows": 6})", "cb.json"); }),
+              ::testing::HasSubstr("square"));
+  EXPECT_THAT(orthocal::testing::ErrorOf([] { ParseTargetSpec(R"({"type": "chessboard", "cols": 1, "rows": 6, "square": 1})", "cb.json"); }),
+              ::testing::HasSubstr("2 x 2"));
+  EXPECT_THAT(orthocal::testing::ErrorOf([] {
+                ParseTargetSpec(R"({"type": "chessboard", "cols": 9, "rows": 6, "square": 1, "detector": "x"})", "cb.json");
+              }),
+              ::testing::HasSubstr("classic"));
+  EXPECT_THAT(orthocal::testing::ErrorOf([] {
+                ParseTargetSpec(R"({"type": "chessboard", "cols": 9, "rows": 6, "square": 1, "tag_size": 2})", "cb.json");
+              }),
+              ::testing::HasSubstr("unknown field 'tag_size'"));
+}
+
+}  // namespace
+}  // namespace orthocal::target

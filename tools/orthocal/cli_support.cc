@@ -22,6 +22,7 @@ int RunMain(int argc, char** argv) {
   commands.push_back(AddCalibrateCommand(app));
   commands.push_back(AddUndistortCommand(app));
   commands.push_back(AddMapCommand(app));
+  commands.push_back(AddCompareCommand(app));
 
   try {
     app.parse(argc, argv);

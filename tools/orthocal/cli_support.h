@@ -29,6 +29,7 @@ Command AddDetectCommand(CLI::App& app);
 Command AddCalibrateCommand(CLI::App& app);
 Command AddUndistortCommand(CLI::App& app);
 Command AddMapCommand(CLI::App& app);
+Command AddCompareCommand(CLI::App& app);
 
 // Parses argv, runs the chosen subcommand, and maps every error to one line on stderr and its
 // exit code.

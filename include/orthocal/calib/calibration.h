@@ -45,6 +45,8 @@ struct CalibrationOptions {
   int max_degree = 8;
   // Use the dark frame (a flat at level 0) as the intensity lattice's level-0 plane.
   bool use_dark = true;
+  // Fit pixel_x and pixel_y only: no intensity, no inverse (compare's geometry folds).
+  bool geometry_only = false;
 };
 
 // One degree choice the search evaluated.

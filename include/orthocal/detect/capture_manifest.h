@@ -7,6 +7,9 @@
 //
 // Paths are relative to the manifest's folder; `target` is a file or an inline spec. `level` may
 // be omitted when every capture omits it (a single-level set); it is then 1.
+//
+// "poses": "multi" says that every capture shows the board in a pose of its own (the classical
+// multi-view calibration set, for `orthocal compare`); the default, "single", is one pose for all.
 
 #include <optional>
 #include <string>
@@ -28,6 +31,7 @@ struct CaptureManifest {
   std::vector<ManifestImage> captures;
   std::vector<ManifestImage> flats;
   bool levels_given = true;
+  bool multi_pose = false;
   // The flat at `level`, or nullptr.
   const ManifestImage* FlatAt(double level) const;
 };

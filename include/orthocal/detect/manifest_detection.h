@@ -37,6 +37,7 @@ struct CaptureDetection {
 struct ManifestDetection {
   std::string manifest;
   target::TargetSpec target;
+  bool multi_pose = false;  // the manifest's "poses": "multi"
   std::vector<CaptureDetection> captures;
 };
 

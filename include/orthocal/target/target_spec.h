@@ -10,6 +10,15 @@
 // border_bits 1 without squares is a grid of AprilRobotics tag images. Kalibr's own target yaml
 // (target_type: 'aprilgrid', tagRows/tagCols or tag_rows/tag_cols, tagSize, tagSpacing) is read
 // as well, and means border_bits 2 with corner squares.
+//
+// The second type is a chessboard, the classical solvers' target (orthocal compare):
+//
+//   { "type": "chessboard", "cols": 9, "rows": 6, "square": 0.025, "units": "m" }
+//
+// with cols × rows inner corners; corner (row, col) is at (col, row)·square in the board frame,
+// in OpenCV's order (row by row). The tag fields are unused for it. "detector" (optional) is
+// "sb" (findChessboardCornersSB, the default) or "classic" (findChessboardCorners with
+// cornerSubPix over 11 × 11 pixels, as OpenCV's sample calibration program does).
 
 #include <string>
 
@@ -26,9 +35,14 @@ struct TargetSpec {
   bool corner_squares = true;
   int first_id = 0;
   std::string units = "m";
+  double square = 0.0;  // chessboard only: the side of one square
+  std::string detector = "sb";  // chessboard only: "sb" or "classic"
+
+  bool is_chessboard() const { return type == "chessboard"; }
 
   double gap() const { return tag_spacing * tag_size; }
   double pitch() const { return tag_size * (1.0 + tag_spacing); }
+  // Tags, or for a chessboard its inner corners.
   int tag_count() const { return rows * cols; }
 };
 

@@ -1,0 +1,169 @@
+#include "orthocal/classical/opencv_camera.h"
+
+#include <cfloat>
+#include <cmath>
+
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core.hpp>
+
+#include "orthocal/core/error.h"
+
+namespace orthocal::classical {
+namespace {
+
+std::vector<cv::Point3d> Board3d(const std::vector<Eigen::Vector2d>& board) {
+  std::vector<cv::Point3d> out;
+  out.reserve(board.size());
+  for (const Eigen::Vector2d& b : board) out.emplace_back(b.x(), b.y(), 0.0);
+  return out;
+}
+
+std::vector<cv::Point2d> Pixels(const std::vector<Eigen::Vector2d>& pixel) {
+  std::vector<cv::Point2d> out;
+  out.reserve(pixel.size());
+  for (const Eigen::Vector2d& p : pixel) out.emplace_back(p.x(), p.y());
+  return out;
+}
+
+// Zhang's constraints h1ᵀωh2 = 0 and h1ᵀωh1 = h2ᵀωh2, ω = diag(1/f², 1/f², 1) after moving the
+// principal point to the origin, solved for u = 1/f² in least squares.
+double FocalGuess(const View& view, double cx, double cy, int width, int height) {
+  const double fallback = std::max(width, height);
+  const cv::Mat h = cv::findHomography(Pixels(view.board), Pixels(view.pixel), 0);
+  if (h.empty()) return fallback;
+  cv::Matx33d hm(h);
+  const cv::Matx33d shift(1, 0, -cx, 0, 1, -cy, 0, 0, 1);
+  hm = shift * hm;
+  const double a1 = hm(0, 0) * hm(0, 1) + hm(1, 0) * hm(1, 1), b1 = hm(2, 0) * hm(2, 1);
+  const double a2 = hm(0, 0) * hm(0, 0) + hm(1, 0) * hm(1, 0) - hm(0, 1) * hm(0, 1) - hm(1, 1) * hm(1, 1);
+  const double b2 = hm(2, 0) * hm(2, 0) - hm(2, 1) * hm(2, 1);
+  const double u = -(a1 * b1 + a2 * b2) / (a1 * a1 + a2 * a2);
+  const double f = 1.0 / std::sqrt(u);
+  if (!(u > 0) || !std::isfinite(f) || f < 0.1 * fallback || f > 20 * fallback) return fallback;
+  return f;
+}
+
+}  // namespace
+
+std::string ModelName(CameraModelKind model) {
+  switch (model) {
+    case CameraModelKind::kBrown5: return "opencv-5";
+    case CameraModelKind::kRational8: return "opencv-rational-8";
+    case CameraModelKind::kThinPrism12: return "opencv-thinprism-12";
+    case CameraModelKind::kFisheye4: return "opencv-fisheye-4";
+  }
+  return "opencv";
+}
+
+std::vector<CameraModelKind> AllCameraModels() {
+  return {CameraModelKind::kBrown5, CameraModelKind::kRational8, CameraModelKind::kThinPrism12,
+          CameraModelKind::kFisheye4};
+}
+
+CameraFit FitCamera(CameraModelKind model, const std::vector<View>& views, int width, int height) {
+  const std::string name = ModelName(model);
+  if (views.empty()) throw InputError(name + ": no views to calibrate");
+  std::vector<std::vector<cv::Point3d>> object;
+  std::vector<std::vector<cv::Point2d>> image;
+  for (const View& v : views) {
+    if (v.board.size() < 4 || v.board.size() != v.pixel.size()) {
+      throw InputError(name + ": every view needs at least 4 corners with their pixels");
+    }
+    object.push_back(Board3d(v.board));
+    image.push_back(Pixels(v.pixel));
+  }
+  const bool single = views.size() == 1;
+  const cv::Size size(width, height);
+  const double cx = 0.5 * (width - 1), cy = 0.5 * (height - 1);
+  const cv::TermCriteria criteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 100, DBL_EPSILON);
+  CameraFit fit;
+  fit.model = model;
+  cv::Matx33d k(1, 0, cx, 0, 1, cy, 0, 0, 1);
+  std::vector<cv::Mat> rvecs, tvecs;
+  try {
+    if (model == CameraModelKind::kFisheye4) {
+      int flags = cv::fisheye::CALIB_RECOMPUTE_EXTRINSIC | cv::fisheye::CALIB_FIX_SKEW;
+      fit.flags = "fisheye::CALIB_RECOMPUTE_EXTRINSIC | CALIB_FIX_SKEW";
+      // fisheye::calibrate starts from its own guess unless told otherwise; give it ours always.
+      const double f = FocalGuess(views.front(), cx, cy, width, height);
+      k(0, 0) = k(1, 1) = f;
+      flags |= cv::fisheye::CALIB_USE_INTRINSIC_GUESS;
+      fit.flags += " | CALIB_USE_INTRINSIC_GUESS";
+      if (single) {
+        flags |= cv::fisheye::CALIB_FIX_PRINCIPAL_POINT;
+        fit.flags += " | CALIB_FIX_PRINCIPAL_POINT";
+      }
+      // fisheye wants float or double 3-channel points; vectors of Point3d are that.
+      cv::Mat d = cv::Mat::zeros(4, 1, CV_64F);
+      cv::Mat km(k);
+      fit.rms = cv::fisheye::calibrate(object, image, size, km, d, rvecs, tvecs, flags, criteria);
+      k = cv::Matx33d(km);
+      fit.dist.assign(d.begin<double>(), d.end<double>());
+      fit.params = (single ? 2 : 4) + 4;
+    } else {
+      int flags = cv::CALIB_FIX_ASPECT_RATIO;
+      fit.flags = "CALIB_FIX_ASPECT_RATIO";
+      int coefficients = 5;
+      if (model == CameraModelKind::kRational8) {
+        flags |= cv::CALIB_RATIONAL_MODEL;
+        fit.flags += " | CALIB_RATIONAL_MODEL";
+        coefficients = 8;
+      } else if (model == CameraModelKind::kThinPrism12) {
+        flags |= cv::CALIB_RATIONAL_MODEL | cv::CALIB_THIN_PRISM_MODEL;
+        fit.flags += " | CALIB_RATIONAL_MODEL | CALIB_THIN_PRISM_MODEL";
+        coefficients = 12;
+      }
+      if (single) {
+        const double f = FocalGuess(views.front(), cx, cy, width, height);
+        k(0, 0) = k(1, 1) = f;
+        flags |= cv::CALIB_USE_INTRINSIC_GUESS | cv::CALIB_FIX_PRINCIPAL_POINT;
+        fit.flags += " | CALIB_USE_INTRINSIC_GUESS | CALIB_FIX_PRINCIPAL_POINT";
+      }
+      // calibrateCamera takes single-precision points only.
+      std::vector<std::vector<cv::Point3f>> object_f(object.size());
+      std::vector<std::vector<cv::Point2f>> image_f(image.size());
+      for (size_t v = 0; v < object.size(); ++v) {
+        for (const cv::Point3d& p : object[v]) object_f[v].emplace_back(p);
+        for (const cv::Point2d& p : image[v]) image_f[v].emplace_back(p);
+      }
+      cv::Mat km(k);
+      cv::Mat d = cv::Mat::zeros(coefficients, 1, CV_64F);
+      fit.rms = cv::calibrateCamera(object_f, image_f, size, km, d, rvecs, tvecs, flags, criteria);
+      k = cv::Matx33d(km);
+      fit.dist.assign(d.begin<double>(), d.end<double>());
+      fit.dist.resize(coefficients);
+      fit.params = (single ? 1 : 3) + coefficients;
+    }
+  } catch (const cv::Exception& e) {
+    throw InputError(name + ": OpenCV's solver failed (" + e.err + ")");
+  }
+  fit.fx = k(0, 0), fit.fy = k(1, 1), fit.cx = k(0, 2), fit.cy = k(1, 2);
+  for (size_t i = 0; i < rvecs.size(); ++i) {
+    const cv::Vec3d r(rvecs[i]), t(tvecs[i]);
+    fit.poses.push_back({r[0], r[1], r[2], t[0], t[1], t[2]});
+  }
+  fit.params += 6 * static_cast<int>(views.size());
+  bool finite = std::isfinite(fit.rms) && std::isfinite(fit.fx) && std::isfinite(fit.fy);
+  for (double v : fit.dist) finite = finite && std::isfinite(v);
+  if (!finite) throw InputError(name + ": OpenCV's solver returned non-finite parameters");
+  return fit;
+}
+
+std::vector<Eigen::Vector2d> Project(const CameraFit& fit, int view, const std::vector<Eigen::Vector2d>& board) {
+  std::vector<Eigen::Vector2d> out;
+  if (board.empty()) return out;
+  const std::array<double, 6>& pose = fit.poses.at(static_cast<size_t>(view));
+  const cv::Vec3d r(pose[0], pose[1], pose[2]), t(pose[3], pose[4], pose[5]);
+  const cv::Matx33d k(fit.fx, 0, fit.cx, 0, fit.fy, fit.cy, 0, 0, 1);
+  const cv::Mat d(fit.dist, true);
+  std::vector<cv::Point2d> p;
+  if (fit.model == CameraModelKind::kFisheye4) {
+    cv::fisheye::projectPoints(Board3d(board), p, r, t, k, d);
+  } else {
+    cv::projectPoints(Board3d(board), r, t, k, d, p);
+  }
+  for (const cv::Point2d& q : p) out.emplace_back(q.x, q.y);
+  return out;
+}
+
+}  // namespace orthocal::classical

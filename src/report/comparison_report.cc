@@ -1,0 +1,83 @@
+#include "orthocal/report/comparison_report.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <sstream>
+
+#include "html.h"
+#include "orthocal/io/atomic_file.h"
+
+namespace orthocal::report {
+namespace {
+
+std::string Fixed(double v, int digits) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", digits, v);
+  return buf;
+}
+
+void Table(std::ostringstream& h, const classical::Comparison& c, const std::string& kind, const std::string& title) {
+  std::vector<const classical::ComparisonRow*> rows;
+  double worst = 0, best = INFINITY;
+  for (const classical::ComparisonRow& r : c.rows) {
+    if (r.kind != kind) continue;
+    rows.push_back(&r);
+    if (r.error.empty() && r.heldout_points > 0) {
+      worst = std::max(worst, r.heldout_rms);
+      best = std::min(best, r.heldout_rms);
+    }
+  }
+  if (rows.empty()) return;
+  const std::string unit = rows.front()->unit;
+  const int digits = kind == "geometry" ? 4 : 3;
+  h << "<h2>" << Html(title) << "</h2>\n<table><tr><th>method</th><th>params</th><th>fit RMS (" << unit
+    << ")</th><th>held-out RMS (" << unit << ")</th><th>held-out max (" << unit
+    << ")</th><th>fit ms</th><th style=\"text-align:left\">held-out RMS</th><th style=\"text-align:left\">notes</th></tr>\n";
+  for (const classical::ComparisonRow* r : rows) {
+    h << "<tr><td>" << Html(r->method) << "</td>";
+    if (!r->error.empty()) {
+      h << "<td colspan=\"6\" style=\"text-align:left\">failed: " << Html(r->error) << "</td><td></td></tr>\n";
+      continue;
+    }
+    const int width = worst > 0 ? static_cast<int>(std::lround(300.0 * r->heldout_rms / worst)) : 0;
+    h << "<td>" << r->params << "</td><td>" << Fixed(r->fit_rms, digits) << "</td><td>" << Fixed(r->heldout_rms, digits)
+      << "</td><td>" << Fixed(r->heldout_max, digits) << "</td><td>" << Fixed(r->fit_ms, 1)
+      << "</td><td style=\"text-align:left\"><span class=\"bar" << (r->heldout_rms == best ? " best" : "")
+      << "\" style=\"width:" << width << "px\"></span></td><td style=\"text-align:left\">" << Html(r->note);
+    if (r->intrinsics) {
+      h << "<br>fx " << Fixed((*r->intrinsics)[0], 2) << ", fy " << Fixed((*r->intrinsics)[1], 2) << ", cx "
+        << Fixed((*r->intrinsics)[2], 2) << ", cy " << Fixed((*r->intrinsics)[3], 2) << "; dist";
+      for (double d : r->dist) h << " " << Fixed(d, 5);
+    }
+    h << "</td></tr>\n";
+  }
+  h << "</table>\n";
+}
+
+}  // namespace
+
+std::string WriteComparisonReport(const std::string& dir, const classical::Comparison& c) {
+  std::ostringstream h;
+  h << "<!doctype html>\n<html><head><meta charset=\"utf-8\"><title>orthocal comparison</title>\n" << kStyle
+    << "</head><body>\n<h1>orthocal comparison</h1>\n<p>Manifest <code>" << Html(c.manifest) << "</code>: " << c.captures
+    << " capture(s), " << c.width << "&times;" << c.height << ", " << c.tags << " tags (or chessboard corners), "
+    << c.observations << " corner observations, " << (c.multi_pose ? "one pose per capture" : "one pose") << ".</p>\n"
+    << "<p>Every figure is measured on points the method was not fitted to: geometry " << c.folds
+    << "-fold by tag (the same folds for every method), the error being the distance in px from the observed corner; "
+    << "photometry leave-one-level-out, the error being 100&middot;(recovered level &minus; true level)/true level. "
+    << "Fit RMS and fit time are those of the fit to every point. See docs/comparison.md for the methods and flags.</p>\n";
+  Table(h, c, "geometry", "Geometry");
+  std::string levels;
+  for (double l : c.heldout_levels) levels += (levels.empty() ? "" : ", ") + Fixed(l, 3);
+  Table(h, c, "photometry", "Photometry (held-out levels " + levels + ")");
+  for (const std::string& n : c.notes) h << "<p>Note: " << Html(n) << "</p>\n";
+  h << "</body></html>\n";
+  std::filesystem::create_directories(dir);
+  const std::string index = (std::filesystem::path(dir) / "index.html").string();
+  io::WriteFileAtomically(index, h.str());
+  return index;
+}
+
+}  // namespace orthocal::report

@@ -1,0 +1,81 @@
+// orthocal compare: the estimator against Ceres and the classical solvers, on held-out points.
+#include <unistd.h>
+
+#include <cstdio>
+#include <memory>
+#include <string>
+
+#include "cli_support.h"
+#include "orthocal/calib/calibration.h"
+#include "orthocal/classical/comparison.h"
+#include "orthocal/core/error.h"
+#include "orthocal/detect/manifest_detection.h"
+#include "orthocal/report/comparison_report.h"
+
+namespace orthocal::cli {
+namespace {
+
+struct CompareArgs {
+  std::string manifest;
+  bool json = false;
+  std::string report;
+  int folds = 5;
+  std::string degrees = "auto";
+  double outlier_sigma = 6;
+  std::string only;
+};
+
+int RunCompare(const CompareArgs& a) {
+  classical::CompareOptions options;
+  options.folds = a.folds;
+  options.degrees = calib::ParseDegrees(a.degrees, "--degrees");
+  options.outlier_sigma = a.outlier_sigma;
+  if (!(a.outlier_sigma > 0) || !std::isfinite(a.outlier_sigma)) {
+    throw InputError("--outlier-sigma " + std::to_string(a.outlier_sigma) + ": give a positive number of robust sigmas (calibrate's default is 6)");
+  }
+  if (!a.only.empty()) {
+    if (a.only != "geometry" && a.only != "photometry") throw InputError("--only '" + a.only + "': give geometry or photometry");
+    options.geometry = a.only == "geometry";
+    options.photometry = a.only == "photometry";
+  }
+  const detect::CaptureManifest manifest = detect::LoadManifest(a.manifest);
+  const bool tty = isatty(fileno(stderr));
+  const detect::ManifestDetection d = detect::DetectManifest(manifest, {}, [&](int done, int total) {
+    if (tty) std::fprintf(stderr, "\rorthocal compare: detecting, image %d of %d", done, total);
+  });
+  if (tty) std::fprintf(stderr, "\n");
+  const classical::Comparison c = classical::Compare(manifest, d, options, [&](const std::string& m) {
+    if (tty) std::fprintf(stderr, "orthocal compare: %s\n", m.c_str());
+  });
+  std::string index;
+  if (!a.report.empty()) index = report::WriteComparisonReport(a.report, c);
+  if (a.json) {
+    std::printf("%s", classical::ToJson(c).c_str());
+    return kExitOk;
+  }
+  std::printf("%s", classical::ToText(c).c_str());
+  if (!index.empty()) std::printf("wrote the report %s\n", index.c_str());
+  return kExitOk;
+}
+
+}  // namespace
+
+Command AddCompareCommand(CLI::App& app) {
+  auto a = std::make_shared<CompareArgs>();
+  CLI::App* sub = app.add_subcommand(
+      "compare",
+      "Compare orthocal's estimator with Ceres (the same polynomial, plain and robust) and the classical solvers "
+      "(OpenCV's camera models, flat-field division, OpenCV's response calibration) on the same detections, "
+      "scored on held-out tags (geometry, K-fold) and held-out levels (photometry).");
+  sub->add_option("manifest", a->manifest, "Capture manifest (.json); \"poses\": \"multi\" for a classical multi-view set")->required();
+  sub->add_flag("--json", a->json, "Print the table as JSON on stdout (rows: method, kind, params, fit_rms, heldout_rms, heldout_max, fit_ms)");
+  sub->add_option("--report", a->report, "Write index.html with the tables and bars into this folder");
+  sub->add_option("--folds", a->folds, "Geometry folds K: tags in id order go round-robin into K folds")->capture_default_str();
+  sub->add_option("--degrees", a->degrees, "orthocal's forward degrees S1,S2,S3 in every fold, or 'auto' (chosen per fold)")
+      ->capture_default_str();
+  sub->add_option("--outlier-sigma", a->outlier_sigma, "orthocal-rejecting's outlier threshold, in robust sigmas")->capture_default_str();
+  sub->add_option("--only", a->only, "Compare only 'geometry' or 'photometry'");
+  return {sub, [a]() { return RunCompare(*a); }};
+}
+
+}  // namespace orthocal::cli
