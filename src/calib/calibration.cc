@@ -336,6 +336,10 @@ Calibration Calibrate(const detect::ManifestDetection& detections, const Calibra
     throw InputError(detections.manifest + ": \"poses\": \"multi\" (one pose per capture) is for the classical solvers of "
                      "'orthocal compare'; orthocal's maps are for one fixed pose: calibrate each pose's manifest on its own");
   }
+  if (detections.target.is_chessboard()) {
+    throw InputError(detections.manifest + ": chessboard targets are for the classical baselines of 'orthocal compare'; "
+                     "calibrate needs an aprilgrid (draw one with 'orthocal target')");
+  }
   Calibration cal;
   cal.manifest = detections.manifest;
   cal.target = detections.target;
