@@ -93,7 +93,7 @@ struct Trial {
   std::string error;
 };
 
-Trial FitWith(const std::vector<int>& degrees, const Observations& o, const std::vector<int>& rows, int dims,
+Trial FitWith(const std::vector<int>& degrees, int board_total, const Observations& o, const std::vector<int>& rows, int dims,
               const std::vector<std::string>& input_names, const std::string& name, double q) {
   Trial t;
   const Eigen::MatrixXd x = InputMatrix(o, rows, dims);
@@ -108,7 +108,7 @@ Trial FitWith(const std::vector<int>& degrees, const Observations& o, const std:
   options.input_names = input_names;
   options.output_names = {name};
   try {
-    t.fit = PolynomialFit::Fit(ExponentSet::Tensor(degrees), x, z, options);
+    t.fit = PolynomialFit::Fit(ComponentExponents(degrees, board_total), x, z, options);
   } catch (const InputError& e) {
     t.error = e.what();
     return t;
@@ -130,16 +130,12 @@ Trial FitWith(const std::vector<int>& degrees, const Observations& o, const std:
   return t;
 }
 
-std::string DegreesText(const std::vector<int>& d) {
-  std::string s;
-  for (size_t i = 0; i < d.size(); ++i) s += (i ? "," : "") + std::to_string(d[i]);
-  return s;
-}
 
-int Terms(const std::vector<int>& d) {
-  int m = 1;
-  for (int s : d) m *= s + 1;
-  return m;
+int Terms(const std::vector<int>& d, int board_total = -1) { return ComponentExponents(d, board_total).size(); }
+
+// Terms over the first two axes alone.
+int BoardTerms(const std::vector<int>& d, int board_total) {
+  return board_total < 0 ? (d[0] + 1) * (d[1] + 1) : (board_total + 1) * (board_total + 2) / 2;
 }
 
 struct ComponentSpec {
@@ -147,6 +143,7 @@ struct ComponentSpec {
   std::vector<std::string> input_names;
   int dims = 3;
   std::vector<int> min_degree, max_degree;  // per axis, for auto
+  bool try_board_total = false;  // auto also tries total-degree sets over the board axes
 };
 
 // Fits one component: the degree search (or the explicit degrees), then outlier rounds.
@@ -164,14 +161,15 @@ FittedComponent FitComponent(const ComponentSpec& spec, const Observations& o, c
   }
   // Enough points: at most half as many terms as distinct nodes, and as board (or pixel) points
   // for the terms over the first two axes, so that leaving a tag out stays meaningful.
-  auto supported = [&](const std::vector<int>& d) {
-    return Terms(d) <= std::max<int>(1, static_cast<int>(nodes.size()) / 2) &&
-           (d[0] + 1) * (d[1] + 1) <= std::max<int>(1, static_cast<int>(board_points.size()) / 2);
+  auto supported = [&](const std::vector<int>& d, int total) {
+    return Terms(d, total) <= std::max<int>(1, static_cast<int>(nodes.size()) / 2) &&
+           BoardTerms(d, total) <= std::max<int>(1, static_cast<int>(board_points.size()) / 2);
   };
   FittedComponent out;
   out.name = spec.name;
   out.unit = spec.unit;
   std::vector<int> degrees;
+  int board_total = -1;
   if (explicit_degrees) {
     degrees = *explicit_degrees;
     if (static_cast<int>(degrees.size()) != spec.dims) {
@@ -179,26 +177,29 @@ FittedComponent FitComponent(const ComponentSpec& spec, const Observations& o, c
                        std::to_string(spec.dims) + " inputs; give S1,S2,S3");
     }
   } else {
-    // Coordinate search from the diagonal, keeping every trial.
-    std::map<std::vector<int>, double> tried;
-    auto evaluate = [&](const std::vector<int>& d) {
-      const auto it = tried.find(d);
+    // Coordinate search over tensor sets from the diagonal, then (where asked) total-degree sets
+    // over the board axes, keeping every trial.
+    std::map<std::pair<std::vector<int>, int>, double> tried;
+    auto evaluate = [&](const std::vector<int>& d, int total) {
+      const auto key = std::make_pair(d, total);
+      const auto it = tried.find(key);
       if (it != tried.end()) return it->second;
       double loo = std::numeric_limits<double>::infinity();
-      if (supported(d)) {
-        loo = FitWith(d, o, rows, spec.dims, spec.input_names, spec.name, options.q).loo_rms;
+      if (supported(d, total)) {
+        loo = FitWith(d, total, o, rows, spec.dims, spec.input_names, spec.name, options.q).loo_rms;
       }
-      tried[d] = loo;
-      if (std::isfinite(loo)) out.trials.push_back({d, Terms(d), loo});
+      tried[key] = loo;
+      if (std::isfinite(loo)) out.trials.push_back({d, Terms(d, total), loo, total});
       return loo;
     };
     std::vector<int> best = spec.min_degree;
-    double best_loo = evaluate(best);
+    int best_total = -1;
+    double best_loo = evaluate(best, -1);
     const int diagonal = std::min(spec.max_degree[0], spec.max_degree[1]);
     for (int s = std::max(spec.min_degree[0], 1); s <= diagonal; ++s) {
       std::vector<int> d = spec.min_degree;
       d[0] = d[1] = s;
-      const double loo = evaluate(d);
+      const double loo = evaluate(d, -1);
       if (loo < best_loo) best_loo = loo, best = d;
     }
     for (int round = 0; round < 3; ++round) {
@@ -207,27 +208,44 @@ FittedComponent FitComponent(const ComponentSpec& spec, const Observations& o, c
         for (int s = spec.min_degree[axis]; s <= spec.max_degree[axis]; ++s) {
           std::vector<int> d = best;
           d[axis] = s;
-          const double loo = evaluate(d);
+          const double loo = evaluate(d, -1);
           if (loo < best_loo) best_loo = loo, best = d;
         }
       }
       if (best == start) break;
+    }
+    if (spec.try_board_total && spec.dims == 3) {
+      // x^i y^j l^k with i + j ≤ t and k ≤ the level degree: no x^t·y^t corner terms, which a
+      // lens does not need and which extrapolate worst.
+      const int level_degree = best[2];
+      for (int t = std::max(spec.min_degree[0], 2); t <= diagonal; ++t) {
+        for (int l = std::max(0, level_degree - 1); l <= std::min(spec.max_degree[2], level_degree + 1); ++l) {
+          const std::vector<int> d = {t, t, l};
+          const double loo = evaluate(d, t);
+          if (loo < best_loo) best_loo = loo, best = d, best_total = t;
+        }
+      }
     }
     if (!std::isfinite(best_loo)) {
       throw InputError(spec.name + ": too few points to fit even the lowest degrees (" + std::to_string(o.size()) +
                        " observations on " + std::to_string(groups) + " tags)");
     }
     // The fewest terms within 1 % of the best error.
-    for (const auto& [d, loo] : tried) {
-      if (loo <= 1.01 * best_loo && Terms(d) < Terms(best)) best = d;
+    for (const auto& [key, loo] : tried) {
+      if (loo <= 1.01 * best_loo && Terms(key.first, key.second) < Terms(best, best_total)) {
+        best = key.first;
+        best_total = key.second;
+      }
     }
     degrees = best;
-    std::sort(out.trials.begin(), out.trials.end(),
-              [](const DegreeTrial& a, const DegreeTrial& b) { return a.terms < b.terms || (a.terms == b.terms && a.degrees < b.degrees); });
+    board_total = best_total;
+    std::sort(out.trials.begin(), out.trials.end(), [](const DegreeTrial& a, const DegreeTrial& b) {
+      return a.terms < b.terms || (a.terms == b.terms && std::tie(a.degrees, a.board_total) < std::tie(b.degrees, b.board_total));
+    });
   }
-  Trial t = FitWith(degrees, o, rows, spec.dims, spec.input_names, spec.name, options.q);
+  Trial t = FitWith(degrees, board_total, o, rows, spec.dims, spec.input_names, spec.name, options.q);
   if (!t.fit) {
-    throw InputError((explicit_degrees ? "--degrees " : "") + DegreesText(degrees) + " for " + spec.name +
+    throw InputError((explicit_degrees ? "--degrees " : "") + DegreesLabel(degrees, board_total) + " for " + spec.name +
                      ": the lattice cannot support it (" + t.error + ")");
   }
   // Outliers: far beyond the robust spread of the studentised leave-one-corner-out residuals.
@@ -258,12 +276,13 @@ FittedComponent FitComponent(const ComponentSpec& spec, const Observations& o, c
       }
     }
     if (keep.size() == rows.size()) break;
-    Trial again = FitWith(degrees, o, keep, spec.dims, spec.input_names, spec.name, options.q);
+    Trial again = FitWith(degrees, board_total, o, keep, spec.dims, spec.input_names, spec.name, options.q);
     if (!again.fit) break;  // the degrees need the excluded points: keep them
     rows = keep;
     t = std::move(again);
   }
   out.degrees = degrees;
+  out.board_total = board_total;
   out.fit = std::move(*t.fit);
   out.loo_rms = t.loo_rms;
   out.loo_max = t.loo.size() ? t.loo.cwiseAbs().maxCoeff() : 0.0;
@@ -302,6 +321,28 @@ double Ms(std::chrono::steady_clock::time_point t0) {
 }
 
 }  // namespace
+
+ExponentSet ComponentExponents(const std::vector<int>& degrees, int board_total) {
+  if (board_total < 0) return ExponentSet::Tensor(degrees);
+  const ExponentSet tensor = ExponentSet::Tensor(degrees);
+  std::vector<MultiIndex> terms;
+  for (int i = 0; i < tensor.size(); ++i) {
+    MultiIndex e = tensor.term(i);
+    if (e[0] + e[1] <= board_total) terms.push_back(std::move(e));
+  }
+  return ExponentSet::DownwardClosed(static_cast<int>(degrees.size()), terms);
+}
+
+std::string DegreesLabel(const std::vector<int>& degrees, int board_total) {
+  std::string s;
+  if (board_total >= 0) {
+    s = "t" + std::to_string(board_total);
+    for (size_t i = 2; i < degrees.size(); ++i) s += "," + std::to_string(degrees[i]);
+    return s;
+  }
+  for (size_t i = 0; i < degrees.size(); ++i) s += (i ? "," : "") + std::to_string(degrees[i]);
+  return s;
+}
 
 std::optional<std::vector<int>> ParseDegrees(const std::string& text, const std::string& flag) {
   if (text.empty() || text == "auto") return std::nullopt;
@@ -425,6 +466,7 @@ Calibration Calibrate(const detect::ManifestDetection& detections, const Calibra
     s.min_degree = {min_board, min_board, 0};
     s.max_degree = {std::min(options.max_degree, distinct(o, 0) - 1), std::min(options.max_degree, distinct(o, 1) - 1),
                     std::min(level_cap, distinct(o, 2) - 1)};
+    s.try_board_total = true;
     return s;
   };
   auto t0 = std::chrono::steady_clock::now();

@@ -40,6 +40,7 @@ Json ComponentJson(const FittedComponent& c) {
   return {{"name", c.name},
           {"unit", c.unit},
           {"degrees", c.degrees},
+          {"board_total_degree", c.board_total >= 0 ? Json(c.board_total) : Json(nullptr)},
           {"basis", c.fit.basis().is_tensor() ? "tensor" : "general"},
           {"scaling", {{"center", VectorJson(map.scaling().center())}, {"half_range", VectorJson(map.scaling().half_range())}}},
           {"exponents", exponents},

@@ -97,12 +97,6 @@ detect::ManifestDetection WithoutLevel(const detect::ManifestDetection& d, doubl
   return out;
 }
 
-std::string DegreesText(const std::vector<int>& d) {
-  std::string s;
-  for (size_t i = 0; i < d.size(); ++i) s += (i ? "," : "") + std::to_string(d[i]);
-  return s;
-}
-
 int Terms(const calib::FittedComponent& c) { return static_cast<int>(c.fit.orthonormal_coefficients().rows()); }
 
 std::string Fixed(double v, int digits) {
@@ -241,15 +235,16 @@ void CompareGeometry(const detect::ManifestDetection& detections, const CompareO
           }, routing, a);
           if (full) {
             a.row.params = Terms(cal.forward[0]) + Terms(cal.forward[1]);
-            a.row.note = "degrees " + DegreesText(cal.forward[0].degrees) + " / " + DegreesText(cal.forward[1].degrees);
+            a.row.note = "degrees " + calib::DegreesLabel(cal.forward[0].degrees, cal.forward[0].board_total) + " / " +
+                         calib::DegreesLabel(cal.forward[1].degrees, cal.forward[1].board_total);
             if (rejecting) {
               a.row.fit_ms = search;
               a.row.note += ", " + std::to_string(cal.outliers.size()) + " outliers excluded (fit_ms includes the degree search)";
             } else {
               // The solve at the chosen degrees alone, as Ceres is timed.
               const auto t1 = Clock::now();
-              const PolynomialFit fx = PolynomialFit::Fit(ExponentSet::Tensor(cal.forward[0].degrees), x, zx);
-              const PolynomialFit fy = PolynomialFit::Fit(ExponentSet::Tensor(cal.forward[1].degrees), x, zy);
+              const PolynomialFit fx = PolynomialFit::Fit(cal.forward[0].fit.map().exponents(), x, zx);
+              const PolynomialFit fy = PolynomialFit::Fit(cal.forward[1].fit.map().exponents(), x, zy);
               a.row.fit_ms = MsSince(t1);
               (void)fx, (void)fy;
               a.row.search_ms = search;
@@ -464,7 +459,8 @@ void ComparePhotometry(const detect::CaptureManifest& manifest, const detect::Ma
       if (full) {
         orthocal.row.fit_ms = ms;
         orthocal.row.params = Terms(*intensity) + Terms(*level);
-        orthocal.row.note = "intensity " + DegreesText(intensity->degrees) + ", level inverse " + DegreesText(level->degrees) +
+        orthocal.row.note = "intensity " + calib::DegreesLabel(intensity->degrees, intensity->board_total) + ", level inverse " +
+                            calib::DegreesLabel(level->degrees, level->board_total) +
                             (cal.dark_used ? ", dark frame used" : "") + " (fit_ms: the whole calibration)";
       }
     } catch (const InputError& e) {

@@ -186,7 +186,7 @@ cv::Mat DegreePlot(const calib::FittedComponent& c) {
   cv::line(m, {x0, y0}, {x0, y0 - h}, kInk, 1);
   for (const auto& t : c.trials) {
     const cv::Point p(x0 + t.terms * w / tmax, y0 - static_cast<int>((std::log10(t.loo_rms) - lo) / (hi - lo) * h));
-    const bool chosen = t.degrees == c.degrees;
+    const bool chosen = t.degrees == c.degrees && t.board_total == c.board_total;
     cv::circle(m, p, chosen ? 5 : 2, chosen ? kRed : kBlue, chosen ? 2 : cv::FILLED, cv::LINE_AA);
   }
   cv::putText(m, Fixed(std::pow(10, hi), 4), {2, y0 - h + 4}, cv::FONT_HERSHEY_SIMPLEX, 0.35, kInk, 1, cv::LINE_AA);
@@ -248,8 +248,7 @@ std::string WriteCalibrationReport(const std::string& dir, const calib::Calibrat
       << "<th>RMS</th><th>max</th><th>LOO RMS</th><th>noise &sigma;&#770;</th><th>outliers</th><th>unit</th></tr>\n";
     for (const calib::FittedComponent& c : comps) {
       const ComponentDiagnostics& dg = c.fit.diagnostics()[0];
-      std::string deg;
-      for (size_t i = 0; i < c.degrees.size(); ++i) deg += (i ? "," : "") + std::to_string(c.degrees[i]);
+      const std::string deg = calib::DegreesLabel(c.degrees, c.board_total);
       h << "<tr><td>" << c.name << "</td><td>" << deg << "</td><td>" << c.fit.map().exponents().size() << "</td><td>"
         << c.fit.observations() << "</td><td>" << Fixed(dg.rms, 5) << "</td><td>" << Fixed(dg.max_abs, 5) << "</td><td>"
         << Fixed(c.loo_rms, 5) << "</td><td>" << (dg.noise_sigma ? Fixed(*dg.noise_sigma, 5) : "n/a") << "</td><td>"

@@ -190,9 +190,10 @@ TEST(Calibration, WithoutFlatsTheWhiteGapsGiveTheBrightness) {
   EXPECT_LE(e.brightness_rms, 0.03);
 }
 
-// Noise-free, the error is the polynomial's alone; leave-one-tag-out must pick a degree within
-// one of the one that is truly best.
-TEST(Calibration, LeaveOneTagOutPicksADegreeWithinOneOfTheBest) {
+// Noise-free, the error is the polynomial's alone. Leave-one-tag-out chooses among tensor and
+// board-total-degree sets; its choice must be within 20 % of the truly best diagonal tensor set
+// by the truth.
+TEST(Calibration, LeaveOneTagOutPicksDegreesNearlyAsGoodAsTheBest) {
   const Simulated s = SimulateAndDetect(StrongBarrelScene(true, false), "noisefree");
   const Calibration automatic = Calibrate(s.detections);
   int best_degree = 0;
@@ -204,12 +205,11 @@ TEST(Calibration, LeaveOneTagOutPicksADegreeWithinOneOfTheBest) {
     std::printf("degree %d,%d,0: truth error %.4f px\n", d, d, e);
     if (e < best) best = e, best_degree = d;
   }
-  for (int component = 0; component < 2; ++component) {
-    const std::vector<int>& chosen = automatic.forward[component].degrees;
-    std::printf("%s: auto chose %d,%d,%d; the best diagonal degree by the truth is %d\n",
-                automatic.forward[component].name.c_str(), chosen[0], chosen[1], chosen[2], best_degree);
-    EXPECT_LE(std::abs(std::max(chosen[0], chosen[1]) - best_degree), 1);
-  }
+  const double chosen = Measure(ModelOf(automatic), *s.truth, {1.0}).forward_rms;
+  std::printf("auto chose %s / %s: truth error %.4f px; the best diagonal tensor degree by the truth is %d (%.4f px)\n",
+              DegreesLabel(automatic.forward[0].degrees, automatic.forward[0].board_total).c_str(),
+              DegreesLabel(automatic.forward[1].degrees, automatic.forward[1].board_total).c_str(), chosen, best_degree, best);
+  EXPECT_LE(chosen, 1.2 * best);
 }
 
 TEST(Calibration, OneImageIsATwoDimensionalLattice) {

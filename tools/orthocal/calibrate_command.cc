@@ -37,7 +37,8 @@ Json Number(double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); }
 
 Json ComponentSummary(const calib::FittedComponent& c) {
   const ComponentDiagnostics& d = c.fit.diagnostics()[0];
-  return {{"name", c.name}, {"unit", c.unit}, {"degrees", c.degrees}, {"terms", c.fit.map().exponents().size()},
+  return {{"name", c.name}, {"unit", c.unit}, {"degrees", c.degrees},
+          {"board_total_degree", c.board_total >= 0 ? Json(c.board_total) : Json(nullptr)}, {"terms", c.fit.map().exponents().size()},
           {"observations", c.fit.observations()}, {"rms", Number(d.rms)}, {"max", Number(d.max_abs)},
           {"loo_rms", Number(c.loo_rms)}, {"noise_sigma", d.noise_sigma ? Number(*d.noise_sigma) : Json(nullptr)},
           {"outliers", c.outliers}};
@@ -117,8 +118,7 @@ int RunCalibrate(const CalibrateArgs& a) {
                 "max", "LOO RMS", "outl.", "unit");
     for (const calib::FittedComponent& c : comps) {
       const ComponentDiagnostics& dg = c.fit.diagnostics()[0];
-      std::string deg;
-      for (size_t i = 0; i < c.degrees.size(); ++i) deg += (i ? "," : "") + std::to_string(c.degrees[i]);
+      const std::string deg = calib::DegreesLabel(c.degrees, c.board_total);
       std::printf("    %-10s %-8s %6d %10.4g %10.4g %10.4g %6d  %s\n", c.name.c_str(), deg.c_str(),
                   c.fit.map().exponents().size(), dg.rms, dg.max_abs, c.loo_rms, c.outliers, c.unit.c_str());
     }

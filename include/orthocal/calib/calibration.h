@@ -13,7 +13,8 @@
 //    (conclusion 3 of the method), fitted to the known x(n). The level inverse needs two levels
 //    and an intensity; with one level there is none.
 //
-// Degrees: `auto` searches, per component, for the lowest leave-one-tag-out RMS (all
+// Degrees: `auto` searches, per component, for the lowest leave-one-tag-out RMS over tensor sets
+// and, for the forward components, total-degree sets over the board axes (all
 // observations of a tag's four corners, every level and repeat, left out together: repeats of a
 // pose, and the shared refinement of a tag's corners, would otherwise hide over-fitting).
 // Explicit degrees are checked against the lattice.
@@ -54,12 +55,17 @@ struct DegreeTrial {
   std::vector<int> degrees;
   int terms = 0;
   double loo_rms = 0;  // leave-one-tag-out
+  int board_total = -1;  // see FittedComponent
 };
 
 struct FittedComponent {
   std::string name;  // pixel_x, pixel_y, intensity, board_x, board_y, level
   std::string unit;  // px, DN, board units, level
   std::vector<int> degrees;
+  // −1: the tensor set of `degrees`. Otherwise a total-degree set over the board (or pixel) axes:
+  // x1^i x2^j x3^k with i + j ≤ board_total and k ≤ degrees[2] (degrees[0] = degrees[1] =
+  // board_total). Written "t6,0".
+  int board_total = -1;
   PolynomialFit fit;
   double loo_rms = 0;   // leave-one-tag-out
   double loo_max = 0;
@@ -111,6 +117,11 @@ struct Calibration {
 // calibrated (no corners, too few to fit even degree 1). `progress(message)` may be empty.
 Calibration Calibrate(const detect::ManifestDetection& detections, const CalibrationOptions& options = {},
                       const std::function<void(const std::string&)>& progress = {});
+
+// The exponent set of a component (FittedComponent::board_total), and its label: "4,6,0" for a
+// tensor set, "t6,0" for board total degree 6 and level degree 0.
+ExponentSet ComponentExponents(const std::vector<int>& degrees, int board_total);
+std::string DegreesLabel(const std::vector<int>& degrees, int board_total);
 
 // "S1,S2,S3" → {S1, S2, S3}; "auto" → nullopt. Throws InputError naming `flag`.
 std::optional<std::vector<int>> ParseDegrees(const std::string& text, const std::string& flag);
