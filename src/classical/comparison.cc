@@ -577,8 +577,8 @@ std::string ToJson(const Comparison& c) {
               {"unit", r.unit},
               {"params", r.params},
               {"fit_rms", figure(r, r.fit_rms)},
-              {"heldout_rms", figure(r, r.heldout_rms)},
-              {"heldout_max", figure(r, r.heldout_max)},
+              {"heldout_rms", figure(r, r.heldout_points ? r.heldout_rms : NAN)},
+              {"heldout_max", figure(r, r.heldout_points ? r.heldout_max : NAN)},
               {"fit_ms", figure(r, r.fit_ms)},
               {"fit_points", r.fit_points},
               {"heldout_points", r.heldout_points}};
@@ -635,8 +635,10 @@ std::string ToText(const Comparison& c) {
       }
       const int digits = geometry ? 4 : 3;
       const std::string outside = !geometry ? "" : r.outside_points ? " " + Pad(Fixed(r.outside_rms, digits), 11) : " " + Pad("-", 11);
+      const std::string held = r.heldout_points ? Fixed(r.heldout_rms, digits) : "-";
+      const std::string held_max = r.heldout_points ? Fixed(r.heldout_max, digits) : "-";
       std::snprintf(line, sizeof line, "  %-20s %8d %9s %12s %12s %s%9s\n", r.method.c_str(), r.params, Fixed(r.fit_rms, digits).c_str(),
-                    Fixed(r.heldout_rms, digits).c_str(), Fixed(r.heldout_max, digits).c_str(), outside.c_str(), Fixed(r.fit_ms, 1).c_str());
+                    held.c_str(), held_max.c_str(), outside.c_str(), Fixed(r.fit_ms, 1).c_str());
       s += line;
     }
   };

@@ -41,10 +41,12 @@ void Table(std::ostringstream& h, const classical::Comparison& c, const std::str
       h << "<td colspan=\"6\" style=\"text-align:left\">failed: " << Html(r->error) << "</td><td></td></tr>\n";
       continue;
     }
-    const int width = worst > 0 ? static_cast<int>(std::lround(300.0 * r->heldout_rms / worst)) : 0;
-    h << "<td>" << r->params << "</td><td>" << Fixed(r->fit_rms, digits) << "</td><td>" << Fixed(r->heldout_rms, digits)
-      << "</td><td>" << Fixed(r->heldout_max, digits) << "</td><td>" << Fixed(r->fit_ms, 1)
-      << "</td><td style=\"text-align:left\"><span class=\"bar" << (r->heldout_rms == best ? " best" : "")
+    const int width = worst > 0 && r->heldout_points > 0 ? static_cast<int>(std::lround(300.0 * r->heldout_rms / worst)) : 0;
+    const bool held = r->heldout_points > 0;
+    h << "<td>" << r->params << "</td><td>" << Fixed(r->fit_rms, digits) << "</td><td>"
+      << (held ? Fixed(r->heldout_rms, digits) : "-") << "</td><td>" << (held ? Fixed(r->heldout_max, digits) : "-")
+      << "</td><td>" << Fixed(r->fit_ms, 1)
+      << "</td><td style=\"text-align:left\"><span class=\"bar" << (held && r->heldout_rms == best ? " best" : "")
       << "\" style=\"width:" << width << "px\"></span></td><td style=\"text-align:left\">" << Html(r->note);
     if (r->intrinsics) {
       h << "<br>fx " << Fixed((*r->intrinsics)[0], 2) << ", fy " << Fixed((*r->intrinsics)[1], 2) << ", cx "
