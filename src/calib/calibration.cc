@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <map>
 #include <set>
@@ -316,6 +317,9 @@ Eigen::Matrix3d FitHomography(const std::vector<Eigen::Vector2d>& b, const std::
   return out / out(2, 2);
 }
 
+// The largest forward geometry RMS (px) calibrate accepts.
+constexpr double kMaxGeometryRms = 3.0;
+
 double Ms(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
@@ -476,6 +480,17 @@ Calibration Calibrate(const detect::ManifestDetection& detections, const Calibra
   say("fitting pixel_y");
   cal.forward.push_back(FitComponent(forward_spec("pixel_y", "px", geometry_y, 2, 1), geometry_y, options,
                                      options.forward_degrees, detections, &cal.outliers));
+  // A wrong target spec (rows, cols, first_id) puts tags at the wrong board points: the corners
+  // then fit no smooth map. Refuse that rather than write it; real fits are a fraction of a pixel.
+  for (const FittedComponent& c : cal.forward) {
+    const double rms = c.fit.diagnostics()[0].rms;
+    if (!(rms <= kMaxGeometryRms)) {
+      char buf[64];
+      std::snprintf(buf, sizeof buf, "%.1f", rms);
+      throw InputError(detections.manifest + ": the corners fit no smooth map (" + c.name + " RMS " + buf +
+                       " px); check that the target spec's rows, cols, tag_size and first_id describe the board in the images");
+    }
+  }
   if (options.geometry_only) intensity = Observations();
   if (intensity.size() > 0) {
     say("fitting intensity");

@@ -157,6 +157,28 @@ TEST_F(StrongBarrel, ExplicitDegreesAreHonouredOrRefusedWithTheReason) {
   EXPECT_FALSE(ParseDegrees("auto", "--degrees").has_value());
 }
 
+// A spec with the wrong number of columns numbers the tags into the wrong board places: the
+// corners then fit no smooth map, and calibrate refuses rather than writing a calibration.
+TEST_F(StrongBarrel, AWrongTargetSpecIsRefusedWithTheReason) {
+  detect::ManifestDetection d = data_->detections;
+  const int cols = d.target.cols, wrong = cols - 1;
+  for (detect::CaptureDetection& c : d.captures) {
+    for (detect::DetectedCorner& k : c.detection.corners) {
+      const int row = k.tag_id / cols, col = k.tag_id % cols;
+      // The same corner offset inside its tag, at the tag's place under the wrong layout.
+      const double dx = k.board_x - col * d.target.pitch(), dy = k.board_y - row * d.target.pitch();
+      k.board_x = (k.tag_id % wrong) * d.target.pitch() + dx;
+      k.board_y = (k.tag_id / wrong) * d.target.pitch() + dy;
+    }
+  }
+  try {
+    Calibrate(d);
+    ADD_FAILURE() << "a wrong layout was calibrated";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("target spec"), std::string::npos) << e.what();
+  }
+}
+
 TEST_F(StrongBarrel, AMisplacedCornerIsReportedAndExcluded) {
   detect::ManifestDetection d = data_->detections;
   detect::DetectedCorner& bad = d.captures[1].detection.corners[37];
