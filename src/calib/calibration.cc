@@ -132,11 +132,16 @@ Trial FitWith(const std::vector<int>& degrees, int board_total, const Observatio
 }
 
 
-int Terms(const std::vector<int>& d, int board_total = -1) { return ComponentExponents(d, board_total).size(); }
-
 // Terms over the first two axes alone.
 int BoardTerms(const std::vector<int>& d, int board_total) {
   return board_total < 0 ? (d[0] + 1) * (d[1] + 1) : (board_total + 1) * (board_total + 2) / 2;
+}
+
+// The size of ComponentExponents(d, board_total), counted rather than built.
+int Terms(const std::vector<int>& d, int board_total = -1) {
+  int m = BoardTerms(d, board_total);
+  for (size_t i = 2; i < d.size(); ++i) m *= d[i] + 1;
+  return m;
 }
 
 struct ComponentSpec {

@@ -469,7 +469,6 @@ void ComparePhotometry(const detect::CaptureManifest& manifest, const detect::Ma
 
     // Flat-field division and the response curves, with the nearest remaining flat as the gain.
     // At the fit to every level, every point's own flat is the nearest: 0 by construction.
-    const auto t0 = Clock::now();
     std::map<ResponseMethod, ResponseCurve> curves;
     std::map<ResponseMethod, double> curve_ms;
     for (auto& [m, a] : response) {
@@ -489,7 +488,6 @@ void ComparePhotometry(const detect::CaptureManifest& manifest, const detect::Ma
         a.Fail(e.what());
       }
     }
-    const double flat_ms = MsSince(t0);
     for (const Obs* q : scored) {
       const double reference = Nearest(train_levels, q->level);
       const auto& at = means.at(reference);
@@ -514,7 +512,6 @@ void ComparePhotometry(const detect::CaptureManifest& manifest, const detect::Ma
         a.row.fit_ms = curve_ms.count(m) ? curve_ms[m] : 0.0;
         a.row.note = "response from one capture per level (levels as exposure times), nearest flat as the gain map";
       }
-      (void)flat_ms;
     }
   }
   for (Accumulator* a : {&orthocal, &flat_field, &response[ResponseMethod::kDebevec], &response[ResponseMethod::kRobertson]}) {

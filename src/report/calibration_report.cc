@@ -19,12 +19,6 @@ namespace fs = std::filesystem;
 
 const cv::Scalar kInk(40, 40, 40), kGrid(200, 200, 200), kBlue(180, 90, 20), kRed(30, 30, 200);
 
-std::string Fixed(double v, int digits) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.*f", digits, v);
-  return buf;
-}
-
 // A "nice" arrow scale: the largest 1-2-5 step with the longest arrow at most `target` px.
 double ArrowScale(double longest, double target) {
   if (!(longest > 0)) return 1.0;

@@ -12,12 +12,6 @@
 namespace orthocal::report {
 namespace {
 
-std::string Fixed(double v, int digits) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.*f", digits, v);
-  return buf;
-}
-
 void Table(std::ostringstream& h, const classical::Comparison& c, const std::string& kind, const std::string& title) {
   std::vector<const classical::ComparisonRow*> rows;
   double worst = 0, best = INFINITY;

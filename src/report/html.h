@@ -1,9 +1,17 @@
 #pragma once
-// What the HTML reports share: escaping and the style sheet.
+// What the reports share: number formatting, HTML escaping and the style sheet.
 
+#include <cstdio>
 #include <string>
 
 namespace orthocal::report {
+
+// v with `digits` decimals.
+inline std::string Fixed(double v, int digits) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", digits, v);
+  return buf;
+}
 
 inline std::string Html(const std::string& s) {
   std::string o;
