@@ -75,7 +75,15 @@ orthocal_add_module(core
     src/core/recursive_estimator.cc
     src/core/lattice.cc
     src/core/polynomial_fit.cc
+    src/core/text_file.cc
   PUBLIC Eigen3::Eigen)
+
+# The calibration models and calib.json: what evaluating a calibration needs, and nothing of the
+# detector, Ceres or OpenCV.
+orthocal_add_module(model
+  SOURCES src/model/plane_model.cc src/model/camera_model.cc src/model/calibration_file.cc
+  PUBLIC orthocal::core
+  PRIVATE nlohmann_json::nlohmann_json)
 
 orthocal_add_module(crosscheck
   SOURCES src/crosscheck/ceres_polynomial_fit.cc
@@ -116,13 +124,13 @@ orthocal_add_module(detect
 target_include_directories(orthocal_detect SYSTEM PRIVATE ${APRILTAG_INCLUDE_DIR})
 
 orthocal_add_module(calib
-  SOURCES src/calib/lattice_assembly.cc src/calib/calibration.cc src/calib/calibration_file.cc
-  PUBLIC orthocal::core orthocal::detect
+  SOURCES src/calib/observations.cc src/calib/lattice_assembly.cc src/calib/calibration.cc src/calib/calibration_file.cc
+  PUBLIC orthocal::core orthocal::detect orthocal::model
   PRIVATE nlohmann_json::nlohmann_json)
 
 orthocal_add_module(correct
   SOURCES src/correct/undistort.cc
-  PUBLIC orthocal::calib opencv_core
+  PUBLIC orthocal::model opencv_core
   PRIVATE opencv_imgproc)
 
 orthocal_add_module(classical

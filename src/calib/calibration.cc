@@ -11,6 +11,7 @@
 
 #include <Eigen/Dense>
 
+#include "orthocal/calib/observations.h"
 #include "orthocal/core/error.h"
 #include "orthocal/core/exponent_set.h"
 #include "orthocal/core/lattice.h"
@@ -251,7 +252,7 @@ FittedComponent FitComponent(const ComponentSpec& spec, const Observations& o, c
   }
   Trial t = FitWith(degrees, board_total, o, rows, spec.dims, spec.input_names, spec.name, options.q);
   if (!t.fit) {
-    throw InputError((explicit_degrees ? "--degrees " : "") + DegreesLabel(degrees, board_total) + " for " + spec.name +
+    throw InputError(std::string(explicit_degrees ? "degrees " : "") + DegreesLabel(degrees, board_total) + " for " + spec.name +
                      ": the lattice cannot support it (" + t.error + ")");
   }
   // Outliers: far beyond the robust spread of the studentised leave-one-corner-out residuals.
@@ -377,9 +378,9 @@ Calibration Calibrate(const detect::ManifestDetection& detections, const Calibra
   auto say = [&](const std::string& m) {
     if (progress) progress(m);
   };
-  if (!(options.q >= 0) || !std::isfinite(options.q)) throw InputError("--q must be a finite number ≥ 0");
+  if (!(options.q >= 0) || !std::isfinite(options.q)) throw InputError("q must be a finite number ≥ 0 (the prior's weight in observations)");
   if (!(options.outlier_sigma >= 0) || !std::isfinite(options.outlier_sigma)) {
-    throw InputError("--outlier-sigma must be a finite number ≥ 0 (0 keeps every point)");
+    throw InputError("outlier_sigma must be a finite number ≥ 0 (0 keeps every point)");
   }
   if (detections.captures.empty()) throw InputError(detections.manifest + ": no captures");
   if (detections.multi_pose) {
@@ -419,29 +420,27 @@ Calibration Calibrate(const detect::ManifestDetection& detections, const Calibra
   }
   const double lowest = cal.levels.front();
   std::map<std::pair<double, double>, int> white_ids;
-  for (size_t i = 0; i < detections.captures.size(); ++i) {
-    const detect::CaptureDetection& c = detections.captures[i];
-    const int cap = static_cast<int>(i);
-    for (const detect::DetectedCorner& k : c.detection.corners) {
-      // Leave-out groups are tags: a tag's four corners share its refinement (homography, edge
-      // shift), so their errors are correlated, and leaving out one corner alone would let a
-      // high degree follow the other three.
-      const int g = k.tag_id;
-      corner_ids.insert(k.tag_id * corners_per_tag + k.corner);
-      const std::array<double, 3> x = {k.board_x, k.board_y, c.level};
-      geometry_x.Add(x, k.pixel_x, g, cap, k.tag_id, k.corner);
-      geometry_y.Add(x, k.pixel_y, g, cap, k.tag_id, k.corner);
-      if (all_flat && k.intensity) intensity.Add(x, *k.intensity, g, cap, k.tag_id, k.corner);
-      if (all_flat && options.use_dark && k.dark_intensity && c.level == lowest) {
-        intensity.Add({k.board_x, k.board_y, 0.0}, *k.dark_intensity, g, cap, k.tag_id, k.corner);
-        cal.dark_used = true;
-      }
+  for (const CornerObservation& k : CornerObservations(detections)) {
+    // Leave-out groups are tags: a tag's four corners share its refinement (homography, edge
+    // shift), so their errors are correlated, and leaving out one corner alone would let a
+    // high degree follow the other three.
+    const int g = k.tag;
+    corner_ids.insert(k.tag * corners_per_tag + k.corner);
+    const std::array<double, 3> x = {k.board_x, k.board_y, k.level};
+    geometry_x.Add(x, k.pixel_x, g, k.capture, k.tag, k.corner);
+    geometry_y.Add(x, k.pixel_y, g, k.capture, k.tag, k.corner);
+    if (all_flat && k.intensity) intensity.Add(x, *k.intensity, g, k.capture, k.tag, k.corner);
+    if (all_flat && options.use_dark && k.dark && k.level == lowest) {
+      intensity.Add({k.board_x, k.board_y, 0.0}, *k.dark, g, k.capture, k.tag, k.corner);
+      cal.dark_used = true;
     }
-    if (!all_flat) {
-      for (const detect::WhiteSample& w : c.white_samples) {
+  }
+  if (!all_flat) {
+    for (size_t i = 0; i < detections.captures.size(); ++i) {
+      for (const detect::WhiteSample& w : detections.captures[i].white_samples) {
         const auto key = std::make_pair(w.board_x, w.board_y);
         if (!white_ids.count(key)) white_ids[key] = static_cast<int>(white_ids.size());
-        intensity.Add({w.board_x, w.board_y, c.level}, w.intensity, white_ids[key], cap, -1, -1);
+        intensity.Add({w.board_x, w.board_y, detections.captures[i].level}, w.intensity, white_ids[key], static_cast<int>(i), -1, -1);
       }
     }
   }

@@ -5,6 +5,7 @@
 #include <map>
 #include <set>
 
+#include "orthocal/calib/observations.h"
 #include "orthocal/core/error.h"
 #include "orthocal/core/lattice.h"
 
@@ -15,22 +16,21 @@ LatticeObservations AssembleLattice(const detect::ManifestDetection& detections,
   out.with_intensity = with_intensity;
   std::vector<std::array<double, 6>> rows;
   std::map<double, LevelCompleteness> levels;
-  for (size_t i = 0; i < detections.captures.size(); ++i) {
-    const detect::CaptureDetection& c = detections.captures[i];
+  for (const detect::CaptureDetection& c : detections.captures) {
     LevelCompleteness& level = levels[c.level];
     level.level = c.level;
     ++level.captures;
     std::set<int> missing(level.missing_tags.begin(), level.missing_tags.end());
     missing.insert(c.missing_tags.begin(), c.missing_tags.end());
     level.missing_tags.assign(missing.begin(), missing.end());
-    for (const detect::DetectedCorner& k : c.detection.corners) {
-      if (with_intensity && !k.intensity) {
-        ++out.dropped_without_intensity;
-        continue;
-      }
-      rows.push_back({k.board_x, k.board_y, c.level, k.pixel_x, k.pixel_y, k.intensity ? *k.intensity : 0.0});
-      out.capture.push_back(static_cast<int>(i));
+  }
+  for (const CornerObservation& k : CornerObservations(detections)) {
+    if (with_intensity && !k.intensity) {
+      ++out.dropped_without_intensity;
+      continue;
     }
+    rows.push_back({k.board_x, k.board_y, k.level, k.pixel_x, k.pixel_y, k.intensity ? *k.intensity : 0.0});
+    out.capture.push_back(k.capture);
   }
   if (rows.empty()) {
     throw InputError(detections.manifest + ": no lattice points" +

@@ -12,6 +12,7 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "orthocal/calib/observations.h"
 #include "orthocal/classical/opencv_camera.h"
 #include "orthocal/classical/response_curve.h"
 #include "orthocal/core/error.h"
@@ -28,23 +29,7 @@ double MsSince(Clock::time_point t0) {
 }
 
 // One corner observation.
-struct Obs {
-  int capture = 0, tag = 0, corner = 0;
-  double bx = 0, by = 0, level = 0, px = 0, py = 0;
-  std::optional<double> intensity, dark;
-};
-
-std::vector<Obs> AllObservations(const detect::ManifestDetection& d) {
-  std::vector<Obs> out;
-  for (size_t i = 0; i < d.captures.size(); ++i) {
-    const detect::CaptureDetection& c = d.captures[i];
-    for (const detect::DetectedCorner& k : c.detection.corners) {
-      out.push_back({static_cast<int>(i), k.tag_id, k.corner, k.board_x, k.board_y, c.level, k.pixel_x, k.pixel_y,
-                     k.intensity, k.dark_intensity});
-    }
-  }
-  return out;
-}
+using Obs = calib::CornerObservation;
 
 // Errors of one method, pooled.
 struct Errors {
@@ -117,13 +102,13 @@ struct GeometryData {
 
 Eigen::MatrixXd Inputs(const std::vector<const Obs*>& rows) {
   Eigen::MatrixXd x(static_cast<Eigen::Index>(rows.size()), 3);
-  for (size_t i = 0; i < rows.size(); ++i) x.row(static_cast<Eigen::Index>(i)) << rows[i]->bx, rows[i]->by, rows[i]->level;
+  for (size_t i = 0; i < rows.size(); ++i) x.row(static_cast<Eigen::Index>(i)) << rows[i]->board_x, rows[i]->board_y, rows[i]->level;
   return x;
 }
 
 Eigen::MatrixXd Outputs(const std::vector<const Obs*>& rows, int axis) {
   Eigen::MatrixXd z(static_cast<Eigen::Index>(rows.size()), 1);
-  for (size_t i = 0; i < rows.size(); ++i) z(static_cast<Eigen::Index>(i), 0) = axis == 0 ? rows[i]->px : rows[i]->py;
+  for (size_t i = 0; i < rows.size(); ++i) z(static_cast<Eigen::Index>(i), 0) = axis == 0 ? rows[i]->pixel_x : rows[i]->pixel_y;
   return z;
 }
 
@@ -140,7 +125,7 @@ template <class Predict>
 void Score(const std::vector<const Obs*>& rows, const Predict& predict, const Routing& routing, Accumulator& a) {
   for (const Obs* o : rows) {
     const Eigen::Vector2d p = predict(*o);
-    routing.Of(a, o)->Add(std::hypot(p.x() - o->px, p.y() - o->py));
+    routing.Of(a, o)->Add(std::hypot(p.x() - o->pixel_x, p.y() - o->pixel_y));
   }
 }
 
@@ -150,8 +135,8 @@ std::set<const Obs*> OutsideHull(const std::vector<const Obs*>& train, const std
   std::vector<cv::Point2f> points;
   double scale = 0;
   for (const Obs* o : train) {
-    points.emplace_back(static_cast<float>(o->bx), static_cast<float>(o->by));
-    scale = std::max({scale, std::abs(o->bx), std::abs(o->by)});
+    points.emplace_back(static_cast<float>(o->board_x), static_cast<float>(o->board_y));
+    scale = std::max({scale, std::abs(o->board_x), std::abs(o->board_y)});
   }
   std::set<const Obs*> out;
   if (points.size() < 3) {
@@ -162,7 +147,7 @@ std::set<const Obs*> OutsideHull(const std::vector<const Obs*>& train, const std
   cv::convexHull(points, contour);
   for (const Obs* o : held) {
     // Signed distance, positive inside; on the hull's edge (within rounding) counts as inside.
-    const double d = cv::pointPolygonTest(contour, cv::Point2f(static_cast<float>(o->bx), static_cast<float>(o->by)), true);
+    const double d = cv::pointPolygonTest(contour, cv::Point2f(static_cast<float>(o->board_x), static_cast<float>(o->board_y)), true);
     if (d < -1e-5 * std::max(scale, 1e-12)) out.insert(o);
   }
   return out;
@@ -230,7 +215,7 @@ void CompareGeometry(const detect::ManifestDetection& detections, const CompareO
           const PolynomialMap& mx = cal.forward[0].fit.map();
           const PolynomialMap& my = cal.forward[1].fit.map();
           Score(scored, [&](const Obs& q) {
-            const Eigen::Vector3d v(q.bx, q.by, q.level);
+            const Eigen::Vector3d v(q.board_x, q.board_y, q.level);
             return Eigen::Vector2d(mx.Evaluate(v)[0], my.Evaluate(v)[0]);
           }, routing, a);
           if (full) {
@@ -279,7 +264,7 @@ void CompareGeometry(const detect::ManifestDetection& detections, const CompareO
             maps[static_cast<size_t>(axis)] = PolynomialMap(reference.basis().exponents(), reference.basis().scaling(), r.coefficients);
           }
           Score(scored, [&](const Obs& q) {
-            const Eigen::Vector3d v(q.bx, q.by, q.level);
+            const Eigen::Vector3d v(q.board_x, q.board_y, q.level);
             return Eigen::Vector2d(maps[0].Evaluate(v)[0], maps[1].Evaluate(v)[0]);
           }, routing, a);
           if (full) {
@@ -304,8 +289,8 @@ void CompareGeometry(const detect::ManifestDetection& detections, const CompareO
         views.emplace_back();
       }
       View& v = views[static_cast<size_t>(view_of_capture[key])];
-      v.board.emplace_back(o->bx, o->by);
-      v.pixel.emplace_back(o->px, o->py);
+      v.board.emplace_back(o->board_x, o->board_y);
+      v.pixel.emplace_back(o->pixel_x, o->pixel_y);
     }
     // Views with too few corners are left out (their held-out points then have no pose).
     std::vector<View> usable;
@@ -330,9 +315,9 @@ void CompareGeometry(const detect::ManifestDetection& detections, const CompareO
         }
         for (const auto& [view, rows] : per_view) {
           std::vector<Eigen::Vector2d> board;
-          for (const Obs* o : rows) board.emplace_back(o->bx, o->by);
+          for (const Obs* o : rows) board.emplace_back(o->board_x, o->board_y);
           const std::vector<Eigen::Vector2d> p = Project(fit, view, board);
-          for (size_t i = 0; i < rows.size(); ++i) routing.Of(a, rows[i])->Add(std::hypot(p[i].x() - rows[i]->px, p[i].y() - rows[i]->py));
+          for (size_t i = 0; i < rows.size(); ++i) routing.Of(a, rows[i])->Add(std::hypot(p[i].x() - rows[i]->pixel_x, p[i].y() - rows[i]->pixel_y));
         }
         if (full) {
           a.row.fit_ms = ms;
@@ -455,7 +440,7 @@ void ComparePhotometry(const detect::CaptureManifest& manifest, const detect::Ma
       const calib::FittedComponent* intensity = cal.Forward("intensity");
       if (!level || !intensity) throw InputError("the calibration has no level inverse with these levels");
       const PolynomialMap& map = level->fit.map();
-      for (const Obs* q : scored) target(orthocal)->Add(relative(map.Evaluate(Eigen::Vector3d(q->px, q->py, *q->intensity))[0], q->level));
+      for (const Obs* q : scored) target(orthocal)->Add(relative(map.Evaluate(Eigen::Vector3d(q->pixel_x, q->pixel_y, *q->intensity))[0], q->level));
       if (full) {
         orthocal.row.fit_ms = ms;
         orthocal.row.params = Terms(*intensity) + Terms(*level);
@@ -545,7 +530,7 @@ Comparison Compare(const detect::CaptureManifest& manifest, const detect::Manife
     out.height = detections.captures.front().height;
   }
   GeometryData data;
-  data.obs = AllObservations(detections);
+  data.obs = calib::CornerObservations(detections);
   if (data.obs.empty()) {
     throw InputError(detections.manifest + ": no corners were detected in any capture; check the target spec and the images");
   }
@@ -554,7 +539,7 @@ Comparison Compare(const detect::CaptureManifest& manifest, const detect::Manife
   out.tags = static_cast<int>(tags.size());
   out.observations = static_cast<int>(data.obs.size());
   if (options.folds < 2 || options.folds > out.tags) {
-    throw InputError("--folds " + std::to_string(options.folds) + ": give 2 to " + std::to_string(out.tags) +
+    throw InputError("folds " + std::to_string(options.folds) + ": give 2 to " + std::to_string(out.tags) +
                      " (the number of " + (detections.target.is_chessboard() ? "corners" : "tags") + " detected)");
   }
   int rank = 0;

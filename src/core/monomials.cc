@@ -36,6 +36,58 @@ void EvaluateMonomials(const ExponentSet& exponents, const double* t, double* po
   }
 }
 
+void EvaluateMonomialsWithGradient(const ExponentSet& exponents, const double* t, double* powers, double* e,
+                                   double* gradient) {
+  const int dims = exponents.dims();
+  const int terms = exponents.size();
+  const std::vector<int>& s = exponents.max_degrees();
+  const int scratch = MonomialScratchSize(exponents);
+  // powers: t_j^k for each axis in turn, then k·t_j^(k−1) in the same layout.
+  std::vector<int> offset(dims);
+  int at = 0;
+  for (int j = 0; j < dims; ++j) {
+    offset[j] = at;
+    double* p = powers + at;
+    double* d = powers + scratch + at;
+    p[0] = 1.0;
+    d[0] = 0.0;
+    for (int k = 1; k <= s[j]; ++k) {
+      p[k] = p[k - 1] * t[j];
+      d[k] = k * p[k - 1];
+    }
+    at += s[j] + 1;
+  }
+  for (int i = 0; i < terms; ++i) {
+    double v = 1.0;
+    for (int j = 0; j < dims; ++j) v *= powers[offset[j] + exponents.exponent(i, j)];
+    e[i] = v;
+    for (int j = 0; j < dims; ++j) {
+      double g = powers[scratch + offset[j] + exponents.exponent(i, j)];
+      for (int k = 0; k < dims && g != 0.0; ++k) {
+        if (k != j) g *= powers[offset[k] + exponents.exponent(i, k)];
+      }
+      gradient[j * terms + i] = g;
+    }
+  }
+}
+
+void EvaluateMonomialDerivative(const ExponentSet& exponents, const double* t, const MultiIndex& alpha,
+                                double* out) {
+  for (int i = 0; i < exponents.size(); ++i) {
+    double v = 1.0;
+    for (int j = 0; j < exponents.dims() && v != 0.0; ++j) {
+      const int e = exponents.exponent(i, j), a = j < static_cast<int>(alpha.size()) ? alpha[j] : 0;
+      if (e < a) {
+        v = 0.0;
+        break;
+      }
+      for (int k = 0; k < a; ++k) v *= e - k;
+      for (int k = 0; k < e - a; ++k) v *= t[j];
+    }
+    out[i] = v;
+  }
+}
+
 Eigen::MatrixXd MonomialMatrix(const ExponentSet& exponents, const AxisScaling& scaling,
                                const Eigen::MatrixXd& points) {
   Eigen::MatrixXd out(points.rows(), exponents.size());

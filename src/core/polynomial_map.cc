@@ -40,6 +40,34 @@ void PolynomialMap::Evaluate(const double* x, double* y, double* scratch) const 
   y_map.noalias() = coefficients_.transpose() * e_map;
 }
 
+int PolynomialMap::jacobian_scratch_size() const {
+  return 2 * MonomialScratchSize(exponents_) + (1 + exponents_.dims()) * exponents_.size() + exponents_.dims();
+}
+
+void PolynomialMap::EvaluateWithJacobian(const double* x, double* y, double* jacobian, double* scratch) const {
+  const int dims = exponents_.dims();
+  const int m = exponents_.size();
+  const int p = outputs();
+  double* t = scratch;
+  for (int j = 0; j < dims; ++j) t[j] = scaling_.ToUnit(j, x[j]);
+  double* powers = scratch + dims;
+  double* e = powers + 2 * MonomialScratchSize(exponents_);
+  double* de = e + m;
+  EvaluateMonomialsWithGradient(exponents_, t, powers, e, de);
+  for (int k = 0; k < p; ++k) {
+    const double* a = coefficients_.col(k).data();
+    double v = 0.0;
+    for (int i = 0; i < m; ++i) v += a[i] * e[i];
+    y[k] = v;
+    for (int j = 0; j < dims; ++j) {
+      const double* d = de + j * m;
+      double g = 0.0;
+      for (int i = 0; i < m; ++i) g += a[i] * d[i];
+      jacobian[k * dims + j] = g / scaling_.half_range()[j];
+    }
+  }
+}
+
 Eigen::VectorXd PolynomialMap::Evaluate(const Eigen::VectorXd& x) const {
   Eigen::VectorXd y(outputs());
   std::vector<double> scratch(scratch_size());

@@ -61,22 +61,22 @@ double Evaluate(const Poly2& p, double x1, double x2) {
 
 using Poly1 = std::vector<double>;  // coefficients, low to high
 
-double Scaled(const calib::CalibrationModel& m, int component, double level) {
+double Scaled(const model::PlaneModel& m, int component, double level) {
   const AxisScaling& s = m.forward[component].map.scaling();
   return s.dims() > 2 ? s.ToUnit(2, level) : 0.0;
 }
 
 }  // namespace
 
-Undistorter::Undistorter(const calib::CalibrationModel& model, const UndistortOptions& options)
+Undistorter::Undistorter(const model::PlaneModel& model, const UndistortOptions& options)
     : model_(model), options_(options) {
   level_ = options.level ? *options.level : model.levels.back();
-  if (!std::isfinite(level_) || level_ < 0) throw InputError("--level must be a finite level ≥ 0");
+  if (!std::isfinite(level_) || level_ < 0) throw InputError("level must be a finite level ≥ 0");
   if (level_ < model.levels.front() - 1e-9 || level_ > model.levels.back() + 1e-9) {
-    throw InputError("--level " + std::to_string(level_) + " is outside the calibrated levels [" +
+    throw InputError("level " + std::to_string(level_) + " is outside the calibrated levels [" +
                      std::to_string(model.levels.front()) + ", " + std::to_string(model.levels.back()) + "]");
   }
-  if (!(options.margin >= 0) || options.margin > 1) throw InputError("--margin must be between 0 and 1");
+  if (!(options.margin >= 0) || options.margin > 1) throw InputError("margin must be between 0 and 1");
   if (options.photometric && !model.has_level_inverse()) {
     throw InputError(model.source + ": this calibration has no level inverse (it needs an intensity and two levels, "
                      "or flats with a dark frame); --photometric cannot be applied");
@@ -276,11 +276,11 @@ void Undistorter::BuildPlaneMaps() {
     }
     plane_scale_ = std::sqrt(std::abs(0.5 * area) / (span.x() * span.y()));
   }
-  if (!std::isfinite(plane_scale_) || plane_scale_ <= 0) throw InputError("--scale must be a positive number of px per board unit");
+  if (!std::isfinite(plane_scale_) || plane_scale_ <= 0) throw InputError("plane scale must be a positive number of px per board unit");
   const int width = static_cast<int>(std::ceil((hi.x() - lo.x()) * plane_scale_)) + 1;
   const int height = static_cast<int>(std::ceil((hi.y() - lo.y()) * plane_scale_)) + 1;
   if (width > 20000 || height > 20000) {
-    throw InputError("--scale " + std::to_string(plane_scale_) + " gives a " + std::to_string(width) + "x" +
+    throw InputError("plane scale " + std::to_string(plane_scale_) + " gives a " + std::to_string(width) + "x" +
                      std::to_string(height) + " orthophoto; choose fewer px per board unit");
   }
   size_ = {width, height};
@@ -515,7 +515,7 @@ cv::Mat Undistorter::Apply(const cv::Mat& image, ApplyReport* report) const {
   return out;
 }
 
-void CameraMapsDirect(const calib::CalibrationModel& model, double level, cv::Mat* map_x, cv::Mat* map_y) {
+void CameraMapsDirect(const model::PlaneModel& model, double level, cv::Mat* map_x, cv::Mat* map_y) {
   map_x->create(model.height, model.width, CV_32FC1);
   map_y->create(model.height, model.width, CV_32FC1);
   const Eigen::Matrix3d hinv = model.board_to_pixel.inverse();

@@ -1,5 +1,6 @@
 #include "orthocal/detect/capture_manifest.h"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 
@@ -15,7 +16,7 @@ using Json = nlohmann::json;
 namespace fs = std::filesystem;
 
 std::vector<ManifestImage> ReadList(const Json& j, const char* key, const std::string& source,
-                                    const fs::path& base, int* with_level) {
+                                    const fs::path& base, int* with_level, int* with_pose) {
   std::vector<ManifestImage> out;
   if (!j.contains(key)) return out;
   if (!j.at(key).is_array()) throw InputError(source + ": '" + key + "' must be a list");
@@ -36,6 +37,17 @@ std::vector<ManifestImage> ReadList(const Json& j, const char* key, const std::s
       m.level = l.get<double>();
       ++*with_level;
     }
+    if (item.contains("pose")) {
+      const Json& p = item.at("pose");
+      if (p.is_string() && !p.get<std::string>().empty()) {
+        m.pose = p.get<std::string>();
+      } else if (p.is_number_integer()) {
+        m.pose = std::to_string(p.get<long long>());
+      } else {
+        throw InputError(where + ".pose must be a non-empty string or an integer (the id of the board pose)");
+      }
+      ++*with_pose;
+    }
     out.push_back(m);
   }
   return out;
@@ -43,11 +55,22 @@ std::vector<ManifestImage> ReadList(const Json& j, const char* key, const std::s
 
 }  // namespace
 
-const ManifestImage* CaptureManifest::FlatAt(double level) const {
+const ManifestImage* CaptureManifest::FlatAt(double level, const std::string& pose) const {
+  const ManifestImage* shared = nullptr;
   for (const ManifestImage& f : flats) {
-    if (f.level == level) return &f;
+    if (f.level != level) continue;
+    if (!pose.empty() && f.pose == pose) return &f;
+    if (f.pose.empty() && !shared) shared = &f;
   }
-  return nullptr;
+  return shared;
+}
+
+std::vector<std::string> CaptureManifest::PoseIds() const {
+  std::vector<std::string> ids;
+  for (const ManifestImage& c : captures) {
+    if (std::find(ids.begin(), ids.end(), c.pose) == ids.end()) ids.push_back(c.pose);
+  }
+  return ids;
 }
 
 CaptureManifest LoadManifest(const std::string& path) {
@@ -67,9 +90,9 @@ CaptureManifest LoadManifest(const std::string& path) {
   } else {
     m.target = target::ParseTargetSpec(j.at("target").dump(), path + ": target");
   }
-  int with_level = 0, flat_levels = 0;
-  m.captures = ReadList(j, "captures", path, base, &with_level);
-  m.flats = ReadList(j, "flats", path, base, &flat_levels);
+  int with_level = 0, flat_levels = 0, with_pose = 0, flat_poses = 0;
+  m.captures = ReadList(j, "captures", path, base, &with_level, &with_pose);
+  m.flats = ReadList(j, "flats", path, base, &flat_levels, &flat_poses);
   if (m.captures.empty()) throw InputError(path + ": 'captures' must list at least one image");
   if (with_level != 0 && with_level != static_cast<int>(m.captures.size())) {
     throw InputError(path + ": some captures have a level and some do not; give every capture its "
@@ -80,10 +103,25 @@ CaptureManifest LoadManifest(const std::string& path) {
     const Json& poses = j.at("poses");
     if (!poses.is_string() || (poses != "single" && poses != "multi")) {
       throw InputError(path + ": 'poses' must be \"single\" (every capture one pose, the default) or \"multi\" "
-                       "(one board pose per capture, for compare's classical solvers)");
+                       "(one board pose per capture)");
     }
-    m.multi_pose = poses == "multi";
+    if (poses == "single" && with_pose > 0) {
+      throw InputError(path + ": \"poses\": \"single\" says every capture shares one pose, but the captures have "
+                       "\"pose\" ids; remove one or the other");
+    }
+    if (poses == "multi") {
+      if (with_pose > 0) {
+        throw InputError(path + ": \"poses\": \"multi\" gives every capture a pose of its own; remove it, or the "
+                         "captures' \"pose\" ids");
+      }
+      for (ManifestImage& c : m.captures) c.pose = c.name;
+    }
   }
+  if (with_pose != 0 && with_pose != static_cast<int>(m.captures.size())) {
+    throw InputError(path + ": some captures have a \"pose\" and some do not; give every capture its pose id, or none "
+                     "for a single-pose set");
+  }
+  m.multi_pose = m.PoseIds().size() > 1;
   if (flat_levels != static_cast<int>(m.flats.size())) {
     throw InputError(path + ": every flat needs its level (0 for a dark frame)");
   }

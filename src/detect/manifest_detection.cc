@@ -75,15 +75,15 @@ ManifestDetection DetectManifest(const CaptureManifest& manifest, const Detector
   out.target = manifest.target;
   out.multi_pose = manifest.multi_pose;
   out.captures.resize(manifest.captures.size());
-  // Flats are read once per level, on demand.
+  // Flats are read once each, on demand.
   std::mutex flat_mutex;
-  std::map<double, cv::Mat> flats;
-  auto flat_at = [&](double level) -> cv::Mat {
-    const ManifestImage* f = manifest.FlatAt(level);
+  std::map<std::string, cv::Mat> flats;
+  auto flat_at = [&](double level, const std::string& pose) -> cv::Mat {
+    const ManifestImage* f = manifest.FlatAt(level, pose);
     if (!f) return cv::Mat();
     std::lock_guard<std::mutex> lock(flat_mutex);
-    auto it = flats.find(level);
-    if (it == flats.end()) it = flats.emplace(level, io::ReadGrayImage(f->path)).first;
+    auto it = flats.find(f->path);
+    if (it == flats.end()) it = flats.emplace(f->path, io::ReadGrayImage(f->path)).first;
     return it->second;
   };
   std::atomic<int> done{0};
@@ -97,6 +97,7 @@ ManifestDetection DetectManifest(const CaptureManifest& manifest, const Detector
         const cv::Mat image = io::ReadGrayImage(m.path);
         c.image = m.name;
         c.level = m.level;
+        c.pose = m.pose;
         c.width = image.cols;
         c.height = image.rows;
         c.bit_depth = image.depth() == CV_16U ? 16 : 8;
@@ -104,10 +105,10 @@ ManifestDetection DetectManifest(const CaptureManifest& manifest, const Detector
         for (int id = manifest.target.first_id; id < manifest.target.first_id + manifest.target.tag_count(); ++id) {
           if (!std::binary_search(c.detection.tag_ids.begin(), c.detection.tag_ids.end(), id)) c.missing_tags.push_back(id);
         }
-        const cv::Mat flat = flat_at(m.level);
+        const cv::Mat flat = flat_at(m.level, m.pose);
         if (!flat.empty()) {
           if (flat.size() != image.size()) {
-            throw InputError(manifest.FlatAt(m.level)->path + ": the flat is " + std::to_string(flat.cols) + "x" +
+            throw InputError(manifest.FlatAt(m.level, m.pose)->path + ": the flat is " + std::to_string(flat.cols) + "x" +
                              std::to_string(flat.rows) + " but " + m.path + " is " + std::to_string(image.cols) +
                              "x" + std::to_string(image.rows) + "; flats must come from the same camera");
           }
@@ -116,7 +117,7 @@ ManifestDetection DetectManifest(const CaptureManifest& manifest, const Detector
             corner.intensity = SampleFlat(flat, corner.pixel_x, corner.pixel_y, &c.intensity_excluded);
           }
           // The dark frame at the same pixels: the level-0 plane of the intensity lattice.
-          const cv::Mat dark = m.level > 0 ? flat_at(0.0) : cv::Mat();
+          const cv::Mat dark = m.level > 0 ? flat_at(0.0, m.pose) : cv::Mat();
           if (!dark.empty() && dark.size() == image.size()) {
             int ignored = 0;
             for (DetectedCorner& corner : c.detection.corners) {
@@ -158,8 +159,9 @@ std::string ToJson(const ManifestDetection& d) {
     }
     Json rejections = Json::array();
     for (const TagRejection& r : c.detection.rejections) rejections.push_back({{"tag_id", r.tag_id}, {"reason", r.reason}});
-    Json image = {{"image", c.image},
-                  {"level", c.level},
+    Json image = {{"image", c.image}};
+    if (!c.pose.empty()) image["pose"] = c.pose;
+    image.update(Json{{"level", c.level},
                   {"width", c.width},
                   {"height", c.height},
                   {"bit_depth", c.bit_depth},
@@ -171,7 +173,7 @@ std::string ToJson(const ManifestDetection& d) {
                   {"rejections", rejections},
                   {"intensity_source", c.intensity_source},
                   {"intensity_excluded_pixels", c.intensity_excluded},
-                  {"corners", corners}};
+                  {"corners", corners}});
     if (!c.white_samples.empty()) {
       Json white = Json::array();
       for (const WhiteSample& w : c.white_samples) {

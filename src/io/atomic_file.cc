@@ -4,13 +4,13 @@
 
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 #include <system_error>
 #include <vector>
 
 #include <opencv2/imgcodecs.hpp>
 
 #include "orthocal/core/error.h"
+#include "orthocal/core/text_file.h"
 
 namespace orthocal::io {
 namespace fs = std::filesystem;
@@ -58,14 +58,7 @@ void WriteImageAtomically(const std::string& path, const cv::Mat& image) {
   WriteFileAtomically(path, std::string(bytes.begin(), bytes.end()));
 }
 
-std::string ReadFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path + ": cannot open the file; check the path");
-  std::stringstream s;
-  s << in.rdbuf();
-  if (in.bad()) throw InputError(path + ": cannot read the file");
-  return s.str();
-}
+std::string ReadFile(const std::string& path) { return ReadTextFile(path); }
 
 void CheckNotAnInput(const std::string& output, const std::string& input) {
   std::error_code ec;

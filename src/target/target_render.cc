@@ -67,7 +67,7 @@ Page Layout(const BoardGeometry& board, const std::string& paper) {
     if (paper == "A4") w = 210, h = 297;
     else if (paper == "A3") w = 297, h = 420;
     else if (paper == "letter") w = 215.9, h = 279.4;
-    else throw InputError("--paper '" + paper + "' unknown; use none, A4, A3 or letter");
+    else throw InputError("paper size '" + paper + "' unknown; use none, A4, A3 or letter");
     if (page.width_mm > w || page.height_mm > h) {
       throw InputError("the target needs " + Format(page.width_mm) + " x " + Format(page.height_mm) +
                        " mm with its margins and does not fit " + paper + " (" + Format(w) + " x " +
@@ -135,7 +135,7 @@ double MillimetresPerUnit(const std::string& units) {
 
 cv::Mat RenderTargetImage(const BoardGeometry& board, double px_per_unit, double margin) {
   if (!(std::isfinite(px_per_unit) && px_per_unit > 0)) {
-    throw InputError("--px-per-unit must be positive, got " + std::to_string(px_per_unit));
+    throw InputError("px per unit must be positive, got " + std::to_string(px_per_unit));
   }
   if (margin < 0) margin = board.quiet_zone();
   const double w = board.max_x() - board.min_x() + 2 * margin;
@@ -151,10 +151,10 @@ cv::Mat RenderTargetImage(const BoardGeometry& board, double px_per_unit, double
 
 cv::Mat RenderDisplayImage(const BoardGeometry& board, int width, int height, int white_level) {
   if (width < 16 || height < 16 || width > 16384 || height > 16384) {
-    throw InputError("--display must be between 16x16 and 16384x16384 pixels");
+    throw InputError("display size must be between 16x16 and 16384x16384 pixels");
   }
   if (white_level < 1 || white_level > 255) {
-    throw InputError("--level must be an 8-bit code value 1..255, got " + std::to_string(white_level));
+    throw InputError("white level must be an 8-bit code value 1..255, got " + std::to_string(white_level));
   }
   const double margin = board.quiet_zone();
   const double w = board.max_x() - board.min_x() + 2 * margin;

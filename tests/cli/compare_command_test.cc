@@ -79,13 +79,15 @@ TEST(CompareCommand, BadInputGetsOneLineAndExitCode2) {
   EXPECT_EQ(RunOrthocal("compare --help").exit_code, 0);
 }
 
-TEST(CompareCommand, CalibrateRefusesAMultiPoseManifest) {
+// One view of a chessboard is no plane calibration (that needs an aprilgrid) and no camera
+// calibration (that needs several views): refused with the reason.
+TEST(CompareCommand, CalibrateRefusesOneChessboardView) {
   const fs::path path = fs::path(::testing::TempDir()) / ("multi_" + std::to_string(getpid()) + ".json");
   std::ofstream(path) << R"({"target": {"type": "chessboard", "cols": 9, "rows": 6, "square": 0.025}, "poses": "multi",
     "captures": [{"image": ")" << ORTHOCAL_SOURCE_DIR << R"(/testdata/demo/captures/level_1_1.png"}]})";
   const auto r = RunOrthocal("calibrate " + path.string() + " -o " + path.string() + ".calib.json");
   EXPECT_EQ(r.exit_code, 2);
-  EXPECT_THAT(r.err, HasSubstr("poses"));
+  EXPECT_THAT(r.err, HasSubstr("chessboard"));
   fs::remove(path);
 }
 

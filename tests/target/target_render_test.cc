@@ -129,7 +129,7 @@ TEST(TargetRender, VectorOutputIsTrueScale) {
   small.tag_size = 0.02;
   EXPECT_THAT(RenderTargetPdf(BoardGeometry(small), "A4"), HasSubstr("/MediaBox [0 0 595.276 841.890]"));
   EXPECT_THAT(ErrorOf([&] { RenderTargetPdf(board, "A4"); }), HasSubstr("does not fit A4"));
-  EXPECT_THAT(ErrorOf([&] { RenderTargetSvg(board, "B5"); }), HasSubstr("--paper 'B5' unknown"));
+  EXPECT_THAT(ErrorOf([&] { RenderTargetSvg(board, "B5"); }), HasSubstr("paper size 'B5' unknown"));
   TargetSpec pixels;
   pixels.units = "px";
   EXPECT_THAT(ErrorOf([&] { RenderTargetSvg(BoardGeometry(pixels)); }), HasSubstr("no physical size"));
@@ -145,7 +145,7 @@ TEST(TargetRender, DisplayImageUsesTheWhiteLevel) {
   EXPECT_EQ(lo, 0);
   EXPECT_EQ(hi, 128);
   EXPECT_EQ(image.at<uchar>(0, 0), 128);  // the margin is white
-  EXPECT_THAT(ErrorOf([&] { RenderDisplayImage(board, 640, 360, 300); }), HasSubstr("--level"));
+  EXPECT_THAT(ErrorOf([&] { RenderDisplayImage(board, 640, 360, 300); }), HasSubstr("white level"));
 }
 
 }  // namespace

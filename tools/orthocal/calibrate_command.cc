@@ -52,6 +52,10 @@ int RunCalibrate(const CalibrateArgs& a) {
   calib::CalibrationOptions options;
   options.forward_degrees = calib::ParseDegrees(a.degrees, "--degrees");
   options.inverse_degrees = calib::ParseDegrees(a.inverse_degrees, "--inverse-degrees");
+  if (!(a.q >= 0) || !std::isfinite(a.q)) throw InputError("--q must be a finite number >= 0 (the prior's weight in observations)");
+  if (!(a.outlier_sigma >= 0) || !std::isfinite(a.outlier_sigma)) {
+    throw InputError("--outlier-sigma must be a finite number >= 0 (0 keeps every point)");
+  }
   options.q = a.q;
   options.outlier_sigma = a.outlier_sigma;
   options.use_dark = !a.no_dark;

@@ -53,6 +53,9 @@ int RunUndistort(const UndistortArgs& a) {
   options.margin = a.margin;
   options.fill = a.fill;
   if (!std::isfinite(a.fill)) throw InputError("--fill must be a finite number");
+  if (!(a.margin >= 0 && a.margin <= 1)) throw InputError("--margin must be between 0 and 1 (a fraction of the corners' box)");
+  if (!(a.scale >= 0) || !std::isfinite(a.scale)) throw InputError("--scale must be a positive number of px per board unit");
+  if (!std::isfinite(a.level)) throw InputError("--level must be a finite level");
   const calib::CalibrationModel model = calib::LoadCalibration(a.calibration);
   // One output file, or a folder for many.
   const bool single = a.inputs.size() == 1 && HasImageExtension(a.output);

@@ -32,6 +32,7 @@
 
 #include "orthocal/core/polynomial_fit.h"
 #include "orthocal/detect/manifest_detection.h"
+#include "orthocal/model/plane_model.h"
 
 namespace orthocal::calib {
 
@@ -73,24 +74,9 @@ struct FittedComponent {
   int outliers = 0;
 };
 
-struct Outlier {
-  std::string component;
-  std::string image;
-  int tag_id = -1;  // -1 for a white-gap sample
-  int corner = -1;
-  double board_x = 0, board_y = 0, level = 0;
-  double loo_residual = 0;  // in the component's unit
-  double sigma = 0;          // the robust spread this residual was judged against
-};
-
-// The element of `items` (components) named `name`, or nullptr.
-template <class T>
-const T* FindByName(const std::vector<T>& items, const std::string& name) {
-  for (const T& item : items) {
-    if (item.name == name) return &item;
-  }
-  return nullptr;
-}
+// An observation excluded from a fit (model::Outlier, as calib.json lists it).
+using model::Outlier;
+using model::FindByName;
 
 struct Calibration {
   std::string manifest;

@@ -38,6 +38,10 @@ class PolynomialMap {
   void Evaluate(const double* x, double* y, double* scratch) const;
   Eigen::VectorXd Evaluate(const Eigen::VectorXd& x) const;
   Eigen::MatrixXd EvaluateRows(const Eigen::MatrixXd& points) const;
+  // y(x) and its Jacobian ∂y_k/∂x_j into jacobian[k·inputs() + j]. `scratch` holds
+  // jacobian_scratch_size() doubles.
+  int jacobian_scratch_size() const;
+  void EvaluateWithJacobian(const double* x, double* y, double* jacobian, double* scratch) const;
 
   // The same polynomial with coefficients of the unscaled monomials x^i (see
   // ScaledToOriginalMonomials for the caveat on conditioning).

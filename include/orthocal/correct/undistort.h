@@ -29,7 +29,7 @@
 
 #include <opencv2/core.hpp>
 
-#include "orthocal/calib/calibration_file.h"
+#include "orthocal/model/plane_model.h"
 
 namespace orthocal::correct {
 
@@ -54,7 +54,7 @@ class Undistorter {
  public:
   // Builds the maps. Throws InputError for a photometric correction without a level inverse, or
   // a level outside the calibrated range.
-  Undistorter(const calib::CalibrationModel& model, const UndistortOptions& options);
+  Undistorter(const model::PlaneModel& model, const UndistortOptions& options);
 
   cv::Size output_size() const { return size_; }
   // Source pixel of every output pixel (CV_32FC1; for the camera geometry only with
@@ -80,7 +80,7 @@ class Undistorter {
   void BuildIdentityMaps();
   void BuildPhotometricMaps();
 
-  calib::CalibrationModel model_;
+  model::PlaneModel model_;
   UndistortOptions options_;
   double level_ = 1.0;
   double plane_scale_ = 0;
@@ -95,6 +95,6 @@ class Undistorter {
 
 // Builds the camera-frame maps for `size` the straightforward way (per-pixel evaluation of the
 // polynomial at H⁻¹u), for tests and benchmarks of the row-wise form.
-void CameraMapsDirect(const calib::CalibrationModel& model, double level, cv::Mat* map_x, cv::Mat* map_y);
+void CameraMapsDirect(const model::PlaneModel& model, double level, cv::Mat* map_x, cv::Mat* map_y);
 
 }  // namespace orthocal::correct

@@ -41,6 +41,7 @@ struct DetectedCorner {
   int tag_id = 0;
   int corner = 0;
   double board_x = 0, board_y = 0;
+  double board_z = 0;               // 0 on a flat target (corners from elsewhere may say otherwise)
   double pixel_x = 0, pixel_y = 0;  // OpenCV convention
   bool refined = false;
   std::optional<double> intensity;  // DN, where sampled

@@ -8,8 +8,12 @@
 // Paths are relative to the manifest's folder; `target` is a file or an inline spec. `level` may
 // be omitted when every capture omits it (a single-level set); it is then 1.
 //
-// "poses": "multi" says that every capture shows the board in a pose of its own (the classical
-// multi-view calibration set, for `orthocal compare`); the default, "single", is one pose for all.
+// Poses. Without "pose" fields every capture shares one board pose (the plane calibration). A
+// capture may carry "pose": <id> (a string or an integer): captures with the same id share a
+// pose (the paper's lattice at several levels, seen from one place), different ids are different
+// views of the board, and calibrate then fits a camera model. "poses": "multi" means one pose
+// per capture (its id is the capture's image name). A flat may carry "pose" too; a flat without
+// one serves every pose.
 
 #include <optional>
 #include <string>
@@ -23,6 +27,7 @@ struct ManifestImage {
   std::string name;  // as written in the manifest
   std::string path;  // resolved against the manifest's folder
   double level = 1.0;
+  std::string pose;  // the pose id; empty: the manifest has no poses (one pose for all)
 };
 
 struct CaptureManifest {
@@ -31,13 +36,19 @@ struct CaptureManifest {
   std::vector<ManifestImage> captures;
   std::vector<ManifestImage> flats;
   bool levels_given = true;
+  // More than one pose: a multi-view set ("pose" ids or "poses": "multi").
   bool multi_pose = false;
-  // The flat at `level`, or nullptr.
-  const ManifestImage* FlatAt(double level) const;
+  // The flat at `level` for captures of `pose`: one of that pose, else one without a pose, else
+  // nullptr.
+  const ManifestImage* FlatAt(double level, const std::string& pose = "") const;
+  // The distinct pose ids of the captures, in order of first appearance ({""} without poses).
+  std::vector<std::string> PoseIds() const;
 };
 
 // Throws InputError naming the manifest and the field for malformed JSON, a missing target or
-// capture list, non-finite or negative levels, or levels given for some captures but not others.
+// capture list, non-finite or negative levels, levels or poses given for some captures but not
+// others, a pose id that is neither a string nor an integer, or "poses": "multi" together with
+// pose ids.
 CaptureManifest LoadManifest(const std::string& path);
 
 }  // namespace orthocal::detect

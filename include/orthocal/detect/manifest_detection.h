@@ -26,6 +26,7 @@ struct WhiteSample {
 struct CaptureDetection {
   std::string image;  // as named in the manifest
   double level = 1.0;
+  std::string pose;   // the manifest's pose id ("" without poses)
   int width = 0, height = 0, bit_depth = 8;
   ImageDetection detection;
   std::vector<int> missing_tags;
@@ -37,7 +38,7 @@ struct CaptureDetection {
 struct ManifestDetection {
   std::string manifest;
   target::TargetSpec target;
-  bool multi_pose = false;  // the manifest's "poses": "multi"
+  bool multi_pose = false;  // more than one pose (the manifest's pose ids, or "poses": "multi")
   std::vector<CaptureDetection> captures;
 };
 

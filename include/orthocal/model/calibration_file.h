@@ -1,0 +1,41 @@
+#pragma once
+// calib.json (docs/formats.md, contract): writing and reading both models.
+//
+//  * version 1: the plane model of one board pose ("orthocal calibrate" on a single-pose
+//    manifest writes this, unchanged since version 1 was defined);
+//  * version 2, "model": "camera": the camera model of a multi-view set.
+//
+// Readers accept both and say which they got:
+//
+//   model::CalibrationFile f = model::LoadCalibration("calib.json");
+//   if (f.kind == model::ModelKind::kCamera) f.camera.Project(p, f.camera.DefaultLevel());
+
+#include <string>
+
+#include "orthocal/model/camera_model.h"
+#include "orthocal/model/plane_model.h"
+
+namespace orthocal::model {
+
+enum class ModelKind { kPlane, kCamera };
+
+struct CalibrationFile {
+  ModelKind kind = ModelKind::kPlane;
+  int version = 1;
+  PlaneModel plane;    // kind == kPlane
+  CameraModel camera;  // kind == kCamera
+};
+
+// The file's text: version 1 for a plane model, version 2 for a camera model. Numbers carry full
+// double precision, so identical models give byte-identical files.
+std::string ToJson(const PlaneModel& model);
+std::string ToJson(const CameraModel& model);
+
+// Throws InputError naming the file and field for a file that is not a valid calib.json.
+CalibrationFile LoadCalibration(const std::string& path);
+// The same, for a caller that needs one kind: throws InputError, saying what the file is and
+// what to do, for the other kind.
+PlaneModel LoadPlaneCalibration(const std::string& path);
+CameraModel LoadCameraCalibration(const std::string& path);
+
+}  // namespace orthocal::model

@@ -1,0 +1,115 @@
+#pragma once
+// The camera model: a lens calibrated over the whole frame from many views of a board, as
+// calib.json version 2 holds it (docs/formats.md, "model": "camera").
+//
+//   camera frame point p ──core──▶ u = (u1, u2) ──P(u, level)──▶ pixel
+//
+//  * The core projection is stereographic, u = 2 (x, y) / (|p| + z) = 2 tan(θ/2) (cos φ, sin φ)
+//    for a ray at angle θ from the optical axis. It is fixed (no parameters), conformal, and
+//    regular for every direction but straight backwards, so the same model serves a narrow lens
+//    and a fisheye past 180°; a pinhole image is a smooth, nearly linear function of it.
+//  * P is one polynomial per pixel component in (u1, u2, level), fitted in a basis orthonormal
+//    on the observed u points: the paper's method on a scattered lattice.
+//  * The inverse Q: (pixel_x, pixel_y, level) → (u1, u2) is fitted on the forward estimates
+//    (the method's conclusion 3); unprojection is Q, refined by Newton steps on P.
+//  * The gauge. A rotation of the camera frame can be traded against the poses and P's low
+//    terms. It is fixed by P(0, gauge_level) = principal_point (the optical axis meets the
+//    image there) and ∂pixel_y/∂u1 (0, gauge_level) = 0 (the camera's x axis runs along the
+//    pixel rows at the centre), as OpenCV's upper-triangular K fixes it.
+//
+// Pixel convention: OpenCV's, (0,0) is the centre of the top-left pixel. Camera frame: x right,
+// y down, z forward.
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "orthocal/model/plane_model.h"
+
+namespace orthocal::model {
+
+// u = 2 (x, y) / (|p| + z); the Jacobian du/dp when asked. Outside its domain (p = 0, or p on
+// the negative z axis) the result is not finite.
+Eigen::Vector2d Stereographic(const Eigen::Vector3d& p, Eigen::Matrix<double, 2, 3>* jacobian = nullptr);
+// The unit ray of u: (u1, u2, 1 − |u|²/4) / (1 + |u|²/4). Defined for every u.
+Eigen::Vector3d StereographicRay(const Eigen::Vector2d& u);
+
+// p_camera = R(rotation) · p_board + translation (camera_from_board); rotation is an
+// angle-axis vector in radians, as OpenCV's rvec.
+struct ViewPose {
+  Eigen::Vector3d rotation = Eigen::Vector3d::Zero();
+  Eigen::Vector3d translation = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d RotationMatrix() const;
+  Eigen::Vector3d Apply(const Eigen::Vector3d& board) const { return RotationMatrix() * board + translation; }
+};
+
+struct CameraView {
+  std::string id;                   // the pose id of the manifest (or corners file)
+  std::vector<std::string> images;  // its captures
+  ViewPose camera_from_board;
+  int corners = 0;       // corner observations used in the fit
+  double rms = 0;        // their residual RMS, px (for an excluded view: at the final model)
+  bool excluded = false;
+  std::string note;      // why it was excluded
+  std::vector<Eigen::Vector2d> hull;  // the convex hull of its corners, px, counter-clockwise
+};
+
+struct CameraSummary {
+  std::string initialisation;   // the OpenCV model the poses started from
+  double initial_rms = 0;       // its RMS, px
+  int iterations = 0;           // alternations of poses given P and P given the poses
+  double rms = 0;               // all used corners, px (Euclidean)
+  std::optional<double> noise_sigma;  // per component, px
+  double view_cv_rms = 0;       // cross-validation by view: held-out views, px
+  int corners = 0;              // distinct (view, tag, corner) points used
+  int observations = 0;         // corner observations used
+  double coverage = 0;          // fraction of the frame's pixels inside some view's hull
+  // Q alone, and Q + Newton, over a grid of the covered frame: |P(Q(pixel)) − pixel|, px.
+  double round_trip_rms = 0, round_trip_max = 0, newton_max = 0;
+  // The joint Ceres refinement against the alternation, over the covered frame, px.
+  std::optional<double> crosscheck_rms, crosscheck_max;
+};
+
+struct CameraModel {
+  std::string source;    // the file it was read from, or what it was fitted to
+  std::string manifest;  // the manifest or corners file it was fitted to
+  int width = 0, height = 0, bit_depth = 8;
+  std::vector<double> levels;
+  std::string target_json;
+  std::string board_units = "m";
+  double q = 0;
+  Eigen::Vector2d principal_point = Eigen::Vector2d::Zero();
+  double gauge_level = 1.0;
+  std::vector<ModelComponent> forward;  // pixel_x, pixel_y over (u1, u2, level)
+  std::vector<ModelComponent> inverse;  // u1, u2 over (pixel_x, pixel_y, level)
+  std::vector<CameraView> views;
+  std::vector<Outlier> outliers;        // corners excluded (component "pixel")
+  CameraSummary summary;
+
+  // The level the geometry is evaluated at by default: the top level.
+  double DefaultLevel() const { return levels.empty() ? 1.0 : levels.back(); }
+  // P(u, level), and ∂pixel/∂u when asked.
+  Eigen::Vector2d Forward(const Eigen::Vector2d& u, double level, Eigen::Matrix2d* jacobian = nullptr) const;
+  // Q(pixel, level): the inverse polynomial alone.
+  Eigen::Vector2d InverseApprox(const Eigen::Vector2d& pixel, double level) const;
+  // The pixel of a camera-frame point; nullopt for p = 0 or straight behind the camera.
+  std::optional<Eigen::Vector2d> Project(const Eigen::Vector3d& p, double level) const;
+  // u of a pixel: Q, then Newton on P until |P(u) − pixel| < 1e-9 px; nullopt when Newton does
+  // not converge in 8 steps (far outside the calibrated frame, or past a fold of P).
+  std::optional<Eigen::Vector2d> UnprojectToU(const Eigen::Vector2d& pixel, double level) const;
+  // The unit ray of a pixel (see UnprojectToU).
+  std::optional<Eigen::Vector3d> Unproject(const Eigen::Vector2d& pixel, double level) const;
+  // Inside the convex hull of some used view's corners: where the model was fitted.
+  bool Covered(const Eigen::Vector2d& pixel) const;
+};
+
+// True when `point` is inside the convex polygon `hull` (counter-clockwise, or clockwise) or on
+// its edge.
+bool InsideConvexPolygon(const std::vector<Eigen::Vector2d>& hull, const Eigen::Vector2d& point);
+// The convex hull of points, counter-clockwise (Andrew's monotone chain); fewer than 3 distinct
+// points give what there is.
+std::vector<Eigen::Vector2d> ConvexHull(std::vector<Eigen::Vector2d> points);
+
+}  // namespace orthocal::model

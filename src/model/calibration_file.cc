@@ -1,0 +1,471 @@
+#include "orthocal/model/calibration_file.h"
+
+#include <cmath>
+#include <limits>
+
+#include <nlohmann/json.hpp>
+
+#include "orthocal/core/error.h"
+#include "orthocal/core/text_file.h"
+
+namespace orthocal::model {
+namespace {
+
+using Json = nlohmann::ordered_json;
+
+constexpr const char* kFormat = "orthocal-calibration";
+constexpr const char* kPixelConvention = "OpenCV: (0,0) is the centre of the top-left pixel";
+
+Json VectorJson(const Eigen::VectorXd& v) {
+  Json a = Json::array();
+  for (Eigen::Index i = 0; i < v.size(); ++i) a.push_back(v[i]);
+  return a;
+}
+
+// A number that JSON can hold: non-finite statistics (an interpolating fit's LOO) become null.
+Json Number(double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); }
+Json Optional(const std::optional<double>& v) { return v ? Number(*v) : Json(nullptr); }
+
+Json ComponentJson(const ModelComponent& c) {
+  const PolynomialMap& map = c.map;
+  Json exponents = Json::array();
+  for (int i = 0; i < map.exponents().size(); ++i) exponents.push_back(map.exponents().term(i));
+  const ComponentStats& s = c.stats;
+  Json stats = {{"observations", s.observations},
+                {"rms", Number(s.rms)},
+                {"max", Number(s.max)},
+                {"loo_rms", Number(s.loo_rms)},
+                {"loo_max", Number(s.loo_max)},
+                {"noise_sigma", Optional(s.noise_sigma)},
+                {"outliers_excluded", s.outliers_excluded}};
+  return {{"name", c.name},
+          {"unit", c.unit},
+          {"degrees", c.degrees},
+          {"board_total_degree", c.board_total >= 0 ? Json(c.board_total) : Json(nullptr)},
+          {"basis", c.basis},
+          {"scaling", {{"center", VectorJson(map.scaling().center())}, {"half_range", VectorJson(map.scaling().half_range())}}},
+          {"exponents", exponents},
+          {"coefficients", VectorJson(map.coefficients().col(0))},
+          {"stats", stats}};
+}
+
+Json Range(double lo, double hi) { return Json::array({lo, hi}); }
+
+Json OutliersJson(const std::vector<Outlier>& outliers) {
+  Json out = Json::array();
+  for (const Outlier& o : outliers) {
+    out.push_back({{"component", o.component}, {"image", o.image}, {"tag_id", o.tag_id}, {"corner", o.corner},
+                   {"board_x", o.board_x}, {"board_y", o.board_y}, {"level", o.level},
+                   {"loo_residual", o.loo_residual}, {"robust_sigma", o.sigma}});
+  }
+  return out;
+}
+
+Json ImageJson(int width, int height, int bit_depth) {
+  return {{"width", width}, {"height", height}, {"bit_depth", bit_depth},
+          {"intensity_full_scale", bit_depth == 16 ? 65535 : 255}};
+}
+
+Json Vec(const Eigen::Vector2d& v) { return Json::array({v.x(), v.y()}); }
+Json Vec(const Eigen::Vector3d& v) { return Json::array({v.x(), v.y(), v.z()}); }
+
+// Field access with the file and field named in every error.
+struct Reader {
+  std::string path;
+  const Json& At(const Json& j, const std::string& key, const std::string& where) const {
+    if (!j.is_object() || !j.contains(key)) throw InputError(path + ": " + where + key + " is missing; is this a calib.json written by orthocal calibrate?");
+    return j.at(key);
+  }
+  double Number(const Json& j, const std::string& field) const {
+    if (!j.is_number() || !std::isfinite(j.get<double>())) throw InputError(path + ": " + field + " must be a finite number");
+    return j.get<double>();
+  }
+  Eigen::VectorXd Vector(const Json& j, const std::string& field, int size = -1) const {
+    if (!j.is_array() || (size >= 0 && static_cast<int>(j.size()) != size)) {
+      throw InputError(path + ": " + field + " must be an array of " + (size >= 0 ? std::to_string(size) + " " : "") + "numbers");
+    }
+    Eigen::VectorXd v(static_cast<Eigen::Index>(j.size()));
+    for (size_t i = 0; i < j.size(); ++i) v[static_cast<Eigen::Index>(i)] = Number(j[i], field + "[" + std::to_string(i) + "]");
+    return v;
+  }
+  ModelComponent Component(const Json& j, const std::string& where, const std::vector<std::string>& inputs) const {
+    ModelComponent c;
+    c.name = At(j, "name", where).get<std::string>();
+    const std::string w = where + c.name + ".";
+    c.unit = At(j, "unit", w).get<std::string>();
+    const Json& scaling = At(j, "scaling", w);
+    const Eigen::VectorXd center = Vector(At(scaling, "center", w + "scaling."), w + "scaling.center");
+    const Eigen::VectorXd half = Vector(At(scaling, "half_range", w + "scaling."), w + "scaling.half_range");
+    const Json& exps = At(j, "exponents", w);
+    const Eigen::VectorXd coef = Vector(At(j, "coefficients", w), w + "coefficients");
+    if (!exps.is_array() || static_cast<Eigen::Index>(exps.size()) != coef.size()) {
+      throw InputError(path + ": " + w + "exponents and coefficients must be arrays of the same length");
+    }
+    if (static_cast<size_t>(center.size()) != inputs.size() || half.size() != center.size()) {
+      throw InputError(path + ": " + w + "scaling must have one center and half_range per input (" +
+                       std::to_string(inputs.size()) + ")");
+    }
+    std::vector<MultiIndex> terms;
+    for (const Json& e : exps) {
+      if (!e.is_array() || static_cast<int>(e.size()) != center.size()) {
+        throw InputError(path + ": " + w + "exponents: every term needs one exponent per input");
+      }
+      terms.push_back(e.get<MultiIndex>());
+    }
+    try {
+      c.map = PolynomialMap(ExponentSet::DownwardClosed(static_cast<int>(center.size()), terms),
+                            AxisScaling::FromCenterAndHalfRange(center, half), coef, inputs, {c.name});
+    } catch (const InputError& e) {
+      throw InputError(path + ": " + w + " " + e.what());
+    }
+    if (j.contains("degrees") && j["degrees"].is_array()) c.degrees = j["degrees"].get<std::vector<int>>();
+    if (j.contains("board_total_degree") && j["board_total_degree"].is_number_integer()) c.board_total = j["board_total_degree"].get<int>();
+    if (j.contains("basis") && j["basis"].is_string()) c.basis = j["basis"].get<std::string>();
+    if (j.contains("stats") && j["stats"].is_object()) {
+      const Json& s = j["stats"];
+      auto number = [&](const char* key, double* out) {
+        if (s.contains(key) && s[key].is_number()) *out = s[key].get<double>();
+      };
+      number("rms", &c.stats.rms);
+      number("max", &c.stats.max);
+      number("loo_rms", &c.stats.loo_rms);
+      number("loo_max", &c.stats.loo_max);
+      if (s.contains("noise_sigma") && s["noise_sigma"].is_number()) c.stats.noise_sigma = s["noise_sigma"].get<double>();
+      if (s.contains("observations") && s["observations"].is_number_integer()) c.stats.observations = s["observations"].get<int>();
+      if (s.contains("outliers_excluded") && s["outliers_excluded"].is_number_integer()) {
+        c.stats.outliers_excluded = s["outliers_excluded"].get<int>();
+      }
+      c.loo_rms = c.stats.loo_rms;
+    }
+    return c;
+  }
+  std::vector<ModelComponent> Components(const Json& j, const std::string& where, const std::vector<std::string>& inputs) const {
+    std::vector<ModelComponent> out;
+    const Json& list = At(j, "components", where);
+    if (!list.is_array()) throw InputError(path + ": " + where + "components must be an array");
+    for (const Json& c : list) out.push_back(Component(c, where, inputs));
+    return out;
+  }
+  std::vector<Outlier> Outliers(const Json& j) const {
+    std::vector<Outlier> out;
+    if (!j.contains("outliers") || !j["outliers"].is_array()) return out;
+    for (const Json& o : j["outliers"]) {
+      Outlier x;
+      x.component = o.value("component", "");
+      x.image = o.value("image", "");
+      x.tag_id = o.value("tag_id", -1);
+      x.corner = o.value("corner", -1);
+      x.board_x = o.value("board_x", 0.0);
+      x.board_y = o.value("board_y", 0.0);
+      x.level = o.value("level", 0.0);
+      x.loo_residual = o.value("loo_residual", 0.0);
+      x.sigma = o.value("robust_sigma", 0.0);
+      out.push_back(x);
+    }
+    return out;
+  }
+};
+
+void ReadImage(const Reader& r, const Json& j, int* width, int* height, int* bit_depth) {
+  const Json& image = r.At(j, "image", "");
+  *width = r.At(image, "width", "image.").get<int>();
+  *height = r.At(image, "height", "image.").get<int>();
+  *bit_depth = r.At(image, "bit_depth", "image.").get<int>();
+  if (*width < 1 || *height < 1 || *width > 100000 || *height > 100000) {
+    throw InputError(r.path + ": image.width and image.height must be 1..100000 px");
+  }
+}
+
+PlaneModel ReadPlane(const Reader& r, const Json& j) {
+  PlaneModel m;
+  m.source = r.path;
+  ReadImage(r, j, &m.width, &m.height, &m.bit_depth);
+  m.levels = r.At(j, "levels", "").get<std::vector<double>>();
+  if (j.contains("manifest") && j["manifest"].is_string()) m.manifest = j["manifest"].get<std::string>();
+  if (j.contains("intensity_source") && j["intensity_source"].is_string()) m.intensity_source = j["intensity_source"].get<std::string>();
+  if (j.contains("dark_frame_used") && j["dark_frame_used"].is_boolean()) m.dark_used = j["dark_frame_used"].get<bool>();
+  const Json& fwd = r.At(j, "forward", "");
+  const std::vector<std::string> fin = r.At(fwd, "inputs", "forward.").get<std::vector<std::string>>();
+  m.forward = r.Components(fwd, "forward.", fin);
+  const Json& inv = r.At(j, "inverse", "");
+  m.inverse_inputs = r.At(inv, "inputs", "inverse.").get<std::vector<std::string>>();
+  m.inverse = r.Components(inv, "inverse.", m.inverse_inputs);
+  const Json& h = r.At(r.At(j, "homography", ""), "board_to_pixel", "homography.");
+  for (int a = 0; a < 3; ++a) {
+    for (int b = 0; b < 3; ++b) m.board_to_pixel(a, b) = r.Number(h.at(a).at(b), "homography.board_to_pixel");
+  }
+  const Json& d = r.At(j, "domain", "");
+  m.board_min = {r.Number(r.At(d, "board_x", "domain.").at(0), "domain.board_x"), r.Number(r.At(d, "board_y", "domain.").at(0), "domain.board_y")};
+  m.board_max = {r.Number(d["board_x"].at(1), "domain.board_x"), r.Number(d["board_y"].at(1), "domain.board_y")};
+  m.level_min = r.Number(r.At(d, "level", "domain.").at(0), "domain.level");
+  m.level_max = r.Number(d["level"].at(1), "domain.level");
+  m.intensity_min = r.Number(r.At(d, "intensity", "domain.").at(0), "domain.intensity");
+  m.intensity_max = r.Number(d["intensity"].at(1), "domain.intensity");
+  if (j.contains("target") && j["target"].is_object()) {
+    m.target_json = j["target"].dump();
+    if (j["target"].contains("units")) m.board_units = j["target"]["units"].get<std::string>();
+  }
+  if (j.contains("estimator") && j["estimator"].is_object()) {
+    const Json& e = j["estimator"];
+    m.q = e.value("q", 0.0);
+    m.cycles = e.value("cycles", 0);
+    m.corner_points = e.value("corner_points", 0);
+    m.observations = e.value("observations", 0);
+    m.complete = e.value("complete_lattice", false);
+  }
+  m.outliers = r.Outliers(j);
+  if (m.forward.size() < 2 || m.inverse.size() < 2) {
+    throw InputError(r.path + ": the forward and inverse maps need at least the pixel_x/pixel_y and board_x/board_y components");
+  }
+  return m;
+}
+
+CameraModel ReadCamera(const Reader& r, const Json& j) {
+  CameraModel m;
+  m.source = r.path;
+  ReadImage(r, j, &m.width, &m.height, &m.bit_depth);
+  m.levels = r.At(j, "levels", "").get<std::vector<double>>();
+  if (m.levels.empty()) throw InputError(r.path + ": levels must list at least one level");
+  for (double l : m.levels) {
+    if (!std::isfinite(l)) throw InputError(r.path + ": levels must be finite numbers");
+  }
+  if (j.contains("manifest") && j["manifest"].is_string()) m.manifest = j["manifest"].get<std::string>();
+  if (j.contains("target") && j["target"].is_object()) {
+    m.target_json = j["target"].dump();
+    if (j["target"].contains("units")) m.board_units = j["target"]["units"].get<std::string>();
+  }
+  const Json& core = r.At(j, "core", "");
+  const std::string projection = r.At(core, "projection", "core.").get<std::string>();
+  if (projection != "stereographic") {
+    throw InputError(r.path + ": core.projection '" + projection + "' is not known to this orthocal (it reads \"stereographic\")");
+  }
+  const Json& gauge = r.At(j, "gauge", "");
+  const Eigen::VectorXd pp = r.Vector(r.At(gauge, "principal_point", "gauge."), "gauge.principal_point", 2);
+  m.principal_point = pp.head<2>();
+  m.gauge_level = r.Number(r.At(gauge, "level", "gauge."), "gauge.level");
+  if (j.contains("estimator") && j["estimator"].is_object()) {
+    const Json& e = j["estimator"];
+    m.q = e.value("q", 0.0);
+    m.summary.initialisation = e.value("initialisation", "");
+    m.summary.initial_rms = e.value("initial_rms", 0.0);
+    m.summary.iterations = e.value("iterations", 0);
+  }
+  const std::vector<std::string> fin = {"u1", "u2", "level"};
+  const Json& fwd = r.At(j, "forward", "");
+  if (r.At(fwd, "inputs", "forward.").get<std::vector<std::string>>() != fin) {
+    throw InputError(r.path + ": forward.inputs must be [\"u1\", \"u2\", \"level\"] for a camera model");
+  }
+  m.forward = r.Components(fwd, "forward.", fin);
+  const std::vector<std::string> iin = {"pixel_x", "pixel_y", "level"};
+  const Json& inv = r.At(j, "inverse", "");
+  if (r.At(inv, "inputs", "inverse.").get<std::vector<std::string>>() != iin) {
+    throw InputError(r.path + ": inverse.inputs must be [\"pixel_x\", \"pixel_y\", \"level\"] for a camera model");
+  }
+  m.inverse = r.Components(inv, "inverse.", iin);
+  if (m.forward.size() != 2 || m.forward[0].name != "pixel_x" || m.forward[1].name != "pixel_y") {
+    throw InputError(r.path + ": a camera model's forward map has the components pixel_x and pixel_y");
+  }
+  if (m.inverse.size() != 2 || m.inverse[0].name != "u1" || m.inverse[1].name != "u2") {
+    throw InputError(r.path + ": a camera model's inverse map has the components u1 and u2");
+  }
+  if (j.contains("summary") && j["summary"].is_object()) {
+    const Json& s = j["summary"];
+    CameraSummary& o = m.summary;
+    o.rms = s.value("rms", 0.0);
+    if (s.contains("noise_sigma") && s["noise_sigma"].is_number()) o.noise_sigma = s["noise_sigma"].get<double>();
+    o.view_cv_rms = s.value("view_cv_rms", 0.0);
+    o.corners = s.value("corners", 0);
+    o.observations = s.value("observations", 0);
+    o.coverage = s.value("coverage", 0.0);
+    if (s.contains("round_trip") && s["round_trip"].is_object()) {
+      o.round_trip_rms = s["round_trip"].value("polynomial_rms", 0.0);
+      o.round_trip_max = s["round_trip"].value("polynomial_max", 0.0);
+      o.newton_max = s["round_trip"].value("newton_max", 0.0);
+    }
+    if (s.contains("crosscheck") && s["crosscheck"].is_object()) {
+      o.crosscheck_rms = s["crosscheck"].value("rms", 0.0);
+      o.crosscheck_max = s["crosscheck"].value("max", 0.0);
+    }
+  }
+  const Json& views = r.At(j, "views", "");
+  if (!views.is_array()) throw InputError(r.path + ": views must be an array");
+  for (size_t i = 0; i < views.size(); ++i) {
+    const Json& v = views[i];
+    const std::string w = "views[" + std::to_string(i) + "].";
+    CameraView view;
+    view.id = r.At(v, "id", w).get<std::string>();
+    if (v.contains("images") && v["images"].is_array()) view.images = v["images"].get<std::vector<std::string>>();
+    view.camera_from_board.rotation = r.Vector(r.At(v, "rotation", w), w + "rotation", 3);
+    view.camera_from_board.translation = r.Vector(r.At(v, "translation", w), w + "translation", 3);
+    view.corners = v.value("corners", 0);
+    view.rms = v.value("rms", 0.0);
+    view.excluded = v.value("excluded", false);
+    view.note = v.value("note", "");
+    if (v.contains("hull") && v["hull"].is_array()) {
+      for (size_t k = 0; k < v["hull"].size(); ++k) {
+        const Eigen::VectorXd p = r.Vector(v["hull"][k], w + "hull[" + std::to_string(k) + "]", 2);
+        view.hull.emplace_back(p[0], p[1]);
+      }
+    }
+    m.views.push_back(view);
+  }
+  m.outliers = r.Outliers(j);
+  return m;
+}
+
+}  // namespace
+
+std::string ToJson(const PlaneModel& m) {
+  Json forward = Json::array(), inverse = Json::array();
+  for (const ModelComponent& c : m.forward) forward.push_back(ComponentJson(c));
+  for (const ModelComponent& c : m.inverse) inverse.push_back(ComponentJson(c));
+  Json h = Json::array();
+  for (int r = 0; r < 3; ++r) h.push_back({m.board_to_pixel(r, 0), m.board_to_pixel(r, 1), m.board_to_pixel(r, 2)});
+  Json j = {{"format", kFormat},
+            {"version", 1},
+            {"pixel_convention", kPixelConvention},
+            {"manifest", m.manifest},
+            {"image", ImageJson(m.width, m.height, m.bit_depth)},
+            {"target", m.target_json.empty() ? Json::object() : Json::parse(m.target_json)},
+            {"levels", m.levels},
+            {"intensity_source", m.intensity_source},
+            {"dark_frame_used", m.dark_used},
+            {"estimator", {{"method", "orthonormal recursive estimator (Sizov), diagonal weight matrix"},
+                           {"q", m.q},
+                           {"cycles", m.cycles},
+                           {"corner_points", m.corner_points},
+                           {"observations", m.observations},
+                           {"complete_lattice", m.complete}}},
+            {"domain", {{"board_x", Range(m.board_min.x(), m.board_max.x())},
+                        {"board_y", Range(m.board_min.y(), m.board_max.y())},
+                        {"level", Range(m.level_min, m.level_max)},
+                        {"intensity", Range(m.intensity_min, m.intensity_max)}}},
+            {"forward", {{"inputs", {"board_x", "board_y", "level"}}, {"components", forward}}},
+            {"inverse", {{"inputs", m.inverse_inputs}, {"components", inverse}}},
+            {"homography", {{"board_to_pixel", h}}},
+            {"outliers", OutliersJson(m.outliers)}};
+  return j.dump(2) + "\n";
+}
+
+std::string ToJson(const CameraModel& m) {
+  Json forward = Json::array(), inverse = Json::array();
+  for (const ModelComponent& c : m.forward) forward.push_back(ComponentJson(c));
+  for (const ModelComponent& c : m.inverse) inverse.push_back(ComponentJson(c));
+  Json views = Json::array();
+  for (const CameraView& v : m.views) {
+    Json hull = Json::array();
+    for (const Eigen::Vector2d& p : v.hull) hull.push_back(Vec(p));
+    views.push_back({{"id", v.id},
+                     {"images", v.images},
+                     {"rotation", Vec(v.camera_from_board.rotation)},
+                     {"translation", Vec(v.camera_from_board.translation)},
+                     {"corners", v.corners},
+                     {"rms", Number(v.rms)},
+                     {"excluded", v.excluded},
+                     {"note", v.note},
+                     {"hull", hull}});
+  }
+  // The pinhole K that P is at the optical axis, for orientation (nothing reads it back).
+  Json pinhole = nullptr;
+  if (m.forward.size() == 2) {
+    Eigen::Matrix2d jac;
+    const Eigen::Vector2d c = m.Forward(Eigen::Vector2d::Zero(), m.gauge_level, &jac);
+    pinhole = {{"fx", jac(0, 0)}, {"fy", jac(1, 1)}, {"cx", c.x()}, {"cy", c.y()}, {"skew", jac(0, 1)}};
+  }
+  const CameraSummary& s = m.summary;
+  Json crosscheck = nullptr;
+  if (s.crosscheck_rms) crosscheck = {{"rms", Number(*s.crosscheck_rms)}, {"max", Number(s.crosscheck_max.value_or(NAN))}};
+  Json j = {{"format", kFormat},
+            {"version", 2},
+            {"model", "camera"},
+            {"pixel_convention", kPixelConvention},
+            {"camera_frame", "x right, y down, z forward; p_camera = R(rotation) p_board + translation"},
+            {"manifest", m.manifest},
+            {"image", ImageJson(m.width, m.height, m.bit_depth)},
+            {"target", m.target_json.empty() ? Json::object() : Json::parse(m.target_json)},
+            {"levels", m.levels},
+            {"core", {{"projection", "stereographic"},
+                      {"u", "u = 2 (x, y) / (|p| + z) for a camera-frame point p = (x, y, z)"},
+                      {"ray", "the unit ray of u is (u1, u2, 1 - |u|^2/4) / (1 + |u|^2/4)"}}},
+            {"gauge", {{"principal_point", Vec(m.principal_point)},
+                       {"level", m.gauge_level},
+                       {"rule", "pixel(u = 0, level) = principal_point and d pixel_y / d u1 = 0 there"}}},
+            {"pinhole_at_axis", pinhole},
+            {"estimator", {{"method", "orthonormal recursive estimator (Sizov) on the scattered u points, alternating with "
+                                      "the poses"},
+                           {"q", m.q},
+                           {"initialisation", s.initialisation},
+                           {"initial_rms", Number(s.initial_rms)},
+                           {"iterations", s.iterations}}},
+            {"forward", {{"inputs", {"u1", "u2", "level"}}, {"components", forward}}},
+            {"inverse", {{"inputs", {"pixel_x", "pixel_y", "level"}}, {"components", inverse}}},
+            {"summary", {{"rms", Number(s.rms)},
+                         {"noise_sigma", Optional(s.noise_sigma)},
+                         {"view_cv_rms", Number(s.view_cv_rms)},
+                         {"corners", s.corners},
+                         {"observations", s.observations},
+                         {"coverage", Number(s.coverage)},
+                         {"round_trip", {{"polynomial_rms", Number(s.round_trip_rms)},
+                                         {"polynomial_max", Number(s.round_trip_max)},
+                                         {"newton_max", Number(s.newton_max)}}},
+                         {"crosscheck", crosscheck}}},
+            {"views", views},
+            {"outliers", OutliersJson(m.outliers)}};
+  return j.dump(2) + "\n";
+}
+
+CalibrationFile LoadCalibration(const std::string& path) {
+  const std::string text = ReadTextFile(path);
+  Json j;
+  try {
+    j = Json::parse(text);
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(path + ": not valid JSON (" + std::string(e.what()) + ")");
+  }
+  const Reader r{path};
+  if (!j.is_object() || !j.contains("format") || j["format"] != kFormat) {
+    throw InputError(path + ": not an orthocal calibration (its \"format\" is not \"" + kFormat + "\"); write one with orthocal calibrate");
+  }
+  const int version = j.contains("version") && j["version"].is_number_integer() ? j["version"].get<int>() : -1;
+  if (version != 1 && version != 2) {
+    throw InputError(path + ": calibration version " + (j.contains("version") ? j["version"].dump() : "missing") +
+                     " is not supported by this orthocal (it reads versions 1 and 2)");
+  }
+  CalibrationFile f;
+  f.version = version;
+  try {
+    const std::string model = version == 1 ? "plane" : j.contains("model") && j["model"].is_string() ? j["model"].get<std::string>() : "";
+    if (model == "plane") {
+      f.kind = ModelKind::kPlane;
+      f.plane = ReadPlane(r, j);
+    } else if (model == "camera") {
+      f.kind = ModelKind::kCamera;
+      f.camera = ReadCamera(r, j);
+    } else {
+      throw InputError(path + ": \"model\" must be \"plane\" or \"camera\" in a version 2 calibration");
+    }
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(path + ": a field has the wrong type (" + std::string(e.what()) + ")");
+  }
+  return f;
+}
+
+PlaneModel LoadPlaneCalibration(const std::string& path) {
+  CalibrationFile f = LoadCalibration(path);
+  if (f.kind != ModelKind::kPlane) {
+    throw InputError(path + ": this is a camera model (many views); this command needs the plane model of one board pose "
+                     "(calibrate a single-pose manifest)");
+  }
+  return f.plane;
+}
+
+CameraModel LoadCameraCalibration(const std::string& path) {
+  CalibrationFile f = LoadCalibration(path);
+  if (f.kind != ModelKind::kCamera) {
+    throw InputError(path + ": this is a plane model of one board pose; this needs a camera model (calibrate a manifest "
+                     "with several poses)");
+  }
+  return f.camera;
+}
+
+}  // namespace orthocal::model
