@@ -76,6 +76,7 @@ orthocal_add_module(core
     src/core/lattice.cc
     src/core/polynomial_fit.cc
     src/core/text_file.cc
+    src/core/scattered_fit.cc
   PUBLIC Eigen3::Eigen)
 
 # The calibration models and calib.json: what evaluating a calibration needs, and nothing of the
@@ -111,6 +112,7 @@ orthocal_add_module(sim
     src/sim/paper_sensor.cc
     src/sim/camera_model.cc
     src/sim/scene.cc
+    src/sim/pose_generator.cc
     src/sim/ground_truth.cc
     src/sim/simulate.cc
   PUBLIC orthocal::core orthocal::target orthocal::io opencv_core
@@ -127,6 +129,13 @@ orthocal_add_module(calib
   SOURCES src/calib/observations.cc src/calib/lattice_assembly.cc src/calib/calibration.cc src/calib/calibration_file.cc
   PUBLIC orthocal::core orthocal::detect orthocal::model
   PRIVATE nlohmann_json::nlohmann_json)
+
+# Camera calibration from many views: the camera model estimated with the orthonormal estimator,
+# the poses by Ceres, started from OpenCV.
+orthocal_add_module(camera
+  SOURCES src/camera/camera_calibration.cc src/camera/lens_residuals.cc src/camera/opencv_initialisation.cc
+  PUBLIC orthocal::model orthocal::detect
+  PRIVATE orthocal::calib Ceres::ceres opencv_calib3d)
 
 orthocal_add_module(correct
   SOURCES src/correct/undistort.cc

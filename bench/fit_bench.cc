@@ -1,5 +1,5 @@
-// The same data fitted five ways: the orthonormal recursive estimator on the tensor basis (17)
-// and on the general basis, Eigen dense least squares (Householder QR, and LDLT of the normal
+// The same data fitted six ways: the orthonormal recursive estimator on the tensor basis (17)
+// and on the general basis (two constructions), Eigen dense least squares (Householder QR, and LDLT of the normal
 // equations), and Ceres. Plus streaming 10⁶ observations through (13) against a plain loop that
 // evaluates the basis and accumulates. docs/performance.md records the ratios.
 #include <cstdio>
@@ -17,6 +17,7 @@
 #include "orthocal/core/monomials.h"
 #include "orthocal/core/polynomial_fit.h"
 #include "orthocal/core/recursive_estimator.h"
+#include "orthocal/core/scattered_fit.h"
 #include "orthocal/crosscheck/ceres_polynomial_fit.h"
 
 namespace orthocal {
@@ -85,7 +86,15 @@ Eigen::MatrixXd OrthonormalTensor(const Problem& p) {
   return EstimateWith(OrthonormalBasis::Tensor(p.exponents, p.axis_values, p.scaling), p);
 }
 
+// The general basis as the camera model fits it (FitScattered): (17) on the marginals, one
+// Cholesky step, and (13)/(14) in batch form.
 Eigen::MatrixXd OrthonormalGeneral(const Problem& p) {
+  return FitScattered(p.exponents, p.x, p.z, p.scaling).map.coefficients();
+}
+
+// The general basis as the plane calibration builds it for its inverse (OnPoints: merged
+// points, monomial start, CholeskyQR2), then the streaming estimator.
+Eigen::MatrixXd OrthonormalGeneralMonomial(const Problem& p) {
   return EstimateWith(OrthonormalBasis::OnPoints(p.exponents, p.x, Eigen::VectorXd(), p.scaling), p);
 }
 
@@ -115,6 +124,7 @@ void RegisterFitBenchmarks() {
   const std::pair<const char*, Method> methods[] = {
       {"orthonormal_tensor", OrthonormalTensor},
       {"orthonormal_general", OrthonormalGeneral},
+      {"orthonormal_general_monomial", OrthonormalGeneralMonomial},
       {"eigen_householder_qr", EigenQr},
       {"eigen_normal_ldlt", EigenLdlt},
       {"ceres", Ceres}};
@@ -218,6 +228,7 @@ void CheckAgreement() {
     const std::pair<const char*, Eigen::MatrixXd> methods[] = {
         {"orthonormal_tensor", OrthonormalTensor(*p)},
         {"orthonormal_general", OrthonormalGeneral(*p)},
+        {"orthonormal_general_monomial", OrthonormalGeneralMonomial(*p)},
         {"eigen_normal_ldlt", EigenLdlt(*p)},
         {"ceres", Ceres(*p)}};
     for (const auto& [name, a] : methods) {
@@ -245,6 +256,12 @@ int main(int argc, char** argv) {
         "Fit/orthonormal_tensor/large"},
        {"ceres / orthonormal general, paper", "Fit/ceres/paper", "Fit/orthonormal_general/paper"},
        {"ceres / orthonormal general, lattice", "Fit/ceres/large", "Fit/orthonormal_general/large"},
+       {"ceres / orthonormal general (monomial start), lattice", "Fit/ceres/large",
+        "Fit/orthonormal_general_monomial/large"},
+       {"orthonormal general / eigen QR, lattice", "Fit/orthonormal_general/large",
+        "Fit/eigen_householder_qr/large"},
+       {"orthonormal general / eigen QR, paper", "Fit/orthonormal_general/paper",
+        "Fit/eigen_householder_qr/paper"},
        {"eigen QR / orthonormal tensor, paper", "Fit/eigen_householder_qr/paper",
         "Fit/orthonormal_tensor/paper"},
        {"eigen QR / orthonormal tensor, lattice", "Fit/eigen_householder_qr/large",

@@ -43,7 +43,13 @@ void EvaluateMonomialsWithGradient(const ExponentSet& exponents, const double* t
   const std::vector<int>& s = exponents.max_degrees();
   const int scratch = MonomialScratchSize(exponents);
   // powers: t_j^k for each axis in turn, then k·t_j^(k−1) in the same layout.
-  std::vector<int> offset(dims);
+  int offset_small[8];
+  std::vector<int> offset_large;
+  int* offset = offset_small;
+  if (dims > 8) {
+    offset_large.resize(static_cast<size_t>(dims));
+    offset = offset_large.data();
+  }
   int at = 0;
   for (int j = 0; j < dims; ++j) {
     offset[j] = at;
@@ -57,12 +63,27 @@ void EvaluateMonomialsWithGradient(const ExponentSet& exponents, const double* t
     }
     at += s[j] + 1;
   }
+  const double* derivative = powers + scratch;
+  if (dims == 3) {
+    const double *p0 = powers + offset[0], *p1 = powers + offset[1], *p2 = powers + offset[2];
+    const double *d0 = derivative + offset[0], *d1 = derivative + offset[1], *d2 = derivative + offset[2];
+    double *g0 = gradient, *g1 = gradient + terms, *g2 = gradient + 2 * terms;
+    for (int i = 0; i < terms; ++i) {
+      const int a = exponents.exponent(i, 0), b = exponents.exponent(i, 1), c = exponents.exponent(i, 2);
+      const double yz = p1[b] * p2[c];
+      e[i] = p0[a] * yz;
+      g0[i] = d0[a] * yz;
+      g1[i] = p0[a] * d1[b] * p2[c];
+      g2[i] = p0[a] * p1[b] * d2[c];
+    }
+    return;
+  }
   for (int i = 0; i < terms; ++i) {
     double v = 1.0;
     for (int j = 0; j < dims; ++j) v *= powers[offset[j] + exponents.exponent(i, j)];
     e[i] = v;
     for (int j = 0; j < dims; ++j) {
-      double g = powers[scratch + offset[j] + exponents.exponent(i, j)];
+      double g = derivative[offset[j] + exponents.exponent(i, j)];
       for (int k = 0; k < dims && g != 0.0; ++k) {
         if (k != j) g *= powers[offset[k] + exponents.exponent(i, k)];
       }

@@ -43,6 +43,40 @@ void CheckDegreesAgainstValues(const ExponentSet& exponents,
   }
 }
 
+// (17): γ_i'i = Π_j ε⁽ʲ⁾_{i'_j i_j}; zero unless i ≤ i' componentwise.
+Eigen::MatrixXd TensorGamma(const ExponentSet& exponents, const std::vector<OrthonormalPolynomials1D>& factors) {
+  const int m = exponents.size();
+  const int dims = exponents.dims();
+  Eigen::MatrixXd gamma = Eigen::MatrixXd::Zero(m, m);
+  for (int row = 0; row < m; ++row) {
+    for (int col = 0; col <= row; ++col) {
+      double g = 1.0;
+      for (int j = 0; j < dims && g != 0.0; ++j) {
+        const int ip = exponents.exponent(row, j);
+        const int i = exponents.exponent(col, j);
+        g = i > ip ? 0.0 : g * factors[j].monomial_coefficients()(ip, i);
+      }
+      gamma(row, col) = g;
+    }
+  }
+  return gamma;
+}
+
+void CheckFinitePoints(const Eigen::MatrixXd& points, const std::vector<std::string>& axis_names) {
+  for (Eigen::Index n = 0; n < points.rows(); ++n) {
+    for (Eigen::Index j = 0; j < points.cols(); ++j) {
+      if (!std::isfinite(points(n, j))) {
+        throw InputError("point " + std::to_string(n) + " has a non-finite " + AxisName(axis_names, static_cast<int>(j)) +
+                         "; remove it or fix its source");
+      }
+    }
+  }
+}
+
+// The reciprocal condition below which one Cholesky step on the marginal start is followed by a
+// second: one step leaves orthogonality errors of about eps / rcond.
+constexpr double kOneStepRcond = 1e-4;
+
 }  // namespace
 
 OrthonormalBasis OrthonormalBasis::Tensor(const ExponentSet& exponents,
@@ -76,18 +110,7 @@ OrthonormalBasis OrthonormalBasis::Tensor(const ExponentSet& exponents,
   for (int i = 0; i < m; ++i) {
     for (int j = 0; j < dims; ++j) basis.tensor_offsets_[i * dims + j] = axis_start[j] + exponents.exponent(i, j);
   }
-  basis.gamma_ = Eigen::MatrixXd::Zero(m, m);
-  for (int row = 0; row < m; ++row) {
-    for (int col = 0; col <= row; ++col) {
-      double g = 1.0;
-      for (int j = 0; j < dims && g != 0.0; ++j) {
-        const int ip = exponents.exponent(row, j);
-        const int i = exponents.exponent(col, j);
-        g = i > ip ? 0.0 : g * basis.factors_[j].monomial_coefficients()(ip, i);
-      }
-      basis.gamma_(row, col) = g;
-    }
-  }
+  basis.gamma_ = TensorGamma(exponents, basis.factors_);
   return basis;
 }
 
@@ -205,6 +228,115 @@ OrthonormalBasis OrthonormalBasis::OnPoints(const ExponentSet& exponents,
   basis.is_tensor_ = false;
   basis.total_weight_ = total;
   return basis;
+}
+
+OrthonormalBasis OrthonormalBasis::OnScatteredPoints(const ExponentSet& exponents, const Eigen::MatrixXd& points,
+                                                     const AxisScaling& scaling,
+                                                     const std::vector<std::string>& axis_names,
+                                                     Eigen::MatrixXd* start, Eigen::MatrixXd* factor) {
+  const int dims = exponents.dims();
+  const int m = exponents.size();
+  const Eigen::Index n = points.rows();
+  if (points.cols() != dims || scaling.dims() != dims) {
+    throw InputError("orthonormal basis: the points have " + std::to_string(points.cols()) +
+                     " coordinates and the scaling " + std::to_string(scaling.dims()) +
+                     ", the exponent set has " + std::to_string(dims) + " axes");
+  }
+  if (n == 0) throw InputError("orthonormal basis: no points");
+  CheckFinitePoints(points, axis_names);
+  if (n < m) {
+    throw InputError(std::to_string(m) + " polynomial terms need at least " + std::to_string(m) +
+                     " points, got " + std::to_string(n) + "; lower the degrees or add points");
+  }
+  // 1. (17) on the marginals: 1-D polynomials orthonormal on each axis's n coordinates.
+  std::vector<OrthonormalPolynomials1D> marginals;
+  std::vector<int> axis_start(dims, 0);
+  int values_per_point = 0;
+  for (int j = 0; j < dims; ++j) {
+    std::vector<double> t(static_cast<size_t>(n));
+    for (Eigen::Index k = 0; k < n; ++k) t[static_cast<size_t>(k)] = scaling.ToUnit(j, points(k, j));
+    marginals.push_back(OrthonormalPolynomials1D::OnPoints(t, exponents.max_degrees()[j], {}, AxisName(axis_names, j)));
+    axis_start[j] = values_per_point;
+    values_per_point += exponents.max_degrees()[j] + 1;
+  }
+  Eigen::MatrixXd v(n, m);
+  {
+    std::vector<double> axis_values(static_cast<size_t>(values_per_point));
+    for (Eigen::Index k = 0; k < n; ++k) {
+      for (int j = 0; j < dims; ++j) marginals[j].Evaluate(scaling.ToUnit(j, points(k, j)), &axis_values[axis_start[j]]);
+      for (int i = 0; i < m; ++i) {
+        double value = axis_values[axis_start[0] + exponents.exponent(i, 0)];
+        for (int j = 1; j < dims; ++j) value *= axis_values[axis_start[j] + exponents.exponent(i, j)];
+        v(k, i) = value;
+      }
+    }
+  }
+  // 2. One Cholesky step on the Gram matrix of v over the points; a second where it is poorly
+  // conditioned; Householder QR where it is singular to rounding (which also names the term).
+  const double inv_n = 1.0 / static_cast<double>(n);
+  auto gram_of = [&](const Eigen::MatrixXd& values) {
+    Eigen::MatrixXd g = Eigen::MatrixXd::Zero(m, m);
+    g.selfadjointView<Eigen::Lower>().rankUpdate(values.transpose(), inv_n);
+    return g;
+  };
+  Eigen::MatrixXd f;  // lower triangular, u = F⁻¹ v
+  bool second_step = true;
+  {
+    const Eigen::MatrixXd g = gram_of(v);
+    const Eigen::LLT<Eigen::MatrixXd> llt(g);
+    if (llt.info() == Eigen::Success && llt.rcond() > kSingularPivot * kSingularPivot) {
+      f = llt.matrixL();
+      second_step = !(llt.rcond() > kOneStepRcond);
+    } else {
+      Eigen::HouseholderQR<Eigen::MatrixXd> qr(v * std::sqrt(inv_n));
+      const Eigen::MatrixXd r = qr.matrixQR().topRows(m).triangularView<Eigen::Upper>();
+      for (int i = 0; i < m; ++i) {
+        if (!(std::abs(r(i, i)) > kSingularPivot * std::sqrt(g(i, i)))) {
+          throw InputError("term " + exponents.TermName(i, axis_names) +
+                           " is linearly dependent on the lower terms on these " + std::to_string(n) +
+                           " points, so the point set is singular for this exponent set; " +
+                           "lower the degrees or add points that vary along every axis");
+        }
+      }
+      f = r.transpose();
+      for (int i = 0; i < m; ++i) {
+        if (f(i, i) < 0.0) f.col(i) *= -1.0;
+      }
+    }
+  }
+  if (second_step) {
+    const Eigen::MatrixXd u1 = f.triangularView<Eigen::Lower>().solve(v.transpose()).transpose();
+    const Eigen::LLT<Eigen::MatrixXd> llt2(gram_of(u1));
+    if (llt2.info() != Eigen::Success) {
+      throw InputError("the point set is too close to singular for this exponent set (" + std::to_string(m) +
+                       " terms on " + std::to_string(n) + " points); lower the degrees or add points");
+    }
+    f = (f.triangularView<Eigen::Lower>() * Eigen::MatrixXd(llt2.matrixL())).eval();
+  }
+  OrthonormalBasis basis;
+  basis.exponents_ = exponents;
+  basis.scaling_ = scaling;
+  basis.gamma_ = f.triangularView<Eigen::Lower>().solve(TensorGamma(exponents, marginals));
+  basis.gamma_ = basis.gamma_.triangularView<Eigen::Lower>();
+  basis.is_tensor_ = false;
+  basis.total_weight_ = static_cast<double>(n);
+  if (start) *start = std::move(v);
+  if (factor) *factor = f.triangularView<Eigen::Lower>();
+  return basis;
+}
+
+Eigen::VectorXd OrthonormalBasis::EvaluateDerivative(const Eigen::VectorXd& x, const MultiIndex& alpha) const {
+  const int dims = exponents_.dims();
+  std::vector<double> t(static_cast<size_t>(dims));
+  double scale = 1.0;
+  for (int j = 0; j < dims; ++j) {
+    t[static_cast<size_t>(j)] = scaling_.ToUnit(j, x[j]);
+    const int a = j < static_cast<int>(alpha.size()) ? alpha[static_cast<size_t>(j)] : 0;
+    for (int k = 0; k < a; ++k) scale /= scaling_.half_range()[j];
+  }
+  Eigen::VectorXd e(size());
+  EvaluateMonomialDerivative(exponents_, t.data(), alpha, e.data());
+  return gamma_.triangularView<Eigen::Lower>() * (scale * e);
 }
 
 int OrthonormalBasis::scratch_size() const {

@@ -67,6 +67,27 @@ Json ImageJson(int width, int height, int bit_depth) {
 }
 
 Json Vec(const Eigen::Vector2d& v) { return Json::array({v.x(), v.y()}); }
+
+// The core projection and its formulas, for a reader in another language.
+Json CoreJson(CoreProjection core) {
+  const char* u = "";
+  const char* ray = "";
+  switch (core) {
+    case CoreProjection::kPinhole:
+      u = "u = (x / z, y / z) for a camera-frame point p = (x, y, z), z > 0";
+      ray = "the ray of u is (u1, u2, 1), normalised";
+      break;
+    case CoreProjection::kEquidistant:
+      u = "u = theta (x, y) / r, r = sqrt(x^2 + y^2), theta = atan2(r, z) (u = (x / z, y / z) in the limit r -> 0)";
+      ray = "the unit ray of u is (sin|u| u / |u|, cos|u|)";
+      break;
+    case CoreProjection::kStereographic:
+      u = "u = 2 (x, y) / (|p| + z) for a camera-frame point p = (x, y, z)";
+      ray = "the unit ray of u is (u1, u2, 1 - |u|^2/4) / (1 + |u|^2/4)";
+      break;
+  }
+  return {{"projection", CoreName(core)}, {"u", u}, {"ray", ray}};
+}
 Json Vec(const Eigen::Vector3d& v) { return Json::array({v.x(), v.y(), v.z()}); }
 
 // Field access with the file and field named in every error.
@@ -236,9 +257,12 @@ CameraModel ReadCamera(const Reader& r, const Json& j) {
   }
   const Json& core = r.At(j, "core", "");
   const std::string projection = r.At(core, "projection", "core.").get<std::string>();
-  if (projection != "stereographic") {
-    throw InputError(r.path + ": core.projection '" + projection + "' is not known to this orthocal (it reads \"stereographic\")");
+  const std::optional<CoreProjection> known = CoreFromName(projection);
+  if (!known) {
+    throw InputError(r.path + ": core.projection '" + projection +
+                     "' is not known to this orthocal (it reads pinhole, equidistant and stereographic)");
   }
+  m.core = *known;
   const Json& gauge = r.At(j, "gauge", "");
   const Eigen::VectorXd pp = r.Vector(r.At(gauge, "principal_point", "gauge."), "gauge.principal_point", 2);
   m.principal_point = pp.head<2>();
@@ -384,9 +408,7 @@ std::string ToJson(const CameraModel& m) {
             {"image", ImageJson(m.width, m.height, m.bit_depth)},
             {"target", m.target_json.empty() ? Json::object() : Json::parse(m.target_json)},
             {"levels", m.levels},
-            {"core", {{"projection", "stereographic"},
-                      {"u", "u = 2 (x, y) / (|p| + z) for a camera-frame point p = (x, y, z)"},
-                      {"ray", "the unit ray of u is (u1, u2, 1 - |u|^2/4) / (1 + |u|^2/4)"}}},
+            {"core", CoreJson(m.core)},
             {"gauge", {{"principal_point", Vec(m.principal_point)},
                        {"level", m.gauge_level},
                        {"rule", "pixel(u = 0, level) = principal_point and d pixel_y / d u1 = 0 there"}}},

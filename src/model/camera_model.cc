@@ -9,6 +9,89 @@
 
 namespace orthocal::model {
 
+std::string CoreName(CoreProjection core) {
+  switch (core) {
+    case CoreProjection::kPinhole: return "pinhole";
+    case CoreProjection::kEquidistant: return "equidistant";
+    case CoreProjection::kStereographic: return "stereographic";
+  }
+  return "stereographic";
+}
+
+std::optional<CoreProjection> CoreFromName(const std::string& name) {
+  for (CoreProjection c : {CoreProjection::kPinhole, CoreProjection::kEquidistant, CoreProjection::kStereographic}) {
+    if (CoreName(c) == name) return c;
+  }
+  return std::nullopt;
+}
+
+double CoreMaxAngle(CoreProjection core) { return core == CoreProjection::kPinhole ? M_PI / 2 : M_PI; }
+
+Eigen::Vector2d CoreFromPoint(CoreProjection core, const Eigen::Vector3d& p, Eigen::Matrix<double, 2, 3>* jacobian) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  switch (core) {
+    case CoreProjection::kStereographic:
+      return Stereographic(p, jacobian);
+    case CoreProjection::kPinhole: {
+      if (!(p.z() > 0)) {
+        if (jacobian) jacobian->setConstant(nan);
+        return Eigen::Vector2d(nan, nan);
+      }
+      const double iz = 1.0 / p.z();
+      if (jacobian) *jacobian << iz, 0, -p.x() * iz * iz, 0, iz, -p.y() * iz * iz;
+      return Eigen::Vector2d(p.x() * iz, p.y() * iz);
+    }
+    case CoreProjection::kEquidistant: {
+      // u = s (x, y), s = θ / r, θ = atan2(r, z).
+      const double r2 = p.x() * p.x() + p.y() * p.y(), r = std::sqrt(r2);
+      const double rho2 = r2 + p.z() * p.z();
+      if (!(rho2 > 0)) {
+        if (jacobian) jacobian->setConstant(nan);
+        return Eigen::Vector2d(nan, nan);
+      }
+      double s, ds_dr_over_r, ds_dz;  // ∂s/∂x = x · ds_dr_over_r
+      if (r < 1e-4 * std::abs(p.z()) && p.z() > 0) {
+        // Near the axis, s = 1/z − r²/(3z³) + …
+        const double z = p.z();
+        s = 1.0 / z - r2 / (3 * z * z * z);
+        ds_dr_over_r = -2.0 / (3 * z * z * z);
+        ds_dz = -1.0 / rho2;
+      } else {
+        const double theta = std::atan2(r, p.z());
+        s = theta / r;
+        ds_dr_over_r = (p.z() / rho2 - s) / r2;
+        ds_dz = -1.0 / rho2;
+      }
+      if (jacobian) {
+        (*jacobian)(0, 0) = s + p.x() * p.x() * ds_dr_over_r;
+        (*jacobian)(0, 1) = p.x() * p.y() * ds_dr_over_r;
+        (*jacobian)(0, 2) = p.x() * ds_dz;
+        (*jacobian)(1, 0) = p.y() * p.x() * ds_dr_over_r;
+        (*jacobian)(1, 1) = s + p.y() * p.y() * ds_dr_over_r;
+        (*jacobian)(1, 2) = p.y() * ds_dz;
+      }
+      return Eigen::Vector2d(s * p.x(), s * p.y());
+    }
+  }
+  return Eigen::Vector2d(nan, nan);
+}
+
+Eigen::Vector3d CoreRay(CoreProjection core, const Eigen::Vector2d& u) {
+  switch (core) {
+    case CoreProjection::kStereographic:
+      return StereographicRay(u);
+    case CoreProjection::kPinhole:
+      return Eigen::Vector3d(u.x(), u.y(), 1.0).normalized();
+    case CoreProjection::kEquidistant: {
+      const double theta = u.norm();
+      if (theta == 0) return Eigen::Vector3d(0, 0, 1);
+      const double s = std::sin(theta) / theta;
+      return Eigen::Vector3d(s * u.x(), s * u.y(), std::cos(theta));
+    }
+  }
+  return StereographicRay(u);
+}
+
 Eigen::Vector2d Stereographic(const Eigen::Vector3d& p, Eigen::Matrix<double, 2, 3>* jacobian) {
   const double norm = p.norm();
   const double d = norm + p.z();
@@ -35,16 +118,40 @@ Eigen::Matrix3d ViewPose::RotationMatrix() const {
   return Eigen::AngleAxisd(angle, rotation / angle).toRotationMatrix();
 }
 
+namespace {
+
+// Scratch for one evaluation, on the stack for the usual sizes.
+class Scratch {
+ public:
+  explicit Scratch(int size) : data_(size <= kSmall ? small_ : (large_.resize(static_cast<size_t>(size)), large_.data())) {}
+  double* data() { return data_; }
+
+ private:
+  static constexpr int kSmall = 1024;
+  double small_[kSmall];
+  std::vector<double> large_;
+  double* data_;
+};
+
+double EvaluateOne(const PolynomialMap& map, const double* x) {
+  Scratch scratch(map.scratch_size());
+  double y = 0;
+  map.Evaluate(x, &y, scratch.data());
+  return y;
+}
+
+}  // namespace
+
 Eigen::Vector2d CameraModel::Forward(const Eigen::Vector2d& u, double level, Eigen::Matrix2d* jacobian) const {
   const double x[3] = {u.x(), u.y(), level};
   Eigen::Vector2d pixel;
   if (!jacobian) {
-    for (int k = 0; k < 2; ++k) pixel[k] = forward[static_cast<size_t>(k)].map.Evaluate(Eigen::Vector3d(x[0], x[1], x[2]))[0];
+    for (int k = 0; k < 2; ++k) pixel[k] = EvaluateOne(forward[static_cast<size_t>(k)].map, x);
     return pixel;
   }
   for (int k = 0; k < 2; ++k) {
     const PolynomialMap& map = forward[static_cast<size_t>(k)].map;
-    std::vector<double> scratch(static_cast<size_t>(map.jacobian_scratch_size()));
+    Scratch scratch(map.jacobian_scratch_size());
     double value = 0, gradient[3];
     map.EvaluateWithJacobian(x, &value, gradient, scratch.data());
     pixel[k] = value;
@@ -55,14 +162,16 @@ Eigen::Vector2d CameraModel::Forward(const Eigen::Vector2d& u, double level, Eig
 }
 
 Eigen::Vector2d CameraModel::InverseApprox(const Eigen::Vector2d& pixel, double level) const {
-  const Eigen::Vector3d y(pixel.x(), pixel.y(), level);
-  return Eigen::Vector2d(inverse[0].map.Evaluate(y)[0], inverse[1].map.Evaluate(y)[0]);
+  const double y[3] = {pixel.x(), pixel.y(), level};
+  return Eigen::Vector2d(EvaluateOne(inverse[0].map, y), EvaluateOne(inverse[1].map, y));
 }
 
 std::optional<Eigen::Vector2d> CameraModel::Project(const Eigen::Vector3d& p, double level) const {
-  const double d = p.norm() + p.z();
-  if (!(d > 1e-12 * p.norm()) || !p.allFinite()) return std::nullopt;
-  return Forward(Stereographic(p), level);
+  if (!p.allFinite() || !(p.norm() > 0)) return std::nullopt;
+  if (!(std::atan2(std::hypot(p.x(), p.y()), p.z()) < CoreMaxAngle(core))) return std::nullopt;
+  const Eigen::Vector2d u = CoreFromPoint(core, p);
+  if (!u.allFinite()) return std::nullopt;
+  return Forward(u, level);
 }
 
 std::optional<Eigen::Vector2d> CameraModel::UnprojectToU(const Eigen::Vector2d& pixel, double level) const {
@@ -84,12 +193,39 @@ std::optional<Eigen::Vector2d> CameraModel::UnprojectToU(const Eigen::Vector2d& 
 std::optional<Eigen::Vector3d> CameraModel::Unproject(const Eigen::Vector2d& pixel, double level) const {
   const auto u = UnprojectToU(pixel, level);
   if (!u) return std::nullopt;
-  return StereographicRay(*u);
+  if (core == CoreProjection::kEquidistant && !(u->norm() < M_PI)) return std::nullopt;
+  return CoreRay(core, *u);
 }
 
 bool CameraModel::Covered(const Eigen::Vector2d& pixel) const {
   for (const CameraView& v : views) {
     if (!v.excluded && InsideConvexPolygon(v.hull, pixel)) return true;
+  }
+  return false;
+}
+
+CoverageIndex::CoverageIndex(std::vector<std::vector<Eigen::Vector2d>> hulls) : hulls_(std::move(hulls)) {
+  for (const std::vector<Eigen::Vector2d>& h : hulls_) {
+    Eigen::Vector4d box(std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity(),
+                        -std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity());
+    for (const Eigen::Vector2d& p : h) box << std::min(box[0], p.x()), std::min(box[1], p.y()), std::max(box[2], p.x()), std::max(box[3], p.y());
+    boxes_.push_back(box);
+  }
+}
+
+CoverageIndex CoverageIndex::OfViews(const std::vector<CameraView>& views) {
+  std::vector<std::vector<Eigen::Vector2d>> hulls;
+  for (const CameraView& v : views) {
+    if (!v.excluded) hulls.push_back(v.hull);
+  }
+  return CoverageIndex(std::move(hulls));
+}
+
+bool CoverageIndex::Inside(const Eigen::Vector2d& p) const {
+  for (size_t i = 0; i < hulls_.size(); ++i) {
+    const Eigen::Vector4d& b = boxes_[i];
+    if (p.x() < b[0] || p.y() < b[1] || p.x() > b[2] || p.y() > b[3]) continue;
+    if (InsideConvexPolygon(hulls_[i], p)) return true;
   }
   return false;
 }

@@ -91,9 +91,9 @@ Scene ParseScene(const std::string& text, const std::string& source, const std::
     throw InputError(source + ": not valid JSON (" + std::string(e.what()) + ")");
   }
   const Fields top(j, source,
-                   {"type", "target", "camera", "pose", "levels", "repeats", "black_reflectance",
-                    "vignetting", "response", "noise", "blur_sigma", "bit_depth", "flats",
-                    "dark_frame", "shift_per_level", "supersample", "seed", "sigma", "cycles"});
+                   {"type", "target", "camera", "pose", "poses", "pose_generator", "levels", "repeats",
+                    "black_reflectance", "vignetting", "response", "noise", "blur_sigma", "bit_depth",
+                    "flats", "dark_frame", "shift_per_level", "supersample", "seed", "sigma", "cycles"});
   Scene s;
   s.type = top.String("type", "camera");
   if (s.type == "paper_sensor") {
@@ -146,19 +146,57 @@ Scene ParseScene(const std::string& text, const std::string& source, const std::
           cam.Name("p1") + "/p2 are Brown-Conrady coefficients; kannala_brandt uses k1..k4");
   c.Validate(top.Name("camera"));
 
-  if (top.Has("pose")) {
-    const Fields pose(top.Raw("pose"), top.Name("pose"), {"distance", "rotation_deg", "offset"});
-    s.distance = pose.Number("distance", 0.0);
+  auto parse_pose = [](const Json& j, const std::string& where) {
+    const Fields pose(j, where, {"distance", "rotation_deg", "offset"});
+    ScenePose p;
+    p.distance = pose.Number("distance", 0.0);
     if (pose.Has("rotation_deg")) {
       const auto r = pose.Numbers("rotation_deg", 3);
-      s.rotation_deg = Eigen::Vector3d(r[0], r[1], r[2]);
+      p.rotation_deg = Eigen::Vector3d(r[0], r[1], r[2]);
       for (double a : r) Require(std::abs(a) < 80, pose.Name("rotation_deg") + " angles must be within ±80 degrees");
     }
     if (pose.Has("offset")) {
       const auto o = pose.Numbers("offset", 2);
-      s.offset = Eigen::Vector2d(o[0], o[1]);
+      p.offset = Eigen::Vector2d(o[0], o[1]);
     }
-    Require(s.distance >= 0, pose.Name("distance") + " must be > 0 (or 0 for automatic)");
+    Require(p.distance >= 0, pose.Name("distance") + " must be > 0 (or 0 for automatic)");
+    return p;
+  };
+  Require(static_cast<int>(top.Has("pose")) + static_cast<int>(top.Has("poses")) + static_cast<int>(top.Has("pose_generator")) <= 1,
+          source + ": give one of 'pose' (one view), 'poses' (a list) or 'pose_generator'");
+  if (top.Has("pose")) {
+    const ScenePose p = parse_pose(top.Raw("pose"), top.Name("pose"));
+    s.distance = p.distance;
+    s.rotation_deg = p.rotation_deg;
+    s.offset = p.offset;
+  }
+  if (top.Has("poses")) {
+    const Json& list = top.Raw("poses");
+    Require(list.is_array() && !list.empty() && list.size() <= 1000, top.Name("poses") + " must be a list of 1 to 1000 poses");
+    for (size_t i = 0; i < list.size(); ++i) s.views.push_back(parse_pose(list[i], top.Name("poses") + "[" + std::to_string(i) + "]"));
+  }
+  if (top.Has("pose_generator")) {
+    const Fields g(top.Raw("pose_generator"), top.Name("pose_generator"),
+                   {"count", "distance", "max_tilt_deg", "max_roll_deg", "margin_px", "in_view", "seed"});
+    PoseGenerator& pg = s.generator;
+    pg.count = g.Integer("count", 0);
+    Require(pg.count >= 1 && pg.count <= 1000, g.Name("count") + " must be 1..1000");
+    Require(g.Has("distance"), g.Name("distance") + " is required: [nearest, farthest] distance of the board centre");
+    const auto d = g.Numbers("distance", 2);
+    pg.distance_min = d[0];
+    pg.distance_max = d[1];
+    Require(pg.distance_min > 0 && pg.distance_max >= pg.distance_min, g.Name("distance") + " must be [min, max] with 0 < min <= max");
+    pg.max_tilt_deg = g.Number("max_tilt_deg", pg.max_tilt_deg);
+    Require(pg.max_tilt_deg >= 0 && pg.max_tilt_deg <= 75, g.Name("max_tilt_deg") + " must be 0..75");
+    pg.max_roll_deg = g.Number("max_roll_deg", pg.max_roll_deg);
+    Require(pg.max_roll_deg >= 0 && pg.max_roll_deg <= 75, g.Name("max_roll_deg") + " must be 0..75");
+    pg.margin_px = g.Number("margin_px", pg.margin_px);
+    Require(pg.margin_px >= 0, g.Name("margin_px") + " must be >= 0");
+    pg.in_view = g.Number("in_view", pg.in_view);
+    Require(pg.in_view > 0 && pg.in_view <= 1, g.Name("in_view") + " must be in (0, 1]: the fraction of tag corners in view");
+    const int seed = g.Integer("seed", 1);
+    Require(seed >= 0, g.Name("seed") + " must be >= 0");
+    pg.seed = static_cast<std::uint64_t>(seed);
   }
 
   if (top.Has("levels")) s.levels = top.Numbers("levels", 0);
@@ -224,6 +262,20 @@ Scene ParseScene(const std::string& text, const std::string& source, const std::
   }
   s.supersample = top.Integer("supersample", s.supersample);
   Require(s.supersample >= 1 && s.supersample <= 16, top.Name("supersample") + " must be 1..16");
+  if (s.generator.count > 0) s.views = GeneratePoses(s, top.Name("pose_generator"));
+  return s;
+}
+
+Scene SceneForView(const Scene& scene, int view) {
+  Scene s = scene;
+  if (!scene.views.empty()) {
+    const ScenePose& p = scene.views.at(static_cast<size_t>(view));
+    s.distance = p.distance;
+    s.rotation_deg = p.rotation_deg;
+    s.offset = p.offset;
+  }
+  s.views.clear();
+  s.generator = PoseGenerator();
   return s;
 }
 

@@ -142,9 +142,118 @@ cv::Mat ExposeImage(const CameraTruth& truth, const cv::Mat& reflectance, double
   return image;
 }
 
+namespace {
+
+Json CameraJson(const CameraModel& c) {
+  return {{"width", c.width}, {"height", c.height}, {"fx", c.fx}, {"fy", c.fy}, {"cx", c.cx},
+          {"cy", c.cy},
+          {"model", c.distortion == CameraModel::Distortion::kNone ? "pinhole"
+                    : c.distortion == CameraModel::Distortion::kBrownConrady ? "brown_conrady"
+                                                                             : "kannala_brandt"},
+          {"k1", c.k1}, {"k2", c.k2}, {"k3", c.k3}, {"k4", c.k4}, {"p1", c.p1}, {"p2", c.p2}};
+}
+
+Json PoseJson(const CameraTruth& truth) {
+  const Eigen::Matrix3d& R = truth.rotation();
+  const Eigen::Vector3d& t = truth.translation();
+  return {{"rotation", {{R(0, 0), R(0, 1), R(0, 2)}, {R(1, 0), R(1, 1), R(1, 2)}, {R(2, 0), R(2, 1), R(2, 2)}}},
+          {"translation", {t.x(), t.y(), t.z()}}};
+}
+
+// Many views: every level (and repeat) captured from each view, flats per view and level, one
+// dark frame; the manifest gives each capture its view as "pose".
+SimulationOutput SimulateViews(const Scene& scene, const std::string& directory,
+                               const std::function<void(int, int)>& progress) {
+  namespace fs = std::filesystem;
+  const target::BoardGeometry board(scene.target);
+  SimulationOutput out;
+  Json captures = Json::array(), flats = Json::array(), views = Json::array();
+  const int per_view = static_cast<int>(scene.levels.size()) * (scene.repeats + (scene.flats ? 1 : 0));
+  const int total = static_cast<int>(scene.views.size()) * per_view + (scene.dark_frame ? 1 : 0);
+  int index = 0;
+  auto write = [&](const std::string& relative, const cv::Mat& image) {
+    const std::string path = (fs::path(directory) / relative).string();
+    io::WriteImageAtomically(path, image);
+    out.files.push_back(path);
+    ++index;
+    if (progress) progress(index, total);
+  };
+  const bool shifts = scene.shift_per_level.squaredNorm() > 0;
+  const CameraModel& c = scene.camera;
+  for (size_t v = 0; v < scene.views.size(); ++v) {
+    const Scene view_scene = SceneForView(scene, static_cast<int>(v));
+    const CameraTruth truth(view_scene);
+    char prefix[32];
+    std::snprintf(prefix, sizeof prefix, "view_%02zu", v);
+    cv::Mat shared_target, shared_flat;
+    Json points = Json::array();
+    for (double level : scene.levels) {
+      cv::Mat target = shifts || shared_target.empty() ? RenderReflectance(truth, board, level, false) : shared_target;
+      if (!shifts) shared_target = target;
+      for (int r = 0; r < scene.repeats; ++r) {
+        const std::string name = std::string("captures/") + prefix + "_level_" + LevelName(level) + "_" + std::to_string(r + 1) + ".png";
+        write(name, ExposeImage(truth, target, level, ImageSeed(scene.seed, index)));
+        captures.push_back({{"image", name}, {"level", level}, {"pose", static_cast<int>(v)}});
+      }
+      if (scene.flats) {
+        cv::Mat flat = shifts || shared_flat.empty() ? RenderReflectance(truth, board, level, true) : shared_flat;
+        if (!shifts) shared_flat = flat;
+        const std::string name = std::string("flats/") + prefix + "_flat_" + LevelName(level) + ".png";
+        write(name, ExposeImage(truth, flat, level, ImageSeed(scene.seed, index)));
+        flats.push_back({{"image", name}, {"level", level}, {"pose", static_cast<int>(v)}});
+      }
+      for (const target::BoardCorner& corner : board.corners()) {
+        const auto z = truth.Forward(Eigen::Vector3d(corner.x, corner.y, level));
+        if (!z) continue;
+        const bool inside = z->x() >= -0.5 && z->y() >= -0.5 && z->x() <= c.width - 0.5 && z->y() <= c.height - 0.5;
+        points.push_back({{"tag_id", corner.tag_id}, {"corner", corner.corner}, {"board_x", corner.x},
+                          {"board_y", corner.y}, {"level", level}, {"pixel_x", z->x()}, {"pixel_y", z->y()},
+                          {"intensity", z->z()}, {"in_image", inside}});
+        ++out.points;
+      }
+    }
+    const ScenePose& p = scene.views[v];
+    views.push_back({{"pose", static_cast<int>(v)},
+                     {"distance", p.distance},
+                     {"rotation_deg", {p.rotation_deg.x(), p.rotation_deg.y(), p.rotation_deg.z()}},
+                     {"offset", {p.offset.x(), p.offset.y()}},
+                     {"camera_from_board", PoseJson(truth)},
+                     {"points", points}});
+  }
+  if (scene.dark_frame) {
+    const CameraTruth truth(SceneForView(scene, 0));
+    const cv::Mat black = cv::Mat::zeros(c.height, c.width, CV_64F);
+    write("flats/dark.png", ExposeImage(truth, black, 0.0, ImageSeed(scene.seed, index)));
+    flats.push_back({{"image", "flats/dark.png"}, {"level", 0.0}});
+  }
+  out.captures = static_cast<int>(captures.size());
+  out.flats = static_cast<int>(flats.size());
+  Json manifest = {{"target", Json::parse(target::ToJson(scene.target))}, {"captures", captures}};
+  if (!flats.empty()) manifest["flats"] = flats;
+  out.manifest = (fs::path(directory) / "manifest.json").string();
+  io::WriteFileAtomically(out.manifest, manifest.dump(2) + "\n");
+  out.files.push_back(out.manifest);
+  Json truth_json = {
+      {"format", "orthocal-truth"},
+      {"version", 1},
+      {"type", "camera"},
+      {"pixel_convention", "OpenCV: (0,0) is the centre of the top-left pixel"},
+      {"camera", CameraJson(c)},
+      {"intensity", "expected DN of a white board point: dark + gain * f(level * V(pixel)), before "
+                    "noise and quantisation"},
+      {"views", views}};
+  out.truth = (fs::path(directory) / "truth.json").string();
+  io::WriteFileAtomically(out.truth, truth_json.dump(1) + "\n");
+  out.files.push_back(out.truth);
+  return out;
+}
+
+}  // namespace
+
 SimulationOutput Simulate(const Scene& scene, const std::string& directory,
                           const std::function<void(int, int)>& progress) {
   if (scene.type == "paper_sensor") return SimulatePaperSensor(scene, directory);
+  if (!scene.views.empty()) return SimulateViews(scene, directory, progress);
   namespace fs = std::filesystem;
   const target::BoardGeometry board(scene.target);
   const CameraTruth truth(scene);
@@ -213,22 +322,13 @@ SimulationOutput Simulate(const Scene& scene, const std::string& directory,
     }
   }
   out.points = static_cast<int>(points.size());
-  const Eigen::Matrix3d& R = truth.rotation();
-  const Eigen::Vector3d& t = truth.translation();
   Json truth_json = {
       {"format", "orthocal-truth"},
       {"version", 1},
       {"type", "camera"},
       {"pixel_convention", "OpenCV: (0,0) is the centre of the top-left pixel"},
-      {"camera", {{"width", c.width}, {"height", c.height}, {"fx", c.fx}, {"fy", c.fy}, {"cx", c.cx},
-                  {"cy", c.cy},
-                  {"model", c.distortion == CameraModel::Distortion::kNone ? "pinhole"
-                            : c.distortion == CameraModel::Distortion::kBrownConrady ? "brown_conrady"
-                                                                                     : "kannala_brandt"},
-                  {"k1", c.k1}, {"k2", c.k2}, {"k3", c.k3}, {"k4", c.k4}, {"p1", c.p1}, {"p2", c.p2}}},
-      {"camera_from_board", {{"rotation", {{R(0, 0), R(0, 1), R(0, 2)}, {R(1, 0), R(1, 1), R(1, 2)},
-                                           {R(2, 0), R(2, 1), R(2, 2)}}},
-                             {"translation", {t.x(), t.y(), t.z()}}}},
+      {"camera", CameraJson(c)},
+      {"camera_from_board", PoseJson(truth)},
       {"intensity", "expected DN of a white board point: dark + gain * f(level * V(pixel)), before "
                     "noise and quantisation"},
       {"points", points}};

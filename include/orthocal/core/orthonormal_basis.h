@@ -50,6 +50,29 @@ class OrthonormalBasis {
                                    const Eigen::VectorXd& weights, const AxisScaling& scaling,
                                    const std::vector<std::string>& axis_names = {});
 
+  // The fast general path, for scattered points such as the camera model's u points:
+  //  1. the tensor basis (17) of 1-D polynomials orthonormal on each axis's marginal
+  //     distribution of the points, v(x) = Π_j v⁽ʲ⁾_{i_j}(t_j), evaluated at every point;
+  //  2. one Cholesky step, L Lᵀ = (1/n) Σ_n v(x_n) v(x_n)ᵀ, and u = L⁻¹ v.
+  // On a complete lattice v is already orthonormal and L = I; on scattered points it is nearly
+  // so, and one step is exact to rounding. When the Gram matrix is poorly conditioned (its
+  // reciprocal condition below 1e-4, where one step could leave orthogonality errors above
+  // ~1e-12), a second step orthonormalises the result once more, as OnPoints does. Every point
+  // has weight 1 and repeated points are not merged. The result equals OnPoints's to rounding
+  // (both are the unique triangular orthonormal basis); this path skips OnPoints's merging, its
+  // monomial start and its second pass, and hands back what (13) needs in batch form.
+  //
+  // `start` (optional) receives v at the points (n × size()) and `factor` the lower-triangular F
+  // with u = F⁻¹ v, so that Σ_n u(x_n) z_nᵀ = F⁻¹ (Vᵀ Z) and U = V F⁻ᵀ. Throws InputError as
+  // OnPoints does.
+  static OrthonormalBasis OnScatteredPoints(const ExponentSet& exponents, const Eigen::MatrixXd& points,
+                                            const AxisScaling& scaling,
+                                            const std::vector<std::string>& axis_names = {},
+                                            Eigen::MatrixXd* start = nullptr, Eigen::MatrixXd* factor = nullptr);
+
+  // ∂^α u(x) for a multi-index α of derivative orders (in original units), into u[0..size()).
+  Eigen::VectorXd EvaluateDerivative(const Eigen::VectorXd& x, const MultiIndex& alpha) const;
+
   int size() const { return exponents_.size(); }
   int dims() const { return exponents_.dims(); }
   const ExponentSet& exponents() const { return exponents_; }

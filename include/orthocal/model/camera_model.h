@@ -4,10 +4,18 @@
 //
 //   camera frame point p ──core──▶ u = (u1, u2) ──P(u, level)──▶ pixel
 //
-//  * The core projection is stereographic, u = 2 (x, y) / (|p| + z) = 2 tan(θ/2) (cos φ, sin φ)
-//    for a ray at angle θ from the optical axis. It is fixed (no parameters), conformal, and
-//    regular for every direction but straight backwards, so the same model serves a narrow lens
-//    and a fisheye past 180°; a pinhole image is a smooth, nearly linear function of it.
+//  * The core projection is fixed (no parameters) and radial: u = g(θ) (cos φ, sin φ) for a ray
+//    at angle θ from the optical axis and φ about it, with
+//      pinhole        g = tan θ        (u = (x/z, y/z); θ < 90°)
+//      equidistant    g = θ            (θ < 180°)
+//      stereographic  g = 2 tan(θ/2)   (u = 2 (x, y) / (|p| + z); every direction but backwards).
+//    Near the axis all three are u ≈ (x/z, y/z). The choice matters because P is a global
+//    polynomial: OpenCV's Brown–Conrady lens is exactly a polynomial of degree 5 (7 with k3) in
+//    the pinhole core, and a Kannala–Brandt fisheye exactly one of degree 9 in the equidistant
+//    core, while each is a slowly converging series in the other cores (the pinhole image has a
+//    pole at θ = 90°, which sits at u = 2 in the stereographic plane). Calibration chooses the
+//    core, with the degrees, by cross-validation over views; stereographic is there for lenses
+//    past 180°.
 //  * P is one polynomial per pixel component in (u1, u2, level), fitted in a basis orthonormal
 //    on the observed u points: the paper's method on a scattered lattice.
 //  * The inverse Q: (pixel_x, pixel_y, level) → (u1, u2) is fitted on the forward estimates
@@ -30,10 +38,25 @@
 
 namespace orthocal::model {
 
-// u = 2 (x, y) / (|p| + z); the Jacobian du/dp when asked. Outside its domain (p = 0, or p on
-// the negative z axis) the result is not finite.
+enum class CoreProjection { kPinhole, kEquidistant, kStereographic };
+
+// "pinhole", "equidistant", "stereographic".
+std::string CoreName(CoreProjection core);
+// The inverse of CoreName; nullopt for another name.
+std::optional<CoreProjection> CoreFromName(const std::string& name);
+// The core's largest angle from the axis, radians (pinhole 90°, equidistant 180°, stereographic
+// 180°, approached but not reached).
+double CoreMaxAngle(CoreProjection core);
+
+// u of a camera-frame point, and du/dp when asked. Outside the core's domain (p = 0, or beyond
+// its largest angle) the result is not finite.
+Eigen::Vector2d CoreFromPoint(CoreProjection core, const Eigen::Vector3d& p,
+                              Eigen::Matrix<double, 2, 3>* jacobian = nullptr);
+// The unit ray of u. Defined for every u in the core's range (equidistant: |u| < π).
+Eigen::Vector3d CoreRay(CoreProjection core, const Eigen::Vector2d& u);
+
+// The stereographic core: u = 2 (x, y) / (|p| + z), ray (u1, u2, 1 − |u|²/4) / (1 + |u|²/4).
 Eigen::Vector2d Stereographic(const Eigen::Vector3d& p, Eigen::Matrix<double, 2, 3>* jacobian = nullptr);
-// The unit ray of u: (u1, u2, 1 − |u|²/4) / (1 + |u|²/4). Defined for every u.
 Eigen::Vector3d StereographicRay(const Eigen::Vector2d& u);
 
 // p_camera = R(rotation) · p_board + translation (camera_from_board); rotation is an
@@ -80,6 +103,7 @@ struct CameraModel {
   std::string target_json;
   std::string board_units = "m";
   double q = 0;
+  CoreProjection core = CoreProjection::kStereographic;
   Eigen::Vector2d principal_point = Eigen::Vector2d::Zero();
   double gauge_level = 1.0;
   std::vector<ModelComponent> forward;  // pixel_x, pixel_y over (u1, u2, level)
@@ -94,7 +118,7 @@ struct CameraModel {
   Eigen::Vector2d Forward(const Eigen::Vector2d& u, double level, Eigen::Matrix2d* jacobian = nullptr) const;
   // Q(pixel, level): the inverse polynomial alone.
   Eigen::Vector2d InverseApprox(const Eigen::Vector2d& pixel, double level) const;
-  // The pixel of a camera-frame point; nullopt for p = 0 or straight behind the camera.
+  // The pixel of a camera-frame point; nullopt for p = 0 or beyond the core's largest angle.
   std::optional<Eigen::Vector2d> Project(const Eigen::Vector3d& p, double level) const;
   // u of a pixel: Q, then Newton on P until |P(u) − pixel| < 1e-9 px; nullopt when Newton does
   // not converge in 8 steps (far outside the calibrated frame, or past a fold of P).
@@ -103,6 +127,20 @@ struct CameraModel {
   std::optional<Eigen::Vector3d> Unproject(const Eigen::Vector2d& pixel, double level) const;
   // Inside the convex hull of some used view's corners: where the model was fitted.
   bool Covered(const Eigen::Vector2d& pixel) const;
+};
+
+// A set of convex polygons (the views' hulls) for many inside tests: each polygon's bounding box
+// is checked first.
+class CoverageIndex {
+ public:
+  explicit CoverageIndex(std::vector<std::vector<Eigen::Vector2d>> hulls);
+  // The used views' pixel hulls of a camera model.
+  static CoverageIndex OfViews(const std::vector<CameraView>& views);
+  bool Inside(const Eigen::Vector2d& point) const;
+
+ private:
+  std::vector<std::vector<Eigen::Vector2d>> hulls_;
+  std::vector<Eigen::Vector4d> boxes_;  // min x, min y, max x, max y
 };
 
 // True when `point` is inside the convex polygon `hull` (counter-clockwise, or clockwise) or on

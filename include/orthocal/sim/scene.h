@@ -3,6 +3,7 @@
 // vignetting, response, noise, blur, bit depth, flats. Or the paper's analytic sensor (18).
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -12,6 +13,32 @@
 #include "orthocal/target/target_spec.h"
 
 namespace orthocal::sim {
+
+// One board pose: the board centre at (offset_x, offset_y, distance) in the camera frame, the board
+// tilted from a frontal view by rotation_deg (about the camera's x, then y, then z axis).
+struct ScenePose {
+  double distance = 0.0;
+  Eigen::Vector3d rotation_deg = Eigen::Vector3d::Zero();
+  Eigen::Vector2d offset = Eigen::Vector2d::Zero();
+};
+
+// Poses drawn at random (seeded): `count` views, the board centre aimed at cells of a 5 × 5 grid
+// over the frame in turn (its corners included), its centre at a range (distance from the camera)
+// in [distance_min, distance_max],
+// tilted by up to max_tilt_deg in a random direction and turned by up to max_roll_deg in the image
+// plane; each pose is pulled towards the centre until the fraction `in_view` of the tag corners
+// (all of them by default) lies `margin_px` inside the frame. A cell on the frame's border aims at
+// the border itself, so that the views reach the edges and corners of the frame; with in_view
+// below 1 the boards there are partly out of view, as a user covers the corners of a frame. No
+// board is seen more than 70° from its normal.
+struct PoseGenerator {
+  int count = 0;
+  double distance_min = 0, distance_max = 0;
+  double max_tilt_deg = 45, max_roll_deg = 15;
+  double margin_px = 8;
+  double in_view = 1.0;
+  std::uint64_t seed = 1;
+};
 
 struct Scene {
   std::string type = "camera";  // "camera" or "paper_sensor"
@@ -24,6 +51,10 @@ struct Scene {
   double distance = 0.0;
   Eigen::Vector3d rotation_deg = Eigen::Vector3d::Zero();
   Eigen::Vector2d offset = Eigen::Vector2d::Zero();
+  // Many views ("poses" or "pose_generator"): every level and repeat is captured from each. Empty:
+  // the single pose above.
+  std::vector<ScenePose> views;
+  PoseGenerator generator;  // as parsed (views holds what it drew)
 
   std::vector<double> levels = {0.25, 0.5, 1.0};  // relative radiance of the target's white
   int repeats = 1;                                  // captures per level
@@ -60,6 +91,14 @@ struct Scene {
   double paper_sigma = 0.04;
   int paper_cycles = 1;
 };
+
+// The scene seen from view i alone (its pose in distance, rotation_deg, offset; views cleared).
+Scene SceneForView(const Scene& scene, int view);
+
+// The views a PoseGenerator draws for this scene's camera and target (deterministic in its
+// seed). Throws InputError naming `where` when a board at the given distances cannot fit in the
+// frame.
+std::vector<ScenePose> GeneratePoses(const Scene& scene, const std::string& where);
 
 // Parses a scene file; relative paths in it (a target file) are relative to the file. Throws
 // InputError naming the file and field for anything invalid.

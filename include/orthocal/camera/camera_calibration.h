@@ -1,0 +1,114 @@
+#pragma once
+// Calibrating a camera from many views of a board: the camera model of model/camera_model.h,
+// with Sizov's estimator at its centre.
+//
+//   p = R_v b + t_v  (view v's pose)  →  u = S(p) (stereographic)  →  pixel = P(u, level)
+//
+// Estimation:
+//  1. Initialisation from OpenCV: calibrateCamera with the rational model or, for wide lenses,
+//     cv::fisheye (automatic: the fisheye model is tried as well when the rational fit is poor
+//     or the views reach 60° from the axis, and the lower RMS wins; or forced). Only its poses
+//     and principal point are used.
+//  2. Alternation until the RMS changes by less than `tolerance_px`:
+//      * P given the poses: closed form, in the basis orthonormal on the observed u points
+//        (FitScattered: (17) on the marginals, one Cholesky step, (13)/(14) in batch), with the
+//        gauge constraints as an orthogonal projection of the estimate;
+//      * the poses given P: one small Ceres problem per view (6 parameters), views in parallel;
+//      * then a coupled correction of all poses together, which plain alternation is slow to
+//        find (the views' poses all trade against P's low terms): a Gauss–Newton step on the
+//        poses with P eliminated in closed form. Its normal-equation block for P is (q + n)·I in
+//        the orthonormal basis, so the elimination is one product with the basis values and a
+//        6V × 6V solve; the step is kept only when it lowers the RMS (Levenberg–Marquardt
+//        damping otherwise). It takes the alternation from linear to quadratic convergence.
+//  3. Core and degrees by cross-validation by view: for each candidate (core projection, total
+//     degree over u, degree in level), every view is left out in closed form ((I − H_GG)⁻¹ e_G,
+//     the constrained hat matrix of its corners), its pose refitted to the left-out prediction
+//     from half of its corners (linearised) and scored on the other half, and the other way
+//     round; the poses are those of the converged fit (they are physical, not the model's). The
+//     fewest terms within 1 % of the best error win, and the fit is re-converged at that choice
+//     (twice at most). The pinhole core is a candidate while every ray is within 80° of the
+//     axis.
+//  4. Outliers: views whose RMS is beyond 3× the median and 10 robust spreads, and single
+//     corners whose studentised residual exceeds `outlier_sigma` robust sigmas, are reported and
+//     excluded, and the fit re-converged (three rounds at most).
+//  5. The inverse Q: (pixel, level) → u on the forward estimates at the observed points
+//     (conclusion 3), the lowest degree whose round trip is within 0.01 px on them.
+//
+// Gauge (model/camera_model.h): P(0, gauge_level) = the initial principal point, and
+// ∂pixel_y/∂u1 = 0 there. These three linear constraints fix the rotation of the camera frame
+// that the poses could otherwise trade against P's low terms.
+//
+// Cross-check (optional): a joint Ceres refinement of every pose and every coefficient, from
+// the same start (the OpenCV poses and the first P), under the same gauge (an affine-subspace
+// manifold on the coefficients), compared with the alternation over the covered frame.
+
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "orthocal/detect/manifest_detection.h"
+#include "orthocal/model/camera_model.h"
+
+namespace orthocal::camera {
+
+enum class Initialisation { kAuto, kRational, kFisheye };
+
+// "auto", "rational", "fisheye" → the enum; throws InputError naming `field` otherwise.
+Initialisation ParseInitialisation(const std::string& text, const std::string& field);
+
+struct CameraCalibrationOptions {
+  Initialisation initialisation = Initialisation::kAuto;
+  // The core projection; nullopt: by view cross-validation.
+  std::optional<model::CoreProjection> core;
+  // Total degree of P over (u1, u2) and its degree in level; nullopt: by view cross-validation.
+  std::optional<int> degree;
+  std::optional<int> level_degree;
+  int max_degree = 12;
+  double q = 0;
+  double outlier_sigma = 6;  // corners; 0 keeps every corner and view
+  double tolerance_px = 1e-6;
+  int max_iterations = 500;
+  bool crosscheck = false;
+  // A start of one's own instead of OpenCV's (tests of the gauge): one pose per view of
+  // CameraViews(), and the principal point of the gauge.
+  std::optional<std::vector<model::ViewPose>> start_poses;
+  std::optional<Eigen::Vector2d> start_principal_point;
+};
+
+// One degree choice the search evaluated.
+struct CameraDegreeTrial {
+  model::CoreProjection core = model::CoreProjection::kPinhole;
+  int degree = 0, level_degree = 0, terms = 0;
+  double cv_rms = 0;  // held-out views, px
+};
+
+struct CameraCalibration {
+  model::CameraModel model;
+  std::vector<CameraDegreeTrial> trials;  // empty with explicit degrees
+  int degree = 0, level_degree = 0;       // the chosen P (its core is model.core)
+  int inverse_degree = 0;
+  std::vector<double> rms_history;        // after each alternation of the final fit
+  std::vector<std::string> notes;         // what was excluded and why, the initialisation's choice
+  double fit_ms = 0, init_ms = 0, crosscheck_ms = 0;
+};
+
+// The views (pose ids) of a set of detections, in order of first appearance.
+std::vector<std::string> CameraViews(const detect::ManifestDetection& detections);
+
+// Throws InputError for fewer than 2 usable views (6 corners or more, not on one line), a
+// non-planar board (board_z ≠ 0), explicit degrees the points cannot support, or an
+// initialisation that fails. `progress(message)` may be empty.
+CameraCalibration CalibrateCamera(const detect::ManifestDetection& detections,
+                                  const CameraCalibrationOptions& options = {},
+                                  const std::function<void(const std::string&)>& progress = {});
+
+// The pose of a board seen by a calibrated camera, from corners with the model fixed: started
+// from a PnP on the unprojected rays, refined on the pixels by Ceres. Throws InputError for
+// fewer than 4 corners or when no start can be found.
+model::ViewPose FitPose(const model::CameraModel& model, const std::vector<Eigen::Vector3d>& board,
+                        const std::vector<Eigen::Vector2d>& pixel, const std::vector<double>& level);
+
+}  // namespace orthocal::camera

@@ -1,0 +1,63 @@
+#pragma once
+// The camera model's residuals and their Jacobians, shared by the per-view pose solves, the
+// joint refinement (both Ceres) and the closed-form cross-validation by view. Private to the
+// camera module.
+
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "orthocal/core/axis_scaling.h"
+#include "orthocal/core/exponent_set.h"
+#include "orthocal/core/polynomial_map.h"
+#include "orthocal/model/camera_model.h"
+
+namespace orthocal::camera {
+
+// One view's corners.
+struct ViewCorners {
+  std::vector<Eigen::Vector3d> board;
+  std::vector<double> level;
+  std::vector<Eigen::Vector2d> pixel;
+  int size() const { return static_cast<int>(pixel.size()); }
+};
+
+// P as raw coefficients: pixel_x = Σ ax_i e_i(t), pixel_y = Σ ay_i e_i(t), t = scaling(u1, u2, level).
+struct Lens {
+  model::CoreProjection core = model::CoreProjection::kPinhole;
+  const ExponentSet* exponents = nullptr;
+  const AxisScaling* scaling = nullptr;
+  const double* ax = nullptr;
+  const double* ay = nullptr;
+
+  static Lens Of(model::CoreProjection core, const PolynomialMap& map) {
+    return {core, &map.exponents(), &map.scaling(), map.coefficients().col(0).data(), map.coefficients().col(1).data()};
+  }
+  int scratch_size() const;
+  // pixel, ∂pixel/∂u (row-major 2 × 2) and, when e is not null, the monomials e(t) (size()).
+  void Evaluate(double u1, double u2, double level, double* pixel, double* jacobian, double* e, double* scratch) const;
+};
+
+// r_i = P(core(R b_i + t), L_i) − z_i, two rows per corner, for pose = (angle-axis, translation);
+// with `jacobian` (2N × 6, row-major) ∂r/∂pose; with `monomials` (N × m, row-major) e(t(u_i)).
+void ViewResiduals(const Lens& lens, const ViewCorners& view, const double* pose, double* residuals,
+                   double* jacobian, double* monomials);
+
+// Poses given P: Levenberg–Marquardt (Ceres, dense QR) on one view's corners from `start`.
+model::ViewPose SolvePose(const Lens& lens, const ViewCorners& view, const model::ViewPose& start);
+
+struct JointRefinement {
+  std::vector<model::ViewPose> poses;
+  Eigen::MatrixXd coefficients;  // terms × 2, in the lens's exponents and scaling
+  int iterations = 0;
+  bool converged = false;
+};
+
+// Every pose and every coefficient at once (Ceres, Schur complement on the poses), from the given
+// start, keeping A_k a_k = d_k for each pixel component k (an affine-subspace manifold): the
+// cross-check of the alternation.
+JointRefinement RefineJointly(model::CoreProjection core, const PolynomialMap& start_lens, const std::vector<Eigen::MatrixXd>& constraint_rows,
+                              const std::vector<Eigen::VectorXd>& constraint_values,
+                              const std::vector<ViewCorners>& views, const std::vector<model::ViewPose>& start_poses);
+
+}  // namespace orthocal::camera
