@@ -120,6 +120,7 @@ orthocal_add_module(sim
 
 orthocal_add_module(detect
   SOURCES src/detect/capture_manifest.cc src/detect/board_detector.cc src/detect/manifest_detection.cc
+    src/detect/corner_files.cc
     src/detect/chessboard_detector.cc
   PUBLIC orthocal::target orthocal::io opencv_core
   PRIVATE opencv_imgproc opencv_imgcodecs opencv_calib3d nlohmann_json::nlohmann_json ${APRILTAG_LIBRARY} ${APRILTAG_UTILS_LIBRARY})
@@ -134,6 +135,7 @@ orthocal_add_module(calib
 # the poses by Ceres, started from OpenCV.
 orthocal_add_module(camera
   SOURCES src/camera/camera_calibration.cc src/camera/lens_residuals.cc src/camera/opencv_initialisation.cc
+    src/camera/opencv_camera.cc
   PUBLIC orthocal::model orthocal::detect
   PRIVATE orthocal::calib Ceres::ceres opencv_calib3d)
 
@@ -143,13 +145,14 @@ orthocal_add_module(correct
   PRIVATE opencv_imgproc)
 
 orthocal_add_module(classical
-  SOURCES src/classical/opencv_camera.cc src/classical/response_curve.cc src/classical/comparison.cc
-  PUBLIC orthocal::calib opencv_core
+  SOURCES src/classical/response_curve.cc src/classical/comparison.cc
+    src/classical/view_pose.cc src/classical/view_comparison.cc
+  PUBLIC orthocal::calib orthocal::camera opencv_core
   PRIVATE orthocal::crosscheck orthocal::io opencv_imgproc opencv_calib3d opencv_photo nlohmann_json::nlohmann_json)
 
 orthocal_add_module(report
-  SOURCES src/report/calibration_report.cc src/report/comparison_report.cc
-  PUBLIC orthocal::calib orthocal::classical
+  SOURCES src/report/calibration_report.cc src/report/comparison_report.cc src/report/camera_report.cc
+  PUBLIC orthocal::calib orthocal::classical orthocal::camera
   PRIVATE opencv_imgproc)
 
 orthocal_add_module(paper
@@ -169,7 +172,7 @@ add_executable(orthocal
   tools/orthocal/undistort_command.cc
   tools/orthocal/map_command.cc
   tools/orthocal/compare_command.cc)
-target_link_libraries(orthocal PRIVATE orthocal::classical orthocal::paper orthocal::target orthocal::calib orthocal::report orthocal::correct opencv_imgproc CLI11::CLI11 nlohmann_json::nlohmann_json
+target_link_libraries(orthocal PRIVATE orthocal::classical orthocal::paper orthocal::target orthocal::calib orthocal::camera orthocal::report orthocal::correct opencv_imgproc CLI11::CLI11 nlohmann_json::nlohmann_json
   orthocal_warnings)
 set_target_properties(orthocal PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 install(TARGETS orthocal RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -56,6 +56,11 @@ orthocal_add_test(correct undistort LIBS orthocal::correct orthocal::calib ortho
 orthocal_add_test(cli calibrate_command LIBS orthocal::io nlohmann_json::nlohmann_json opencv_imgcodecs)
 add_dependencies(cli_calibrate_command_test orthocal)
 
-orthocal_add_test(classical opencv_camera LIBS orthocal::classical orthocal::sim)
+orthocal_add_test(camera opencv_camera LIBS orthocal::camera orthocal::sim)
 orthocal_add_test(classical comparison LIBS orthocal::classical orthocal::sim)
 orthocal_add_test(cli compare_command LIBS orthocal::io nlohmann_json::nlohmann_json)
+
+# Not a test: the accuracy figures of docs/calibration.md (build/tests/measure_camera_truth CALIB SCENE).
+add_executable(measure_camera_truth support/measure_camera_truth.cc)
+target_link_libraries(measure_camera_truth PRIVATE orthocal::model orthocal::sim orthocal_warnings)
+target_include_directories(measure_camera_truth PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

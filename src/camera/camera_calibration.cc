@@ -42,8 +42,14 @@ std::string Fixed(double v, int digits) {
 
 // The fewest corners a view needs for its pose to be determined well.
 constexpr int kMinViewCorners = 6;
-// The pinhole core is a candidate while every ray is within this angle of the axis.
-constexpr double kPinholeMaxAngle = 80.0 * M_PI / 180.0;
+// The pinhole core is a candidate while every ray is within this angle of the axis (beyond it
+// tan θ stretches the periphery so far that a polynomial in it is poorly conditioned), and the
+// start while every ray is within the second.
+constexpr double kPinholeMaxAngle = 75.0 * M_PI / 180.0;
+constexpr double kPinholeStartAngle = 55.0 * M_PI / 180.0;
+// More outlier corners than this fraction at once means the model, not the corners, is wrong:
+// none are excluded then.
+constexpr double kMaxOutlierFraction = 0.05;
 
 struct Observation {
   int capture = 0, tag = 0, corner = 0;
@@ -93,22 +99,91 @@ struct Gauge {
   }
 };
 
-// What P is: its core projection and degrees.
+// What P is: its core projection and degrees. Every term of total degree ≤ `degree` over the scaled
+// (u1, u2), and above that, up to `radial`, only the radial terms t1·|t|^(2k) and t2·|t|^(2k) of odd
+// degree 2k + 1: what a rotationally symmetric lens adds at high order, at two terms a degree
+// where the full set adds g + 1. Each term times level^l, l ≤ level_degree.
 struct LensShape {
   CoreProjection core = CoreProjection::kPinhole;
-  int degree = 6, level_degree = 0;
-  bool operator==(const LensShape& o) const { return core == o.core && degree == o.degree && level_degree == o.level_degree; }
+  int degree = 6, radial = 6, level_degree = 0;
+  bool operator==(const LensShape& o) const {
+    return core == o.core && degree == o.degree && radial == o.radial && level_degree == o.level_degree;
+  }
 };
 
+// The monomials P is written in: every term of total degree ≤ radial over (u1, u2).
 ExponentSet LensExponents(int degree, int level_degree) {
   return calib::ComponentExponents({degree, degree, level_degree}, degree);
 }
+ExponentSet LensExponents(const LensShape& s) { return LensExponents(s.radial, s.level_degree); }
 
 int LensTerms(int degree, int level_degree) { return (degree + 1) * (degree + 2) / 2 * (level_degree + 1); }
+int LensTerms(const LensShape& s) {
+  int radial = 0;
+  for (int g = s.degree + 1; g <= s.radial; ++g) radial += g % 2 == 1 ? 2 : 0;
+  return ((s.degree + 1) * (s.degree + 2) / 2 + radial) * (s.level_degree + 1);
+}
 
 std::string ShapeLabel(const LensShape& s) {
   return model::CoreName(s.core) + " degree " + std::to_string(s.degree) +
+         (s.radial > s.degree ? " + radial to " + std::to_string(s.radial) : "") +
          (s.level_degree ? ", level degree " + std::to_string(s.level_degree) : "");
+}
+
+std::string ShapeDegrees(const LensShape& s) {
+  return std::to_string(s.degree) + (s.radial > s.degree ? "+r" + std::to_string(s.radial) : "");
+}
+
+// The rows R with R a = 0 that keep the terms of degree g in (degree, radial] radial: for each
+// level power, the degree-g coefficients lie in the span of t1·|t|^(g−1) and t2·|t|^(g−1) (odd g)
+// or vanish (even g).
+Eigen::MatrixXd RadialConstraints(const ExponentSet& e, const LensShape& s) {
+  std::vector<Eigen::VectorXd> rows;
+  for (int l = 0; l <= s.level_degree; ++l) {
+    for (int g = s.degree + 1; g <= s.radial; ++g) {
+      // The degree-g monomials at this level power: t1^i t2^(g−i), i = 0..g.
+      std::vector<int> index(static_cast<size_t>(g + 1));
+      for (int i = 0; i <= g; ++i) index[static_cast<size_t>(i)] = *e.Find({i, g - i, l});
+      Eigen::MatrixXd allowed(g + 1, g % 2 == 1 ? 2 : 0);
+      if (g % 2 == 1) {
+        const int k = (g - 1) / 2;
+        allowed.setZero();
+        double binomial = 1;
+        for (int a = 0; a <= k; ++a) {
+          allowed(2 * a + 1, 0) = binomial;  // t1 · t1^(2a) t2^(2(k−a))
+          allowed(2 * a, 1) = binomial;      // t2 · t1^(2a) t2^(2(k−a))
+          binomial = binomial * (k - a) / (a + 1);
+        }
+      }
+      // The complement of the allowed span, orthonormal.
+      Eigen::MatrixXd complement;
+      if (allowed.cols() == 0) {
+        complement = Eigen::MatrixXd::Identity(g + 1, g + 1);
+      } else {
+        Eigen::HouseholderQR<Eigen::MatrixXd> qr(allowed);
+        const Eigen::MatrixXd q = qr.householderQ() * Eigen::MatrixXd::Identity(g + 1, g + 1);
+        complement = q.rightCols(g + 1 - allowed.cols());
+      }
+      for (Eigen::Index c = 0; c < complement.cols(); ++c) {
+        Eigen::VectorXd row = Eigen::VectorXd::Zero(e.size());
+        for (int i = 0; i <= g; ++i) row[index[static_cast<size_t>(i)]] = complement(i, c);
+        rows.push_back(row);
+      }
+    }
+  }
+  Eigen::MatrixXd out(static_cast<Eigen::Index>(rows.size()), e.size());
+  for (size_t r = 0; r < rows.size(); ++r) out.row(static_cast<Eigen::Index>(r)) = rows[r].transpose();
+  return out;
+}
+
+// The lens's scaling: isotropic about the axis in u (so that radial terms are radial), the
+// level's range to [-1, 1].
+AxisScaling LensScaling(const Eigen::MatrixXd& x) {
+  double h = 0;
+  for (Eigen::Index i = 0; i < x.rows(); ++i) h = std::max({h, std::abs(x(i, 0)), std::abs(x(i, 1))});
+  const AxisScaling level = AxisScaling::FromPoints(x.col(2));
+  return AxisScaling::FromCenterAndHalfRange(Eigen::Vector3d(0, 0, level.center()[0]),
+                                             Eigen::Vector3d(h > 0 ? h : 1.0, h > 0 ? h : 1.0, level.half_range()[0]));
 }
 
 // P fitted to the used corners of the used views at their poses.
@@ -151,7 +226,12 @@ LensFit FitLens(const std::vector<View>& views, const LensShape& shape, const Ga
   options.values = values;
   options.input_names = {"u1", "u2", "level"};
   options.output_names = {"pixel_x", "pixel_y"};
-  out.fit = FitScattered(LensExponents(shape.degree, shape.level_degree), x, z, AxisScaling::FromPoints(x), options);
+  const ExponentSet exponents = LensExponents(shape);
+  if (shape.radial > shape.degree) {
+    const Eigen::MatrixXd radial = RadialConstraints(exponents, shape);
+    options.monomial_constraints = {radial, radial};
+  }
+  out.fit = FitScattered(exponents, x, z, LensScaling(x), options);
   out.rms = std::sqrt(out.fit.residuals.squaredNorm() / std::max(1, n));
   out.x = std::move(x);
   return out;
@@ -393,86 +473,101 @@ double WidestRay(const std::vector<View>& views) {
   return widest;
 }
 
-// Candidates at fixed poses: the cores allowed, every total degree at the current level degree,
-// then the level degrees at the best; the fewest terms within 1 % of the best.
+// The lens shapes the search tries, at fixed poses. With `around`, only the neighbours of that
+// shape (its core, degree ± 1, radial degree ± 2); otherwise every allowed core with every total
+// degree (up to 7, and beyond while it helps), then, for the cores within 3× of the best, radial
+// extensions of the low degrees (until two in a row bring nothing), then the level degrees. The
+// fewest terms within 1 % of the best error win.
 LensShape SearchShape(const std::vector<View>& views, const Gauge& gauge, const CameraCalibrationOptions& options,
-                      int min_degree, int max_level_degree, const LensShape& start, std::vector<CameraDegreeTrial>* trials) {
+                      int max_level_degree, const LensShape& start, const std::optional<LensShape>& around,
+                      std::vector<CameraDegreeTrial>* trials) {
+  constexpr int kMaxRadial = 11;
   const int points = UsedPoints(views);
   std::vector<CoreProjection> cores;
   if (options.core) {
     cores = {*options.core};
+  } else if (around) {
+    cores = {around->core};
   } else {
     if (WidestRay(views) < kPinholeMaxAngle) cores.push_back(CoreProjection::kPinhole);
     cores.push_back(CoreProjection::kEquidistant);
     cores.push_back(CoreProjection::kStereographic);
   }
-  std::vector<int> degrees;
-  if (options.degree) {
-    degrees = {*options.degree};
-  } else {
-    for (int d = std::max(1, min_degree); d <= options.max_degree; ++d) degrees.push_back(d);
-  }
   std::vector<int> levels;
   for (int k = 0; k <= max_level_degree; ++k) {
     if (!options.level_degree || k == *options.level_degree) levels.push_back(k);
   }
-  std::map<std::tuple<int, int, int>, double> tried;
-  auto evaluate = [&](const LensShape& s) {
-    const auto key = std::make_tuple(static_cast<int>(s.core), s.degree, s.level_degree);
-    if (tried.count(key)) return tried[key];
-    double score = std::numeric_limits<double>::infinity();
-    if (LensTerms(s.degree, s.level_degree) * 4 <= points) {
-      try {
-        score = ViewCrossValidation(views, FitLens(views, s, gauge, options.q, true), options.q);
-      } catch (const InputError&) {
-      }
-    }
-    tried[key] = score;
-    if (std::isfinite(score)) trials->push_back({s.core, s.degree, s.level_degree, LensTerms(s.degree, s.level_degree), score});
-    return score;
-  };
+  std::map<std::tuple<int, int, int, int>, double> tried;
   LensShape best = start;
   if (std::find(levels.begin(), levels.end(), best.level_degree) == levels.end()) best.level_degree = levels.front();
   double best_score = std::numeric_limits<double>::infinity();
-  auto consider = [&](const LensShape& s) {
-    const double score = evaluate(s);
+  auto consider = [&](LensShape s) {
+    if (options.degree && s.degree != *options.degree) return std::numeric_limits<double>::infinity();
+    if (options.radial_degree && s.radial != std::max(s.degree, *options.radial_degree)) return std::numeric_limits<double>::infinity();
+    if (s.degree < 1 || s.degree > options.max_degree || s.radial < s.degree || s.radial > std::max(kMaxRadial, s.degree)) {
+      return std::numeric_limits<double>::infinity();
+    }
+    const auto key = std::make_tuple(static_cast<int>(s.core), s.degree, s.radial, s.level_degree);
+    if (!tried.count(key)) {
+      double score = std::numeric_limits<double>::infinity();
+      if (LensTerms(s) * 4 <= points) {
+        try {
+          score = ViewCrossValidation(views, FitLens(views, s, gauge, options.q, true), options.q);
+        } catch (const InputError&) {
+        }
+      }
+      tried[key] = score;
+      if (std::isfinite(score)) trials->push_back({s.core, s.degree, s.radial, s.level_degree, LensTerms(s), score});
+    }
+    const double score = tried[key];
     if (score < best_score) best_score = score, best = s;
     return score;
   };
+  // Explicit degrees are candidates of their own.
+  const int fixed_degree = options.degree.value_or(0);
+  const int fixed_radial = options.radial_degree ? std::max(fixed_degree, *options.radial_degree) : fixed_degree;
   for (int round = 0; round < 2; ++round) {
-    const int k_before = best.level_degree;
-    // Every core up to degree 7; then the cores within 3× of the best go on, each until four
-    // degrees in a row bring nothing (odd and even degrees alternate in how well they suit a
-    // radial lens).
-    std::map<CoreProjection, double> core_best;
-    std::map<CoreProjection, int> core_best_degree;
-    for (CoreProjection core : cores) {
-      core_best[core] = std::numeric_limits<double>::infinity();
-      for (int d : degrees) {
-        if (d > 7 && degrees.size() > 1) break;
-        const double score = consider({core, d, best.level_degree});
-        if (score < core_best[core]) core_best[core] = score, core_best_degree[core] = d;
+    const int k = best.level_degree;
+    if (around) {
+      for (int d = around->degree - 1; d <= around->degree + 1; ++d) {
+        for (int r = around->radial - 2; r <= around->radial + 2; r += 2) consider({around->core, d, std::max(d, r), k});
+      }
+    } else if (fixed_degree > 0) {
+      for (CoreProjection core : cores) consider({core, fixed_degree, fixed_radial, k});
+    } else {
+      std::map<CoreProjection, double> core_best;
+      std::map<CoreProjection, int> core_best_degree;
+      for (CoreProjection core : cores) {
+        core_best[core] = std::numeric_limits<double>::infinity();
+        for (int d = 1; d <= options.max_degree; ++d) {
+          if (d > 7 && d - core_best_degree[core] > 4) break;
+          const double score = consider({core, d, d, k});
+          if (score < core_best[core]) core_best[core] = score, core_best_degree[core] = d;
+        }
+      }
+      for (CoreProjection core : cores) {
+        if (!(core_best[core] <= 3 * best_score)) continue;
+        for (int d = 1; d <= std::min(5, core_best_degree[core]); ++d) {
+          double line_best = tried.count({static_cast<int>(core), d, d, k}) ? tried[{static_cast<int>(core), d, d, k}]
+                                                                           : std::numeric_limits<double>::infinity();
+          int misses = 0;
+          for (int r = d + 1 + (d % 2 == 0 ? 0 : 1); r <= kMaxRadial && misses < 2; r += 2) {
+            const double score = consider({core, d, r, k});
+            if (score < line_best) line_best = score, misses = 0; else ++misses;
+          }
+        }
       }
     }
-    for (CoreProjection core : cores) {
-      if (!(core_best[core] <= 3 * best_score)) continue;
-      for (int d : degrees) {
-        if (d <= 7) continue;
-        if (d - core_best_degree[core] > 4) break;
-        const double score = consider({core, d, best.level_degree});
-        if (score < core_best[core]) core_best[core] = score, core_best_degree[core] = d;
-      }
-    }
-    for (int k : levels) consider({best.core, best.degree, k});
-    if (best.level_degree == k_before) break;
+    for (int level : levels) consider({best.core, best.degree, best.radial, level});
+    if (best.level_degree == k) break;
   }
   if (!std::isfinite(best_score)) {
-    throw InputError("too few corners to fit even a degree-1 lens (" + std::to_string(points) + " observations); add views");
+    throw InputError("too few corners to fit the lens (" + std::to_string(points) + " observations); add views or lower the degree");
   }
   LensShape choice = best;
   for (const auto& [key, score] : tried) {
-    const LensShape s{static_cast<CoreProjection>(std::get<0>(key)), std::get<1>(key), std::get<2>(key)};
-    if (score <= 1.01 * best_score && LensTerms(s.degree, s.level_degree) < LensTerms(choice.degree, choice.level_degree)) choice = s;
+    const LensShape s{static_cast<CoreProjection>(std::get<0>(key)), std::get<1>(key), std::get<2>(key), std::get<3>(key)};
+    if (score <= 1.01 * best_score && LensTerms(s) < LensTerms(choice)) choice = s;
   }
   return choice;
 }
@@ -651,7 +746,7 @@ ScatteredFit FitInverse(const LensFit& forward, int max_degree, int* degree_out)
   std::optional<ScatteredFit> best;
   double best_max = std::numeric_limits<double>::infinity();
   int since_best = 0;
-  for (int d = std::max(3, forward.shape.degree - 2); d <= max_degree && since_best < 3; ++d) {
+  for (int d = std::max(3, forward.shape.radial - 2); d <= max_degree && since_best < 3; ++d) {
     if (LensTerms(d, forward.shape.level_degree) * 4 > y.rows()) break;
     ScatteredFit q;
     try {
@@ -869,7 +964,7 @@ CameraCalibration CalibrateCamera(const detect::ManifestDetection& detections, c
   }
   out.init_ms = MsSince(t_init);
   for (size_t v = 0; v < views.size(); ++v) views[v].pose = start[v];
-  if (!options.core && shape.core == CoreProjection::kPinhole && WidestRay(views) >= kPinholeMaxAngle) {
+  if (!options.core && shape.core == CoreProjection::kPinhole && WidestRay(views) >= kPinholeStartAngle) {
     shape.core = CoreProjection::kEquidistant;
   }
   if (options.core) shape.core = *options.core;
@@ -881,78 +976,101 @@ CameraCalibration CalibrateCamera(const detect::ManifestDetection& detections, c
                      " levels, the views have " + std::to_string(m.levels.size()));
   }
   shape.degree = options.degree.value_or(shape.core == CoreProjection::kPinhole ? 5 : 7);
+  shape.radial = std::max(shape.degree, options.radial_degree.value_or(shape.degree));
   shape.level_degree = std::min(options.level_degree.value_or(0), max_level_degree);
-  if (options.degree && LensTerms(shape.degree, shape.level_degree) * 4 > UsedPoints(views)) {
-    throw InputError("degree " + std::to_string(shape.degree) + " has " + std::to_string(LensTerms(shape.degree, shape.level_degree)) +
-                     " terms per component; the " + std::to_string(UsedPoints(views)) +
+  if (options.degree && LensTerms(shape) * 4 > UsedPoints(views)) {
+    throw InputError("degree " + ShapeDegrees(shape) + " has " + std::to_string(LensTerms(shape)) + " terms per component; the " +
+                     std::to_string(UsedPoints(views)) +
                      " corner observations support at most a quarter as many; lower it or add views");
   }
   const bool search = !options.degree || !options.core || (!options.level_degree && max_level_degree > 0);
 
-  // 2.–4. Alternation; core and degrees by view; outliers.
+  // 2.–4. Alternation; outliers; core and degrees by view (a full search, then one around its
+  // choice at the poses that choice converges to); outliers again.
   LensFit fit;
-  int searches = 0, outlier_rounds = 0;
-  while (true) {
+  auto converge = [&] {
     say("alternating: " + ShapeLabel(shape));
     fit = Converge(&views, shape, gauge, options, &out.rms_history);
-    if (search && searches < 2) {
-      ++searches;
-      say("choosing the core and degree by cross-validation over views");
-      // The first search ranges over every core and degree; the second, at the poses of the
-      // first choice, only around it.
-      CameraCalibrationOptions around = options;
-      if (searches == 2) {
-        around.core = shape.core;
-        around.max_degree = std::min(options.max_degree, shape.degree + 2);
-      }
-      const LensShape next = SearchShape(views, gauge, around, searches == 2 ? shape.degree - 2 : 1, max_level_degree, shape,
-                                         &out.trials);
-      if (!(next == shape)) {
-        shape = next;
-        continue;
-      }
-    }
-    if (options.outlier_sigma > 0 && outlier_rounds < 3) {
-      ++outlier_rounds;
+  };
+  auto exclude_outliers = [&](int rounds) {
+    bool any = false;
+    for (int round = 0; round < rounds && options.outlier_sigma > 0; ++round) {
+      const std::vector<View> before = views;
+      const size_t outliers_before = m.outliers.size(), notes_before = out.notes.size();
       const int found = MarkOutliers(&views, detections, FitLens(views, shape, gauge, options.q, true), options, &m.outliers,
                                      &out.notes);
-      if (found > 0) {
-        if (std::count_if(views.begin(), views.end(), [](const View& v) { return !v.excluded; }) < 2) {
-          throw InputError(detections.manifest + ": fewer than 2 views are left after excluding outliers");
-        }
-        say(std::to_string(found) + " outlier" + (found > 1 ? "s" : "") + " excluded; re-converging");
-        searches = std::min(searches, 1);
-        continue;
+      if (found == 0) return any;
+      if (found > kMaxOutlierFraction * UsedPoints(before)) {
+        views = before;
+        m.outliers.resize(outliers_before);
+        out.notes.resize(notes_before);
+        out.notes.push_back(std::to_string(found) + " corners lie beyond " + Fixed(options.outlier_sigma, 1) +
+                            " robust sigmas, too many to be outliers (over 5 %); none were excluded: the lens model may not "
+                            "suit these views");
+        return any;
       }
+      any = true;
+      if (std::count_if(views.begin(), views.end(), [](const View& v) { return !v.excluded; }) < 2) {
+        throw InputError(detections.manifest + ": fewer than 2 views are left after excluding outliers");
+      }
+      say(std::to_string(found) + " outlier" + (found > 1 ? "s" : "") + " excluded; re-converging");
+      converge();
     }
-    break;
+    return any;
+  };
+  auto search_shape = [&](bool around) {
+    say(around ? "checking the core and degree around the choice, at its poses" : "choosing the core and degree by cross-validation over views");
+    const LensShape next = SearchShape(views, gauge, options, max_level_degree, shape,
+                                       around ? std::optional<LensShape>(shape) : std::nullopt, &out.trials);
+    if (next == shape) return false;
+    shape = next;
+    converge();
+    return true;
+  };
+  // The full search at the start's poses (OpenCV's are close to the truth; an unsuitable first
+  // model would bend them), then converge, then look around the choice at its own poses.
+  if (search) {
+    say("choosing the core and degree by cross-validation over views, at the start's poses");
+    shape = SearchShape(views, gauge, options, max_level_degree, shape, std::nullopt, &out.trials);
   }
+  converge();
+  exclude_outliers(3);
+  if (search && search_shape(true)) exclude_outliers(2);
   m.core = shape.core;
   out.degree = shape.degree;
+  out.radial = shape.radial;
   out.level_degree = shape.level_degree;
-  // Every trial once, at its latest poses, in order of core, level degree and degree.
+  out.terms = LensTerms(shape);
+  // Every trial once, at its latest poses, in order of core, level degree, degree and radial degree.
   {
-    std::map<std::tuple<int, int, int>, CameraDegreeTrial> latest;
-    for (const CameraDegreeTrial& t : out.trials) latest[{static_cast<int>(t.core), t.level_degree, t.degree}] = t;
+    std::map<std::tuple<int, int, int, int>, CameraDegreeTrial> latest;
+    for (const CameraDegreeTrial& t : out.trials) latest[{static_cast<int>(t.core), t.level_degree, t.degree, t.radial}] = t;
     out.trials.clear();
     for (const auto& [key, t] : latest) out.trials.push_back(t);
   }
   fit = FitLens(views, shape, gauge, options.q, true);
   const double view_cv = ViewCrossValidation(views, fit, options.q);
+  for (size_t r = 0; r < fit.rows.size(); ++r) {
+    const auto [vi, k] = fit.rows[r];
+    out.residuals.push_back({vi, views[static_cast<size_t>(vi)].obs[static_cast<size_t>(k)].pixel,
+                             fit.fit.residuals.row(static_cast<Eigen::Index>(r)).transpose()});
+  }
 
   // 5. The inverse, and the model.
   say("fitting the inverse");
   const ScatteredFit inverse = FitInverse(fit, 12, &out.inverse_degree);
-  const std::vector<int> forward_degrees = {shape.degree, shape.degree, shape.level_degree};
+  const std::vector<int> forward_degrees = {shape.radial, shape.radial, shape.level_degree};
   const std::vector<int> inverse_degrees = {out.inverse_degree, out.inverse_degree, shape.level_degree};
-  m.forward = {Component(fit.fit.map, 0, "pixel_x", "px", {"u1", "u2", "level"}, forward_degrees, shape.degree),
-               Component(fit.fit.map, 1, "pixel_y", "px", {"u1", "u2", "level"}, forward_degrees, shape.degree)};
+  m.forward = {Component(fit.fit.map, 0, "pixel_x", "px", {"u1", "u2", "level"}, forward_degrees, shape.radial),
+               Component(fit.fit.map, 1, "pixel_y", "px", {"u1", "u2", "level"}, forward_degrees, shape.radial)};
+  m.lens_degree = shape.degree;
+  m.lens_radial_degree = shape.radial;
   m.inverse = {Component(inverse.map, 0, "u1", "1", {"pixel_x", "pixel_y", "level"}, inverse_degrees, out.inverse_degree),
                Component(inverse.map, 1, "u2", "1", {"pixel_x", "pixel_y", "level"}, inverse_degrees, out.inverse_degree)};
   const int n = static_cast<int>(fit.rows.size());
   const int used_views = static_cast<int>(std::count_if(views.begin(), views.end(), [](const View& v) { return !v.excluded; }));
   // Free parameters: both components' terms less the three gauge constraints, and 6 per view.
-  const double dof = 2.0 * n - (2.0 * LensTerms(shape.degree, shape.level_degree) - 3.0) - 6.0 * used_views;
+  const double dof = 2.0 * n - (2.0 * LensTerms(shape) - 3.0) - 6.0 * used_views;
   for (int c = 0; c < 2; ++c) {
     model::ComponentStats& s = m.forward[static_cast<size_t>(c)].stats;
     s.observations = n;
@@ -1030,9 +1148,13 @@ CameraCalibration CalibrateCamera(const detect::ManifestDetection& detections, c
     Eigen::VectorXd e0(mt), e1(mt);
     EvaluateMonomialDerivative(shape_map.exponents(), t0v, {0, 0, 0}, e0.data());
     EvaluateMonomialDerivative(shape_map.exponents(), t0v, {1, 0, 0}, e1.data());
-    std::vector<Eigen::MatrixXd> rows = {e0.transpose(), Eigen::MatrixXd(2, mt)};
+    const Eigen::MatrixXd radial = shape.radial > shape.degree ? RadialConstraints(shape_map.exponents(), shape) : Eigen::MatrixXd(0, mt);
+    std::vector<Eigen::MatrixXd> rows = {Eigen::MatrixXd(1 + radial.rows(), mt), Eigen::MatrixXd(2 + radial.rows(), mt)};
+    rows[0].row(0) = e0.transpose();
+    rows[0].bottomRows(radial.rows()) = radial;
     rows[1].row(0) = e0.transpose();
     rows[1].row(1) = e1.transpose() / shape_map.scaling().half_range()[0];
+    rows[1].bottomRows(radial.rows()) = radial;
     const std::vector<Eigen::VectorXd> values = {Eigen::VectorXd::Constant(1, gauge.principal_point.x()),
                                                  Eigen::Vector2d(gauge.principal_point.y(), 0.0)};
     std::vector<ViewCorners> corners_used;
@@ -1044,6 +1166,30 @@ CameraCalibration CalibrateCamera(const detect::ManifestDetection& detections, c
     }
     const JointRefinement joint = RefineJointly(shape.core, shape_map, rows, values, corners_used, poses_used);
     const PolynomialMap joint_map(shape_map.exponents(), shape_map.scaling(), joint.coefficients);
+    model::CameraModel jm = m;
+    jm.forward = {Component(joint_map, 0, "pixel_x", "px", {"u1", "u2", "level"}, forward_degrees, shape.radial),
+                  Component(joint_map, 1, "pixel_y", "px", {"u1", "u2", "level"}, forward_degrees, shape.radial)};
+    double sum2 = 0;
+    int count = 0;
+    const Lens joint_lens = Lens::Of(shape.core, joint_map);
+    for (size_t v = 0, used_index = 0; v < joint_views.size(); ++v) {
+      if (joint_views[v].excluded) continue;
+      const model::ViewPose& pose = joint.poses[used_index];
+      jm.views[v].camera_from_board = pose;
+      double p[6];
+      PoseArray(pose, p);
+      std::vector<double> r(2 * static_cast<size_t>(corners_used[used_index].size()));
+      ViewResiduals(joint_lens, corners_used[used_index], p, r.data(), nullptr, nullptr);
+      double view2 = 0;
+      for (double e : r) view2 += e * e;
+      jm.views[v].rms = std::sqrt(view2 / std::max(1, corners_used[used_index].size()));
+      sum2 += view2;
+      count += corners_used[used_index].size();
+      ++used_index;
+    }
+    jm.summary.rms = count ? std::sqrt(sum2 / count) : 0.0;
+    jm.summary.initialisation += " (joint Ceres refinement)";
+    out.joint = std::move(jm);
     const auto [rms, worst] = ProjectionDifference(m, joint_map, m.DefaultLevel());
     s.crosscheck_rms = rms;
     s.crosscheck_max = worst;

@@ -9,9 +9,8 @@
 #include <limits>
 #include <set>
 
-#include <opencv2/calib3d.hpp>
-#include <opencv2/core.hpp>
 
+#include "orthocal/camera/opencv_camera.h"
 #include "orthocal/core/error.h"
 
 namespace orthocal::camera {
@@ -25,14 +24,9 @@ constexpr int kCornersPerView = 24;
 constexpr double kPoorRms = 1.0;
 constexpr double kWideAngle = 60.0 * M_PI / 180.0;
 
-struct Subsample {
-  std::vector<std::vector<cv::Point3d>> object;
-  std::vector<std::vector<cv::Point2d>> image;
-};
-
 // Each view's distinct board points (the first observation of each), evenly thinned.
-Subsample Thin(const std::vector<ViewCorners>& views) {
-  Subsample s;
+std::vector<View> Thin(const std::vector<ViewCorners>& views) {
+  std::vector<View> out;
   for (const ViewCorners& v : views) {
     std::vector<int> rows;
     std::set<std::array<double, 3>> seen;
@@ -41,31 +35,31 @@ Subsample Thin(const std::vector<ViewCorners>& views) {
       if (seen.insert({b.x(), b.y(), b.z()}).second) rows.push_back(i);
     }
     const double step = std::max(1.0, static_cast<double>(rows.size()) / kCornersPerView);
-    std::vector<cv::Point3d> object;
-    std::vector<cv::Point2d> image;
+    View thin;
     for (double k = 0; k < static_cast<double>(rows.size()); k += step) {
       const int i = rows[static_cast<size_t>(k)];
-      const Eigen::Vector3d& b = v.board[static_cast<size_t>(i)];
-      object.emplace_back(b.x(), b.y(), b.z());
-      image.emplace_back(v.pixel[static_cast<size_t>(i)].x(), v.pixel[static_cast<size_t>(i)].y());
+      thin.board.push_back(v.board[static_cast<size_t>(i)].head<2>());
+      thin.pixel.push_back(v.pixel[static_cast<size_t>(i)]);
     }
-    s.object.push_back(object);
-    s.image.push_back(image);
+    out.push_back(thin);
   }
-  return s;
+  return out;
 }
 
-void Finish(OpenCvStart* out, const cv::Matx33d& k, const std::vector<cv::Mat>& rvecs, const std::vector<cv::Mat>& tvecs) {
-  out->fx = k(0, 0);
-  out->fy = k(1, 1);
-  out->principal_point = Eigen::Vector2d(k(0, 2), k(1, 2));
-  for (size_t i = 0; i < rvecs.size(); ++i) {
-    const cv::Vec3d r(rvecs[i]), t(tvecs[i]);
-    model::ViewPose p;
-    p.rotation = Eigen::Vector3d(r[0], r[1], r[2]);
-    p.translation = Eigen::Vector3d(t[0], t[1], t[2]);
-    out->poses.push_back(p);
+OpenCvStart StartOf(const CameraFit& fit) {
+  OpenCvStart out;
+  out.model = ModelName(fit.model);
+  out.rms = fit.rms;
+  out.fx = fit.fx;
+  out.fy = fit.fy;
+  out.principal_point = Eigen::Vector2d(fit.cx, fit.cy);
+  for (const std::array<double, 6>& p : fit.poses) {
+    model::ViewPose pose;
+    pose.rotation = Eigen::Vector3d(p[0], p[1], p[2]);
+    pose.translation = Eigen::Vector3d(p[3], p[4], p[5]);
+    out.poses.push_back(pose);
   }
+  return out;
 }
 
 bool Usable(const OpenCvStart& s) {
@@ -75,89 +69,21 @@ bool Usable(const OpenCvStart& s) {
   return ok;
 }
 
-// calibrateCamera in two stages: k1, k2, p1, p2 from OpenCV's own start, then the rational
-// model from there (a rational model started cold often stalls in a poor minimum).
-OpenCvStart Rational(const Subsample& s, const cv::Size& size) {
-  OpenCvStart out;
-  out.model = "opencv-rational-8";
-  std::vector<std::vector<cv::Point3f>> object(s.object.size());
-  std::vector<std::vector<cv::Point2f>> image(s.image.size());
-  for (size_t v = 0; v < s.object.size(); ++v) {
-    for (const cv::Point3d& p : s.object[v]) object[v].emplace_back(p);
-    for (const cv::Point2d& p : s.image[v]) image[v].emplace_back(p);
-  }
-  const cv::TermCriteria criteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 40, 1e-10);
-  cv::Mat k = cv::Mat::eye(3, 3, CV_64F), d = cv::Mat::zeros(8, 1, CV_64F);
-  std::vector<cv::Mat> rvecs, tvecs;
-  const double first = cv::calibrateCamera(object, image, size, k, d, rvecs, tvecs, cv::CALIB_FIX_K3 | cv::CALIB_USE_LU, criteria);
-  cv::Mat k2 = k.clone(), d2 = d.clone();
-  std::vector<cv::Mat> rvecs2, tvecs2;
-  double second = std::numeric_limits<double>::infinity();
+// A start from OpenCV's model, quickly: few iterations on the thinned corners, the aspect ratio
+// free, and the rational model started from the 5-coefficient fit (a rational model started
+// cold often stalls in a poor minimum); the 5-coefficient fit when the rational one fails.
+OpenCvStart Fit(CameraModelKind model, const std::vector<View>& views, int width, int height) {
+  FitCameraOptions o;
+  o.max_iterations = 40;
+  o.use_lu = true;
+  o.start_from_brown5 = true;
+  o.fix_aspect_ratio = false;
   try {
-    second = cv::calibrateCamera(object, image, size, k2, d2, rvecs2, tvecs2,
-                                 cv::CALIB_RATIONAL_MODEL | cv::CALIB_USE_INTRINSIC_GUESS | cv::CALIB_USE_LU, criteria);
-  } catch (const cv::Exception&) {
+    return StartOf(FitCamera(model, views, width, height, o));
+  } catch (const InputError&) {
+    if (model != CameraModelKind::kRational8) throw;
+    return StartOf(FitCamera(CameraModelKind::kBrown5, views, width, height, o));
   }
-  if (second < first) {
-    out.rms = second;
-    Finish(&out, cv::Matx33d(k2), rvecs2, tvecs2);
-  } else {
-    out.model = "opencv-4";
-    out.rms = first;
-    Finish(&out, cv::Matx33d(k), rvecs, tvecs);
-  }
-  return out;
-}
-
-// cv::fisheye in two stages, k1 alone and then k1..k4, from its own start or, where that fails
-// (its per-view homography start breaks on some steep views), from an equidistant guess: f = the
-// image's half-diagonal over 90°, the principal point at the centre.
-OpenCvStart Fisheye(const Subsample& s, const cv::Size& size) {
-  OpenCvStart out;
-  out.model = "opencv-fisheye-4";
-  const cv::TermCriteria criteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 60, 1e-10);
-  const int flags = cv::fisheye::CALIB_RECOMPUTE_EXTRINSIC | cv::fisheye::CALIB_FIX_SKEW;
-  const int first_stage = flags | cv::fisheye::CALIB_FIX_K2 | cv::fisheye::CALIB_FIX_K3 | cv::fisheye::CALIB_FIX_K4;
-  cv::Mat k = cv::Mat::eye(3, 3, CV_64F), d = cv::Mat::zeros(4, 1, CV_64F);
-  std::vector<cv::Mat> rvecs, tvecs;
-  try {
-    cv::fisheye::calibrate(s.object, s.image, size, k, d, rvecs, tvecs, first_stage, criteria);
-  } catch (const cv::Exception&) {
-    const double f = 0.5 * std::hypot(size.width, size.height) / (0.5 * M_PI);
-    k = (cv::Mat_<double>(3, 3) << f, 0, 0.5 * (size.width - 1), 0, f, 0.5 * (size.height - 1), 0, 0, 1);
-    d = cv::Mat::zeros(4, 1, CV_64F);
-    cv::fisheye::calibrate(s.object, s.image, size, k, d, rvecs, tvecs, first_stage | cv::fisheye::CALIB_USE_INTRINSIC_GUESS,
-                           criteria);
-  }
-  // The first stage's RMS, at its own parameters.
-  std::vector<cv::Point2d> projected;
-  double sum2 = 0;
-  size_t count = 0;
-  for (size_t v = 0; v < s.object.size(); ++v) {
-    cv::fisheye::projectPoints(s.object[v], projected, rvecs[v], tvecs[v], k, d);
-    for (size_t i = 0; i < projected.size(); ++i) {
-      const cv::Point2d e = projected[i] - s.image[v][i];
-      sum2 += e.dot(e);
-    }
-    count += projected.size();
-  }
-  out.rms = std::sqrt(sum2 / std::max<size_t>(1, count));
-  cv::Mat k2 = k.clone(), d2 = d.clone();
-  std::vector<cv::Mat> rvecs2, tvecs2;
-  try {
-    const double rms = cv::fisheye::calibrate(s.object, s.image, size, k2, d2, rvecs2, tvecs2,
-                                              flags | cv::fisheye::CALIB_USE_INTRINSIC_GUESS, criteria);
-    if (rms < out.rms) {
-      out.rms = rms;
-      k = k2;
-      rvecs = rvecs2;
-      tvecs = tvecs2;
-    }
-  } catch (const cv::Exception&) {
-    // k1 alone is start enough.
-  }
-  Finish(&out, cv::Matx33d(k), rvecs, tvecs);
-  return out;
 }
 
 // The largest angle from the optical axis of any corner, at the start's poses.
@@ -176,15 +102,14 @@ double WidestAngle(const OpenCvStart& s, const std::vector<ViewCorners>& views) 
 }  // namespace
 
 OpenCvStart StartFromOpenCv(const std::vector<ViewCorners>& views, int width, int height, Initialisation choice) {
-  const Subsample s = Thin(views);
-  const cv::Size size(width, height);
+  const std::vector<View> thin = Thin(views);
   auto attempt = [&](bool fisheye, std::string* error) -> std::optional<OpenCvStart> {
     try {
-      OpenCvStart start = fisheye ? Fisheye(s, size) : Rational(s, size);
+      OpenCvStart start = Fit(fisheye ? CameraModelKind::kFisheye4 : CameraModelKind::kRational8, thin, width, height);
       if (Usable(start)) return start;
       *error = (fisheye ? "cv::fisheye::calibrate" : "cv::calibrateCamera") + std::string(" returned unusable parameters");
-    } catch (const cv::Exception& e) {
-      *error = (fisheye ? "cv::fisheye::calibrate: " : "cv::calibrateCamera: ") + e.err;
+    } catch (const InputError& e) {
+      *error = e.what();
     }
     return std::nullopt;
   };

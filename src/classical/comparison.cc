@@ -13,54 +13,20 @@
 #include <opencv2/imgproc.hpp>
 
 #include "orthocal/calib/observations.h"
-#include "orthocal/classical/opencv_camera.h"
+#include "orthocal/camera/opencv_camera.h"
 #include "orthocal/classical/response_curve.h"
 #include "orthocal/core/error.h"
 #include "orthocal/crosscheck/ceres_polynomial_fit.h"
 #include "orthocal/io/image_io.h"
+#include "scoring.h"
+#include "view_comparison.h"
 
 namespace orthocal::classical {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-
-double MsSince(Clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-}
 
 // One corner observation.
 using Obs = calib::CornerObservation;
-
-// Errors of one method, pooled.
-struct Errors {
-  double sum2 = 0, max = 0;
-  int n = 0;
-  void Add(double e) {
-    sum2 += e * e;
-    max = std::max(max, std::abs(e));
-    ++n;
-  }
-  double Rms() const { return n ? std::sqrt(sum2 / n) : 0.0; }
-};
-
-struct Accumulator {
-  ComparisonRow row;
-  Errors fit, held, outside;
-  void Fail(const std::string& message) {
-    if (row.error.empty()) row.error = message;
-  }
-  ComparisonRow Finish() {
-    row.fit_rms = fit.Rms();
-    row.heldout_rms = held.Rms();
-    row.heldout_max = held.max;
-    row.fit_points = fit.n;
-    row.heldout_points = held.n;
-    row.outside_rms = outside.Rms();
-    row.outside_max = outside.max;
-    row.outside_points = outside.n;
-    return row;
-  }
-};
 
 // The detections without the corners of `drop` tags, or without the captures at `drop_level`.
 detect::ManifestDetection WithoutTags(const detect::ManifestDetection& d, const std::set<int>& drop) {
@@ -83,12 +49,6 @@ detect::ManifestDetection WithoutLevel(const detect::ManifestDetection& d, doubl
 }
 
 int Terms(const calib::FittedComponent& c) { return static_cast<int>(c.fit.orthonormal_coefficients().rows()); }
-
-std::string Fixed(double v, int digits) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.*f", digits, v);
-  return buf;
-}
 
 std::string Pad(const std::string& s, size_t width) { return s.size() >= width ? s : std::string(width - s.size(), ' ') + s; }
 
@@ -538,6 +498,12 @@ Comparison Compare(const detect::CaptureManifest& manifest, const detect::Manife
   for (const Obs& o : data.obs) tags.insert(o.tag);
   out.tags = static_cast<int>(tags.size());
   out.observations = static_cast<int>(data.obs.size());
+  if (detections.multi_pose) {
+    // Many views: the camera models, folded by view; no brightness lattice.
+    if (options.geometry) CompareViews(detections, options, &out, say);
+    if (options.photometry) out.notes.push_back("photometry: skipped, a multi-pose set has no brightness lattice");
+    return out;
+  }
   if (options.folds < 2 || options.folds > out.tags) {
     throw InputError("folds " + std::to_string(options.folds) + ": give 2 to " + std::to_string(out.tags) +
                      " (the number of " + (detections.target.is_chessboard() ? "corners" : "tags") + " detected)");
@@ -586,6 +552,7 @@ std::string ToJson(const Comparison& c) {
             {"height", c.height},
             {"captures", c.captures},
             {"tags", c.tags},
+            {"views", c.views},
             {"observations", c.observations},
             {"folds", c.folds},
             {"heldout_levels", c.heldout_levels},
@@ -598,7 +565,8 @@ std::string ToJson(const Comparison& c) {
 
 std::string ToText(const Comparison& c) {
   std::string s = c.manifest + ": " + std::to_string(c.captures) + " capture(s), " + std::to_string(c.tags) + " tags or corners, " +
-                  std::to_string(c.observations) + " corner observations, " + (c.multi_pose ? "one pose per capture" : "one pose") + "\n";
+                  std::to_string(c.observations) + " corner observations, " +
+                  (c.multi_pose ? std::to_string(c.views) + " views" : "one pose") + "\n";
   auto table = [&](const std::string& kind, const std::string& title) {
     bool any = false;
     for (const ComparisonRow& r : c.rows) any = any || r.kind == kind;
@@ -624,8 +592,10 @@ std::string ToText(const Comparison& c) {
       s += line;
     }
   };
-  table("geometry", "geometry, px (" + std::to_string(c.folds) +
-                        "-fold by tag; held-out: corners inside the training corners' hull; outside: beyond it)");
+  table("geometry", c.multi_pose ? "geometry, px (" + std::to_string(c.folds) + "-fold by view over " + std::to_string(c.views) +
+                                       " views; a held-out view's pose from half its corners, scored on the other half, and back)"
+                                 : "geometry, px (" + std::to_string(c.folds) +
+                                       "-fold by tag; held-out: corners inside the training corners' hull; outside: beyond it)");
   std::string levels;
   for (double l : c.heldout_levels) levels += (levels.empty() ? "" : ", ") + Fixed(l, 3);
   table("photometry", "photometry, % of the true level (leave-one-level-out over " + levels + ")");

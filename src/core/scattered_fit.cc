@@ -36,15 +36,29 @@ ScatteredFit FitScattered(const ExponentSet& exponents, const Eigen::MatrixXd& x
   fit.coefficients = b / denominator;
   // Constraints: the projection of ĉ onto A c = d, per component.
   fit.constraint_rows.resize(static_cast<size_t>(p));
-  for (int k = 0; k < p && !options.constraints.empty(); ++k) {
-    const std::vector<PointConstraint>& list = options.constraints[static_cast<size_t>(k)];
-    if (list.empty()) continue;
-    Eigen::MatrixXd a(static_cast<Eigen::Index>(list.size()), m);
-    Eigen::VectorXd d(static_cast<Eigen::Index>(list.size()));
+  if (!options.monomial_constraints.empty() && static_cast<int>(options.monomial_constraints.size()) != p) {
+    throw InputError("fit: monomial constraints are given per component");
+  }
+  for (int k = 0; k < p; ++k) {
+    const std::vector<PointConstraint> none;
+    const std::vector<PointConstraint>& list = options.constraints.empty() ? none : options.constraints[static_cast<size_t>(k)];
+    const Eigen::MatrixXd structure =
+        options.monomial_constraints.empty() ? Eigen::MatrixXd(0, m) : options.monomial_constraints[static_cast<size_t>(k)];
+    if (structure.cols() != m) throw InputError("fit: a monomial constraint has the wrong number of terms");
+    const Eigen::Index rows = static_cast<Eigen::Index>(list.size()) + structure.rows();
+    if (rows == 0) continue;
+    Eigen::MatrixXd a(rows, m);
+    Eigen::VectorXd d = Eigen::VectorXd::Zero(rows);
     for (size_t r = 0; r < list.size(); ++r) {
       if (list[r].point.size() != exponents.dims()) throw InputError("fit: a constraint's point has the wrong dimension");
       a.row(static_cast<Eigen::Index>(r)) = fit.basis.EvaluateDerivative(list[r].point, list[r].derivative).transpose();
       d[static_cast<Eigen::Index>(r)] = list[r].value;
+    }
+    // R a = R Γᵀ c: the rows in the orthonormal coefficients.
+    if (structure.rows() > 0) a.bottomRows(structure.rows()) = structure * fit.basis.gamma().transpose();
+    for (Eigen::Index r = 0; r < rows; ++r) {  // unit rows: the rank test does not depend on their scales
+      const double norm = a.row(r).norm();
+      if (norm > 0) a.row(r) /= norm, d[r] /= norm;
     }
     const Eigen::LLT<Eigen::MatrixXd> aat(a * a.transpose());
     if (aat.info() != Eigen::Success || aat.rcond() < 1e-14) {

@@ -151,8 +151,10 @@ std::string ToJson(const ManifestDetection& d) {
   for (const CaptureDetection& c : d.captures) {
     Json corners = Json::array();
     for (const DetectedCorner& k : c.detection.corners) {
-      Json j = {{"tag_id", k.tag_id}, {"corner", k.corner}, {"board_x", k.board_x}, {"board_y", k.board_y},
-                {"pixel_x", k.pixel_x}, {"pixel_y", k.pixel_y}};
+      Json j = {{"tag_id", k.tag_id}, {"corner", k.corner}, {"board_x", k.board_x}, {"board_y", k.board_y}};
+      if (k.board_z != 0) j["board_z"] = k.board_z;
+      j["pixel_x"] = k.pixel_x;
+      j["pixel_y"] = k.pixel_y;
       if (k.intensity) j["intensity"] = *k.intensity;
       j["refined"] = k.refined;
       corners.push_back(j);

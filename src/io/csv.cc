@@ -18,13 +18,29 @@ std::string Trim(std::string s) {
   return s.substr(i);
 }
 
-std::vector<std::string> Split(const std::string& line) {
+std::vector<std::string> Split(const std::string& line, char separator) {
   std::vector<std::string> cells;
+  if (separator == ' ') {
+    std::stringstream ss(line);
+    std::string cell;
+    while (ss >> cell) cells.push_back(Trim(cell));
+    return cells;
+  }
   std::stringstream ss(line);
   std::string cell;
-  while (std::getline(ss, cell, ',')) cells.push_back(Trim(cell));
-  if (!line.empty() && line.back() == ',') cells.push_back("");
+  while (std::getline(ss, cell, separator)) cells.push_back(Trim(cell));
+  if (!line.empty() && line.back() == separator) cells.push_back("");
   return cells;
+}
+
+bool IsNumber(const std::string& c) {
+  try {
+    size_t used = 0;
+    std::stod(c, &used);
+    return used == c.size();
+  } catch (const std::exception&) {
+    return false;
+  }
 }
 
 }  // namespace
@@ -36,27 +52,31 @@ int CsvTable::Column(const std::string& name) const {
   return -1;
 }
 
-CsvTable ReadCsv(const std::string& path) {
+int TextTable::Column(const std::string& name) const {
+  for (size_t i = 0; i < header.size(); ++i) {
+    if (header[i] == name) return static_cast<int>(i);
+  }
+  return -1;
+}
+
+TextTable ReadTextTable(const std::string& path, char separator) {
   std::stringstream in(ReadFile(path));
-  CsvTable t;
+  TextTable t;
   std::string line;
   int number = 0;
   while (std::getline(in, line)) {
     ++number;
-    if (Trim(line).empty()) continue;
-    const std::vector<std::string> cells = Split(line);
+    std::string trimmed = Trim(line);
+    if (trimmed.empty()) continue;
+    if (separator == ' ' && trimmed[0] == '#') {
+      if (!t.header.empty()) continue;  // a comment
+      trimmed = trimmed.substr(1);
+    }
+    const std::vector<std::string> cells = Split(trimmed, separator);
     if (t.header.empty()) {
       for (const std::string& c : cells) {
         if (c.empty()) throw InputError(path + ":" + std::to_string(number) + ": an empty column name in the header");
-        bool numeric = true;
-        try {
-          size_t used = 0;
-          std::stod(c, &used);
-          numeric = used == c.size();
-        } catch (const std::exception&) {
-          numeric = false;
-        }
-        if (numeric) {
+        if (IsNumber(c)) {
           throw InputError(path + ":" + std::to_string(number) + ": the first line must be a header naming the columns, not '" + c + "'");
         }
       }
@@ -67,24 +87,37 @@ CsvTable ReadCsv(const std::string& path) {
       throw InputError(path + ":" + std::to_string(number) + ": " + std::to_string(cells.size()) + " values, but the header has " +
                        std::to_string(t.header.size()) + " columns");
     }
-    std::vector<double> row;
-    for (size_t i = 0; i < cells.size(); ++i) {
-      double v = 0;
-      try {
-        size_t used = 0;
-        v = std::stod(cells[i], &used);
-        if (used != cells[i].size()) throw std::invalid_argument(cells[i]);
-      } catch (const std::exception&) {
-        throw InputError(path + ":" + std::to_string(number) + ": column " + t.header[i] + " holds '" + cells[i] + "', not a number");
-      }
-      if (!std::isfinite(v)) {
-        throw InputError(path + ":" + std::to_string(number) + ": column " + t.header[i] + " is not finite");
-      }
-      row.push_back(v);
-    }
-    t.rows.push_back(row);
+    t.rows.push_back(cells);
+    t.lines.push_back(number);
   }
   if (t.header.empty()) throw InputError(path + ": empty; a header row naming the columns is required");
+  return t;
+}
+
+double CellNumber(const TextTable& t, size_t row, int column, const std::string& path) {
+  const std::string& cell = t.rows[row][static_cast<size_t>(column)];
+  const std::string where = path + ":" + std::to_string(t.lines[row]) + ": column " + t.header[static_cast<size_t>(column)];
+  double v = 0;
+  try {
+    size_t used = 0;
+    v = std::stod(cell, &used);
+    if (used != cell.size()) throw std::invalid_argument(cell);
+  } catch (const std::exception&) {
+    throw InputError(where + " holds '" + cell + "', not a number");
+  }
+  if (!std::isfinite(v)) throw InputError(where + " is not finite");
+  return v;
+}
+
+CsvTable ReadCsv(const std::string& path) {
+  const TextTable text = ReadTextTable(path, ',');
+  CsvTable t;
+  t.header = text.header;
+  for (size_t r = 0; r < text.rows.size(); ++r) {
+    std::vector<double> row;
+    for (size_t i = 0; i < text.header.size(); ++i) row.push_back(CellNumber(text, r, static_cast<int>(i), path));
+    t.rows.push_back(row);
+  }
   return t;
 }
 

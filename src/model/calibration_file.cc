@@ -273,6 +273,8 @@ CameraModel ReadCamera(const Reader& r, const Json& j) {
     m.summary.initialisation = e.value("initialisation", "");
     m.summary.initial_rms = e.value("initial_rms", 0.0);
     m.summary.iterations = e.value("iterations", 0);
+    m.lens_degree = e.value("lens_degree", 0);
+    m.lens_radial_degree = e.value("lens_radial_degree", 0);
   }
   const std::vector<std::string> fin = {"u1", "u2", "level"};
   const Json& fwd = r.At(j, "forward", "");
@@ -416,6 +418,8 @@ std::string ToJson(const CameraModel& m) {
             {"estimator", {{"method", "orthonormal recursive estimator (Sizov) on the scattered u points, alternating with "
                                       "the poses"},
                            {"q", m.q},
+                           {"lens_degree", m.lens_degree},
+                           {"lens_radial_degree", m.lens_radial_degree},
                            {"initialisation", s.initialisation},
                            {"initial_rms", Number(s.initial_rms)},
                            {"iterations", s.iterations}}},

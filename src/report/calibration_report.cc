@@ -10,6 +10,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "orthocal/io/atomic_file.h"
+#include "drawing.h"
 #include "html.h"
 
 namespace orthocal::report {
@@ -17,18 +18,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-const cv::Scalar kInk(40, 40, 40), kGrid(200, 200, 200), kBlue(180, 90, 20), kRed(30, 30, 200);
-
-// A "nice" arrow scale: the largest 1-2-5 step with the longest arrow at most `target` px.
-double ArrowScale(double longest, double target) {
-  if (!(longest > 0)) return 1.0;
-  const double raw = target / longest;
-  const double decade = std::pow(10.0, std::floor(std::log10(raw)));
-  for (double m : {5.0, 2.0, 1.0}) {
-    if (m * decade <= raw) return m * decade;
-  }
-  return decade;
-}
 
 struct CornerVectors {
   std::vector<cv::Point2d> at;

@@ -59,7 +59,7 @@ std::string WriteComparisonReport(const std::string& dir, const classical::Compa
   h << "<!doctype html>\n<html><head><meta charset=\"utf-8\"><title>orthocal comparison</title>\n" << kStyle
     << "</head><body>\n<h1>orthocal comparison</h1>\n<p>Manifest <code>" << Html(c.manifest) << "</code>: " << c.captures
     << " capture(s), " << c.width << "&times;" << c.height << ", " << c.tags << " tags (or chessboard corners), "
-    << c.observations << " corner observations, " << (c.multi_pose ? "one pose per capture" : "one pose") << ".</p>\n"
+    << c.observations << " corner observations, " << (c.multi_pose ? std::to_string(c.views) + " views, folded by view" : "one pose") << ".</p>\n"
     << "<p>Every figure is measured on points the method was not fitted to: geometry " << c.folds
     << "-fold by tag (the same folds for every method), the error being the distance in px from the observed corner; "
     << "photometry leave-one-level-out, the error being 100&middot;(recovered level &minus; true level)/true level. "

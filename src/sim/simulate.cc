@@ -3,12 +3,14 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <array>
 #include <map>
 
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "orthocal/core/error.h"
 #include "orthocal/io/atomic_file.h"
 #include "orthocal/sim/gaussian_noise.h"
 #include "orthocal/sim/paper_sensor.h"
@@ -249,6 +251,51 @@ SimulationOutput SimulateViews(const Scene& scene, const std::string& directory,
 }
 
 }  // namespace
+
+std::string SimulateCorners(const Scene& scene, const std::string& directory, double sigma) {
+  namespace fs = std::filesystem;
+  if (scene.type != "camera") throw InputError("corners: only a camera scene has corners");
+  if (!(sigma >= 0) || !std::isfinite(sigma)) throw InputError("corner noise must be a finite number >= 0 px");
+  const target::BoardGeometry board(scene.target);
+  const CameraModel& c = scene.camera;
+  GaussianNoise noise(ImageSeed(scene.seed, 1 << 20));
+  std::string csv = "image,pose,level,tag_id,corner,board_x,board_y,board_z,pixel_x,pixel_y\n";
+  const int views = scene.views.empty() ? 1 : static_cast<int>(scene.views.size());
+  for (int v = 0; v < views; ++v) {
+    const CameraTruth truth(SceneForView(scene, v));
+    char prefix[32];
+    std::snprintf(prefix, sizeof prefix, "view_%02d_", v);
+    for (double level : scene.levels) {
+      for (int r = 0; r < scene.repeats; ++r) {
+        const std::string image = "captures/" + std::string(scene.views.empty() ? "" : prefix) + "level_" + LevelName(level) + "_" +
+                                  std::to_string(r + 1) + ".png";
+        for (int id = scene.target.first_id; id < scene.target.first_id + scene.target.tag_count(); ++id) {
+          std::array<Eigen::Vector2d, 4> pixel;
+          bool inside = true;
+          for (int k = 0; k < 4 && inside; ++k) {
+            const target::BoardCorner b = board.Corner(id, k);
+            const auto z = truth.PixelOfBoard(Eigen::Vector2d(b.x, b.y), level);
+            inside = z && z->x() >= 2 && z->y() >= 2 && z->x() <= c.width - 3 && z->y() <= c.height - 3;
+            if (inside) pixel[static_cast<size_t>(k)] = *z;
+          }
+          if (!inside) continue;
+          for (int k = 0; k < 4; ++k) {
+            const target::BoardCorner b = board.Corner(id, k);
+            const double px = pixel[static_cast<size_t>(k)].x() + noise.Normal(0.0, sigma);
+            const double py = pixel[static_cast<size_t>(k)].y() + noise.Normal(0.0, sigma);
+            char line[320];
+            std::snprintf(line, sizeof line, "%s,%d,%.17g,%d,%d,%.17g,%.17g,0,%.17g,%.17g\n", image.c_str(), v, level, id, k, b.x,
+                          b.y, px, py);
+            csv += line;
+          }
+        }
+      }
+    }
+  }
+  const std::string path = (fs::path(directory) / "corners.csv").string();
+  io::WriteFileAtomically(path, csv);
+  return path;
+}
 
 SimulationOutput Simulate(const Scene& scene, const std::string& directory,
                           const std::function<void(int, int)>& progress) {

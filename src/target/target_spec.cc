@@ -261,6 +261,10 @@ void Validate(const TargetSpec& spec, const std::string& source) {
 }
 
 std::string ToJson(const TargetSpec& spec) {
+  if (spec.is_points()) {
+    const nlohmann::ordered_json j = {{"type", spec.type}, {"units", spec.units}};
+    return j.dump(2);
+  }
   if (spec.type == "chessboard") {
     const nlohmann::ordered_json j = {{"type", spec.type}, {"cols", spec.cols}, {"rows", spec.rows},
                                       {"square", spec.square}, {"units", spec.units}, {"detector", spec.detector}};

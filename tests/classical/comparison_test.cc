@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "orthocal/camera/opencv_camera.h"
 #include "orthocal/core/error.h"
 #include "orthocal/sim/scene.h"
 #include "support/truth_detections.h"
@@ -169,22 +170,46 @@ TEST(Comparison, ReproducesOpenCvsCalibrationOfItsLeftImages) {
     std::ofstream(path) << manifest.dump();
     const detect::CaptureManifest m = detect::LoadManifest(path);
     const detect::ManifestDetection d = detect::DetectManifest(m);
-    const Comparison c = Compare(m, d);
-    const ComparisonRow* r = c.Row("opencv-5");
-    ASSERT_TRUE(r && r->error.empty() && r->intrinsics);
-    const auto& k = *r->intrinsics;
-    std::printf("%s corners: %d observations; fx %.3f fy %.3f cx %.3f cy %.3f, RMS %.4f px; held-out %.4f px\n", detector.c_str(),
-                c.observations, k[0], k[1], k[2], k[3], r->fit_rms, r->heldout_rms);
-    EXPECT_TRUE(c.Row("ceres") == nullptr);  // one pose per capture: no polynomial rows
+    // OpenCV's sample calibration (flags = CALIB_FIX_ASPECT_RATIO, its default criteria) on these
+    // corners reproduces left_intrinsics.yml.
+    std::vector<camera::View> views;
+    int observations = 0;
+    for (const detect::CaptureDetection& cap : d.captures) {
+      camera::View v;
+      for (const detect::DetectedCorner& k : cap.detection.corners) {
+        v.board.emplace_back(k.board_x, k.board_y);
+        v.pixel.emplace_back(k.pixel_x, k.pixel_y);
+      }
+      observations += static_cast<int>(v.board.size());
+      if (v.board.size() >= 6) views.push_back(v);
+    }
+    const camera::CameraFit fit = camera::FitCamera(camera::CameraModelKind::kBrown5, views, 640, 480);
+    std::printf("%s corners: %d observations; fx %.3f fy %.3f cx %.3f cy %.3f, RMS %.4f px\n", detector.c_str(), observations,
+                fit.fx, fit.fy, fit.cx, fit.cy, fit.rms);
+    const std::array<double, 4> k = {fit.fx, fit.fy, fit.cx, fit.cy};
     if (detector == "classic") {
-      EXPECT_EQ(c.observations, 13 * 54);
+      EXPECT_EQ(observations, 13 * 54);
       EXPECT_NEAR(k[0], 535.9157, 0.005 * 535.9157);
       EXPECT_DOUBLE_EQ(k[0], k[1]);
       EXPECT_NEAR(k[2], 342.2832, 2.0);
       EXPECT_NEAR(k[3], 235.5708, 2.0);
-      EXPECT_NEAR(r->fit_rms, 0.3926, 0.02);
+      EXPECT_NEAR(fit.rms, 0.3926, 0.02);
+      // compare folds the 13 views by view: every method scored on held-out views.
+      CompareOptions o;
+      o.photometry = false;
+      const Comparison c = Compare(m, d, o);
+      EXPECT_EQ(c.views, 13);
+      for (const char* method : {"orthocal", "ceres-joint", "opencv-5", "opencv-rational-8"}) {
+        const ComparisonRow* r = c.Row(method);
+        ASSERT_TRUE(r) << method;
+        EXPECT_TRUE(r->error.empty()) << method << ": " << r->error;
+        EXPECT_GT(r->heldout_points, 600) << method;
+        std::printf("  %-20s held-out %.4f px\n", method, r->heldout_rms);
+      }
+      // orthocal and the joint Ceres refinement of the same model agree.
+      EXPECT_NEAR(c.Row("orthocal")->heldout_rms, c.Row("ceres-joint")->heldout_rms, 1e-3);
     } else {
-      EXPECT_GE(c.observations, 12 * 54);
+      EXPECT_GE(observations, 12 * 54);
       EXPECT_NEAR(k[0], 535.9157, 0.01 * 535.9157);
     }
   }

@@ -10,11 +10,14 @@
 
 #include "cli_support.h"
 #include "orthocal/calib/calibration.h"
+#include "orthocal/camera/camera_calibration.h"
 #include "orthocal/calib/calibration_file.h"
 #include "orthocal/core/error.h"
 #include "orthocal/detect/manifest_detection.h"
 #include "orthocal/io/atomic_file.h"
+#include "orthocal/model/calibration_file.h"
 #include "orthocal/report/calibration_report.h"
+#include "orthocal/report/camera_report.h"
 
 namespace orthocal::cli {
 namespace {
@@ -29,6 +32,11 @@ struct CalibrateArgs {
   std::string report;
   bool json = false;
   bool no_dark = false;
+  InputOptions input;
+  // The camera model (many views).
+  std::string core = "auto";
+  std::string init = "auto";
+  bool crosscheck = false;
 };
 
 using Json = nlohmann::ordered_json;
@@ -44,14 +52,164 @@ Json ComponentSummary(const calib::FittedComponent& c) {
           {"outliers", c.outliers}};
 }
 
+double Ms(std::chrono::steady_clock::time_point since) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - since).count();
+}
+
+// --degrees for a camera model: "auto", or "D[+rR][,L]": the total degree D over u, radial terms
+// up to degree R beyond it, and the degree L in level.
+void ParseCameraDegrees(const std::string& text, camera::CameraCalibrationOptions* o) {
+  if (text == "auto") return;
+  const std::string usage = "--degrees '" + text + "': for many views give the lens's total degree D, optionally +rR (radial "
+                            "terms up to degree R) and ,L (its degree in level), e.g. 5, 3+r7 or 5,1; or 'auto'";
+  int d = 0, r = -1, l = -1;
+  size_t at = 0;
+  auto number = [&](int* out) {
+    size_t used = 0;
+    try {
+      *out = std::stoi(text.substr(at), &used);
+    } catch (const std::exception&) {
+      throw InputError(usage);
+    }
+    at += used;
+  };
+  number(&d);
+  if (text.compare(at, 2, "+r") == 0) {
+    at += 2;
+    number(&r);
+  }
+  if (at < text.size() && text[at] == ',') {
+    ++at;
+    number(&l);
+  }
+  if (at != text.size()) throw InputError(usage);
+  if (d < 1 || d > 20 || (r >= 0 && (r < d || r > 21)) || l > 4) throw InputError(usage + " (D 1..20, R from D to 21, L 0..4)");
+  o->degree = d;
+  if (r >= 0) o->radial_degree = r;
+  if (l >= 0) o->level_degree = l;
+}
+
+std::string Fixed(double v, int digits) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", digits, v);
+  return buf;
+}
+
+// Many views: the camera model (calib.json version 2).
+int RunCameraCalibration(const CalibrateArgs& a, const detect::ManifestDetection& d, double detect_ms) {
+  camera::CameraCalibrationOptions o;
+  ParseCameraDegrees(a.degrees, &o);
+  if (a.inverse_degrees != "auto") throw InputError("--inverse-degrees is for one pose; a camera model chooses its inverse's degree");
+  if (a.core != "auto") {
+    const auto core = model::CoreFromName(a.core);
+    if (!core) throw InputError("--core '" + a.core + "': give auto, pinhole, equidistant or stereographic");
+    o.core = *core;
+  }
+  o.initialisation = camera::ParseInitialisation(a.init, "--init");
+  o.q = a.q;
+  o.outlier_sigma = a.outlier_sigma;
+  o.crosscheck = a.crosscheck;
+  const bool tty = isatty(fileno(stderr));
+  const auto t1 = std::chrono::steady_clock::now();
+  const camera::CameraCalibration c = camera::CalibrateCamera(d, o, [&](const std::string& m) {
+    if (tty) std::fprintf(stderr, "orthocal calibrate: %s\n", m.c_str());
+  });
+  const double fit_ms = Ms(t1);
+  const model::CameraModel& m = c.model;
+  io::WriteFileAtomically(a.output, model::ToJson(m));
+  std::string report_index;
+  if (!a.report.empty()) report_index = report::WriteCameraReport(a.report, c);
+  int used = 0;
+  for (const model::CameraView& v : m.views) used += v.excluded ? 0 : 1;
+  Eigen::Matrix2d jac;
+  const Eigen::Vector2d axis = m.Forward(Eigen::Vector2d::Zero(), m.gauge_level, &jac);
+  const model::CameraSummary& s = m.summary;
+  if (a.json) {
+    Json views = Json::array();
+    for (const model::CameraView& v : m.views) {
+      views.push_back({{"id", v.id}, {"corners", v.corners}, {"rms", Number(v.rms)}, {"excluded", v.excluded}, {"note", v.note}});
+    }
+    Json trials = Json::array();
+    for (const camera::CameraDegreeTrial& t : c.trials) {
+      trials.push_back({{"core", model::CoreName(t.core)}, {"degree", t.degree}, {"radial_degree", t.radial},
+                        {"level_degree", t.level_degree},
+                        {"terms", t.terms}, {"view_cv_rms", Number(t.cv_rms)}});
+    }
+    Json outliers = Json::array();
+    for (const model::Outlier& x : m.outliers) {
+      outliers.push_back({{"component", x.component}, {"image", x.image}, {"tag_id", x.tag_id}, {"corner", x.corner},
+                          {"studentised_residual", x.loo_residual}});
+    }
+    Json j = {{"calibration", a.output},
+              {"model", "camera"},
+              {"report", report_index.empty() ? Json(nullptr) : Json(report_index)},
+              {"views", used},
+              {"views_excluded", static_cast<int>(m.views.size()) - used},
+              {"observations", s.observations},
+              {"initialisation", s.initialisation},
+              {"initial_rms", Number(s.initial_rms)},
+              {"core", model::CoreName(m.core)},
+              {"degree", c.degree},
+              {"radial_degree", c.radial},
+              {"level_degree", c.level_degree},
+              {"inverse_degree", c.inverse_degree},
+              {"iterations", s.iterations},
+              {"rms", Number(s.rms)},
+              {"noise_sigma_px", s.noise_sigma ? Number(*s.noise_sigma) : Json(nullptr)},
+              {"view_cv_rms", Number(s.view_cv_rms)},
+              {"coverage", Number(s.coverage)},
+              {"principal_point", {m.principal_point.x(), m.principal_point.y()}},
+              {"pinhole_at_axis", {{"fx", jac(0, 0)}, {"fy", jac(1, 1)}, {"cx", axis.x()}, {"cy", axis.y()}}},
+              {"round_trip", {{"polynomial_rms", Number(s.round_trip_rms)}, {"polynomial_max", Number(s.round_trip_max)},
+                              {"newton_max", Number(s.newton_max)}}},
+              {"crosscheck", s.crosscheck_rms ? Json({{"rms", Number(*s.crosscheck_rms)}, {"max", Number(*s.crosscheck_max)}})
+                                              : Json(nullptr)},
+              {"per_view", views},
+              {"degree_trials", trials},
+              {"outliers", outliers},
+              {"notes", c.notes},
+              {"timings_ms", {{"detect", detect_ms}, {"fit", fit_ms}, {"crosscheck", c.crosscheck_ms}}}};
+    std::printf("%s\n", j.dump(2).c_str());
+    return kExitOk;
+  }
+  std::printf("orthocal calibrate: %d views (%zu captures), %d corner observations of %d corners, %zu outlier corners\n", used,
+              d.captures.size(), s.observations, s.corners, m.outliers.size());
+  std::printf("  start      %s, RMS %s px\n", s.initialisation.c_str(), Fixed(s.initial_rms, 4).c_str());
+  std::printf("  lens       %s core, total degree %d%s%s (%s)\n", model::CoreName(m.core).c_str(), c.degree,
+              c.radial > c.degree ? (" + radial terms to degree " + std::to_string(c.radial)).c_str() : "",
+              c.level_degree ? (", level degree " + std::to_string(c.level_degree)).c_str() : "",
+              a.degrees == "auto" || !o.core ? "chosen by cross-validation over views" : "as given");
+  std::printf("  fit        RMS %s px after %d alternations; held-out views %s px (cross-validation, split halves)\n",
+              Fixed(s.rms, 4).c_str(), s.iterations, Fixed(s.view_cv_rms, 4).c_str());
+  std::printf("  axis       principal point %s, %s (the gauge); pinhole there fx %s, fy %s\n", Fixed(axis.x(), 2).c_str(),
+              Fixed(axis.y(), 2).c_str(), Fixed(jac(0, 0), 2).c_str(), Fixed(jac(1, 1), 2).c_str());
+  std::printf("  covered    %.1f %% of the frame; unprojection round trip there: inverse polynomial %s px RMS (%s max), "
+              "with Newton %.1e px max\n",
+              100 * s.coverage, Fixed(s.round_trip_rms, 4).c_str(), Fixed(s.round_trip_max, 3).c_str(), s.newton_max);
+  if (s.crosscheck_rms) {
+    std::printf("  crosscheck joint Ceres refinement from the same start: %.2e px RMS, %.2e max from the alternation over the "
+                "covered frame\n",
+                *s.crosscheck_rms, *s.crosscheck_max);
+  }
+  // The worst views.
+  std::vector<const model::CameraView*> order;
+  for (const model::CameraView& v : m.views) order.push_back(&v);
+  std::stable_sort(order.begin(), order.end(), [](const model::CameraView* x, const model::CameraView* y) { return x->rms > y->rms; });
+  std::printf("  views      worst RMS:");
+  for (size_t i = 0; i < order.size() && i < 5; ++i) std::printf(" %s %s px%s;", order[i]->id.c_str(), Fixed(order[i]->rms, 3).c_str(), order[i]->excluded ? " (excluded)" : "");
+  std::printf("\n");
+  for (const std::string& n : c.notes) std::printf("  note       %s\n", n.c_str());
+  std::printf("  detection %.0f ms, calibration %.0f ms%s\n", detect_ms, fit_ms,
+              s.crosscheck_rms ? (" (cross-check " + Fixed(c.crosscheck_ms, 0) + " ms)").c_str() : "");
+  std::printf("wrote %s\n", a.output.c_str());
+  if (!report_index.empty()) std::printf("wrote the report %s\n", report_index.c_str());
+  return kExitOk;
+}
+
 int RunCalibrate(const CalibrateArgs& a) {
   const auto t0 = std::chrono::steady_clock::now();
-  auto ms = [](std::chrono::steady_clock::time_point since) {
-    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - since).count();
-  };
+  auto ms = [](std::chrono::steady_clock::time_point since) { return Ms(since); };
   calib::CalibrationOptions options;
-  options.forward_degrees = calib::ParseDegrees(a.degrees, "--degrees");
-  options.inverse_degrees = calib::ParseDegrees(a.inverse_degrees, "--inverse-degrees");
   if (!(a.q >= 0) || !std::isfinite(a.q)) throw InputError("--q must be a finite number >= 0 (the prior's weight in observations)");
   if (!(a.outlier_sigma >= 0) || !std::isfinite(a.outlier_sigma)) {
     throw InputError("--outlier-sigma must be a finite number >= 0 (0 keeps every point)");
@@ -59,15 +217,15 @@ int RunCalibrate(const CalibrateArgs& a) {
   options.q = a.q;
   options.outlier_sigma = a.outlier_sigma;
   options.use_dark = !a.no_dark;
-  const detect::CaptureManifest manifest = detect::LoadManifest(a.manifest);
   io::CheckNotAnInput(a.output, a.manifest);
+  detect::CaptureManifest manifest;
+  const detect::ManifestDetection d = ReadDetections(a.manifest, a.input, "calibrate", &manifest);
   for (const detect::ManifestImage& m : manifest.captures) io::CheckNotAnInput(a.output, m.path);
-  const bool tty = isatty(fileno(stderr));
-  const detect::ManifestDetection d = detect::DetectManifest(manifest, {}, [&](int done, int total) {
-    if (tty) std::fprintf(stderr, "\rorthocal calibrate: detecting, image %d of %d", done, total);
-  });
-  if (tty) std::fprintf(stderr, "\n");
   const double detect_ms = ms(t0);
+  if (d.multi_pose) return RunCameraCalibration(a, d, detect_ms);
+  options.forward_degrees = calib::ParseDegrees(a.degrees, "--degrees");
+  options.inverse_degrees = calib::ParseDegrees(a.inverse_degrees, "--inverse-degrees");
+  const bool tty = isatty(fileno(stderr));
   const auto t1 = std::chrono::steady_clock::now();
   const calib::Calibration cal = calib::Calibrate(d, options, [&](const std::string& m) {
     if (tty) std::fprintf(stderr, "orthocal calibrate: %s\n", m.c_str());
@@ -152,11 +310,15 @@ Command AddCalibrateCommand(CLI::App& app) {
       "Calibrate from a capture manifest: detect every tag, fit the forward map (board, level -> pixel, "
       "intensity) and the inverse map (pixel, intensity -> board, level) with the orthonormal recursive "
       "estimator, and write calib.json.");
-  sub->add_option("manifest", a->manifest, "Capture manifest (.json)")->required();
+  sub->add_option("manifest", a->manifest,
+                  "Capture manifest (.json), or a corner file: orthocal detections (.json), a corners CSV (.csv) or mrcal's "
+                  "corners.vnl. One pose gives the plane model; several poses (\"pose\" ids) give the camera model")
+      ->required();
   sub->add_option("-o,--output", a->output, "Write the calibration here (calib.json)")->required();
   sub->add_option("--degrees", a->degrees,
-                  "Forward degrees S1,S2,S3 (board x, board y, level) for every component, or 'auto' "
-                  "(per component, lowest leave-one-tag-out error)")
+                  "One pose: forward degrees S1,S2,S3 (board x, board y, level) for every component. Many views: the lens's "
+                  "total degree D, or D,L with its degree in level. 'auto': chosen by cross-validation (leave one tag out; "
+                  "for many views, leave one view out)")
       ->capture_default_str();
   sub->add_option("--inverse-degrees", a->inverse_degrees,
                   "Inverse degrees S1,S2,S3 (pixel x, pixel y, intensity), or 'auto'")
@@ -167,6 +329,18 @@ Command AddCalibrateCommand(CLI::App& app) {
       ->capture_default_str();
   sub->add_flag("--no-dark", a->no_dark, "Do not use the dark frame (a flat at level 0) as the intensity's level 0");
   sub->add_option("--report", a->report, "Write figures and index.html into this folder");
+  sub->add_option("--core", a->core,
+                  "Many views: the core projection of the lens model (pinhole, equidistant, stereographic), or 'auto' "
+                  "(chosen with the degree by cross-validation over views)")
+      ->capture_default_str();
+  sub->add_option("--init", a->init,
+                  "Many views: OpenCV's start, 'rational' (calibrateCamera), 'fisheye' (cv::fisheye) or 'auto' (fisheye too "
+                  "when the rational fit is poor or the views reach 60 degrees from the axis)")
+      ->capture_default_str();
+  sub->add_flag("--crosscheck", a->crosscheck,
+                "Many views: also refine every pose and coefficient jointly with Ceres from the same start, and report how far "
+                "that projection is from the alternation's");
+  AddInputOptions(sub, &a->input);
   sub->add_flag("--json", a->json, "Print a JSON summary on stdout");
   return {sub, [a]() { return RunCalibrate(*a); }};
 }

@@ -1,11 +1,55 @@
 #include "cli_support.h"
 
+#include <unistd.h>
+
+#include <cstdio>
 #include <exception>
 #include <iostream>
 
 #include "orthocal/core/error.h"
+#include "orthocal/detect/capture_manifest.h"
+#include "orthocal/detect/corner_files.h"
+#include "orthocal/target/target_spec.h"
 
 namespace orthocal::cli {
+
+void AddInputOptions(CLI::App* app, InputOptions* options) {
+  app->add_option("--image-size", options->image_size,
+                  "For a corner file: the images' size WxH (default: read from the images it names, beside it)");
+  app->add_option("--target", options->target,
+                  "For a corner file: the target spec (required for mrcal's corners.vnl, a chessboard; recorded otherwise)");
+}
+
+detect::ManifestDetection ReadDetections(const std::string& input, const InputOptions& options, const std::string& command,
+                                         detect::CaptureManifest* manifest) {
+  if (detect::CornerFileKindOf(input) != detect::CornerFileKind::kNone) {
+    detect::CornerFileOptions o;
+    if (!options.image_size.empty()) {
+      int w = 0, h = 0;
+      char x = 0, extra = 0;
+      if (std::sscanf(options.image_size.c_str(), "%d%c%d%c", &w, &x, &h, &extra) != 3 || (x != 'x' && x != 'X') || w < 1 ||
+          h < 1 || w > 100000 || h > 100000) {
+        throw InputError("--image-size '" + options.image_size + "': give the width and height in pixels as WxH, e.g. 752x480");
+      }
+      o.width = w;
+      o.height = h;
+    }
+    if (!options.target.empty()) o.target = target::LoadTargetSpec(options.target);
+    if (manifest) *manifest = detect::CaptureManifest();
+    return detect::LoadCornerFile(input, o);
+  }
+  if (!options.image_size.empty() || !options.target.empty()) {
+    throw InputError(input + ": --image-size and --target are for corner files; a manifest names its images and its target");
+  }
+  const detect::CaptureManifest m = detect::LoadManifest(input);
+  const bool tty = isatty(fileno(stderr));
+  detect::ManifestDetection d = detect::DetectManifest(m, {}, [&](int done, int total) {
+    if (tty) std::fprintf(stderr, "\rorthocal %s: detecting, image %d of %d", command.c_str(), done, total);
+  });
+  if (tty) std::fprintf(stderr, "\n");
+  if (manifest) *manifest = m;
+  return d;
+}
 
 int RunMain(int argc, char** argv) {
   CLI::App app{

@@ -9,6 +9,8 @@
 
 #include <CLI/CLI.hpp>
 
+#include "orthocal/detect/manifest_detection.h"
+
 namespace orthocal::cli {
 
 constexpr int kExitOk = 0;
@@ -30,6 +32,20 @@ Command AddCalibrateCommand(CLI::App& app);
 Command AddUndistortCommand(CLI::App& app);
 Command AddMapCommand(CLI::App& app);
 Command AddCompareCommand(CLI::App& app);
+
+// The detections of a command's input: a capture manifest (detected here, with progress on a
+// terminal), or a corner file from elsewhere (orthocal detections .json, corners .csv, mrcal
+// corners .vnl). `image_size` ("WxH" or empty) and `target` (a spec file or empty) serve corner
+// files; `command` names the caller in progress lines. The manifest, when there is one, is
+// returned in *manifest (its path empty otherwise).
+struct InputOptions {
+  std::string image_size;
+  std::string target;
+};
+detect::ManifestDetection ReadDetections(const std::string& input, const InputOptions& options, const std::string& command,
+                                         detect::CaptureManifest* manifest = nullptr);
+// Registers --image-size and --target on a subcommand.
+void AddInputOptions(CLI::App* app, InputOptions* options);
 
 // Parses argv, runs the chosen subcommand, and maps every error to one line on stderr and its
 // exit code.

@@ -23,12 +23,13 @@ struct CompareArgs {
   std::string degrees = "auto";
   double outlier_sigma = 6;
   std::string only;
+  InputOptions input;
 };
 
 int RunCompare(const CompareArgs& a) {
   classical::CompareOptions options;
   options.folds = a.folds;
-  options.degrees = calib::ParseDegrees(a.degrees, "--degrees");
+  if (a.degrees.find(',') != std::string::npos || a.degrees == "auto") options.degrees = calib::ParseDegrees(a.degrees, "--degrees");
   options.outlier_sigma = a.outlier_sigma;
   if (!(a.outlier_sigma > 0) || !std::isfinite(a.outlier_sigma)) {
     throw InputError("--outlier-sigma " + std::to_string(a.outlier_sigma) + ": give a positive number of robust sigmas (calibrate's default is 6)");
@@ -38,12 +39,18 @@ int RunCompare(const CompareArgs& a) {
     options.geometry = a.only == "geometry";
     options.photometry = a.only == "photometry";
   }
-  const detect::CaptureManifest manifest = detect::LoadManifest(a.manifest);
+  detect::CaptureManifest manifest;
+  const detect::ManifestDetection d = ReadDetections(a.manifest, a.input, "compare", &manifest);
   const bool tty = isatty(fileno(stderr));
-  const detect::ManifestDetection d = detect::DetectManifest(manifest, {}, [&](int done, int total) {
-    if (tty) std::fprintf(stderr, "\rorthocal compare: detecting, image %d of %d", done, total);
-  });
-  if (tty) std::fprintf(stderr, "\n");
+  if (d.multi_pose && a.degrees != "auto") {
+    int degree = 0, used = 0;
+    if (std::sscanf(a.degrees.c_str(), "%d%n", &degree, &used) != 1 || used != static_cast<int>(a.degrees.size()) || degree < 1 ||
+        degree > 20) {
+      throw InputError("--degrees '" + a.degrees + "': for many views give the lens's total degree D (1..20), or 'auto'");
+    }
+    options.camera_degree = degree;
+    options.degrees.reset();
+  }
   const classical::Comparison c = classical::Compare(manifest, d, options, [&](const std::string& m) {
     if (tty) std::fprintf(stderr, "orthocal compare: %s\n", m.c_str());
   });
@@ -67,14 +74,22 @@ Command AddCompareCommand(CLI::App& app) {
       "Compare orthocal's estimator with Ceres (the same polynomial, plain and robust) and the classical solvers "
       "(OpenCV's camera models, flat-field division, OpenCV's response calibration) on the same detections, "
       "scored on held-out tags (geometry, K-fold) and held-out levels (photometry).");
-  sub->add_option("manifest", a->manifest, "Capture manifest (.json); \"poses\": \"multi\" for a classical multi-view set")->required();
+  sub->add_option("manifest", a->manifest,
+                  "Capture manifest (.json), or a corner file (orthocal detections .json, corners .csv, mrcal corners .vnl); "
+                  "a set with several poses is compared view by view")
+      ->required();
   sub->add_flag("--json", a->json, "Print the table as JSON on stdout (rows: method, kind, params, fit_rms, heldout_rms, heldout_max, fit_ms)");
   sub->add_option("--report", a->report, "Write index.html with the tables and bars into this folder");
-  sub->add_option("--folds", a->folds, "Geometry folds K: tags in id order go round-robin into K folds")->capture_default_str();
-  sub->add_option("--degrees", a->degrees, "orthocal's forward degrees S1,S2,S3 in every fold, or 'auto' (chosen per fold)")
+  sub->add_option("--folds", a->folds,
+                  "Geometry folds K: tags in id order (views, for a multi-view set) go round-robin into K folds")
+      ->capture_default_str();
+  sub->add_option("--degrees", a->degrees,
+                  "orthocal's forward degrees S1,S2,S3 in every fold (one pose), or the lens's total degree D (many views), or "
+                  "'auto' (chosen per fold)")
       ->capture_default_str();
   sub->add_option("--outlier-sigma", a->outlier_sigma, "orthocal-rejecting's outlier threshold, in robust sigmas")->capture_default_str();
   sub->add_option("--only", a->only, "Compare only 'geometry' or 'photometry'");
+  AddInputOptions(sub, &a->input);
   return {sub, [a]() { return RunCompare(*a); }};
 }
 

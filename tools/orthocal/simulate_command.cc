@@ -1,12 +1,14 @@
 // orthocal simulate: renders a synthetic capture set with exact ground truth.
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdio>
 #include <memory>
 #include <optional>
 #include <string>
 
 #include "cli_support.h"
+#include "orthocal/core/error.h"
 #include "orthocal/sim/scene.h"
 #include "orthocal/sim/simulate.h"
 
@@ -17,11 +19,24 @@ struct SimulateArgs {
   std::string scene;
   std::string output;
   std::optional<std::uint64_t> seed;
+  std::optional<double> corners;
+  bool no_images = false;
 };
 
 int RunSimulate(const SimulateArgs& a) {
   sim::Scene scene = sim::LoadScene(a.scene);
   if (a.seed) scene.seed = *a.seed;
+  if (a.corners && (!(*a.corners >= 0) || !std::isfinite(*a.corners))) {
+    throw InputError("--corners must be a noise in px >= 0, e.g. 0.03");
+  }
+  if (a.no_images && !a.corners) throw InputError("--no-images writes only the corners; give --corners SIGMA too");
+  if (a.corners) {
+    const std::string path = sim::SimulateCorners(scene, a.output, *a.corners);
+    std::printf("orthocal simulate: the truth's corners with %g px noise in %s\n"
+                "  calibrate them with: orthocal calibrate %s --image-size %dx%d -o calib.json\n",
+                *a.corners, path.c_str(), path.c_str(), scene.camera.width, scene.camera.height);
+    if (a.no_images) return kExitOk;
+  }
   const bool tty = isatty(fileno(stderr));
   const sim::SimulationOutput out = sim::Simulate(scene, a.output, [&](int done, int total) {
     if (tty) std::fprintf(stderr, "\rorthocal simulate: image %d of %d", done, total);
@@ -51,6 +66,10 @@ Command AddSimulateCommand(CLI::App& app) {
   sub->add_option("scene", a->scene, "Scene file (.json)")->required();
   sub->add_option("-o,--output", a->output, "Output folder (created if missing)")->required();
   sub->add_option("--seed", a->seed, "Noise seed, overriding the scene's");
+  sub->add_option("--corners", a->corners,
+                  "Also write corners.csv: the truth's corners with Gaussian noise of this many px (for calibrating apart "
+                  "from the detector)");
+  sub->add_flag("--no-images", a->no_images, "With --corners: write only corners.csv, render nothing");
   return {sub, [a]() { return RunSimulate(*a); }};
 }
 

@@ -63,8 +63,10 @@ struct CameraCalibrationOptions {
   Initialisation initialisation = Initialisation::kAuto;
   // The core projection; nullopt: by view cross-validation.
   std::optional<model::CoreProjection> core;
-  // Total degree of P over (u1, u2) and its degree in level; nullopt: by view cross-validation.
+  // Total degree of P over (u1, u2), the degree its radial terms reach beyond that, and its
+  // degree in level; nullopt: by view cross-validation.
   std::optional<int> degree;
+  std::optional<int> radial_degree;
   std::optional<int> level_degree;
   int max_degree = 12;
   double q = 0;
@@ -81,17 +83,29 @@ struct CameraCalibrationOptions {
 // One degree choice the search evaluated.
 struct CameraDegreeTrial {
   model::CoreProjection core = model::CoreProjection::kPinhole;
-  int degree = 0, level_degree = 0, terms = 0;
+  int degree = 0, radial = 0, level_degree = 0, terms = 0;
   double cv_rms = 0;  // held-out views, px
+};
+
+// A used corner's residual at the final model: observed − P(u), px.
+struct CameraCornerResidual {
+  int view = 0;  // index into model.views
+  Eigen::Vector2d pixel = Eigen::Vector2d::Zero();
+  Eigen::Vector2d residual = Eigen::Vector2d::Zero();
 };
 
 struct CameraCalibration {
   model::CameraModel model;
+  std::vector<CameraCornerResidual> residuals;
   std::vector<CameraDegreeTrial> trials;  // empty with explicit degrees
-  int degree = 0, level_degree = 0;       // the chosen P (its core is model.core)
+  int degree = 0, radial = 0, level_degree = 0;  // the chosen P (its core is model.core)
+  int terms = 0;                                 // its free terms per component, before the gauge
   int inverse_degree = 0;
   std::vector<double> rms_history;        // after each alternation of the final fit
   std::vector<std::string> notes;         // what was excluded and why, the initialisation's choice
+  // With the cross-check: the joint Ceres solution as a camera model (its forward map and poses;
+  // the inverse is the alternation's, a start for Newton on the joint forward map).
+  std::optional<model::CameraModel> joint;
   double fit_ms = 0, init_ms = 0, crosscheck_ms = 0;
 };
 

@@ -54,6 +54,8 @@ struct CompareOptions {
   int folds = 5;
   // orthocal's forward degrees in every fold (nullopt: auto per fold).
   std::optional<std::vector<int>> degrees;
+  // Multi-view sets: the lens's total degree in every fold (nullopt: auto per fold).
+  std::optional<int> camera_degree;
   double outlier_sigma = 6.0;  // orthocal-rejecting's
   // Geometry, photometry, or both.
   bool geometry = true;
@@ -85,6 +87,7 @@ struct Comparison {
   bool multi_pose = false;
   int width = 0, height = 0;
   int captures = 0, tags = 0, observations = 0;
+  int views = 0;  // multi-view sets: the poses, folded by view
   std::vector<double> heldout_levels;
   std::vector<ComparisonRow> rows;
   std::vector<std::string> notes;  // why a part was skipped, and similar

@@ -38,6 +38,9 @@ struct ScatteredFitOptions {
   Eigen::MatrixXd prior;  // ĉ(0), terms × components; empty: zero
   // Per output component (empty: none).
   std::vector<std::vector<PointConstraint>> constraints;
+  // Per output component (empty: none): rows R over the monomial coefficients a with R a = 0,
+  // e.g. a structure imposed on the higher-degree terms.
+  std::vector<Eigen::MatrixXd> monomial_constraints;
   bool values = false;  // also return U, the basis at every point
   std::vector<std::string> input_names, output_names;
 };

@@ -104,6 +104,10 @@ struct CameraModel {
   std::string board_units = "m";
   double q = 0;
   CoreProjection core = CoreProjection::kStereographic;
+  // How P was chosen: every term of total degree ≤ lens_degree, and above that, up to
+  // lens_radial_degree, radial terms only (the components' exponents hold all monomials up to
+  // lens_radial_degree; what they evaluate is the same either way).
+  int lens_degree = 0, lens_radial_degree = 0;
   Eigen::Vector2d principal_point = Eigen::Vector2d::Zero();
   double gauge_level = 1.0;
   std::vector<ModelComponent> forward;  // pixel_x, pixel_y over (u1, u2, level)

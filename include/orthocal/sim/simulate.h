@@ -50,4 +50,12 @@ struct SimulationOutput {
 SimulationOutput Simulate(const Scene& scene, const std::string& directory,
                           const std::function<void(int, int)>& progress = {});
 
+// The truth's corners as a corners CSV (docs/formats.md), without rendering: every tag whose four
+// corners lie inside the frame (2 px in), at every view and level, each pixel coordinate with
+// Gaussian noise of `sigma` px drawn from the scene's seed. Columns image, pose, level, tag_id,
+// corner, board_x, board_y, board_z, pixel_x, pixel_y; images named as Simulate names them.
+// Writes DIR/corners.csv atomically and returns its path. For measuring a calibration against
+// the truth apart from the detector.
+std::string SimulateCorners(const Scene& scene, const std::string& directory, double sigma);
+
 }  // namespace orthocal::sim

@@ -39,6 +39,9 @@ struct TargetSpec {
   std::string detector = "sb";  // chessboard only: "sb" or "classic"
 
   bool is_chessboard() const { return type == "chessboard"; }
+  // "points": a target known only by the board points of its corners, as a corner file from
+  // another detector gives them (no spec file names this type).
+  bool is_points() const { return type == "points"; }
 
   double gap() const { return tag_spacing * tag_size; }
   double pitch() const { return tag_size * (1.0 + tag_spacing); }

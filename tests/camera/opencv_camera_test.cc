@@ -1,4 +1,4 @@
-#include "orthocal/classical/opencv_camera.h"
+#include "orthocal/camera/opencv_camera.h"
 
 #include <cmath>
 
@@ -8,7 +8,7 @@
 #include "orthocal/core/error.h"
 #include "orthocal/sim/camera_model.h"
 
-namespace orthocal::classical {
+namespace orthocal::camera {
 namespace {
 
 // Views of a 9 × 6 board (25 mm) through the simulator's own camera model: the truth comes from
@@ -96,4 +96,4 @@ TEST(OpenCvCamera, TooFewCornersIsAnInputError) {
 }
 
 }  // namespace
-}  // namespace orthocal::classical
+}  // namespace orthocal::camera

@@ -1,4 +1,4 @@
-#include "orthocal/classical/opencv_camera.h"
+#include "orthocal/camera/opencv_camera.h"
 
 #include <cfloat>
 #include <cmath>
@@ -8,7 +8,7 @@
 
 #include "orthocal/core/error.h"
 
-namespace orthocal::classical {
+namespace orthocal::camera {
 namespace {
 
 std::vector<cv::Point3d> Board3d(const std::vector<Eigen::Vector2d>& board) {
@@ -60,7 +60,8 @@ std::vector<CameraModelKind> AllCameraModels() {
           CameraModelKind::kFisheye4};
 }
 
-CameraFit FitCamera(CameraModelKind model, const std::vector<View>& views, int width, int height) {
+CameraFit FitCamera(CameraModelKind model, const std::vector<View>& views, int width, int height,
+                    const FitCameraOptions& options) {
   const std::string name = ModelName(model);
   if (views.empty()) throw InputError(name + ": no views to calibrate");
   std::vector<std::vector<cv::Point3d>> object;
@@ -75,7 +76,7 @@ CameraFit FitCamera(CameraModelKind model, const std::vector<View>& views, int w
   const bool single = views.size() == 1;
   const cv::Size size(width, height);
   const double cx = 0.5 * (width - 1), cy = 0.5 * (height - 1);
-  const cv::TermCriteria criteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 100, DBL_EPSILON);
+  const cv::TermCriteria criteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, options.max_iterations, DBL_EPSILON);
   CameraFit fit;
   fit.model = model;
   cv::Matx33d k(1, 0, cx, 0, 1, cy, 0, 0, 1);
@@ -96,13 +97,41 @@ CameraFit FitCamera(CameraModelKind model, const std::vector<View>& views, int w
       // fisheye wants float or double 3-channel points; vectors of Point3d are that.
       cv::Mat d = cv::Mat::zeros(4, 1, CV_64F);
       cv::Mat km(k);
-      fit.rms = cv::fisheye::calibrate(object, image, size, km, d, rvecs, tvecs, flags, criteria);
+      try {
+        fit.rms = cv::fisheye::calibrate(object, image, size, km, d, rvecs, tvecs, flags, criteria);
+      } catch (const cv::Exception&) {
+        // Its per-view homography start breaks on some steep views: start again from an
+        // equidistant guess (f = the half-diagonal over 90°), k1 alone first, then all four.
+        const double f0 = 0.5 * std::hypot(width, height) / (0.5 * M_PI);
+        km = (cv::Mat_<double>(3, 3) << f0, 0, cx, 0, f0, cy, 0, 0, 1);
+        d = cv::Mat::zeros(4, 1, CV_64F);
+        rvecs.clear(), tvecs.clear();
+        const int k1_only = flags | cv::fisheye::CALIB_FIX_K2 | cv::fisheye::CALIB_FIX_K3 | cv::fisheye::CALIB_FIX_K4;
+        fit.rms = cv::fisheye::calibrate(object, image, size, km, d, rvecs, tvecs, k1_only, criteria);
+        fit.flags += "; from an equidistant guess, k1 first";
+        cv::Mat k2 = km.clone(), d2 = d.clone();
+        std::vector<cv::Mat> r2, t2;
+        try {
+          const double rms = cv::fisheye::calibrate(object, image, size, k2, d2, r2, t2, flags, criteria);
+          if (rms < fit.rms) fit.rms = rms, km = k2, d = d2, rvecs = r2, tvecs = t2;
+        } catch (const cv::Exception&) {
+          fit.flags += " (k2..k4 did not converge: k1 alone)";
+        }
+      }
       k = cv::Matx33d(km);
       fit.dist.assign(d.begin<double>(), d.end<double>());
       fit.params = (single ? 2 : 4) + 4;
     } else {
-      int flags = cv::CALIB_FIX_ASPECT_RATIO;
-      fit.flags = "CALIB_FIX_ASPECT_RATIO";
+      int flags = 0;
+      fit.flags = "";
+      if (single || options.fix_aspect_ratio) {
+        flags |= cv::CALIB_FIX_ASPECT_RATIO;
+        fit.flags = "CALIB_FIX_ASPECT_RATIO";
+      }
+      if (options.use_lu) {
+        flags |= cv::CALIB_USE_LU;
+        fit.flags += std::string(fit.flags.empty() ? "" : " | ") + "CALIB_USE_LU";
+      }
       int coefficients = 5;
       if (model == CameraModelKind::kRational8) {
         flags |= cv::CALIB_RATIONAL_MODEL;
@@ -128,6 +157,15 @@ CameraFit FitCamera(CameraModelKind model, const std::vector<View>& views, int w
       }
       cv::Mat km(k);
       cv::Mat d = cv::Mat::zeros(coefficients, 1, CV_64F);
+      if (options.start_from_brown5 && coefficients > 5 && !single) {
+        // The 5-coefficient fit first; its intrinsics and coefficients start the richer model.
+        const CameraFit five = FitCamera(CameraModelKind::kBrown5, views, width, height,
+                                         FitCameraOptions{options.max_iterations, options.use_lu, false, options.fix_aspect_ratio});
+        km = (cv::Mat_<double>(3, 3) << five.fx, 0, five.cx, 0, five.fy, five.cy, 0, 0, 1);
+        for (int i = 0; i < 5; ++i) d.at<double>(i) = five.dist[static_cast<size_t>(i)];
+        flags |= cv::CALIB_USE_INTRINSIC_GUESS;
+        fit.flags += " | CALIB_USE_INTRINSIC_GUESS (from opencv-5)";
+      }
       fit.rms = cv::calibrateCamera(object_f, image_f, size, km, d, rvecs, tvecs, flags, criteria);
       k = cv::Matx33d(km);
       fit.dist.assign(d.begin<double>(), d.end<double>());
@@ -150,20 +188,44 @@ CameraFit FitCamera(CameraModelKind model, const std::vector<View>& views, int w
 }
 
 std::vector<Eigen::Vector2d> Project(const CameraFit& fit, int view, const std::vector<Eigen::Vector2d>& board) {
+  std::vector<Eigen::Vector3d> points;
+  for (const Eigen::Vector2d& b : board) points.emplace_back(b.x(), b.y(), 0.0);
+  return ProjectWithPose(fit, fit.poses.at(static_cast<size_t>(view)), points);
+}
+
+std::vector<Eigen::Vector2d> ProjectWithPose(const CameraFit& fit, const std::array<double, 6>& pose,
+                                             const std::vector<Eigen::Vector3d>& board) {
   std::vector<Eigen::Vector2d> out;
   if (board.empty()) return out;
-  const std::array<double, 6>& pose = fit.poses.at(static_cast<size_t>(view));
   const cv::Vec3d r(pose[0], pose[1], pose[2]), t(pose[3], pose[4], pose[5]);
   const cv::Matx33d k(fit.fx, 0, fit.cx, 0, fit.fy, fit.cy, 0, 0, 1);
   const cv::Mat d(fit.dist, true);
+  std::vector<cv::Point3d> object;
+  for (const Eigen::Vector3d& b : board) object.emplace_back(b.x(), b.y(), b.z());
   std::vector<cv::Point2d> p;
   if (fit.model == CameraModelKind::kFisheye4) {
-    cv::fisheye::projectPoints(Board3d(board), p, r, t, k, d);
+    cv::fisheye::projectPoints(object, p, r, t, k, d);
   } else {
-    cv::projectPoints(Board3d(board), r, t, k, d, p);
+    cv::projectPoints(object, r, t, k, d, p);
   }
   for (const cv::Point2d& q : p) out.emplace_back(q.x, q.y);
   return out;
 }
 
-}  // namespace orthocal::classical
+std::vector<Eigen::Vector2d> Normalise(const CameraFit& fit, const std::vector<Eigen::Vector2d>& pixel) {
+  std::vector<Eigen::Vector2d> out;
+  if (pixel.empty()) return out;
+  const cv::Matx33d k(fit.fx, 0, fit.cx, 0, fit.fy, fit.cy, 0, 0, 1);
+  const cv::Mat d(fit.dist, true);
+  std::vector<cv::Point2d> in, n;
+  for (const Eigen::Vector2d& p : pixel) in.emplace_back(p.x(), p.y());
+  if (fit.model == CameraModelKind::kFisheye4) {
+    cv::fisheye::undistortPoints(in, n, k, d);
+  } else {
+    cv::undistortPoints(in, n, k, d);
+  }
+  for (const cv::Point2d& q : n) out.emplace_back(q.x, q.y);
+  return out;
+}
+
+}  // namespace orthocal::camera

@@ -23,12 +23,13 @@
 // Every solve runs up to 100 Levenberg–Marquardt iterations (COUNT + EPS, ε = DBL_EPSILON).
 
 #include <array>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include <Eigen/Core>
 
-namespace orthocal::classical {
+namespace orthocal::camera {
 
 enum class CameraModelKind { kBrown5, kRational8, kThinPrism12, kFisheye4 };
 
@@ -53,11 +54,28 @@ struct CameraFit {
   std::string flags;  // the flags used, for reports
 };
 
+// How OpenCV is run. The defaults are those above; compare's multi-view protocol (docs/comparison.md)
+// runs CALIB_USE_LU, up to 1000 iterations, and starts the rational and thin-prism models from the
+// 5-coefficient fit.
+struct FitCameraOptions {
+  int max_iterations = 100;
+  bool use_lu = false;             // CALIB_USE_LU (faster; the default SVD is more robust to rank loss)
+  bool start_from_brown5 = false;  // rational and thin prism: CALIB_USE_INTRINSIC_GUESS from opencv-5
+  bool fix_aspect_ratio = true;    // several views: CALIB_FIX_ASPECT_RATIO, as OpenCV's sample does
+};
+
 // Throws InputError when a view has fewer than 4 points or the solver fails (naming the model
 // and OpenCV's message).
-CameraFit FitCamera(CameraModelKind model, const std::vector<View>& views, int width, int height);
+CameraFit FitCamera(CameraModelKind model, const std::vector<View>& views, int width, int height,
+                    const FitCameraOptions& options = {});
 
 // The pixels of board points (z = 0) seen in view `view` of the fit.
 std::vector<Eigen::Vector2d> Project(const CameraFit& fit, int view, const std::vector<Eigen::Vector2d>& board);
+// The same under a pose of one's own (Rodrigues rotation, translation).
+std::vector<Eigen::Vector2d> ProjectWithPose(const CameraFit& fit, const std::array<double, 6>& pose,
+                                             const std::vector<Eigen::Vector3d>& board);
+// The normalised pinhole coordinates (x/z, y/z) of pixels under the fit's intrinsics (OpenCV's
+// undistortPoints, or its fisheye form).
+std::vector<Eigen::Vector2d> Normalise(const CameraFit& fit, const std::vector<Eigen::Vector2d>& pixel);
 
-}  // namespace orthocal::classical
+}  // namespace orthocal::camera

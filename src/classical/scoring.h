@@ -1,0 +1,68 @@
+#pragma once
+// How compare pools a method's errors into its row. Private to the classical module.
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <string>
+
+#include "orthocal/camera/opencv_camera.h"
+#include "orthocal/classical/comparison.h"
+
+namespace orthocal::classical {
+
+using camera::AllCameraModels;
+using camera::CameraFit;
+using camera::CameraModelKind;
+using camera::FitCamera;
+using camera::FitCameraOptions;
+using camera::ModelName;
+using camera::Normalise;
+using camera::Project;
+using camera::ProjectWithPose;
+using camera::View;
+
+using Clock = std::chrono::steady_clock;
+
+inline double MsSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+
+// v with `digits` decimals.
+inline std::string Fixed(double v, int digits) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", digits, v);
+  return buf;
+}
+
+// Errors of one method, pooled.
+struct Errors {
+  double sum2 = 0, max = 0;
+  int n = 0;
+  void Add(double e) {
+    sum2 += e * e;
+    max = std::max(max, std::abs(e));
+    ++n;
+  }
+  double Rms() const { return n ? std::sqrt(sum2 / n) : 0.0; }
+};
+
+struct Accumulator {
+  ComparisonRow row;
+  Errors fit, held, outside;
+  void Fail(const std::string& message) {
+    if (row.error.empty()) row.error = message;
+  }
+  ComparisonRow Finish() {
+    row.fit_rms = fit.Rms();
+    row.heldout_rms = held.Rms();
+    row.heldout_max = held.max;
+    row.fit_points = fit.n;
+    row.heldout_points = held.n;
+    row.outside_rms = outside.Rms();
+    row.outside_max = outside.max;
+    row.outside_points = outside.n;
+    return row;
+  }
+};
+
+}  // namespace orthocal::classical

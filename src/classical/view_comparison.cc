@@ -1,0 +1,237 @@
+#include "view_comparison.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <set>
+
+#include "orthocal/calib/observations.h"
+#include "orthocal/camera/camera_calibration.h"
+#include "orthocal/camera/opencv_camera.h"
+#include "orthocal/classical/view_pose.h"
+#include "orthocal/core/error.h"
+#include "scoring.h"
+
+namespace orthocal::classical {
+namespace {
+
+
+// One view's corners, and the halves they are split into: by the physical corner's rank among
+// the view's corners (so that one corner at several levels stays in one half), even and odd.
+struct HeldView {
+  std::vector<Eigen::Vector3d> board;
+  std::vector<Eigen::Vector2d> pixel;
+  std::vector<double> level;
+  std::vector<int> half;
+};
+
+HeldView HeldOut(const std::vector<calib::CornerObservation>& obs, int view) {
+  HeldView h;
+  std::vector<int> keys;
+  for (const calib::CornerObservation& o : obs) {
+    if (o.view != view) continue;
+    h.board.emplace_back(o.board_x, o.board_y, o.board_z);
+    h.pixel.emplace_back(o.pixel_x, o.pixel_y);
+    h.level.push_back(o.level);
+    keys.push_back(o.tag * 4 + o.corner);
+  }
+  std::vector<int> sorted = keys;
+  std::sort(sorted.begin(), sorted.end());
+  sorted.erase(std::unique(sorted.begin(), sorted.end()), sorted.end());
+  for (int k : keys) h.half.push_back(static_cast<int>(std::lower_bound(sorted.begin(), sorted.end(), k) - sorted.begin()) % 2);
+  return h;
+}
+
+// What a method offers the held-out protocol: its projection (at a level) and its normalised
+// pinhole coordinates of a pixel, for the pose's start.
+struct Method {
+  std::function<std::optional<Eigen::Vector2d>(const Eigen::Vector3d&, double)> project;
+  std::function<std::optional<Eigen::Vector2d>(const Eigen::Vector2d&, double)> normalise;
+};
+
+// The held-out protocol on one view: the pose from one half of its corners, the intrinsics fixed,
+// scored on the other half, and the other way round. Adds every scored corner's distance.
+void ScoreView(const Method& method, const HeldView& v, Errors* errors) {
+  for (int fit_half = 0; fit_half < 2; ++fit_half) {
+    std::vector<Eigen::Vector3d> board;
+    std::vector<Eigen::Vector2d> pixel;
+    std::vector<std::optional<Eigen::Vector2d>> normalised;
+    double level = 1.0;
+    for (size_t i = 0; i < v.board.size(); ++i) {
+      if (v.half[i] != fit_half) continue;
+      board.push_back(v.board[i]);
+      pixel.push_back(v.pixel[i]);
+      normalised.push_back(method.normalise(v.pixel[i], v.level[i]));
+      level = v.level[i];
+    }
+    if (board.size() < 4) continue;
+    // One level per view in practice; the pose is shared by the view's levels.
+    const std::array<double, 6> pose = FitViewPose(
+        [&](const Eigen::Vector3d& p) { return method.project(p, level); }, board, normalised, pixel);
+    for (size_t i = 0; i < v.board.size(); ++i) {
+      if (v.half[i] == fit_half) continue;
+      const auto q = method.project(ApplyPose(pose, v.board[i]), v.level[i]);
+      errors->Add(q ? (*q - v.pixel[i]).norm() : 1e3);
+    }
+  }
+}
+
+Method OfCameraModel(const model::CameraModel& m) {
+  Method out;
+  out.project = [&m](const Eigen::Vector3d& p, double level) { return m.Project(p, level); };
+  out.normalise = [&m](const Eigen::Vector2d& pixel, double level) -> std::optional<Eigen::Vector2d> {
+    const auto ray = m.Unproject(pixel, level);
+    if (!ray || ray->z() < 0.2) return std::nullopt;
+    return Eigen::Vector2d(ray->x() / ray->z(), ray->y() / ray->z());
+  };
+  return out;
+}
+
+Method OfOpenCv(const CameraFit& fit) {
+  Method out;
+  out.project = [&fit](const Eigen::Vector3d& p, double) -> std::optional<Eigen::Vector2d> {
+    if (!(p.z() > 0)) return std::nullopt;
+    return ProjectWithPose(fit, {0, 0, 0, 0, 0, 0}, {p}).front();
+  };
+  out.normalise = [&fit](const Eigen::Vector2d& pixel, double) -> std::optional<Eigen::Vector2d> {
+    return Normalise(fit, {pixel}).front();
+  };
+  return out;
+}
+
+// The detections of the views not in `held`.
+detect::ManifestDetection Training(const detect::ManifestDetection& d, const std::set<std::string>& held) {
+  detect::ManifestDetection out = d;
+  out.captures.clear();
+  for (const detect::CaptureDetection& c : d.captures) {
+    if (!held.count(c.pose)) out.captures.push_back(c);
+  }
+  std::set<std::string> poses;
+  for (const detect::CaptureDetection& c : out.captures) poses.insert(c.pose);
+  out.multi_pose = poses.size() > 1;
+  return out;
+}
+
+}  // namespace
+
+void CompareViews(const detect::ManifestDetection& detections, const CompareOptions& options, Comparison* out,
+                  const std::function<void(const std::string&)>& say) {
+  const std::vector<std::string> ids = calib::ViewIds(detections);
+  const std::vector<calib::CornerObservation> obs = calib::CornerObservations(detections);
+  const int k = options.folds;
+  if (k < 2 || k > static_cast<int>(ids.size())) {
+    throw InputError("folds " + std::to_string(k) + ": give 2 to " + std::to_string(ids.size()) +
+                     " (the number of views: a multi-view set is folded by view)");
+  }
+  out->views = static_cast<int>(ids.size());
+  std::map<std::string, Accumulator> acc;
+  std::vector<std::string> order = {"orthocal", "ceres-joint"};
+  for (CameraModelKind m : AllCameraModels()) order.push_back(ModelName(m));
+  for (const std::string& m : order) {
+    acc[m].row.method = m;
+    acc[m].row.kind = "geometry";
+    acc[m].row.unit = "px";
+  }
+  FitCameraOptions cv_options;  // the multi-view protocol
+  cv_options.max_iterations = 1000;
+  cv_options.use_lu = true;
+  cv_options.start_from_brown5 = true;
+  cv_options.fix_aspect_ratio = false;
+  for (int fold = -1; fold < k; ++fold) {
+    const bool full = fold < 0;
+    say(full ? "geometry: fitting every method to every view" : "geometry: fold " + std::to_string(fold + 1) + " of " + std::to_string(k));
+    std::set<std::string> held;
+    std::vector<int> held_views;
+    for (size_t v = 0; v < ids.size(); ++v) {
+      if (static_cast<int>(v) % k == fold) {
+        held.insert(ids[v]);
+        held_views.push_back(static_cast<int>(v));
+      }
+    }
+    const detect::ManifestDetection training = full ? detections : Training(detections, held);
+    // orthocal, and the joint Ceres refinement of the same model from the same start.
+    try {
+      camera::CameraCalibrationOptions o;
+      o.crosscheck = true;
+      o.degree = options.camera_degree;
+      const auto t0 = Clock::now();
+      const camera::CameraCalibration c = camera::CalibrateCamera(training, o);
+      const double ms = MsSince(t0);
+      int used = 0;
+      for (const model::CameraView& v : c.model.views) used += v.excluded ? 0 : 1;
+      const int params = 2 * c.terms - 3 + 6 * used;
+      for (const bool joint : {false, true}) {
+        Accumulator& a = acc[joint ? "ceres-joint" : "orthocal"];
+        const model::CameraModel& m = joint ? *c.joint : c.model;
+        if (full) {
+          a.row.params = params;
+          a.row.fit_rms = m.summary.rms;
+          a.row.fit_points = m.summary.observations;
+          a.row.fit_ms = joint ? c.crosscheck_ms : c.fit_ms;
+          a.row.note = model::CoreName(c.model.core) + " core, degree " + std::to_string(c.degree) +
+                       (c.radial > c.degree ? " + radial to " + std::to_string(c.radial) : "") +
+                       (joint ? ", solved jointly by Ceres from the alternation's start" : "") +
+                       (c.model.outliers.empty() ? "" : ", " + std::to_string(c.model.outliers.size()) + " outlier corners excluded");
+          continue;
+        }
+        const Method method = OfCameraModel(m);
+        for (int v : held_views) ScoreView(method, HeldOut(obs, v), &a.held);
+      }
+      (void)ms;
+    } catch (const InputError& e) {
+      acc["orthocal"].Fail(e.what());
+      acc["ceres-joint"].Fail(e.what());
+    }
+    // OpenCV's models: one view per pose.
+    std::map<std::string, View> by_pose;
+    std::vector<std::string> pose_order;
+    for (const calib::CornerObservation& o : obs) {
+      const std::string& id = ids[static_cast<size_t>(o.view)];
+      if (held.count(id)) continue;
+      if (!by_pose.count(id)) pose_order.push_back(id);
+      by_pose[id].board.emplace_back(o.board_x, o.board_y);
+      by_pose[id].pixel.emplace_back(o.pixel_x, o.pixel_y);
+    }
+    std::vector<View> views;
+    for (const std::string& id : pose_order) {
+      if (by_pose[id].board.size() >= 6) views.push_back(by_pose[id]);
+    }
+    for (CameraModelKind kind : AllCameraModels()) {
+      Accumulator& a = acc[ModelName(kind)];
+      try {
+        if (views.size() < 2) throw InputError(ModelName(kind) + ": fewer than 2 training views with 6 corners");
+        const auto t0 = Clock::now();
+        const CameraFit fit = FitCamera(kind, views, out->width, out->height, cv_options);
+        const double ms = MsSince(t0);
+        if (full) {
+          a.row.params = fit.params;
+          a.row.fit_rms = fit.rms;
+          a.row.fit_points = static_cast<int>(obs.size());
+          a.row.fit_ms = ms;
+          a.row.intrinsics = std::array<double, 4>{fit.fx, fit.fy, fit.cx, fit.cy};
+          a.row.dist = fit.dist;
+          a.row.note = fit.flags + "; OpenCV's RMS " + Fixed(fit.rms, 4) + " px over " + std::to_string(views.size()) + " views";
+
+          continue;
+        }
+        const Method method = OfOpenCv(fit);
+        for (int v : held_views) ScoreView(method, HeldOut(obs, v), &a.held);
+      } catch (const InputError& e) {
+        a.Fail(e.what());
+      }
+    }
+  }
+  for (const std::string& m : order) {
+    Accumulator& a = acc[m];
+    const double fit_rms = a.row.fit_rms;
+    const int fit_points = a.row.fit_points;
+    ComparisonRow row = a.Finish();
+    row.fit_rms = fit_rms;  // the full fits report their own RMS
+    row.fit_points = fit_points;
+    out->rows.push_back(row);
+  }
+}
+
+}  // namespace orthocal::classical

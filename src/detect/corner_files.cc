@@ -1,0 +1,287 @@
+#include "orthocal/detect/corner_files.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <filesystem>
+#include <map>
+
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "orthocal/core/error.h"
+#include "orthocal/io/atomic_file.h"
+#include "orthocal/io/csv.h"
+
+namespace orthocal::detect {
+namespace {
+
+using Json = nlohmann::json;
+namespace fs = std::filesystem;
+
+std::string Extension(const std::string& path) {
+  std::string e = fs::path(path).extension().string();
+  std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return e;
+}
+
+// Every capture's size and bit depth: the first image the file names that can be read
+// (relative to the file's folder), the size given in the options over it.
+void SetImageSizes(const std::string& path, const CornerFileOptions& options, ManifestDetection* d) {
+  int width = options.width.value_or(0), height = options.height.value_or(0), bits = 8;
+  const fs::path base = fs::path(path).parent_path();
+  for (const CaptureDetection& c : d->captures) {
+    const fs::path p = fs::path(c.image).is_absolute() ? fs::path(c.image) : base / c.image;
+    std::error_code ec;
+    if (!fs::is_regular_file(p, ec)) continue;
+    const cv::Mat image = cv::imread(p.string(), cv::IMREAD_UNCHANGED);
+    if (image.empty()) continue;
+    bits = image.depth() == CV_16U ? 16 : 8;
+    if (!options.width || !options.height) width = image.cols, height = image.rows;
+    break;
+  }
+  if (width < 1 || height < 1) {
+    throw InputError(path + ": the image size is unknown (the images it names are not beside it); give it with --image-size WxH");
+  }
+  for (CaptureDetection& c : d->captures) {
+    c.width = width, c.height = height, c.bit_depth = bits;
+  }
+}
+
+void Finish(ManifestDetection* d) {
+  std::vector<std::string> poses;
+  for (const CaptureDetection& c : d->captures) {
+    if (std::find(poses.begin(), poses.end(), c.pose) == poses.end()) poses.push_back(c.pose);
+  }
+  d->multi_pose = poses.size() > 1;
+  for (CaptureDetection& c : d->captures) {
+    std::vector<int> ids;
+    for (const DetectedCorner& k : c.detection.corners) ids.push_back(k.tag_id);
+    std::sort(ids.begin(), ids.end());
+    ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
+    c.detection.tag_ids = ids;
+    c.detection.tags_detected = static_cast<int>(ids.size());
+    if (c.intensity_source.empty()) c.intensity_source = "none";
+  }
+}
+
+target::TargetSpec PointsTarget(const CornerFileOptions& options) {
+  if (options.target) return *options.target;
+  target::TargetSpec t;
+  t.type = "points";
+  t.rows = t.cols = 0;
+  t.units = "board units";
+  return t;
+}
+
+ManifestDetection ReadDetectionsJson(const std::string& path) {
+  Json j;
+  try {
+    j = Json::parse(io::ReadFile(path));
+  } catch (const Json::parse_error& e) {
+    throw InputError(path + ": not valid JSON (" + std::string(e.what()) + ")");
+  }
+  ManifestDetection d;
+  d.manifest = path;
+  try {
+    if (!j.contains("target")) throw InputError(path + ": 'target' is missing; is this a file written by orthocal detect -o?");
+    d.target = target::ParseTargetSpec(j.at("target").dump(), path + ": target");
+    if (!j.contains("images") || !j.at("images").is_array()) throw InputError(path + ": 'images' must be a list");
+    int index = 0;
+    for (const Json& im : j.at("images")) {
+      const std::string where = path + ": images[" + std::to_string(index++) + "]";
+      CaptureDetection c;
+      c.image = im.at("image").get<std::string>();
+      c.pose = im.value("pose", std::string());
+      c.level = im.value("level", 1.0);
+      c.width = im.at("width").get<int>();
+      c.height = im.at("height").get<int>();
+      c.bit_depth = im.value("bit_depth", 8);
+      c.intensity_source = im.value("intensity_source", std::string("none"));
+      if (!std::isfinite(c.level) || c.level < 0) throw InputError(where + ".level must be a finite number >= 0");
+      if (c.width < 1 || c.height < 1) throw InputError(where + ": width and height must be positive");
+      for (const Json& k : im.at("corners")) {
+        DetectedCorner corner;
+        corner.tag_id = k.at("tag_id").get<int>();
+        corner.corner = k.at("corner").get<int>();
+        corner.board_x = k.at("board_x").get<double>();
+        corner.board_y = k.at("board_y").get<double>();
+        corner.board_z = k.value("board_z", 0.0);
+        corner.pixel_x = k.at("pixel_x").get<double>();
+        corner.pixel_y = k.at("pixel_y").get<double>();
+        corner.refined = k.value("refined", true);
+        if (k.contains("intensity") && k.at("intensity").is_number()) corner.intensity = k.at("intensity").get<double>();
+        for (double v : {corner.board_x, corner.board_y, corner.board_z, corner.pixel_x, corner.pixel_y}) {
+          if (!std::isfinite(v)) throw InputError(where + ": a corner has a non-finite coordinate");
+        }
+        c.detection.corners.push_back(corner);
+      }
+      d.captures.push_back(c);
+    }
+  } catch (const Json::exception& e) {
+    throw InputError(path + ": a field is missing or has the wrong type (" + std::string(e.what()) + ")");
+  }
+  if (d.captures.empty()) throw InputError(path + ": no images");
+  Finish(&d);
+  return d;
+}
+
+ManifestDetection ReadCornersCsv(const std::string& path, const CornerFileOptions& options) {
+  const io::TextTable t = io::ReadTextTable(path, ',');
+  auto column = [&](const char* name, bool required) {
+    const int c = t.Column(name);
+    if (required && c < 0) {
+      throw InputError(path + ": the column '" + std::string(name) +
+                       "' is missing; a corners CSV needs image, board_x, board_y, board_z, pixel_x, pixel_y (and may have level, "
+                       "pose, tag_id, corner)");
+    }
+    return c;
+  };
+  const int image = column("image", true), bx = column("board_x", true), by = column("board_y", true),
+            bz = column("board_z", true), px = column("pixel_x", true), py = column("pixel_y", true);
+  const int level = column("level", false), pose = column("pose", false), tag = column("tag_id", false),
+            corner = column("corner", false);
+  if ((tag < 0) != (corner < 0)) throw InputError(path + ": give both tag_id and corner columns, or neither");
+  // Ids of board points, where the file has none: distinct points in sorted order.
+  std::map<std::array<double, 3>, int> point_ids;
+  if (tag < 0) {
+    for (size_t r = 0; r < t.rows.size(); ++r) {
+      point_ids[{io::CellNumber(t, r, bx, path), io::CellNumber(t, r, by, path), io::CellNumber(t, r, bz, path)}] = 0;
+    }
+    int next = 0;
+    for (auto& [p, id] : point_ids) id = next++;
+  }
+  ManifestDetection d;
+  d.manifest = path;
+  d.target = PointsTarget(options);
+  std::map<std::string, size_t> capture_of;
+  for (size_t r = 0; r < t.rows.size(); ++r) {
+    const std::string& name = t.rows[r][static_cast<size_t>(image)];
+    if (name.empty()) throw InputError(path + ":" + std::to_string(t.lines[r]) + ": the image name is empty");
+    auto it = capture_of.find(name);
+    const double l = level >= 0 ? io::CellNumber(t, r, level, path) : 1.0;
+    if (l < 0) throw InputError(path + ":" + std::to_string(t.lines[r]) + ": level must be >= 0");
+    const std::string p = pose >= 0 ? t.rows[r][static_cast<size_t>(pose)] : name;
+    if (it == capture_of.end()) {
+      CaptureDetection c;
+      c.image = name;
+      c.level = l;
+      c.pose = p;
+      it = capture_of.emplace(name, d.captures.size()).first;
+      d.captures.push_back(c);
+    }
+    CaptureDetection& c = d.captures[it->second];
+    if (c.level != l || c.pose != p) {
+      throw InputError(path + ":" + std::to_string(t.lines[r]) + ": image " + name +
+                       " has rows with different levels or poses; one image is one capture");
+    }
+    DetectedCorner k;
+    k.board_x = io::CellNumber(t, r, bx, path);
+    k.board_y = io::CellNumber(t, r, by, path);
+    k.board_z = io::CellNumber(t, r, bz, path);
+    k.pixel_x = io::CellNumber(t, r, px, path);
+    k.pixel_y = io::CellNumber(t, r, py, path);
+    if (tag >= 0) {
+      k.tag_id = static_cast<int>(io::CellNumber(t, r, tag, path));
+      k.corner = static_cast<int>(io::CellNumber(t, r, corner, path));
+    } else {
+      k.tag_id = point_ids.at({k.board_x, k.board_y, k.board_z});
+      k.corner = 0;
+    }
+    k.refined = true;
+    c.detection.corners.push_back(k);
+  }
+  if (d.captures.empty()) throw InputError(path + ": no corners");
+  SetImageSizes(path, options, &d);
+  Finish(&d);
+  return d;
+}
+
+ManifestDetection ReadMrcalVnl(const std::string& path, const CornerFileOptions& options) {
+  if (!options.target || !options.target->is_chessboard()) {
+    throw InputError(path + ": mrcal's corners.vnl lists chessboard corners without their board points; give the chessboard "
+                     "with --target (a spec {\"type\": \"chessboard\", \"cols\", \"rows\", \"square\"})");
+  }
+  const target::TargetSpec& spec = *options.target;
+  const io::TextTable t = io::ReadTextTable(path, ' ');
+  const int file = t.Column("filename"), x = t.Column("x"), y = t.Column("y"), level = t.Column("level");
+  if (file < 0 || x < 0 || y < 0) throw InputError(path + ": a corners.vnl needs the columns filename, x, y (and level)");
+  ManifestDetection d;
+  d.manifest = path;
+  d.target = spec;
+  std::map<std::string, size_t> capture_of;
+  std::vector<int> rows_of;  // rows seen per capture
+  for (size_t r = 0; r < t.rows.size(); ++r) {
+    const std::string& name = t.rows[r][static_cast<size_t>(file)];
+    auto it = capture_of.find(name);
+    if (it == capture_of.end()) {
+      CaptureDetection c;
+      c.image = name;
+      c.pose = name;
+      it = capture_of.emplace(name, d.captures.size()).first;
+      d.captures.push_back(c);
+      rows_of.push_back(0);
+    }
+    const size_t ci = it->second;
+    const std::string& xs = t.rows[r][static_cast<size_t>(x)];
+    if (xs == "-") continue;  // no board in this image
+    const int k = rows_of[ci]++;
+    if (k >= spec.tag_count()) {
+      throw InputError(path + ":" + std::to_string(t.lines[r]) + ": image " + name + " has more than the " +
+                       std::to_string(spec.tag_count()) + " corners of a " + std::to_string(spec.cols) + " x " +
+                       std::to_string(spec.rows) + " chessboard; check --target");
+    }
+    if (level >= 0 && t.rows[r][static_cast<size_t>(level)] == "-") continue;  // a corner mrgingham did not find
+    DetectedCorner c;
+    c.tag_id = k;
+    c.corner = 0;
+    c.board_x = (k % spec.cols) * spec.square;
+    c.board_y = (k / spec.cols) * spec.square;
+    c.pixel_x = io::CellNumber(t, r, x, path);
+    c.pixel_y = io::CellNumber(t, r, y, path);
+    c.refined = true;
+    d.captures[ci].detection.corners.push_back(c);
+  }
+  for (size_t ci = 0; ci < d.captures.size(); ++ci) {
+    if (rows_of[ci] != 0 && rows_of[ci] != spec.tag_count()) {
+      throw InputError(path + ": image " + d.captures[ci].image + " has " + std::to_string(rows_of[ci]) + " corner rows, a " +
+                       std::to_string(spec.cols) + " x " + std::to_string(spec.rows) + " chessboard has " +
+                       std::to_string(spec.tag_count()) + "; check --target");
+    }
+  }
+  if (d.captures.empty()) throw InputError(path + ": no images");
+  SetImageSizes(path, options, &d);
+  Finish(&d);
+  return d;
+}
+
+}  // namespace
+
+CornerFileKind CornerFileKindOf(const std::string& path) {
+  const std::string e = Extension(path);
+  if (e == ".csv") return CornerFileKind::kCornersCsv;
+  if (e == ".vnl") return CornerFileKind::kMrcalVnl;
+  if (e == ".json") {
+    try {
+      const Json j = Json::parse(io::ReadFile(path));
+      if (j.is_object() && j.contains("format") && j["format"] == "orthocal-detections") return CornerFileKind::kDetectionsJson;
+    } catch (const Json::exception&) {
+    }
+  }
+  return CornerFileKind::kNone;
+}
+
+ManifestDetection LoadCornerFile(const std::string& path, const CornerFileOptions& options) {
+  if ((options.width && *options.width < 1) || (options.height && *options.height < 1)) {
+    throw InputError("the image size must be positive");
+  }
+  switch (CornerFileKindOf(path)) {
+    case CornerFileKind::kDetectionsJson: return ReadDetectionsJson(path);
+    case CornerFileKind::kCornersCsv: return ReadCornersCsv(path, options);
+    case CornerFileKind::kMrcalVnl: return ReadMrcalVnl(path, options);
+    case CornerFileKind::kNone: break;
+  }
+  throw InputError(path + ": not a corner file (orthocal detections .json, corners .csv or mrcal corners .vnl)");
+}
+
+}  // namespace orthocal::detect
