@@ -144,11 +144,20 @@ orthocal_add_module(correct
   PUBLIC orthocal::model opencv_core
   PRIVATE opencv_imgproc)
 
+# compare's mrcal baseline is a Python script run with Debian's python3 where it has mrcal; the
+# binary carries its text (src/classical/mrcal_baseline.py).
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/classical/mrcal_baseline.py)
+file(READ ${PROJECT_SOURCE_DIR}/src/classical/mrcal_baseline.py ORTHOCAL_MRCAL_SCRIPT)
+file(WRITE ${PROJECT_BINARY_DIR}/generated/mrcal_baseline_script.h
+  "#pragma once\n// Generated from src/classical/mrcal_baseline.py by CMake.\nconstexpr const char* kMrcalBaselineScript = R\"PY(${ORTHOCAL_MRCAL_SCRIPT})PY\";\n")
+
 orthocal_add_module(classical
   SOURCES src/classical/response_curve.cc src/classical/comparison.cc
     src/classical/view_pose.cc src/classical/view_comparison.cc
   PUBLIC orthocal::calib orthocal::camera opencv_core
   PRIVATE orthocal::crosscheck orthocal::io opencv_imgproc opencv_calib3d opencv_photo nlohmann_json::nlohmann_json)
+
+target_include_directories(orthocal_classical PRIVATE ${PROJECT_BINARY_DIR}/generated)
 
 orthocal_add_module(report
   SOURCES src/report/calibration_report.cc src/report/comparison_report.cc src/report/camera_report.cc

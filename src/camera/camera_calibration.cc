@@ -47,6 +47,10 @@ constexpr int kMinViewCorners = 6;
 // start while every ray is within the second.
 constexpr double kPinholeMaxAngle = 75.0 * M_PI / 180.0;
 constexpr double kPinholeStartAngle = 55.0 * M_PI / 180.0;
+// The fewest terms within this factor of the best cross-validation win: the closed-form estimate
+// separates shapes to about a tenth of a percent on real sets, so a wider margin would give away
+// accuracy for terms that cost nothing in held-out views.
+constexpr double kFewerTermsTolerance = 1.0025;
 // More outlier corners than this fraction at once means the model, not the corners, is wrong:
 // none are excluded then.
 constexpr double kMaxOutlierFraction = 0.05;
@@ -477,7 +481,7 @@ double WidestRay(const std::vector<View>& views) {
 // shape (its core, degree ± 1, radial degree ± 2); otherwise every allowed core with every total
 // degree (up to 7, and beyond while it helps), then, for the cores within 3× of the best, radial
 // extensions of the low degrees (until two in a row bring nothing), then the level degrees. The
-// fewest terms within 1 % of the best error win.
+// fewest terms within 0.25 % of the best error win.
 LensShape SearchShape(const std::vector<View>& views, const Gauge& gauge, const CameraCalibrationOptions& options,
                       int max_level_degree, const LensShape& start, const std::optional<LensShape>& around,
                       std::vector<CameraDegreeTrial>* trials) {
@@ -567,7 +571,7 @@ LensShape SearchShape(const std::vector<View>& views, const Gauge& gauge, const 
   LensShape choice = best;
   for (const auto& [key, score] : tried) {
     const LensShape s{static_cast<CoreProjection>(std::get<0>(key)), std::get<1>(key), std::get<2>(key), std::get<3>(key)};
-    if (score <= 1.01 * best_score && LensTerms(s) < LensTerms(choice)) choice = s;
+    if (score <= kFewerTermsTolerance * best_score && LensTerms(s) < LensTerms(choice)) choice = s;
   }
   return choice;
 }

@@ -1,6 +1,11 @@
 #include "view_comparison.h"
 
+#include <unistd.h>
+
 #include <algorithm>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -12,7 +17,11 @@
 #include "orthocal/camera/opencv_camera.h"
 #include "orthocal/classical/view_pose.h"
 #include "orthocal/core/error.h"
+#include "orthocal/io/atomic_file.h"
+#include "mrcal_baseline_script.h"
 #include "scoring.h"
+
+#include <nlohmann/json.hpp>
 
 namespace orthocal::classical {
 namespace {
@@ -114,6 +123,66 @@ detect::ManifestDetection Training(const detect::ManifestDetection& d, const std
   return out;
 }
 
+// Debian's python3 with mrcal (python3-mrcal) and OpenCV's bindings (python3-opencv), or "".
+std::string MrcalPython() {
+  static const std::string python = [] {
+    const char* candidate = "/usr/bin/python3";
+    if (::access(candidate, X_OK) != 0) return std::string();
+    const std::string probe = std::string(candidate) + " -c 'import mrcal, cv2, numpy' >/dev/null 2>&1";
+    return std::system(probe.c_str()) == 0 ? std::string(candidate) : std::string();
+  }();
+  return python;
+}
+
+// mrcal's OPENCV8 and splined stereographic models on one fold (src/classical/mrcal_baseline.py):
+// the training views seeded with OpenCV's rational fit, the held-out views scored by the same
+// protocol. Returns its JSON output, or {"error": …}.
+nlohmann::json RunMrcal(const std::string& python, const std::vector<View>& train, const std::vector<CameraFit::Pose>& poses,
+                        const CameraFit& seed, const std::vector<HeldView>& held, int width, int height) {
+  namespace fs = std::filesystem;
+  nlohmann::json in;
+  in["width"] = width;
+  in["height"] = height;
+  in["models"] = {"opencv8", "splined"};
+  in["seed"] = {{"fx", seed.fx}, {"fy", seed.fy}, {"cx", seed.cx}, {"cy", seed.cy}, {"dist", seed.dist}};
+  for (size_t v = 0; v < train.size(); ++v) {
+    nlohmann::json board = nlohmann::json::array(), pixel = nlohmann::json::array();
+    for (size_t i = 0; i < train[v].board.size(); ++i) {
+      board.push_back({train[v].board[i].x(), train[v].board[i].y(), 0.0});
+      pixel.push_back({train[v].pixel[i].x(), train[v].pixel[i].y()});
+    }
+    in["train"].push_back({{"board", board}, {"pixel", pixel}, {"pose", poses[v]}});
+  }
+  in["held"] = nlohmann::json::array();
+  for (const HeldView& h : held) {
+    nlohmann::json board = nlohmann::json::array(), pixel = nlohmann::json::array();
+    for (size_t i = 0; i < h.board.size(); ++i) {
+      board.push_back({h.board[i].x(), h.board[i].y(), h.board[i].z()});
+      pixel.push_back({h.pixel[i].x(), h.pixel[i].y()});
+    }
+    in["held"].push_back({{"board", board}, {"pixel", pixel}, {"half", h.half}});
+  }
+  const fs::path dir = fs::temp_directory_path() / ("orthocal_mrcal_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const fs::path script = dir / "mrcal_baseline.py", input = dir / "in.json", output = dir / "out.json";
+  std::ofstream(script) << kMrcalBaselineScript;
+  std::ofstream(input) << in.dump();
+  const std::string command = python + " " + script.string() + " " + input.string() + " " + output.string() + " 2>/dev/null";
+  nlohmann::json out;
+  if (std::system(command.c_str()) != 0 || !fs::exists(output)) {
+    out = {{"error", "mrcal's run failed"}};
+  } else {
+    try {
+      out = nlohmann::json::parse(io::ReadFile(output.string()));
+    } catch (const std::exception& e) {
+      out = {{"error", std::string("mrcal's output is unreadable: ") + e.what()}};
+    }
+  }
+  std::error_code ec;
+  fs::remove_all(dir, ec);
+  return out;
+}
+
 }  // namespace
 
 void CompareViews(const detect::ManifestDetection& detections, const CompareOptions& options, Comparison* out,
@@ -129,6 +198,13 @@ void CompareViews(const detect::ManifestDetection& detections, const CompareOpti
   std::map<std::string, Accumulator> acc;
   std::vector<std::string> order = {"orthocal", "ceres-joint"};
   for (CameraModelKind m : AllCameraModels()) order.push_back(ModelName(m));
+  const std::string python = MrcalPython();
+  if (!python.empty()) {
+    order.push_back("mrcal-opencv8");
+    order.push_back("mrcal-splined");
+  } else {
+    out->notes.push_back("mrcal: not compared, Debian's python3 with mrcal is not installed (apt install python3-mrcal)");
+  }
   for (const std::string& m : order) {
     acc[m].row.method = m;
     acc[m].row.kind = "geometry";
@@ -151,13 +227,28 @@ void CompareViews(const detect::ManifestDetection& detections, const CompareOpti
       }
     }
     const detect::ManifestDetection training = full ? detections : Training(detections, held);
+    std::optional<CameraFit> orthocal_seed;  // orthocal's poses and pinhole at the axis: mrcal's start where OpenCV's fails
     // orthocal, and the joint Ceres refinement of the same model from the same start.
     try {
-      camera::CameraCalibrationOptions o;
+      camera::CameraCalibrationOptions o = options.camera;
       o.crosscheck = true;
-      o.degree = options.camera_degree;
       const auto t0 = Clock::now();
       const camera::CameraCalibration c = camera::CalibrateCamera(training, o);
+      {
+        Eigen::Matrix2d j;
+        const Eigen::Vector2d axis = c.model.Forward(Eigen::Vector2d::Zero(), c.model.gauge_level, &j);
+        CameraFit f;
+        f.model = CameraModelKind::kBrown5;
+        f.fx = j(0, 0), f.fy = j(1, 1), f.cx = axis.x(), f.cy = axis.y();
+        f.dist.assign(5, 0.0);
+        f.rms = c.model.summary.rms;
+        for (const model::CameraView& v : c.model.views) {
+          if (v.excluded || v.corners == 0) continue;
+          const model::ViewPose& p = v.camera_from_board;
+          f.poses.push_back({p.rotation.x(), p.rotation.y(), p.rotation.z(), p.translation.x(), p.translation.y(), p.translation.z()});
+        }
+        if (f.poses.size() == c.model.views.size()) orthocal_seed = f;
+      }
       const double ms = MsSince(t0);
       int used = 0;
       for (const model::CameraView& v : c.model.views) used += v.excluded ? 0 : 1;
@@ -198,12 +289,14 @@ void CompareViews(const detect::ManifestDetection& detections, const CompareOpti
     for (const std::string& id : pose_order) {
       if (by_pose[id].board.size() >= 6) views.push_back(by_pose[id]);
     }
+    std::optional<CameraFit> seed;  // mrcal's: OpenCV's best fit of 5 to 12 coefficients
     for (CameraModelKind kind : AllCameraModels()) {
       Accumulator& a = acc[ModelName(kind)];
       try {
         if (views.size() < 2) throw InputError(ModelName(kind) + ": fewer than 2 training views with 6 corners");
         const auto t0 = Clock::now();
         const CameraFit fit = FitCamera(kind, views, out->width, out->height, cv_options);
+        if (kind != CameraModelKind::kFisheye4 && std::isfinite(fit.rms) && (!seed || fit.rms < seed->rms)) seed = fit;
         const double ms = MsSince(t0);
         if (full) {
           a.row.params = fit.params;
@@ -220,6 +313,41 @@ void CompareViews(const detect::ManifestDetection& detections, const CompareOpti
         for (int v : held_views) ScoreView(method, HeldOut(obs, v), &a.held);
       } catch (const InputError& e) {
         a.Fail(e.what());
+      }
+    }
+    // mrcal, seeded with OpenCV's best fit of the pinhole family, or (where that is off by more
+    // than a pixel) with orthocal's poses and its pinhole at the axis.
+    if (!python.empty()) {
+      if ((!seed || !(seed->rms < 1.0)) && orthocal_seed && orthocal_seed->poses.size() == views.size()) seed = orthocal_seed;
+      if (!seed) {
+        acc["mrcal-opencv8"].Fail("no OpenCV fit to seed mrcal from");
+        acc["mrcal-splined"].Fail("no OpenCV fit to seed mrcal from");
+      } else {
+        say(full ? "geometry: mrcal on every view" : "geometry: mrcal, fold " + std::to_string(fold + 1));
+        std::vector<HeldView> held_out;
+        if (!full) {
+          for (int v : held_views) held_out.push_back(HeldOut(obs, v));
+        }
+        const nlohmann::json r = RunMrcal(python, views, seed->poses, *seed, held_out, out->width, out->height);
+        for (const char* model : {"opencv8", "splined"}) {
+          Accumulator& a = acc[std::string("mrcal-") + model];
+          if (r.contains("error")) {
+            a.Fail("mrcal: " + r["error"].get<std::string>());
+            continue;
+          }
+          const nlohmann::json& m = r.at(model);
+          if (full) {
+            a.row.params = m.at("params").get<int>();
+            a.row.fit_rms = m.at("fit_rms").get<double>();
+            a.row.fit_points = static_cast<int>(obs.size());
+            a.row.fit_ms = m.at("ms").get<double>();
+            a.row.note = std::string(model) == "splined" ? "mrcal " + m.value("lensmodel", std::string()) +
+                                                               ", from the OPENCV8 fit; regularised, no outlier rejection"
+                                                         : "mrcal LENSMODEL_OPENCV8, from " + ModelName(seed->model) + "; regularised";
+            continue;
+          }
+          for (double e : m.at("errors")) a.held.Add(e);
+        }
       }
     }
   }

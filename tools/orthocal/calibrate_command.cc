@@ -56,39 +56,6 @@ double Ms(std::chrono::steady_clock::time_point since) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - since).count();
 }
 
-// --degrees for a camera model: "auto", or "D[+rR][,L]": the total degree D over u, radial terms
-// up to degree R beyond it, and the degree L in level.
-void ParseCameraDegrees(const std::string& text, camera::CameraCalibrationOptions* o) {
-  if (text == "auto") return;
-  const std::string usage = "--degrees '" + text + "': for many views give the lens's total degree D, optionally +rR (radial "
-                            "terms up to degree R) and ,L (its degree in level), e.g. 5, 3+r7 or 5,1; or 'auto'";
-  int d = 0, r = -1, l = -1;
-  size_t at = 0;
-  auto number = [&](int* out) {
-    size_t used = 0;
-    try {
-      *out = std::stoi(text.substr(at), &used);
-    } catch (const std::exception&) {
-      throw InputError(usage);
-    }
-    at += used;
-  };
-  number(&d);
-  if (text.compare(at, 2, "+r") == 0) {
-    at += 2;
-    number(&r);
-  }
-  if (at < text.size() && text[at] == ',') {
-    ++at;
-    number(&l);
-  }
-  if (at != text.size()) throw InputError(usage);
-  if (d < 1 || d > 20 || (r >= 0 && (r < d || r > 21)) || l > 4) throw InputError(usage + " (D 1..20, R from D to 21, L 0..4)");
-  o->degree = d;
-  if (r >= 0) o->radial_degree = r;
-  if (l >= 0) o->level_degree = l;
-}
-
 std::string Fixed(double v, int digits) {
   char buf[64];
   std::snprintf(buf, sizeof buf, "%.*f", digits, v);
@@ -98,13 +65,8 @@ std::string Fixed(double v, int digits) {
 // Many views: the camera model (calib.json version 2).
 int RunCameraCalibration(const CalibrateArgs& a, const detect::ManifestDetection& d, double detect_ms) {
   camera::CameraCalibrationOptions o;
-  ParseCameraDegrees(a.degrees, &o);
+  ParseCameraOptions(a.degrees, a.core, &o);
   if (a.inverse_degrees != "auto") throw InputError("--inverse-degrees is for one pose; a camera model chooses its inverse's degree");
-  if (a.core != "auto") {
-    const auto core = model::CoreFromName(a.core);
-    if (!core) throw InputError("--core '" + a.core + "': give auto, pinhole, equidistant or stereographic");
-    o.core = *core;
-  }
   o.initialisation = camera::ParseInitialisation(a.init, "--init");
   o.q = a.q;
   o.outlier_sigma = a.outlier_sigma;

@@ -7,11 +7,54 @@
 #include <iostream>
 
 #include "orthocal/core/error.h"
+#include "orthocal/model/camera_model.h"
 #include "orthocal/detect/capture_manifest.h"
 #include "orthocal/detect/corner_files.h"
 #include "orthocal/target/target_spec.h"
 
 namespace orthocal::cli {
+
+// --degrees for a camera model: "auto", or "D[+rR][,L]": the total degree D over u, radial terms
+// up to degree R beyond it, and the degree L in level.
+void ParseCameraDegrees(const std::string& text, camera::CameraCalibrationOptions* o) {
+  if (text == "auto") return;
+  const std::string usage = "--degrees '" + text + "': for many views give the lens's total degree D, optionally +rR (radial "
+                            "terms up to degree R) and ,L (its degree in level), e.g. 5, 3+r7 or 5,1; or 'auto'";
+  int d = 0, r = -1, l = -1;
+  size_t at = 0;
+  auto number = [&](int* out) {
+    size_t used = 0;
+    try {
+      *out = std::stoi(text.substr(at), &used);
+    } catch (const std::exception&) {
+      throw InputError(usage);
+    }
+    at += used;
+  };
+  number(&d);
+  if (text.compare(at, 2, "+r") == 0) {
+    at += 2;
+    number(&r);
+  }
+  if (at < text.size() && text[at] == ',') {
+    ++at;
+    number(&l);
+  }
+  if (at != text.size()) throw InputError(usage);
+  if (d < 1 || d > 20 || (r >= 0 && (r < d || r > 21)) || l > 4) throw InputError(usage + " (D 1..20, R from D to 21, L 0..4)");
+  o->degree = d;
+  if (r >= 0) o->radial_degree = r;
+  if (l >= 0) o->level_degree = l;
+}
+
+void ParseCameraOptions(const std::string& degrees, const std::string& core, camera::CameraCalibrationOptions* o) {
+  ParseCameraDegrees(degrees, o);
+  if (core != "auto") {
+    const auto c = model::CoreFromName(core);
+    if (!c) throw InputError("--core '" + core + "': give auto, pinhole, equidistant or stereographic");
+    o->core = *c;
+  }
+}
 
 void AddInputOptions(CLI::App* app, InputOptions* options) {
   app->add_option("--image-size", options->image_size,

@@ -9,6 +9,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "orthocal/camera/camera_calibration.h"
 #include "orthocal/detect/manifest_detection.h"
 
 namespace orthocal::cli {
@@ -44,6 +45,10 @@ struct InputOptions {
 };
 detect::ManifestDetection ReadDetections(const std::string& input, const InputOptions& options, const std::string& command,
                                          detect::CaptureManifest* manifest = nullptr);
+// --degrees and --core for a camera model: "auto", or "D[+rR][,L]" (the total degree D over u,
+// radial terms up to degree R beyond it, the degree L in level); a core name or "auto".
+void ParseCameraOptions(const std::string& degrees, const std::string& core, camera::CameraCalibrationOptions* o);
+
 // Registers --image-size and --target on a subcommand.
 void AddInputOptions(CLI::App* app, InputOptions* options);
 

@@ -24,12 +24,12 @@ struct CompareArgs {
   double outlier_sigma = 6;
   std::string only;
   InputOptions input;
+  std::string core = "auto";
 };
 
 int RunCompare(const CompareArgs& a) {
   classical::CompareOptions options;
   options.folds = a.folds;
-  if (a.degrees.find(',') != std::string::npos || a.degrees == "auto") options.degrees = calib::ParseDegrees(a.degrees, "--degrees");
   options.outlier_sigma = a.outlier_sigma;
   if (!(a.outlier_sigma > 0) || !std::isfinite(a.outlier_sigma)) {
     throw InputError("--outlier-sigma " + std::to_string(a.outlier_sigma) + ": give a positive number of robust sigmas (calibrate's default is 6)");
@@ -42,14 +42,11 @@ int RunCompare(const CompareArgs& a) {
   detect::CaptureManifest manifest;
   const detect::ManifestDetection d = ReadDetections(a.manifest, a.input, "compare", &manifest);
   const bool tty = isatty(fileno(stderr));
-  if (d.multi_pose && a.degrees != "auto") {
-    int degree = 0, used = 0;
-    if (std::sscanf(a.degrees.c_str(), "%d%n", &degree, &used) != 1 || used != static_cast<int>(a.degrees.size()) || degree < 1 ||
-        degree > 20) {
-      throw InputError("--degrees '" + a.degrees + "': for many views give the lens's total degree D (1..20), or 'auto'");
-    }
-    options.camera_degree = degree;
-    options.degrees.reset();
+  if (d.multi_pose) {
+    ParseCameraOptions(a.degrees, a.core, &options.camera);
+  } else {
+    if (a.core != "auto") throw InputError("--core is for a set of many views; one pose is fitted on the board plane");
+    options.degrees = calib::ParseDegrees(a.degrees, "--degrees");
   }
   const classical::Comparison c = classical::Compare(manifest, d, options, [&](const std::string& m) {
     if (tty) std::fprintf(stderr, "orthocal compare: %s\n", m.c_str());
@@ -84,9 +81,10 @@ Command AddCompareCommand(CLI::App& app) {
                   "Geometry folds K: tags in id order (views, for a multi-view set) go round-robin into K folds")
       ->capture_default_str();
   sub->add_option("--degrees", a->degrees,
-                  "orthocal's forward degrees S1,S2,S3 in every fold (one pose), or the lens's total degree D (many views), or "
-                  "'auto' (chosen per fold)")
+                  "orthocal's forward degrees S1,S2,S3 in every fold (one pose), or the lens's degrees D[+rR][,L] (many views, "
+                  "as calibrate takes them), or 'auto' (chosen per fold)")
       ->capture_default_str();
+  sub->add_option("--core", a->core, "Many views: orthocal's core projection in every fold, or 'auto'")->capture_default_str();
   sub->add_option("--outlier-sigma", a->outlier_sigma, "orthocal-rejecting's outlier threshold, in robust sigmas")->capture_default_str();
   sub->add_option("--only", a->only, "Compare only 'geometry' or 'photometry'");
   AddInputOptions(sub, &a->input);

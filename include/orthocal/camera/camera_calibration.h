@@ -25,7 +25,7 @@
 //     the constrained hat matrix of its corners), its pose refitted to the left-out prediction
 //     from half of its corners (linearised) and scored on the other half, and the other way
 //     round; the poses are those of the converged fit (they are physical, not the model's). The
-//     fewest terms within 1 % of the best error win, and the fit is re-converged at that choice
+//     fewest terms within 0.25 % of the best error win, and the fit is re-converged at that choice
 //     (twice at most). The pinhole core is a candidate while every ray is within 80° of the
 //     axis.
 //  4. Outliers: views whose RMS is beyond 3× the median and 10 robust spreads, and single

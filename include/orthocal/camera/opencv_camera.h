@@ -45,6 +45,7 @@ struct View {
 };
 
 struct CameraFit {
+  using Pose = std::array<double, 6>;  // Rodrigues rotation, translation (camera_from_board)
   CameraModelKind model = CameraModelKind::kBrown5;
   double fx = 0, fy = 0, cx = 0, cy = 0;
   std::vector<double> dist;

@@ -45,6 +45,7 @@
 #include <vector>
 
 #include "orthocal/calib/calibration.h"
+#include "orthocal/camera/camera_calibration.h"
 #include "orthocal/detect/capture_manifest.h"
 #include "orthocal/detect/manifest_detection.h"
 
@@ -54,8 +55,8 @@ struct CompareOptions {
   int folds = 5;
   // orthocal's forward degrees in every fold (nullopt: auto per fold).
   std::optional<std::vector<int>> degrees;
-  // Multi-view sets: the lens's total degree in every fold (nullopt: auto per fold).
-  std::optional<int> camera_degree;
+  // Multi-view sets: how orthocal calibrates in every fold (its degrees, core, … ; auto by default).
+  camera::CameraCalibrationOptions camera;
   double outlier_sigma = 6.0;  // orthocal-rejecting's
   // Geometry, photometry, or both.
   bool geometry = true;
