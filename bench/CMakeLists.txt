@@ -14,3 +14,7 @@ target_link_libraries(detect_bench PRIVATE orthocal::detect orthocal::sim orthoc
 add_executable(undistort_bench undistort_bench.cc)
 target_link_libraries(undistort_bench PRIVATE orthocal::correct orthocal::calib orthocal::sim opencv_calib3d opencv_imgproc
   orthocal_bench_support orthocal_warnings)
+
+add_executable(camera_bench camera_bench.cc)
+target_link_libraries(camera_bench PRIVATE orthocal::camera orthocal::sim opencv_calib3d orthocal_bench_support orthocal_warnings)
+target_compile_definitions(camera_bench PRIVATE ORTHOCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

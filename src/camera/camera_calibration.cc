@@ -478,9 +478,10 @@ double WidestRay(const std::vector<View>& views) {
 }
 
 // The lens shapes the search tries, at fixed poses. With `around`, only the neighbours of that
-// shape (its core, degree ± 1, radial degree ± 2); otherwise every allowed core with every total
-// degree (up to 7, and beyond while it helps), then, for the cores within 3× of the best, radial
-// extensions of the low degrees (until two in a row bring nothing), then the level degrees. The
+// shape (its core, degree ± 1, radial degree ± 2); otherwise every allowed core at five shapes,
+// then the cores within 3 % of the best with every total degree (up to 7, and beyond while it
+// helps) and radial extensions of the low degrees (until two in a row bring nothing), then the
+// level degrees. The
 // fewest terms within 0.25 % of the best error win.
 LensShape SearchShape(const std::vector<View>& views, const Gauge& gauge, const CameraCalibrationOptions& options,
                       int max_level_degree, const LensShape& start, const std::optional<LensShape>& around,
@@ -539,9 +540,26 @@ LensShape SearchShape(const std::vector<View>& views, const Gauge& gauge, const 
     } else if (fixed_degree > 0) {
       for (CoreProjection core : cores) consider({core, fixed_degree, fixed_radial, k});
     } else {
+      // Every core at a few shapes first; the cores within 3 % of the best go on to the full scan
+      // (the core matters by whole factors where it matters at all).
+      std::vector<CoreProjection> kept;
+      if (cores.size() > 1) {
+        std::map<CoreProjection, double> sampled;
+        for (CoreProjection core : cores) {
+          sampled[core] = std::numeric_limits<double>::infinity();
+          for (const auto& [d, r] : std::vector<std::pair<int, int>>{{3, 3}, {5, 5}, {7, 7}, {3, 7}, {1, 9}}) {
+            sampled[core] = std::min(sampled[core], consider({core, d, r, k}));
+          }
+        }
+        for (CoreProjection core : cores) {
+          if (sampled[core] <= 1.03 * best_score) kept.push_back(core);
+        }
+      } else {
+        kept = cores;
+      }
       std::map<CoreProjection, double> core_best;
       std::map<CoreProjection, int> core_best_degree;
-      for (CoreProjection core : cores) {
+      for (CoreProjection core : kept) {
         core_best[core] = std::numeric_limits<double>::infinity();
         for (int d = 1; d <= options.max_degree; ++d) {
           if (d > 7 && d - core_best_degree[core] > 4) break;
@@ -549,7 +567,7 @@ LensShape SearchShape(const std::vector<View>& views, const Gauge& gauge, const 
           if (score < core_best[core]) core_best[core] = score, core_best_degree[core] = d;
         }
       }
-      for (CoreProjection core : cores) {
+      for (CoreProjection core : kept) {
         if (!(core_best[core] <= 3 * best_score)) continue;
         for (int d = 1; d <= std::min(5, core_best_degree[core]); ++d) {
           double line_best = tried.count({static_cast<int>(core), d, d, k}) ? tried[{static_cast<int>(core), d, d, k}]

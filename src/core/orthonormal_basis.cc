@@ -305,7 +305,8 @@ OrthonormalBasis OrthonormalBasis::OnScatteredPoints(const ExponentSet& exponent
     }
   }
   if (second_step) {
-    const Eigen::MatrixXd u1 = f.triangularView<Eigen::Lower>().solve(v.transpose()).transpose();
+    Eigen::MatrixXd u1 = v;  // U = V F⁻ᵀ: a triangular solve from the right
+    f.transpose().triangularView<Eigen::Upper>().solveInPlace<Eigen::OnTheRight>(u1);
     const Eigen::LLT<Eigen::MatrixXd> llt2(gram_of(u1));
     if (llt2.info() != Eigen::Success) {
       throw InputError("the point set is too close to singular for this exponent set (" + std::to_string(m) +

@@ -8,9 +8,16 @@
 namespace orthocal {
 namespace {
 
-int CountDistinct(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return static_cast<int>(std::unique(v.begin(), v.end()) - v.begin());
+// The number of distinct values, counted up to `enough` (what a degree needs is known).
+int CountDistinct(const std::vector<double>& v, int enough) {
+  std::vector<double> seen;
+  for (double x : v) {
+    if (std::find(seen.begin(), seen.end(), x) == seen.end()) {
+      seen.push_back(x);
+      if (static_cast<int>(seen.size()) >= enough) break;
+    }
+  }
+  return static_cast<int>(seen.size());
 }
 
 }  // namespace
@@ -37,7 +44,7 @@ OrthonormalPolynomials1D OrthonormalPolynomials1D::OnPoints(const std::vector<do
                        " must be finite and positive");
     }
   }
-  const int distinct = CountDistinct(points);
+  const int distinct = CountDistinct(points, degree + 1);
   if (degree >= distinct) {
     throw InputError("degree " + std::to_string(degree) + " along axis " + axis_name +
                      " needs at least " + std::to_string(degree + 1) +

@@ -74,7 +74,10 @@ ScatteredFit FitScattered(const ExponentSet& exponents, const Eigen::MatrixXd& x
   // Residuals through the start basis: U c = V (F⁻ᵀ c).
   const Eigen::MatrixXd w = f.transpose().triangularView<Eigen::Upper>().solve(fit.coefficients);
   fit.residuals = z - v * w;
-  if (options.values) fit.values = f.triangularView<Eigen::Lower>().solve(v.transpose()).transpose();
+  if (options.values) {
+    fit.values = v;  // U = V F⁻ᵀ: a triangular solve from the right
+    f.transpose().triangularView<Eigen::Upper>().solveInPlace<Eigen::OnTheRight>(fit.values);
+  }
   return fit;
 }
 
