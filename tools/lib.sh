@@ -10,10 +10,15 @@ ORTHOCAL_PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev nlohmann-json3-dev
 )
 
+# Baselines that only the tests and compare use (tools/test installs them; a test skips with a
+# message when one is absent): mrcal and the Python it runs in.
+ORTHOCAL_TEST_PACKAGES=(mrcal python3-mrcal python3-opencv python3-numpy)
+
+# orthocal_install_deps [extra packages...]
 orthocal_install_deps() {
   local missing=()
   local p
-  for p in "${ORTHOCAL_PACKAGES[@]}"; do
+  for p in "${ORTHOCAL_PACKAGES[@]}" "$@"; do
     if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
       missing+=("$p")
     fi

@@ -104,9 +104,10 @@ struct Gauge {
 };
 
 // What P is: its core projection and degrees. Every term of total degree ≤ `degree` over the scaled
-// (u1, u2), and above that, up to `radial`, only the radial terms t1·|t|^(2k) and t2·|t|^(2k) of odd
-// degree 2k + 1: what a rotationally symmetric lens adds at high order, at two terms a degree
-// where the full set adds g + 1. Each term times level^l, l ≤ level_degree.
+// (u1, u2), and above that, up to `radial`, only the radial term of odd degree 2k + 1 along the
+// component's own axis, t1·|t|^(2k) in pixel_x and t2·|t|^(2k) in pixel_y: what a rotationally
+// symmetric lens adds at high order, at one term a degree where the full set adds g + 1. Each
+// term times level^l, l ≤ level_degree.
 struct LensShape {
   CoreProjection core = CoreProjection::kPinhole;
   int degree = 6, radial = 6, level_degree = 0;
@@ -124,7 +125,7 @@ ExponentSet LensExponents(const LensShape& s) { return LensExponents(s.radial, s
 int LensTerms(int degree, int level_degree) { return (degree + 1) * (degree + 2) / 2 * (level_degree + 1); }
 int LensTerms(const LensShape& s) {
   int radial = 0;
-  for (int g = s.degree + 1; g <= s.radial; ++g) radial += g % 2 == 1 ? 2 : 0;
+  for (int g = s.degree + 1; g <= s.radial; ++g) radial += g % 2 == 1 ? 1 : 0;
   return ((s.degree + 1) * (s.degree + 2) / 2 + radial) * (s.level_degree + 1);
 }
 
@@ -138,24 +139,27 @@ std::string ShapeDegrees(const LensShape& s) {
   return std::to_string(s.degree) + (s.radial > s.degree ? "+r" + std::to_string(s.radial) : "");
 }
 
-// The rows R with R a = 0 that keep the terms of degree g in (degree, radial] radial: for each
-// level power, the degree-g coefficients lie in the span of t1·|t|^(g−1) and t2·|t|^(g−1) (odd g)
-// or vanish (even g).
-Eigen::MatrixXd RadialConstraints(const ExponentSet& e, const LensShape& s) {
+// The rows R with R a = 0 that keep component k's terms of degree g in (degree, radial] radial:
+// for each level power, the degree-g coefficients are a multiple of t_k·|t|^(g−1) (odd g) or
+// vanish (even g). pixel_x gains t1·g1(|t|) and pixel_y t2·g2(|t|), as a lens symmetric about
+// its axis does (an aspect ratio, no skew in the high orders); what is not symmetric lives in
+// the full terms up to `degree`. (Letting pixel_x carry t2·|t|^(g−1) too held out worse on
+// every set of docs/comparison.md.)
+Eigen::MatrixXd RadialConstraints(const ExponentSet& e, const LensShape& s, int component) {
   std::vector<Eigen::VectorXd> rows;
   for (int l = 0; l <= s.level_degree; ++l) {
     for (int g = s.degree + 1; g <= s.radial; ++g) {
       // The degree-g monomials at this level power: t1^i t2^(g−i), i = 0..g.
       std::vector<int> index(static_cast<size_t>(g + 1));
       for (int i = 0; i <= g; ++i) index[static_cast<size_t>(i)] = *e.Find({i, g - i, l});
-      Eigen::MatrixXd allowed(g + 1, g % 2 == 1 ? 2 : 0);
+      Eigen::MatrixXd allowed(g + 1, g % 2 == 1 ? 1 : 0);
       if (g % 2 == 1) {
         const int k = (g - 1) / 2;
         allowed.setZero();
         double binomial = 1;
         for (int a = 0; a <= k; ++a) {
-          allowed(2 * a + 1, 0) = binomial;  // t1 · t1^(2a) t2^(2(k−a))
-          allowed(2 * a, 1) = binomial;      // t2 · t1^(2a) t2^(2(k−a))
+          // t1 · t1^(2a) t2^(2(k−a)) for pixel_x, t2 · t1^(2a) t2^(2(k−a)) for pixel_y
+          allowed(component == 0 ? 2 * a + 1 : 2 * a, 0) = binomial;
           binomial = binomial * (k - a) / (a + 1);
         }
       }
@@ -232,8 +236,7 @@ LensFit FitLens(const std::vector<View>& views, const LensShape& shape, const Ga
   options.output_names = {"pixel_x", "pixel_y"};
   const ExponentSet exponents = LensExponents(shape);
   if (shape.radial > shape.degree) {
-    const Eigen::MatrixXd radial = RadialConstraints(exponents, shape);
-    options.monomial_constraints = {radial, radial};
+    options.monomial_constraints = {RadialConstraints(exponents, shape, 0), RadialConstraints(exponents, shape, 1)};
   }
   out.fit = FitScattered(exponents, x, z, LensScaling(x), options);
   out.rms = std::sqrt(out.fit.residuals.squaredNorm() / std::max(1, n));
@@ -299,8 +302,15 @@ std::vector<double> PoseJacobians(const std::vector<View>& views, const LensFit&
 // basis values U and the gauge's projection I − Π_k:
 //   S = Σ_k J_kᵀJ_k − B_kᵀ (I − Π_k) B_k / (q + n),  B_k = Uᵀ J_k,  g = Σ_k J_kᵀ r_k,
 // and (S + λ diag S) δ = −g. The step is taken, P refitted, and kept when the RMS falls.
-bool CoupledStep(std::vector<View>* views, LensFit* f, const Gauge& gauge, double q) {
-  LensFit with_values = FitLens(*views, f->shape, gauge, q, true);
+//
+// With radial terms beyond the total degree, the lens has an axis of symmetry and the gauge's
+// principal point is two more unknowns: where the axis meets the image. P's coefficients move
+// with it by w_k = ∂c_k/∂pp_k = Aᵀ(AAᵀ)⁻¹e₀ (the first gauge row, in the unit-row scale the fit
+// uses), so its columns are U w_k, their cross terms with the poses B_kᵀ w_k (Π_k w_k = w_k)
+// and their diagonal n |w_k|². Without them a start whose principal point is a pixel off leaves
+// the camera frame turned from the axis, which the radial terms cannot follow.
+bool CoupledStep(std::vector<View>* views, LensFit* f, Gauge* gauge, double q) {
+  LensFit with_values = FitLens(*views, f->shape, *gauge, q, true);
   std::vector<int> order;  // used views, and their parameter offset
   std::map<int, int> offset;
   for (const auto& [v, k] : with_values.rows) {
@@ -309,14 +319,20 @@ bool CoupledStep(std::vector<View>* views, LensFit* f, const Gauge& gauge, doubl
       order.push_back(v);
     }
   }
-  const int p = 6 * static_cast<int>(order.size());
+  const bool free_axis = f->shape.radial > f->shape.degree;
+  const int poses = 6 * static_cast<int>(order.size());
+  const int p = poses + (free_axis ? 2 : 0);
   const int m = static_cast<int>(with_values.fit.values.cols());
   const std::vector<double> jac = PoseJacobians(*views, with_values);
-  const double denominator = q + static_cast<double>(with_values.rows.size());
+  const double n = static_cast<double>(with_values.rows.size());
+  const double denominator = q + n;
+  // The gauge row's scale in the fit: the basis at (0, level).
+  const double axis_row_norm =
+      with_values.fit.basis.EvaluateDerivative(Eigen::Vector3d(0, 0, gauge->level), {0, 0, 0}).norm();
   Eigen::MatrixXd s = Eigen::MatrixXd::Zero(p, p);
   Eigen::VectorXd g = Eigen::VectorXd::Zero(p);
   for (int c = 0; c < 2; ++c) {
-    Eigen::MatrixXd b = Eigen::MatrixXd::Zero(m, p);
+    Eigen::MatrixXd b = Eigen::MatrixXd::Zero(m, poses);
     for (size_t r = 0; r < with_values.rows.size(); ++r) {
       const int o = offset.at(with_values.rows[r].first);
       const Eigen::Map<const Eigen::Matrix<double, 1, 6>> j(&jac[12 * r + 6 * c]);
@@ -329,9 +345,21 @@ bool CoupledStep(std::vector<View>* views, LensFit* f, const Gauge& gauge, doubl
     const Eigen::MatrixXd& a = with_values.fit.constraint_rows[static_cast<size_t>(c)];
     Eigen::MatrixXd nb = b;  // (I − Π) B
     if (a.rows() > 0) nb -= a.transpose() * (a * a.transpose()).ldlt().solve(a * b);
-    s.noalias() -= b.transpose() * nb / denominator;
+    s.topLeftCorner(poses, poses).noalias() -= b.transpose() * nb / denominator;
+    if (free_axis && a.rows() > 0 && axis_row_norm > 0) {
+      Eigen::VectorXd e0 = Eigen::VectorXd::Zero(a.rows());
+      e0[0] = 1.0 / axis_row_norm;
+      const Eigen::VectorXd w = a.transpose() * (a * a.transpose()).ldlt().solve(e0);
+      const Eigen::VectorXd ur = -(with_values.fit.values.transpose() * with_values.fit.residuals.col(c));  // Uᵀ r
+      const int k = poses + c;
+      s.block(0, k, poses, 1) = b.transpose() * w;
+      s.block(k, 0, 1, poses) = s.block(0, k, poses, 1).transpose();
+      s(k, k) = n * w.squaredNorm();
+      g[k] = w.dot(ur);
+    }
   }
   const std::vector<View> before = *views;
+  const Gauge gauge_before = *gauge;
   const Eigen::VectorXd diagonal = s.diagonal();
   for (double lambda : {0.0, 1e-6, 1e-3, 1e-1}) {
     Eigen::MatrixXd damped = s;
@@ -345,8 +373,9 @@ bool CoupledStep(std::vector<View>* views, LensFit* f, const Gauge& gauge, doubl
       view.pose.rotation += delta.segment<3>(offset.at(v));
       view.pose.translation += delta.segment<3>(offset.at(v) + 3);
     }
+    if (free_axis) gauge->principal_point += delta.tail<2>();
     try {
-      LensFit next = FitLens(*views, f->shape, gauge, q, false);
+      LensFit next = FitLens(*views, f->shape, *gauge, q, false);
       if (next.rms < f->rms) {
         *f = std::move(next);
         return true;
@@ -354,22 +383,23 @@ bool CoupledStep(std::vector<View>* views, LensFit* f, const Gauge& gauge, doubl
     } catch (const InputError&) {
     }
     *views = before;
+    *gauge = gauge_before;
   }
   return false;
 }
 
 // Alternation at a fixed shape until the RMS changes by less than the tolerance. The views'
 // poses are the start and receive the result.
-LensFit Converge(std::vector<View>* views, const LensShape& shape, const Gauge& gauge,
+LensFit Converge(std::vector<View>* views, const LensShape& shape, Gauge* gauge,
                  const CameraCalibrationOptions& options, std::vector<double>* history) {
-  LensFit fit = FitLens(*views, shape, gauge, options.q, false);
+  LensFit fit = FitLens(*views, shape, *gauge, options.q, false);
   history->clear();
   history->push_back(fit.rms);
   for (int it = 0; it < options.max_iterations; ++it) {
     const double before = fit.rms;
     SolvePoses(views, fit);                                // the poses given P
-    fit = FitLens(*views, shape, gauge, options.q, false);  // P given the poses
-    CoupledStep(views, &fit, gauge, options.q);            // the coupled correction
+    fit = FitLens(*views, shape, *gauge, options.q, false);  // P given the poses
+    CoupledStep(views, &fit, gauge, options.q);             // the coupled correction (and the axis)
     history->push_back(fit.rms);
     if (std::abs(before - fit.rms) < options.tolerance_px) break;
   }
@@ -509,7 +539,7 @@ LensShape SearchShape(const std::vector<View>& views, const Gauge& gauge, const 
   auto consider = [&](LensShape s) {
     if (options.degree && s.degree != *options.degree) return std::numeric_limits<double>::infinity();
     if (options.radial_degree && s.radial != std::max(s.degree, *options.radial_degree)) return std::numeric_limits<double>::infinity();
-    if (s.degree < 1 || s.degree > options.max_degree || s.radial < s.degree || s.radial > std::max(kMaxRadial, s.degree)) {
+    if (s.degree < 1 || s.degree > std::max(options.max_degree, options.degree.value_or(0)) || s.radial < s.degree || s.radial > std::max(kMaxRadial, s.degree)) {
       return std::numeric_limits<double>::infinity();
     }
     const auto key = std::make_tuple(static_cast<int>(s.core), s.degree, s.radial, s.level_degree);
@@ -584,6 +614,10 @@ LensShape SearchShape(const std::vector<View>& views, const Gauge& gauge, const 
     if (best.level_degree == k) break;
   }
   if (!std::isfinite(best_score)) {
+    if (options.degree) {
+      throw InputError("degree " + std::to_string(*options.degree) + " cannot be fitted to these views: with any one of them left out, " +
+                       "the others do not determine its terms; lower it or add views");
+    }
     throw InputError("too few corners to fit the lens (" + std::to_string(points) + " observations); add views or lower the degree");
   }
   LensShape choice = best;
@@ -1012,7 +1046,7 @@ CameraCalibration CalibrateCamera(const detect::ManifestDetection& detections, c
   LensFit fit;
   auto converge = [&] {
     say("alternating: " + ShapeLabel(shape));
-    fit = Converge(&views, shape, gauge, options, &out.rms_history);
+    fit = Converge(&views, shape, &gauge, options, &out.rms_history);
   };
   auto exclude_outliers = [&](int rounds) {
     bool any = false;
@@ -1059,6 +1093,7 @@ CameraCalibration CalibrateCamera(const detect::ManifestDetection& detections, c
   exclude_outliers(3);
   if (search && search_shape(true)) exclude_outliers(2);
   m.core = shape.core;
+  m.principal_point = gauge.principal_point;  // where the lens's axis meets the image, with radial terms
   out.degree = shape.degree;
   out.radial = shape.radial;
   out.level_degree = shape.level_degree;
@@ -1170,13 +1205,15 @@ CameraCalibration CalibrateCamera(const detect::ManifestDetection& detections, c
     Eigen::VectorXd e0(mt), e1(mt);
     EvaluateMonomialDerivative(shape_map.exponents(), t0v, {0, 0, 0}, e0.data());
     EvaluateMonomialDerivative(shape_map.exponents(), t0v, {1, 0, 0}, e1.data());
-    const Eigen::MatrixXd radial = shape.radial > shape.degree ? RadialConstraints(shape_map.exponents(), shape) : Eigen::MatrixXd(0, mt);
-    std::vector<Eigen::MatrixXd> rows = {Eigen::MatrixXd(1 + radial.rows(), mt), Eigen::MatrixXd(2 + radial.rows(), mt)};
+    const bool radial = shape.radial > shape.degree;
+    const Eigen::MatrixXd radial_x = radial ? RadialConstraints(shape_map.exponents(), shape, 0) : Eigen::MatrixXd(0, mt);
+    const Eigen::MatrixXd radial_y = radial ? RadialConstraints(shape_map.exponents(), shape, 1) : Eigen::MatrixXd(0, mt);
+    std::vector<Eigen::MatrixXd> rows = {Eigen::MatrixXd(1 + radial_x.rows(), mt), Eigen::MatrixXd(2 + radial_y.rows(), mt)};
     rows[0].row(0) = e0.transpose();
-    rows[0].bottomRows(radial.rows()) = radial;
+    rows[0].bottomRows(radial_x.rows()) = radial_x;
     rows[1].row(0) = e0.transpose();
     rows[1].row(1) = e1.transpose() / shape_map.scaling().half_range()[0];
-    rows[1].bottomRows(radial.rows()) = radial;
+    rows[1].bottomRows(radial_y.rows()) = radial_y;
     const std::vector<Eigen::VectorXd> values = {Eigen::VectorXd::Constant(1, gauge.principal_point.x()),
                                                  Eigen::Vector2d(gauge.principal_point.y(), 0.0)};
     std::vector<ViewCorners> corners_used;

@@ -14,6 +14,7 @@
 #include "orthocal/core/error.h"
 #include "orthocal/detect/capture_manifest.h"
 #include "orthocal/detect/manifest_detection.h"
+#include "orthocal/model/calibration_file.h"
 #include "orthocal/sim/ground_truth.h"
 #include "orthocal/sim/scene.h"
 #include "orthocal/sim/simulate.h"
@@ -121,6 +122,11 @@ TEST_F(StrongBarrel, TheFileEvaluatesExactlyAsTheFits) {
     std::fclose(f);
   }
   const CalibrationModel loaded = LoadCalibration(path.string());
+  // Version 1 still, and the general reader says it is a plane model; a camera reader refuses it.
+  const model::CalibrationFile any = model::LoadCalibration(path.string());
+  EXPECT_EQ(any.kind, model::ModelKind::kPlane);
+  EXPECT_EQ(any.version, 1);
+  EXPECT_THROW(model::LoadCameraCalibration(path.string()), InputError);
   fs::remove(path);
   for (double bx : {0.0, 0.13, 0.31}) {
     for (double level : {0.3, 0.77}) {

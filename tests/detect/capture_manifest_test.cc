@@ -59,5 +59,46 @@ TEST(CaptureManifest, RejectionsNameTheProblem) {
   EXPECT_THAT(ErrorOf([&] { io::ReadGrayImage((dir / "bad.png").string()); }), HasSubstr("cannot be read as an image"));
 }
 
+TEST(CaptureManifest, PoseIdsGroupCapturesIntoViews) {
+  const fs::path dir = fs::path(::testing::TempDir()) / "manifest_pose_test";
+  fs::create_directories(dir);
+  const std::string path = (dir / "m.json").string();
+  const std::string target = R"("target": {"rows": 2, "cols": 2, "tag_size": 0.1, "tag_spacing": 0.3})";
+  io::WriteFileAtomically(path, "{" + target + R"(, "captures": [
+      {"image": "a1.png", "level": 0.5, "pose": "left"}, {"image": "a2.png", "level": 1, "pose": "left"},
+      {"image": "b1.png", "level": 0.5, "pose": 7}, {"image": "b2.png", "level": 1, "pose": 7}],
+    "flats": [{"image": "f1.png", "level": 1}, {"image": "f7.png", "level": 1, "pose": 7}]})");
+  const CaptureManifest m = LoadManifest(path);
+  EXPECT_TRUE(m.multi_pose);
+  EXPECT_EQ(m.PoseIds(), (std::vector<std::string>{"left", "7"}));
+  EXPECT_EQ(m.captures[2].pose, "7");
+  // A flat of the pose serves it; one without a pose serves every other.
+  ASSERT_NE(m.FlatAt(1.0, "7"), nullptr);
+  EXPECT_EQ(fs::path(m.FlatAt(1.0, "7")->path).filename(), "f7.png");
+  EXPECT_EQ(fs::path(m.FlatAt(1.0, "left")->path).filename(), "f1.png");
+  EXPECT_EQ(m.FlatAt(0.5, "left"), nullptr);
+  // "poses": "multi": every capture its own pose, named after its image.
+  io::WriteFileAtomically(path, "{" + target + R"(, "poses": "multi", "captures": [{"image": "a.png"}, {"image": "b.png"}]})");
+  const CaptureManifest multi = LoadManifest(path);
+  EXPECT_TRUE(multi.multi_pose);
+  EXPECT_EQ(multi.PoseIds().size(), 2u);
+  // Without poses: one pose, as before.
+  io::WriteFileAtomically(path, "{" + target + R"(, "captures": [{"image": "a.png"}, {"image": "b.png"}]})");
+  const CaptureManifest single = LoadManifest(path);
+  EXPECT_FALSE(single.multi_pose);
+  EXPECT_EQ(single.PoseIds(), (std::vector<std::string>{""}));
+  // Contradictions are refused, naming the field.
+  auto error = [&](const std::string& text) {
+    io::WriteFileAtomically(path, text);
+    return ErrorOf([&] { LoadManifest(path); });
+  };
+  EXPECT_THAT(error("{" + target + R"(, "captures": [{"image": "a.png", "pose": 1}, {"image": "b.png"}]})"),
+              HasSubstr("some captures have a \"pose\" and some do not"));
+  EXPECT_THAT(error("{" + target + R"(, "poses": "multi", "captures": [{"image": "a.png", "pose": 1}]})"),
+              HasSubstr("\"poses\": \"multi\" gives every capture a pose of its own"));
+  EXPECT_THAT(error("{" + target + R"(, "captures": [{"image": "a.png", "pose": [1]}]})"), HasSubstr("captures[0].pose must be"));
+  EXPECT_THAT(error("{" + target + R"(, "poses": "many", "captures": [{"image": "a.png"}]})"), HasSubstr("'poses' must be"));
+}
+
 }  // namespace
 }  // namespace orthocal::detect

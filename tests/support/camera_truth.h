@@ -5,6 +5,7 @@
 // way). For tests and the accuracy figures of docs/calibration.md.
 
 #include <cmath>
+#include <optional>
 #include <vector>
 
 #include <Eigen/Dense>
@@ -22,17 +23,18 @@ struct TruthError {
   int points = 0;             // grid pixels compared
 };
 
-// Pixels `step` apart where `m` is covered and the truth has a ray; truth ray r(p), the model
-// projects Q·r(p) at `level`; Q by Gauss–Newton on its three angles.
-inline TruthError ProjectionErrorAgainstTruth(const model::CameraModel& m, const sim::CameraModel& truth, double level = 1.0,
-                                              double step = 8.0) {
+// Pixels `step` apart inside `covered` where the truth has a ray r(p); `project` maps Q·r(p) to
+// a pixel; Q by Gauss–Newton on its three angles. Any model can be measured this way (OpenCV's
+// with an identity pose).
+template <typename Project, typename Covered>
+TruthError ProjectionErrorAgainstTruth(const Project& project, const Covered& covered, const sim::CameraModel& truth,
+                                       double step = 8.0) {
   std::vector<Eigen::Vector2d> pixels;
   std::vector<Eigen::Vector3d> rays;
-  const model::CoverageIndex coverage = model::CoverageIndex::OfViews(m.views);
-  for (double y = 0.5 * step; y < m.height; y += step) {
-    for (double x = 0.5 * step; x < m.width; x += step) {
+  for (double y = 0.5 * step; y < truth.height; y += step) {
+    for (double x = 0.5 * step; x < truth.width; x += step) {
       const Eigen::Vector2d p(x - 0.5, y - 0.5);
-      if (!coverage.Inside(p)) continue;
+      if (!covered(p)) continue;
       const auto ray = truth.Unproject(p);
       if (!ray) continue;
       pixels.push_back(p);
@@ -43,7 +45,7 @@ inline TruthError ProjectionErrorAgainstTruth(const model::CameraModel& m, const
     const Eigen::Matrix3d q = w.norm() > 0 ? Eigen::AngleAxisd(w.norm(), w.normalized()).toRotationMatrix() : Eigen::Matrix3d::Identity();
     Eigen::VectorXd r(2 * static_cast<Eigen::Index>(pixels.size()));
     for (size_t i = 0; i < pixels.size(); ++i) {
-      const auto p = m.Project(q * rays[i], level);
+      const std::optional<Eigen::Vector2d> p = project(Eigen::Vector3d(q * rays[i]));
       const Eigen::Vector2d d = p ? Eigen::Vector2d(*p - pixels[i]) : Eigen::Vector2d(1e3, 1e3);
       r.segment<2>(2 * static_cast<Eigen::Index>(i)) = d;
     }
@@ -69,6 +71,14 @@ inline TruthError ProjectionErrorAgainstTruth(const model::CameraModel& m, const
   for (size_t i = 0; i < pixels.size(); ++i) out.max = std::max(out.max, std::hypot(r[2 * i], r[2 * i + 1]));
   out.rotation_deg = w.norm() * 180.0 / M_PI;
   return out;
+}
+
+// A camera model over the frame its views cover, at `level`.
+inline TruthError ProjectionErrorAgainstTruth(const model::CameraModel& m, const sim::CameraModel& truth, double level = 1.0,
+                                              double step = 8.0) {
+  const model::CoverageIndex coverage = model::CoverageIndex::OfViews(m.views);
+  return ProjectionErrorAgainstTruth([&](const Eigen::Vector3d& p) { return m.Project(p, level); },
+                                     [&](const Eigen::Vector2d& p) { return coverage.Inside(p); }, truth, step);
 }
 
 }  // namespace orthocal

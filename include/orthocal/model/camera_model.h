@@ -105,7 +105,8 @@ struct CameraModel {
   double q = 0;
   CoreProjection core = CoreProjection::kStereographic;
   // How P was chosen: every term of total degree ≤ lens_degree, and above that, up to
-  // lens_radial_degree, radial terms only (the components' exponents hold all monomials up to
+  // lens_radial_degree, radial terms only, t1·|t|^(2k) in pixel_x and t2·|t|^(2k) in pixel_y (the
+  // components' exponents hold all monomials up to
   // lens_radial_degree; what they evaluate is the same either way).
   int lens_degree = 0, lens_radial_degree = 0;
   Eigen::Vector2d principal_point = Eigen::Vector2d::Zero();

@@ -1,0 +1,133 @@
+// The camera path of calibrate and compare as a user runs it: simulated corners of many views
+// (simulate --corners), calibrated from the corners CSV, compared by view; and bad requests.
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <set>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "cli/cli_runner.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using ::orthocal::testing::ReadWholeFile;
+using ::orthocal::testing::RunOrthocal;
+using ::testing::HasSubstr;
+
+class CameraCommands : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new fs::path(fs::path(::testing::TempDir()) / ("camera_cli_" + std::to_string(getpid())));
+    fs::remove_all(*dir_);
+    fs::create_directories(*dir_);
+    std::ofstream(*dir_ / "scene.json") << R"({"type": "camera",
+      "target": {"type": "aprilgrid", "family": "tag36h11", "rows": 5, "cols": 5, "tag_size": 0.04,
+                 "tag_spacing": 0.3, "border_bits": 2, "corner_squares": true},
+      "camera": {"width": 800, "height": 600, "fx": 380.0, "fy": 381.5, "cx": 402.3, "cy": 297.1,
+                 "model": "brown_conrady", "k1": -0.28, "k2": 0.07, "p1": 0.0005, "p2": -0.0004},
+      "pose_generator": {"count": 10, "distance": [0.22, 0.4], "max_tilt_deg": 45, "max_roll_deg": 12,
+                         "margin_px": 8, "in_view": 0.8, "seed": 202},
+      "levels": [1.0]})";
+    const auto r = RunOrthocal("simulate " + (*dir_ / "scene.json").string() + " -o " + (*dir_ / "sim").string() +
+                               " --corners 0.05 --no-images");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+  }
+  static void TearDownTestSuite() {
+    fs::remove_all(*dir_);
+    delete dir_;
+  }
+  static std::string Corners() { return (*dir_ / "sim" / "corners.csv").string(); }
+  static fs::path* dir_;
+};
+fs::path* CameraCommands::dir_ = nullptr;
+
+TEST_F(CameraCommands, SimulateWritesOnlyTheCornersWhenAsked) {
+  EXPECT_TRUE(fs::exists(Corners()));
+  EXPECT_FALSE(fs::exists(*dir_ / "sim" / "captures"));
+  EXPECT_THAT(ReadWholeFile(Corners()), HasSubstr("image,pose,level,tag_id,corner,board_x,board_y,board_z,pixel_x,pixel_y"));
+}
+
+TEST_F(CameraCommands, CalibrateFitsTheCameraModelAndSaysWhatItWroteWhere) {
+  const std::string calib = (*dir_ / "calib.json").string(), report = (*dir_ / "report").string();
+  const auto r = RunOrthocal("calibrate " + Corners() + " --image-size 800x600 -o " + calib + " --json --report " + report);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json s = nlohmann::json::parse(r.out);
+  EXPECT_EQ(s.at("model"), "camera");
+  EXPECT_EQ(s.at("calibration"), calib);
+  EXPECT_EQ(s.at("views"), 10);
+  EXPECT_EQ(s.at("core"), "pinhole");
+  for (const char* key : {"rms", "view_cv_rms", "noise_sigma_px", "coverage", "round_trip", "per_view", "principal_point"}) {
+    EXPECT_TRUE(s.contains(key)) << key;
+  }
+  // The simulator's camera: its focal lengths and principal point, to a fraction of a pixel.
+  EXPECT_NEAR(s.at("pinhole_at_axis").at("fx").get<double>(), 380.0, 0.5);
+  EXPECT_NEAR(s.at("pinhole_at_axis").at("fy").get<double>(), 381.5, 0.5);
+  EXPECT_NEAR(s.at("principal_point")[0].get<double>(), 402.3, 0.5);
+  EXPECT_NEAR(s.at("principal_point")[1].get<double>(), 297.1, 0.5);
+  EXPECT_NEAR(s.at("rms").get<double>(), 0.05 * std::sqrt(2.0), 0.015);
+  const nlohmann::json file = nlohmann::json::parse(ReadWholeFile(calib));
+  EXPECT_EQ(file.at("version"), 2);
+  EXPECT_EQ(file.at("model"), "camera");
+  EXPECT_EQ(file.at("core").at("projection"), "pinhole");
+  EXPECT_EQ(file.at("views").size(), 10u);
+  for (const char* f : {"index.html", "views.png", "distortion.png", "degrees.png"}) {
+    EXPECT_TRUE(fs::exists(fs::path(report) / f)) << f;
+  }
+  // The text form names the files too.
+  const auto text = RunOrthocal("calibrate " + Corners() + " --image-size 800x600 -o " + calib);
+  ASSERT_EQ(text.exit_code, 0) << text.err;
+  EXPECT_THAT(text.out + text.err, HasSubstr(calib));
+  EXPECT_THAT(text.out, HasSubstr("pinhole core"));
+}
+
+TEST_F(CameraCommands, BadCameraRequestsAreOneLineAndExitTwo) {
+  const std::string out = (*dir_ / "bad.json").string();
+  const std::pair<std::string, std::string> cases[] = {
+      {"calibrate " + Corners() + " -o " + out, "--image-size"},
+      {"calibrate " + Corners() + " --image-size 800 -o " + out, "--image-size"},
+      {"calibrate " + Corners() + " --image-size 800x600 --core fisheye -o " + out, "--core"},
+      {"calibrate " + Corners() + " --image-size 800x600 --init magic -o " + out, "--init"},
+      {"calibrate " + Corners() + " --image-size 800x600 --degrees 18 -o " + out, "degree 18"},
+      {"calibrate " + Corners() + " --image-size 800x600 --degrees 19 -o " + out, "degree 19 has 210 terms"},
+      {"compare " + Corners() + " --image-size 800x600 --degrees x", "--degrees"},
+  };
+  for (const auto& [args, what] : cases) {
+    const auto r = RunOrthocal(args);
+    EXPECT_EQ(r.exit_code, 2) << args;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << args << ": " << r.err;
+    EXPECT_THAT(r.err, HasSubstr(what)) << args;
+  }
+  EXPECT_FALSE(fs::exists(out));
+}
+
+TEST_F(CameraCommands, CompareFoldsByViewAndScoresEveryMethod) {
+  const auto r = RunOrthocal("compare " + Corners() + " --image-size 800x600 --only geometry --folds 2 --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j.at("folds"), 2);
+  EXPECT_EQ(j.at("views"), 10);
+  std::set<std::string> methods;
+  for (const auto& row : j.at("rows")) {
+    const std::string m = row.at("method");
+    methods.insert(m);
+    if (m == "orthocal" || m == "ceres-joint" || m == "opencv-5" || m == "opencv-rational-8") {
+      ASSERT_FALSE(row.contains("error")) << row.dump();
+      // Held out at the noise: two components of 0.05 px, a little more for the poses.
+      EXPECT_GT(row.at("heldout_rms").get<double>(), 0.06) << m;
+      EXPECT_LT(row.at("heldout_rms").get<double>(), 0.10) << m;
+    }
+  }
+  for (const char* m : {"orthocal", "ceres-joint", "opencv-5", "opencv-rational-8", "opencv-thinprism-12", "opencv-fisheye-4"}) {
+    EXPECT_EQ(methods.count(m), 1u) << m;
+  }
+  if (methods.count("mrcal-splined") == 0) {
+    std::printf("mrcal is not installed (python3-mrcal): its rows were left out, as they should be\n");
+  }
+}
+
+}  // namespace
