@@ -9,6 +9,7 @@
 #include <map>
 #include <optional>
 #include <set>
+#include <exception>
 #include <thread>
 
 #include <Eigen/Cholesky>
@@ -244,22 +245,36 @@ LensFit FitLens(const std::vector<View>& views, const LensShape& shape, const Ga
   return out;
 }
 
-// Runs work(v) for every used view on both cores; each call depends on its view alone, so the
-// result does not depend on the threads.
+// Runs work(i) for i in [0, count) on both cores; each call must depend on i alone, so that the
+// result does not depend on the threads. An exception in any call is rethrown here.
+template <class Work>
+void ParallelFor(int count, const Work& work) {
+  const int threads = std::max(1, std::min<int>(2, static_cast<int>(std::thread::hardware_concurrency())));
+  std::vector<std::exception_ptr> failed(static_cast<size_t>(threads));
+  auto part = [&](int first) {
+    try {
+      for (int i = first; i < count; i += threads) work(i);
+    } catch (...) {
+      failed[static_cast<size_t>(first)] = std::current_exception();
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int t = 1; t < threads && t < count; ++t) pool.emplace_back(part, t);
+  part(0);
+  for (std::thread& t : pool) t.join();
+  for (const std::exception_ptr& e : failed) {
+    if (e) std::rethrow_exception(e);
+  }
+}
+
+// Runs work(v) for every used view.
 template <class Work>
 void ForEachUsedView(const std::vector<View>& views, const Work& work) {
   std::vector<int> todo;
   for (size_t v = 0; v < views.size(); ++v) {
     if (!views[v].excluded) todo.push_back(static_cast<int>(v));
   }
-  const int threads = std::max(1, std::min<int>(2, static_cast<int>(std::thread::hardware_concurrency())));
-  auto part = [&](int first) {
-    for (size_t i = static_cast<size_t>(first); i < todo.size(); i += static_cast<size_t>(threads)) work(todo[i]);
-  };
-  std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) pool.emplace_back(part, t);
-  part(0);
-  for (std::thread& t : pool) t.join();
+  ParallelFor(static_cast<int>(todo.size()), [&](int i) { work(todo[static_cast<size_t>(i)]); });
 }
 
 // Poses given P, per view (Ceres).
@@ -536,21 +551,42 @@ LensShape SearchShape(const std::vector<View>& views, const Gauge& gauge, const 
   LensShape best = start;
   if (std::find(levels.begin(), levels.end(), best.level_degree) == levels.end()) best.level_degree = levels.front();
   double best_score = std::numeric_limits<double>::infinity();
-  auto consider = [&](LensShape s) {
-    if (options.degree && s.degree != *options.degree) return std::numeric_limits<double>::infinity();
-    if (options.radial_degree && s.radial != std::max(s.degree, *options.radial_degree)) return std::numeric_limits<double>::infinity();
-    if (s.degree < 1 || s.degree > std::max(options.max_degree, options.degree.value_or(0)) || s.radial < s.degree || s.radial > std::max(kMaxRadial, s.degree)) {
+  auto allowed = [&](const LensShape& s) {
+    if (options.degree && s.degree != *options.degree) return false;
+    if (options.radial_degree && s.radial != std::max(s.degree, *options.radial_degree)) return false;
+    return s.degree >= 1 && s.degree <= std::max(options.max_degree, options.degree.value_or(0)) && s.radial >= s.degree &&
+           s.radial <= std::max(kMaxRadial, s.degree);
+  };
+  auto key_of = [](const LensShape& s) { return std::make_tuple(static_cast<int>(s.core), s.degree, s.radial, s.level_degree); };
+  auto evaluate = [&](const LensShape& s) {
+    if (LensTerms(s) * 4 > points) return std::numeric_limits<double>::infinity();
+    try {
+      return ViewCrossValidation(views, FitLens(views, s, gauge, options.q, true), options.q);
+    } catch (const InputError&) {
       return std::numeric_limits<double>::infinity();
     }
-    const auto key = std::make_tuple(static_cast<int>(s.core), s.degree, s.radial, s.level_degree);
-    if (!tried.count(key)) {
-      double score = std::numeric_limits<double>::infinity();
-      if (LensTerms(s) * 4 <= points) {
-        try {
-          score = ViewCrossValidation(views, FitLens(views, s, gauge, options.q, true), options.q);
-        } catch (const InputError&) {
-        }
+  };
+  // Scores computed ahead, on both cores, for shapes the search is about to consider; consider()
+  // takes them from here in its own order, so the trials and the choice do not depend on threads.
+  std::map<std::tuple<int, int, int, int>, double> ahead;
+  auto prefetch = [&](const std::vector<LensShape>& shapes) {
+    std::vector<LensShape> todo;
+    for (const LensShape& s : shapes) {
+      if (allowed(s) && !tried.count(key_of(s)) && !ahead.count(key_of(s))) {
+        todo.push_back(s);
+        ahead[key_of(s)] = std::numeric_limits<double>::infinity();
       }
+    }
+    std::vector<double> scores(todo.size());
+    ParallelFor(static_cast<int>(todo.size()), [&](int i) { scores[static_cast<size_t>(i)] = evaluate(todo[static_cast<size_t>(i)]); });
+    for (size_t i = 0; i < todo.size(); ++i) ahead[key_of(todo[i])] = scores[i];
+  };
+  auto consider = [&](LensShape s) {
+    if (!allowed(s)) return std::numeric_limits<double>::infinity();
+    const auto key = key_of(s);
+    if (!tried.count(key)) {
+      const auto found = ahead.find(key);
+      const double score = found != ahead.end() ? found->second : evaluate(s);
       tried[key] = score;
       if (std::isfinite(score)) trials->push_back({s.core, s.degree, s.radial, s.level_degree, LensTerms(s), score});
     }
@@ -564,10 +600,18 @@ LensShape SearchShape(const std::vector<View>& views, const Gauge& gauge, const 
   for (int round = 0; round < 2; ++round) {
     const int k = best.level_degree;
     if (around) {
+      std::vector<LensShape> near;
+      for (int d = around->degree - 1; d <= around->degree + 1; ++d) {
+        for (int r = around->radial - 2; r <= around->radial + 2; r += 2) near.push_back({around->core, d, std::max(d, r), k});
+      }
+      prefetch(near);
       for (int d = around->degree - 1; d <= around->degree + 1; ++d) {
         for (int r = around->radial - 2; r <= around->radial + 2; r += 2) consider({around->core, d, std::max(d, r), k});
       }
     } else if (fixed_degree > 0) {
+      std::vector<LensShape> fixed;
+      for (CoreProjection core : cores) fixed.push_back({core, fixed_degree, fixed_radial, k});
+      prefetch(fixed);
       for (CoreProjection core : cores) consider({core, fixed_degree, fixed_radial, k});
     } else {
       // Every core at a few shapes first; the cores within 3 % of the best go on to the full scan
@@ -575,9 +619,15 @@ LensShape SearchShape(const std::vector<View>& views, const Gauge& gauge, const 
       std::vector<CoreProjection> kept;
       if (cores.size() > 1) {
         std::map<CoreProjection, double> sampled;
+        const std::vector<std::pair<int, int>> samples = {{3, 3}, {5, 5}, {7, 7}, {3, 7}, {1, 9}};
+        std::vector<LensShape> sample_shapes;
+        for (CoreProjection core : cores) {
+          for (const auto& [d, r] : samples) sample_shapes.push_back({core, d, r, k});
+        }
+        prefetch(sample_shapes);
         for (CoreProjection core : cores) {
           sampled[core] = std::numeric_limits<double>::infinity();
-          for (const auto& [d, r] : std::vector<std::pair<int, int>>{{3, 3}, {5, 5}, {7, 7}, {3, 7}, {1, 9}}) {
+          for (const auto& [d, r] : samples) {
             sampled[core] = std::min(sampled[core], consider({core, d, r, k}));
           }
         }
@@ -589,6 +639,11 @@ LensShape SearchShape(const std::vector<View>& views, const Gauge& gauge, const 
       }
       std::map<CoreProjection, double> core_best;
       std::map<CoreProjection, int> core_best_degree;
+      std::vector<LensShape> scan;  // degrees up to 7 are always scanned
+      for (CoreProjection core : kept) {
+        for (int d = 1; d <= std::min(7, options.max_degree); ++d) scan.push_back({core, d, d, k});
+      }
+      prefetch(scan);
       for (CoreProjection core : kept) {
         core_best[core] = std::numeric_limits<double>::infinity();
         for (int d = 1; d <= options.max_degree; ++d) {
@@ -597,6 +652,16 @@ LensShape SearchShape(const std::vector<View>& views, const Gauge& gauge, const 
           if (score < core_best[core]) core_best[core] = score, core_best_degree[core] = d;
         }
       }
+      std::vector<LensShape> extensions;  // the first two radial degrees of each line are always tried
+      for (CoreProjection core : kept) {
+        if (!(core_best[core] <= 3 * best_score)) continue;
+        for (int d = 1; d <= std::min(5, core_best_degree[core]); ++d) {
+          const int r0 = d + 1 + (d % 2 == 0 ? 0 : 1);
+          extensions.push_back({core, d, r0, k});
+          extensions.push_back({core, d, r0 + 2, k});
+        }
+      }
+      prefetch(extensions);
       for (CoreProjection core : kept) {
         if (!(core_best[core] <= 3 * best_score)) continue;
         for (int d = 1; d <= std::min(5, core_best_degree[core]); ++d) {
@@ -610,6 +675,9 @@ LensShape SearchShape(const std::vector<View>& views, const Gauge& gauge, const 
         }
       }
     }
+    std::vector<LensShape> level_shapes;
+    for (int level : levels) level_shapes.push_back({best.core, best.degree, best.radial, level});
+    prefetch(level_shapes);
     for (int level : levels) consider({best.core, best.degree, best.radial, level});
     if (best.level_degree == k) break;
   }
