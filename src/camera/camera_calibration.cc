@@ -1202,6 +1202,7 @@ CameraCalibration CalibrateCamera(const detect::ManifestDetection& detections, c
     s.rms = std::sqrt(fit.fit.residuals.col(c).squaredNorm() / n);
     s.max = fit.fit.residuals.col(c).cwiseAbs().maxCoeff();
     s.loo_rms = view_cv / std::sqrt(2.0);  // the view cross-validation, per component
+    s.loo_max = std::numeric_limits<double>::quiet_NaN();  // not computed: null in calib.json
     if (dof > 0) s.noise_sigma = std::sqrt(fit.fit.residuals.squaredNorm() / dof);
     s.outliers_excluded = static_cast<int>(std::count_if(m.outliers.begin(), m.outliers.end(), [&](const model::Outlier& o) {
       return o.component == m.forward[static_cast<size_t>(c)].name;
@@ -1211,6 +1212,7 @@ CameraCalibration CalibrateCamera(const detect::ManifestDetection& detections, c
     si.observations = n;
     si.rms = std::sqrt(inverse.residuals.col(c).squaredNorm() / n);
     si.max = inverse.residuals.col(c).cwiseAbs().maxCoeff();
+    si.loo_rms = si.loo_max = std::numeric_limits<double>::quiet_NaN();  // the inverse is not cross-validated
   }
   // Views: poses, residuals and hulls; an excluded view's pose at the final model, for its RMS.
   const std::map<int, double> view_rms = ViewRms(fit);

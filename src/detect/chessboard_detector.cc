@@ -17,7 +17,7 @@ ImageDetection DetectChessboard(const cv::Mat& image, const target::TargetSpec& 
     const int flags = cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_FAST_CHECK | cv::CALIB_CB_NORMALIZE_IMAGE;
     if (!cv::findChessboardCorners(gray8, size, found, flags)) return out;
     cv::cornerSubPix(gray8, found, cv::Size(11, 11), cv::Size(-1, -1),
-                     cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 30, 0.0001));
+                     cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 30, 0.1));
   } else {
     // ACCURACY upsamples for subpixel corners; EXHAUSTIVE tries harder before giving up.
     const int flags = cv::CALIB_CB_EXHAUSTIVE | cv::CALIB_CB_ACCURACY;

@@ -146,6 +146,7 @@ struct Reader {
       const Json& s = j["stats"];
       auto number = [&](const char* key, double* out) {
         if (s.contains(key) && s[key].is_number()) *out = s[key].get<double>();
+        if (s.contains(key) && s[key].is_null()) *out = std::numeric_limits<double>::quiet_NaN();  // not computed
       };
       number("rms", &c.stats.rms);
       number("max", &c.stats.max);

@@ -189,11 +189,12 @@ TEST(Comparison, ReproducesOpenCvsCalibrationOfItsLeftImages) {
     const std::array<double, 4> k = {fit.fx, fit.fy, fit.cx, fit.cy};
     if (detector == "classic") {
       EXPECT_EQ(observations, 13 * 54);
-      EXPECT_NEAR(k[0], 535.9157, 0.005 * 535.9157);
+      // cornerSubPix at ε = 0.1, as the sample has it, gives OpenCV's own figures to their digits.
+      EXPECT_NEAR(k[0], 535.9157, 0.01);
       EXPECT_DOUBLE_EQ(k[0], k[1]);
-      EXPECT_NEAR(k[2], 342.2832, 2.0);
-      EXPECT_NEAR(k[3], 235.5708, 2.0);
-      EXPECT_NEAR(fit.rms, 0.3926, 0.02);
+      EXPECT_NEAR(k[2], 342.2832, 0.01);
+      EXPECT_NEAR(k[3], 235.5708, 0.01);
+      EXPECT_NEAR(fit.rms, 0.3926, 0.0005);
       // compare folds the 13 views by view: every method scored on held-out views.
       CompareOptions o;
       o.photometry = false;
@@ -208,6 +209,12 @@ TEST(Comparison, ReproducesOpenCvsCalibrationOfItsLeftImages) {
       }
       // orthocal and the joint Ceres refinement of the same model agree.
       EXPECT_NEAR(c.Row("orthocal")->heldout_rms, c.Row("ceres-joint")->heldout_rms, 1e-3);
+      // Held-out views: orthocal at or below OpenCV's best here (opencv-5, 0.434 px in
+      // ../shared/docs/users.md under the same protocol).
+      for (const char* method : {"opencv-5", "opencv-rational-8"}) {
+        EXPECT_LE(c.Row("orthocal")->heldout_rms, c.Row(method)->heldout_rms) << method;
+      }
+      EXPECT_LT(c.Row("orthocal")->heldout_rms, 0.434);
     } else {
       EXPECT_GE(observations, 12 * 54);
       EXPECT_NEAR(k[0], 535.9157, 0.01 * 535.9157);

@@ -2,7 +2,7 @@
 // Calibrating a camera from many views of a board: the camera model of model/camera_model.h,
 // with Sizov's estimator at its centre.
 //
-//   p = R_v b + t_v  (view v's pose)  →  u = S(p) (stereographic)  →  pixel = P(u, level)
+//   p = R_v b + t_v  (view v's pose)  →  u = core(p)  →  pixel = P(u, level)
 //
 // Estimation:
 //  1. Initialisation from OpenCV: calibrateCamera with the rational model or, for wide lenses,
@@ -26,17 +26,20 @@
 //     from half of its corners (linearised) and scored on the other half, and the other way
 //     round; the poses are those of the converged fit (they are physical, not the model's). The
 //     fewest terms within 0.25 % of the best error win, and the fit is re-converged at that choice
-//     (twice at most). The pinhole core is a candidate while every ray is within 80° of the
+//     (twice at most). The pinhole core is a candidate while every ray is within 75° of the
 //     axis.
 //  4. Outliers: views whose RMS is beyond 3× the median and 10 robust spreads, and single
 //     corners whose studentised residual exceeds `outlier_sigma` robust sigmas, are reported and
 //     excluded, and the fit re-converged (three rounds at most).
-//  5. The inverse Q: (pixel, level) → u on the forward estimates at the observed points
-//     (conclusion 3), the lowest degree whose round trip is within 0.01 px on them.
+//  5. The inverse Q: (pixel, level) → u on the forward estimates at the observed points and a
+//     grid over the views' hulls (conclusion 3), the lowest degree whose round trip is within
+//     0.01 px, or the best up to 12.
 //
-// Gauge (model/camera_model.h): P(0, gauge_level) = the initial principal point, and
-// ∂pixel_y/∂u1 = 0 there. These three linear constraints fix the rotation of the camera frame
-// that the poses could otherwise trade against P's low terms.
+// Gauge (model/camera_model.h): P(0, gauge_level) = the principal point, and ∂pixel_y/∂u1 = 0
+// there. These three linear constraints fix the rotation of the camera frame that the poses
+// could otherwise trade against P's low terms. The principal point is OpenCV's when P has no
+// radial terms, and estimated with the poses (in the coupled step) when it has: radial terms
+// single out the lens's axis.
 //
 // Cross-check (optional): a joint Ceres refinement of every pose and every coefficient, from
 // the same start (the OpenCV poses and the first P), under the same gauge (an affine-subspace
