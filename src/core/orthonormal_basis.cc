@@ -252,8 +252,10 @@ OrthonormalBasis OrthonormalBasis::OnScatteredPoints(const ExponentSet& exponent
   std::vector<OrthonormalPolynomials1D> marginals;
   std::vector<int> axis_start(dims, 0);
   int values_per_point = 0;
+  std::vector<std::vector<double>> unit(static_cast<size_t>(dims));  // the points on [−1, 1], per axis
   for (int j = 0; j < dims; ++j) {
-    std::vector<double> t(static_cast<size_t>(n));
+    std::vector<double>& t = unit[static_cast<size_t>(j)];
+    t.resize(static_cast<size_t>(n));
     for (Eigen::Index k = 0; k < n; ++k) t[static_cast<size_t>(k)] = scaling.ToUnit(j, points(k, j));
     marginals.push_back(OrthonormalPolynomials1D::OnPoints(t, exponents.max_degrees()[j], {}, AxisName(axis_names, j)));
     axis_start[j] = values_per_point;
@@ -263,7 +265,7 @@ OrthonormalBasis OrthonormalBasis::OnScatteredPoints(const ExponentSet& exponent
   {
     std::vector<double> axis_values(static_cast<size_t>(values_per_point));
     for (Eigen::Index k = 0; k < n; ++k) {
-      for (int j = 0; j < dims; ++j) marginals[j].Evaluate(scaling.ToUnit(j, points(k, j)), &axis_values[axis_start[j]]);
+      for (int j = 0; j < dims; ++j) marginals[j].Evaluate(unit[static_cast<size_t>(j)][static_cast<size_t>(k)], &axis_values[axis_start[j]]);
       for (int i = 0; i < m; ++i) {
         double value = axis_values[axis_start[0] + exponents.exponent(i, 0)];
         for (int j = 1; j < dims; ++j) value *= axis_values[axis_start[j] + exponents.exponent(i, j)];
@@ -277,6 +279,7 @@ OrthonormalBasis OrthonormalBasis::OnScatteredPoints(const ExponentSet& exponent
   auto gram_of = [&](const Eigen::MatrixXd& values) {
     Eigen::MatrixXd g = Eigen::MatrixXd::Zero(m, m);
     g.selfadjointView<Eigen::Lower>().rankUpdate(values.transpose(), inv_n);
+    g.triangularView<Eigen::StrictlyUpper>() = g.transpose();
     return g;
   };
   Eigen::MatrixXd f;  // lower triangular, u = F⁻¹ v
@@ -284,9 +287,14 @@ OrthonormalBasis OrthonormalBasis::OnScatteredPoints(const ExponentSet& exponent
   {
     const Eigen::MatrixXd g = gram_of(v);
     const Eigen::LLT<Eigen::MatrixXd> llt(g);
-    if (llt.info() == Eigen::Success && llt.rcond() > kSingularPivot * kSingularPivot) {
+    // When the start is nearly orthonormal already (|G − I|_F < 1/2: every eigenvalue of G within
+    // 1/2 of 1, so its condition number is below 3), no estimate is needed; otherwise the
+    // estimate, which costs a few triangular solves.
+    const double off_identity = (g - Eigen::MatrixXd::Identity(m, m)).norm();
+    const double rcond = llt.info() != Eigen::Success ? 0.0 : off_identity < 0.5 ? 1.0 / 3.0 : llt.rcond();
+    if (rcond > kSingularPivot * kSingularPivot) {
       f = llt.matrixL();
-      second_step = !(llt.rcond() > kOneStepRcond);
+      second_step = !(rcond > kOneStepRcond);
     } else {
       Eigen::HouseholderQR<Eigen::MatrixXd> qr(v * std::sqrt(inv_n));
       const Eigen::MatrixXd r = qr.matrixQR().topRows(m).triangularView<Eigen::Upper>();
