@@ -412,11 +412,17 @@ LensFit Converge(std::vector<View>* views, const LensShape& shape, Gauge* gauge,
   history->push_back(fit.rms);
   for (int it = 0; it < options.max_iterations; ++it) {
     const double before = fit.rms;
+    const Eigen::MatrixXd residuals_before = fit.fit.residuals;
     SolvePoses(views, fit);                                // the poses given P
     fit = FitLens(*views, shape, *gauge, options.q, false);  // P given the poses
     CoupledStep(views, &fit, gauge, options.q);             // the coupled correction (and the axis)
     history->push_back(fit.rms);
-    if (std::abs(before - fit.rms) < options.tolerance_px) break;
+    // Converged when the RMS changes by less than the tolerance and no corner's fitted pixel
+    // moves by more than 100 times it: near the minimum the RMS changes with the square of the
+    // step, so the RMS alone stops while the projection still moves along a flat valley.
+    const bool settled = residuals_before.rows() == fit.fit.residuals.rows() &&
+                         (residuals_before - fit.fit.residuals).cwiseAbs().maxCoeff() < 100 * options.tolerance_px;
+    if (std::abs(before - fit.rms) < options.tolerance_px && settled) break;
   }
   return fit;
 }
