@@ -8,6 +8,7 @@
 
 #include "orthocal/core/error.h"
 #include "orthocal/io/atomic_file.h"
+#include "json_file.h"
 
 namespace orthocal::detect {
 namespace {
@@ -74,12 +75,7 @@ std::vector<std::string> CaptureManifest::PoseIds() const {
 }
 
 CaptureManifest LoadManifest(const std::string& path) {
-  Json j;
-  try {
-    j = Json::parse(io::ReadFile(path));
-  } catch (const Json::parse_error& e) {
-    throw InputError(path + ": not valid JSON (" + std::string(e.what()) + ")");
-  }
+  const Json j = ReadJsonFile(path);
   if (!j.is_object()) throw InputError(path + ": a manifest must be a JSON object");
   const fs::path base = fs::path(path).parent_path();
   CaptureManifest m;

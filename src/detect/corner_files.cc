@@ -11,6 +11,7 @@
 
 #include "orthocal/core/error.h"
 #include "orthocal/io/atomic_file.h"
+#include "json_file.h"
 #include "orthocal/io/csv.h"
 
 namespace orthocal::detect {
@@ -75,12 +76,7 @@ target::TargetSpec PointsTarget(const CornerFileOptions& options) {
 }
 
 ManifestDetection ReadDetectionsJson(const std::string& path) {
-  Json j;
-  try {
-    j = Json::parse(io::ReadFile(path));
-  } catch (const Json::parse_error& e) {
-    throw InputError(path + ": not valid JSON (" + std::string(e.what()) + ")");
-  }
+  const Json j = ReadJsonFile(path);
   ManifestDetection d;
   d.manifest = path;
   try {

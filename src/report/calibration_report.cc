@@ -252,15 +252,7 @@ std::string WriteCalibrationReport(const std::string& dir, const calib::Calibrat
   }
   h << "<h2>Degree choice</h2>\n<p>Every degree the search tried, by its number of terms and its "
     << "leave-one-tag-out RMS (log scale). The chosen one is red.</p>\n<img src=\"degrees.png\" alt=\"degree search\">\n";
-  if (!cal.outliers.empty()) {
-    h << "<h2>Outliers excluded</h2>\n<table><tr><th>component</th><th>image</th><th>tag</th><th>corner</th>"
-      << "<th>LOO residual</th><th>robust &sigma;</th></tr>\n";
-    for (const calib::Outlier& o : cal.outliers) {
-      h << "<tr><td>" << o.component << "</td><td>" << Html(o.image) << "</td><td>" << o.tag_id << "</td><td>" << o.corner
-        << "</td><td>" << Fixed(o.loo_residual, 4) << "</td><td>" << Fixed(o.sigma, 4) << "</td></tr>\n";
-    }
-    h << "</table>\n";
-  }
+  WriteOutlierTable(h, "Outliers excluded", "LOO residual", cal.outliers);
   h << "<h2>Captures</h2>\n<table><tr><th>image</th><th>level</th><th>tags</th><th>corners</th></tr>\n";
   for (const detect::CaptureDetection& c : d.captures) {
     h << "<tr><td>" << Html(c.image) << "</td><td>" << c.level << "</td><td>" << c.detection.tags_detected << "</td><td>"

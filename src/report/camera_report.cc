@@ -199,15 +199,7 @@ std::string WriteCameraReport(const std::string& dir, const camera::CameraCalibr
   }
   h << "</table>\n<h2>Core and degree</h2>\n<p>Every candidate the search tried, by its cross-validation over views.</p>\n"
     << "<img src=\"degrees.png\" alt=\"degree search\">\n";
-  if (!m.outliers.empty()) {
-    h << "<h2>Outlier corners excluded</h2>\n<table><tr><th>component</th><th>image</th><th>tag</th><th>corner</th>"
-      << "<th>studentised residual, px</th><th>robust &sigma;</th></tr>\n";
-    for (const model::Outlier& o : m.outliers) {
-      h << "<tr><td>" << o.component << "</td><td>" << Html(o.image) << "</td><td>" << o.tag_id << "</td><td>" << o.corner
-        << "</td><td>" << Fixed(o.loo_residual, 4) << "</td><td>" << Fixed(o.sigma, 4) << "</td></tr>\n";
-    }
-    h << "</table>\n";
-  }
+  WriteOutlierTable(h, "Outlier corners excluded", "studentised residual, px", m.outliers);
   if (!c.notes.empty()) {
     h << "<h2>Notes</h2>\n<ul>\n";
     for (const std::string& n : c.notes) h << "<li>" << Html(n) << "</li>\n";

@@ -2,7 +2,11 @@
 // What the reports share: number formatting, HTML escaping and the style sheet.
 
 #include <cstdio>
+#include <sstream>
 #include <string>
+#include <vector>
+
+#include "orthocal/model/plane_model.h"
 
 namespace orthocal::report {
 
@@ -22,6 +26,20 @@ inline std::string Html(const std::string& s) {
     else o += c;
   }
   return o;
+}
+
+// The table of excluded observations, under `heading`; `residual` names the residual's column.
+// Nothing when there are none.
+inline void WriteOutlierTable(std::ostringstream& h, const std::string& heading, const std::string& residual,
+                              const std::vector<model::Outlier>& outliers) {
+  if (outliers.empty()) return;
+  h << "<h2>" << heading << "</h2>\n<table><tr><th>component</th><th>image</th><th>tag</th><th>corner</th>"
+    << "<th>" << residual << "</th><th>robust &sigma;</th></tr>\n";
+  for (const model::Outlier& o : outliers) {
+    h << "<tr><td>" << o.component << "</td><td>" << Html(o.image) << "</td><td>" << o.tag_id << "</td><td>" << o.corner
+      << "</td><td>" << Fixed(o.loo_residual, 4) << "</td><td>" << Fixed(o.sigma, 4) << "</td></tr>\n";
+  }
+  h << "</table>\n";
 }
 
 constexpr const char* kStyle =

@@ -13,14 +13,15 @@
 
 #include "orthocal/camera/camera_calibration.h"
 #include "orthocal/detect/corner_files.h"
+#include "orthocal/io/csv.h"
 
 namespace orthocal::camera {
 namespace {
 
 namespace fs = std::filesystem;
 
-// yac's corner files (one per image: "# ts,tag_rows,tag_cols,tag_size,tag_spacing,kp_x,kp_y,
-// p_x,p_y,p_z,tag_id,corner_idx") as one corners CSV, each image a view.
+// yac's corner files (one per image, columns "#ts, tag_rows, tag_cols, tag_size, tag_spacing,
+// kp_x, kp_y, p_x, p_y, p_z, tag_id, corner_idx") as one corners CSV, each image a view.
 std::string CornersCsvOfYac(const fs::path& dir, const std::string& name) {
   std::vector<fs::path> files;
   for (const auto& e : fs::directory_iterator(dir)) {
@@ -31,17 +32,13 @@ std::string CornersCsvOfYac(const fs::path& dir, const std::string& name) {
   std::ofstream csv(out);
   csv << "image,board_x,board_y,board_z,pixel_x,pixel_y,tag_id,corner\n";
   for (const fs::path& f : files) {
-    std::ifstream in(f);
-    std::string line;
-    while (std::getline(in, line)) {
-      if (line.empty() || line[0] == '#') continue;
-      std::vector<std::string> c;
-      size_t start = 0;
-      for (size_t comma; (comma = line.find(',', start)) != std::string::npos; start = comma + 1) c.push_back(line.substr(start, comma - start));
-      c.push_back(line.substr(start));
-      if (c.size() < 12) continue;
-      csv << f.stem().string() << ',' << c[7] << ',' << c[8] << ',' << c[9] << ',' << c[5] << ',' << c[6] << ',' << c[10] << ','
-          << c[11] << '\n';
+    const io::TextTable t = io::ReadTextTable(f.string(), ',');
+    std::vector<int> columns;
+    for (const char* c : {"p_x", "p_y", "p_z", "kp_x", "kp_y", "tag_id", "corner_idx"}) columns.push_back(t.Column(c));
+    for (const std::vector<std::string>& row : t.rows) {
+      csv << f.stem().string();
+      for (int c : columns) csv << ',' << row.at(static_cast<size_t>(c));
+      csv << '\n';
     }
   }
   return out;
