@@ -44,6 +44,7 @@ int RunCompare(const CompareArgs& a) {
   const bool tty = isatty(fileno(stderr));
   if (d.multi_pose) {
     ParseCameraOptions(a.degrees, a.core, &options.camera);
+    options.camera.outlier_sigma = a.outlier_sigma;
   } else {
     if (a.core != "auto") throw InputError("--core is for a set of many views; one pose is fitted on the board plane");
     options.degrees = calib::ParseDegrees(a.degrees, "--degrees");
@@ -85,7 +86,7 @@ Command AddCompareCommand(CLI::App& app) {
                   "as calibrate takes them), or 'auto' (chosen per fold)")
       ->capture_default_str();
   sub->add_option("--core", a->core, "Many views: orthocal's core projection in every fold, or 'auto'")->capture_default_str();
-  sub->add_option("--outlier-sigma", a->outlier_sigma, "orthocal-rejecting's outlier threshold, in robust sigmas")->capture_default_str();
+  sub->add_option("--outlier-sigma", a->outlier_sigma, "Outlier threshold, in robust sigmas: orthocal-rejecting's (one pose), orthocal's (many views)")->capture_default_str();
   sub->add_option("--only", a->only, "Compare only 'geometry' or 'photometry'");
   AddInputOptions(sub, &a->input);
   return {sub, [a]() { return RunCompare(*a); }};
