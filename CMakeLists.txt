@@ -140,7 +140,7 @@ orthocal_add_module(camera
   PRIVATE orthocal::calib Ceres::ceres opencv_calib3d)
 
 orthocal_add_module(correct
-  SOURCES src/correct/undistort.cc
+  SOURCES src/correct/undistort.cc src/correct/camera_undistort.cc
   PUBLIC orthocal::model opencv_core
   PRIVATE opencv_imgproc)
 

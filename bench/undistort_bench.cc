@@ -5,6 +5,8 @@
 //    the same maps.
 // The calibration is fitted to exact corner positions and intensities of a simulated camera
 // (no rendering), with the degrees auto chooses.
+#include <malloc.h>
+
 #include <cstdio>
 
 #include <benchmark/benchmark.h>
@@ -15,6 +17,8 @@
 #include "support/truth_detections.h"
 #include "orthocal/calib/calibration.h"
 #include "orthocal/calib/calibration_file.h"
+#include "orthocal/camera/camera_calibration.h"
+#include "orthocal/correct/camera_undistort.h"
 #include "orthocal/correct/undistort.h"
 #include "orthocal/sim/ground_truth.h"
 #include "orthocal/sim/scene.h"
@@ -101,10 +105,62 @@ void BM_OrthocalGeometricPhotometricWholeFrame(benchmark::State& state) {
 }
 BENCHMARK(BM_OrthocalGeometricPhotometricWholeFrame)->Name("Apply/orthocal_geometric_photometric_whole_frame")->Unit(benchmark::kMillisecond);
 
+// A camera model (many views) of the same lens over the whole frame: 20 views of a board, exact
+// corners, the degrees auto chooses; undistorted to a pinhole image at alpha 0.
+const sim::Scene& CameraScene() {
+  static const sim::Scene s = sim::ParseScene(R"({"type": "camera",
+    "target": {"type": "aprilgrid", "rows": 6, "cols": 6, "tag_size": 0.03, "tag_spacing": 0.3},
+    "camera": {"width": 1920, "height": 1080, "fx": 1150, "fy": 1150, "cx": 955, "cy": 541,
+               "model": "brown_conrady", "k1": -0.3, "k2": 0.1, "p1": 0.0005, "p2": -0.0003},
+    "pose_generator": {"count": 20, "distance": [0.3, 0.6], "max_tilt_deg": 40, "in_view": 0.5, "seed": 5},
+    "levels": [1.0]})",
+                                              "bench", ".");
+  return s;
+}
+
+const model::CameraModel& Camera() {
+  static const model::CameraModel m = camera::CalibrateCamera(TruthDetections(CameraScene())).model;
+  return m;
+}
+
+// The maps alone (as initUndistortRectifyMap makes them), and with the coverage flags too.
+void BM_OrthocalCameraModelMaps(benchmark::State& state) {
+  correct::CameraUndistortOptions o;
+  o.coverage = state.range(0) != 0;
+  for (auto _ : state) {
+    const correct::CameraUndistorter u(Camera(), o);
+    benchmark::DoNotOptimize(u.fixed_xy().data);
+  }
+}
+BENCHMARK(BM_OrthocalCameraModelMaps)->Name("Maps/orthocal_camera_model")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+
+void BM_OpenCvRemapCameraModel(benchmark::State& state) {
+  const correct::CameraUndistorter u(Camera(), {});
+  const cv::Mat frame = Frame8();
+  cv::Mat out;
+  for (auto _ : state) {
+    cv::remap(frame, out, u.fixed_xy(), u.fixed_frac(), cv::INTER_LINEAR, cv::BORDER_CONSTANT);
+    benchmark::DoNotOptimize(out.data);
+  }
+}
+BENCHMARK(BM_OpenCvRemapCameraModel)->Name("Apply/opencv_remap_camera_model")->Unit(benchmark::kMillisecond);
+
+void BM_OrthocalCameraModelApply(benchmark::State& state) {
+  const correct::CameraUndistorter u(Camera(), {});
+  const cv::Mat frame = Frame8();
+  for (auto _ : state) benchmark::DoNotOptimize(u.Apply(frame).data);
+}
+BENCHMARK(BM_OrthocalCameraModelApply)->Name("Apply/orthocal_camera_model")->Unit(benchmark::kMillisecond);
+
 }  // namespace
 }  // namespace orthocal
 
 int main(int argc, char** argv) {
+  // Large buffers from the heap, kept between iterations, for every method alike: on this
+  // virtual machine a fresh page costs about 8 us to fault in, so a run that happens to get
+  // fresh memory (glibc's choice, by the order of allocations) measures the page faults.
+  mallopt(M_MMAP_THRESHOLD, 256 << 20);
+  mallopt(M_TRIM_THRESHOLD, 512 << 20);
   const orthocal::calib::CalibrationModel& m = orthocal::Model();
   const orthocal::correct::Undistorter u(m, {});
   orthocal::correct::UndistortOptions wide;
@@ -117,9 +173,18 @@ int main(int argc, char** argv) {
               m.forward[0].map.exponents().max_degrees()[0], m.forward[0].map.exponents().max_degrees()[1],
               m.inverse[2].map.exponents().max_degrees()[0], m.inverse[2].map.exponents().max_degrees()[1],
               m.inverse[2].map.exponents().max_degrees()[2]);
+  const orthocal::model::CameraModel& cm = orthocal::Camera();
+  std::printf("camera model: %zu views, %s core, degree %d + radial to %d, coverage %.1f %%\n", cm.views.size(),
+              orthocal::model::CoreName(cm.core).c_str(), cm.lens_degree, cm.lens_radial_degree, 100 * cm.summary.coverage);
   return orthocal::bench::RunWithRatios(
       argc, argv,
-      {{"orthocal camera maps / OpenCV initUndistortRectifyMap, 1920 x 1080", "Maps/orthocal_camera",
+      {{"orthocal camera-model maps (whole frame, alpha 0) / OpenCV initUndistortRectifyMap, 1920 x 1080",
+        "Maps/orthocal_camera_model/0", "Maps/opencv_initUndistortRectifyMap"},
+       {"the same with the coverage flags / OpenCV initUndistortRectifyMap", "Maps/orthocal_camera_model/1",
+        "Maps/opencv_initUndistortRectifyMap"},
+       {"orthocal camera-model undistortion / cv::remap alone with the same maps, 1920 x 1080 8-bit",
+        "Apply/orthocal_camera_model", "Apply/opencv_remap_camera_model"},
+       {"orthocal camera maps / OpenCV initUndistortRectifyMap, 1920 x 1080", "Maps/orthocal_camera",
         "Maps/opencv_initUndistortRectifyMap"},
        {"orthocal geometric + photometric / cv::remap alone, 1920 x 1080 8-bit", "Apply/orthocal_geometric_photometric",
         "Apply/opencv_remap"},

@@ -56,6 +56,7 @@ orthocal_add_test(cli detect_command LIBS orthocal::io nlohmann_json::nlohmann_j
 add_dependencies(cli_detect_command_test orthocal)
 orthocal_add_test(calib calibration LIBS orthocal::calib orthocal::sim)
 orthocal_add_test(correct undistort LIBS orthocal::correct orthocal::calib orthocal::sim opencv_imgcodecs)
+orthocal_add_test(correct camera_undistort LIBS orthocal::correct orthocal::camera orthocal::sim opencv_calib3d)
 orthocal_add_test(cli calibrate_command LIBS orthocal::io nlohmann_json::nlohmann_json opencv_imgcodecs)
 add_dependencies(cli_calibrate_command_test orthocal)
 

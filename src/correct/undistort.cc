@@ -6,24 +6,17 @@
 #include <vector>
 #include <cstring>
 #include <atomic>
+#include <functional>
 #include <type_traits>
+#include <utility>
 
 #include <Eigen/Dense>
 #include <opencv2/imgproc.hpp>
 
 #include "orthocal/core/error.h"
+#include "smooth_maps.h"
 
 namespace orthocal::correct {
-namespace {
-
-// A polynomial in the first two (scaled) inputs of a component, its third input fixed:
-// p(t1, t2) = Σ a[i + (n1+1)·j] t1^i t2^j.
-struct Poly2 {
-  int n1 = 0, n2 = 0;
-  std::vector<double> a;
-  double c1 = 0, h1 = 1, c2 = 0, h2 = 1;
-  double at(int i, int j) const { return a[i + (n1 + 1) * j]; }
-};
 
 // The terms of `map` whose third exponent is `power`, weighted by nothing (power ≥ 0), or every
 // term weighted by t3^e3 (power < 0). A 2-input map has no third axis.
@@ -58,6 +51,8 @@ double Evaluate(const Poly2& p, double x1, double x2) {
   }
   return out;
 }
+
+namespace {
 
 using Poly1 = std::vector<double>;  // coefficients, low to high
 
@@ -134,53 +129,48 @@ std::vector<int> Nodes(int size, int step) {
 
 }  // namespace
 
-void Undistorter::BuildCameraMaps() {
-  const int width = model_.width, height = model_.height;
-  size_ = {width, height};
+MaskCounts BuildSmoothMaps(cv::Size size, const std::function<Eigen::Vector2d(int, int)>& exact,
+                           const std::function<std::pair<int, int>(int)>& interval, bool keep_float, cv::Mat* map_x,
+                           cv::Mat* map_y, cv::Mat* inside, cv::Mat* fixed_xy, cv::Mat* fixed_frac,
+                           const cv::Mat* source_mask) {
+  const int width = size.width, height = size.height;
   // The float maps only on request: remap needs the fixed-point ones, and writing 16 MB more of
   // fresh memory costs more than computing them.
-  const bool keep_float = options_.float_maps;
   if (keep_float) {
-    map_x_.create(size_, CV_32FC1);
-    map_y_.create(size_, CV_32FC1);
+    map_x->create(size, CV_32FC1);
+    map_y->create(size, CV_32FC1);
   }
-  inside_.create(size_, CV_8UC1);
-  fixed_xy_.create(size_, CV_16SC2);
-  fixed_frac_.create(size_, CV_16UC1);
-  const Poly2 px = Collapse(model_.forward[0].map, Scaled(model_, 0, level_), -1);
-  const Poly2 py = Collapse(model_.forward[1].map, Scaled(model_, 1, level_), -1);
-  const Eigen::Matrix3d hinv = model_.board_to_pixel.inverse();
-  const double limit = 1.0 + 2.0 * options_.margin;
-  // The exact map P(H⁻¹u) at a grid of nodes 16 px apart (Horner in each board axis), and the
-  // separable bicubic through them elsewhere: first down the columns to the row, then along the
-  // row. The maps are smooth polynomials, so the cubic's error is about 1e-4 px, under the
-  // calibration's own error by two orders (a test checks 1e-3 px against per-pixel evaluation).
+  if (inside) inside->create(size, CV_8UC1);
+  fixed_xy->create(size, CV_16SC2);
+  fixed_frac->create(size, CV_16UC1);
+  // The exact map at a grid of nodes 12 px apart, and the separable bicubic through them
+  // elsewhere: first down the columns to the row, then along the row. The maps are smooth, so the
+  // cubic's error is about 1e-4 px, under the calibration's own error by two orders (tests check
+  // 1e-3 px against per-pixel evaluation).
   const std::vector<int> gx = Nodes(width, std::max(1, std::min(12, (width - 1) / 3)));
   const std::vector<int> gy = Nodes(height, std::max(1, std::min(12, (height - 1) / 3)));
   const int nx = static_cast<int>(gx.size()), ny = static_cast<int>(gy.size());
+  if (nx < 4 || ny < 4) throw InputError("the image is too small to undistort (" + std::to_string(width) + "x" + std::to_string(height) + ")");
   std::vector<double> ex(nx * ny), ey(nx * ny);
   cv::parallel_for_(cv::Range(0, ny), [&](const cv::Range& range) {
     for (int r = range.start; r < range.end; ++r) {
       for (int c = 0; c < nx; ++c) {
-        const Eigen::Vector3d b = hinv * Eigen::Vector3d(gx[c], gy[r], 1.0);
-        ex[r * nx + c] = Evaluate(px, b.x() / b.z(), b.y() / b.z());
-        ey[r * nx + c] = Evaluate(py, b.x() / b.z(), b.y() / b.z());
+        const Eigen::Vector2d e = exact(gx[c], gy[r]);
+        ex[r * nx + c] = e.x();
+        ey[r * nx + c] = e.y();
       }
     }
   });
   const CubicTable cols = Cubic(gx, width), rows_table = Cubic(gy, height);
-  // The domain in the scaling of pixel_x: t = (board − c)/h within ±limit, in front of the plane
-  // (the side of it the image centre sees).
-  const double sign = (hinv.row(2).dot(Eigen::Vector3d(0.5 * width, 0.5 * height, 1.0)) > 0) ? 1.0 : -1.0;
   // The column weights, one array per tap.
   std::vector<float> w0s(width), w1s(width), w2s(width), w3s(width);
   for (int i = 0; i < width; ++i) {
     w0s[i] = static_cast<float>(cols.weight[4 * i]), w1s[i] = static_cast<float>(cols.weight[4 * i + 1]);
     w2s[i] = static_cast<float>(cols.weight[4 * i + 2]), w3s[i] = static_cast<float>(cols.weight[4 * i + 3]);
   }
-  const bool four = nx >= 4 && ny >= 4;
-  if (!four) throw InputError("the image is too small to undistort (" + std::to_string(width) + "x" + std::to_string(height) + ")");
+  std::atomic<int> off_frame{0}, masked{0};
   cv::parallel_for_(cv::Range(0, height), [&](const cv::Range& range) {
+    int off = 0, out_of_mask = 0;
     std::vector<double> kx(nx), ky(nx);
     std::vector<float> sxs(width), sys(width);
     for (int v = range.start; v < range.end; ++v) {
@@ -192,30 +182,10 @@ void Undistorter::BuildCameraMaps() {
         kx[c] = wv[0] * e0[0] + wv[1] * e0[nx] + wv[2] * e0[2 * nx] + wv[3] * e0[3 * nx];
         ky[c] = wv[0] * f0[0] + wv[1] * f0[nx] + wv[2] * f0[2 * nx] + wv[3] * f0[3 * nx];
       }
-      float* mx = keep_float ? map_x_.ptr<float>(v) : nullptr;
-      float* my = keep_float ? map_y_.ptr<float>(v) : nullptr;
-      uchar* in = inside_.ptr<uchar>(v);
-      short* xy = fixed_xy_.ptr<short>(v);
-      ushort* frac = fixed_frac_.ptr<ushort>(v);
-      // The calibrated pixels of the row: the board box maps to a convex quadrilateral, so they
-      // are one interval [first, last], where five linear conditions in i hold (in front of the
-      // plane, and |t1|, |t2| ≤ limit, multiplied through by the positive w).
-      const double x0 = (hinv(0, 1) * v + hinv(0, 2)) * sign, y0 = (hinv(1, 1) * v + hinv(1, 2)) * sign;
-      const double w0 = (hinv(2, 1) * v + hinv(2, 2)) * sign;
-      const double xi = hinv(0, 0) * sign, yi = hinv(1, 0) * sign, wi = hinv(2, 0) * sign;
-      double lower = 0, upper = width - 1;
-      auto require = [&](double a, double b) {  // a + b·i ≤ 0
-        if (b > 0) upper = std::min(upper, -a / b);
-        else if (b < 0) lower = std::max(lower, -a / b);
-        else if (a > 0) upper = -1;
-      };
-      require(1e-12 - w0, -wi);  // w > 0
-      const double l1 = limit * px.h1, l2 = limit * px.h2;
-      require((x0 - px.c1 * w0) - l1 * w0, (xi - px.c1 * wi) - l1 * wi);
-      require(-(x0 - px.c1 * w0) - l1 * w0, -(xi - px.c1 * wi) - l1 * wi);
-      require((y0 - px.c2 * w0) - l2 * w0, (yi - px.c2 * wi) - l2 * wi);
-      require(-(y0 - px.c2 * w0) - l2 * w0, -(yi - px.c2 * wi) - l2 * wi);
-      const int first = static_cast<int>(std::ceil(lower)), last = static_cast<int>(std::floor(upper));
+      uchar* in = inside ? inside->ptr<uchar>(v) : nullptr;
+      short* xy = fixed_xy->ptr<short>(v);
+      ushort* frac = fixed_frac->ptr<ushort>(v);
+      const auto [first, last] = interval(v);
       // Segment by segment, so that the four node values are fixed and the loop vectorises.
       const float* __restrict q0 = w0s.data();
       const float* __restrict q1 = w1s.data();
@@ -230,31 +200,89 @@ void Undistorter::BuildCameraMaps() {
         const float ax2 = static_cast<float>(kx[c0 + 2]), ax3 = static_cast<float>(kx[c0 + 3]);
         const float ay0 = static_cast<float>(ky[c0]), ay1 = static_cast<float>(ky[c0 + 1]);
         const float ay2 = static_cast<float>(ky[c0 + 2]), ay3 = static_cast<float>(ky[c0 + 3]);
+        // Far outside the frame the coordinates are clamped to what remap's shorts hold (it
+        // reads them as the border).
         for (int i = start; i < end; ++i) {
-          out_x[i] = q0[i] * ax0 + q1[i] * ax1 + q2[i] * ax2 + q3[i] * ax3;
-          out_y[i] = q0[i] * ay0 + q1[i] * ay1 + q2[i] * ay2 + q3[i] * ay3;
+          out_x[i] = std::min(std::max(q0[i] * ax0 + q1[i] * ax1 + q2[i] * ax2 + q3[i] * ax3, -1000.0f), 30000.0f);
+          out_y[i] = std::min(std::max(q0[i] * ay0 + q1[i] * ay1 + q2[i] * ay2 + q3[i] * ay3, -1000.0f), 30000.0f);
         }
       }
       // Outside the interval: −1, which remap reads as the border (the fill).
-      std::memset(in, 0, width);
-      if (first <= last) std::memset(in + first, 255, last - first + 1);
+      if (in) std::memset(in, 0, width);
+      if (in && first <= last) std::memset(in + std::max(first, 0), 255, std::min(last, width - 1) - std::max(first, 0) + 1);
       for (int i = 0; i < std::min(first, width); ++i) sxs[i] = sys[i] = -1.0f;
       for (int i = std::max(0, last + 1); i < width; ++i) sxs[i] = sys[i] = -1.0f;
+      if (source_mask && in) {
+        // Inside also needs the nearest source pixel in the frame and in the mask.
+        for (int i = std::max(first, 0); i <= std::min(last, width - 1); ++i) {
+          // Rounded to the nearest (the offset makes the truncation a floor: sources are ≥ −1000).
+          const int x = static_cast<int>(sxs[i] + 1024.5f) - 1024, y = static_cast<int>(sys[i] + 1024.5f) - 1024;
+          const bool in_frame = x >= 0 && y >= 0 && x < source_mask->cols && y < source_mask->rows;
+          const bool keep = in_frame && source_mask->ptr<uchar>(y)[x] != 0;
+          off += !in_frame;
+          out_of_mask += in_frame && !keep;
+          if (!keep) in[i] = 0;
+        }
+      }
       if (keep_float) {
-        std::copy(sxs.begin(), sxs.end(), mx);
-        std::copy(sys.begin(), sys.end(), my);
+        std::copy(sxs.begin(), sxs.end(), map_x->ptr<float>(v));
+        std::copy(sys.begin(), sys.end(), map_y->ptr<float>(v));
       }
       // remap's fixed-point form (as cv::convertMaps writes CV_16SC2 maps): 1/32 px steps,
       // rounded half up (the offset keeps the truncation a floor for x > −1024).
       for (int i = 0; i < width; ++i) {
-        const int ix = static_cast<int>(sxs[i] * cv::INTER_TAB_SIZE + 32768.5f) - 32768;
-        const int iy = static_cast<int>(sys[i] * cv::INTER_TAB_SIZE + 32768.5f) - 32768;
+        const float cx = sxs[i], cy = sys[i];
+        const int ix = static_cast<int>(cx * cv::INTER_TAB_SIZE + 32768.5f) - 32768;
+        const int iy = static_cast<int>(cy * cv::INTER_TAB_SIZE + 32768.5f) - 32768;
         xy[2 * i] = static_cast<short>(ix >> cv::INTER_BITS);
         xy[2 * i + 1] = static_cast<short>(iy >> cv::INTER_BITS);
         frac[i] = static_cast<ushort>((iy & (cv::INTER_TAB_SIZE - 1)) * cv::INTER_TAB_SIZE + (ix & (cv::INTER_TAB_SIZE - 1)));
       }
     }
+    off_frame += off;
+    masked += out_of_mask;
   });
+  return {off_frame, masked};
+}
+
+void Undistorter::BuildCameraMaps() {
+  const int width = model_.width, height = model_.height;
+  size_ = {width, height};
+  const Poly2 px = Collapse(model_.forward[0].map, Scaled(model_, 0, level_), -1);
+  const Poly2 py = Collapse(model_.forward[1].map, Scaled(model_, 1, level_), -1);
+  const Eigen::Matrix3d hinv = model_.board_to_pixel.inverse();
+  const double limit = 1.0 + 2.0 * options_.margin;
+  // The domain in the scaling of pixel_x: t = (board − c)/h within ±limit, in front of the plane
+  // (the side of it the image centre sees).
+  const double sign = (hinv.row(2).dot(Eigen::Vector3d(0.5 * width, 0.5 * height, 1.0)) > 0) ? 1.0 : -1.0;
+  // The calibrated pixels of a row: the board box maps to a convex quadrilateral, so they are one
+  // interval [first, last], where five linear conditions in i hold (in front of the plane, and
+  // |t1|, |t2| ≤ limit, multiplied through by the positive w).
+  auto interval = [&](int v) {
+    const double x0 = (hinv(0, 1) * v + hinv(0, 2)) * sign, y0 = (hinv(1, 1) * v + hinv(1, 2)) * sign;
+    const double w0 = (hinv(2, 1) * v + hinv(2, 2)) * sign;
+    const double xi = hinv(0, 0) * sign, yi = hinv(1, 0) * sign, wi = hinv(2, 0) * sign;
+    double lower = 0, upper = width - 1;
+    auto require = [&](double a, double b) {  // a + b·i ≤ 0
+      if (b > 0) upper = std::min(upper, -a / b);
+      else if (b < 0) lower = std::max(lower, -a / b);
+      else if (a > 0) upper = -1;
+    };
+    require(1e-12 - w0, -wi);  // w > 0
+    const double l1 = limit * px.h1, l2 = limit * px.h2;
+    require((x0 - px.c1 * w0) - l1 * w0, (xi - px.c1 * wi) - l1 * wi);
+    require(-(x0 - px.c1 * w0) - l1 * w0, -(xi - px.c1 * wi) - l1 * wi);
+    require((y0 - px.c2 * w0) - l2 * w0, (yi - px.c2 * wi) - l2 * wi);
+    require(-(y0 - px.c2 * w0) - l2 * w0, -(yi - px.c2 * wi) - l2 * wi);
+    return std::make_pair(static_cast<int>(std::ceil(lower)), static_cast<int>(std::floor(upper)));
+  };
+  BuildSmoothMaps(
+      size_,
+      [&](int i, int v) {
+        const Eigen::Vector3d b = hinv * Eigen::Vector3d(i, v, 1.0);
+        return Eigen::Vector2d(Evaluate(px, b.x() / b.z(), b.y() / b.z()), Evaluate(py, b.x() / b.z(), b.y() / b.z()));
+      },
+      interval, options_.float_maps, &map_x_, &map_y_, &inside_, &fixed_xy_, &fixed_frac_);
 }
 
 void Undistorter::BuildPlaneMaps() {

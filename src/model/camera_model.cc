@@ -176,17 +176,29 @@ std::optional<Eigen::Vector2d> CameraModel::Project(const Eigen::Vector3d& p, do
 
 std::optional<Eigen::Vector2d> CameraModel::UnprojectToU(const Eigen::Vector2d& pixel, double level) const {
   if (!pixel.allFinite() || !std::isfinite(level)) return std::nullopt;
+  // Newton from Q; a step that does not reduce the residual is halved (Q extrapolates poorly
+  // beyond the views, and a full step from a poor start can overshoot).
   Eigen::Vector2d u = InverseApprox(pixel, level);
-  for (int step = 0; step < 8; ++step) {
-    Eigen::Matrix2d j;
-    const Eigen::Vector2d r = Forward(u, level, &j) - pixel;
+  Eigen::Matrix2d j;
+  Eigen::Vector2d r = Forward(u, level, &j) - pixel;
+  for (int step = 0; step < 30; ++step) {
     if (!r.allFinite()) return std::nullopt;
     if (r.norm() < 1e-9) return u;
-    const double det = j.determinant();
-    if (!(std::abs(det) > 1e-300)) return std::nullopt;
-    u -= j.inverse() * r;
+    if (!(std::abs(j.determinant()) > 1e-300)) return std::nullopt;
+    const Eigen::Vector2d delta = j.inverse() * r;
+    double t = 1.0;
+    for (int half = 0; half < 12; ++half, t *= 0.5) {
+      Eigen::Matrix2d jn;
+      const Eigen::Vector2d un = u - t * delta;
+      const Eigen::Vector2d rn = Forward(un, level, &jn) - pixel;
+      if (rn.allFinite() && rn.norm() < r.norm()) {
+        u = un, r = rn, j = jn;
+        break;
+      }
+      if (half == 11) return r.norm() < 1e-9 ? std::optional<Eigen::Vector2d>(u) : std::nullopt;
+    }
   }
-  if ((Forward(u, level) - pixel).norm() < 1e-9) return u;
+  if (r.norm() < 1e-9) return u;
   return std::nullopt;
 }
 

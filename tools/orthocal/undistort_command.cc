@@ -11,7 +11,9 @@
 #include "cli_support.h"
 #include "orthocal/calib/calibration_file.h"
 #include "orthocal/core/error.h"
+#include "orthocal/correct/camera_undistort.h"
 #include "orthocal/correct/undistort.h"
+#include "orthocal/model/calibration_file.h"
 #include "orthocal/io/atomic_file.h"
 #include "orthocal/io/image_io.h"
 
@@ -31,6 +33,10 @@ struct UndistortArgs {
   double margin = 0;
   double fill = 0;
   bool float_output = false;
+  double alpha = 0;
+  std::string size;
+  bool fill_uncovered = false;
+  std::string mask;
 };
 
 bool HasImageExtension(const fs::path& p) {
@@ -38,7 +44,100 @@ bool HasImageExtension(const fs::path& p) {
   return e == ".png" || e == ".tif" || e == ".tiff" || e == ".jpg";
 }
 
+// The output paths: one file, or one per input in a folder.
+std::vector<std::string> OutputPaths(const UndistortArgs& a, bool* single) {
+  *single = a.inputs.size() == 1 && HasImageExtension(a.output);
+  if (a.inputs.size() > 1 && HasImageExtension(a.output)) {
+    throw InputError("-o " + a.output + ": with several inputs, -o names a folder, not an image file");
+  }
+  if (*single && a.photometric && fs::path(a.output).extension() == ".jpg") {
+    throw InputError("-o " + a.output + ": photometric output is 16-bit PNG or 32-bit float TIFF, not JPEG");
+  }
+  std::vector<std::string> outputs;
+  for (const std::string& in : a.inputs) {
+    const std::string ext = a.photometric ? (a.float_output ? ".tif" : ".png") : fs::path(in).extension().string();
+    outputs.push_back(*single ? a.output : (fs::path(a.output) / (fs::path(in).stem().string() + "_undistorted" + ext)).string());
+    io::CheckNotAnInput(outputs.back(), in);
+    io::CheckNotAnInput(outputs.back(), a.calibration);
+  }
+  return outputs;
+}
+
+// A camera model (many views): a pinhole image over the whole frame.
+int RunCameraUndistort(const UndistortArgs& a, const model::CameraModel& model) {
+  if (a.geometry != "camera") {
+    throw InputError("--geometry " + a.geometry + ": a camera model (many views) undistorts to a pinhole image; "
+                     "plane and none need the plane model of one board pose");
+  }
+  if (a.margin != 0) throw InputError("--margin is for a plane model; a camera model's domain is its views' hulls (see --fill-uncovered)");
+  correct::CameraUndistortOptions options;
+  if (!(a.alpha >= 0 && a.alpha <= 1)) throw InputError("--alpha " + std::to_string(a.alpha) + ": choose a value between 0 and 1");
+  options.alpha = a.alpha;
+  if (a.level >= 0) options.level = a.level;
+  options.fill = a.fill;
+  options.fill_uncovered = a.fill_uncovered;
+  options.photometric = a.photometric;
+  if (!a.size.empty()) {
+    int w = 0, h = 0;
+    char x = 0, extra = 0;
+    if (std::sscanf(a.size.c_str(), "%d%c%d%c", &w, &x, &h, &extra) != 3 || (x != 'x' && x != 'X') || w < 4 || h < 4) {
+      throw InputError("--size '" + a.size + "': write the output size as WIDTHxHEIGHT, e.g. 1920x1080");
+    }
+    options.size = cv::Size(w, h);
+  }
+  bool single = false;
+  const std::vector<std::string> outputs = OutputPaths(a, &single);
+  if (!a.mask.empty()) {
+    for (const std::string& in : a.inputs) io::CheckNotAnInput(a.mask, in);
+    io::CheckNotAnInput(a.mask, a.calibration);
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  const correct::CameraUndistorter undistorter(model, options);
+  const double build_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  const bool tty = isatty(fileno(stderr));
+  for (size_t i = 0; i < a.inputs.size(); ++i) {
+    if (tty && a.inputs.size() > 1) std::fprintf(stderr, "\rorthocal undistort: image %zu of %zu", i + 1, a.inputs.size());
+    const cv::Mat image = io::ReadImage(a.inputs[i]);
+    cv::Mat out;
+    try {
+      out = undistorter.Apply(image);
+    } catch (const InputError& e) {
+      throw InputError(a.inputs[i] + ": " + e.what());
+    }
+    io::WriteImageAtomically(outputs[i], out);
+    if (!tty || a.inputs.size() == 1) std::printf("wrote %s (%dx%d)\n", outputs[i].c_str(), out.cols, out.rows);
+  }
+  if (tty && a.inputs.size() > 1) std::fprintf(stderr, "\n");
+  if (!a.mask.empty()) {
+    io::WriteImageAtomically(a.mask, undistorter.covered());
+    std::printf("wrote %s (255 where the views cover the ray, 0 where the lens model extrapolates or the frame ends)\n",
+                a.mask.c_str());
+  }
+  const Eigen::Matrix3d& k = undistorter.camera_matrix();
+  const int total = undistorter.output_size().area();
+  std::printf("orthocal undistort: %zu image(s) to a pinhole camera %dx%d, alpha %g; maps built once in %.0f ms\n",
+              a.inputs.size(), undistorter.output_size().width, undistorter.output_size().height, a.alpha, build_ms);
+  std::printf("  new camera matrix: fx %.4f fy %.4f cx %.4f cy %.4f\n", k(0, 0), k(1, 1), k(0, 2), k(1, 2));
+  if (undistorter.outside_frame() > 0) {
+    std::printf("  %d of %d output pixels (%.1f %%) see past the source frame: set to %g\n", undistorter.outside_frame(),
+                total, 100.0 * undistorter.outside_frame() / total, a.fill);
+  }
+  if (undistorter.uncovered() > 0) {
+    std::printf("  %d of %d output pixels (%.1f %%) lie beyond the views' corners, where the lens model extrapolates: %s\n",
+                undistorter.uncovered(), total, 100.0 * undistorter.uncovered() / total,
+                a.fill_uncovered ? "set to the fill" : "kept (--fill-uncovered blanks them, --mask writes where they are)");
+  }
+  if (!single) std::printf("wrote into %s\n", a.output.c_str());
+  return kExitOk;
+}
+
 int RunUndistort(const UndistortArgs& a) {
+  const model::CalibrationFile file = model::LoadCalibration(a.calibration);
+  if (file.kind == model::ModelKind::kCamera) return RunCameraUndistort(a, file.camera);
+  if (a.alpha != 0 || !a.size.empty() || a.fill_uncovered || !a.mask.empty()) {
+    throw InputError("--alpha, --size, --fill-uncovered and --mask are for a camera model (many views); " + a.calibration +
+                     " is the plane model of one board pose");
+  }
   correct::UndistortOptions options;
   if (a.geometry == "camera") options.geometry = correct::Geometry::kCamera;
   else if (a.geometry == "plane") options.geometry = correct::Geometry::kPlane;
@@ -56,22 +155,10 @@ int RunUndistort(const UndistortArgs& a) {
   if (!(a.margin >= 0 && a.margin <= 1)) throw InputError("--margin must be between 0 and 1 (a fraction of the corners' box)");
   if (!(a.scale >= 0) || !std::isfinite(a.scale)) throw InputError("--scale must be a positive number of px per board unit");
   if (!std::isfinite(a.level)) throw InputError("--level must be a finite level");
-  const calib::CalibrationModel model = calib::LoadCalibration(a.calibration);
+  const model::PlaneModel& model = file.plane;
   // One output file, or a folder for many.
-  const bool single = a.inputs.size() == 1 && HasImageExtension(a.output);
-  if (a.inputs.size() > 1 && HasImageExtension(a.output)) {
-    throw InputError("-o " + a.output + ": with several inputs, -o names a folder, not an image file");
-  }
-  if (single && a.photometric && fs::path(a.output).extension() == ".jpg") {
-    throw InputError("-o " + a.output + ": photometric output is 16-bit PNG or 32-bit float TIFF, not JPEG");
-  }
-  std::vector<std::string> outputs;
-  for (const std::string& in : a.inputs) {
-    const std::string ext = a.photometric ? (a.float_output ? ".tif" : ".png") : fs::path(in).extension().string();
-    outputs.push_back(single ? a.output : (fs::path(a.output) / (fs::path(in).stem().string() + "_undistorted" + ext)).string());
-    io::CheckNotAnInput(outputs.back(), in);
-    io::CheckNotAnInput(outputs.back(), a.calibration);
-  }
+  bool single = false;
+  const std::vector<std::string> outputs = OutputPaths(a, &single);
   const auto t0 = std::chrono::steady_clock::now();
   const correct::Undistorter undistorter(model, options);
   const double build_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
@@ -134,7 +221,8 @@ Command AddUndistortCommand(CLI::App& app) {
   CLI::App* sub = app.add_subcommand(
       "undistort",
       "Correct images with a calibration: geometry into the camera frame (straight lines straight), an "
-      "orthophoto of the board plane, or none; and optionally photometry (intensity -> true relative radiance).");
+      "orthophoto of the board plane, or none; and optionally photometry (intensity -> true relative radiance). "
+      "A camera model (many views) gives a pinhole image over the whole frame (--alpha).");
   sub->add_option("calibration", a->calibration, "calib.json from orthocal calibrate")->required();
   sub->add_option("inputs", a->inputs, "Images to correct (8/16-bit, gray or colour)")->required();
   sub->add_option("-o,--output", a->output, "Output image (one input) or folder")->required();
@@ -148,6 +236,14 @@ Command AddUndistortCommand(CLI::App& app) {
       ->capture_default_str();
   sub->add_option("--fill", a->fill, "Value of pixels outside the calibrated domain")->capture_default_str();
   sub->add_flag("--float", a->float_output, "Photometric output as 32-bit float TIFF (default: 16-bit PNG)");
+  sub->add_option("--alpha", a->alpha,
+                  "Camera model: 0 keeps only pixels that see the frame (no black border), 1 keeps every source pixel; "
+                  "as OpenCV's getOptimalNewCameraMatrix")
+      ->capture_default_str();
+  sub->add_option("--size", a->size, "Camera model: the output size WxH (default: the calibration's)");
+  sub->add_flag("--fill-uncovered", a->fill_uncovered,
+                "Camera model: also set pixels beyond the views' corners (where the lens model extrapolates) to --fill");
+  sub->add_option("--mask", a->mask, "Camera model: write the coverage mask here (PNG, 255 = covered)");
   return {sub, [a]() { return RunUndistort(*a); }};
 }
 

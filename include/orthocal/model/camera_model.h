@@ -125,8 +125,9 @@ struct CameraModel {
   Eigen::Vector2d InverseApprox(const Eigen::Vector2d& pixel, double level) const;
   // The pixel of a camera-frame point; nullopt for p = 0 or beyond the core's largest angle.
   std::optional<Eigen::Vector2d> Project(const Eigen::Vector3d& p, double level) const;
-  // u of a pixel: Q, then Newton on P until |P(u) − pixel| < 1e-9 px; nullopt when Newton does
-  // not converge in 8 steps (far outside the calibrated frame, or past a fold of P).
+  // u of a pixel: Q, then Newton on P (a step halved while it does not reduce the residual)
+  // until |P(u) − pixel| < 1e-9 px; nullopt when that fails in 30 steps (far outside the
+  // calibrated frame, or past a fold of P).
   std::optional<Eigen::Vector2d> UnprojectToU(const Eigen::Vector2d& pixel, double level) const;
   // The unit ray of a pixel (see UnprojectToU).
   std::optional<Eigen::Vector3d> Unproject(const Eigen::Vector2d& pixel, double level) const;
