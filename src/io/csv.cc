@@ -128,7 +128,9 @@ std::string CsvText(const CsvTable& t) {
   char buf[64];
   for (const auto& row : t.rows) {
     for (size_t i = 0; i < row.size(); ++i) {
-      std::snprintf(buf, sizeof buf, "%.17g", row[i]);
+      // A value that could not be computed is an empty field, never "nan".
+      if (std::isnan(row[i])) buf[0] = '\0';
+      else std::snprintf(buf, sizeof buf, "%.17g", row[i]);
       out += (i ? "," : "") + std::string(buf);
     }
     out += "\n";

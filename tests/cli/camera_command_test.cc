@@ -4,7 +4,12 @@
 
 #include <filesystem>
 #include <fstream>
+#include <cmath>
+#include <cstdlib>
 #include <set>
+#include <sstream>
+#include <string>
+#include <vector>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -128,6 +133,119 @@ TEST_F(CameraCommands, CompareFoldsByViewAndScoresEveryMethod) {
   if (methods.count("mrcal-splined") == 0) {
     std::printf("mrcal is not installed (python3-mrcal): its rows were left out, as they should be\n");
   }
+}
+
+// docs/formats.md's numpy recipe for a camera model, run on the wide_brown_30 calibration the
+// docs describe: it prints what its "# prints" comments say, and what orthocal map computes.
+TEST_F(CameraCommands, TheNumpyRecipeOfTheFormatsDocPrintsWhatItSays) {
+  if (std::system("/usr/bin/python3 -c 'import numpy' > /dev/null 2>&1") != 0) {
+    GTEST_SKIP() << "python3-numpy is not installed: the recipe cannot be run";
+  }
+  const fs::path wide = *dir_ / "wide";
+  const std::string scene = std::string(ORTHOCAL_SOURCE_DIR) + "/testdata/scenes/wide_brown_30.json";
+  ASSERT_EQ(RunOrthocal("simulate " + scene + " -o " + wide.string() + " --corners 0.03 --no-images").exit_code, 0);
+  const auto cal = RunOrthocal("calibrate " + (wide / "corners.csv").string() + " --image-size 960x720 -o " +
+                               (wide / "calib.json").string());
+  ASSERT_EQ(cal.exit_code, 0) << cal.err;
+  // The recipe: the python block after "Projecting a camera-frame point by hand".
+  const std::string doc = ReadWholeFile(std::string(ORTHOCAL_SOURCE_DIR) + "/docs/formats.md");
+  const size_t at = doc.find("Projecting a camera-frame point by hand");
+  ASSERT_NE(at, std::string::npos);
+  const size_t begin = doc.find("```python\n", at) + 10, end = doc.find("```", begin);
+  const std::string recipe = doc.substr(begin, end - begin);
+  std::ofstream(wide / "recipe.py") << recipe;
+  const std::string out = (wide / "recipe.out").string();
+  ASSERT_EQ(std::system(("cd " + wide.string() + " && /usr/bin/python3 recipe.py > " + out).c_str()), 0);
+  std::vector<std::string> printed, promised;
+  {
+    std::ifstream f(out);
+    for (std::string line; std::getline(f, line);) printed.push_back(line);
+    std::istringstream r(recipe);
+    for (std::string line; std::getline(r, line);) {
+      const size_t p = line.find("# prints ");
+      if (p != std::string::npos) promised.push_back(line.substr(p + 9));
+    }
+  }
+  ASSERT_EQ(promised.size(), 2u);
+  EXPECT_EQ(printed, promised);
+  // orthocal map on the same point and pixel.
+  std::ofstream(wide / "p.csv") << "x,y,z\n0.10,-0.05,0.30\n";
+  std::ofstream(wide / "q.csv") << "pixel_x,pixel_y\n100,650\n";
+  ASSERT_EQ(RunOrthocal("map " + (wide / "calib.json").string() + " --project " + (wide / "p.csv").string() + " -o " +
+                        (wide / "pp.csv").string()).exit_code, 0);
+  ASSERT_EQ(RunOrthocal("map " + (wide / "calib.json").string() + " --unproject " + (wide / "q.csv").string() + " -o " +
+                        (wide / "qq.csv").string()).exit_code, 0);
+  auto second_line = [](const fs::path& p) {
+    std::ifstream f(p);
+    std::string header, line;
+    std::getline(f, header);
+    std::getline(f, line);
+    std::vector<double> v;
+    std::istringstream s(line);
+    for (std::string field; std::getline(s, field, ',');) v.push_back(std::stod(field));
+    return v;
+  };
+  const std::vector<double> pixel = second_line(wide / "pp.csv"), ray = second_line(wide / "qq.csv");
+  double a = 0, b = 0, x = 0, y = 0, z = 0;
+  ASSERT_EQ(std::sscanf(printed[0].c_str(), "%lf %lf", &a, &b), 2);
+  ASSERT_EQ(std::sscanf(printed[1].c_str(), "%lf %lf %lf", &x, &y, &z), 3);
+  EXPECT_NEAR(pixel[0], a, 5e-5);
+  EXPECT_NEAR(pixel[1], b, 5e-5);
+  EXPECT_NEAR(ray[0], x, 5e-7);
+  EXPECT_NEAR(ray[1], y, 5e-7);
+  EXPECT_NEAR(ray[2], z, 5e-7);
+  EXPECT_EQ(ray[3], 1.0);  // covered
+}
+
+// map --unproject then --project, through the CSV files, over a grid of the frame.
+TEST_F(CameraCommands, UnprojectThenProjectReturnsToThePixel) {
+  const std::string calib = (*dir_ / "roundtrip_calib.json").string();
+  ASSERT_EQ(RunOrthocal("calibrate " + Corners() + " --image-size 800x600 -o " + calib).exit_code, 0);
+  {
+    std::ofstream f(*dir_ / "grid.csv");
+    f << "pixel_x,pixel_y\n";
+    for (int y = 4; y < 600; y += 16) {
+      for (int x = 4; x < 800; x += 16) f << x << "," << y << "\n";
+    }
+  }
+  const auto u = RunOrthocal("map " + calib + " --unproject " + (*dir_ / "grid.csv").string() + " -o " +
+                             (*dir_ / "rays.csv").string());
+  ASSERT_EQ(u.exit_code, 0) << u.err;
+  // The covered rays as points for --project (the same columns renamed), with their pixels.
+  std::ifstream grid(*dir_ / "grid.csv"), rays(*dir_ / "rays.csv");
+  std::ofstream points(*dir_ / "points.csv");
+  std::string line, g;
+  std::getline(grid, line);
+  std::getline(rays, line);
+  EXPECT_EQ(line, "ray_x,ray_y,ray_z,covered");
+  points << "x,y,z\n";
+  std::vector<std::pair<double, double>> pixels;
+  int total = 0;
+  while (std::getline(grid, g) && std::getline(rays, line)) {
+    ++total;
+    if (line.substr(line.rfind(',') + 1) != "1") continue;
+    double gx = 0, gy = 0;
+    ASSERT_EQ(std::sscanf(g.c_str(), "%lf,%lf", &gx, &gy), 2);
+    pixels.emplace_back(gx, gy);
+    points << line.substr(0, line.rfind(',')) << "\n";
+  }
+  points.close();
+  const auto p = RunOrthocal("map " + calib + " --project " + (*dir_ / "points.csv").string() + " -o " +
+                             (*dir_ / "back.csv").string());
+  ASSERT_EQ(p.exit_code, 0) << p.err;
+  std::ifstream back(*dir_ / "back.csv");
+  std::getline(back, line);
+  double worst = 0;
+  const int covered = static_cast<int>(pixels.size());
+  for (const auto& [gx, gy] : pixels) {
+    ASSERT_TRUE(std::getline(back, line));
+    double bx = 0, by = 0;
+    ASSERT_EQ(std::sscanf(line.c_str(), "%lf,%lf", &bx, &by), 2) << line;
+    worst = std::max(worst, std::hypot(bx - gx, by - gy));
+  }
+  EXPECT_EQ(total, 50 * 38);
+  EXPECT_GT(covered, total / 3);  // ten views cover 43 % of the frame
+  EXPECT_LT(worst, 0.01);
 }
 
 }  // namespace

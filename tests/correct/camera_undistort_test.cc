@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/Dense>
 #include <gtest/gtest.h>
 #include <opencv2/calib3d.hpp>
 
@@ -132,6 +133,56 @@ TEST(CameraUndistort, PixelsBeyondTheViewsAreFlaggedAndOnRequestFilled) {
   EXPECT_EQ(kept.at<uchar>(m.height / 2, 5), 200);
   EXPECT_EQ(filled.at<uchar>(m.height / 2, 5), 7);
   EXPECT_EQ(filled.at<uchar>(m.height / 2, m.width - 100), 200);
+}
+
+// The rays of the covered frame: unprojection then projection returns to the pixel, and each ray
+// lands on its pixel through the true camera, after the best rotation between the frames (the
+// calibration's gauge), to 0.02 px.
+TEST(CameraModelRays, RaysOfTheCoveredFrameAreTheTruths) {
+  const model::CameraModel& m = Wide().model;
+  const sim::CameraModel& truth = Wide().scene.camera;
+  const model::CoverageIndex coverage = model::CoverageIndex::OfViews(m.views);
+  std::vector<Eigen::Vector2d> pixels;
+  std::vector<Eigen::Vector3d> rays;
+  double round_trip = 0;
+  for (int y = 4; y < m.height; y += 8) {
+    for (int x = 4; x < m.width; x += 8) {
+      const Eigen::Vector2d p(x, y);
+      if (!coverage.Inside(p)) continue;
+      const auto ray = m.Unproject(p, m.DefaultLevel());
+      ASSERT_TRUE(ray) << x << "," << y;
+      EXPECT_NEAR(ray->norm(), 1.0, 1e-12);
+      round_trip = std::max(round_trip, (*m.Project(*ray, m.DefaultLevel()) - p).norm());
+      pixels.push_back(p);
+      rays.push_back(*ray);
+    }
+  }
+  EXPECT_LT(round_trip, 0.01);
+  auto residuals = [&](const Eigen::Vector3d& w) {
+    const Eigen::Matrix3d q = model::ViewPose{w, Eigen::Vector3d::Zero()}.RotationMatrix();
+    Eigen::VectorXd r(2 * static_cast<Eigen::Index>(pixels.size()));
+    for (size_t i = 0; i < pixels.size(); ++i) {
+      const auto t = truth.Project(q * rays[i]);
+      r.segment<2>(2 * static_cast<Eigen::Index>(i)) = t ? Eigen::Vector2d(*t - pixels[i]) : Eigen::Vector2d(1e3, 1e3);
+    }
+    return r;
+  };
+  Eigen::Vector3d w = Eigen::Vector3d::Zero();
+  for (int it = 0; it < 6; ++it) {
+    const Eigen::VectorXd r = residuals(w);
+    Eigen::MatrixXd j(r.size(), 3);
+    for (int k = 0; k < 3; ++k) {
+      Eigen::Vector3d h = w;
+      h[k] += 1e-7;
+      j.col(k) = (residuals(h) - r) / 1e-7;
+    }
+    w -= (j.transpose() * j).ldlt().solve(j.transpose() * r);
+  }
+  const double rms = std::sqrt(residuals(w).squaredNorm() / static_cast<double>(pixels.size()));
+  std::printf("%zu covered pixels: round trip %.2e px max; rays against the truth %.4f px RMS (frames %.4f deg apart)\n",
+              pixels.size(), round_trip, rms, w.norm() * 180 / M_PI);
+  EXPECT_LT(rms, 0.02);
+  EXPECT_GT(pixels.size(), 9000u);
 }
 
 TEST(CameraUndistort, BadOptionsAreRefused) {
