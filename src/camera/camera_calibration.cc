@@ -324,32 +324,47 @@ std::vector<double> PoseJacobians(const std::vector<View>& views, const LensFit&
 // uses), so its columns are U w_k, their cross terms with the poses B_kᵀ w_k (Π_k w_k = w_k)
 // and their diagonal n |w_k|². Without them a start whose principal point is a pixel off leaves
 // the camera frame turned from the axis, which the radial terms cannot follow.
-bool CoupledStep(std::vector<View>* views, LensFit* f, Gauge* gauge, double q) {
-  LensFit with_values = FitLens(*views, f->shape, *gauge, q, true);
-  std::vector<int> order;  // used views, and their parameter offset
-  std::map<int, int> offset;
+// The linearised joint problem at a fit (with values), P eliminated: the reduced normal matrix S
+// over the poses (and the axis), the reduced gradient g, and per component the pieces that give
+// P's change from the poses' (M below).
+struct CoupledSystem {
+  std::vector<int> order;     // used views
+  std::map<int, int> offset;  // their parameter offset
+  bool free_axis = false;
+  int poses = 0, p = 0;
+  Eigen::MatrixXd s;
+  Eigen::VectorXd g;
+  // Per component k: P's coefficients move by M_k δ for a step δ of the parameters (with P
+  // refitted): M_k = [−(I − Π_k) B_k / (q + n) | w_k in the axis column of k].
+  std::vector<Eigen::MatrixXd> m;
+};
+
+CoupledSystem BuildCoupledSystem(const std::vector<View>& views, const LensFit& with_values, const Gauge& gauge, double q) {
+  CoupledSystem out;
   for (const auto& [v, k] : with_values.rows) {
-    if (!offset.count(v)) {
-      offset[v] = 6 * static_cast<int>(order.size());
-      order.push_back(v);
+    if (!out.offset.count(v)) {
+      out.offset[v] = 6 * static_cast<int>(out.order.size());
+      out.order.push_back(v);
     }
   }
-  const bool free_axis = f->shape.radial > f->shape.degree;
-  const int poses = 6 * static_cast<int>(order.size());
-  const int p = poses + (free_axis ? 2 : 0);
+  out.free_axis = with_values.shape.radial > with_values.shape.degree;
+  const int poses = out.poses = 6 * static_cast<int>(out.order.size());
+  const int p = out.p = poses + (out.free_axis ? 2 : 0);
   const int m = static_cast<int>(with_values.fit.values.cols());
-  const std::vector<double> jac = PoseJacobians(*views, with_values);
+  const std::vector<double> jac = PoseJacobians(views, with_values);
   const double n = static_cast<double>(with_values.rows.size());
   const double denominator = q + n;
   // The gauge row's scale in the fit: the basis at (0, level).
   const double axis_row_norm =
-      with_values.fit.basis.EvaluateDerivative(Eigen::Vector3d(0, 0, gauge->level), {0, 0, 0}).norm();
-  Eigen::MatrixXd s = Eigen::MatrixXd::Zero(p, p);
-  Eigen::VectorXd g = Eigen::VectorXd::Zero(p);
+      with_values.fit.basis.EvaluateDerivative(Eigen::Vector3d(0, 0, gauge.level), {0, 0, 0}).norm();
+  Eigen::MatrixXd& s = out.s;
+  Eigen::VectorXd& g = out.g;
+  s = Eigen::MatrixXd::Zero(p, p);
+  g = Eigen::VectorXd::Zero(p);
   for (int c = 0; c < 2; ++c) {
     Eigen::MatrixXd b = Eigen::MatrixXd::Zero(m, poses);
     for (size_t r = 0; r < with_values.rows.size(); ++r) {
-      const int o = offset.at(with_values.rows[r].first);
+      const int o = out.offset.at(with_values.rows[r].first);
       const Eigen::Map<const Eigen::Matrix<double, 1, 6>> j(&jac[12 * r + 6 * c]);
       // residual r = P − z = −e
       const double residual = -with_values.fit.residuals(static_cast<Eigen::Index>(r), c);
@@ -361,7 +376,9 @@ bool CoupledStep(std::vector<View>* views, LensFit* f, Gauge* gauge, double q) {
     Eigen::MatrixXd nb = b;  // (I − Π) B
     if (a.rows() > 0) nb -= a.transpose() * (a * a.transpose()).ldlt().solve(a * b);
     s.topLeftCorner(poses, poses).noalias() -= b.transpose() * nb / denominator;
-    if (free_axis && a.rows() > 0 && axis_row_norm > 0) {
+    Eigen::MatrixXd mk = Eigen::MatrixXd::Zero(m, p);
+    mk.leftCols(poses) = -nb / denominator;
+    if (out.free_axis && a.rows() > 0 && axis_row_norm > 0) {
       Eigen::VectorXd e0 = Eigen::VectorXd::Zero(a.rows());
       e0[0] = 1.0 / axis_row_norm;
       const Eigen::VectorXd w = a.transpose() * (a * a.transpose()).ldlt().solve(e0);
@@ -371,8 +388,52 @@ bool CoupledStep(std::vector<View>* views, LensFit* f, Gauge* gauge, double q) {
       s.block(k, 0, 1, poses) = s.block(0, k, poses, 1).transpose();
       s(k, k) = n * w.squaredNorm();
       g[k] = w.dot(ur);
+      mk.col(k) = w;
+    }
+    out.m.push_back(std::move(mk));
+  }
+  return out;
+}
+
+// The projection uncertainty at a converged fit (with values), for noise σ per component: with
+// the parameters' covariance σ² S⁻¹ (S the reduced normal matrix), P's coefficients have
+//   Cov(c_k, c_l) = σ² n / (q + n)² (I − Π_k) δ_kl + M_k σ² S⁻¹ M_lᵀ,
+// the first term P's own noise at fixed poses, the second what the poses' noise moves it by (the
+// two are uncorrelated: the reduced gradient is orthogonal to P's fit).
+std::optional<ProjectionUncertainty> UncertaintyOf(const std::vector<View>& views, const LensFit& fit, const Gauge& gauge,
+                                                   double q, double sigma) {
+  const CoupledSystem system = BuildCoupledSystem(views, fit, gauge, q);
+  const Eigen::LDLT<Eigen::MatrixXd> ldlt(system.s);
+  if (ldlt.info() != Eigen::Success || !(ldlt.rcond() > 1e-14)) return std::nullopt;
+  const Eigen::MatrixXd s_inverse = ldlt.solve(Eigen::MatrixXd::Identity(system.p, system.p));
+  const int m = static_cast<int>(fit.fit.values.cols());
+  const double n = static_cast<double>(fit.rows.size()), d = q + n;
+  ProjectionUncertainty out;
+  out.basis = fit.fit.basis;
+  out.sigma = sigma;
+  out.covariance = Eigen::MatrixXd::Zero(2 * m, 2 * m);
+  const double s2 = sigma * sigma;
+  for (int k = 0; k < 2; ++k) {
+    const Eigen::MatrixXd& a = fit.fit.constraint_rows[static_cast<size_t>(k)];
+    Eigen::MatrixXd free = Eigen::MatrixXd::Identity(m, m);  // I − Π_k
+    if (a.rows() > 0) free -= a.transpose() * (a * a.transpose()).ldlt().solve(a);
+    out.covariance.block(k * m, k * m, m, m) += s2 * n / (d * d) * free;
+    for (int l = 0; l < 2; ++l) {
+      out.covariance.block(k * m, l * m, m, m) +=
+          s2 * system.m[static_cast<size_t>(k)] * s_inverse * system.m[static_cast<size_t>(l)].transpose();
     }
   }
+  return out;
+}
+
+bool CoupledStep(std::vector<View>* views, LensFit* f, Gauge* gauge, double q) {
+  const LensFit with_values = FitLens(*views, f->shape, *gauge, q, true);
+  const CoupledSystem system = BuildCoupledSystem(*views, with_values, *gauge, q);
+  const std::vector<int>& order = system.order;
+  const std::map<int, int>& offset = system.offset;
+  const bool free_axis = system.free_axis;
+  const Eigen::MatrixXd& s = system.s;
+  const Eigen::VectorXd& g = system.g;
   const std::vector<View> before = *views;
   const Gauge gauge_before = *gauge;
   const Eigen::VectorXd diagonal = s.diagonal();
@@ -1000,6 +1061,43 @@ void SummariseFrame(model::CameraModel* m) {
 
 }  // namespace
 
+// The uncertainty over the frame (a grid 16 px apart, for the report) and its summary figures.
+void SummariseUncertainty(const ProjectionUncertainty& u, model::CameraModel* m, UncertaintyGrid* grid) {
+  const double level = m->DefaultLevel();
+  grid->step = 16;
+  grid->cols = (m->width + grid->step - 1) / grid->step;
+  grid->rows = (m->height + grid->step - 1) / grid->step;
+  grid->sigma.assign(static_cast<size_t>(grid->cols * grid->rows), std::numeric_limits<double>::quiet_NaN());
+  ParallelFor(grid->rows, [&](int r) {
+    for (int c = 0; c < grid->cols; ++c) {
+      const auto s = u.SigmaAt(*m, grid->Pixel(c, r), level);
+      if (s) grid->sigma[static_cast<size_t>(r * grid->cols + c)] = *s;
+    }
+  });
+  const model::CoverageIndex coverage = model::CoverageIndex::OfViews(m->views);
+  std::vector<double> covered;
+  for (int r = 0; r < grid->rows; ++r) {
+    for (int c = 0; c < grid->cols; ++c) {
+      const double s = grid->At(c, r);
+      if (std::isfinite(s) && coverage.Inside(grid->Pixel(c, r))) covered.push_back(s);
+    }
+  }
+  model::CameraSummary& s = m->summary;
+  s.uncertainty_center = u.SigmaAt(*m, Eigen::Vector2d(0.5 * (m->width - 1), 0.5 * (m->height - 1)), level);
+  const double w = m->width - 1.0, h = m->height - 1.0, e = 24.0;
+  std::optional<double> worst;
+  for (const Eigen::Vector2d& p : {Eigen::Vector2d(e, e), Eigen::Vector2d(w - e, e), Eigen::Vector2d(e, h - e),
+                                   Eigen::Vector2d(w - e, h - e)}) {
+    const auto v = u.SigmaAt(*m, p, level);
+    if (v) worst = std::max(worst.value_or(0.0), *v);
+  }
+  s.uncertainty_corners = worst;
+  if (!covered.empty()) {
+    s.uncertainty_covered_median = Median(covered);
+    s.uncertainty_covered_max = *std::max_element(covered.begin(), covered.end());
+  }
+}
+
 Initialisation ParseInitialisation(const std::string& text, const std::string& field) {
   if (text == "auto") return Initialisation::kAuto;
   if (text == "rational") return Initialisation::kRational;
@@ -1254,6 +1352,10 @@ CameraCalibration CalibrateCamera(const detect::ManifestDetection& detections, c
     }
     m.views.push_back(cv_out);
   }
+  if (dof > 0) {
+    say("predicting the projection uncertainty");
+    out.uncertainty = UncertaintyOf(views, fit, gauge, options.q, std::sqrt(fit.fit.residuals.squaredNorm() / dof));
+  }
   model::CameraSummary& s = m.summary;
   s.iterations = static_cast<int>(out.rms_history.size()) - 1;
   s.rms = fit.rms;
@@ -1264,6 +1366,7 @@ CameraCalibration CalibrateCamera(const detect::ManifestDetection& detections, c
   for (const auto& [vi, k] : fit.rows) corners.insert({vi, views[static_cast<size_t>(vi)].obs[static_cast<size_t>(k)].key});
   s.corners = static_cast<int>(corners.size());
   SummariseFrame(&m);
+  if (out.uncertainty) SummariseUncertainty(*out.uncertainty, &m, &out.uncertainty_grid);
   out.fit_ms = MsSince(t_start);
 
   // The cross-check: every pose and coefficient at once, from the start, under the same gauge.
@@ -1333,6 +1436,23 @@ CameraCalibration CalibrateCamera(const detect::ManifestDetection& detections, c
                         (joint.converged ? "" : " (it did not report convergence)"));
   }
   return out;
+}
+
+Eigen::Matrix2d ProjectionUncertainty::AtU(const Eigen::Vector2d& u, double level) const {
+  const Eigen::VectorXd phi = basis.Evaluate(Eigen::Vector3d(u.x(), u.y(), level));
+  const Eigen::Index m = phi.size();
+  Eigen::Matrix2d c;
+  for (int k = 0; k < 2; ++k) {
+    for (int l = 0; l < 2; ++l) c(k, l) = phi.dot(covariance.block(k * m, l * m, m, m) * phi);
+  }
+  return c;
+}
+
+std::optional<double> ProjectionUncertainty::SigmaAt(const model::CameraModel& model, const Eigen::Vector2d& pixel,
+                                                     double level) const {
+  const auto u = model.UnprojectToU(pixel, level);
+  if (!u) return std::nullopt;
+  return std::sqrt(0.5 * AtU(*u, level).trace());
 }
 
 model::ViewPose FitPose(const model::CameraModel& m, const std::vector<Eigen::Vector3d>& board,

@@ -313,6 +313,16 @@ CameraModel ReadCamera(const Reader& r, const Json& j) {
       o.crosscheck_rms = s["crosscheck"].value("rms", 0.0);
       o.crosscheck_max = s["crosscheck"].value("max", 0.0);
     }
+    if (s.contains("projection_uncertainty") && s["projection_uncertainty"].is_object()) {
+      const Json& u = s["projection_uncertainty"];
+      auto read = [&](const char* key, std::optional<double>* out) {
+        if (u.contains(key) && u[key].is_number()) *out = u[key].get<double>();
+      };
+      read("center", &o.uncertainty_center);
+      read("corners", &o.uncertainty_corners);
+      read("covered_median", &o.uncertainty_covered_median);
+      read("covered_max", &o.uncertainty_covered_max);
+    }
   }
   const Json& views = r.At(j, "views", "");
   if (!views.is_array()) throw InputError(r.path + ": views must be an array");
@@ -402,6 +412,14 @@ std::string ToJson(const CameraModel& m) {
   const CameraSummary& s = m.summary;
   Json crosscheck = nullptr;
   if (s.crosscheck_rms) crosscheck = {{"rms", Number(*s.crosscheck_rms)}, {"max", Number(s.crosscheck_max.value_or(NAN))}};
+  Json uncertainty = nullptr;
+  if (s.uncertainty_center) {
+    uncertainty = {{"unit", "px per component, 1 sigma"},
+                   {"center", Optional(s.uncertainty_center)},
+                   {"corners", Optional(s.uncertainty_corners)},
+                   {"covered_median", Optional(s.uncertainty_covered_median)},
+                   {"covered_max", Optional(s.uncertainty_covered_max)}};
+  }
   Json j = {{"format", kFormat},
             {"version", 2},
             {"model", "camera"},
@@ -435,7 +453,8 @@ std::string ToJson(const CameraModel& m) {
                          {"round_trip", {{"polynomial_rms", Number(s.round_trip_rms)},
                                          {"polynomial_max", Number(s.round_trip_max)},
                                          {"newton_max", Number(s.newton_max)}}},
-                         {"crosscheck", crosscheck}}},
+                         {"crosscheck", crosscheck},
+                         {"projection_uncertainty", uncertainty}}},
             {"views", views},
             {"outliers", OutliersJson(m.outliers)}};
   return j.dump(2) + "\n";

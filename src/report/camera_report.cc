@@ -57,28 +57,31 @@ cv::Mat DistortionAndResiduals(const camera::CameraCalibration& c, double zoom) 
   Eigen::Matrix2d j;
   const Eigen::Vector2d centre = m.Forward(Eigen::Vector2d::Zero(), m.gauge_level, &j);
   const model::CoverageIndex coverage = model::CoverageIndex::OfViews(m.views);
-  std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>> field;
+  struct Arrow {
+    Eigen::Vector2d at, d;
+    bool covered;
+  };
+  std::vector<Arrow> field;
   const double step = std::max(m.width, m.height) / 24.0;
   for (double y = 0.5 * step; y < m.height; y += step) {
     for (double x = 0.5 * step; x < m.width; x += step) {
       const Eigen::Vector2d p(x, y);
-      if (!coverage.Inside(p)) continue;
       const auto u = m.UnprojectToU(p, level);
       if (!u) continue;
-      field.emplace_back(centre + j * *u, p - (centre + j * *u));
+      field.push_back({centre + j * *u, p - (centre + j * *u), coverage.Inside(p)});
     }
   }
   double longest = 0;
-  for (const auto& [at, d] : field) longest = std::max(longest, d.norm());
+  for (const Arrow& f : field) longest = std::max(longest, f.d.norm());
   const double scale_a = ArrowScale(longest, 0.9 * step);
   cv::Mat a = Frame(m, zoom);
   DrawCoverage(a, m, zoom);
-  for (const auto& [at, d] : field) {
-    const cv::Point2d p(at.x() * zoom, at.y() * zoom), q = p + cv::Point2d(d.x(), d.y()) * scale_a * zoom;
-    cv::circle(a, p, 1, kInk, cv::FILLED, cv::LINE_AA);
-    cv::arrowedLine(a, p, q, kBlue, 1, cv::LINE_AA, 0, 0.2);
+  for (const Arrow& f : field) {
+    const cv::Point2d p(f.at.x() * zoom, f.at.y() * zoom), q = p + cv::Point2d(f.d.x(), f.d.y()) * scale_a * zoom;
+    cv::circle(a, p, 1, f.covered ? kInk : kGrid, cv::FILLED, cv::LINE_AA);
+    cv::arrowedLine(a, p, q, f.covered ? kBlue : cv::Scalar(200, 170, 140), 1, cv::LINE_AA, 0, 0.2);
   }
-  a = Titled(a, "(a) the lens against its pinhole core: P(u) - (c + J u) over the covered frame",
+  a = Titled(a, "(a) the lens against its pinhole core: P(u) - (c + J u); pale beyond the views (extrapolated)",
              "arrows x" + (scale_a >= 1 ? Fixed(scale_a, 0) : Fixed(scale_a, 2)) + ", longest " + Fixed(longest, 2) + " px");
   double worst = 0;
   for (const camera::CameraCornerResidual& r : c.residuals) worst = std::max(worst, r.residual.norm());
@@ -155,6 +158,150 @@ cv::Mat DegreePlot(const camera::CameraCalibration& c) {
   return f;
 }
 
+// A colour bar for a log-scaled map: `lo` to `hi`, labelled at its ends and middle.
+cv::Mat ColourBar(int width, double lo, double hi, const std::string& unit) {
+  cv::Mat ramp(1, 256, CV_8UC1);
+  for (int i = 0; i < 256; ++i) ramp.at<uchar>(0, i) = static_cast<uchar>(i);
+  cv::Mat colours;
+  cv::applyColorMap(ramp, colours, cv::COLORMAP_VIRIDIS);
+  cv::Mat bar(44, width, CV_8UC3, cv::Scalar(255, 255, 255));
+  const int x0 = 12, w = width - 24;
+  for (int x = 0; x < w; ++x) {
+    cv::line(bar, {x0 + x, 4}, {x0 + x, 18}, colours.at<cv::Vec3b>(0, x * 255 / std::max(1, w - 1)), 1);
+  }
+  for (double f : {0.0, 0.5, 1.0}) {
+    const double v = lo * std::pow(hi / lo, f);
+    const std::string label = Fixed(v, v < 0.01 ? 4 : 3) + (f == 1.0 ? " " + unit : "");
+    const int x = x0 + static_cast<int>(f * (w - 1)) - (f == 0 ? 0 : f == 1 ? 90 : 20);
+    cv::putText(bar, label, {x, 36}, cv::FONT_HERSHEY_SIMPLEX, 0.4, kInk, 1, cv::LINE_AA);
+  }
+  return bar;
+}
+
+// (a) How many views cover each pixel; (b) the predicted projection uncertainty over the frame,
+// log scale, the views' hulls outlined: where it is large, more views are needed.
+cv::Mat CoverageAndUncertainty(const camera::CameraCalibration& c, double zoom) {
+  const model::CameraModel& m = c.model;
+  cv::Mat count = cv::Mat::zeros(m.height, m.width, CV_16UC1);
+  int most = 0;
+  for (const model::CameraView& v : m.views) {
+    if (v.excluded || v.hull.size() < 3) continue;
+    cv::Mat one = cv::Mat::zeros(m.height, m.width, CV_16UC1);
+    std::vector<cv::Point> h;
+    for (const Eigen::Vector2d& p : v.hull) h.emplace_back(static_cast<int>(std::lround(p.x())), static_cast<int>(std::lround(p.y())));
+    cv::fillConvexPoly(one, h, cv::Scalar(1));
+    count += one;
+  }
+  double top = 0;
+  cv::minMaxLoc(count, nullptr, &top);
+  most = std::max(1, static_cast<int>(top));
+  cv::Mat grey;
+  count.convertTo(grey, CV_8UC1, -200.0 / most, 255.0);  // white: no view; darker: more
+  cv::Mat a;
+  cv::cvtColor(grey, a, cv::COLOR_GRAY2BGR);
+  cv::resize(a, a, cv::Size(static_cast<int>(std::ceil(m.width * zoom)), static_cast<int>(std::ceil(m.height * zoom))), 0, 0,
+             cv::INTER_AREA);
+  cv::rectangle(a, {0, 0}, {a.cols - 1, a.rows - 1}, kGrid, 1);
+  a = Titled(a, "(a) views covering each pixel: white none, darkest " + std::to_string(most),
+             Fixed(100 * m.summary.coverage, 1) + " % of the frame inside some view's corners");
+  const camera::UncertaintyGrid& g = c.uncertainty_grid;
+  if (g.sigma.empty()) return a;
+  double lo = 1e300, hi = 0;
+  for (double v : g.sigma) {
+    if (std::isfinite(v) && v > 0) lo = std::min(lo, v), hi = std::max(hi, v);
+  }
+  if (!(hi > 0)) return a;
+  hi = std::min(hi, 100 * lo);
+  if (hi < 1.5 * lo) hi = 1.5 * lo;
+  cv::Mat index(g.rows, g.cols, CV_8UC1), missing(g.rows, g.cols, CV_8UC1, cv::Scalar(0));
+  for (int r = 0; r < g.rows; ++r) {
+    for (int col = 0; col < g.cols; ++col) {
+      const double v = g.At(col, r);
+      if (!std::isfinite(v)) {
+        missing.at<uchar>(r, col) = 255;
+        index.at<uchar>(r, col) = 255;
+        continue;
+      }
+      const double f = std::clamp(std::log(std::max(v, lo) / lo) / std::log(hi / lo), 0.0, 1.0);
+      index.at<uchar>(r, col) = static_cast<uchar>(std::lround(255 * f));
+    }
+  }
+  const cv::Size size(static_cast<int>(std::ceil(m.width * zoom)), static_cast<int>(std::ceil(m.height * zoom)));
+  cv::resize(index, index, cv::Size(static_cast<int>(g.cols * g.step * zoom), static_cast<int>(g.rows * g.step * zoom)), 0, 0,
+             cv::INTER_LINEAR);
+  cv::resize(missing, missing, index.size(), 0, 0, cv::INTER_NEAREST);
+  cv::Mat b;
+  cv::applyColorMap(index, b, cv::COLORMAP_VIRIDIS);
+  b.setTo(cv::Scalar(150, 150, 150), missing);
+  b = b(cv::Rect(0, 0, std::min(size.width, b.cols), std::min(size.height, b.rows))).clone();
+  for (const model::CameraView& v : m.views) {
+    if (v.excluded || v.hull.size() < 3) continue;
+    std::vector<cv::Point> h;
+    for (const Eigen::Vector2d& p : v.hull) h.emplace_back(static_cast<int>(p.x() * zoom), static_cast<int>(p.y() * zoom));
+    cv::polylines(b, h, true, cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
+  }
+  const model::CameraSummary& s = m.summary;
+  b = Titled(b, "(b) predicted projection uncertainty, 1 sigma per component (log scale; views' hulls in white)",
+             "centre " + (s.uncertainty_center ? Fixed(*s.uncertainty_center, 4) : std::string("-")) + " px, covered median " +
+                 (s.uncertainty_covered_median ? Fixed(*s.uncertainty_covered_median, 4) : std::string("-")) +
+                 " px, frame corners up to " + (s.uncertainty_corners ? Fixed(*s.uncertainty_corners, 4) : std::string("-")) +
+                 " px; grey: no ray");
+  cv::Mat bar = ColourBar(b.cols, lo, hi, "px");
+  cv::Mat out;
+  cv::vconcat(std::vector<cv::Mat>{a, b, bar}, out);
+  return out;
+}
+
+// The worst views' residuals as vector plots, one panel each (up to four), at a common scale.
+cv::Mat WorstViews(const camera::CameraCalibration& c, double zoom, std::vector<int>* shown) {
+  const model::CameraModel& m = c.model;
+  std::vector<int> order;
+  for (size_t i = 0; i < m.views.size(); ++i) {
+    if (!m.views[i].excluded) order.push_back(static_cast<int>(i));
+  }
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
+    return m.views[static_cast<size_t>(a)].rms > m.views[static_cast<size_t>(b)].rms;
+  });
+  order.resize(std::min<size_t>(order.size(), 4));
+  *shown = order;
+  double worst = 0;
+  for (const camera::CameraCornerResidual& r : c.residuals) {
+    if (std::find(order.begin(), order.end(), r.view) != order.end()) worst = std::max(worst, r.residual.norm());
+  }
+  const double half = 0.5 * zoom;
+  const double scale = ArrowScale(worst, 40.0);
+  std::vector<cv::Mat> panels;
+  for (int v : order) {
+    cv::Mat f(static_cast<int>(std::ceil(m.height * half)), static_cast<int>(std::ceil(m.width * half)), CV_8UC3,
+              cv::Scalar(255, 255, 255));
+    cv::rectangle(f, {0, 0}, {f.cols - 1, f.rows - 1}, kGrid, 1);
+    const model::CameraView& view = m.views[static_cast<size_t>(v)];
+    std::vector<cv::Point> h;
+    for (const Eigen::Vector2d& p : view.hull) h.emplace_back(static_cast<int>(p.x() * half), static_cast<int>(p.y() * half));
+    if (h.size() >= 3) cv::fillConvexPoly(f, h, kShade);
+    for (const camera::CameraCornerResidual& r : c.residuals) {
+      if (r.view != v) continue;
+      const cv::Point2d p(r.pixel.x() * half, r.pixel.y() * half);
+      const cv::Point2d q = p + cv::Point2d(r.residual.x(), r.residual.y()) * scale * half;
+      cv::circle(f, p, 1, kInk, cv::FILLED, cv::LINE_AA);
+      cv::arrowedLine(f, p, q, r.residual.norm() > 4 * m.summary.rms ? kRed : kBlue, 1, cv::LINE_AA, 0, 0.25);
+    }
+    panels.push_back(Titled(f, "view " + view.id + ": RMS " + Fixed(view.rms, 4) + " px, " + std::to_string(view.corners) +
+                                   " corners", "arrows x" + Fixed(scale, scale >= 1 ? 0 : 2)));
+  }
+  if (panels.empty()) return cv::Mat(40, 200, CV_8UC3, cv::Scalar(255, 255, 255));
+  while (panels.size() % 2) panels.push_back(cv::Mat(panels[0].size(), CV_8UC3, cv::Scalar(255, 255, 255)));
+  std::vector<cv::Mat> rows;
+  for (size_t i = 0; i < panels.size(); i += 2) {
+    cv::Mat row;
+    cv::hconcat(panels[i], panels[i + 1], row);
+    rows.push_back(row);
+  }
+  cv::Mat out;
+  cv::vconcat(rows, out);
+  return out;
+}
+
 }  // namespace
 
 std::string WriteCameraReport(const std::string& dir, const camera::CameraCalibration& c) {
@@ -163,6 +310,9 @@ std::string WriteCameraReport(const std::string& dir, const camera::CameraCalibr
   io::WriteImageAtomically((fs::path(dir) / "distortion.png").string(), DistortionAndResiduals(c, zoom));
   io::WriteImageAtomically((fs::path(dir) / "views.png").string(), ViewBars(m));
   io::WriteImageAtomically((fs::path(dir) / "degrees.png").string(), DegreePlot(c));
+  io::WriteImageAtomically((fs::path(dir) / "coverage.png").string(), CoverageAndUncertainty(c, zoom));
+  std::vector<int> worst_views;
+  io::WriteImageAtomically((fs::path(dir) / "worst_views.png").string(), WorstViews(c, zoom, &worst_views));
   const model::CameraSummary& s = m.summary;
   Eigen::Matrix2d j;
   const Eigen::Vector2d axis = m.Forward(Eigen::Vector2d::Zero(), m.gauge_level, &j);
@@ -188,8 +338,18 @@ std::string WriteCameraReport(const std::string& dir, const camera::CameraCalibr
     h << "<tr><td>joint Ceres cross-check</td><td>" << *s.crosscheck_rms << " px RMS, " << *s.crosscheck_max
       << " px max from the alternation</td></tr>\n";
   }
-  h << "</table>\n<h2>Distortion and residuals</h2>\n<p>(a) How far the lens is from a pinhole camera with the same axis and "
-       "focal lengths, over the frame the views cover (shaded; each view's hull outlined). (b) Every corner's residual. "
+  if (s.uncertainty_center) {
+    h << "<tr><td>predicted projection uncertainty</td><td>centre " << Fixed(*s.uncertainty_center, 4)
+      << " px, covered frame median " << (s.uncertainty_covered_median ? Fixed(*s.uncertainty_covered_median, 4) : "-")
+      << " / max " << (s.uncertainty_covered_max ? Fixed(*s.uncertainty_covered_max, 4) : "-") << " px, frame corners up to "
+      << (s.uncertainty_corners ? Fixed(*s.uncertainty_corners, 4) : "-") << " px (1 sigma per component)</td></tr>\n";
+  }
+  h << "</table>\n<h2>Coverage and uncertainty</h2>\n<p>(a) How many views' corners surround each pixel. (b) The "
+       "predicted projection uncertainty: how far, 1 sigma per component, the model may put a fixed ray's pixel, from the "
+       "corners' noise through the joint estimate of the lens and every view's pose. It grows beyond the views; where it "
+       "is large, take views whose board reaches there.</p>\n<img src=\"coverage.png\" alt=\"coverage and uncertainty\">\n";
+  h << "<h2>Distortion and residuals</h2>\n<p>(a) How far the lens is from a pinhole camera with the same axis and "
+       "focal lengths, over the frame (shaded where the views cover it, each view's hull outlined; pale arrows beyond, where the model extrapolates). (b) Every corner's residual. "
        "The arrow scales are printed on each panel.</p>\n<img src=\"distortion.png\" alt=\"distortion and residuals\">\n"
     << "<h2>Views</h2>\n<img src=\"views.png\" alt=\"RMS per view\">\n<table><tr><th>view</th><th>images</th><th>corners</th>"
        "<th>RMS, px</th><th>note</th></tr>\n";
@@ -197,7 +357,11 @@ std::string WriteCameraReport(const std::string& dir, const camera::CameraCalibr
     h << "<tr><td>" << Html(v.id) << "</td><td>" << v.images.size() << "</td><td>" << v.corners << "</td><td>" << Fixed(v.rms, 4)
       << "</td><td>" << Html(v.note) << "</td></tr>\n";
   }
-  h << "</table>\n<h2>Core and degree</h2>\n<p>Every candidate the search tried, by its cross-validation over views.</p>\n"
+  h << "</table>\n<h2>The worst views</h2>\n<p>The residuals of the " << worst_views.size()
+    << " views with the largest RMS, observed &minus; model, at one scale: a pattern (a swirl, a gradient across the "
+       "board) rather than noise points at a wrong pose or a board that is not flat.</p>\n"
+       "<img src=\"worst_views.png\" alt=\"residuals of the worst views\">\n";
+  h << "<h2>Core and degree</h2>\n<p>Every candidate the search tried, by its cross-validation over views.</p>\n"
     << "<img src=\"degrees.png\" alt=\"degree search\">\n";
   WriteOutlierTable(h, "Outlier corners excluded", "studentised residual, px", m.outliers);
   if (!c.notes.empty()) {

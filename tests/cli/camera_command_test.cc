@@ -66,7 +66,8 @@ TEST_F(CameraCommands, CalibrateFitsTheCameraModelAndSaysWhatItWroteWhere) {
   EXPECT_EQ(s.at("calibration"), calib);
   EXPECT_EQ(s.at("views"), 10);
   EXPECT_EQ(s.at("core"), "pinhole");
-  for (const char* key : {"rms", "view_cv_rms", "noise_sigma_px", "coverage", "round_trip", "per_view", "principal_point"}) {
+  for (const char* key : {"rms", "view_cv_rms", "noise_sigma_px", "coverage", "round_trip", "per_view", "principal_point",
+                          "projection_uncertainty"}) {
     EXPECT_TRUE(s.contains(key)) << key;
   }
   // The simulator's camera: its focal lengths and principal point, to a fraction of a pixel.
@@ -80,7 +81,7 @@ TEST_F(CameraCommands, CalibrateFitsTheCameraModelAndSaysWhatItWroteWhere) {
   EXPECT_EQ(file.at("model"), "camera");
   EXPECT_EQ(file.at("core").at("projection"), "pinhole");
   EXPECT_EQ(file.at("views").size(), 10u);
-  for (const char* f : {"index.html", "views.png", "distortion.png", "degrees.png"}) {
+  for (const char* f : {"index.html", "views.png", "distortion.png", "degrees.png", "coverage.png", "worst_views.png"}) {
     EXPECT_TRUE(fs::exists(fs::path(report) / f)) << f;
   }
   // The text form names the files too.

@@ -126,6 +126,12 @@ int RunCameraCalibration(const CalibrateArgs& a, const detect::ManifestDetection
                               {"newton_max", Number(s.newton_max)}}},
               {"crosscheck", s.crosscheck_rms ? Json({{"rms", Number(*s.crosscheck_rms)}, {"max", Number(*s.crosscheck_max)}})
                                               : Json(nullptr)},
+              {"projection_uncertainty",
+               s.uncertainty_center ? Json({{"center", Number(*s.uncertainty_center)},
+                                            {"corners", s.uncertainty_corners ? Number(*s.uncertainty_corners) : Json(nullptr)},
+                                            {"covered_median", s.uncertainty_covered_median ? Number(*s.uncertainty_covered_median) : Json(nullptr)},
+                                            {"covered_max", s.uncertainty_covered_max ? Number(*s.uncertainty_covered_max) : Json(nullptr)}})
+                                    : Json(nullptr)},
               {"per_view", views},
               {"degree_trials", trials},
               {"outliers", outliers},
@@ -148,6 +154,16 @@ int RunCameraCalibration(const CalibrateArgs& a, const detect::ManifestDetection
   std::printf("  covered    %.1f %% of the frame; unprojection round trip there: inverse polynomial %s px RMS (%s max), "
               "with Newton %.1e px max\n",
               100 * s.coverage, Fixed(s.round_trip_rms, 4).c_str(), Fixed(s.round_trip_max, 3).c_str(), s.newton_max);
+  if (s.uncertainty_center) {
+    auto text = [](const std::optional<double>& v) { return v ? Fixed(*v, 4) : std::string("-"); };
+    std::printf("  uncertain  predicted projection error (1 sigma): centre %s px, covered frame median %s / max %s px, "
+                "frame corners up to %s px%s\n",
+                text(s.uncertainty_center).c_str(), text(s.uncertainty_covered_median).c_str(),
+                text(s.uncertainty_covered_max).c_str(), text(s.uncertainty_corners).c_str(),
+                s.uncertainty_corners && s.uncertainty_covered_median && *s.uncertainty_corners > 5 * *s.uncertainty_covered_median
+                    ? " (take views that reach the corners)"
+                    : "");
+  }
   if (s.crosscheck_rms) {
     std::printf("  crosscheck joint Ceres refinement from the same start: %.2e px RMS, %.2e max from the alternation over the "
                 "covered frame\n",

@@ -52,6 +52,7 @@
 
 #include <Eigen/Core>
 
+#include "orthocal/core/orthonormal_basis.h"
 #include "orthocal/detect/manifest_detection.h"
 #include "orthocal/model/camera_model.h"
 
@@ -90,6 +91,33 @@ struct CameraDegreeTrial {
   double cv_rms = 0;  // held-out views, px
 };
 
+// The predicted projection uncertainty, to first order: the covariance of the pixel that a fixed
+// camera-frame ray projects to, from the corners' noise (σ̂, the residuals over their degrees
+// of freedom) through the joint estimate of P and every view's pose (and the lens's axis) under
+// the gauge. With the poses fixed it would be σ̂² φ(u)ᵀφ(u) / n per component, φ the basis
+// orthonormal on the observed u; the poses add M Cov(poses) Mᵀ, M being how P's coefficients
+// follow the poses (the coupled step's elimination). Beyond the views φ grows fast, and so does
+// the uncertainty: it is what tells a user where more views are needed.
+struct ProjectionUncertainty {
+  OrthonormalBasis basis;      // the final fit's, over (u1, u2, level)
+  Eigen::MatrixXd covariance;  // P's coefficients in that basis, pixel_x's then pixel_y's, px²
+  double sigma = 0;            // the σ̂ it was scaled with, px per component
+  // The pixel's 2×2 covariance (px²) for the ray whose core point is u.
+  Eigen::Matrix2d AtU(const Eigen::Vector2d& u, double level) const;
+  // At a pixel of `model`, through its ray: sqrt(trace / 2), the RMS per component (px); nullopt
+  // where no ray reaches the pixel.
+  std::optional<double> SigmaAt(const model::CameraModel& model, const Eigen::Vector2d& pixel, double level) const;
+};
+
+// The predicted uncertainty over the frame: sqrt(trace / 2) of the pixel covariance at the centres
+// of cells `step` px wide, row by row; NaN where no ray reaches the pixel.
+struct UncertaintyGrid {
+  int step = 16, cols = 0, rows = 0;
+  std::vector<double> sigma;
+  double At(int col, int row) const { return sigma[static_cast<size_t>(row * cols + col)]; }
+  Eigen::Vector2d Pixel(int col, int row) const { return {(col + 0.5) * step - 0.5, (row + 0.5) * step - 0.5}; }
+};
+
 // A used corner's residual at the final model: observed − P(u), px.
 struct CameraCornerResidual {
   int view = 0;  // index into model.views
@@ -101,6 +129,9 @@ struct CameraCalibration {
   model::CameraModel model;
   std::vector<CameraCornerResidual> residuals;
   std::vector<CameraDegreeTrial> trials;  // empty with explicit degrees
+  // Absent when the corners leave no degrees of freedom for σ̂.
+  std::optional<ProjectionUncertainty> uncertainty;
+  UncertaintyGrid uncertainty_grid;  // empty without the uncertainty
   int degree = 0, radial = 0, level_degree = 0;  // the chosen P (its core is model.core)
   int terms = 0;                                 // its free terms per component, before the gauge
   int inverse_degree = 0;

@@ -93,6 +93,10 @@ struct CameraSummary {
   double round_trip_rms = 0, round_trip_max = 0, newton_max = 0;
   // The joint Ceres refinement against the alternation, over the covered frame, px.
   std::optional<double> crosscheck_rms, crosscheck_max;
+  // The predicted projection uncertainty (camera/camera_calibration.h), px per component: at the
+  // frame's centre, the worst of its four corners (24 px in from each), and the median and the
+  // largest over the covered frame.
+  std::optional<double> uncertainty_center, uncertainty_corners, uncertainty_covered_median, uncertainty_covered_max;
 };
 
 struct CameraModel {

@@ -1,12 +1,15 @@
 #pragma once
 // The camera calibration's report: figures (PNG) and an index.html.
 //
-//  * distortion.png: (a) the lens against its pinhole core over the covered frame, as arrows
+//  * distortion.png: (a) the lens against its pinhole core over the frame, as arrows
 //    from where a pinhole camera with the same axis and focal lengths would put each point to
 //    where the lens puts it (the paper's figure, over the whole frame); (b) every corner's
 //    residual at the final model;
 //  * views.png: the RMS of every view (excluded ones in red);
-//  * degrees.png: the cross-validation over views of every core and degree the search tried.
+//  * degrees.png: the cross-validation over views of every core and degree the search tried;
+//  * coverage.png: (a) how many views cover each pixel, (b) the predicted projection uncertainty
+//    over the frame (camera_calibration.h);
+//  * worst_views.png: the residuals of the four views with the largest RMS, as vector plots.
 
 #include <string>
 
