@@ -136,6 +136,7 @@ orthocal_add_module(calib
 orthocal_add_module(camera
   SOURCES src/camera/camera_calibration.cc src/camera/lens_residuals.cc src/camera/opencv_initialisation.cc
     src/camera/opencv_camera.cc
+    src/camera/frame_photometry.cc
   PUBLIC orthocal::model orthocal::detect
   PRIVATE orthocal::calib Ceres::ceres opencv_calib3d)
 

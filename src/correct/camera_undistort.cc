@@ -104,7 +104,7 @@ CameraUndistorter::CameraUndistorter(const model::CameraModel& model, const Came
     throw InputError("the output size " + std::to_string(size_.width) + "x" + std::to_string(size_.height) +
                      " is not between 4x4 and 20000x20000");
   }
-  if (options.photometric) {
+  if (options.photometric && !model.photometry) {
     throw InputError(model.source + ": this camera model has no photometry over the frame (calibrate it from "
                      "captures with flats at two levels or more); --photometric cannot be applied");
   }
@@ -129,6 +129,10 @@ CameraUndistorter::CameraUndistorter(const model::CameraModel& model, const Came
       hulls.empty() ? nullptr : &covered_, &fixed_xy_, &fixed_frac_, hulls.empty() ? nullptr : &hulls);
   outside_frame_ = counts.off_frame;
   uncovered_ = counts.masked;
+  if (options.photometric) {
+    level_maps_ = BuildLevelMaps(model.photometry->level.map, fixed_xy_, fixed_frac_);
+    photometric_mask_ = options.fill_uncovered ? covered_ : cv::Mat(size_, CV_8UC1, cv::Scalar(255));
+  }
 }
 
 cv::Mat CameraUndistorter::Apply(const cv::Mat& image, ApplyReport* report) const {
@@ -137,6 +141,22 @@ cv::Mat CameraUndistorter::Apply(const cv::Mat& image, ApplyReport* report) cons
                      " but the calibration is for " + std::to_string(model_.width) + "x" + std::to_string(model_.height));
   }
   if (image.depth() != CV_8U && image.depth() != CV_16U) throw InputError("undistort reads 8- or 16-bit images");
+  if (options_.photometric) {
+    const int bits = image.depth() == CV_16U ? 16 : 8;
+    if (bits != model_.bit_depth) {
+      throw InputError("the image is " + std::to_string(bits) + "-bit but the calibration's intensities are " +
+                       std::to_string(model_.bit_depth) + "-bit; photometric correction needs the same scale");
+    }
+    int outside_intensity = 0;
+    const model::FramePhotometry& p = *model_.photometry;
+    cv::Mat out = ApplyLevelMaps(image, fixed_xy_, fixed_frac_, photometric_mask_, level_maps_, p.intensity_min,
+                                 p.intensity_max, options_.fill, &outside_intensity);
+    if (report) {
+      report->outside_domain = outside_frame_ + uncovered_;
+      report->outside_intensity = outside_intensity;
+    }
+    return out;
+  }
   cv::Mat out;
   cv::remap(image, out, fixed_xy_, fixed_frac_, cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar::all(options_.fill));
   if (options_.fill_uncovered && uncovered_ > 0) out.setTo(cv::Scalar::all(options_.fill), ~covered_);

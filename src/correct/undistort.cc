@@ -377,44 +377,117 @@ void Undistorter::BuildIdentityMaps() {
   cv::fillPoly(inside_, std::vector<std::vector<cv::Point>>{boundary}, cv::Scalar(255), cv::LINE_8, kShift);
 }
 
-void Undistorter::BuildPhotometricMaps() {
-  const PolynomialMap& level_map = model_.inverse[2].map;
+LevelMaps BuildLevelMaps(const PolynomialMap& level_map, const cv::Mat& fixed_xy, const cv::Mat& fixed_frac) {
+  LevelMaps out;
   const AxisScaling& s = level_map.scaling();
-  intensity_center_ = s.center()[2];
-  intensity_half_range_ = s.half_range()[2];
+  out.intensity_center = s.center()[2];
+  out.intensity_half_range = s.half_range()[2];
   const int degree = level_map.exponents().max_degrees()[2];
   std::vector<Poly2> parts;
   for (int k = 0; k <= degree; ++k) parts.push_back(Collapse(level_map, 0.0, k));
-  level_coefficients_.assign(degree + 1, cv::Mat());
-  for (int k = 0; k <= degree; ++k) level_coefficients_[k].create(size_, CV_32FC1);
+  const cv::Size size = fixed_xy.size();
+  out.coefficients.assign(degree + 1, cv::Mat());
+  for (int k = 0; k <= degree; ++k) out.coefficients[k].create(size, CV_32FC1);
   // Per output pixel, at its source pixel: powers of t1 and t2 once, then every part.
   const Poly2& p0 = parts[0];
-  std::vector<double> pow1(p0.n1 + 1), pow2(p0.n2 + 1);
-  for (int v = 0; v < size_.height; ++v) {
-    // The source pixel from remap's fixed-point maps, to 1/32 px: ample for the level's slow
-    // variation over the image.
-    const short* xy = fixed_xy_.ptr<short>(v);
-    const ushort* frac = fixed_frac_.ptr<ushort>(v);
-    for (int i = 0; i < size_.width; ++i) {
-      const double sx = xy[2 * i] + (frac[i] & (cv::INTER_TAB_SIZE - 1)) / static_cast<double>(cv::INTER_TAB_SIZE);
-      const double sy = xy[2 * i + 1] + (frac[i] >> cv::INTER_BITS) / static_cast<double>(cv::INTER_TAB_SIZE);
-      const double t1 = (sx - p0.c1) / p0.h1, t2 = (sy - p0.c2) / p0.h2;
-      pow1[0] = pow2[0] = 1.0;
-      for (int a = 1; a <= p0.n1; ++a) pow1[a] = pow1[a - 1] * t1;
-      for (int b = 1; b <= p0.n2; ++b) pow2[b] = pow2[b - 1] * t2;
-      for (int k = 0; k <= degree; ++k) {
-        const Poly2& p = parts[k];
-        double sum = 0;
-        for (int b = 0; b <= p.n2; ++b) {
-          double row = 0;
-          for (int a = 0; a <= p.n1; ++a) row += p.at(a, b) * pow1[a];
-          sum += row * pow2[b];
+  cv::parallel_for_(cv::Range(0, size.height), [&](const cv::Range& range) {
+    std::vector<double> pow1(p0.n1 + 1), pow2(p0.n2 + 1);
+    for (int v = range.start; v < range.end; ++v) {
+      // The source pixel from remap's fixed-point maps, to 1/32 px: ample for the level's slow
+      // variation over the image.
+      const short* xy = fixed_xy.ptr<short>(v);
+      const ushort* frac = fixed_frac.ptr<ushort>(v);
+      for (int i = 0; i < size.width; ++i) {
+        const double sx = xy[2 * i] + (frac[i] & (cv::INTER_TAB_SIZE - 1)) / static_cast<double>(cv::INTER_TAB_SIZE);
+        const double sy = xy[2 * i + 1] + (frac[i] >> cv::INTER_BITS) / static_cast<double>(cv::INTER_TAB_SIZE);
+        const double t1 = (sx - p0.c1) / p0.h1, t2 = (sy - p0.c2) / p0.h2;
+        pow1[0] = pow2[0] = 1.0;
+        for (int a = 1; a <= p0.n1; ++a) pow1[a] = pow1[a - 1] * t1;
+        for (int b = 1; b <= p0.n2; ++b) pow2[b] = pow2[b - 1] * t2;
+        for (int k = 0; k <= degree; ++k) {
+          const Poly2& p = parts[k];
+          double sum = 0;
+          for (int b = 0; b <= p.n2; ++b) {
+            double row = 0;
+            for (int a = 0; a <= p.n1; ++a) row += p.at(a, b) * pow1[a];
+            sum += row * pow2[b];
+          }
+          out.coefficients[k].ptr<float>(v)[i] = static_cast<float>(sum);
         }
-        level_coefficients_[k].ptr<float>(v)[i] = static_cast<float>(sum);
       }
     }
-  }
+  });
+  return out;
 }
+
+cv::Mat ApplyLevelMaps(const cv::Mat& image, const cv::Mat& fixed_xy, const cv::Mat& fixed_frac, const cv::Mat& inside,
+                       const LevelMaps& maps, double intensity_min, double intensity_max, double fill, int* outside_intensity) {
+  const cv::Size size = fixed_xy.size();
+  // One pass per row: remap's bilinear sample at the fixed-point source position (1/32 px, as
+  // cv::remap), in float so that no precision is lost to rounding, then the Horner in intensity.
+  const int channels = image.channels();
+  cv::Mat out(size, CV_32FC(channels));
+  // Noise puts a bright pixel a little above the brightest calibrated white: 5 % of the range
+  // beyond either end is evaluated, further is outside.
+  const double tolerance = 0.05 * (intensity_max - intensity_min);
+  const float lo = static_cast<float>(intensity_min - tolerance);
+  const float hi = static_cast<float>(intensity_max + tolerance);
+  const float scale = static_cast<float>(1.0 / maps.intensity_half_range);
+  const float offset = static_cast<float>(-maps.intensity_center / maps.intensity_half_range);
+  const float fill_value = static_cast<float>(fill);
+  const int degree = static_cast<int>(maps.coefficients.size()) - 1;
+  float weights[cv::INTER_TAB_SIZE * cv::INTER_TAB_SIZE][4];
+  for (int fy = 0; fy < cv::INTER_TAB_SIZE; ++fy) {
+    for (int fx = 0; fx < cv::INTER_TAB_SIZE; ++fx) {
+      const float ax = fx / static_cast<float>(cv::INTER_TAB_SIZE), ay = fy / static_cast<float>(cv::INTER_TAB_SIZE);
+      float* w = weights[fy * cv::INTER_TAB_SIZE + fx];
+      w[0] = (1 - ax) * (1 - ay), w[1] = ax * (1 - ay), w[2] = (1 - ax) * ay, w[3] = ax * ay;
+    }
+  }
+  std::atomic<int> outside_total{0};
+  auto run = [&](const auto* pixels) {
+    using T = std::remove_const_t<std::remove_pointer_t<decltype(pixels)>>;
+    const size_t step = image.step1();
+    cv::parallel_for_(cv::Range(0, size.height), [&](const cv::Range& range) {
+      int outside = 0;
+      std::vector<const float*> c(degree + 1);
+      for (int v = range.start; v < range.end; ++v) {
+        const short* xy = fixed_xy.ptr<short>(v);
+        const ushort* frac = fixed_frac.ptr<ushort>(v);
+        const uchar* mask = inside.ptr<uchar>(v);
+        float* o = out.ptr<float>(v);
+        for (int k = 0; k <= degree; ++k) c[k] = maps.coefficients[k].ptr<float>(v);
+        for (int i = 0; i < size.width; ++i) {
+          const int x = xy[2 * i], y = xy[2 * i + 1];
+          const bool in = mask[i] && x >= 0 && y >= 0 && x + 1 < image.cols && y + 1 < image.rows;
+          if (!in) {
+            for (int ch = 0; ch < channels; ++ch) o[i * channels + ch] = fill_value;
+            continue;
+          }
+          const float* w = weights[frac[i]];
+          const T* p0 = pixels + static_cast<size_t>(y) * step + static_cast<size_t>(x) * channels;
+          const T* p1 = p0 + step;
+          for (int ch = 0; ch < channels; ++ch) {
+            const float value = w[0] * p0[ch] + w[1] * p0[ch + channels] + w[2] * p1[ch] + w[3] * p1[ch + channels];
+            const float t = value * scale + offset;
+            float level = c[degree][i];
+            for (int k = degree - 1; k >= 0; --k) level = level * t + c[k][i];
+            const bool in_range = value >= lo && value <= hi;
+            outside += !in_range;
+            o[i * channels + ch] = in_range ? level : fill_value;
+          }
+        }
+      }
+      outside_total += outside;
+    });
+  };
+  if (image.depth() == CV_8U) run(image.ptr<uchar>());
+  else run(image.ptr<uint16_t>());
+  if (outside_intensity) *outside_intensity = outside_total;
+  return out;
+}
+
+void Undistorter::BuildPhotometricMaps() { level_maps_ = BuildLevelMaps(model_.inverse[2].map, fixed_xy_, fixed_frac_); }
 
 cv::Mat Undistorter::Apply(const cv::Mat& image, ApplyReport* report) const {
   if (image.cols != model_.width || image.rows != model_.height) {
@@ -436,66 +509,11 @@ cv::Mat Undistorter::Apply(const cv::Mat& image, ApplyReport* report) const {
     throw InputError("the image is " + std::to_string(bits) + "-bit but the calibration's intensities are " +
                      std::to_string(model_.bit_depth) + "-bit; photometric correction needs the same scale");
   }
-  // One pass per row: remap's bilinear sample at the fixed-point source position (1/32 px, as
-  // cv::remap), in float so that no precision is lost to rounding, then the Horner in intensity.
   const int channels = image.channels();
-  cv::Mat out(size_, CV_32FC(channels));
-  // Noise puts a bright pixel a little above the brightest calibrated white: 5 % of the range
-  // beyond either end is evaluated, further is outside.
-  const double tolerance = 0.05 * (model_.intensity_max - model_.intensity_min);
-  const float lo = static_cast<float>(model_.intensity_min - tolerance);
-  const float hi = static_cast<float>(model_.intensity_max + tolerance);
-  const float scale = static_cast<float>(1.0 / intensity_half_range_);
-  const float offset = static_cast<float>(-intensity_center_ / intensity_half_range_);
   const float fill = static_cast<float>(options_.fill);
-  const int degree = static_cast<int>(level_coefficients_.size()) - 1;
-  float weights[cv::INTER_TAB_SIZE * cv::INTER_TAB_SIZE][4];
-  for (int fy = 0; fy < cv::INTER_TAB_SIZE; ++fy) {
-    for (int fx = 0; fx < cv::INTER_TAB_SIZE; ++fx) {
-      const float ax = fx / static_cast<float>(cv::INTER_TAB_SIZE), ay = fy / static_cast<float>(cv::INTER_TAB_SIZE);
-      float* w = weights[fy * cv::INTER_TAB_SIZE + fx];
-      w[0] = (1 - ax) * (1 - ay), w[1] = ax * (1 - ay), w[2] = (1 - ax) * ay, w[3] = ax * ay;
-    }
-  }
-  std::atomic<int> outside_intensity{0};
-  auto run = [&](const auto* pixels) {
-    using T = std::remove_const_t<std::remove_pointer_t<decltype(pixels)>>;
-    const size_t step = image.step1();
-    cv::parallel_for_(cv::Range(0, size_.height), [&](const cv::Range& range) {
-      int outside = 0;
-      std::vector<const float*> c(degree + 1);
-      for (int v = range.start; v < range.end; ++v) {
-        const short* xy = fixed_xy_.ptr<short>(v);
-        const ushort* frac = fixed_frac_.ptr<ushort>(v);
-        const uchar* mask = inside_.ptr<uchar>(v);
-        float* o = out.ptr<float>(v);
-        for (int k = 0; k <= degree; ++k) c[k] = level_coefficients_[k].ptr<float>(v);
-        for (int i = 0; i < size_.width; ++i) {
-          const int x = xy[2 * i], y = xy[2 * i + 1];
-          const bool inside = mask[i] && x >= 0 && y >= 0 && x + 1 < image.cols && y + 1 < image.rows;
-          if (!inside) {
-            for (int ch = 0; ch < channels; ++ch) o[i * channels + ch] = fill;
-            continue;
-          }
-          const float* w = weights[frac[i]];
-          const T* p0 = pixels + static_cast<size_t>(y) * step + static_cast<size_t>(x) * channels;
-          const T* p1 = p0 + step;
-          for (int ch = 0; ch < channels; ++ch) {
-            const float value = w[0] * p0[ch] + w[1] * p0[ch + channels] + w[2] * p1[ch] + w[3] * p1[ch + channels];
-            const float t = value * scale + offset;
-            float level = c[degree][i];
-            for (int k = degree - 1; k >= 0; --k) level = level * t + c[k][i];
-            const bool in_range = value >= lo && value <= hi;
-            outside += !in_range;
-            o[i * channels + ch] = in_range ? level : fill;
-          }
-        }
-      }
-      outside_intensity += outside;
-    });
-  };
-  if (bits == 8) run(image.ptr<uchar>());
-  else run(image.ptr<uint16_t>());
+  int outside_intensity = 0;
+  cv::Mat out = ApplyLevelMaps(image, fixed_xy_, fixed_frac_, inside_, level_maps_, model_.intensity_min,
+                               model_.intensity_max, options_.fill, &outside_intensity);
   if (iterate_level_) {
     // The geometry depends on the level: refine each pixel's source and level together.
     const Eigen::Matrix3d hinv = model_.board_to_pixel.inverse();

@@ -324,6 +324,30 @@ CameraModel ReadCamera(const Reader& r, const Json& j) {
       read("covered_max", &o.uncertainty_covered_max);
     }
   }
+  if (j.contains("photometry") && j["photometry"].is_object()) {
+    const Json& p = j["photometry"];
+    FramePhotometry f;
+    const std::vector<ModelComponent> level =
+        r.Components(r.At(p, "level", "photometry."), "photometry.level.", {"pixel_x", "pixel_y", "intensity"});
+    const std::vector<ModelComponent> intensity =
+        r.Components(r.At(p, "intensity", "photometry."), "photometry.intensity.", {"pixel_x", "pixel_y", "level"});
+    if (level.size() != 1 || intensity.size() != 1) {
+      throw InputError(r.path + ": photometry.level and photometry.intensity each have one component");
+    }
+    f.level = level[0];
+    f.intensity = intensity[0];
+    const std::vector<double> ir = r.At(p, "intensity_range", "photometry.").get<std::vector<double>>();
+    const std::vector<double> lr = r.At(p, "level_range", "photometry.").get<std::vector<double>>();
+    if (ir.size() != 2 || lr.size() != 2) throw InputError(r.path + ": photometry's ranges are [low, high]");
+    f.intensity_min = ir[0], f.intensity_max = ir[1], f.level_min = lr[0], f.level_max = lr[1];
+    f.samples = p.value("samples", 0);
+    f.flats = p.value("flats", 0);
+    if (p.contains("level_rms_relative") && p["level_rms_relative"].is_number()) f.level_rms = p["level_rms_relative"].get<double>();
+    if (p.contains("level_cv_rms_relative") && p["level_cv_rms_relative"].is_number()) {
+      f.level_cv_rms = p["level_cv_rms_relative"].get<double>();
+    }
+    m.photometry = f;
+  }
   const Json& views = r.At(j, "views", "");
   if (!views.is_array()) throw InputError(r.path + ": views must be an array");
   for (size_t i = 0; i < views.size(); ++i) {
@@ -412,6 +436,19 @@ std::string ToJson(const CameraModel& m) {
   const CameraSummary& s = m.summary;
   Json crosscheck = nullptr;
   if (s.crosscheck_rms) crosscheck = {{"rms", Number(*s.crosscheck_rms)}, {"max", Number(s.crosscheck_max.value_or(NAN))}};
+  Json photometry = nullptr;
+  if (m.photometry) {
+    const FramePhotometry& p = *m.photometry;
+    photometry = {{"source", "flats of every view, sampled over each view's corner hull"},
+                  {"level", {{"inputs", {"pixel_x", "pixel_y", "intensity"}}, {"components", {ComponentJson(p.level)}}}},
+                  {"intensity", {{"inputs", {"pixel_x", "pixel_y", "level"}}, {"components", {ComponentJson(p.intensity)}}}},
+                  {"intensity_range", Range(p.intensity_min, p.intensity_max)},
+                  {"level_range", Range(p.level_min, p.level_max)},
+                  {"samples", p.samples},
+                  {"flats", p.flats},
+                  {"level_rms_relative", Number(p.level_rms)},
+                  {"level_cv_rms_relative", Number(p.level_cv_rms)}};
+  }
   Json uncertainty = nullptr;
   if (s.uncertainty_center) {
     uncertainty = {{"unit", "px per component, 1 sigma"},
@@ -455,6 +492,7 @@ std::string ToJson(const CameraModel& m) {
                                          {"newton_max", Number(s.newton_max)}}},
                          {"crosscheck", crosscheck},
                          {"projection_uncertainty", uncertainty}}},
+            {"photometry", photometry},
             {"views", views},
             {"outliers", OutliersJson(m.outliers)}};
   return j.dump(2) + "\n";

@@ -209,6 +209,28 @@ std::optional<Eigen::Vector3d> CameraModel::Unproject(const Eigen::Vector2d& pix
   return CoreRay(core, *u);
 }
 
+double CameraModel::Level(const Eigen::Vector2d& pixel, double intensity) const {
+  const double x[3] = {pixel.x(), pixel.y(), intensity};
+  return EvaluateOne(photometry->level.map, x);
+}
+
+std::optional<double> CameraModel::Intensity(const Eigen::Vector2d& pixel, double level) const {
+  const double x[3] = {pixel.x(), pixel.y(), level};
+  double intensity = EvaluateOne(photometry->intensity.map, x);
+  const PolynomialMap& map = photometry->level.map;
+  Scratch scratch(map.jacobian_scratch_size());
+  for (int step = 0; step < 20; ++step) {
+    const double y[3] = {pixel.x(), pixel.y(), intensity};
+    double value = 0, gradient[3];
+    map.EvaluateWithJacobian(y, &value, gradient, scratch.data());
+    const double r = value - level;
+    if (std::abs(r) < 1e-12 * std::max(1.0, std::abs(level))) return intensity;
+    if (!(std::abs(gradient[2]) > 0) || !std::isfinite(r)) return std::nullopt;
+    intensity -= r / gradient[2];
+  }
+  return std::nullopt;
+}
+
 bool CameraModel::Covered(const Eigen::Vector2d& pixel) const {
   for (const CameraView& v : views) {
     if (!v.excluded && InsideConvexPolygon(v.hull, pixel)) return true;

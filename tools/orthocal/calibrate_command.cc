@@ -11,6 +11,7 @@
 #include "cli_support.h"
 #include "orthocal/calib/calibration.h"
 #include "orthocal/camera/camera_calibration.h"
+#include "orthocal/camera/frame_photometry.h"
 #include "orthocal/calib/calibration_file.h"
 #include "orthocal/core/error.h"
 #include "orthocal/detect/manifest_detection.h"
@@ -63,7 +64,8 @@ std::string Fixed(double v, int digits) {
 }
 
 // Many views: the camera model (calib.json version 2).
-int RunCameraCalibration(const CalibrateArgs& a, const detect::ManifestDetection& d, double detect_ms) {
+int RunCameraCalibration(const CalibrateArgs& a, const detect::ManifestDetection& d, const detect::CaptureManifest& manifest,
+                         double detect_ms) {
   camera::CameraCalibrationOptions o;
   ParseCameraOptions(a.degrees, a.core, &o);
   if (a.inverse_degrees != "auto") throw InputError("--inverse-degrees is for one pose; a camera model chooses its inverse's degree");
@@ -73,9 +75,17 @@ int RunCameraCalibration(const CalibrateArgs& a, const detect::ManifestDetection
   o.crosscheck = a.crosscheck;
   const bool tty = isatty(fileno(stderr));
   const auto t1 = std::chrono::steady_clock::now();
-  const camera::CameraCalibration c = camera::CalibrateCamera(d, o, [&](const std::string& m) {
+  camera::CameraCalibration c = camera::CalibrateCamera(d, o, [&](const std::string& m) {
     if (tty) std::fprintf(stderr, "orthocal calibrate: %s\n", m.c_str());
   });
+  // The photometry over the frame, from every view's flats.
+  std::string photometry_note;
+  if (!manifest.flats.empty()) {
+    if (tty) std::fprintf(stderr, "orthocal calibrate: fitting the photometry over the frame from the flats\n");
+    c.model.photometry = camera::FitFramePhotometry(manifest, c.model, {}, &photometry_note);
+  } else {
+    photometry_note = "no flats in the manifest";
+  }
   const double fit_ms = Ms(t1);
   const model::CameraModel& m = c.model;
   io::WriteFileAtomically(a.output, model::ToJson(m));
@@ -132,6 +142,13 @@ int RunCameraCalibration(const CalibrateArgs& a, const detect::ManifestDetection
                                             {"covered_median", s.uncertainty_covered_median ? Number(*s.uncertainty_covered_median) : Json(nullptr)},
                                             {"covered_max", s.uncertainty_covered_max ? Number(*s.uncertainty_covered_max) : Json(nullptr)}})
                                     : Json(nullptr)},
+              {"photometry", m.photometry ? Json({{"flats", m.photometry->flats},
+                                                  {"samples", m.photometry->samples},
+                                                  {"pixel_degree", m.photometry->level.degrees[0]},
+                                                  {"intensity_degree", m.photometry->level.degrees[2]},
+                                                  {"level_rms_relative", Number(m.photometry->level_rms)},
+                                                  {"level_cv_rms_relative", Number(m.photometry->level_cv_rms)}})
+                                          : Json(photometry_note)},
               {"per_view", views},
               {"degree_trials", trials},
               {"outliers", outliers},
@@ -163,6 +180,15 @@ int RunCameraCalibration(const CalibrateArgs& a, const detect::ManifestDetection
                 s.uncertainty_corners && s.uncertainty_covered_median && *s.uncertainty_corners > 5 * *s.uncertainty_covered_median
                     ? " (take views that reach the corners)"
                     : "");
+  }
+  if (m.photometry) {
+    const model::FramePhotometry& p = *m.photometry;
+    std::printf("  photometry level over (pixel, intensity) from %d flats of every view (%d samples): degree %d in the pixel, "
+                "%d in intensity; level error %s %% RMS, held-out views %s %%\n",
+                p.flats, p.samples, p.level.degrees[0], p.level.degrees[2], Fixed(100 * p.level_rms, 3).c_str(),
+                Fixed(100 * p.level_cv_rms, 3).c_str());
+  } else {
+    std::printf("  photometry none: %s\n", photometry_note.c_str());
   }
   if (s.crosscheck_rms) {
     std::printf("  crosscheck joint Ceres refinement from the same start: %.2e px RMS, %.2e max from the alternation over the "
@@ -200,7 +226,7 @@ int RunCalibrate(const CalibrateArgs& a) {
   const detect::ManifestDetection d = ReadDetections(a.manifest, a.input, "calibrate", &manifest);
   for (const detect::ManifestImage& m : manifest.captures) io::CheckNotAnInput(a.output, m.path);
   const double detect_ms = ms(t0);
-  if (d.multi_pose) return RunCameraCalibration(a, d, detect_ms);
+  if (d.multi_pose) return RunCameraCalibration(a, d, manifest, detect_ms);
   options.forward_degrees = calib::ParseDegrees(a.degrees, "--degrees");
   options.inverse_degrees = calib::ParseDegrees(a.inverse_degrees, "--inverse-degrees");
   const bool tty = isatty(fileno(stderr));

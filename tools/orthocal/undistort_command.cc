@@ -63,6 +63,18 @@ std::vector<std::string> OutputPaths(const UndistortArgs& a, bool* single) {
   return outputs;
 }
 
+// A photometric result in the output's format: 16-bit PNG with 65535 the top calibrated level
+// (docs/formats.md), or 32-bit float TIFF; nothing to do for geometry alone.
+void WritePhotometric(const UndistortArgs& a, const std::string& output, double top, cv::Mat* out) {
+  if (!a.photometric) return;
+  const std::string ext = fs::path(output).extension().string();
+  if (ext == ".png") {
+    out->convertTo(*out, CV_16U, 65535.0 / top);
+  } else if (ext != ".tif" && ext != ".tiff") {
+    throw InputError("-o " + output + ": photometric output is .png (16-bit) or .tif (32-bit float)");
+  }
+}
+
 // A camera model (many views): a pinhole image over the whole frame.
 int RunCameraUndistort(const UndistortArgs& a, const model::CameraModel& model) {
   if (a.geometry != "camera") {
@@ -99,13 +111,19 @@ int RunCameraUndistort(const UndistortArgs& a, const model::CameraModel& model) 
     if (tty && a.inputs.size() > 1) std::fprintf(stderr, "\rorthocal undistort: image %zu of %zu", i + 1, a.inputs.size());
     const cv::Mat image = io::ReadImage(a.inputs[i]);
     cv::Mat out;
+    correct::ApplyReport report;
     try {
-      out = undistorter.Apply(image);
+      out = undistorter.Apply(image, &report);
     } catch (const InputError& e) {
       throw InputError(a.inputs[i] + ": " + e.what());
     }
+    WritePhotometric(a, outputs[i], model.levels.back(), &out);
     io::WriteImageAtomically(outputs[i], out);
     if (!tty || a.inputs.size() == 1) std::printf("wrote %s (%dx%d)\n", outputs[i].c_str(), out.cols, out.rows);
+    if (report.outside_intensity > 0) {
+      std::printf("  %d pixels had an intensity outside the calibrated range [%.1f, %.1f] DN (+-5 %%): set to %g\n",
+                  report.outside_intensity, model.photometry->intensity_min, model.photometry->intensity_max, a.fill);
+    }
   }
   if (tty && a.inputs.size() > 1) std::fprintf(stderr, "\n");
   if (!a.mask.empty()) {
@@ -115,8 +133,9 @@ int RunCameraUndistort(const UndistortArgs& a, const model::CameraModel& model) 
   }
   const Eigen::Matrix3d& k = undistorter.camera_matrix();
   const int total = undistorter.output_size().area();
-  std::printf("orthocal undistort: %zu image(s) to a pinhole camera %dx%d, alpha %g; maps built once in %.0f ms\n",
-              a.inputs.size(), undistorter.output_size().width, undistorter.output_size().height, a.alpha, build_ms);
+  std::printf("orthocal undistort: %zu image(s) to a pinhole camera %dx%d, alpha %g%s; maps built once in %.0f ms\n",
+              a.inputs.size(), undistorter.output_size().width, undistorter.output_size().height, a.alpha,
+              a.photometric ? " + photometric (level units, over the frame)" : "", build_ms);
   std::printf("  new camera matrix: fx %.4f fy %.4f cx %.4f cy %.4f\n", k(0, 0), k(1, 1), k(0, 2), k(1, 2));
   if (undistorter.outside_frame() > 0) {
     std::printf("  %d of %d output pixels (%.1f %%) see past the source frame: set to %g\n", undistorter.outside_frame(),
@@ -175,15 +194,7 @@ int RunUndistort(const UndistortArgs& a) {
     } catch (const InputError& e) {
       throw InputError(a.inputs[i] + ": " + e.what());
     }
-    if (a.photometric) {
-      const std::string ext = fs::path(outputs[i]).extension().string();
-      if (ext == ".png") {
-        // 16-bit: 65535 is the top calibrated level (documented in docs/formats.md).
-        out.convertTo(out, CV_16U, 65535.0 / top);
-      } else if (ext != ".tif" && ext != ".tiff") {
-        throw InputError("-o " + outputs[i] + ": photometric output is .png (16-bit) or .tif (32-bit float)");
-      }
-    }
+    WritePhotometric(a, outputs[i], top, &out);
     io::WriteImageAtomically(outputs[i], out);
     ++written;
     if (!tty || a.inputs.size() == 1) {

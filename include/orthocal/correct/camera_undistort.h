@@ -75,6 +75,8 @@ class CameraUndistorter {
   cv::Size size_;
   cv::Mat map_x_, map_y_, in_frame_, covered_, fixed_xy_, fixed_frac_;
   int outside_frame_ = 0, uncovered_ = 0;
+  LevelMaps level_maps_;     // photometric
+  cv::Mat photometric_mask_;  // the pixels the photometric pass evaluates
 };
 
 // The source pixel of every output pixel by per-pixel evaluation (no interpolation), for tests

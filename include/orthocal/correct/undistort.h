@@ -26,6 +26,7 @@
 
 #include <optional>
 #include <string>
+#include <vector>
 
 #include <opencv2/core.hpp>
 
@@ -43,6 +44,14 @@ struct UndistortOptions {
   double margin = 0;            // fraction of the corners' box beyond it still treated as calibrated
   double fill = 0;              // value of pixels outside the calibrated domain
   bool float_maps = false;      // keep the float maps (map_x, map_y) of the camera geometry too
+};
+
+// Photometric correction's per-pixel form: level = Σ_k coefficients[k] · t^k at each output
+// pixel, t = (intensity − intensity_center) / intensity_half_range (the level polynomial
+// collapsed at the pixel's source position).
+struct LevelMaps {
+  std::vector<cv::Mat> coefficients;  // CV_32FC1, one per power of t
+  double intensity_center = 0, intensity_half_range = 1;
 };
 
 struct ApplyReport {
@@ -89,8 +98,7 @@ class Undistorter {
   cv::Mat fixed_xy_, fixed_frac_;  // remap's fixed-point form of the maps
   int outside_ = 0;
   bool iterate_level_ = false;     // the geometry depends on the level: solve per pixel
-  std::vector<cv::Mat> level_coefficients_;  // photometric: L = Σ_k C_k t^k, t = scaled intensity
-  double intensity_center_ = 0, intensity_half_range_ = 1;
+  LevelMaps level_maps_;           // photometric
 };
 
 // Builds the camera-frame maps for `size` the straightforward way (per-pixel evaluation of the

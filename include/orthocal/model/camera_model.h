@@ -99,6 +99,24 @@ struct CameraSummary {
   std::optional<double> uncertainty_center, uncertainty_corners, uncertainty_covered_median, uncertainty_covered_max;
 };
 
+// The camera's photometry over the whole frame, from the flats of every view: the level (the
+// true relative radiance of the target's white, in the manifest's level units) that gives a
+// measured intensity at a pixel, vignetting and response together, and its inverse.
+//  * `level` over (pixel_x, pixel_y, intensity) is the primary fit: at a fixed pixel the level is
+//    a smooth power of the intensity (gamma 2.2: I^2.2), which a polynomial follows closely,
+//    while the intensity as a function of the level (L^(1/2.2)) is steep at low levels.
+//  * `intensity` over (pixel_x, pixel_y, level) is fitted to the same samples; it is the start of
+//    Newton on `level`, which Intensity() refines to the exact inverse.
+struct FramePhotometry {
+  ModelComponent level;      // inputs pixel_x, pixel_y, intensity (DN)
+  ModelComponent intensity;  // inputs pixel_x, pixel_y, level
+  double intensity_min = 0, intensity_max = 0;  // DN, of the samples
+  double level_min = 0, level_max = 0;
+  int samples = 0, flats = 0;
+  double level_rms = 0;     // the fit's residual, relative to the level (RMS)
+  double level_cv_rms = 0;  // held out by view (two folds), relative
+};
+
 struct CameraModel {
   std::string source;    // the file it was read from, or what it was fitted to
   std::string manifest;  // the manifest or corners file it was fitted to
@@ -120,6 +138,13 @@ struct CameraModel {
   std::vector<CameraView> views;
   std::vector<Outlier> outliers;        // corners excluded (component "pixel")
   CameraSummary summary;
+  std::optional<FramePhotometry> photometry;  // with flats at two levels or more
+
+  // The level whose white gives `intensity` (DN) at `pixel` (needs photometry).
+  double Level(const Eigen::Vector2d& pixel, double intensity) const;
+  // The intensity (DN) the level gives at the pixel: Newton on Level() from the intensity
+  // polynomial; nullopt when it does not converge.
+  std::optional<double> Intensity(const Eigen::Vector2d& pixel, double level) const;
 
   // The level the geometry is evaluated at by default: the top level.
   double DefaultLevel() const { return levels.empty() ? 1.0 : levels.back(); }

@@ -1,0 +1,39 @@
+#pragma once
+// The camera's photometry over the whole frame, from the flats of every view of a camera
+// calibration (model::FramePhotometry).
+//
+// Each view's flats (the board lit white, one per level) are sampled on a grid inside the view's
+// corner hull, where the board is certain to be, as the 5 × 5 median at each point (saturated or
+// clipped pixels left out). Every view puts its board somewhere else, so together they reach
+// the frame the views cover, not one footprint. The samples (pixel_x, pixel_y, intensity) →
+// level are fitted with FitScattered, in the basis orthonormal on them, with every term up to
+// total degree d in the pixel and degree k in the intensity; (d, k) are chosen by two-fold
+// cross-validation by view (even views against odd ones) on the relative level error, d from
+// 2, 4, 6, 8 and k up to the number of levels less 2 (at most 3): the samples of a pixel lie at
+// the captured levels only, and a polynomial through all of them swings between them. The
+// intensity polynomial (pixel_x, pixel_y, level) → intensity is fitted to the same samples, as
+// the start of Newton on the level polynomial.
+
+#include <optional>
+#include <string>
+
+#include "orthocal/detect/capture_manifest.h"
+#include "orthocal/model/camera_model.h"
+
+namespace orthocal::camera {
+
+struct FramePhotometryOptions {
+  int step = 16;              // px between samples in a flat
+  int max_samples = 60000;    // the step grows until the samples are at most this many
+  std::optional<int> pixel_degree, intensity_degree;  // nullopt: by cross-validation
+};
+
+// nullopt, with the reason in `why`, when the manifest has no flats tied to the model's views
+// at two positive levels or more. Throws InputError for a flat that cannot be read or whose size
+// differs from the model's.
+std::optional<model::FramePhotometry> FitFramePhotometry(const detect::CaptureManifest& manifest,
+                                                         const model::CameraModel& model,
+                                                         const FramePhotometryOptions& options = {},
+                                                         std::string* why = nullptr);
+
+}  // namespace orthocal::camera

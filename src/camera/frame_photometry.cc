@@ -1,0 +1,223 @@
+#include "orthocal/camera/frame_photometry.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <set>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "orthocal/calib/calibration.h"
+#include "orthocal/core/error.h"
+#include "orthocal/core/scattered_fit.h"
+#include "orthocal/detect/board_detector.h"
+#include "orthocal/io/image_io.h"
+
+namespace orthocal::camera {
+namespace {
+
+struct Sample {
+  int view = 0;
+  double x = 0, y = 0, intensity = 0, level = 0;
+};
+
+// The hull shrunk towards its centroid by `fraction`: the board's white reaches past its corners,
+// but the hull's own edge runs through tag corners.
+std::vector<Eigen::Vector2d> Shrunk(const std::vector<Eigen::Vector2d>& hull, double fraction) {
+  Eigen::Vector2d c = Eigen::Vector2d::Zero();
+  for (const Eigen::Vector2d& p : hull) c += p / static_cast<double>(hull.size());
+  std::vector<Eigen::Vector2d> out;
+  for (const Eigen::Vector2d& p : hull) out.push_back(c + (1.0 - fraction) * (p - c));
+  return out;
+}
+
+struct Fit {
+  model::ModelComponent component;
+  double rms = 0;  // relative level error
+};
+
+// level over (pixel_x, pixel_y, intensity), or intensity over (pixel_x, pixel_y, level) when
+// `forward`, on the samples `use` selects.
+Fit FitSamples(const std::vector<Sample>& samples, const std::vector<bool>& use, int d, int k, bool forward) {
+  int n = 0;
+  for (bool u : use) n += u;
+  Eigen::MatrixXd x(n, 3), z(n, 1);
+  int row = 0;
+  for (size_t i = 0; i < samples.size(); ++i) {
+    if (!use[i]) continue;
+    const Sample& s = samples[i];
+    x.row(row) << s.x, s.y, forward ? s.level : s.intensity;
+    z(row, 0) = forward ? s.intensity : s.level;
+    ++row;
+  }
+  ScatteredFitOptions options;
+  options.input_names = {"pixel_x", "pixel_y", forward ? "level" : "intensity"};
+  options.output_names = {forward ? "intensity" : "level"};
+  const ScatteredFit fit = FitScattered(calib::ComponentExponents({d, d, k}, d), x, z, AxisScaling::FromPoints(x), options);
+  Fit out;
+  model::ModelComponent& c = out.component;
+  c.name = forward ? "intensity" : "level";
+  c.unit = forward ? "DN" : "level";
+  c.map = fit.map;
+  c.degrees = {d, d, k};
+  c.board_total = d;
+  c.basis = "general";
+  c.stats.observations = n;
+  c.stats.rms = std::sqrt(fit.residuals.squaredNorm() / std::max(1, n));
+  c.stats.max = fit.residuals.cwiseAbs().maxCoeff();
+  double relative = 0;
+  row = 0;
+  for (size_t i = 0; i < samples.size(); ++i) {
+    if (!use[i]) continue;
+    if (!forward) relative += std::pow(fit.residuals(row, 0) / samples[i].level, 2);
+    ++row;
+  }
+  out.rms = std::sqrt(relative / std::max(1, n));
+  return out;
+}
+
+// The relative level error of `c` on the samples `use` selects.
+double RelativeError(const model::ModelComponent& c, const std::vector<Sample>& samples, const std::vector<bool>& use) {
+  double sum = 0;
+  int n = 0;
+  std::vector<double> scratch(static_cast<size_t>(c.map.scratch_size()));
+  for (size_t i = 0; i < samples.size(); ++i) {
+    if (!use[i]) continue;
+    const Sample& s = samples[i];
+    const double x[3] = {s.x, s.y, s.intensity};
+    double level = 0;
+    c.map.Evaluate(x, &level, scratch.data());
+    sum += std::pow((level - s.level) / s.level, 2);
+    ++n;
+  }
+  return std::sqrt(sum / std::max(1, n));
+}
+
+}  // namespace
+
+std::optional<model::FramePhotometry> FitFramePhotometry(const detect::CaptureManifest& manifest,
+                                                         const model::CameraModel& m,
+                                                         const FramePhotometryOptions& options, std::string* why) {
+  auto fail = [&](const std::string& reason) {
+    if (why) *why = reason;
+    return std::nullopt;
+  };
+  // The flats of the used views, at positive levels.
+  struct Flat {
+    int view;
+    const detect::ManifestImage* image;
+  };
+  std::vector<Flat> flats;
+  std::set<double> levels;
+  for (size_t v = 0; v < m.views.size(); ++v) {
+    const model::CameraView& view = m.views[v];
+    if (view.excluded || view.hull.size() < 3) continue;
+    for (const detect::ManifestImage& f : manifest.flats) {
+      if (f.pose == view.id && f.level > 0) {
+        flats.push_back({static_cast<int>(v), &f});
+        levels.insert(f.level);
+      }
+    }
+  }
+  if (flats.empty()) return fail("no flats tied to the views (a flat needs the \"pose\" of its view)");
+  if (levels.size() < 2) return fail("flats at one level only; the level inverse needs two levels or more");
+  // The samples' step: as fine as `step`, coarse enough for `max_samples`.
+  double area = 0;
+  for (const Flat& f : flats) {
+    const auto& h = m.views[static_cast<size_t>(f.view)].hull;
+    for (size_t i = 0; i < h.size(); ++i) {
+      const Eigen::Vector2d& a = h[i];
+      const Eigen::Vector2d& b = h[(i + 1) % h.size()];
+      area += 0.5 * (a.x() * b.y() - b.x() * a.y());
+    }
+  }
+  double step = options.step;
+  while (std::abs(area) / (step * step) > options.max_samples) step *= 1.25;
+  std::vector<std::vector<Sample>> per_flat(flats.size());
+  std::vector<std::string> errors(flats.size());
+  cv::parallel_for_(cv::Range(0, static_cast<int>(flats.size())), [&](const cv::Range& range) {
+    for (int i = range.start; i < range.end; ++i) {
+      const Flat& f = flats[static_cast<size_t>(i)];
+      try {
+        const cv::Mat image = io::ReadGrayImage(f.image->path);
+        if (image.cols != m.width || image.rows != m.height) {
+          errors[static_cast<size_t>(i)] = f.image->path + ": the flat is " + std::to_string(image.cols) + "x" +
+                                           std::to_string(image.rows) + " but the camera is " + std::to_string(m.width) +
+                                           "x" + std::to_string(m.height);
+          continue;
+        }
+        const std::vector<Eigen::Vector2d> hull = Shrunk(m.views[static_cast<size_t>(f.view)].hull, 0.03);
+        double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
+        for (const Eigen::Vector2d& p : hull) x0 = std::min(x0, p.x()), y0 = std::min(y0, p.y()), x1 = std::max(x1, p.x()), y1 = std::max(y1, p.y());
+        int excluded = 0;
+        for (double y = std::ceil(y0 / step) * step; y <= y1; y += step) {
+          for (double x = std::ceil(x0 / step) * step; x <= x1; x += step) {
+            if (!model::InsideConvexPolygon(hull, Eigen::Vector2d(x, y))) continue;
+            const auto v = detect::SampleFlat(image, x, y, &excluded);
+            if (v) per_flat[static_cast<size_t>(i)].push_back({f.view, x, y, *v, f.image->level});
+          }
+        }
+      } catch (const InputError& e) {
+        errors[static_cast<size_t>(i)] = e.what();
+      }
+    }
+  });
+  for (const std::string& e : errors) {
+    if (!e.empty()) throw InputError(e);
+  }
+  std::vector<Sample> samples;
+  for (const auto& s : per_flat) samples.insert(samples.end(), s.begin(), s.end());
+  if (samples.size() < 200) return fail("too few unsaturated flat samples (" + std::to_string(samples.size()) + ")");
+  // Two folds by view: even views against odd ones.
+  std::vector<bool> all(samples.size(), true), even(samples.size()), odd(samples.size());
+  for (size_t i = 0; i < samples.size(); ++i) even[i] = samples[i].view % 2 == 0, odd[i] = !even[i];
+  const int level_count = static_cast<int>(levels.size());
+  std::vector<int> ds = options.pixel_degree ? std::vector<int>{*options.pixel_degree} : std::vector<int>{2, 4, 6, 8};
+  // At a fixed pixel the samples sit at the captured levels only: a degree in intensity of
+  // levels − 1 would pass through them and swing between them, where a user's levels also fall.
+  // Two fewer than the levels (3 at most, which follows a gamma of 2.2 to 1e-4) keeps a fit.
+  std::vector<int> ks;
+  if (options.intensity_degree) ks = {*options.intensity_degree};
+  else for (int k = 1; k <= std::max(1, std::min(3, level_count - 2)); ++k) ks.push_back(k);
+  double best = std::numeric_limits<double>::infinity(), best_terms = 0;
+  int best_d = ds.front(), best_k = ks.front();
+  for (int d : ds) {
+    for (int k : ks) {
+      const double terms = (d + 1) * (d + 2) / 2.0 * (k + 1);
+      if (terms * 4 > samples.size()) continue;
+      double cv = 0;
+      try {
+        const Fit a = FitSamples(samples, even, d, k, false), b = FitSamples(samples, odd, d, k, false);
+        cv = std::hypot(RelativeError(a.component, samples, odd), RelativeError(b.component, samples, even)) / std::sqrt(2.0);
+      } catch (const InputError&) {
+        continue;  // a fold cannot support these degrees
+      }
+      // The fewest terms within 2 % of the best error.
+      if (cv < best * 0.98 || (cv < best * 1.02 && terms < best_terms)) {
+        if (cv < best) best = cv;
+        best_d = d, best_k = k, best_terms = terms;
+      }
+    }
+  }
+  if (!std::isfinite(best)) return fail("the flat samples cannot support a level polynomial of the lowest degrees");
+  model::FramePhotometry out;
+  const Fit level = FitSamples(samples, all, best_d, best_k, false);
+  out.level = level.component;
+  out.level.loo_rms = best;
+  out.level.stats.loo_rms = best;
+  out.intensity = FitSamples(samples, all, best_d, std::min(5, level_count - 1), true).component;
+  out.level_rms = level.rms;
+  out.level_cv_rms = best;
+  out.samples = static_cast<int>(samples.size());
+  out.flats = static_cast<int>(flats.size());
+  out.intensity_min = out.level_min = std::numeric_limits<double>::infinity();
+  out.intensity_max = out.level_max = -std::numeric_limits<double>::infinity();
+  for (const Sample& s : samples) {
+    out.intensity_min = std::min(out.intensity_min, s.intensity), out.intensity_max = std::max(out.intensity_max, s.intensity);
+    out.level_min = std::min(out.level_min, s.level), out.level_max = std::max(out.level_max, s.level);
+  }
+  return out;
+}
+
+}  // namespace orthocal::camera

@@ -1,0 +1,89 @@
+// The photometry over the frame on the set: testdata's photometry_20 scene (20 views,
+// gamma 2.2, vignetting -40 % at the corners, 5 levels with flats), rendered, detected and
+// calibrated as a user's images are; the level recovered from the true intensity at random
+// pixels of the covered frame and random levels across the range.
+#include "orthocal/camera/frame_photometry.h"
+
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "orthocal/camera/camera_calibration.h"
+#include "orthocal/detect/capture_manifest.h"
+#include "orthocal/detect/manifest_detection.h"
+#include "orthocal/sim/scene.h"
+#include "orthocal/sim/simulate.h"
+#include "support/photometry_truth.h"
+
+namespace orthocal::camera {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Set {
+  sim::Scene scene;
+  detect::CaptureManifest manifest;
+  CameraCalibration calibration;
+};
+
+const Set& Rendered() {
+  static const Set s = [] {
+    Set out;
+    out.scene = sim::LoadScene(std::string(ORTHOCAL_SOURCE_DIR) + "/testdata/scenes/photometry_20.json");
+    out.scene.supersample = 1;  // the flats are uniform inside the board; the test's time goes to rendering
+    const fs::path dir = fs::path(::testing::TempDir()) / ("frame_photometry_" + std::to_string(getpid()));
+    fs::remove_all(dir);
+    sim::Simulate(out.scene, dir.string());
+    out.manifest = detect::LoadManifest((dir / "manifest.json").string());
+    out.calibration = CalibrateCamera(detect::DetectManifest(out.manifest));
+    return out;
+  }();
+  return s;
+}
+
+TEST(FramePhotometry, RecoversTheLevelOverTheFrameAtLevelsBetweenTheCapturedOnes) {
+  const Set& s = Rendered();
+  std::string why;
+  model::CameraModel m = s.calibration.model;
+  m.photometry = FitFramePhotometry(s.manifest, m, {}, &why);
+  ASSERT_TRUE(m.photometry) << why;
+  const PhotometryTruthError e = PhotometryErrorAgainstTruth(m, s.scene, 20000, 11);
+  std::printf("%d flats, %d samples, degree %d in the pixel and %d in intensity: %.3f %% RMS, p99 %.3f %%, max %.3f %% "
+              "over %.1f %% of the frame\n",
+              m.photometry->flats, m.photometry->samples, m.photometry->level.degrees[0], m.photometry->level.degrees[2],
+              100 * e.rms, 100 * e.p99, 100 * e.max, 100 * m.summary.coverage);
+  EXPECT_LT(e.rms, 0.005);
+  EXPECT_LT(e.p99, 0.015);
+  EXPECT_GT(m.summary.coverage, 0.75);
+  EXPECT_EQ(m.photometry->level_min, 0.2);
+  EXPECT_EQ(m.photometry->level_max, 1.0);
+  // Intensity() inverts Level() exactly.
+  for (const Eigen::Vector2d& p : {Eigen::Vector2d(320, 240), Eigen::Vector2d(100, 400)}) {
+    for (double level : {0.25, 0.55, 0.95}) {
+      const auto intensity = m.Intensity(p, level);
+      ASSERT_TRUE(intensity);
+      EXPECT_NEAR(m.Level(p, *intensity), level, 1e-10);
+    }
+  }
+}
+
+TEST(FramePhotometry, WithoutFlatsAtTwoLevelsThereIsNoneAndItSaysWhy) {
+  const Set& s = Rendered();
+  detect::CaptureManifest one = s.manifest;
+  one.flats.erase(std::remove_if(one.flats.begin(), one.flats.end(), [](const detect::ManifestImage& f) { return f.level != 1.0; }),
+                  one.flats.end());
+  std::string why;
+  EXPECT_FALSE(FitFramePhotometry(one, s.calibration.model, {}, &why));
+  EXPECT_NE(why.find("one level"), std::string::npos) << why;
+  detect::CaptureManifest none = s.manifest;
+  none.flats.clear();
+  EXPECT_FALSE(FitFramePhotometry(none, s.calibration.model, {}, &why));
+  EXPECT_NE(why.find("no flats"), std::string::npos) << why;
+}
+
+}  // namespace
+}  // namespace orthocal::camera
