@@ -249,4 +249,43 @@ TEST_F(CameraCommands, UnprojectThenProjectReturnsToThePixel) {
   EXPECT_LT(worst, 0.01);
 }
 
+// undistort with a camera model: a pinhole image of the whole frame, the coverage mask, and
+// the camera options refused one line at a time where they do not apply.
+TEST_F(CameraCommands, UndistortGivesAPinholeImageOfTheWholeFrame) {
+  const std::string calib = (*dir_ / "undistort_calib.json").string();
+  ASSERT_EQ(RunOrthocal("calibrate " + Corners() + " --image-size 800x600 -o " + calib).exit_code, 0);
+  const fs::path image = *dir_ / "frame.pgm";
+  {
+    std::ofstream f(image, std::ios::binary);
+    f << "P5\n800 600\n255\n";
+    for (int y = 0; y < 600; ++y) {
+      for (int x = 0; x < 800; ++x) f.put(static_cast<char>(((x / 40 + y / 40) % 2) ? 200 : 60));
+    }
+  }
+  const std::string out = (*dir_ / "pinhole.png").string(), mask = (*dir_ / "covered.png").string();
+  const auto r = RunOrthocal("undistort " + calib + " " + image.string() + " -o " + out + " --alpha 0.5 --mask " + mask);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(fs::exists(out));
+  EXPECT_TRUE(fs::exists(mask));
+  EXPECT_THAT(r.out, HasSubstr("to a pinhole camera 800x600, alpha 0.5"));
+  EXPECT_THAT(r.out, HasSubstr("new camera matrix: fx"));
+  EXPECT_THAT(r.out, HasSubstr("beyond the views' corners"));
+  EXPECT_THAT(r.out, HasSubstr("wrote " + mask));
+  std::ofstream(*dir_ / "ab.csv") << "a,b\n1,2\n";
+  const std::pair<std::string, std::string> bad[] = {
+      {"undistort " + calib + " " + image.string() + " -o " + out + " --alpha 2", "--alpha"},
+      {"undistort " + calib + " " + image.string() + " -o " + out + " --geometry plane", "--geometry plane"},
+      {"undistort " + calib + " " + image.string() + " -o " + out + " --photometric", "no photometry"},
+      {"undistort " + calib + " " + image.string() + " -o " + out + " --size 10", "--size"},
+      {"map " + calib + " --forward " + Corners() + " -o " + (*dir_ / "m.csv").string(), "--project"},
+      {"map " + calib + " --project " + (*dir_ / "ab.csv").string() + " -o " + (*dir_ / "m.csv").string(), "no column named x"},
+  };
+  for (const auto& [args, what] : bad) {
+    const auto b = RunOrthocal(args);
+    EXPECT_EQ(b.exit_code, 2) << args;
+    EXPECT_EQ(std::count(b.err.begin(), b.err.end(), '\n'), 1) << args << ": " << b.err;
+    EXPECT_THAT(b.err, HasSubstr(what)) << args;
+  }
+}
+
 }  // namespace
