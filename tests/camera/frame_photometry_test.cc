@@ -13,6 +13,7 @@
 #include <gtest/gtest.h>
 
 #include "orthocal/camera/camera_calibration.h"
+#include "orthocal/core/error.h"
 #include "orthocal/detect/capture_manifest.h"
 #include "orthocal/detect/manifest_detection.h"
 #include "orthocal/sim/scene.h"
@@ -72,17 +73,28 @@ TEST(FramePhotometry, RecoversTheLevelOverTheFrameAtLevelsBetweenTheCapturedOnes
 }
 
 TEST(FramePhotometry, WithoutFlatsAtTwoLevelsThereIsNoneAndItSaysWhy) {
-  const Set& s = Rendered();
-  detect::CaptureManifest one = s.manifest;
-  one.flats.erase(std::remove_if(one.flats.begin(), one.flats.end(), [](const detect::ManifestImage& f) { return f.level != 1.0; }),
-                  one.flats.end());
+  // Two views and flats of one level (never read: the levels are checked first).
+  model::CameraModel m;
+  m.width = 640, m.height = 480;
+  for (const char* id : {"0", "1"}) {
+    model::CameraView v;
+    v.id = id;
+    v.hull = {{100, 100}, {300, 100}, {300, 300}, {100, 300}};
+    m.views.push_back(v);
+  }
+  detect::CaptureManifest one;
+  for (const char* id : {"0", "1"}) one.flats.push_back({"flat.png", "/nonexistent/flat.png", 1.0, id});
   std::string why;
-  EXPECT_FALSE(FitFramePhotometry(one, s.calibration.model, {}, &why));
+  EXPECT_FALSE(FitFramePhotometry(one, m, {}, &why));
   EXPECT_NE(why.find("one level"), std::string::npos) << why;
-  detect::CaptureManifest none = s.manifest;
-  none.flats.clear();
-  EXPECT_FALSE(FitFramePhotometry(none, s.calibration.model, {}, &why));
-  EXPECT_NE(why.find("no flats"), std::string::npos) << why;
+  detect::CaptureManifest untied = one;
+  for (detect::ManifestImage& f : untied.flats) f.pose = "";
+  EXPECT_FALSE(FitFramePhotometry(untied, m, {}, &why));
+  EXPECT_NE(why.find("no flats tied to the views"), std::string::npos) << why;
+  // At two levels the flats are read, and a missing one is an error naming it.
+  detect::CaptureManifest two = one;
+  two.flats.push_back({"flat2.png", "/nonexistent/flat2.png", 0.5, "0"});
+  EXPECT_THROW(FitFramePhotometry(two, m), InputError);
 }
 
 }  // namespace
