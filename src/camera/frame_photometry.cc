@@ -98,30 +98,42 @@ double RelativeError(const model::ModelComponent& c, const std::vector<Sample>& 
 
 std::optional<model::FramePhotometry> FitFramePhotometry(const detect::CaptureManifest& manifest,
                                                          const model::CameraModel& m,
-                                                         const FramePhotometryOptions& options, std::string* why) {
+                                                         const FramePhotometryOptions& options, std::string* why,
+                                                         const detect::ManifestDetection* detections) {
   auto fail = [&](const std::string& reason) {
     if (why) *why = reason;
     return std::nullopt;
   };
-  // The flats of the used views, at positive levels.
+  // The flats of the used views, at positive levels; for a view without any, the white gaps of
+  // its captures.
   struct Flat {
     int view;
     const detect::ManifestImage* image;
   };
   std::vector<Flat> flats;
+  std::vector<Sample> white;
   std::set<double> levels;
   for (size_t v = 0; v < m.views.size(); ++v) {
     const model::CameraView& view = m.views[v];
     if (view.excluded || view.hull.size() < 3) continue;
+    const size_t before = flats.size();
     for (const detect::ManifestImage& f : manifest.flats) {
       if (f.pose == view.id && f.level > 0) {
         flats.push_back({static_cast<int>(v), &f});
         levels.insert(f.level);
       }
     }
+    if (flats.size() > before || !detections) continue;
+    for (const detect::CaptureDetection& c : detections->captures) {
+      if (c.pose != view.id || !(c.level > 0) || c.white_samples.empty()) continue;
+      for (const detect::WhiteSample& w : c.white_samples) white.push_back({static_cast<int>(v), w.pixel_x, w.pixel_y, w.intensity, c.level});
+      levels.insert(c.level);
+    }
   }
-  if (flats.empty()) return fail("no flats tied to the views (a flat needs the \"pose\" of its view)");
-  if (levels.size() < 2) return fail("flats at one level only; the level inverse needs two levels or more");
+  if (flats.empty() && white.empty()) {
+    return fail("no flats tied to the views (a flat needs the \"pose\" of its view) and no white gaps sampled");
+  }
+  if (levels.size() < 2) return fail("flats or white gaps at one level only; the level inverse needs two levels or more");
   // The samples' step: as fine as `step`, coarse enough for `max_samples`.
   double area = 0;
   for (const Flat& f : flats) {
@@ -168,7 +180,39 @@ std::optional<model::FramePhotometry> FitFramePhotometry(const detect::CaptureMa
   }
   std::vector<Sample> samples;
   for (const auto& s : per_flat) samples.insert(samples.end(), s.begin(), s.end());
-  if (samples.size() < 200) return fail("too few unsaturated flat samples (" + std::to_string(samples.size()) + ")");
+  samples.insert(samples.end(), white.begin(), white.end());
+  if (samples.size() < 200) return fail("too few unsaturated samples (" + std::to_string(samples.size()) + ")");
+  // Gross outliers first (a white-gap sample that caught some ink, a flat pixel at the board's
+  // edge): relative residuals beyond 6 robust sigmas of a mid-degree fit, twice.
+  int excluded = 0;
+  for (int round = 0; round < 2; ++round) {
+    const std::vector<bool> every(samples.size(), true);
+    const int k0 = std::max(1, std::min(2, static_cast<int>(levels.size()) - 2));
+    Fit probe;
+    try {
+      probe = FitSamples(samples, every, 4, k0, false);
+    } catch (const InputError&) {
+      break;
+    }
+    std::vector<double> relative(samples.size()), absolute;
+    std::vector<double> scratch(static_cast<size_t>(probe.component.map.scratch_size()));
+    for (size_t i = 0; i < samples.size(); ++i) {
+      const double x[3] = {samples[i].x, samples[i].y, samples[i].intensity};
+      double level = 0;
+      probe.component.map.Evaluate(x, &level, scratch.data());
+      relative[i] = (level - samples[i].level) / samples[i].level;
+      absolute.push_back(std::abs(relative[i]));
+    }
+    std::nth_element(absolute.begin(), absolute.begin() + absolute.size() / 2, absolute.end());
+    const double sigma = 1.4826 * absolute[absolute.size() / 2];
+    std::vector<Sample> kept;
+    for (size_t i = 0; i < samples.size(); ++i) {
+      if (std::abs(relative[i]) <= 6 * sigma) kept.push_back(samples[i]);
+    }
+    if (kept.size() == samples.size() || kept.size() < samples.size() / 2) break;
+    excluded += static_cast<int>(samples.size() - kept.size());
+    samples = std::move(kept);
+  }
   // Two folds by view: even views against odd ones.
   std::vector<bool> all(samples.size(), true), even(samples.size()), odd(samples.size());
   for (size_t i = 0; i < samples.size(); ++i) even[i] = samples[i].view % 2 == 0, odd[i] = !even[i];
@@ -211,6 +255,8 @@ std::optional<model::FramePhotometry> FitFramePhotometry(const detect::CaptureMa
   out.level_cv_rms = best;
   out.samples = static_cast<int>(samples.size());
   out.flats = static_cast<int>(flats.size());
+  out.white_samples = static_cast<int>(white.size());
+  out.excluded = excluded;
   out.intensity_min = out.level_min = std::numeric_limits<double>::infinity();
   out.intensity_max = out.level_max = -std::numeric_limits<double>::infinity();
   for (const Sample& s : samples) {

@@ -342,6 +342,8 @@ CameraModel ReadCamera(const Reader& r, const Json& j) {
     f.intensity_min = ir[0], f.intensity_max = ir[1], f.level_min = lr[0], f.level_max = lr[1];
     f.samples = p.value("samples", 0);
     f.flats = p.value("flats", 0);
+    f.white_samples = p.value("white_samples", 0);
+    f.excluded = p.value("excluded", 0);
     if (p.contains("level_rms_relative") && p["level_rms_relative"].is_number()) f.level_rms = p["level_rms_relative"].get<double>();
     if (p.contains("level_cv_rms_relative") && p["level_cv_rms_relative"].is_number()) {
       f.level_cv_rms = p["level_cv_rms_relative"].get<double>();
@@ -439,13 +441,17 @@ std::string ToJson(const CameraModel& m) {
   Json photometry = nullptr;
   if (m.photometry) {
     const FramePhotometry& p = *m.photometry;
-    photometry = {{"source", "flats of every view, sampled over each view's corner hull"},
+    photometry = {{"source", p.white_samples == 0 ? "flats of every view, sampled over each view's corner hull"
+                              : p.flats == 0  ? "white gaps of every view's captures"
+                                              : "flats of the views that have them, white gaps of the others"},
                   {"level", {{"inputs", {"pixel_x", "pixel_y", "intensity"}}, {"components", {ComponentJson(p.level)}}}},
                   {"intensity", {{"inputs", {"pixel_x", "pixel_y", "level"}}, {"components", {ComponentJson(p.intensity)}}}},
                   {"intensity_range", Range(p.intensity_min, p.intensity_max)},
                   {"level_range", Range(p.level_min, p.level_max)},
                   {"samples", p.samples},
                   {"flats", p.flats},
+                  {"white_samples", p.white_samples},
+                  {"excluded", p.excluded},
                   {"level_rms_relative", Number(p.level_rms)},
                   {"level_cv_rms_relative", Number(p.level_cv_rms)}};
   }

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <limits>
 #include <map>
 #include <sstream>
 
@@ -302,6 +303,70 @@ cv::Mat WorstViews(const camera::CameraCalibration& c, double zoom, std::vector<
   return out;
 }
 
+// The photometry over the frame: the relative sensitivity of each pixel (the vignetting, and any
+// non-uniform response): the radiance that gives the centre's intensity at the middle level
+// there, over the middle level; beyond the views' hulls it is extrapolated and drawn pale.
+cv::Mat Vignetting(const model::CameraModel& m, double zoom) {
+  const model::FramePhotometry& p = *m.photometry;
+  const double level = 0.5 * (p.level_min + p.level_max);
+  const Eigen::Vector2d centre(0.5 * (m.width - 1), 0.5 * (m.height - 1));
+  const auto reference = m.Intensity(centre, level);
+  const int step = 8;
+  const int cols = (m.width + step - 1) / step, rows = (m.height + step - 1) / step;
+  cv::Mat ratio(rows, cols, CV_64FC1, cv::Scalar(std::numeric_limits<double>::quiet_NaN()));
+  double lo = 1e300, hi = -1e300;
+  for (int r = 0; r < rows; ++r) {
+    for (int c = 0; c < cols; ++c) {
+      const Eigen::Vector2d px(c * step + 0.5 * step - 0.5, r * step + 0.5 * step - 0.5);
+      if (!reference) continue;
+      // The radiance the centre needs for its intensity, over what this pixel needs for it.
+      const double needed = m.Level(px, *reference);
+      if (!(needed > 0)) continue;
+      const double v = level / needed;
+      ratio.at<double>(r, c) = v;
+      lo = std::min(lo, v), hi = std::max(hi, v);
+    }
+  }
+  const cv::Size size(static_cast<int>(std::ceil(m.width * zoom)), static_cast<int>(std::ceil(m.height * zoom)));
+  cv::Mat index(rows, cols, CV_8UC1, cv::Scalar(0));
+  if (!(hi > lo)) hi = lo + 1e-6;
+  for (int r = 0; r < rows; ++r) {
+    for (int c = 0; c < cols; ++c) {
+      const double v = ratio.at<double>(r, c);
+      index.at<uchar>(r, c) = std::isfinite(v) ? static_cast<uchar>(std::lround(255 * (v - lo) / (hi - lo))) : 0;
+    }
+  }
+  cv::resize(index, index, cv::Size(static_cast<int>(cols * step * zoom), static_cast<int>(rows * step * zoom)), 0, 0,
+             cv::INTER_LINEAR);
+  cv::Mat f;
+  cv::applyColorMap(index, f, cv::COLORMAP_VIRIDIS);
+  f = f(cv::Rect(0, 0, std::min(size.width, f.cols), std::min(size.height, f.rows))).clone();
+  const model::CoverageIndex coverage = model::CoverageIndex::OfViews(m.views);
+  for (int y = 0; y < f.rows; ++y) {
+    for (int x = 0; x < f.cols; ++x) {
+      if (coverage.Inside(Eigen::Vector2d(x / zoom, y / zoom))) continue;
+      cv::Vec3b& c = f.at<cv::Vec3b>(y, x);
+      for (int k = 0; k < 3; ++k) c[k] = static_cast<uchar>(0.35 * c[k] + 0.65 * 255);
+    }
+  }
+  f = Titled(f, "vignetting: relative sensitivity at level " + Fixed(level, 2) + ", pale beyond the views",
+             "from " + std::to_string(p.samples) + " samples of " + std::to_string(p.flats) + " flats" +
+                 (p.white_samples ? " and white gaps" : "") + "; level error held out by view " +
+                 Fixed(100 * p.level_cv_rms, 2) + " % RMS");
+  cv::Mat bar(44, f.cols, CV_8UC3, cv::Scalar(255, 255, 255));
+  cv::Mat ramp(1, 256, CV_8UC1);
+  for (int i = 0; i < 256; ++i) ramp.at<uchar>(0, i) = static_cast<uchar>(i);
+  cv::Mat colours;
+  cv::applyColorMap(ramp, colours, cv::COLORMAP_VIRIDIS);
+  const int x0 = 12, w = f.cols - 24;
+  for (int x = 0; x < w; ++x) cv::line(bar, {x0 + x, 4}, {x0 + x, 18}, colours.at<cv::Vec3b>(0, x * 255 / std::max(1, w - 1)), 1);
+  cv::putText(bar, Fixed(lo, 3), {x0, 36}, cv::FONT_HERSHEY_SIMPLEX, 0.4, kInk, 1, cv::LINE_AA);
+  cv::putText(bar, Fixed(hi, 3), {x0 + w - 40, 36}, cv::FONT_HERSHEY_SIMPLEX, 0.4, kInk, 1, cv::LINE_AA);
+  cv::Mat out;
+  cv::vconcat(f, bar, out);
+  return out;
+}
+
 }  // namespace
 
 std::string WriteCameraReport(const std::string& dir, const camera::CameraCalibration& c) {
@@ -311,6 +376,7 @@ std::string WriteCameraReport(const std::string& dir, const camera::CameraCalibr
   io::WriteImageAtomically((fs::path(dir) / "views.png").string(), ViewBars(m));
   io::WriteImageAtomically((fs::path(dir) / "degrees.png").string(), DegreePlot(c));
   io::WriteImageAtomically((fs::path(dir) / "coverage.png").string(), CoverageAndUncertainty(c, zoom));
+  if (m.photometry) io::WriteImageAtomically((fs::path(dir) / "photometry.png").string(), Vignetting(m, zoom));
   std::vector<int> worst_views;
   io::WriteImageAtomically((fs::path(dir) / "worst_views.png").string(), WorstViews(c, zoom, &worst_views));
   const model::CameraSummary& s = m.summary;
@@ -361,6 +427,15 @@ std::string WriteCameraReport(const std::string& dir, const camera::CameraCalibr
     << " views with the largest RMS, observed &minus; model, at one scale: a pattern (a swirl, a gradient across the "
        "board) rather than noise points at a wrong pose or a board that is not flat.</p>\n"
        "<img src=\"worst_views.png\" alt=\"residuals of the worst views\">\n";
+  if (m.photometry) {
+    const model::FramePhotometry& p = *m.photometry;
+    h << "<h2>Photometry over the frame</h2>\n<p>The level (true relative radiance) over (pixel, intensity), degree "
+      << p.level.degrees[0] << " in the pixel and " << p.level.degrees[2] << " in intensity, from " << p.samples
+      << " samples (" << p.flats << " flats, " << p.white_samples << " white-gap samples, " << p.excluded
+      << " left out as gross outliers); level error " << Fixed(100 * p.level_rms, 3) << " % RMS, held out by view "
+      << Fixed(100 * p.level_cv_rms, 3) << " %. The map is the vignetting and any uneven response together.</p>\n"
+      << "<img src=\"photometry.png\" alt=\"photometry over the frame\">\n";
+  }
   h << "<h2>Core and degree</h2>\n<p>Every candidate the search tried, by its cross-validation over views.</p>\n"
     << "<img src=\"degrees.png\" alt=\"degree search\">\n";
   WriteOutlierTable(h, "Outlier corners excluded", "studentised residual, px", m.outliers);

@@ -80,11 +80,11 @@ int RunCameraCalibration(const CalibrateArgs& a, const detect::ManifestDetection
   });
   // The photometry over the frame, from every view's flats.
   std::string photometry_note;
-  if (!manifest.flats.empty()) {
-    if (tty) std::fprintf(stderr, "orthocal calibrate: fitting the photometry over the frame from the flats\n");
-    c.model.photometry = camera::FitFramePhotometry(manifest, c.model, {}, &photometry_note);
+  if (!manifest.path.empty()) {
+    if (tty) std::fprintf(stderr, "orthocal calibrate: fitting the photometry over the frame\n");
+    c.model.photometry = camera::FitFramePhotometry(manifest, c.model, {}, &photometry_note, &d);
   } else {
-    photometry_note = "no flats in the manifest";
+    photometry_note = "a corners file has no intensities";
   }
   const double fit_ms = Ms(t1);
   const model::CameraModel& m = c.model;
@@ -143,6 +143,7 @@ int RunCameraCalibration(const CalibrateArgs& a, const detect::ManifestDetection
                                             {"covered_max", s.uncertainty_covered_max ? Number(*s.uncertainty_covered_max) : Json(nullptr)}})
                                     : Json(nullptr)},
               {"photometry", m.photometry ? Json({{"flats", m.photometry->flats},
+                                                  {"white_samples", m.photometry->white_samples},
                                                   {"samples", m.photometry->samples},
                                                   {"pixel_degree", m.photometry->level.degrees[0]},
                                                   {"intensity_degree", m.photometry->level.degrees[2]},
@@ -183,9 +184,12 @@ int RunCameraCalibration(const CalibrateArgs& a, const detect::ManifestDetection
   }
   if (m.photometry) {
     const model::FramePhotometry& p = *m.photometry;
-    std::printf("  photometry level over (pixel, intensity) from %d flats of every view (%d samples): degree %d in the pixel, "
+    const std::string from = p.white_samples == 0 ? std::to_string(p.flats) + " flats of every view"
+                             : p.flats == 0       ? "the white gaps of every view"
+                                                  : std::to_string(p.flats) + " flats and the white gaps of views without";
+    std::printf("  photometry level over (pixel, intensity) from %s (%d samples): degree %d in the pixel, "
                 "%d in intensity; level error %s %% RMS, held-out views %s %%\n",
-                p.flats, p.samples, p.level.degrees[0], p.level.degrees[2], Fixed(100 * p.level_rms, 3).c_str(),
+                from.c_str(), p.samples, p.level.degrees[0], p.level.degrees[2], Fixed(100 * p.level_rms, 3).c_str(),
                 Fixed(100 * p.level_cv_rms, 3).c_str());
   } else {
     std::printf("  photometry none: %s\n", photometry_note.c_str());

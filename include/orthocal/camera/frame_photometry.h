@@ -18,6 +18,7 @@
 #include <string>
 
 #include "orthocal/detect/capture_manifest.h"
+#include "orthocal/detect/manifest_detection.h"
 #include "orthocal/model/camera_model.h"
 
 namespace orthocal::camera {
@@ -28,12 +29,16 @@ struct FramePhotometryOptions {
   std::optional<int> pixel_degree, intensity_degree;  // nullopt: by cross-validation
 };
 
-// nullopt, with the reason in `why`, when the manifest has no flats tied to the model's views
-// at two positive levels or more. Throws InputError for a flat that cannot be read or whose size
-// differs from the model's.
+// A view without flats gives the target's white gaps instead, as detection sampled them in its
+// captures (`detections`, when given): three points per gap, at each capture's level.
+//
+// nullopt, with the reason in `why`, when neither flats nor white gaps of the model's views reach
+// two positive levels. Throws InputError for a flat that cannot be read or whose size differs
+// from the model's.
 std::optional<model::FramePhotometry> FitFramePhotometry(const detect::CaptureManifest& manifest,
                                                          const model::CameraModel& model,
                                                          const FramePhotometryOptions& options = {},
-                                                         std::string* why = nullptr);
+                                                         std::string* why = nullptr,
+                                                         const detect::ManifestDetection* detections = nullptr);
 
 }  // namespace orthocal::camera

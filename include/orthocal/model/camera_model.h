@@ -99,7 +99,8 @@ struct CameraSummary {
   std::optional<double> uncertainty_center, uncertainty_corners, uncertainty_covered_median, uncertainty_covered_max;
 };
 
-// The camera's photometry over the whole frame, from the flats of every view: the level (the
+// The camera's photometry over the whole frame, from the flats of every view (or the white gaps
+// of its captures): the level (the
 // true relative radiance of the target's white, in the manifest's level units) that gives a
 // measured intensity at a pixel, vignetting and response together, and its inverse.
 //  * `level` over (pixel_x, pixel_y, intensity) is the primary fit: at a fixed pixel the level is
@@ -113,6 +114,8 @@ struct FramePhotometry {
   double intensity_min = 0, intensity_max = 0;  // DN, of the samples
   double level_min = 0, level_max = 0;
   int samples = 0, flats = 0;
+  int white_samples = 0;    // of the samples, white gaps of views without flats
+  int excluded = 0;         // samples left out as gross outliers (beyond 6 robust sigmas)
   double level_rms = 0;     // the fit's residual, relative to the level (RMS)
   double level_cv_rms = 0;  // held out by view (two folds), relative
 };

@@ -9,7 +9,8 @@
 //  * degrees.png: the cross-validation over views of every core and degree the search tried;
 //  * coverage.png: (a) how many views cover each pixel, (b) the predicted projection uncertainty
 //    over the frame (camera_calibration.h);
-//  * worst_views.png: the residuals of the four views with the largest RMS, as vector plots.
+//  * worst_views.png: the residuals of the four views with the largest RMS, as vector plots;
+//  * photometry.png (with the frame's photometry): the relative sensitivity over the frame.
 
 #include <string>
 
