@@ -10,6 +10,7 @@
 
 #include "orthocal/camera/camera_calibration.h"
 #include "orthocal/sim/scene.h"
+#include "support/camera_truth.h"
 #include "support/truth_detections.h"
 #include "test_support.h"
 
@@ -158,29 +159,10 @@ TEST(CameraModelRays, RaysOfTheCoveredFrameAreTheTruths) {
     }
   }
   EXPECT_LT(round_trip, 0.01);
-  auto residuals = [&](const Eigen::Vector3d& w) {
-    const Eigen::Matrix3d q = model::ViewPose{w, Eigen::Vector3d::Zero()}.RotationMatrix();
-    Eigen::VectorXd r(2 * static_cast<Eigen::Index>(pixels.size()));
-    for (size_t i = 0; i < pixels.size(); ++i) {
-      const auto t = truth.Project(q * rays[i]);
-      r.segment<2>(2 * static_cast<Eigen::Index>(i)) = t ? Eigen::Vector2d(*t - pixels[i]) : Eigen::Vector2d(1e3, 1e3);
-    }
-    return r;
-  };
-  Eigen::Vector3d w = Eigen::Vector3d::Zero();
-  for (int it = 0; it < 6; ++it) {
-    const Eigen::VectorXd r = residuals(w);
-    Eigen::MatrixXd j(r.size(), 3);
-    for (int k = 0; k < 3; ++k) {
-      Eigen::Vector3d h = w;
-      h[k] += 1e-7;
-      j.col(k) = (residuals(h) - r) / 1e-7;
-    }
-    w -= (j.transpose() * j).ldlt().solve(j.transpose() * r);
-  }
-  const double rms = std::sqrt(residuals(w).squaredNorm() / static_cast<double>(pixels.size()));
+  const TruthError e = RotationAlignedError(pixels, rays, [&](const Eigen::Vector3d& r) { return truth.Project(r); });
+  const double rms = e.rms;
   std::printf("%zu covered pixels: round trip %.2e px max; rays against the truth %.4f px RMS (frames %.4f deg apart)\n",
-              pixels.size(), round_trip, rms, w.norm() * 180 / M_PI);
+              pixels.size(), round_trip, rms, e.rotation_deg);
   EXPECT_LT(rms, 0.02);
   EXPECT_GT(pixels.size(), 9000u);
 }

@@ -23,24 +23,12 @@ struct TruthError {
   int points = 0;             // grid pixels compared
 };
 
-// Pixels `step` apart inside `covered` where the truth has a ray r(p); `project` maps Q·r(p) to
-// a pixel; Q by Gauss–Newton on its three angles. Any model can be measured this way (OpenCV's
-// with an identity pose).
-template <typename Project, typename Covered>
-TruthError ProjectionErrorAgainstTruth(const Project& project, const Covered& covered, const sim::CameraModel& truth,
-                                       double step = 8.0) {
-  std::vector<Eigen::Vector2d> pixels;
-  std::vector<Eigen::Vector3d> rays;
-  for (double y = 0.5 * step; y < truth.height; y += step) {
-    for (double x = 0.5 * step; x < truth.width; x += step) {
-      const Eigen::Vector2d p(x - 0.5, y - 0.5);
-      if (!covered(p)) continue;
-      const auto ray = truth.Unproject(p);
-      if (!ray) continue;
-      pixels.push_back(p);
-      rays.push_back(ray->normalized());
-    }
-  }
+// The error of `project`(Q·ray_i) against pixel_i, Q the rotation that minimises it (Gauss–Newton
+// on its three angles, from the identity): how far two camera frames' projections are apart once
+// their gauges are aligned. A failed projection counts as 1000 px.
+template <typename Project>
+TruthError RotationAlignedError(const std::vector<Eigen::Vector2d>& pixels, const std::vector<Eigen::Vector3d>& rays,
+                                const Project& project) {
   auto residuals = [&](const Eigen::Vector3d& w) {
     const Eigen::Matrix3d q = w.norm() > 0 ? Eigen::AngleAxisd(w.norm(), w.normalized()).toRotationMatrix() : Eigen::Matrix3d::Identity();
     Eigen::VectorXd r(2 * static_cast<Eigen::Index>(pixels.size()));
@@ -71,6 +59,27 @@ TruthError ProjectionErrorAgainstTruth(const Project& project, const Covered& co
   for (size_t i = 0; i < pixels.size(); ++i) out.max = std::max(out.max, std::hypot(r[2 * i], r[2 * i + 1]));
   out.rotation_deg = w.norm() * 180.0 / M_PI;
   return out;
+}
+
+// Pixels `step` apart inside `covered` where the truth has a ray r(p); `project` maps Q·r(p) to
+// a pixel; Q by Gauss–Newton on its three angles. Any model can be measured this way (OpenCV's
+// with an identity pose).
+template <typename Project, typename Covered>
+TruthError ProjectionErrorAgainstTruth(const Project& project, const Covered& covered, const sim::CameraModel& truth,
+                                       double step = 8.0) {
+  std::vector<Eigen::Vector2d> pixels;
+  std::vector<Eigen::Vector3d> rays;
+  for (double y = 0.5 * step; y < truth.height; y += step) {
+    for (double x = 0.5 * step; x < truth.width; x += step) {
+      const Eigen::Vector2d p(x - 0.5, y - 0.5);
+      if (!covered(p)) continue;
+      const auto ray = truth.Unproject(p);
+      if (!ray) continue;
+      pixels.push_back(p);
+      rays.push_back(ray->normalized());
+    }
+  }
+  return RotationAlignedError(pixels, rays, project);
 }
 
 // A camera model over the frame its views cover, at `level`.

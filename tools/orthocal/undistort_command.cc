@@ -75,6 +75,36 @@ void WritePhotometric(const UndistortArgs& a, const std::string& output, double 
   }
 }
 
+// Reads, corrects and writes every input (progress on a terminal), with either undistorter.
+// Returns the number of images written.
+template <class Undistorter>
+int CorrectEach(const UndistortArgs& a, const std::vector<std::string>& outputs, double top, const Undistorter& undistorter,
+                double intensity_min, double intensity_max) {
+  const bool tty = isatty(fileno(stderr));
+  int written = 0;
+  for (size_t i = 0; i < a.inputs.size(); ++i) {
+    if (tty && a.inputs.size() > 1) std::fprintf(stderr, "\rorthocal undistort: image %zu of %zu", i + 1, a.inputs.size());
+    const cv::Mat image = io::ReadImage(a.inputs[i]);
+    correct::ApplyReport report;
+    cv::Mat out;
+    try {
+      out = undistorter.Apply(image, &report);
+    } catch (const InputError& e) {
+      throw InputError(a.inputs[i] + ": " + e.what());
+    }
+    WritePhotometric(a, outputs[i], top, &out);
+    io::WriteImageAtomically(outputs[i], out);
+    ++written;
+    if (!tty || a.inputs.size() == 1) std::printf("wrote %s (%dx%d)\n", outputs[i].c_str(), out.cols, out.rows);
+    if (report.outside_intensity > 0) {
+      std::printf("  %d pixels had an intensity outside the calibrated range [%.1f, %.1f] DN (+-5 %%): set to %g\n",
+                  report.outside_intensity, intensity_min, intensity_max, a.fill);
+    }
+  }
+  if (tty && a.inputs.size() > 1) std::fprintf(stderr, "\n");
+  return written;
+}
+
 // A camera model (many views): a pinhole image over the whole frame.
 int RunCameraUndistort(const UndistortArgs& a, const model::CameraModel& model) {
   if (a.geometry != "camera") {
@@ -106,26 +136,8 @@ int RunCameraUndistort(const UndistortArgs& a, const model::CameraModel& model) 
   const auto t0 = std::chrono::steady_clock::now();
   const correct::CameraUndistorter undistorter(model, options);
   const double build_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-  const bool tty = isatty(fileno(stderr));
-  for (size_t i = 0; i < a.inputs.size(); ++i) {
-    if (tty && a.inputs.size() > 1) std::fprintf(stderr, "\rorthocal undistort: image %zu of %zu", i + 1, a.inputs.size());
-    const cv::Mat image = io::ReadImage(a.inputs[i]);
-    cv::Mat out;
-    correct::ApplyReport report;
-    try {
-      out = undistorter.Apply(image, &report);
-    } catch (const InputError& e) {
-      throw InputError(a.inputs[i] + ": " + e.what());
-    }
-    WritePhotometric(a, outputs[i], model.levels.back(), &out);
-    io::WriteImageAtomically(outputs[i], out);
-    if (!tty || a.inputs.size() == 1) std::printf("wrote %s (%dx%d)\n", outputs[i].c_str(), out.cols, out.rows);
-    if (report.outside_intensity > 0) {
-      std::printf("  %d pixels had an intensity outside the calibrated range [%.1f, %.1f] DN (+-5 %%): set to %g\n",
-                  report.outside_intensity, model.photometry->intensity_min, model.photometry->intensity_max, a.fill);
-    }
-  }
-  if (tty && a.inputs.size() > 1) std::fprintf(stderr, "\n");
+  CorrectEach(a, outputs, model.levels.back(), undistorter,
+              model.photometry ? model.photometry->intensity_min : 0.0, model.photometry ? model.photometry->intensity_max : 0.0);
   if (!a.mask.empty()) {
     io::WriteImageAtomically(a.mask, undistorter.covered());
     std::printf("wrote %s (255 where the views cover the ray, 0 where the lens model extrapolates or the frame ends)\n",
@@ -181,31 +193,7 @@ int RunUndistort(const UndistortArgs& a) {
   const auto t0 = std::chrono::steady_clock::now();
   const correct::Undistorter undistorter(model, options);
   const double build_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-  const bool tty = isatty(fileno(stderr));
-  const double top = model.levels.back();
-  int written = 0;
-  for (size_t i = 0; i < a.inputs.size(); ++i) {
-    if (tty && a.inputs.size() > 1) std::fprintf(stderr, "\rorthocal undistort: image %zu of %zu", i + 1, a.inputs.size());
-    const cv::Mat image = io::ReadImage(a.inputs[i]);
-    correct::ApplyReport report;
-    cv::Mat out;
-    try {
-      out = undistorter.Apply(image, &report);
-    } catch (const InputError& e) {
-      throw InputError(a.inputs[i] + ": " + e.what());
-    }
-    WritePhotometric(a, outputs[i], top, &out);
-    io::WriteImageAtomically(outputs[i], out);
-    ++written;
-    if (!tty || a.inputs.size() == 1) {
-      std::printf("wrote %s (%dx%d)\n", outputs[i].c_str(), out.cols, out.rows);
-    }
-    if (report.outside_intensity > 0) {
-      std::printf("  %d pixels had an intensity outside the calibrated range [%.1f, %.1f] DN (+-5 %%): set to %g\n",
-                  report.outside_intensity, model.intensity_min, model.intensity_max, a.fill);
-    }
-  }
-  if (tty && a.inputs.size() > 1) std::fprintf(stderr, "\n");
+  const int written = CorrectEach(a, outputs, model.levels.back(), undistorter, model.intensity_min, model.intensity_max);
   const int total = undistorter.output_size().area();
   std::printf("orthocal undistort: %d image(s), %s geometry%s; maps built once in %.0f ms\n", written,
               a.geometry.c_str(), a.photometric ? " + photometric (level units)" : "", build_ms);
