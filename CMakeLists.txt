@@ -120,6 +120,8 @@ orthocal_add_module(sim
 
 orthocal_add_module(detect
   SOURCES src/detect/capture_manifest.cc src/detect/board_detector.cc src/detect/manifest_detection.cc
+    src/detect/board_frame.cc src/detect/apriltag_runner.cc src/detect/tag_search.cc
+    src/detect/neighbour_check.cc src/detect/tag_recovery.cc src/detect/corner_refinement.cc
     src/detect/corner_files.cc
     src/detect/chessboard_detector.cc
   PUBLIC orthocal::target orthocal::io opencv_core

@@ -49,6 +49,10 @@ orthocal_add_test(sim simulate LIBS orthocal::sim opencv_imgproc opencv_imgcodec
 orthocal_add_test(cli target_command LIBS orthocal::io)
 add_dependencies(cli_target_command_test orthocal)
 orthocal_add_test(detect board_detector LIBS orthocal::detect orthocal::sim opencv_imgcodecs)
+orthocal_add_test(detect detector_sweep LIBS orthocal::detect orthocal::sim)
+orthocal_add_test(detect detector_stages LIBS orthocal::detect orthocal::sim)
+# The stages are internal: their headers are in src/detect.
+target_include_directories(detect_detector_stages_test PRIVATE ${PROJECT_SOURCE_DIR}/src/detect)
 orthocal_add_test(detect capture_manifest LIBS orthocal::detect)
 orthocal_add_test(detect corner_files LIBS orthocal::detect)
 orthocal_add_test(detect manifest_detection LIBS orthocal::detect orthocal::calib nlohmann_json::nlohmann_json)

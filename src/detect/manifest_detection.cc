@@ -170,12 +170,15 @@ std::string ToJson(const ManifestDetection& d) {
                   {"tags_detected", c.detection.tags_detected},
                   {"tags_recovered", c.detection.tags_recovered},
                   {"tags_rejected", c.detection.tags_rejected},
+                  {"corners_refined", c.detection.corners_refined},
+                  {"corners_repaired", c.detection.corners_repaired},
                   {"corners_dropped", c.detection.corners_dropped},
                   {"missing_tags", c.missing_tags},
                   {"rejections", rejections},
                   {"intensity_source", c.intensity_source},
                   {"intensity_excluded_pixels", c.intensity_excluded},
                   {"corners", corners}});
+    if (!c.detection.pose_warning.empty()) image["pose_warning"] = c.detection.pose_warning;
     if (!c.white_samples.empty()) {
       Json white = Json::array();
       for (const WhiteSample& w : c.white_samples) {

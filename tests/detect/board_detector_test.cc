@@ -1,5 +1,6 @@
 #include "orthocal/detect/board_detector.h"
 
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -7,8 +8,8 @@
 #include <fstream>
 #include <map>
 #include <sstream>
-#include <array>
 
+#include <Eigen/SVD>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
@@ -83,11 +84,12 @@ TEST_P(SimulatedGrid, CornersAreAccurateAndUnbiased) {
     worst_rms = std::max(worst_rms, a.rms);
     worst_bias = std::max(worst_bias, std::hypot(a.bias_x, a.bias_y));
   }
-  // Issue 4's targets are 0.03 px RMS and 0.01 px bias; measured now (this scene, seeds 101 and
-  // 202): 2-bit 0.027–0.028 RMS, bias ≤ 0.006, which meets them; 1-bit 0.078–0.079, bias ≤ 0.017,
-  // which does not yet. The 1-bit bounds hold the gains while its refinement is improved.
-  EXPECT_LE(worst_rms, GetParam() == 1 ? 0.10 : 0.03);
-  EXPECT_LE(worst_bias, GetParam() == 1 ? 0.03 : 0.01);
+  // The targets (issues 4 and 13) are 0.03 px RMS and 0.01 px bias. Measured (this scene, seeds
+  // 101 and 202), with the probit edge fit and the neighbourhood's curvature: 2-bit 0.023–0.024
+  // RMS, bias ≤ 0.007, which meets them; 1-bit 0.046–0.047, bias ≤ 0.011, which does not yet
+  // (it was 0.078–0.079 and 0.017). The 1-bit bounds hold the gains.
+  EXPECT_LE(worst_rms, GetParam() == 1 ? 0.055 : 0.03);
+  EXPECT_LE(worst_bias, GetParam() == 1 ? 0.015 : 0.01);
 }
 
 // With a linear response, the refinement used to lock some corners of the Kalibr grid onto a
@@ -95,10 +97,13 @@ TEST_P(SimulatedGrid, CornersAreAccurateAndUnbiased) {
 // refines them again; none may be far off, and none need be dropped here. (Gamma 2.2: above.)
 TEST_P(SimulatedGrid, NoCornerIsFarOffWithALinearResponse) {
   const Accuracy a = Measure(NoisyScene(GetParam(), 101, 1.0));
-  std::printf("border %d gamma 1: rms %.4f px, max %.4f px, %d dropped\n", GetParam(), a.rms, a.max, a.dropped);
+  std::printf("border %d gamma 1: rms %.4f px, max %.4f px, bias (%.4f, %.4f) px, %d dropped\n", GetParam(), a.rms,
+              a.max, a.bias_x, a.bias_y, a.dropped);
   EXPECT_EQ(a.found, a.total);
   EXPECT_LE(a.max, GetParam() == 1 ? 0.3 : 0.1);
   EXPECT_EQ(a.dropped, 0);
+  // Measured: 1-bit 0.030 px, 2-bit 0.016 px.
+  EXPECT_LE(a.rms, GetParam() == 1 ? 0.035 : 0.03);
 }
 
 INSTANTIATE_TEST_SUITE_P(BorderBits, SimulatedGrid, ::testing::Values(1, 2));
@@ -112,13 +117,51 @@ target::TargetSpec KalibrGrid(int rows, int cols) {
   return s;
 }
 
+// Where a cubic in board coordinates, fitted to the corners of the tags around `id` (not its
+// own), puts each of its corners; nullopt with fewer than four neighbours found. Written here,
+// independently of the detector's own neighbourhood map.
+std::optional<std::array<Eigen::Vector2d, 4>> FromNeighbours(const target::BoardGeometry& board,
+                                                            const ImageDetection& d, int id) {
+  const target::TargetSpec& spec = board.spec();
+  const int row = (id - spec.first_id) / spec.cols, col = (id - spec.first_id) % spec.cols;
+  std::vector<Eigen::Vector2d> b, z;
+  for (const DetectedCorner& c : d.corners) {
+    const int r = (c.tag_id - spec.first_id) / spec.cols, q = (c.tag_id - spec.first_id) % spec.cols;
+    if (c.tag_id == id || std::abs(r - row) > 1 || std::abs(q - col) > 1) continue;
+    b.emplace_back(c.board_x, c.board_y);
+    z.emplace_back(c.pixel_x, c.pixel_y);
+  }
+  if (b.size() < 16) return std::nullopt;
+  const target::BoardCorner c0 = board.Corner(id, 0);
+  const double scale = spec.pitch();
+  auto basis = [&](const Eigen::Vector2d& p) {
+    const double x = (p.x() - c0.x) / scale, y = (p.y() - c0.y) / scale;
+    Eigen::Matrix<double, 1, 10> row;
+    row << 1, x, y, x * x, x * y, y * y, x * x * x, x * x * y, x * y * y, y * y * y;
+    return row;
+  };
+  Eigen::MatrixXd a(b.size(), 10), rhs(b.size(), 2);
+  for (size_t i = 0; i < b.size(); ++i) {
+    a.row(i) = basis(b[i]);
+    rhs.row(i) = z[i].transpose();
+  }
+  const Eigen::MatrixXd coef = a.jacobiSvd(Eigen::ComputeThinU | Eigen::ComputeThinV).solve(rhs);
+  std::array<Eigen::Vector2d, 4> out;
+  for (int k = 0; k < 4; ++k) {
+    const target::BoardCorner c = board.Corner(id, k);
+    out[k] = (basis(Eigen::Vector2d(c.x, c.y)) * coef).transpose();
+  }
+  return out;
+}
+
 TEST(RealImages, FindsEveryTagTheirOwnDetectorFinds) {
   if (!RealData()) GTEST_SKIP() << "ORTHOCAL_REALDATA is not set; skipping the real-image counts";
   const std::map<std::string, std::pair<target::TargetSpec, int>> expected = {
       // The peer detector's counts are 36 on every 6 x 6 frame and 66 on iphone.png. top.png is
-      // not there yet (22 now; libapriltag alone finds 19 at its best); its floor keeps what works.
+      // not there yet (29 now, 22 before the smooth-map recovery; libapriltag alone finds 19 at
+      // its best); its floor keeps what works.
       {"EuRoC.png", {KalibrGrid(6, 6), 36}}, {"TUM_VI.png", {KalibrGrid(6, 6), 36}},
-      {"right.png", {KalibrGrid(6, 6), 36}}, {"top.png", {KalibrGrid(6, 6), 20}},
+      {"right.png", {KalibrGrid(6, 6), 36}}, {"top.png", {KalibrGrid(6, 6), 29}},
       {"iphone.png", {KalibrGrid(6, 11), 66}}};
   for (const auto& [name, e] : expected) {
     const std::string path = std::string(RealData()) + "/aprilgrid-rs/" + name;
@@ -126,13 +169,32 @@ TEST(RealImages, FindsEveryTagTheirOwnDetectorFinds) {
     const target::BoardGeometry board(e.first);
     const BoardDetector detector(board);
     const ImageDetection d = detector.Detect(io::ReadGrayImage(path));
-    std::printf("%s: %d tags (%d recovered), %d rejected\n", name.c_str(), d.tags_detected, d.tags_recovered,
-                d.tags_rejected);
+    // Every corner against an independent fit of its neighbours' corners: a wrong id, or a
+    // corner on the wrong structure, is a pitch or a cell away.
+    double worst = 0;
+    int checked = 0;
+    std::map<int, std::array<const DetectedCorner*, 4>> by_tag;
+    for (const DetectedCorner& c : d.corners) by_tag[c.tag_id][c.corner] = &c;
+    for (const auto& [id, corners] : by_tag) {
+      const auto predicted = FromNeighbours(board, d, id);
+      if (!predicted) continue;
+      for (int k = 0; k < 4; ++k) {
+        if (!corners[k]) continue;
+        worst = std::max(worst, ((*predicted)[k] - Eigen::Vector2d(corners[k]->pixel_x, corners[k]->pixel_y)).norm());
+        ++checked;
+      }
+    }
+    std::printf("%s: %d tags (%d recovered), %d rejected, %d corners (%d refined, %d repaired, %d dropped); "
+                "%d checked against their neighbours, worst %.3f px\n",
+                name.c_str(), d.tags_detected, d.tags_recovered, d.tags_rejected, static_cast<int>(d.corners.size()),
+                d.corners_refined, d.corners_repaired, d.corners_dropped, checked, worst);
     if (e.second == 36 || e.second == 66) {
       EXPECT_EQ(d.tags_detected, e.second) << name;
     } else {
       EXPECT_GE(d.tags_detected, e.second) << name;
     }
+    EXPECT_LE(worst, 1.0) << name;
+    EXPECT_GE(checked, static_cast<int>(d.corners.size()) / 2) << name;
     for (const DetectedCorner& c : d.corners) ASSERT_TRUE(board.HasTag(c.tag_id));
   }
 }
@@ -152,7 +214,7 @@ TEST(RealImages, AgreesWithYacOnItsMocapImages) {
   const target::BoardGeometry board(KalibrGrid(6, 6));
   const BoardDetector detector(board);
   std::vector<double> distances;
-  int images = 0;
+  int images = 0, theirs = 0;
   for (const auto& entry : fs::directory_iterator(root / "corners/data")) {
     const fs::path image = root / "images/data" / (entry.path().stem().string() + ".jpg");
     if (!fs::exists(image)) continue;
@@ -164,6 +226,7 @@ TEST(RealImages, AgreesWithYacOnItsMocapImages) {
     while (std::getline(in, line)) {
       if (line.empty() || line[0] == '#') continue;
       const auto f = SplitCsv(line);
+      ++theirs;
       const auto it = ours.find({std::stoi(f[10]), std::stoi(f[11])});
       if (it == ours.end()) continue;
       // Board coordinates identical; yac's pixels are libapriltag's minus half a pixel, i.e. OpenCV's.
@@ -176,8 +239,13 @@ TEST(RealImages, AgreesWithYacOnItsMocapImages) {
   ASSERT_GT(distances.size(), 500u);
   std::sort(distances.begin(), distances.end());
   const double median = distances[distances.size() / 2];
-  std::printf("yac mocap: %d images, %zu shared corners, median distance %.3f px\n", images, distances.size(), median);
-  EXPECT_LE(median, 0.3);
+  std::printf("yac mocap: %d images, %zu of yac's %d corners matched, median distance %.3f px\n", images,
+              distances.size(), theirs, median);
+  // Targets (issue 13): median ≤ 0.15 px, met (0.144); ≥ 97 % of yac's corners matched, not met
+  // (3782 of 4008, 94.4 %: corners dropped by the check against the neighbours, on tags of
+  // 2–3 px a cell). The floor keeps what works.
+  EXPECT_LE(median, 0.15);
+  EXPECT_GE(static_cast<int>(distances.size()), 3700);
 }
 
 TEST(RealImages, MatchesAprilRoboticsExpectedOutput) {
@@ -243,6 +311,22 @@ TEST(RealImages, AnImageWithoutATargetGivesNoDetections) {
   const ImageDetection d = detector.Detect(io::ReadGrayImage(path.string()));
   EXPECT_EQ(d.tags_detected, 0);
   EXPECT_TRUE(d.corners.empty());
+}
+
+}  // namespace
+}  // namespace orthocal::detect
+
+namespace orthocal::detect {
+namespace {
+
+TEST(PoseWarning, FlagsTooFewOrCollinearTags) {
+  const target::BoardGeometry board(KalibrGrid(6, 6));
+  EXPECT_EQ(PoseWarning(board, {}), "no tags found");
+  EXPECT_THAT(PoseWarning(board, {14}), ::testing::HasSubstr("only 1 tag"));
+  EXPECT_THAT(PoseWarning(board, {6, 7, 9, 11}), ::testing::HasSubstr("one row"));
+  EXPECT_THAT(PoseWarning(board, {2, 8, 32}), ::testing::HasSubstr("one column"));
+  EXPECT_EQ(PoseWarning(board, {0, 7}), "");
+  EXPECT_EQ(PoseWarning(board, {0, 1, 6}), "");
 }
 
 }  // namespace

@@ -1,8 +1,10 @@
 // orthocal detect: finds the target in every capture of a manifest.
 #include <unistd.h>
 
+#include <array>
 #include <cstdio>
 #include <filesystem>
+#include <map>
 #include <memory>
 #include <string>
 
@@ -37,18 +39,28 @@ void WriteOverlay(const std::string& dir, const detect::ManifestDetection& all, 
   if (gray.depth() == CV_16U) gray.convertTo(gray, CV_8U, 1.0 / 257.0);
   cv::cvtColor(gray, view, cv::COLOR_GRAY2BGR);
   const int scale = std::max(1, view.cols / 800);
-  for (size_t i = 0; i + 3 < c.detection.corners.size(); i += 4) {
+  // By tag: a tag whose corners were dropped has fewer than four, and its outline skips them.
+  std::map<int, std::array<const detect::DetectedCorner*, 4>> by_tag;
+  for (const detect::DetectedCorner& d : c.detection.corners) {
+    by_tag[d.tag_id][d.corner] = &d;  // value-initialised: absent corners are null
+  }
+  for (const auto& [id, corners] : by_tag) {
     cv::Point2d centre(0, 0);
-    for (size_t k = i; k < i + 4; ++k) {
-      const detect::DetectedCorner& d = c.detection.corners[k];
-      const cv::Point2d p(d.pixel_x, d.pixel_y);
-      centre += p / 4.0;
-      const cv::Point2d q(c.detection.corners[i + (k - i + 1) % 4].pixel_x, c.detection.corners[i + (k - i + 1) % 4].pixel_y);
-      cv::line(view, p, q, cv::Scalar(255, 160, 0), 1, cv::LINE_AA);
-      cv::circle(view, p, 3 * scale, d.refined ? cv::Scalar(0, 220, 0) : cv::Scalar(0, 220, 255), 1, cv::LINE_AA);
+    int n = 0;
+    for (int k = 0; k < 4; ++k) {
+      const detect::DetectedCorner* d = corners[k];
+      if (!d) continue;
+      const cv::Point2d p(d->pixel_x, d->pixel_y);
+      centre += p;
+      ++n;
+      if (const detect::DetectedCorner* e = corners[(k + 1) % 4]) {
+        cv::line(view, p, cv::Point2d(e->pixel_x, e->pixel_y), cv::Scalar(255, 160, 0), 1, cv::LINE_AA);
+      }
+      cv::circle(view, p, 3 * scale, d->refined ? cv::Scalar(0, 220, 0) : cv::Scalar(0, 220, 255), 1, cv::LINE_AA);
     }
-    cv::putText(view, std::to_string(c.detection.corners[i].tag_id), centre - cv::Point2d(6 * scale, -4 * scale),
-                cv::FONT_HERSHEY_SIMPLEX, 0.4 * scale, cv::Scalar(0, 0, 255), scale, cv::LINE_AA);
+    centre /= n;
+    cv::putText(view, std::to_string(id), centre - cv::Point2d(6 * scale, -4 * scale), cv::FONT_HERSHEY_SIMPLEX,
+                0.4 * scale, cv::Scalar(0, 0, 255), scale, cv::LINE_AA);
   }
   // Mirror the manifest's relative layout inside DIR; an absolute or upward path keeps its name only,
   // so that nothing is ever written outside DIR.
@@ -82,20 +94,41 @@ int RunDetect(const DetectArgs& a) {
   const int tags = manifest.target.tag_count();
   std::printf("orthocal detect: %zu captures of a %d x %d %s grid (%d tags)\n", d.captures.size(),
               manifest.target.rows, manifest.target.cols, manifest.target.family.c_str(), tags);
-  std::printf("  %-36s %7s %6s %10s %9s  %s\n", "image", "level", "tags", "recovered", "rejected", "intensity");
+  std::printf("  %-36s %7s %7s %9s %8s %8s %8s %7s  %s\n", "image", "level", "tags", "recovered", "rejected",
+              "corners", "refined", "dropped", "intensity");
+  int all_tags = 0, all_recovered = 0, all_rejected = 0, all_corners = 0, all_refined = 0, all_repaired = 0,
+      all_dropped = 0, weak = 0;
   for (const detect::CaptureDetection& c : d.captures) {
+    const detect::ImageDetection& e = c.detection;
     std::string intensity = c.intensity_source == "flat" ? "flat" : "white gaps";
     if (c.intensity_excluded) intensity += " (" + std::to_string(c.intensity_excluded) + " clipped px left out)";
-    if (c.detection.corners_dropped) {
-      intensity += "; " + std::to_string(c.detection.corners_dropped) + " corners dropped (off their neighbours' grid)";
-    }
-    std::printf("  %-36s %7.4g %3d/%-3d %9d %9d  %s\n", c.image.c_str(), c.level, c.detection.tags_detected, tags,
-                c.detection.tags_recovered, c.detection.tags_rejected, intensity.c_str());
-    if (c.detection.tags_detected == 0) {
+    std::printf("  %-36s %7.4g %3d/%-3d %9d %8d %8zu %8d %7d  %s\n", c.image.c_str(), c.level, e.tags_detected, tags,
+                e.tags_recovered, e.tags_rejected, e.corners.size(), e.corners_refined, e.corners_dropped,
+                intensity.c_str());
+    if (e.tags_detected == 0) {
       std::printf("    no target found in %s: check that the whole board is in view and the spec matches it\n",
                   c.image.c_str());
+    } else if (!e.pose_warning.empty()) {
+      std::printf("    warning: %s: %s\n", c.image.c_str(), e.pose_warning.c_str());
     }
+    if (e.corners_repaired) {
+      std::printf("    %d corners refined again from where their neighbours put them\n", e.corners_repaired);
+    }
+    all_tags += e.tags_detected;
+    all_recovered += e.tags_recovered;
+    all_rejected += e.tags_rejected;
+    all_corners += static_cast<int>(e.corners.size());
+    all_refined += e.corners_refined;
+    all_repaired += e.corners_repaired;
+    all_dropped += e.corners_dropped;
+    weak += !e.pose_warning.empty();
   }
+  std::printf("set: %d tags in %zu images (%d recovered from their neighbours, %d rejected); %d corners, %d refined "
+              "(%d of them again from their neighbours), %d dropped off their neighbours' grid",
+              all_tags, d.captures.size(), all_recovered, all_rejected, all_corners, all_refined, all_repaired,
+              all_dropped);
+  if (weak) std::printf("; %d images too weak for a pose", weak);
+  std::printf("\n");
   try {
     const calib::LatticeObservations lattice = calib::AssembleLattice(d, false);
     std::printf("lattice: %ld observations at %zu levels, %s\n", static_cast<long>(lattice.x.rows()),

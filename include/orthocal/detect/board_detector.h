@@ -1,20 +1,26 @@
 #pragma once
 // Finding an aprilgrid in an image: every tag, its id checked against the board and its
 // neighbours, missing tags recovered from the lattice, and every corner refined to subpixel
-// accuracy.
+// accuracy. Any rotation of the board in the image, steep tilts, fisheye edges and boards cut by
+// the frame's edge are handled alike: no stage assumes which way the rows run or that the whole
+// board is in view.
 //
-// Pipeline:
-//  1. libapriltag 3.3 on an 8-bit view of the image (16-bit images are stretched between robust
-//     percentiles for this step only), with the family widened for 2-bit borders.
-//  2. Ids not on the board are rejected; so is a tag whose corners disagree with every detected
-//     neighbour's prediction (a mis-decode, or a reflection of the grid).
-//  3. Second pass: every missing tag next to found ones is predicted from the homography of its
-//     found neighbours, and accepted when the cells sampled there match its own code.
-//  4. Refinement: near each corner, points on the tag's two outer edges are located along their
-//     normals (the mid-level crossing of the profile, with bilinear sampling) and a quadratic is
-//     fitted to each edge, so that curved (distorted) edges meet where they really meet. On
-//     Kalibr grids the corner squares' edges continue the tag's edges through the corner and are
-//     used as well.
+// Stages (each in its own file in src/detect/, with its own tests in tests/detect/):
+//  1. Tag search (tag_search.h): libapriltag 3.3 at decimation 1, 2 and 3 on an 8-bit view of
+//     the image (16-bit images are stretched between robust percentiles for this step only), the
+//     family widened for 2-bit borders; ids not on the board, and ids found twice, rejected.
+//  2. Neighbour check (neighbour_check.h): a tag whose corners disagree with every found
+//     neighbour's is a mis-decode or a reflection of the grid, and is rejected.
+//  3. Recovery (tag_recovery.h): every missing tag next to found ones is predicted from its
+//     neighbours (their homography, else their smooth map, which bends with a fisheye, else
+//     libapriltag on the predicted region), and accepted when its cells read its own code. The
+//     grid grows outward round by round; a tag partly outside the image is never recovered.
+//  4. Corner refinement (corner_refinement.h): the two edges at each corner fitted to the ramp
+//     pixels themselves (a probit-linear blurred-edge model, δ for the response), in three
+//     passes, the last with each edge's curvature from the neighbourhood's smooth map.
+//  5. Corner check (neighbour_check.h): each corner against the smooth map of its neighbours'
+//     corners; one far off is refined again from the prediction ("repaired"), or dropped.
+// What they share, the board's geometry and the maps from board to image, is board_frame.h.
 //
 // Pixel convention: OpenCV's, (0,0) is the centre of the top-left pixel. libapriltag's native
 // corners put (0,0) at the top-left pixel's corner; they are shifted by −0.5 px on the way in.
@@ -32,8 +38,8 @@ namespace orthocal::detect {
 
 struct DetectorOptions {
   double quad_decimate = 1.0;  // libapriltag's; 1 keeps small tags
-  bool refine = true;          // subpixel edge refinement (step 4)
-  bool second_pass = true;     // recovery of missing tags (step 3)
+  bool refine = true;          // subpixel refinement and the corner check (stages 4 and 5)
+  bool second_pass = true;     // recovery of missing tags (stage 3)
   int max_code_mismatches = 8; // cells of a predicted tag allowed to disagree with its code
 };
 
@@ -55,13 +61,21 @@ struct TagRejection {
 
 struct ImageDetection {
   int tags_detected = 0;   // accepted tags, recovered ones included
-  int tags_recovered = 0;  // of those, found by the second pass
+  int tags_recovered = 0;  // of those, found by the recovery stage
   int tags_rejected = 0;
-  int corners_dropped = 0;  // of accepted tags, corners far from where their neighbours put them
+  int corners_refined = 0;   // of the corners kept, refined to subpixel accuracy
+  int corners_repaired = 0;  // of those, refined again from where their neighbours put them
+  int corners_dropped = 0;   // of accepted tags, corners far from where their neighbours put them
   std::vector<int> tag_ids;  // accepted, ascending
   std::vector<TagRejection> rejections;
   std::vector<DetectedCorner> corners;  // by tag id, then corner 0..3; dropped ones left out
+  // Empty, or why these corners cannot give a pose: fewer than 2 tags, or every tag in one row
+  // or column of the board (collinear).
+  std::string pose_warning;
 };
+
+// The pose warning for a set of detected tags (see ImageDetection::pose_warning).
+std::string PoseWarning(const target::BoardGeometry& board, const std::vector<int>& tag_ids);
 
 // One tag as libapriltag reports it, in its native convention (for comparisons with its own
 // expected outputs).

@@ -1,0 +1,390 @@
+#include "corner_refinement.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <Eigen/Dense>
+
+#include "orthocal/target/tag_family.h"
+
+namespace orthocal::detect::internal {
+namespace {
+
+// A polynomial w = b0 + b1 t + b2 t² fitted to edge points in an edge-aligned frame.
+struct EdgeCurve {
+  Eigen::Vector2d origin, along, normal;
+  Eigen::Vector3d b = Eigen::Vector3d::Zero();
+  Eigen::Vector2d Point(double t) const { return origin + t * along + (b[0] + t * (b[1] + t * b[2])) * normal; }
+  Eigen::Vector2d Tangent(double t) const { return (along + (b[1] + 2 * t * b[2]) * normal).normalized(); }
+};
+
+// The standard normal quantile: Newton from the logistic approximation (p within [0.01, 0.99]).
+double InverseNormal(double p) {
+  double u = std::log(p / (1 - p)) / 1.702;
+  for (int i = 0; i < 4; ++i) {
+    const double cdf = 0.5 * std::erfc(-u / std::sqrt(2.0));
+    const double pdf = std::exp(-0.5 * u * u) / std::sqrt(2.0 * M_PI);
+    u -= (cdf - p) / pdf;
+  }
+  return u;
+}
+
+}  // namespace
+
+CornerRefiner::CornerRefiner(const BoardFrame& frame, const cv::Mat& gray, double full_scale)
+    : frame_(frame), gray_(gray), full_scale_(full_scale) {}
+
+std::optional<Eigen::Vector2d> CornerRefiner::Refine(const FoundTag& t, const cv::Matx33d& h, int k,
+                                                     std::optional<double> delta, std::vector<double>* deltas,
+                                                     const LocalMap* bend) const {
+  const target::TargetSpec& spec = frame_.spec();
+  const double s = frame_.tag_size(), p = frame_.pitch(), cell = frame_.cell(), full_scale = full_scale_;
+  const cv::Mat& gray = gray_;
+  // Board → image: the neighbourhood's smooth map where there is one (it bends with the lens
+  // and follows the scale's change across a tag), else the tag's homography.
+  auto to_image = [&](double bx, double by) { return bend ? (*bend)(Eigen::Vector2d(bx, by)) : Apply(h, bx, by); };
+  const cv::Point2d c = frame_.Corner(t.id, k);
+  const Eigen::Vector2d start = to_image(c.x, c.y);
+  // The two edges leaving corner k, towards corners k+1 and k−1, in board directions.
+  const cv::Point2d next = frame_.Corner(t.id, (k + 1) % 4), prev = frame_.Corner(t.id, (k + 3) % 4);
+  const Eigen::Vector2d dirs[2] = {Eigen::Vector2d(next.x - c.x, next.y - c.y).normalized(),
+                                   Eigen::Vector2d(prev.x - c.x, prev.y - c.y).normalized()};
+  const double px_per_cell = (to_image(c.x + cell, c.y) - start).norm();
+  const target::TagCells cells = target::GetTagCells(spec.family, t.id, spec.border_bits);
+  if (!(px_per_cell > 1.2)) return std::nullopt;  // too small to refine reliably
+  // Along the edge: with corner squares, 2.4 cells each side of the corner; without, most of
+  // the tag's side, so that the fit interpolates the corner rather than extrapolating to it.
+  const double reach = spec.corner_squares ? 2.4 : cells.border_cells - 0.6;
+  const double square = spec.corner_squares ? 0.9 * spec.gap() / cell : 0.0;
+  const double search = std::clamp(0.45 * px_per_cell, 1.5, 4.0);
+  EdgeCurve curves[2];
+  const auto [trow, tcol] = frame_.RowCol(t.id);
+  // Is the tag cell that contains board point (bx, by) white?
+  auto white_cell = [&](double bx, double by) {
+    const int cc = static_cast<int>(std::floor((bx - tcol * p) / cell)) + cells.offset;
+    const int rr = static_cast<int>(std::floor((trow * p + s - by) / cell)) + cells.offset;
+    return cc >= 0 && rr >= 0 && cc < cells.cells && rr < cells.cells && cells.at(rr, cc) == 0;
+  };
+  const int border = cells.offset == 0 ? (spec.border_bits == 2 ? 2 : 1) : 1;
+  // The tag's black and white levels, each a plane in the image (vignetting varies across a
+  // tag): black at the centres of the border's outer ring of cells, white in the gap beside
+  // each side, away from the corners. Their mean is each edge point's threshold. The ends of
+  // an edge's own profile would be biased where the border is thin: a 1-bit border is one cell,
+  // and its far edge's blur reaches into the profile.
+  std::optional<Eigen::Vector3d> black_plane, white_plane;
+  {
+    auto fit_plane = [](const std::vector<Eigen::Vector3d>& pts) -> std::optional<Eigen::Vector3d> {
+      if (pts.size() < 8) return std::nullopt;
+      Eigen::MatrixXd a(pts.size(), 3);
+      Eigen::VectorXd b(pts.size());
+      for (size_t i = 0; i < pts.size(); ++i) {
+        a.row(i) << 1.0, pts[i].x(), pts[i].y();
+        b[i] = pts[i].z();
+      }
+      return Eigen::Vector3d(a.colPivHouseholderQr().solve(b));
+    };
+    std::vector<Eigen::Vector3d> black, white;
+    const int n = cells.border_cells;
+    for (int r = 0; r < n; ++r) {
+      for (int q = 0; q < n; ++q) {
+        if (r != 0 && r != n - 1 && q != 0 && q != n - 1) continue;
+        const double bx = tcol * p + (q + 0.5) * cell, by = trow * p + s - (r + 0.5) * cell;
+        const Eigen::Vector2d px = to_image(bx, by);
+        if (const auto v = Sample(gray, px.x(), px.y())) black.emplace_back(px.x(), px.y(), *v);
+      }
+    }
+    const double out = std::min(0.5 * spec.gap(), cell);
+    for (int side = 0; side < 4; ++side) {
+      for (double u = 1.5 * cell; u <= s - 1.5 * cell + 1e-9; u += cell) {
+        const double bx = tcol * p + (side == 0 ? u : side == 1 ? s + out : side == 2 ? u : -out);
+        const double by = trow * p + (side == 0 ? -out : side == 1 ? u : side == 2 ? s + out : u);
+        const Eigen::Vector2d px = to_image(bx, by);
+        if (const auto v = Sample(gray, px.x(), px.y())) white.emplace_back(px.x(), px.y(), *v);
+      }
+    }
+    black_plane = fit_plane(black);
+    white_plane = fit_plane(white);
+  }
+  for (int e = 0; e < 2; ++e) {
+    const Eigen::Vector2d d = dirs[e], inward = dirs[1 - e];
+    const Eigen::Vector2d along_img = (to_image(c.x + d.x() * cell, c.y + d.y() * cell) - start).normalized();
+    EdgeCurve& curve = curves[e];
+    curve.origin = start;
+    curve.along = along_img;
+    curve.normal = Eigen::Vector2d(-along_img.y(), along_img.x());
+    // Edge samples: the tag's outer edge (black inside), the corner square's edge continuing it
+    // (black on the other side), and the border's inner edge where a white cell follows it
+    // (black outside, a known border width away). Under blur and a nonlinear response every
+    // edge appears shifted towards its white side by the same δ, which the fit estimates from
+    // the opposite polarities, so that b0 is the true edge.
+    struct Candidate {
+      double t;        // cells along d
+      double depth;    // cells along `inward`
+      int black_side;  // +1: black towards `inward`
+    };
+    std::vector<Candidate> candidates;
+    const double step_cells = std::max(0.1, std::min(0.3, 1.0 / px_per_cell));  // about 1 px apart
+    for (double tc = 0.6; tc <= reach + 1e-9; tc += step_cells) candidates.push_back({tc, 0.0, +1});
+    for (double tc = 0.6; tc <= std::min(reach, square) + 1e-9; tc += step_cells) candidates.push_back({-tc, 0.0, -1});
+    for (double tc = border + 0.4; tc <= std::max(reach, border + 2.0) + 1e-9; tc += step_cells) {
+      const double bx = c.x + d.x() * tc * cell + inward.x() * (border + 0.5) * cell;
+      const double by = c.y + d.y() * tc * cell + inward.y() * (border + 0.5) * cell;
+      // Away from the ends of a white run, where the inner edge turns a corner.
+      const double ax = d.x() * 0.4 * cell, ay = d.y() * 0.4 * cell;
+      if (white_cell(bx, by) && white_cell(bx - ax, by - ay) && white_cell(bx + ax, by + ay)) {
+        candidates.push_back({tc, static_cast<double>(border), -1});
+      }
+    }
+    std::vector<Eigen::Vector2d> points;
+    std::vector<double> polarity, offset, probit;
+    std::vector<char> outer;  // on the tag's own outer edge
+    const double step_px = step_cells * px_per_cell;
+    for (const Candidate& cand : candidates) {
+      const double bx = c.x + d.x() * cand.t * cell + inward.x() * cand.depth * cell;
+      const double by = c.y + d.y() * cand.t * cell + inward.y() * cand.depth * cell;
+      const Eigen::Vector2d q = to_image(bx, by);
+      const Eigen::Vector2d q_in = to_image(bx + inward.x() * cell, by + inward.y() * cell);
+      const Eigen::Vector2d nq = (q_in - q).normalized();  // across the edge, towards `inward`
+      const Eigen::Vector2d eq(-nq.y(), nq.x());
+      const double local_search = cand.depth > 0 ? std::min(search, 0.45 * (q_in - q).norm()) : search;
+      const double half = 0.5 * step_px;
+      // The pixels of this stretch of edge: within half a step along it, local_search across.
+      // The two sides' levels, for the checks, from a stretch at least 3 px long.
+      const double wide = std::max(half, 1.5);
+      const double rx = std::abs(eq.x()) * wide + std::abs(nq.x()) * local_search;
+      const double ry = std::abs(eq.y()) * wide + std::abs(nq.y()) * local_search;
+      const int x0 = static_cast<int>(std::ceil(q.x() - rx)), x1 = static_cast<int>(std::floor(q.x() + rx));
+      const int y0 = static_cast<int>(std::ceil(q.y() - ry)), y1 = static_cast<int>(std::floor(q.y() + ry));
+      if (x0 < 0 || y0 < 0 || x1 >= gray.cols || y1 >= gray.rows) continue;
+      struct Pix { Eigen::Vector2d x; double across, value; };
+      std::vector<Pix> pix;
+      double lo_sum = 0, hi_sum = 0;
+      int lo_n = 0, hi_n = 0;
+      for (int yy = y0; yy <= y1; ++yy) {
+        const float* row = gray.ptr<float>(yy);
+        for (int xx = x0; xx <= x1; ++xx) {
+          const Eigen::Vector2d x(xx, yy);
+          const double al = (x - q).dot(eq), ac = (x - q).dot(nq);
+          if (std::abs(al) > wide || std::abs(ac) > local_search) continue;
+          if (al >= -half && al < half) pix.push_back({x, ac, row[xx]});
+          if (ac < -0.5 * local_search) lo_sum += row[xx], ++lo_n;
+          if (ac > 0.5 * local_search) hi_sum += row[xx], ++hi_n;
+        }
+      }
+      if (lo_n == 0 || hi_n == 0) continue;
+      const double lo_end = lo_sum / lo_n, hi_end = hi_sum / hi_n;
+      // The black side must be where the board says it is.
+      if ((cand.black_side > 0) != (hi_end < lo_end)) continue;
+      if (std::abs(hi_end - lo_end) < 0.05 * full_scale) continue;
+      double black_level = std::min(lo_end, hi_end), white_level = std::max(lo_end, hi_end);
+      if (black_plane && white_plane) {
+        const Eigen::Vector3d at(1.0, q.x(), q.y());
+        black_level = at.dot(*black_plane);
+        white_level = at.dot(*white_plane);
+        if (!(white_level - black_level > 0.05 * full_scale)) continue;
+      }
+      const double towards_black = cand.black_side * nq.dot(curve.normal);
+      const double pol = towards_black > 0 ? 1.0 : -1.0;
+      // Where this sample's edge lies relative to the outer edge, across it, in px.
+      const Eigen::Vector2d q_outer = to_image(c.x + d.x() * cand.t * cell, c.y + d.y() * cand.t * cell);
+      const double off = (q - q_outer).dot(curve.normal);
+      for (const Pix& px : pix) {
+        // The fraction of black the pixel sees; its probit is the distance into black over σ.
+        const double frac = (white_level - px.value) / (white_level - black_level);
+        if (!(frac > 0.04 && frac < 0.96)) continue;
+        points.push_back(px.x);
+        polarity.push_back(pol);
+        outer.push_back(cand.depth == 0 && cand.black_side > 0);
+        offset.push_back(off);
+        probit.push_back(InverseNormal(frac));
+      }
+    }
+    if (points.size() < 8) return std::nullopt;
+    bool both = false;  // fit δ here, where both polarities are seen
+    for (size_t i = 1; i < polarity.size(); ++i) both = both || polarity[i] != polarity[0];
+    // A line where the corner squares continue the edge through the corner, so that the fit
+    // interpolates it: the curvature over ±2.4 cells costs less than a quadratic's noise there
+    // (simulated 2-bit grid, noise 1.5 DN: 0.051 -> 0.036 px RMS). A quadratic where the
+    // corner is extrapolated from one side, over most of the tag's side.
+    // Each pixel's probit towards black, oriented along the curve's normal, is linear in its
+    // position across: y = β (a − w(t) − δ·polarity), with w(t) = b0 + b1 t + b2 t² the edge and
+    // β = 1/σ. Regressed as y = c0 + c1 t + c2 t² + β a + c4 polarity: the probit is the noisy
+    // side, and the band of pixels taken (a selection on a) does not bias it. Rows are weighted
+    // by the normal density at the probit, as a probit's noise grows in the tails. δ, the shift
+    // towards white that blur and a nonlinear response give every edge, is fitted where both
+    // polarities are seen, and otherwise given.
+    struct Fit {
+      Eigen::Vector3d curve = Eigen::Vector3d::Zero();  // b0, b1, b2 (t in cells)
+      double delta = 0, curvature_se = 0, beta = 1;
+      bool ok = false;
+    };
+    // The edge's curvature where a smooth map of the neighbourhood gives it: fitted to the map
+    // along the edge, in the same frame and units as the fit's.
+    std::optional<double> fixed_b2;
+    if (bend) {
+      const Eigen::Vector2d m0 = (*bend)(Eigen::Vector2d(c.x, c.y));
+      Eigen::MatrixXd qa(9, 3);
+      Eigen::VectorXd qw(9);
+      for (int i = 0; i < 9; ++i) {
+        const double lo = spec.corner_squares ? -std::min(reach, square) : 0.0;
+        const double tc = lo + i * (reach - lo) / 8.0;
+        const Eigen::Vector2d mi = (*bend)(Eigen::Vector2d(c.x + d.x() * tc * cell, c.y + d.y() * tc * cell)) - m0;
+        const double tt = mi.dot(curve.along) / px_per_cell;
+        qa.row(i) << 1, tt, tt * tt;
+        qw[i] = mi.dot(curve.normal);
+      }
+      fixed_b2 = Eigen::Vector3d(qa.colPivHouseholderQr().solve(qw))[2];
+    }
+    auto solve = [&](const std::vector<int>& rows, bool quadratic, bool fit_delta, std::optional<double> given) {
+      if (fixed_b2) quadratic = false;
+      const int cols = 3 + (quadratic ? 1 : 0) + (fit_delta ? 1 : 0);
+      Eigen::MatrixXd as(rows.size(), cols);
+      Eigen::VectorXd ys(rows.size());
+      for (size_t r = 0; r < rows.size(); ++r) {
+        const int i = rows[r];
+        const double tt = (points[i] - start).dot(curve.along) / px_per_cell;  // cells: conditioning
+        double across = (points[i] - start).dot(curve.normal) - offset[i];
+        if (!fit_delta && given) across -= *given * polarity[i];
+        if (fixed_b2) across -= *fixed_b2 * tt * tt;
+        const double weight = std::exp(-0.5 * probit[i] * probit[i]);
+        int j = 0;
+        as(r, j++) = weight;
+        as(r, j++) = weight * tt;
+        if (quadratic) as(r, j++) = weight * tt * tt;
+        as(r, j++) = weight * across;
+        if (fit_delta) as(r, j++) = weight * polarity[i];
+        ys[r] = weight * polarity[i] * probit[i];
+      }
+      Fit fit;
+      if (static_cast<int>(rows.size()) < cols + 3) return fit;
+      const Eigen::VectorXd c = as.colPivHouseholderQr().solve(ys);
+      const double beta = c[quadratic ? 3 : 2];
+      if (!(beta > 0.2)) return fit;  // an edge sharper than σ = 5 px, and rising towards black
+      fit.beta = beta;
+      fit.curve << -c[0] / beta, -c[1] / beta, quadratic ? -c[2] / beta : fixed_b2.value_or(0.0);
+      if (fit_delta) fit.delta = -c[cols - 1] / beta;
+      if (quadratic) {
+        const double s2 = (as * c - ys).squaredNorm() / (rows.size() - cols);
+        const Eigen::MatrixXd cov = s2 * (as.transpose() * as).inverse();
+        fit.curvature_se = std::sqrt(std::max(0.0, cov(2, 2))) / beta;
+      }
+      fit.ok = true;
+      return fit;
+    };
+    std::vector<int> rows;
+    for (size_t i = 0; i < points.size(); ++i) {
+      rows.push_back(static_cast<int>(i));
+    }
+    // Without corner squares the corner is extrapolated from one side over most of the tag's
+    // side, where a lens bends it: a quadratic, kept where its curvature is significant.
+    // Corner squares continue the edge through the corner, and a line interpolates it.
+    const bool may_bend = !spec.corner_squares;
+    Fit fit = solve(rows, may_bend, both, delta);
+    if (!fit.ok) return std::nullopt;
+    // Once more without the pixels the first fit does not explain (a neighbouring structure
+    // caught by the search, a noise spike): residuals across, in px.
+    {
+      std::vector<double> r(rows.size());
+      for (size_t i = 0; i < rows.size(); ++i) {
+        const double tt = (points[i] - start).dot(curve.along) / px_per_cell;
+        const double edge = fit.curve[0] + tt * (fit.curve[1] + tt * fit.curve[2]) +
+                            (both ? fit.delta : delta.value_or(0.0)) * polarity[i];
+        r[i] = std::abs((points[i] - start).dot(curve.normal) - offset[i] - edge - polarity[i] * probit[i] / fit.beta);
+      }
+      std::vector<double> sorted = r;
+      std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+      const double limit = std::max(0.1, 3.0 * 1.4826 * sorted[sorted.size() / 2]);
+      std::vector<int> keep;
+      bool kept_positive = false, kept_negative = false;
+      for (size_t i = 0; i < rows.size(); ++i) {
+        if (r[i] > limit) continue;
+        keep.push_back(rows[i]);
+        (polarity[rows[i]] > 0 ? kept_positive : kept_negative) = true;
+      }
+      // δ stays determined only while both polarities remain.
+      if (!both || (kept_positive && kept_negative)) rows = keep;
+    }
+    fit = solve(rows, may_bend, both, delta);
+    if (!fit.ok) return std::nullopt;
+    curve.b << fit.curve[0], fit.curve[1] / px_per_cell, fit.curve[2] / (px_per_cell * px_per_cell);
+    if (both && deltas) {
+      // The shift of the outer edge alone, fitted as an edge seen with one polarity is, from
+      // where both polarities put it: what such edges are corrected by.
+      std::vector<int> outer_rows;
+      double outer_polarity = 0;
+      for (int i : rows) {
+        if (!outer[i]) continue;
+        outer_rows.push_back(i);
+        outer_polarity = polarity[i];
+      }
+      const Fit one_sided = solve(outer_rows, fit.curve[2] != 0.0, false, std::nullopt);
+      if (one_sided.ok && outer_rows.size() >= 8) deltas->push_back((one_sided.curve[0] - fit.curve[0]) * outer_polarity);
+    }
+  }
+  // Where the two curves meet: intersect their tangents, re-take the tangents there, repeat.
+  double t0 = 0, t1 = 0;
+  Eigen::Vector2d x = start;
+  for (int it = 0; it < 5; ++it) {
+    const Eigen::Vector2d p0 = curves[0].Point(t0), d0 = curves[0].Tangent(t0);
+    const Eigen::Vector2d p1 = curves[1].Point(t1), d1 = curves[1].Tangent(t1);
+    Eigen::Matrix2d m;
+    m << d0, -d1;
+    if (std::abs(m.determinant()) < 1e-6) return std::nullopt;
+    const Eigen::Vector2d st = m.inverse() * (p1 - p0);
+    x = p0 + st[0] * d0;
+    t0 = (x - curves[0].origin).dot(curves[0].along);
+    t1 = (x - curves[1].origin).dot(curves[1].along);
+  }
+  if ((x - start).norm() > 0.6 * px_per_cell + 1.0) return std::nullopt;
+  return x;
+}
+
+CornerFlags RefineAllCorners(const BoardFrame& frame, const CornerRefiner& refiner, TagSet* tags) {
+  CornerFlags refined;
+  for (auto& [id, t] : *tags) refined[id] = {false, false, false, false};
+  std::map<int, double> tag_delta;
+  std::optional<double> image_delta;
+  for (int pass = 0; pass < 3; ++pass) {
+    std::vector<double> all_deltas;
+    for (auto& [id, t] : *tags) {
+      const auto h = frame.TagHomography(t);
+      if (!h) continue;
+      // Edges seen with both polarities fit their own δ; the others take the tag's median from
+      // the pass before, or the image's. (One δ for the whole image is better with a linear
+      // response, worse under gamma 2.2: measured on the simulator, see docs/detection.md.)
+      std::optional<double> delta;
+      if (pass >= 1) delta = tag_delta.count(id) ? std::optional<double>(tag_delta[id]) : image_delta;
+      std::vector<double> deltas;
+      // The homography of the neighbours' corners, to repair a corner libapriltag misplaced.
+      const std::optional<cv::Matx33d> neighbour_h = pass == 0 ? frame.NeighbourHomography(*tags, id) : std::nullopt;
+      const std::optional<LocalMap> bend = pass == 2 ? frame.NeighbourhoodMap(*tags, id, true) : std::nullopt;
+      std::array<Eigen::Vector2d, 4> next;
+      for (int k = 0; k < 4; ++k) {
+        std::optional<Eigen::Vector2d> x = refiner.Refine(t, *h, k, delta, &deltas, bend ? &*bend : nullptr);
+        if (!x && neighbour_h) {
+          // libapriltag sometimes puts one corner of a quad on a corner square's far corner;
+          // start again from where the neighbours put it, with this tag's other corners.
+          FoundTag moved = t;
+          const cv::Point2d bc = frame.Corner(id, k);
+          moved.corners[k] = Apply(*neighbour_h, bc.x, bc.y);
+          if (const auto hm = frame.TagHomography(moved)) x = refiner.Refine(moved, *hm, k, delta, nullptr, nullptr);
+        }
+        refined[id][k] = refined[id][k] || x.has_value();  // a pass that fails keeps the last refined place
+        next[k] = x ? *x : t.corners[k];
+      }
+      t.corners = next;
+      if (!deltas.empty()) {
+        all_deltas.insert(all_deltas.end(), deltas.begin(), deltas.end());
+        std::nth_element(deltas.begin(), deltas.begin() + deltas.size() / 2, deltas.end());
+        tag_delta[id] = deltas[deltas.size() / 2];
+      }
+    }
+    if (!all_deltas.empty()) {
+      std::nth_element(all_deltas.begin(), all_deltas.begin() + all_deltas.size() / 2, all_deltas.end());
+      image_delta = all_deltas[all_deltas.size() / 2];
+    }
+  }
+  return refined;
+}
+
+}  // namespace orthocal::detect::internal

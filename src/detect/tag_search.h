@@ -1,0 +1,27 @@
+#pragma once
+// Stage 1 of the aprilgrid detector: the tag search. libapriltag at several scales on an 8-bit
+// view of the image, each tag's id checked against the board.
+
+#include <vector>
+
+#include <opencv2/core/mat.hpp>
+
+#include "apriltag_runner.h"
+#include "board_frame.h"
+#include "orthocal/detect/board_detector.h"
+
+namespace orthocal::detect::internal {
+
+// The detection image: the image itself when 8-bit; a 16-bit image stretched between its 0.5th
+// and 99.5th percentiles (for this step only: refinement works on the original values).
+cv::Mat EightBitView(const cv::Mat& gray);
+
+// libapriltag at decimation `first_decimate`, then 2 and 3 until every tag is found: full
+// resolution keeps small tags, decimation finds tags in soft or noisy images (fisheye frames)
+// that full resolution misses. Later scales only add ids not yet found. An id not on the board,
+// or found twice in one pass, is rejected with its reason. Corners are returned in OpenCV's
+// convention.
+TagSet SearchTags(const BoardFrame& frame, const AprilTagRunner& apriltag, const cv::Mat& view8,
+                  double first_decimate, std::vector<TagRejection>* rejections);
+
+}  // namespace orthocal::detect::internal
