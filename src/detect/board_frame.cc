@@ -45,7 +45,10 @@ std::optional<LocalMap> LocalMap::Fit(const std::vector<cv::Point2d>& board, con
       b.row(i) << pixel[use[i]].x, pixel[use[i]].y;
     }
     map.coef_ = a.colPivHouseholderQr().solve(b);
-    if (round == 1) break;
+    if (round == 1) {
+      map.residual_rms_ = std::sqrt((a * map.coef_ - b).squaredNorm() / (2.0 * (use.size() - 10)));
+      break;
+    }
     const Eigen::VectorXd r = (a * map.coef_ - b).rowwise().norm();
     std::vector<double> sorted(r.data(), r.data() + r.size());
     std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());

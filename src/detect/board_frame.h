@@ -49,12 +49,16 @@ class LocalMap {
   static std::optional<LocalMap> Fit(const std::vector<cv::Point2d>& board, const std::vector<cv::Point2d>& pixel,
                                      const Eigen::Vector2d& at, double scale);
   Eigen::Vector2d operator()(const Eigen::Vector2d& board) const;
+  // The RMS residual (px, per coordinate) of the pairs the final fit kept, corrected for the 10
+  // coefficients: how well the map follows the corners it was fitted to.
+  double residual_rms() const { return residual_rms_; }
 
  private:
   Eigen::Matrix<double, 1, 10> Basis(const Eigen::Vector2d& board) const;
   Eigen::Vector2d at_ = Eigen::Vector2d::Zero();
   double scale_ = 1;
   Eigen::Matrix<double, 10, 2> coef_ = Eigen::Matrix<double, 10, 2>::Zero();
+  double residual_rms_ = 0;
 };
 
 class BoardFrame {

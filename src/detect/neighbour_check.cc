@@ -38,7 +38,8 @@ CornerFlags CheckCornersAgainstNeighbours(const BoardFrame& frame, const CornerR
   for (auto& [id, t] : *tags) {
     const std::optional<LocalMap> map = frame.NeighbourhoodMap(*tags, id, false);
     if (!map) continue;
-    const double limit = std::max(0.35, 0.07 * BoardFrame::TagPixels(t) * frame.cell() / frame.tag_size());
+    const double limit = std::max({0.35, 0.07 * BoardFrame::TagPixels(t) * frame.cell() / frame.tag_size(),
+                                   4.0 * map->residual_rms()});
     for (int k = 0; k < 4; ++k) {
       const cv::Point2d bc = frame.Corner(id, k);
       const Eigen::Vector2d predicted = (*map)(Eigen::Vector2d(bc.x, bc.y));

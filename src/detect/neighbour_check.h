@@ -18,8 +18,9 @@ namespace orthocal::detect::internal {
 std::vector<int> RejectInconsistentTags(const BoardFrame& frame, TagSet* tags, std::vector<TagRejection>* rejections);
 
 // Stage 5: each corner against the smooth map of its tag's 3 × 3 neighbourhood (the neighbours'
-// corners only). A corner farther from the prediction than max(0.35 px, 7 % of a cell) locked
-// onto the wrong structure: it is refined again from the prediction, and dropped when that fails
+// corners only). A corner farther from the prediction than max(0.35 px, 7 % of a cell, 4 × the
+// map's own residual RMS, which is larger in a noisy image of small tags) locked onto the wrong
+// structure: it is refined again from the prediction, and dropped when that fails
 // too: a wrong corner costs a calibration far more than a missing one. `refined` is updated for
 // corners refined again; returns the corners dropped and counts the repaired ones.
 CornerFlags CheckCornersAgainstNeighbours(const BoardFrame& frame, const CornerRefiner& refiner, TagSet* tags,

@@ -239,13 +239,14 @@ TEST(RealImages, AgreesWithYacOnItsMocapImages) {
   ASSERT_GT(distances.size(), 500u);
   std::sort(distances.begin(), distances.end());
   const double median = distances[distances.size() / 2];
-  std::printf("yac mocap: %d images, %zu of yac's %d corners matched, median distance %.3f px\n", images,
-              distances.size(), theirs, median);
-  // Targets (issue 13): median ≤ 0.15 px, met (0.144); ≥ 97 % of yac's corners matched, not met
-  // (3782 of 4008, 94.4 %: corners dropped by the check against the neighbours, on tags of
-  // 2–3 px a cell). The floor keeps what works.
+  std::printf("yac mocap: %d images, %zu of yac's %d corners matched, median distance %.3f px, 99th percentile "
+              "%.3f px, max %.3f px\n",
+              images, distances.size(), theirs, median, distances[distances.size() * 99 / 100], distances.back());
+  // Targets (issue 13): median ≤ 0.15 px (measured 0.145) with ≥ 97 % of yac's corners matched
+  // (3947 of 4008, 98.5 %; 3842 before the neighbour check's tolerance followed the fit's own
+  // residual).
   EXPECT_LE(median, 0.15);
-  EXPECT_GE(static_cast<int>(distances.size()), 3700);
+  EXPECT_GE(distances.size() * 100, static_cast<size_t>(theirs) * 97);
 }
 
 TEST(RealImages, MatchesAprilRoboticsExpectedOutput) {
