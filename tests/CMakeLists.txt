@@ -48,7 +48,7 @@ orthocal_add_test(sim pose_generator LIBS orthocal::sim)
 orthocal_add_test(sim simulate LIBS orthocal::sim opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json)
 orthocal_add_test(cli target_command LIBS orthocal::io)
 add_dependencies(cli_target_command_test orthocal)
-orthocal_add_test(detect board_detector LIBS orthocal::detect orthocal::sim opencv_imgcodecs)
+orthocal_add_test(detect board_detector LIBS orthocal::detect orthocal::sim opencv_imgcodecs opencv_imgproc)
 orthocal_add_test(detect detector_sweep LIBS orthocal::detect orthocal::sim)
 orthocal_add_test(detect detector_stages LIBS orthocal::detect orthocal::sim)
 # The stages are internal: their headers are in src/detect.

@@ -4,6 +4,8 @@
 #include <cstdint>
 #include <set>
 
+#include <opencv2/imgproc.hpp>
+
 namespace orthocal::detect::internal {
 
 cv::Mat EightBitView(const cv::Mat& gray) {
@@ -25,11 +27,20 @@ TagSet SearchTags(const BoardFrame& frame, const AprilTagRunner& apriltag, const
                   double first_decimate, std::vector<TagRejection>* rejections) {
   TagSet tags;
   std::set<int> seen_ids, rejected_ids;
-  for (double decimate : {first_decimate, 2.0, 3.0}) {
+  // Where a Kalibr grid's corner squares touch the tags at their corners, a board turned about
+  // 45° in the image joins square and tag through side-adjacent pixels, and libapriltag finds
+  // one blob and no quad (a real TUM-VI frame turned 45°: 1 tag of 36). The image with its dark
+  // parts thinned by a pixel (a 3 × 3 maximum) separates them; its quads' corners lie about a
+  // pixel inside the tag's, which the refinement's search covers.
+  cv::Mat thinned;
+  const std::vector<std::pair<double, bool>> passes = {
+      {first_decimate, false}, {2.0, false}, {3.0, false}, {first_decimate, true}, {2.0, true}};
+  for (const auto& [decimate, thin] : passes) {
     if (static_cast<int>(seen_ids.size()) >= frame.spec().tag_count()) break;
     if (decimate < first_decimate) continue;
+    if (thin && thinned.empty()) cv::dilate(view8, thinned, cv::Mat::ones(3, 3, CV_8U));
     std::map<int, int> count;
-    const std::vector<RawTag> raws = apriltag.Detect(view8, decimate, true);
+    const std::vector<RawTag> raws = apriltag.Detect(thin ? thinned : view8, decimate, true);
     for (const RawTag& raw : raws) ++count[raw.id];
     for (const RawTag& raw : raws) {
       if (seen_ids.count(raw.id) || rejected_ids.count(raw.id)) continue;

@@ -18,7 +18,9 @@ cv::Mat EightBitView(const cv::Mat& gray);
 
 // libapriltag at decimation `first_decimate`, then 2 and 3 until every tag is found: full
 // resolution keeps small tags, decimation finds tags in soft or noisy images (fisheye frames)
-// that full resolution misses. Later scales only add ids not yet found. An id not on the board,
+// that full resolution misses. Then, if tags are still missing, on the image with its dark parts
+// thinned by a pixel, which separates a Kalibr grid's corner squares from the tags they touch
+// (a board turned about 45°). Later passes only add ids not yet found. An id not on the board,
 // or found twice in one pass, is rejected with its reason. Corners are returned in OpenCV's
 // convention.
 TagSet SearchTags(const BoardFrame& frame, const AprilTagRunner& apriltag, const cv::Mat& view8,
