@@ -160,10 +160,10 @@ TEST(RealImages, FindsEveryTagTheirOwnDetectorFinds) {
   if (!RealData()) GTEST_SKIP() << "ORTHOCAL_REALDATA is not set; skipping the real-image counts";
   const std::map<std::string, std::pair<target::TargetSpec, int>> expected = {
       // The peer detector's counts are 36 on every 6 x 6 frame and 66 on iphone.png. top.png is
-      // not there yet (29 now, 22 before the smooth-map recovery; libapriltag alone finds 19 at
-      // its best); its floor keeps what works.
+      // not there yet (33 now; 22 before issue 13's thinned search pass and smooth-map recovery;
+      // libapriltag alone finds 19 at its best); its floor keeps what works.
       {"EuRoC.png", {KalibrGrid(6, 6), 36}}, {"TUM_VI.png", {KalibrGrid(6, 6), 36}},
-      {"right.png", {KalibrGrid(6, 6), 36}}, {"top.png", {KalibrGrid(6, 6), 29}},
+      {"right.png", {KalibrGrid(6, 6), 36}}, {"top.png", {KalibrGrid(6, 6), 33}},
       {"iphone.png", {KalibrGrid(6, 11), 66}}};
   for (const auto& [name, e] : expected) {
     const std::string path = std::string(RealData()) + "/aprilgrid-rs/" + name;

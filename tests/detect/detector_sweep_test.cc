@@ -128,7 +128,7 @@ TEST_P(RotationSweep, FindsEveryTagInViewAtEveryAngle) {
     EXPECT_LE(o.far_off, 1) << what;
     // Every tag in view, and 0.05 px, up to 50° of tilt (40° on the fisheye). Beyond, issue 13's
     // target is not met: the far tags are foreshortened to about 1.5 px a cell and some are lost
-    // (measured at 60–70°: pinhole 33–36 of 36, rms ≤ 0.059 px; fisheye 22–33, rms ≤ 0.11 px).
+    // (measured at 60–70°: pinhole 33–36 of 36, rms ≤ 0.059 px; fisheye 22–33, rms ≤ 0.081 px).
     const double tilt = std::max(r.x(), r.y());
     if (tilt <= (fisheye ? 40 : 50)) {
       EXPECT_EQ(o.found_in_view, o.in_view) << what;
@@ -136,7 +136,7 @@ TEST_P(RotationSweep, FindsEveryTagInViewAtEveryAngle) {
       worst_rms = std::max(worst_rms, o.rms);
     } else {
       EXPECT_GE(o.found_in_view, fisheye ? 20 : 32) << what;
-      EXPECT_LE(o.rms, fisheye ? 0.12 : 0.065) << what;
+      EXPECT_LE(o.rms, fisheye ? 0.1 : 0.065) << what;
     }
   }
   std::printf("worst corner rms up to the full-recovery tilt: %.4f px\n", worst_rms);
