@@ -51,7 +51,7 @@ std::optional<Eigen::Vector2d> CornerRefiner::Refine(const FoundTag& t, const cv
                                    Eigen::Vector2d(prev.x - c.x, prev.y - c.y).normalized()};
   const double px_per_cell = (to_image(c.x + cell, c.y) - start).norm();
   const target::TagCells cells = target::GetTagCells(spec.family, t.id, spec.border_bits);
-  if (!(px_per_cell > 1.2)) return std::nullopt;  // too small to refine reliably
+  if (!(px_per_cell > 1.2 && px_per_cell < 1e4)) return std::nullopt;  // too small to refine reliably (or degenerate)
   // Along the edge: with corner squares, 2.4 cells each side of the corner; without, most of
   // the tag's side, so that the fit interpolates the corner rather than extrapolating to it.
   const double reach = spec.corner_squares ? 2.4 : cells.border_cells - 0.6;
@@ -145,6 +145,8 @@ std::optional<Eigen::Vector2d> CornerRefiner::Refine(const FoundTag& t, const cv
       const Eigen::Vector2d q = to_image(bx, by);
       const Eigen::Vector2d q_in = to_image(bx + inward.x() * cell, by + inward.y() * cell);
       const Eigen::Vector2d nq = (q_in - q).normalized();  // across the edge, towards `inward`
+      // A degenerate map (a point at infinity) gives no pixels.
+      if (!(std::abs(q.x()) < 1e6 && std::abs(q.y()) < 1e6 && nq.allFinite())) continue;
       const Eigen::Vector2d eq(-nq.y(), nq.x());
       const double local_search = cand.depth > 0 ? std::min(search, 0.45 * (q_in - q).norm()) : search;
       const double half = 0.5 * step_px;
