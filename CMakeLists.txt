@@ -77,7 +77,8 @@ orthocal_add_module(core
     src/core/polynomial_fit.cc
     src/core/text_file.cc
     src/core/scattered_fit.cc
-  PUBLIC Eigen3::Eigen)
+    src/core/json_input.cc
+  PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json)
 
 # The calibration models and calib.json: what evaluating a calibration needs, and nothing of the
 # detector, Ceres or OpenCV.

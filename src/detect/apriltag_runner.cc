@@ -61,6 +61,9 @@ AprilTagRunner::~AprilTagRunner() = default;
 
 std::vector<RawTag> AprilTagRunner::Detect(const cv::Mat& gray8, double quad_decimate, bool refine_edges) const {
   if (gray8.type() != CV_8UC1) throw InputError("libapriltag needs an 8-bit gray image");
+  // libapriltag's quad thresholding reads out of bounds on images a few pixels across (a 6 px tall
+  // image crashes it). No tag fits in fewer than kMinApriltagSide pixels after decimation anyway.
+  if (std::min(gray8.cols, gray8.rows) < kMinApriltagSide * std::max(1.0, quad_decimate)) return {};
   apriltag_detector_t* td = pool_->Acquire(quad_decimate, refine_edges);
   image_u8_t im = {gray8.cols, gray8.rows, static_cast<int32_t>(gray8.step), const_cast<uint8_t*>(gray8.data)};
   zarray_t* found = apriltag_detector_detect(td, &im);

@@ -12,6 +12,9 @@
 
 namespace orthocal::detect::internal {
 
+// The smallest image side, after decimation, that Detect hands to libapriltag: 16 px.
+constexpr int kMinApriltagSide = 16;
+
 class AprilTagRunner {
  public:
   // `family` as in a target spec; `border_bits` widens the family for 2-bit borders.
@@ -21,7 +24,8 @@ class AprilTagRunner {
   AprilTagRunner& operator=(const AprilTagRunner&) = delete;
 
   // The tags libapriltag finds in an 8-bit gray image, in its native corner convention ((0,0) at
-  // the top-left pixel's corner), by id. Safe to call from several threads at once.
+  // the top-left pixel's corner), by id. None when the decimated image is smaller than
+  // kMinApriltagSide. Safe to call from several threads at once.
   std::vector<RawTag> Detect(const cv::Mat& gray8, double quad_decimate, bool refine_edges) const;
 
  private:

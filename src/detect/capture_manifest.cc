@@ -8,7 +8,7 @@
 
 #include "orthocal/core/error.h"
 #include "orthocal/io/atomic_file.h"
-#include "json_file.h"
+#include "orthocal/core/json_input.h"
 
 namespace orthocal::detect {
 namespace {
@@ -27,6 +27,8 @@ std::vector<ManifestImage> ReadList(const Json& j, const char* key, const std::s
     if (!item.is_object() || !item.contains("image") || !item.at("image").is_string()) {
       throw InputError(where + " needs an \"image\" path");
     }
+    const json::Object fields(item, where, {"image", "level", "pose"});
+    if (item.at("image").get<std::string>().empty()) throw InputError(where + ".image is empty; give the image's path");
     ManifestImage m;
     m.name = item.at("image").get<std::string>();
     m.path = (base / m.name).lexically_normal().string();
@@ -75,8 +77,9 @@ std::vector<std::string> CaptureManifest::PoseIds() const {
 }
 
 CaptureManifest LoadManifest(const std::string& path) {
-  const Json j = ReadJsonFile(path);
+  const Json j = json::ParseFile(path);
   if (!j.is_object()) throw InputError(path + ": a manifest must be a JSON object");
+  const json::Object top(j, path, {"target", "captures", "flats", "poses"});
   const fs::path base = fs::path(path).parent_path();
   CaptureManifest m;
   m.path = path;

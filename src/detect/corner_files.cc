@@ -11,7 +11,7 @@
 
 #include "orthocal/core/error.h"
 #include "orthocal/io/atomic_file.h"
-#include "json_file.h"
+#include "orthocal/core/json_input.h"
 #include "orthocal/io/csv.h"
 
 namespace orthocal::detect {
@@ -76,7 +76,7 @@ target::TargetSpec PointsTarget(const CornerFileOptions& options) {
 }
 
 ManifestDetection ReadDetectionsJson(const std::string& path) {
-  const Json j = ReadJsonFile(path);
+  const Json j = json::ParseFile(path);
   ManifestDetection d;
   d.manifest = path;
   try {

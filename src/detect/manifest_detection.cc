@@ -58,6 +58,18 @@ std::vector<WhiteSample> SampleWhiteGaps(const cv::Mat& image, const target::Boa
   return out;
 }
 
+// Throws unless a flat or dark frame has the capture's size and bit depth.
+void CheckSameFormat(const cv::Mat& other, const std::string& other_path, const char* what, const cv::Mat& image,
+                     const std::string& image_path) {
+  auto format = [](const cv::Mat& m) {
+    return std::to_string(m.cols) + "x" + std::to_string(m.rows) + " " + (m.depth() == CV_16U ? "16" : "8") + "-bit";
+  };
+  if (other.size() != image.size() || other.depth() != image.depth()) {
+    throw InputError(other_path + ": the " + what + " is " + format(other) + " but " + image_path + " is " + format(image) +
+                     "; flats and dark frames must come from the same camera in the same format");
+  }
+}
+
 }  // namespace
 
 ManifestDetection DetectManifest(const CaptureManifest& manifest, const DetectorOptions& options,
@@ -95,6 +107,11 @@ ManifestDetection DetectManifest(const CaptureManifest& manifest, const Detector
         const ManifestImage& m = manifest.captures[i];
         CaptureDetection& c = out.captures[i];
         const cv::Mat image = io::ReadGrayImage(m.path);
+        if (image.cols < kMinCaptureSide || image.rows < kMinCaptureSide) {
+          throw InputError(m.path + ": the image is " + std::to_string(image.cols) + "x" + std::to_string(image.rows) +
+                           ", too small to show a target; captures need at least " + std::to_string(kMinCaptureSide) +
+                           " px a side");
+        }
         c.image = m.name;
         c.level = m.level;
         c.pose = m.pose;
@@ -107,18 +124,15 @@ ManifestDetection DetectManifest(const CaptureManifest& manifest, const Detector
         }
         const cv::Mat flat = flat_at(m.level, m.pose);
         if (!flat.empty()) {
-          if (flat.size() != image.size()) {
-            throw InputError(manifest.FlatAt(m.level, m.pose)->path + ": the flat is " + std::to_string(flat.cols) + "x" +
-                             std::to_string(flat.rows) + " but " + m.path + " is " + std::to_string(image.cols) +
-                             "x" + std::to_string(image.rows) + "; flats must come from the same camera");
-          }
+          CheckSameFormat(flat, manifest.FlatAt(m.level, m.pose)->path, "flat", image, m.path);
           c.intensity_source = "flat";
           for (DetectedCorner& corner : c.detection.corners) {
             corner.intensity = SampleFlat(flat, corner.pixel_x, corner.pixel_y, &c.intensity_excluded);
           }
           // The dark frame at the same pixels: the level-0 plane of the intensity lattice.
           const cv::Mat dark = m.level > 0 ? flat_at(0.0, m.pose) : cv::Mat();
-          if (!dark.empty() && dark.size() == image.size()) {
+          if (!dark.empty()) {
+            CheckSameFormat(dark, manifest.FlatAt(0.0, m.pose)->path, "dark frame", image, m.path);
             int ignored = 0;
             for (DetectedCorner& corner : c.detection.corners) {
               corner.dark_intensity = SampleFlat(dark, corner.pixel_x, corner.pixel_y, &ignored);
@@ -142,6 +156,16 @@ ManifestDetection DetectManifest(const CaptureManifest& manifest, const Detector
     }
   });
   if (!first_error.empty()) throw InputError(first_error);
+  // One camera, one format: every capture of the size and bit depth of the first.
+  for (const CaptureDetection& c : out.captures) {
+    const CaptureDetection& f = out.captures.front();
+    if (c.width != f.width || c.height != f.height || c.bit_depth != f.bit_depth) {
+      throw InputError(manifest.path + ": " + c.image + " is " + std::to_string(c.width) + "x" + std::to_string(c.height) +
+                       " " + std::to_string(c.bit_depth) + "-bit but " + f.image + " is " + std::to_string(f.width) +
+                       "x" + std::to_string(f.height) + " " + std::to_string(f.bit_depth) +
+                       "-bit; every capture must come from one camera in one format");
+    }
+  }
   return out;
 }
 

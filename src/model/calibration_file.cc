@@ -1,11 +1,14 @@
 #include "orthocal/model/calibration_file.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
+#include <Eigen/LU>
 #include <nlohmann/json.hpp>
 
 #include "orthocal/core/error.h"
+#include "orthocal/core/json_input.h"
 #include "orthocal/core/text_file.h"
 
 namespace orthocal::model {
@@ -14,6 +17,9 @@ namespace {
 using Json = nlohmann::ordered_json;
 
 constexpr const char* kFormat = "orthocal-calibration";
+// The largest image a calibration may describe (docs/formats.md): what undistort's maps must hold.
+constexpr int kMaxModelSide = 65535;
+constexpr long long kMaxModelPixels = 1LL << 28;
 constexpr const char* kPixelConvention = "OpenCV: (0,0) is the centre of the top-left pixel";
 
 Json VectorJson(const Eigen::VectorXd& v) {
@@ -168,6 +174,12 @@ struct Reader {
     for (const Json& c : list) out.push_back(Component(c, where, inputs));
     return out;
   }
+  // The calibrated levels: at least one, finite.
+  std::vector<double> Levels(const Json& j) const {
+    const Eigen::VectorXd v = Vector(At(j, "levels", ""), "levels");
+    if (v.size() == 0) throw InputError(path + ": levels must list at least one level; recalibrate, or restore the file");
+    return std::vector<double>(v.data(), v.data() + v.size());
+  }
   std::vector<Outlier> Outliers(const Json& j) const {
     std::vector<Outlier> out;
     if (!j.contains("outliers") || !j["outliers"].is_array()) return out;
@@ -190,19 +202,28 @@ struct Reader {
 
 void ReadImage(const Reader& r, const Json& j, int* width, int* height, int* bit_depth) {
   const Json& image = r.At(j, "image", "");
-  *width = r.At(image, "width", "image.").get<int>();
-  *height = r.At(image, "height", "image.").get<int>();
-  *bit_depth = r.At(image, "bit_depth", "image.").get<int>();
-  if (*width < 1 || *height < 1 || *width > 100000 || *height > 100000) {
-    throw InputError(r.path + ": image.width and image.height must be 1..100000 px");
+  auto integer = [&](const char* key) {
+    const Json& v = r.At(image, key, "image.");
+    if (!v.is_number_integer()) throw InputError(r.path + ": image." + key + " must be a whole number, got " + v.dump());
+    const long long x = v.get<long long>();
+    return static_cast<int>(std::clamp<long long>(x, -1, 1LL << 30));
+  };
+  *width = integer("width");
+  *height = integer("height");
+  *bit_depth = integer("bit_depth");
+  if (*width < 1 || *height < 1 || *width > kMaxModelSide || *height > kMaxModelSide ||
+      static_cast<long long>(*width) * *height > kMaxModelPixels) {
+    throw InputError(r.path + ": image.width and image.height must be 1.." + std::to_string(kMaxModelSide) + " px, at most " +
+                     std::to_string(kMaxModelPixels >> 20) + " Mpx in all");
   }
+  if (*bit_depth != 8 && *bit_depth != 16) throw InputError(r.path + ": image.bit_depth must be 8 or 16");
 }
 
 PlaneModel ReadPlane(const Reader& r, const Json& j) {
   PlaneModel m;
   m.source = r.path;
   ReadImage(r, j, &m.width, &m.height, &m.bit_depth);
-  m.levels = r.At(j, "levels", "").get<std::vector<double>>();
+  m.levels = r.Levels(j);
   if (j.contains("manifest") && j["manifest"].is_string()) m.manifest = j["manifest"].get<std::string>();
   if (j.contains("intensity_source") && j["intensity_source"].is_string()) m.intensity_source = j["intensity_source"].get<std::string>();
   if (j.contains("dark_frame_used") && j["dark_frame_used"].is_boolean()) m.dark_used = j["dark_frame_used"].get<bool>();
@@ -215,6 +236,11 @@ PlaneModel ReadPlane(const Reader& r, const Json& j) {
   const Json& h = r.At(r.At(j, "homography", ""), "board_to_pixel", "homography.");
   for (int a = 0; a < 3; ++a) {
     for (int b = 0; b < 3; ++b) m.board_to_pixel(a, b) = r.Number(h.at(a).at(b), "homography.board_to_pixel");
+  }
+  const double scale = m.board_to_pixel.cwiseAbs().maxCoeff();
+  if (!(scale > 0) || !(std::abs(m.board_to_pixel.determinant()) > 1e-12 * scale * scale * scale)) {
+    throw InputError(r.path + ": homography.board_to_pixel is singular (all zero, or of rank < 3); recalibrate, or restore "
+                     "the file");
   }
   const Json& d = r.At(j, "domain", "");
   m.board_min = {r.Number(r.At(d, "board_x", "domain.").at(0), "domain.board_x"), r.Number(r.At(d, "board_y", "domain.").at(0), "domain.board_y")};
@@ -246,11 +272,7 @@ CameraModel ReadCamera(const Reader& r, const Json& j) {
   CameraModel m;
   m.source = r.path;
   ReadImage(r, j, &m.width, &m.height, &m.bit_depth);
-  m.levels = r.At(j, "levels", "").get<std::vector<double>>();
-  if (m.levels.empty()) throw InputError(r.path + ": levels must list at least one level");
-  for (double l : m.levels) {
-    if (!std::isfinite(l)) throw InputError(r.path + ": levels must be finite numbers");
-  }
+  m.levels = r.Levels(j);
   if (j.contains("manifest") && j["manifest"].is_string()) m.manifest = j["manifest"].get<std::string>();
   if (j.contains("target") && j["target"].is_object()) {
     m.target_json = j["target"].dump();
@@ -505,13 +527,7 @@ std::string ToJson(const CameraModel& m) {
 }
 
 CalibrationFile LoadCalibration(const std::string& path) {
-  const std::string text = ReadTextFile(path);
-  Json j;
-  try {
-    j = Json::parse(text);
-  } catch (const nlohmann::json::exception& e) {
-    throw InputError(path + ": not valid JSON (" + std::string(e.what()) + ")");
-  }
+  const Json j = json::ParseOrdered(ReadTextFile(path), path);
   const Reader r{path};
   if (!j.is_object() || !j.contains("format") || j["format"] != kFormat) {
     throw InputError(path + ": not an orthocal calibration (its \"format\" is not \"" + kFormat + "\"); write one with orthocal calibrate");

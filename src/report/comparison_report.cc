@@ -70,7 +70,6 @@ std::string WriteComparisonReport(const std::string& dir, const classical::Compa
   Table(h, c, "photometry", "Photometry (held-out levels " + levels + ")");
   for (const std::string& n : c.notes) h << "<p>Note: " << Html(n) << "</p>\n";
   h << "</body></html>\n";
-  std::filesystem::create_directories(dir);
   const std::string index = (std::filesystem::path(dir) / "index.html").string();
   io::WriteFileAtomically(index, h.str());
   return index;

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "orthocal/core/error.h"
+#include "orthocal/core/json_input.h"
 #include "orthocal/io/atomic_file.h"
 
 namespace orthocal::sim {
@@ -14,68 +15,10 @@ namespace {
 
 using Json = nlohmann::json;
 
-// Reads typed fields of one JSON object and rejects the ones it does not know.
-class Fields {
- public:
-  Fields(const Json& j, std::string where, std::set<std::string> known)
-      : j_(j), where_(std::move(where)) {
-    if (!j_.is_object()) throw InputError(where_ + " must be a JSON object");
-    for (const auto& item : j_.items()) {
-      if (!known.count(item.key())) {
-        std::string list;
-        for (const std::string& k : known) list += (list.empty() ? "" : ", ") + k;
-        throw InputError(where_ + ": unknown field '" + item.key() + "'; known: " + list);
-      }
-    }
-  }
-  bool Has(const char* key) const { return j_.contains(key); }
-  const Json& Raw(const char* key) const { return j_.at(key); }
-  std::string Name(const char* key) const { return where_ + "." + key; }
+using Fields = json::Object;
 
-  double Number(const char* key, double fallback) const {
-    if (!Has(key)) return fallback;
-    const Json& v = j_.at(key);
-    if (!v.is_number() || !std::isfinite(v.get<double>())) {
-      throw InputError(Name(key) + " must be a finite number");
-    }
-    return v.get<double>();
-  }
-  int Integer(const char* key, int fallback) const {
-    if (!Has(key)) return fallback;
-    const Json& v = j_.at(key);
-    if (!v.is_number_integer()) throw InputError(Name(key) + " must be an integer");
-    return v.get<int>();
-  }
-  bool Boolean(const char* key, bool fallback) const {
-    if (!Has(key)) return fallback;
-    if (!j_.at(key).is_boolean()) throw InputError(Name(key) + " must be true or false");
-    return j_.at(key).get<bool>();
-  }
-  std::string String(const char* key, const std::string& fallback) const {
-    if (!Has(key)) return fallback;
-    if (!j_.at(key).is_string()) throw InputError(Name(key) + " must be a string");
-    return j_.at(key).get<std::string>();
-  }
-  std::vector<double> Numbers(const char* key, size_t size) const {
-    const Json& v = j_.at(key);
-    if (!v.is_array() || (size && v.size() != size)) {
-      throw InputError(Name(key) + " must be a list of " +
-                       (size ? std::to_string(size) + " numbers" : std::string("numbers")));
-    }
-    std::vector<double> out;
-    for (const Json& e : v) {
-      if (!e.is_number() || !std::isfinite(e.get<double>())) {
-        throw InputError(Name(key) + " must hold finite numbers");
-      }
-      out.push_back(e.get<double>());
-    }
-    return out;
-  }
-
- private:
-  const Json& j_;
-  std::string where_;
-};
+// The largest simulated image side, as CameraModel checks it.
+constexpr int kMaxSimulatedSide = 20000;
 
 void Require(bool ok, const std::string& message) {
   if (!ok) throw InputError(message);
@@ -84,12 +27,7 @@ void Require(bool ok, const std::string& message) {
 }  // namespace
 
 Scene ParseScene(const std::string& text, const std::string& source, const std::string& base_dir) {
-  Json j;
-  try {
-    j = Json::parse(text);
-  } catch (const Json::parse_error& e) {
-    throw InputError(source + ": not valid JSON (" + std::string(e.what()) + ")");
-  }
+  const Json j = json::Parse(text, source);
   const Fields top(j, source,
                    {"type", "target", "camera", "pose", "poses", "pose_generator", "levels", "repeats",
                     "black_reflectance", "vignetting", "response", "noise", "blur_sigma", "bit_depth",
@@ -99,7 +37,7 @@ Scene ParseScene(const std::string& text, const std::string& source, const std::
   if (s.type == "paper_sensor") {
     s.paper_sigma = top.Number("sigma", s.paper_sigma);
     s.paper_cycles = top.Integer("cycles", s.paper_cycles);
-    s.seed = static_cast<std::uint64_t>(top.Integer("seed", 1));
+    s.seed = static_cast<std::uint64_t>(top.Integer("seed", 1, 0));
     Require(s.paper_sigma >= 0, top.Name("sigma") + " must be >= 0");
     Require(s.paper_cycles >= 1 && s.paper_cycles <= 1000, top.Name("cycles") + " must be 1..1000");
     return s;
@@ -118,10 +56,10 @@ Scene ParseScene(const std::string& text, const std::string& source, const std::
   const Fields cam(top.Raw("camera"), top.Name("camera"),
                    {"width", "height", "fx", "fy", "cx", "cy", "model", "k1", "k2", "k3", "k4", "p1", "p2"});
   CameraModel& c = s.camera;
-  c.width = cam.Integer("width", c.width);
-  c.height = cam.Integer("height", c.height);
-  c.fx = cam.Number("fx", c.fx);
-  c.fy = cam.Number("fy", c.fx);
+  c.width = cam.Integer("width", c.width, 8, kMaxSimulatedSide);
+  c.height = cam.Integer("height", c.height, 8, kMaxSimulatedSide);
+  c.fx = cam.Number("fx", c.fx, 1e-3);
+  c.fy = cam.Number("fy", c.fx, 1e-3);
   c.cx = cam.Number("cx", (c.width - 1) / 2.0);
   c.cy = cam.Number("cy", (c.height - 1) / 2.0);
   const std::string model = cam.String("model", "pinhole");
@@ -248,7 +186,7 @@ Scene ParseScene(const std::string& text, const std::string& source, const std::
     const Fields n(top.Raw("noise"), top.Name("noise"), {"read", "electrons_per_dn", "seed"});
     s.read_noise = n.Number("read", 0);
     s.electrons_per_dn = n.Number("electrons_per_dn", 0);
-    s.seed = static_cast<std::uint64_t>(n.Integer("seed", 1));
+    s.seed = static_cast<std::uint64_t>(n.Integer("seed", 1, 0));
     Require(s.read_noise >= 0, n.Name("read") + " must be >= 0");
     Require(s.electrons_per_dn >= 0, n.Name("electrons_per_dn") + " must be >= 0 (0: no shot noise)");
   }

@@ -151,7 +151,8 @@ cv::Mat RenderTargetImage(const BoardGeometry& board, double px_per_unit, double
 
 cv::Mat RenderDisplayImage(const BoardGeometry& board, int width, int height, int white_level) {
   if (width < 16 || height < 16 || width > 16384 || height > 16384) {
-    throw InputError("display size must be between 16x16 and 16384x16384 pixels");
+    throw InputError("display size " + std::to_string(width) + "x" + std::to_string(height) +
+                     ": it must be between 16x16 and 16384x16384 pixels");
   }
   if (white_level < 1 || white_level > 255) {
     throw InputError("white level must be an 8-bit code value 1..255, got " + std::to_string(white_level));

@@ -1,5 +1,6 @@
 #include "orthocal/target/target_spec.h"
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <sstream>
@@ -7,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "orthocal/core/error.h"
+#include "orthocal/core/json_input.h"
 #include "orthocal/io/atomic_file.h"
 #include "orthocal/target/tag_family.h"
 
@@ -44,7 +46,10 @@ std::map<std::string, std::string> ParseFlatYaml(const std::string& text, const 
         value.back() == value.front()) {
       value = value.substr(1, value.size() - 2);
     }
-    out[Trim(line.substr(0, colon))] = value;
+    const std::string key = Trim(line.substr(0, colon));
+    if (!out.emplace(key, value).second) {
+      throw InputError(source + ": line " + std::to_string(number) + ": '" + key + "' is given twice; keep one");
+    }
   }
   return out;
 }
@@ -63,6 +68,17 @@ double YamlNumber(const std::map<std::string, std::string>& y, const std::string
   }
 }
 
+// An integer field of the yaml: digits only, 1..limit.
+int YamlInteger(const std::map<std::string, std::string>& y, const std::string& key, const std::string& source,
+                int limit) {
+  const double v = YamlNumber(y, key, source);
+  if (v != std::floor(v) || v < 0 || v > limit) {
+    throw InputError(source + ": '" + key + "' must be a whole number from 0 to " + std::to_string(limit) + ", got '" +
+                     y.at(key) + "'");
+  }
+  return static_cast<int>(v);
+}
+
 TargetSpec FromKalibrYaml(const std::string& text, const std::string& source) {
   const auto y = ParseFlatYaml(text, source);
   const auto type = y.find("target_type");
@@ -71,12 +87,24 @@ TargetSpec FromKalibrYaml(const std::string& text, const std::string& source) {
     throw InputError(source + ": target_type '" + type->second +
                      "' is not supported; orthocal reads Kalibr 'aprilgrid' targets");
   }
-  auto pick = [&](const char* a, const char* b) {
-    return y.count(a) ? YamlNumber(y, a, source) : YamlNumber(y, b, source);
+  const std::vector<std::string> known = {"target_type", "tagCols", "tagRows", "tagSize", "tagSpacing", "codeOffset",
+                                          "tag_cols", "tag_rows", "tag_size", "tag_spacing"};
+  for (const auto& [key, value] : y) {
+    if (std::find(known.begin(), known.end(), key) != known.end()) continue;
+    const std::string near = json::Nearest(key, known);
+    throw InputError(source + ": unknown key '" + key + "'" + (near.empty() ? "" : "; did you mean '" + near + "'?") +
+                     " (a Kalibr aprilgrid has target_type, tagCols, tagRows, tagSize, tagSpacing, codeOffset)");
+  }
+  auto name = [&](const char* a, const char* b) -> std::string {
+    if (y.count(a) && y.count(b)) throw InputError(source + ": both '" + a + "' and '" + b + "' are given; keep one");
+    if (!y.count(a) && !y.count(b)) throw InputError(source + ": missing '" + a + "'");
+    return y.count(a) ? a : b;
   };
+  auto pick = [&](const char* a, const char* b) { return YamlNumber(y, name(a, b), source); };
   TargetSpec spec;
-  spec.rows = static_cast<int>(pick("tagRows", "tag_rows"));
-  spec.cols = static_cast<int>(pick("tagCols", "tag_cols"));
+  spec.rows = YamlInteger(y, name("tagRows", "tag_rows"), source, kMaxTargetSide);
+  spec.cols = YamlInteger(y, name("tagCols", "tag_cols"), source, kMaxTargetSide);
+  if (y.count("codeOffset")) spec.first_id = YamlInteger(y, "codeOffset", source, 1 << 20);
   spec.tag_size = pick("tagSize", "tag_size");
   spec.tag_spacing = pick("tagSpacing", "tag_spacing");
   spec.family = "tag36h11";
@@ -86,35 +114,19 @@ TargetSpec FromKalibrYaml(const std::string& text, const std::string& source) {
   return spec;
 }
 
-template <typename T>
-T Field(const Json& j, const char* key, const T& fallback, const std::string& source) {
-  if (!j.contains(key)) return fallback;
-  try {
-    return j.at(key).get<T>();
-  } catch (const std::exception&) {
-    throw InputError(source + ": field '" + key + "' has the wrong type");
-  }
-}
-
 // {"type": "chessboard", "cols": 9, "rows": 6, "square": 0.025, "units": "m"}: cols × rows inner
 // corners.
 TargetSpec ChessboardFromJson(const Json& j, const std::string& source) {
-  for (const auto& item : j.items()) {
-    const std::string& k = item.key();
-    if (k != "type" && k != "rows" && k != "cols" && k != "square" && k != "units" && k != "detector") {
-      throw InputError(source + ": unknown field '" + k + "'; a chessboard spec has type, cols, rows (inner corners), square, units, detector");
-    }
-  }
-  for (const char* required : {"rows", "cols", "square"}) {
-    if (!j.contains(required)) throw InputError(source + ": missing field '" + required + "' (chessboard: cols × rows inner corners, square side)");
-  }
+  const json::Object o(j, source, {"type", "rows", "cols", "square", "units", "detector"});
+  const std::string hint = "chessboard: cols x rows inner corners, square side";
+  for (const char* required : {"rows", "cols", "square"}) o.Require(required, hint);
   TargetSpec spec;
   spec.type = "chessboard";
-  spec.rows = Field<int>(j, "rows", 0, source);
-  spec.cols = Field<int>(j, "cols", 0, source);
-  spec.square = Field<double>(j, "square", 0.0, source);
-  spec.units = Field<std::string>(j, "units", spec.units, source);
-  spec.detector = Field<std::string>(j, "detector", "sb", source);
+  spec.rows = o.Integer("rows", 0, 2, kMaxTargetSide);
+  spec.cols = o.Integer("cols", 0, 2, kMaxTargetSide);
+  spec.square = o.Number("square", 0.0);
+  spec.units = o.String("units", spec.units);
+  spec.detector = o.String("detector", "sb");
   spec.family.clear();
   spec.border_bits = 0;
   spec.corner_squares = false;
@@ -124,31 +136,20 @@ TargetSpec ChessboardFromJson(const Json& j, const std::string& source) {
 TargetSpec FromJson(const Json& j, const std::string& source) {
   if (!j.is_object()) throw InputError(source + ": a target spec must be a JSON object");
   if (j.contains("type") && j.at("type") == "chessboard") return ChessboardFromJson(j, source);
-  static const char* kKnown[] = {"type", "family", "rows", "cols", "tag_size", "tag_spacing",
-                                 "border_bits", "corner_squares", "first_id", "units"};
-  for (const auto& item : j.items()) {
-    bool known = false;
-    for (const char* k : kKnown) known = known || item.key() == k;
-    if (!known) {
-      throw InputError(source + ": unknown field '" + item.key() +
-                       "'; a target spec has type, family, rows, cols, tag_size, tag_spacing, "
-                       "border_bits, corner_squares, first_id, units");
-    }
-  }
-  for (const char* required : {"rows", "cols", "tag_size", "tag_spacing"}) {
-    if (!j.contains(required)) throw InputError(source + ": missing field '" + required + "'");
-  }
+  const json::Object o(j, source, {"type", "family", "rows", "cols", "tag_size", "tag_spacing", "border_bits",
+                                   "corner_squares", "first_id", "units"});
+  for (const char* required : {"rows", "cols", "tag_size", "tag_spacing"}) o.Require(required);
   TargetSpec spec;
-  spec.type = Field<std::string>(j, "type", spec.type, source);
-  spec.family = Field<std::string>(j, "family", spec.family, source);
-  spec.rows = Field<int>(j, "rows", spec.rows, source);
-  spec.cols = Field<int>(j, "cols", spec.cols, source);
-  spec.tag_size = Field<double>(j, "tag_size", spec.tag_size, source);
-  spec.tag_spacing = Field<double>(j, "tag_spacing", spec.tag_spacing, source);
-  spec.border_bits = Field<int>(j, "border_bits", spec.border_bits, source);
-  spec.corner_squares = Field<bool>(j, "corner_squares", spec.border_bits == 2, source);
-  spec.first_id = Field<int>(j, "first_id", spec.first_id, source);
-  spec.units = Field<std::string>(j, "units", spec.units, source);
+  spec.type = o.String("type", spec.type);
+  spec.family = o.String("family", spec.family);
+  spec.rows = o.Integer("rows", spec.rows, 1, kMaxTargetSide);
+  spec.cols = o.Integer("cols", spec.cols, 1, kMaxTargetSide);
+  spec.tag_size = o.Number("tag_size", spec.tag_size);
+  spec.tag_spacing = o.Number("tag_spacing", spec.tag_spacing);
+  spec.border_bits = o.Integer("border_bits", spec.border_bits);
+  spec.corner_squares = o.Boolean("corner_squares", spec.border_bits == 2);
+  spec.first_id = o.Integer("first_id", spec.first_id);
+  spec.units = o.String("units", spec.units);
   return spec;
 }
 
@@ -158,13 +159,7 @@ TargetSpec ParseTargetSpec(const std::string& text, const std::string& source) {
   const std::string trimmed = Trim(text);
   TargetSpec spec;
   if (!trimmed.empty() && trimmed.front() == '{') {
-    Json j;
-    try {
-      j = Json::parse(trimmed);
-    } catch (const Json::parse_error& e) {
-      throw InputError(source + ": not valid JSON (" + std::string(e.what()) + ")");
-    }
-    spec = FromJson(j, source);
+    spec = FromJson(json::Parse(trimmed, source), source);
   } else if (trimmed.find("target_type") != std::string::npos) {
     spec = FromKalibrYaml(trimmed, source);
   } else {
@@ -191,8 +186,8 @@ void ValidateUnits(const TargetSpec& spec, const std::string& source) {
 
 void Validate(const TargetSpec& spec, const std::string& source) {
   if (spec.type == "chessboard") {
-    if (spec.rows < 2 || spec.cols < 2) {
-      throw InputError(source + ": a chessboard needs at least 2 x 2 inner corners (cols, rows), got " +
+    if (spec.rows < 2 || spec.cols < 2 || spec.rows > kMaxTargetSide || spec.cols > kMaxTargetSide) {
+      throw InputError(source + ": a chessboard needs 2.." + std::to_string(kMaxTargetSide) + " inner corners each way (cols, rows), got " +
                        std::to_string(spec.cols) + " x " + std::to_string(spec.rows));
     }
     if (!(std::isfinite(spec.square) && spec.square > 0)) {
@@ -215,8 +210,8 @@ void Validate(const TargetSpec& spec, const std::string& source) {
   } catch (const InputError& e) {
     throw InputError(source + ": family: " + e.what());
   }
-  if (spec.rows < 1 || spec.cols < 1) {
-    throw InputError(source + ": rows and cols must be at least 1, got " +
+  if (spec.rows < 1 || spec.cols < 1 || spec.rows > kMaxTargetSide || spec.cols > kMaxTargetSide) {
+    throw InputError(source + ": rows and cols must be 1.." + std::to_string(kMaxTargetSide) + ", got " +
                      std::to_string(spec.rows) + " x " + std::to_string(spec.cols));
   }
   if (!(std::isfinite(spec.tag_size) && spec.tag_size > 0)) {

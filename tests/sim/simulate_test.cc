@@ -21,8 +21,9 @@ using ::orthocal::testing::ErrorOf;
 using ::testing::HasSubstr;
 
 // A small scene: a 4 x 5 Kalibr grid, a barrel lens, a tilted pose, gamma response, vignetting.
+// The base scene with `extra` (", \"key\": value, ...") replacing or adding top-level fields.
 std::string SceneText(const std::string& extra = "") {
-  return R"({
+  nlohmann::json scene = nlohmann::json::parse(R"({
     "target": {"type": "aprilgrid", "family": "tag36h11", "rows": 4, "cols": 5,
                "tag_size": 0.06, "tag_spacing": 0.3, "border_bits": 2, "corner_squares": true},
     "camera": {"width": 400, "height": 300, "fx": 330, "fy": 330, "cx": 201.3, "cy": 148.9,
@@ -31,7 +32,12 @@ std::string SceneText(const std::string& extra = "") {
     "levels": [0.3, 1.0],
     "vignetting": {"v2": -0.4, "v4": 0.05, "center": [210, 140]},
     "response": {"model": "gamma", "gamma": 2.2, "gain": 230, "dark": 6},
-    "supersample": 8)" + extra + "}";
+    "supersample": 8})");
+  if (!extra.empty()) {
+    const nlohmann::json more = nlohmann::json::parse("{" + extra.substr(1) + "}");
+    for (const auto& [key, value] : more.items()) scene[key] = value;
+  }
+  return scene.dump();
 }
 
 Scene MakeScene(const std::string& extra = "") { return ParseScene(SceneText(extra), "scene.json", "."); }

@@ -5,6 +5,7 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include "orthocal/target/tag_family.h"
 #include "test_support.h"
@@ -79,11 +80,12 @@ TEST(TargetSpec, KnowsEveryFamilyLibapriltagShips) {
 }
 
 TEST(TargetSpec, RejectionsNameTheField) {
+  // A valid spec with `fields` (", \"key\": value, ...") replacing or adding fields.
   auto spec = [](const std::string& fields) {
-    return ErrorOf([&] {
-      ParseTargetSpec("{\"rows\": 6, \"cols\": 6, \"tag_size\": 0.088, \"tag_spacing\": 0.3" + fields + "}",
-                      "t.json");
-    });
+    nlohmann::json j = {{"rows", 6}, {"cols", 6}, {"tag_size", 0.088}, {"tag_spacing", 0.3}};
+    const nlohmann::json more = nlohmann::json::parse("{" + fields.substr(1) + "}");
+    for (const auto& [key, value] : more.items()) j[key] = value;
+    return ErrorOf([&] { ParseTargetSpec(j.dump(), "t.json"); });
   };
   EXPECT_THAT(spec(", \"family\": \"tag99h1\""), HasSubstr("t.json: family: unknown tag family 'tag99h1'"));
   EXPECT_THAT(spec(", \"family\": \"tag99h1\""), HasSubstr("tag36h11"));
@@ -100,10 +102,10 @@ TEST(TargetSpec, RejectionsNameTheField) {
               HasSubstr("corner_squares need a classic family"));
   EXPECT_THAT(spec(", \"colour\": \"red\""), HasSubstr("unknown field 'colour'"));
   EXPECT_THAT(spec(", \"units\": \"furlong\""), HasSubstr("units 'furlong' unknown"));
-  EXPECT_THAT(spec(", \"rows\": 0"), HasSubstr("rows and cols must be at least 1"));
+  EXPECT_THAT(spec(", \"rows\": 0"), HasSubstr("t.json.rows is 0; it must be an integer from 1 to 500"));
   EXPECT_THAT(spec(", \"type\": \"checkerboard\""), HasSubstr("type 'checkerboard' is not supported"));
   EXPECT_THAT(ErrorOf([] { ParseTargetSpec(R"({"rows": 6, "cols": 6, "tag_size": 0.088})", "t.json"); }),
-              HasSubstr("missing field 'tag_spacing'"));
+              HasSubstr("missing 'tag_spacing'"));
   EXPECT_THAT(ErrorOf([] { ParseTargetSpec("{\"rows\": 6,", "t.json"); }), HasSubstr("not valid JSON"));
   EXPECT_THAT(ErrorOf([] { ParseTargetSpec("target_type: 'checkerboard'\n", "k.yaml"); }),
               HasSubstr("target_type 'checkerboard' is not supported"));
@@ -134,7 +136,7 @@ TEST(TargetSpec, RejectsBadChessboards) {
   EXPECT_THAT(orthocal::testing::ErrorOf([] { ParseTargetSpec(R"({"type": "chessboard", "cols": 9, "rows": 6})", "cb.json"); }),
               ::testing::HasSubstr("square"));
   EXPECT_THAT(orthocal::testing::ErrorOf([] { ParseTargetSpec(R"({"type": "chessboard", "cols": 1, "rows": 6, "square": 1})", "cb.json"); }),
-              ::testing::HasSubstr("2 x 2"));
+              ::testing::HasSubstr("cols is 1; it must be an integer from 2 to 500"));
   EXPECT_THAT(orthocal::testing::ErrorOf([] {
                 ParseTargetSpec(R"({"type": "chessboard", "cols": 9, "rows": 6, "square": 1, "detector": "x"})", "cb.json");
               }),

@@ -226,6 +226,8 @@ int RunCalibrate(const CalibrateArgs& a) {
   options.outlier_sigma = a.outlier_sigma;
   options.use_dark = !a.no_dark;
   io::CheckNotAnInput(a.output, a.manifest);
+  io::CheckOutputFile(a.output, "-o");
+  if (!a.report.empty()) io::CheckOutputFolder(a.report, "--report");
   detect::CaptureManifest manifest;
   const detect::ManifestDetection d = ReadDetections(a.manifest, a.input, "calibrate", &manifest);
   for (const detect::ManifestImage& m : manifest.captures) io::CheckNotAnInput(a.output, m.path);
@@ -331,10 +333,11 @@ Command AddCalibrateCommand(CLI::App& app) {
   sub->add_option("--inverse-degrees", a->inverse_degrees,
                   "Inverse degrees S1,S2,S3 (pixel x, pixel y, intensity), or 'auto'")
       ->capture_default_str();
-  sub->add_option("--q", a->q, "Prior weight q of the estimator, in observations (0: least squares)")->capture_default_str();
+  sub->add_option("--q", a->q, "Prior weight q of the estimator, in observations (0: least squares)")->capture_default_str()->check(NumberIn(0, 1e12));
   sub->add_option("--outlier-sigma", a->outlier_sigma,
                   "Exclude observations whose leave-one-out residual exceeds this many robust sigmas (0: keep all)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(NumberIn(0, 1e6));
   sub->add_flag("--no-dark", a->no_dark, "Do not use the dark frame (a flat at level 0) as the intensity's level 0");
   sub->add_option("--report", a->report, "Write figures and index.html into this folder");
   sub->add_option("--core", a->core,

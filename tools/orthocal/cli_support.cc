@@ -2,11 +2,21 @@
 
 #include <unistd.h>
 
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <cstdlib>
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <exception>
 #include <iostream>
 
+#include <opencv2/core/utils/logger.hpp>
+
 #include "orthocal/core/error.h"
+#include "orthocal/core/json_input.h"
+#include "orthocal/io/atomic_file.h"
 #include "orthocal/model/camera_model.h"
 #include "orthocal/detect/capture_manifest.h"
 #include "orthocal/detect/corner_files.h"
@@ -56,6 +66,45 @@ void ParseCameraOptions(const std::string& degrees, const std::string& core, cam
   }
 }
 
+namespace {
+
+std::string Bound(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
+}  // namespace
+
+CLI::Validator NumberIn(double lo, double hi) {
+  return CLI::Validator(
+      [lo, hi](std::string& text) -> std::string {
+        char* end = nullptr;
+        const double v = std::strtod(text.c_str(), &end);
+        if (text.empty() || end != text.c_str() + text.size() || !std::isfinite(v)) {
+          return "'" + text + "' is not a finite number";
+        }
+        if (v < lo || v > hi) return "'" + text + "' is outside [" + Bound(lo) + ", " + Bound(hi) + "]";
+        return "";
+      },
+      "in [" + Bound(lo) + ", " + Bound(hi) + "]", "NUMBER");
+}
+
+CLI::Validator IntegerIn(long long lo, long long hi) {
+  return CLI::Validator(
+      [lo, hi](std::string& text) -> std::string {
+        char* end = nullptr;
+        errno = 0;
+        const long long v = std::strtoll(text.c_str(), &end, 10);
+        if (text.empty() || end != text.c_str() + text.size() || errno == ERANGE) {
+          return "'" + text + "' is not a whole number";
+        }
+        if (v < lo || v > hi) return "'" + text + "' is outside " + std::to_string(lo) + ".." + std::to_string(hi);
+        return "";
+      },
+      std::to_string(lo) + ".." + std::to_string(hi), "INTEGER");
+}
+
 void AddInputOptions(CLI::App* app, InputOptions* options) {
   app->add_option("--image-size", options->image_size,
                   "For a corner file: the images' size WxH (default: read from the images it names, beside it)");
@@ -94,7 +143,37 @@ detect::ManifestDetection ReadDetections(const std::string& input, const InputOp
   return d;
 }
 
+std::string OneLine(const std::string& text) {
+  size_t end = text.size();
+  while (end > 0 && std::isspace(static_cast<unsigned char>(text[end - 1]))) --end;
+  std::string out;
+  for (size_t i = 0; i < end;) {
+    const unsigned char c = static_cast<unsigned char>(text[i]);
+    // The length of a valid UTF-8 sequence starting here, or 0.
+    size_t n = c < 0x80 ? 1 : (c >> 5) == 0x6 ? 2 : (c >> 4) == 0xe ? 3 : (c >> 3) == 0x1e ? 4 : 0;
+    for (size_t k = 1; k < n; ++k) {
+      if (i + k >= end || (static_cast<unsigned char>(text[i + k]) >> 6) != 0x2) n = 0;
+    }
+    if (c == '\n') {
+      out += "\\n";
+    } else if (c == '\t') {
+      out += "\\t";
+    } else if (n == 0 || c < 0x20 || c == 0x7f) {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\x%02x", c);
+      out += buf;
+      n = 1;
+    } else {
+      out.append(text, i, n);
+    }
+    i += n;
+  }
+  return out;
+}
+
 int RunMain(int argc, char** argv) {
+  // OpenCV's own log lines (codec warnings) would break the one-line messages.
+  cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_SILENT);
   CLI::App app{
       "orthocal: calibrate a camera as a coordinate-and-brightness measuring device with "
       "polynomials orthonormal on the calibration lattice.",
@@ -111,6 +190,20 @@ int RunMain(int argc, char** argv) {
   commands.push_back(AddMapCommand(app));
   commands.push_back(AddCompareCommand(app));
 
+  // A mistyped command would reach CLI11 as a stray argument ("A subcommand is required").
+  if (argc > 1 && argv[1][0] != '-') {
+    const std::string name = argv[1];
+    std::vector<std::string> names;
+    for (const Command& c : commands) names.push_back(c.app->get_name());
+    if (std::find(names.begin(), names.end(), name) == names.end()) {
+      const std::string near = json::Nearest(name, names);
+      std::string list;
+      for (const std::string& n : names) list += (list.empty() ? "" : ", ") + n;
+      std::cerr << "orthocal: unknown command '" << OneLine(name) << "'"
+                << (near.empty() ? "" : "; did you mean '" + near + "'?") << " (commands: " << list << "); run 'orthocal --help' for usage\n";
+      return kExitBadInput;
+    }
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -122,21 +215,35 @@ int RunMain(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     std::string where = "orthocal";
     for (const CLI::App* sub : app.get_subcommands()) where += " " + sub->get_name();
-    std::cerr << where << ": " << e.what() << "; run '" << where << " --help' for usage\n";
+    std::cerr << where << ": " << OneLine(e.what()) << "; run '" << where << " --help' for usage\n";
     return kExitBadInput;
   }
   for (const Command& command : commands) {
     if (!command.app->parsed()) continue;
+    const std::string where = "orthocal " + command.app->get_name() + ": ";
+    int code = kExitFailure;
     try {
-      return command.run();
+      // Every output of the run is staged, and put in place only when the whole run succeeded.
+      io::OutputBatch outputs;
+      code = command.run();
+      // What was printed must have reached its reader (a full disk behind > file) before the
+      // outputs go in place.
+      if (std::fflush(stdout) != 0 || std::ferror(stdout)) {
+        std::cerr << where << "cannot write to standard output (" << std::strerror(errno) << "); nothing was written\n";
+        return kExitFailure;
+      }
+      if (code == kExitOk) outputs.Commit();
     } catch (const InputError& e) {
-      std::cerr << "orthocal " << command.app->get_name() << ": " << e.what() << "\n";
+      std::cerr << where << OneLine(e.what()) << "\n";
       return kExitBadInput;
+    } catch (const std::bad_alloc&) {
+      std::cerr << where << "out of memory; use smaller or fewer images\n";
+      return kExitFailure;
     } catch (const std::exception& e) {
-      std::cerr << "orthocal " << command.app->get_name() << ": internal error: " << e.what()
-                << "\n";
+      std::cerr << where << "internal error: " << OneLine(e.what()) << "\n";
       return kExitFailure;
     }
+    return code;
   }
   return kExitBadInput;  // unreachable: require_subcommand(1)
 }

@@ -49,8 +49,18 @@ detect::ManifestDetection ReadDetections(const std::string& input, const InputOp
 // radial terms up to degree R beyond it, the degree L in level); a core name or "auto".
 void ParseCameraOptions(const std::string& degrees, const std::string& core, camera::CameraCalibrationOptions* o);
 
+// A flag's value check: a finite number in [lo, hi] ("nan", "inf" and out-of-range values are
+// refused with the flag named, instead of silently becoming a default).
+CLI::Validator NumberIn(double lo, double hi);
+// A whole number in [lo, hi] (refuses "-1" for a seed, "2.5", "1e3").
+CLI::Validator IntegerIn(long long lo, long long hi);
+
 // Registers --image-size and --target on a subcommand.
 void AddInputOptions(CLI::App* app, InputOptions* options);
+
+// A message made safe to print as one line: trailing space dropped, newlines, tabs, control
+// characters and bytes that are not UTF-8 escaped.
+std::string OneLine(const std::string& text);
 
 // Parses argv, runs the chosen subcommand, and maps every error to one line on stderr and its
 // exit code.

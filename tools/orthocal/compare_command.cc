@@ -6,6 +6,7 @@
 #include <string>
 
 #include "cli_support.h"
+#include "orthocal/io/atomic_file.h"
 #include "orthocal/calib/calibration.h"
 #include "orthocal/classical/comparison.h"
 #include "orthocal/core/error.h"
@@ -28,6 +29,7 @@ struct CompareArgs {
 };
 
 int RunCompare(const CompareArgs& a) {
+  if (!a.report.empty()) io::CheckOutputFolder(a.report, "--report");
   classical::CompareOptions options;
   options.folds = a.folds;
   options.outlier_sigma = a.outlier_sigma;
@@ -80,13 +82,14 @@ Command AddCompareCommand(CLI::App& app) {
   sub->add_option("--report", a->report, "Write index.html with the tables and bars into this folder");
   sub->add_option("--folds", a->folds,
                   "Geometry folds K: tags in id order (views, for a multi-view set) go round-robin into K folds")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(IntegerIn(2, 1000));
   sub->add_option("--degrees", a->degrees,
                   "orthocal's forward degrees S1,S2,S3 in every fold (one pose), or the lens's degrees D[+rR][,L] (many views, "
                   "as calibrate takes them), or 'auto' (chosen per fold)")
       ->capture_default_str();
   sub->add_option("--core", a->core, "Many views: orthocal's core projection in every fold, or 'auto'")->capture_default_str();
-  sub->add_option("--outlier-sigma", a->outlier_sigma, "Outlier threshold, in robust sigmas: orthocal-rejecting's (one pose), orthocal's (many views)")->capture_default_str();
+  sub->add_option("--outlier-sigma", a->outlier_sigma, "Outlier threshold, in robust sigmas: orthocal-rejecting's (one pose), orthocal's (many views)")->capture_default_str()->check(NumberIn(1e-6, 1e6));
   sub->add_option("--only", a->only, "Compare only 'geometry' or 'photometry'");
   AddInputOptions(sub, &a->input);
   return {sub, [a]() { return RunCompare(*a); }};

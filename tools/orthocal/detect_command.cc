@@ -74,6 +74,8 @@ void WriteOverlay(const std::string& dir, const detect::ManifestDetection& all, 
 int RunDetect(const DetectArgs& a) {
   const detect::CaptureManifest manifest = detect::LoadManifest(a.manifest);
   if (!a.output.empty()) io::CheckNotAnInput(a.output, a.manifest);
+  if (!a.output.empty()) io::CheckOutputFile(a.output, "-o");
+  if (!a.overlay.empty()) io::CheckOutputFolder(a.overlay, "--overlay");
   detect::DetectorOptions options;
   options.refine = !a.no_refine;
   options.second_pass = !a.no_second_pass;

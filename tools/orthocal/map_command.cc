@@ -37,6 +37,17 @@ int Column(const io::CsvTable& in, const std::string& path, const std::string& n
 }
 
 // A camera model (many views): camera-frame points to pixels, or pixels to unit rays.
+// A plane model's polynomials overflow far beyond their domain: refuse the point rather than write
+// a NaN. `row` counts data rows from 0 (the header is line 1).
+void RequireFinite(const std::vector<double>& values, const std::string& input, size_t row) {
+  for (double v : values) {
+    if (!std::isfinite(v)) {
+      throw InputError(input + ":" + std::to_string(row + 2) +
+                       ": the point is so far outside the calibrated domain that its map overflows; remove it");
+    }
+  }
+}
+
 int RunCameraMap(const MapArgs& a, const model::CameraModel& m) {
   if (a.forward || a.inverse) {
     throw InputError(a.calibration + " is a camera model (many views): use --project (x,y,z -> pixel) or --unproject "
@@ -103,6 +114,7 @@ int RunCameraMap(const MapArgs& a, const model::CameraModel& m) {
 }
 
 int RunMap(const MapArgs& a) {
+  io::CheckOutputFile(a.output, "-o");
   io::CheckNotAnInput(a.output, a.input);
   io::CheckNotAnInput(a.output, a.calibration);
   const model::CalibrationFile file = model::LoadCalibration(a.calibration);
@@ -128,6 +140,7 @@ int RunMap(const MapArgs& a) {
       outside += !m.InBoardDomain(row[bx], row[by]) || level < m.level_min - 1e-12 || level > m.level_max + 1e-12;
       std::vector<double> r = {z.x(), z.y()};
       if (m.has_intensity()) r.push_back(z.z());
+      RequireFinite(r, a.input, out.rows.size());
       out.rows.push_back(r);
     }
   } else {
@@ -148,6 +161,7 @@ int RunMap(const MapArgs& a) {
                  std::hypot(back.x() - row[px], back.y() - row[py]) > 1.0;
       std::vector<double> r = {x.x(), x.y()};
       if (m.has_level_inverse()) r.push_back(x.z());
+      RequireFinite(r, a.input, out.rows.size());
       out.rows.push_back(r);
     }
   }

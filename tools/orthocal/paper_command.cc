@@ -230,7 +230,8 @@ Command AddPaperCommand(CLI::App& app) {
       ->check(CLI::Range(1, 1000000))
       ->capture_default_str();
   sub->add_option("--seed", args->seed, "First seed; the single-seed columns use this one")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(IntegerIn(0, 1LL << 62));
   Command command;
   command.app = sub;
   command.run = [args]() {

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "cli_support.h"
+#include "orthocal/io/atomic_file.h"
 #include "orthocal/core/error.h"
 #include "orthocal/sim/scene.h"
 #include "orthocal/sim/simulate.h"
@@ -24,6 +25,7 @@ struct SimulateArgs {
 };
 
 int RunSimulate(const SimulateArgs& a) {
+  io::CheckOutputFolder(a.output, "-o");
   sim::Scene scene = sim::LoadScene(a.scene);
   if (a.seed) scene.seed = *a.seed;
   if (a.corners && (!(*a.corners >= 0) || !std::isfinite(*a.corners))) {
@@ -65,7 +67,7 @@ Command AddSimulateCommand(CLI::App& app) {
       "manifest.json and truth.json with the exact pixel and intensity of every lattice point.");
   sub->add_option("scene", a->scene, "Scene file (.json)")->required();
   sub->add_option("-o,--output", a->output, "Output folder (created if missing)")->required();
-  sub->add_option("--seed", a->seed, "Noise seed, overriding the scene's");
+  sub->add_option("--seed", a->seed, "Noise seed, overriding the scene's")->check(IntegerIn(0, 1LL << 62));
   sub->add_option("--corners", a->corners,
                   "Also write corners.csv: the truth's corners with Gaussian noise of this many px (for calibrating apart "
                   "from the detector)");

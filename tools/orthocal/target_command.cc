@@ -34,6 +34,7 @@ std::string Extension(const std::string& path) {
 int RunTarget(const TargetArgs& a) {
   const target::BoardGeometry board(target::LoadTargetSpec(a.spec));
   io::CheckNotAnInput(a.output, a.spec);
+  io::CheckOutputFile(a.output, "-o");
   const std::string ext = Extension(a.output);
   const target::TargetSpec& spec = board.spec();
   if (!a.display.empty()) {
@@ -43,6 +44,9 @@ int RunTarget(const TargetArgs& a) {
       throw InputError("--display '" + a.display + "' must be WIDTHxHEIGHT, e.g. 1920x1080");
     }
     if (ext != ".png") throw InputError("-o " + a.output + ": --display writes a .png");
+    if (w < 16 || h < 16 || w > 16384 || h > 16384) {
+      throw InputError("--display '" + a.display + "': the display size must be between 16x16 and 16384x16384 pixels");
+    }
     const cv::Mat image = target::RenderDisplayImage(board, w, h, a.level);
     io::WriteImageAtomically(a.output, image);
     std::printf("orthocal target: wrote %s (%d x %d px, 8-bit gray, white = code value %d, "
@@ -86,14 +90,17 @@ Command AddTargetCommand(CLI::App& app) {
       "image. The format follows the extension of -o.");
   sub->add_option("spec", a->spec, "Target spec: .json, or Kalibr .yaml")->required();
   sub->add_option("-o,--output", a->output, "Output file: .png, .svg or .pdf")->required();
-  sub->add_option("--px-per-unit", a->px_per_unit, "PNG: pixels per board unit (default: 10 per tag cell)");
-  sub->add_option("--dpi", a->dpi, "PNG: dots per inch at true scale");
+  sub->add_option("--px-per-unit", a->px_per_unit, "PNG: pixels per board unit (default: 10 per tag cell)")
+      ->check(NumberIn(1e-9, 1e9));
+  sub->add_option("--dpi", a->dpi, "PNG: dots per inch at true scale")->check(NumberIn(1, 100000));
   sub->add_option("--paper", a->paper, "SVG/PDF: none (board plus margins), A4, A3 or letter")
       ->capture_default_str();
-  sub->add_option("--margin", a->margin, "PNG: white margin in board units (default: the quiet zone)");
+  sub->add_option("--margin", a->margin, "PNG: white margin in board units (default: the quiet zone)")
+      ->check(NumberIn(0, 1e9));
   sub->add_option("--display", a->display, "Full-screen monitor image WIDTHxHEIGHT, e.g. 1920x1080");
   sub->add_option("--level", a->level, "With --display: 8-bit code value of the target's white")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(IntegerIn(1, 255));
   return {sub, [a]() { return RunTarget(*a); }};
 }
 

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -53,12 +54,28 @@ std::vector<std::string> OutputPaths(const UndistortArgs& a, bool* single) {
   if (*single && a.photometric && fs::path(a.output).extension() == ".jpg") {
     throw InputError("-o " + a.output + ": photometric output is 16-bit PNG or 32-bit float TIFF, not JPEG");
   }
+  std::error_code ec;
+  if (!*single && fs::path(a.output).has_extension() && !fs::is_directory(a.output, ec)) {
+    throw InputError("-o " + a.output + ": '" + fs::path(a.output).extension().string() +
+                     "' is not an image format orthocal writes; give a .png, .tif or .jpg file, or a folder");
+  }
+  if (!*single) io::CheckOutputFolder(a.output, "-o");
   std::vector<std::string> outputs;
+  std::map<std::string, std::string> source_of;  // output → input, to refuse two inputs writing one output
   for (const std::string& in : a.inputs) {
     const std::string ext = a.photometric ? (a.float_output ? ".tif" : ".png") : fs::path(in).extension().string();
     outputs.push_back(*single ? a.output : (fs::path(a.output) / (fs::path(in).stem().string() + "_undistorted" + ext)).string());
+    io::CheckOutputFile(outputs.back(), "-o");
     io::CheckNotAnInput(outputs.back(), in);
     io::CheckNotAnInput(outputs.back(), a.calibration);
+    const auto [it, fresh] = source_of.emplace(outputs.back(), in);
+    if (!fresh) {
+      throw InputError(in + ": its output " + outputs.back() + " is also " + it->second +
+                       "'s; inputs with the same file name need separate runs or renaming");
+    }
+  }
+  for (const std::string& in : a.inputs) {
+    if (source_of.count(in)) throw InputError(in + ": this input would be overwritten by another's output; choose another -o");
   }
   return outputs;
 }
@@ -132,6 +149,7 @@ int RunCameraUndistort(const UndistortArgs& a, const model::CameraModel& model) 
   if (!a.mask.empty()) {
     for (const std::string& in : a.inputs) io::CheckNotAnInput(a.mask, in);
     io::CheckNotAnInput(a.mask, a.calibration);
+    io::CheckOutputFile(a.mask, "--mask");
   }
   const auto t0 = std::chrono::steady_clock::now();
   const correct::CameraUndistorter undistorter(model, options);
@@ -228,12 +246,15 @@ Command AddUndistortCommand(CLI::App& app) {
   sub->add_option("--geometry", a->geometry, "camera, plane or none")->capture_default_str();
   sub->add_flag("--photometric", a->photometric,
                 "Also convert intensities to true relative radiance (level units) through the inverse's level component");
-  sub->add_option("--level", a->level, "Level at which to evaluate the geometry (default: the top calibrated level)");
-  sub->add_option("--scale", a->scale, "Orthophoto scale for --geometry plane, px per board unit (default: about the image's)");
+  sub->add_option("--level", a->level, "Level at which to evaluate the geometry (default: the top calibrated level)")
+      ->check(NumberIn(0, 1e6));
+  sub->add_option("--scale", a->scale, "Orthophoto scale for --geometry plane, px per board unit (default: about the image's)")
+      ->check(NumberIn(0, 1e9));
   sub->add_option("--margin", a->margin,
                   "Treat this fraction of the corners' box beyond it as calibrated (default 0: no extrapolation)")
-      ->capture_default_str();
-  sub->add_option("--fill", a->fill, "Value of pixels outside the calibrated domain")->capture_default_str();
+      ->capture_default_str()
+      ->check(NumberIn(0, 1));
+  sub->add_option("--fill", a->fill, "Value of pixels outside the calibrated domain")->capture_default_str()->check(NumberIn(-1e30, 1e30));
   sub->add_flag("--float", a->float_output, "Photometric output as 32-bit float TIFF (default: 16-bit PNG)");
   sub->add_option("--alpha", a->alpha,
                   "Camera model: 0 keeps only pixels that see the frame (no black border), 1 keeps every source pixel; "

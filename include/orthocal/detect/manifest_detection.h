@@ -42,8 +42,12 @@ struct ManifestDetection {
   std::vector<CaptureDetection> captures;
 };
 
+// The smallest capture side: 32 px.
+constexpr int kMinCaptureSide = 32;
+
 // Reads and detects every capture. Throws InputError naming the image for a missing or corrupt
-// file, or a flat whose size differs from its capture. `progress(done, total)` may be empty.
+// file, a capture smaller than kMinCaptureSide, captures of different sizes or bit depths, or a
+// flat or dark frame whose size or bit depth differs from its capture. `progress(done, total)` may be empty.
 ManifestDetection DetectManifest(const CaptureManifest& manifest, const DetectorOptions& options = {},
                                  const std::function<void(int, int)>& progress = {});
 

@@ -11,8 +11,14 @@
 
 namespace orthocal::io {
 
-// Throws InputError naming the file when it is missing, not an image, or of a depth other than
-// 8 or 16 bits.
+// Limits on image inputs (docs/formats.md): the file's size, a side, and the pixel count.
+constexpr long long kMaxImageFileBytes = 1LL << 31;
+constexpr int kMaxImageSide = 65535;
+constexpr long long kMaxImagePixels = 1LL << 30;
+
+// Throws InputError naming the file when it is missing, not a regular file, beyond the limits
+// above, not a decodable image, or of a depth other than 8 or 16 bits. The decoders' own messages
+// are kept off stderr.
 cv::Mat ReadGrayImage(const std::string& path);
 // The same checks, keeping the channels: gray, or colour as BGR (alpha dropped).
 cv::Mat ReadImage(const std::string& path);

@@ -24,6 +24,10 @@
 
 namespace orthocal::target {
 
+// The most rows or columns of tags (or a chessboard's inner corners) a spec may have: 500.
+// Listed in docs/formats.md.
+constexpr int kMaxTargetSide = 500;
+
 struct TargetSpec {
   std::string type = "aprilgrid";
   std::string family = "tag36h11";
@@ -55,7 +59,8 @@ struct TargetSpec {
 TargetSpec ParseTargetSpec(const std::string& text, const std::string& source);
 // Reads and parses a file (.json, or .yaml/.yml for Kalibr).
 TargetSpec LoadTargetSpec(const std::string& path);
-// Throws InputError naming `source` and the field for: an unknown family, rows or cols < 1,
+// Throws InputError naming `source` and the field for: an unknown family, rows or cols < 1
+// or > kMaxTargetSide,
 // tag_size or tag_spacing <= 0 or not finite, border_bits other than 1 or 2 (2 only for
 // the classic square families), corner squares on a family whose bits reach outside its border,
 // first_id < 0, or ids beyond the family's size.
