@@ -33,8 +33,7 @@ ImageDetection BoardDetector::Detect(const cv::Mat& image) const {
     throw InputError("detection needs an 8- or 16-bit gray image");
   }
   const internal::BoardFrame frame(board_);
-  cv::Mat gray;  // float copy of the original intensities, for sampling and refinement
-  image.convertTo(gray, CV_32F);
+  const cv::Mat& gray = image;  // the original intensities, for sampling and refinement
   const double full_scale = image.depth() == CV_16U ? 65535.0 : 255.0;
   const cv::Mat view = internal::EightBitView(image);
   ImageDetection result;

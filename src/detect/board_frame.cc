@@ -24,9 +24,8 @@ std::optional<double> Sample(const cv::Mat& image, double x, double y) {
   if (!(x >= 0 && y >= 0 && x <= image.cols - 1.001 && y <= image.rows - 1.001)) return std::nullopt;
   const int x0 = static_cast<int>(x), y0 = static_cast<int>(y);
   const double fx = x - x0, fy = y - y0;
-  const float* r0 = image.ptr<float>(y0);
-  const float* r1 = image.ptr<float>(y0 + 1);
-  return (1 - fy) * ((1 - fx) * r0[x0] + fx * r0[x0 + 1]) + fy * ((1 - fx) * r1[x0] + fx * r1[x0 + 1]);
+  return (1 - fy) * ((1 - fx) * Pixel(image, x0, y0) + fx * Pixel(image, x0 + 1, y0)) +
+         fy * ((1 - fx) * Pixel(image, x0, y0 + 1) + fx * Pixel(image, x0 + 1, y0 + 1));
 }
 
 std::optional<LocalMap> LocalMap::Fit(const std::vector<cv::Point2d>& board, const std::vector<cv::Point2d>& pixel,

@@ -33,10 +33,23 @@ using TagSet = std::map<int, FoundTag>;
 // Per tag, per corner.
 using CornerFlags = std::map<int, std::array<bool, 4>>;
 
+// One pixel's value of an 8-bit, 16-bit or float one-channel image. The detector samples the
+// image as it came, so that a large frame costs no float copy.
+inline double Pixel(const cv::Mat& image, int x, int y) {
+  switch (image.depth()) {
+    case CV_8U:
+      return image.ptr<uchar>(y)[x];
+    case CV_16U:
+      return image.ptr<uint16_t>(y)[x];
+    default:
+      return image.ptr<float>(y)[x];
+  }
+}
+
 Eigen::Vector2d Apply(const cv::Matx33d& h, double x, double y);
 // Least-squares homography from point pairs (at least 4); nullopt when degenerate.
 std::optional<cv::Matx33d> FitHomography(const std::vector<cv::Point2d>& from, const std::vector<cv::Point2d>& to);
-// Bilinear sample of a CV_32F image; nullopt outside it.
+// Bilinear sample of a one-channel image (see Pixel); nullopt outside it.
 std::optional<double> Sample(const cv::Mat& image, double x, double y);
 
 // A smooth map board → pixel around a board point: a cubic in board coordinates fitted to the

@@ -163,14 +163,14 @@ std::optional<Eigen::Vector2d> CornerRefiner::Refine(const FoundTag& t, const cv
       double lo_sum = 0, hi_sum = 0;
       int lo_n = 0, hi_n = 0;
       for (int yy = y0; yy <= y1; ++yy) {
-        const float* row = gray.ptr<float>(yy);
         for (int xx = x0; xx <= x1; ++xx) {
           const Eigen::Vector2d x(xx, yy);
           const double al = (x - q).dot(eq), ac = (x - q).dot(nq);
           if (std::abs(al) > wide || std::abs(ac) > local_search) continue;
-          if (al >= -half && al < half) pix.push_back({x, ac, row[xx]});
-          if (ac < -0.5 * local_search) lo_sum += row[xx], ++lo_n;
-          if (ac > 0.5 * local_search) hi_sum += row[xx], ++hi_n;
+          const double v = Pixel(gray, xx, yy);
+          if (al >= -half && al < half) pix.push_back({x, ac, v});
+          if (ac < -0.5 * local_search) lo_sum += v, ++lo_n;
+          if (ac > 0.5 * local_search) hi_sum += v, ++hi_n;
         }
       }
       if (lo_n == 0 || hi_n == 0) continue;

@@ -27,7 +27,7 @@ namespace orthocal::detect::internal {
 
 class CornerRefiner {
  public:
-  // `gray`: the image as CV_32F; `full_scale`: 255 or 65535.
+  // `gray`: the image, 8- or 16-bit (or float), as it came; `full_scale`: 255 or 65535.
   CornerRefiner(const BoardFrame& frame, const cv::Mat& gray, double full_scale);
 
   // Corner k of `tag`, started where `h` (the tag's homography) puts it, or where `bend` does.

@@ -19,7 +19,7 @@ struct RecoveryOptions {
   int max_code_mismatches = 8;  // cells allowed to disagree with the tag's code
 };
 
-// `gray`: the image as CV_32F (for reading cells); `view8`: the 8-bit detection view. A tag is
+// `gray`: the image as it came (for reading cells); `view8`: the 8-bit detection view. A tag is
 // predicted with its found neighbours' homography, and where that reads too many cells wrong,
 // with its corners refined on the image's edges from there (`refiner`, when given), then by
 // libapriltag on the predicted region, enlarged and upsampled, and last with the smooth map of

@@ -23,8 +23,17 @@ cv::Mat EightBitView(const cv::Mat& gray) {
   return out;
 }
 
+double MemoryBoundDecimate(const cv::Mat& view8, double requested) {
+  // libapriltag's connected components take 8 bytes a pixel of the decimated image; above
+  // kFullResolutionPixels, decimating keeps the search within about 2 bytes a pixel.
+  const double pixels = static_cast<double>(view8.total());
+  if (pixels <= kFullResolutionPixels) return requested;
+  return std::max(requested, std::min(4.0, std::ceil(std::sqrt(pixels / kFullResolutionPixels))));
+}
+
 TagSet SearchTags(const BoardFrame& frame, const AprilTagRunner& apriltag, const cv::Mat& view8,
                   double first_decimate, std::vector<TagRejection>* rejections) {
+  first_decimate = MemoryBoundDecimate(view8, first_decimate);
   TagSet tags;
   std::set<int> seen_ids, rejected_ids;
   // Where a Kalibr grid's corner squares touch the tags at their corners, a board turned about

@@ -16,7 +16,14 @@ namespace orthocal::detect::internal {
 // and 99.5th percentiles (for this step only: refinement works on the original values).
 cv::Mat EightBitView(const cv::Mat& gray);
 
-// libapriltag at decimation `first_decimate`, then 2 and 3 until every tag is found: full
+// Above this many pixels (16 Mpx) the search starts decimated, to bound its memory.
+constexpr double kFullResolutionPixels = 16.0 * (1 << 20);
+// `requested`, or for an image above kFullResolutionPixels ceil(sqrt(pixels / it)) up to 4: a
+// 47 Mpx frame is searched at decimation 2, a 400 Mpx one at 4 (about 2 bytes a pixel in
+// libapriltag instead of 10).
+double MemoryBoundDecimate(const cv::Mat& view8, double requested);
+
+// libapriltag at decimation `first_decimate` (at least MemoryBoundDecimate's), then 2 and 3 until every tag is found: full
 // resolution keeps small tags, decimation finds tags in soft or noisy images (fisheye frames)
 // that full resolution misses. Then, if tags are still missing, on the image with its dark parts
 // thinned by a pixel, which separates a Kalibr grid's corner squares from the tags they touch
