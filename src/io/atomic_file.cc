@@ -27,6 +27,7 @@ struct PendingFile {
   int fd = -1;
   std::string named_temporary;
   fs::path target;
+  fs::path key;       // the target made absolute and canonical, to find two writes to one file
   std::string shown;  // the path as the user gave it
 };
 
@@ -179,9 +180,9 @@ void WriteFileAtomically(const std::string& path, const std::string& contents) {
     Place(f);
     return;
   }
-  const fs::path key = fs::weakly_canonical(fs::absolute(target, ec), ec);
+  f.key = fs::weakly_canonical(fs::absolute(target, ec), ec);
   for (const PendingFile& other : active_batch->files) {
-    if (fs::weakly_canonical(fs::absolute(other.target, ec), ec) == key) {
+    if (other.key == f.key) {
       Discard(f);
       throw InputError(path + ": two outputs of this run would both be written here ('" + other.shown + "' and '" + path +
                        "'); give them different names");
