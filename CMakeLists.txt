@@ -93,7 +93,7 @@ orthocal_add_module(crosscheck
   PRIVATE Ceres::ceres)
 
 orthocal_add_module(io
-  SOURCES src/io/atomic_file.cc src/io/image_io.cc src/io/csv.cc
+  SOURCES src/io/atomic_file.cc src/io/image_io.cc src/io/image_header.cc src/io/csv.cc
   PUBLIC orthocal::core opencv_core
   PRIVATE opencv_imgcodecs opencv_imgproc)
 

@@ -1,10 +1,14 @@
 #include "orthocal/io/csv.h"
 
+#include <cctype>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <optional>
 #include <sstream>
 
 #include "orthocal/core/error.h"
+#include "orthocal/core/text_file.h"
 #include "orthocal/io/atomic_file.h"
 
 namespace orthocal::io {
@@ -33,15 +37,7 @@ std::vector<std::string> Split(const std::string& line, char separator) {
   return cells;
 }
 
-bool IsNumber(const std::string& c) {
-  try {
-    size_t used = 0;
-    std::stod(c, &used);
-    return used == c.size();
-  } catch (const std::exception&) {
-    return false;
-  }
-}
+bool IsNumber(const std::string& c) { return ParseDecimal(c).has_value(); }
 
 }  // namespace
 
@@ -97,16 +93,18 @@ TextTable ReadTextTable(const std::string& path, char separator) {
 double CellNumber(const TextTable& t, size_t row, int column, const std::string& path) {
   const std::string& cell = t.rows[row][static_cast<size_t>(column)];
   const std::string where = path + ":" + std::to_string(t.lines[row]) + ": column " + t.header[static_cast<size_t>(column)];
-  double v = 0;
-  try {
-    size_t used = 0;
-    v = std::stod(cell, &used);
-    if (used != cell.size()) throw std::invalid_argument(cell);
-  } catch (const std::exception&) {
-    throw InputError(where + " holds '" + cell + "', not a number");
+  const std::optional<double> v = ParseDecimal(cell);
+  if (v) return *v;
+  const std::string lower = [&] {
+    std::string l;
+    for (char ch : cell) l += static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+    return l;
+  }();
+  if (lower.find("inf") != std::string::npos || lower.find("nan") != std::string::npos || std::strtod(cell.c_str(), nullptr) != 0.0) {
+    // A number, but not a finite decimal one (inf, nan, 1e400, 0x10).
+    throw InputError(where + " holds '" + cell + "', not a finite decimal number");
   }
-  if (!std::isfinite(v)) throw InputError(where + " is not finite");
-  return v;
+  throw InputError(where + " holds '" + cell + "', not a number");
 }
 
 CsvTable ReadCsv(const std::string& path) {

@@ -70,8 +70,10 @@ cv::Mat ReadImage(const std::string& path) {
     in.read(reinterpret_cast<char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
     if (!in) throw InputError(path + ": cannot read the image file");
   }
+  if (bytes.empty()) throw InputError(path + ": the file is empty; it is not an image");
+  ReadImageHeader(bytes.data(), bytes.size(), path);
   cv::Mat image;
-  if (!bytes.empty()) {
+  {
     QuietStderr quiet;
     try {
       image = cv::imdecode(bytes, cv::IMREAD_UNCHANGED);

@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "orthocal/core/error.h"
+#include "orthocal/core/text_file.h"
 #include "orthocal/core/json_input.h"
 #include "orthocal/io/atomic_file.h"
 #include "orthocal/target/tag_family.h"
@@ -58,14 +59,9 @@ double YamlNumber(const std::map<std::string, std::string>& y, const std::string
                   const std::string& source) {
   const auto it = y.find(key);
   if (it == y.end()) throw InputError(source + ": missing '" + key + "'");
-  try {
-    size_t used = 0;
-    const double v = std::stod(it->second, &used);
-    if (used != it->second.size()) throw std::invalid_argument("trailing");
-    return v;
-  } catch (const std::exception&) {
-    throw InputError(source + ": '" + key + "' must be a number, got '" + it->second + "'");
-  }
+  const std::optional<double> v = ParseDecimal(it->second);
+  if (!v) throw InputError(source + ": '" + key + "' must be a finite decimal number, got '" + it->second + "'");
+  return *v;
 }
 
 // An integer field of the yaml: digits only, 1..limit.

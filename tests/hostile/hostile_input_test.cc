@@ -243,6 +243,27 @@ TEST(HostileInput, Images) {
                      b[b.size() / 2] ^= 0x55;
                      Text(d / "crc.png", b);
                    })});
+  // Headers that claim more than orthocal decodes (8 GB and more from a few bytes), and formats it
+  // does not read: refused before any decoder runs.
+  auto be32 = [](uint32_t v) { return std::string{char(v >> 24), char(v >> 16), char(v >> 8), char(v)}; };
+  const std::string huge_png = std::string("\x89PNG\r\n\x1a\n", 8) + be32(13) + "IHDR" + be32(32000) + be32(32000) +
+                               std::string("\x10\x06\0\0\0", 5) + be32(0);
+  cases.push_back({"png_header_8gb", "detect m.json", "huge.png", with_capture("huge.png", [=](const fs::path& d) { Text(d / "huge.png", huge_png); })});
+  cases.push_back({"png_header_zero_width", "detect m.json", "w0.png", with_capture("w0.png", [=](const fs::path& d) {
+                     std::string b = huge_png;
+                     b.replace(16, 4, be32(0));
+                     Text(d / "w0.png", b);
+                   })});
+  cases.push_back({"jpeg_header_12gb", "detect m.json", "huge.jpg", with_capture("huge.jpg", [](const fs::path& d) {
+                     Text(d / "huge.jpg", std::string("\xff\xd8\xff\xc0\x00\x11\x08\xfd\xe8\xfd\xe8\x03", 12) + std::string(40, '\0'));
+                   })});
+  cases.push_back({"tiff_header_huge", "detect m.json", "huge.tif", with_capture("huge.tif", [](const fs::path& d) {
+                     // Little-endian, one directory of two LONG entries: 60000 x 60000.
+                     Text(d / "huge.tif", std::string("II*\0\x08\0\0\0\x02\0"
+                                                      "\x00\x01\x04\0\x01\0\0\0\x60\xea\0\0"
+                                                      "\x01\x01\x04\0\x01\0\0\0\x60\xea\0\0\0\0\0\0", 38));
+                   })});
+  cases.push_back({"gif_image", "detect m.json", "a.gif", with_capture("a.gif", [](const fs::path& d) { Text(d / "a.gif", "GIF89a\x10\0\x10\0\0\0\0;"); })});
   cases.push_back({"image_is_folder", "detect m.json", "f.png", with_capture("f.png", [](const fs::path& d) { fs::create_directories(d / "f.png"); })});
   cases.push_back({"image_dev_zero", "detect m.json", "zero.png", with_capture("zero.png", [](const fs::path& d) { fs::create_symlink("/dev/zero", d / "zero.png"); })});
   cases.push_back({"float_tiff", "detect m.json", "f.tif", with_capture("f.tif", [](const fs::path& d) { Png(d / "f.tif", 100, 100, CV_32F, 0.5); })});
@@ -349,7 +370,7 @@ TEST(HostileInput, TargetSpecs) {
        text("k.yaml", "target_type: 'aprilgrid'\ntagRows: 6\ntagCols: six\ntagSize: 0.088\ntagSpacing: 0.3\n")},
       {"yaml_size_zero", "target k.yaml -o t.png", "tag_size",
        text("k.yaml", "target_type: 'aprilgrid'\ntagRows: 6\ntagCols: 6\ntagSize: 0\ntagSpacing: 0.3\n")},
-      {"yaml_size_inf", "target k.yaml -o t.png", "tag_size",
+      {"yaml_size_inf", "target k.yaml -o t.png", "tagSize",
        text("k.yaml", "target_type: 'aprilgrid'\ntagRows: 6\ntagCols: 6\ntagSize: inf\ntagSpacing: 0.3\n")},
       {"yaml_checkerboard", "target k.yaml -o t.png", "checkerboard",
        text("k.yaml", "target_type: 'checkerboard'\ntargetCols: 6\ntargetRows: 7\n")},
@@ -494,6 +515,7 @@ TEST(HostileInput, CornerAndPointFiles) {
       {"map_missing_column", "map {W}/plane.json p.csv --forward -o existing.json", "board_y", files("p.csv", "board_x,level\n0.1,1\n")},
       {"map_not_number", "map {W}/plane.json p.csv --forward -o existing.json", "p.csv:2", files("p.csv", "board_x,board_y,level\n0.1,x,1\n")},
       {"map_nan", "map {W}/plane.json p.csv --forward -o existing.json", "p.csv:2", files("p.csv", "board_x,board_y,level\n0.1,nan,1\n")},
+      {"map_hex", "map {W}/plane.json p.csv --forward -o existing.json", "p.csv:2", files("p.csv", "board_x,board_y,level\n0x10,0.1,1\n")},
       {"map_level_outside", "map {W}/camera.json p.csv --project -o existing.json", "level", files("p.csv", "x,y,z,level\n0,0,1,7\n")},
       {"map_camera_flags", "map {W}/camera.json p.csv --forward -o existing.json", "--project", files("p.csv", "x,y,z\n0,0,1\n")},
       {"map_plane_flags", "map {W}/plane.json p.csv --project -o existing.json", "--forward", files("p.csv", "x,y,z\n0,0,1\n")},
@@ -517,6 +539,7 @@ TEST(HostileInput, Flags) {
   std::vector<Case> cases = {
       {"undistort_level_negative", "undistort {W}/plane.json in.png -o out.png --level -1", "--level", existing},
       {"undistort_level_nan", "undistort {W}/plane.json in.png -o out.png --level nan", "--level", existing},
+      {"undistort_level_hex", "undistort {W}/plane.json in.png -o out.png --level 0x1", "--level", existing},
       {"undistort_level_inf", "undistort {W}/plane.json in.png -o out.png --level inf", "--level", existing},
       {"undistort_level_word", "undistort {W}/plane.json in.png -o out.png --level high", "--level", existing},
       {"undistort_scale_negative", "undistort {W}/plane.json in.png -o out.png --geometry plane --scale -1", "--scale", existing},

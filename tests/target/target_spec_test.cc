@@ -110,7 +110,7 @@ TEST(TargetSpec, RejectionsNameTheField) {
   EXPECT_THAT(ErrorOf([] { ParseTargetSpec("target_type: 'checkerboard'\n", "k.yaml"); }),
               HasSubstr("target_type 'checkerboard' is not supported"));
   EXPECT_THAT(ErrorOf([] { ParseTargetSpec("target_type: 'aprilgrid'\ntagRows: 6\ntagCols: six\n", "k.yaml"); }),
-              HasSubstr("'tagCols' must be a number, got 'six'"));
+              HasSubstr("'tagCols' must be a finite decimal number, got 'six'"));
   EXPECT_THAT(ErrorOf([] { ParseTargetSpec("hello", "x.txt"); }), HasSubstr("neither a JSON target spec"));
 }
 

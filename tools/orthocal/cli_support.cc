@@ -15,6 +15,7 @@
 #include <opencv2/core/utils/logger.hpp>
 
 #include "orthocal/core/error.h"
+#include "orthocal/core/text_file.h"
 #include "orthocal/core/json_input.h"
 #include "orthocal/io/atomic_file.h"
 #include "orthocal/model/camera_model.h"
@@ -79,11 +80,9 @@ std::string Bound(double v) {
 CLI::Validator NumberIn(double lo, double hi) {
   return CLI::Validator(
       [lo, hi](std::string& text) -> std::string {
-        char* end = nullptr;
-        const double v = std::strtod(text.c_str(), &end);
-        if (text.empty() || end != text.c_str() + text.size() || !std::isfinite(v)) {
-          return "'" + text + "' is not a finite number";
-        }
+        const std::optional<double> parsed = ParseDecimal(text);
+        if (!parsed) return "'" + text + "' is not a finite decimal number";
+        const double v = *parsed;
         if (v < lo || v > hi) return "'" + text + "' is outside [" + Bound(lo) + ", " + Bound(hi) + "]";
         return "";
       },

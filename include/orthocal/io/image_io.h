@@ -5,6 +5,7 @@
 // value is used it is DN / 255 or DN / 65535. Colour images are converted to gray with OpenCV's
 // weights (0.299 R + 0.587 G + 0.114 B), keeping their depth.
 
+#include <cstddef>
 #include <string>
 
 #include <opencv2/core/mat.hpp>
@@ -15,9 +16,24 @@ namespace orthocal::io {
 constexpr long long kMaxImageFileBytes = 1LL << 31;
 constexpr int kMaxImageSide = 65535;
 constexpr long long kMaxImagePixels = 1LL << 30;
+// The decoded image's bytes (side × side × channels × bytes a sample), checked from the file's
+// header before anything is decoded: a 100-byte PNG may claim 32000² 16-bit RGBA, 8 GB.
+constexpr long long kMaxDecodedBytes = 1LL << 31;
+
+// What a file's header says, read without decoding it.
+struct ImageHeader {
+  std::string format;  // "PNG", "JPEG", "TIFF", "BMP" or "PNM"
+  long long width = 0, height = 0;
+  int channels = 0;          // as decoded (a palette is three)
+  int bytes_per_sample = 0;  // 1 or 2 (more for formats orthocal refuses later)
+};
+
+// The header of an image file's bytes; throws InputError naming `path` for a format orthocal does
+// not read, a header that is cut short or inconsistent, or a size beyond the limits above.
+ImageHeader ReadImageHeader(const unsigned char* bytes, size_t size, const std::string& path);
 
 // Throws InputError naming the file when it is missing, not a regular file, beyond the limits
-// above, not a decodable image, or of a depth other than 8 or 16 bits. The decoders' own messages
+// above (by its header, before decoding), not a decodable image, or of a depth other than 8 or 16 bits. The decoders' own messages
 // are kept off stderr.
 cv::Mat ReadGrayImage(const std::string& path);
 // The same checks, keeping the channels: gray, or colour as BGR (alpha dropped).
