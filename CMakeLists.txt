@@ -130,7 +130,7 @@ orthocal_add_module(detect
 target_include_directories(orthocal_detect SYSTEM PRIVATE ${APRILTAG_INCLUDE_DIR})
 
 orthocal_add_module(calib
-  SOURCES src/calib/observations.cc src/calib/lattice_assembly.cc src/calib/calibration.cc src/calib/calibration_file.cc
+  SOURCES src/calib/observations.cc src/calib/capture_screening.cc src/calib/lattice_assembly.cc src/calib/calibration.cc src/calib/calibration_file.cc
   PUBLIC orthocal::core orthocal::detect orthocal::model
   PRIVATE nlohmann_json::nlohmann_json)
 

@@ -61,6 +61,7 @@ orthocal_add_test(detect manifest_detection LIBS orthocal::detect orthocal::cali
 orthocal_add_test(cli detect_command LIBS orthocal::io nlohmann_json::nlohmann_json)
 add_dependencies(cli_detect_command_test orthocal)
 orthocal_add_test(calib calibration LIBS orthocal::calib orthocal::sim)
+orthocal_add_test(calib degraded_input LIBS orthocal::calib orthocal::sim opencv_imgcodecs opencv_imgproc nlohmann_json::nlohmann_json)
 orthocal_add_test(correct undistort LIBS orthocal::correct orthocal::calib orthocal::sim opencv_imgcodecs)
 orthocal_add_test(correct camera_undistort LIBS orthocal::correct orthocal::camera orthocal::sim opencv_calib3d)
 orthocal_add_test(cli calibrate_command LIBS orthocal::io nlohmann_json::nlohmann_json opencv_imgcodecs)

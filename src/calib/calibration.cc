@@ -157,8 +157,9 @@ struct ComponentSpec {
 FittedComponent FitComponent(const ComponentSpec& spec, const Observations& o, const CalibrationOptions& options,
                              const std::optional<std::vector<int>>& explicit_degrees,
                              const detect::ManifestDetection& detections, std::vector<Outlier>* outliers) {
-  std::vector<int> rows(o.size());
-  for (int i = 0; i < o.size(); ++i) rows[i] = i;
+  std::vector<int> all_rows(o.size());
+  for (int i = 0; i < o.size(); ++i) all_rows[i] = i;
+  std::vector<int> rows = all_rows;  // those in the fit
   const int groups = static_cast<int>(std::set<int>(o.group.begin(), o.group.end()).size());
   std::set<std::pair<double, double>> board_points;
   std::set<std::array<double, 3>> nodes;
@@ -175,17 +176,14 @@ FittedComponent FitComponent(const ComponentSpec& spec, const Observations& o, c
   FittedComponent out;
   out.name = spec.name;
   out.unit = spec.unit;
-  std::vector<int> degrees;
-  int board_total = -1;
-  if (explicit_degrees) {
-    degrees = *explicit_degrees;
-    if (static_cast<int>(degrees.size()) != spec.dims) {
-      throw InputError(spec.name + ": " + std::to_string(degrees.size()) + " degrees given for " +
-                       std::to_string(spec.dims) + " inputs; give S1,S2,S3");
-    }
-  } else {
-    // Coordinate search over tensor sets from the diagonal, then (where asked) total-degree sets
-    // over the board axes, keeping every trial.
+  if (explicit_degrees && static_cast<int>(explicit_degrees->size()) != spec.dims) {
+    throw InputError(spec.name + ": " + std::to_string(explicit_degrees->size()) + " degrees given for " +
+                     std::to_string(spec.dims) + " inputs; give S1,S2,S3");
+  }
+  // The degree search on the rows `use`: coordinate search over tensor sets from the diagonal,
+  // then (where asked) total-degree sets over the board axes, keeping every trial.
+  auto search = [&](const std::vector<int>& use, std::vector<int>* degrees, int* board_total) {
+    out.trials.clear();
     std::map<std::pair<std::vector<int>, int>, double> tried;
     auto evaluate = [&](const std::vector<int>& d, int total) {
       const auto key = std::make_pair(d, total);
@@ -193,7 +191,7 @@ FittedComponent FitComponent(const ComponentSpec& spec, const Observations& o, c
       if (it != tried.end()) return it->second;
       double loo = std::numeric_limits<double>::infinity();
       if (supported(d, total)) {
-        loo = FitWith(d, total, o, rows, spec.dims, spec.input_names, spec.name, options.q).loo_rms;
+        loo = FitWith(d, total, o, use, spec.dims, spec.input_names, spec.name, options.q).loo_rms;
       }
       tried[key] = loo;
       if (std::isfinite(loo)) out.trials.push_back({d, Terms(d, total), loo, total});
@@ -244,50 +242,130 @@ FittedComponent FitComponent(const ComponentSpec& spec, const Observations& o, c
         best_total = key.second;
       }
     }
-    degrees = best;
-    board_total = best_total;
+    *degrees = best;
+    *board_total = best_total;
     std::sort(out.trials.begin(), out.trials.end(), [](const DegreeTrial& a, const DegreeTrial& b) {
       return a.terms < b.terms || (a.terms == b.terms && std::tie(a.degrees, a.board_total) < std::tie(b.degrees, b.board_total));
     });
-  }
-  Trial t = FitWith(degrees, board_total, o, rows, spec.dims, spec.input_names, spec.name, options.q);
-  if (!t.fit) {
-    throw InputError(std::string(explicit_degrees ? "degrees " : "") + DegreesLabel(degrees, board_total) + " for " + spec.name +
-                     ": the lattice cannot support it (" + t.error + ")");
-  }
-  // Outliers: far beyond the robust spread of the studentised leave-one-corner-out residuals.
-  for (int round = 0; round < 3 && options.outlier_sigma > 0; ++round) {
-    std::vector<double> a(t.corner_z.data(), t.corner_z.data() + t.corner_z.size());
-    for (double& v : a) v = std::abs(v);
-    std::nth_element(a.begin(), a.begin() + a.size() / 2, a.end());
-    const double sigma = 1.4826 * a[a.size() / 2];
-    if (!(sigma > 0)) break;
-    std::vector<int> keep;
-    for (size_t r = 0; r < rows.size(); ++r) {
-      const double e = t.corner_loo[static_cast<Eigen::Index>(r)];
-      if (std::abs(t.corner_z[static_cast<Eigen::Index>(r)]) > options.outlier_sigma * sigma) {
-        const int i = rows[r];
-        Outlier x;
-        x.component = spec.name;
-        x.image = o.capture[i] >= 0 ? detections.captures[o.capture[i]].image : "";
-        x.tag_id = o.tag[i];
-        x.corner = o.corner[i];
-        x.board_x = o.x[i][0], x.board_y = o.x[i][1], x.level = o.x[i][2];
-        x.loo_residual = e;
-        // The robust spread of this residual: σ_robust × its own standard-deviation factor.
-        x.sigma = sigma * e / t.corner_z[static_cast<Eigen::Index>(r)];
-        outliers->push_back(x);
-        ++out.outliers;
-      } else {
-        keep.push_back(rows[r]);
-      }
+  };
+  // The fit with these degrees on every row, then outlier rounds: far beyond the robust spread of
+  // the studentised leave-one-corner-out residuals.
+  std::vector<Outlier> found;
+  std::vector<int> found_rows;  // their rows, in step
+  auto fit_excluding_outliers = [&](const std::vector<int>& degrees, int board_total) {
+    found.clear();
+    found_rows.clear();
+    rows = all_rows;
+    Trial t = FitWith(degrees, board_total, o, rows, spec.dims, spec.input_names, spec.name, options.q);
+    if (!t.fit) {
+      throw InputError(std::string(explicit_degrees ? "degrees " : "") + DegreesLabel(degrees, board_total) + " for " + spec.name +
+                       ": the lattice cannot support it (" + t.error + ")");
     }
-    if (keep.size() == rows.size()) break;
-    Trial again = FitWith(degrees, board_total, o, keep, spec.dims, spec.input_names, spec.name, options.q);
-    if (!again.fit) break;  // the degrees need the excluded points: keep them
-    rows = keep;
-    t = std::move(again);
+    for (int round = 0; round < 3 && options.outlier_sigma > 0; ++round) {
+      std::vector<double> a(t.corner_z.data(), t.corner_z.data() + t.corner_z.size());
+      for (double& v : a) v = std::abs(v);
+      std::nth_element(a.begin(), a.begin() + a.size() / 2, a.end());
+      const double sigma = 1.4826 * a[a.size() / 2];
+      if (!(sigma > 0)) break;
+      std::vector<int> keep;
+      std::vector<Outlier> round_found;
+      std::vector<int> round_rows;
+      for (size_t r = 0; r < rows.size(); ++r) {
+        const double e = t.corner_loo[static_cast<Eigen::Index>(r)];
+        if (std::abs(t.corner_z[static_cast<Eigen::Index>(r)]) > options.outlier_sigma * sigma) {
+          const int i = rows[r];
+          Outlier x;
+          x.component = spec.name;
+          x.image = o.capture[i] >= 0 ? detections.captures[o.capture[i]].image : "";
+          x.tag_id = o.tag[i];
+          x.corner = o.corner[i];
+          x.board_x = o.x[i][0], x.board_y = o.x[i][1], x.level = o.x[i][2];
+          x.loo_residual = e;
+          // The robust spread of this residual: σ_robust × its own standard-deviation factor.
+          x.sigma = sigma * e / t.corner_z[static_cast<Eigen::Index>(r)];
+          round_found.push_back(x);
+          round_rows.push_back(i);
+        } else {
+          keep.push_back(rows[r]);
+        }
+      }
+      if (keep.size() == rows.size()) break;
+      Trial again = FitWith(degrees, board_total, o, keep, spec.dims, spec.input_names, spec.name, options.q);
+      if (!again.fit) break;  // the degrees need the excluded points: keep them
+      found.insert(found.end(), round_found.begin(), round_found.end());
+      found_rows.insert(found_rows.end(), round_rows.begin(), round_rows.end());
+      rows = keep;
+      t = std::move(again);
+    }
+    // A gross outlier bends the fit around it, so that its neighbours, left out, look like
+    // outliers too. Without it, they fit: an excluded observation whose prediction residual from
+    // the final fit is within the threshold (over its own spread, 1 + its leverage) is taken
+    // back, and the fit made again.
+    for (int pass = 0; pass < 2 && !found.empty(); ++pass) {
+      std::vector<double> a(t.corner_z.data(), t.corner_z.data() + t.corner_z.size());
+      for (double& v : a) v = std::abs(v);
+      std::nth_element(a.begin(), a.begin() + a.size() / 2, a.end());
+      const double sigma = 1.4826 * a[a.size() / 2];
+      std::vector<int> out_rows;
+      std::set<int> in(rows.begin(), rows.end());
+      for (int r : all_rows) {
+        if (!in.count(r)) out_rows.push_back(r);
+      }
+      const Eigen::MatrixXd x = InputMatrix(o, out_rows, spec.dims);
+      const Eigen::MatrixXd predicted = t.fit->Predict(x);
+      const Eigen::MatrixXd u = t.fit->basis().EvaluateRows(x);
+      const double denominator = t.fit->q() + static_cast<double>(rows.size());
+      std::vector<int> back;
+      for (size_t k = 0; k < out_rows.size(); ++k) {
+        const double e = o.z[out_rows[k]] - predicted(static_cast<Eigen::Index>(k), 0);
+        const double spread = std::sqrt(1.0 + u.row(static_cast<Eigen::Index>(k)).squaredNorm() / denominator);
+        if (std::abs(e) / spread <= options.outlier_sigma * sigma) back.push_back(out_rows[k]);
+      }
+      if (back.empty()) break;
+      std::vector<int> keep = rows;
+      keep.insert(keep.end(), back.begin(), back.end());
+      std::sort(keep.begin(), keep.end());
+      Trial again = FitWith(degrees, board_total, o, keep, spec.dims, spec.input_names, spec.name, options.q);
+      if (!again.fit) break;
+      const std::set<int> taken(back.begin(), back.end());
+      std::vector<Outlier> still;
+      for (size_t k = 0; k < found.size(); ++k) {
+        if (!taken.count(found_rows[k])) still.push_back(found[k]);
+      }
+      std::vector<int> still_rows;
+      for (int r : found_rows) {
+        if (!taken.count(r)) still_rows.push_back(r);
+      }
+      found = std::move(still);
+      found_rows = std::move(still_rows);
+      rows = keep;
+      t = std::move(again);
+    }
+    return t;
+  };
+  std::vector<int> degrees;
+  int board_total = -1;
+  if (explicit_degrees) {
+    degrees = *explicit_degrees;
+  } else {
+    search(all_rows, &degrees, &board_total);
   }
+  Trial t = fit_excluding_outliers(degrees, board_total);
+  // Outliers bias the degree search towards low degrees, and the model error of a low degree
+  // then makes good corners look like outliers: with outliers found, the search runs again
+  // without them, and with a new choice the outlier rounds start again from every row.
+  if (!explicit_degrees && !found.empty()) {
+    std::vector<int> again;
+    int again_total = -1;
+    search(rows, &again, &again_total);
+    if (again != degrees || again_total != board_total) {
+      degrees = again;
+      board_total = again_total;
+      t = fit_excluding_outliers(degrees, board_total);
+    }
+  }
+  outliers->insert(outliers->end(), found.begin(), found.end());
+  out.outliers = static_cast<int>(found.size());
   out.degrees = degrees;
   out.board_total = board_total;
   out.fit = std::move(*t.fit);
@@ -390,6 +468,15 @@ Calibration Calibrate(const detect::ManifestDetection& detections, const Calibra
   if (detections.target.is_chessboard()) {
     throw InputError(detections.manifest + ": chessboard targets are for the classical baselines of 'orthocal compare'; "
                      "calibrate needs an aprilgrid (draw one with 'orthocal target')");
+  }
+  if (options.screen_captures) {
+    Screening screening = ScreenCaptures(detections);
+    CalibrationOptions screened = options;
+    screened.screen_captures = false;
+    Calibration cal = Calibrate(screening.kept, screened, progress);
+    cal.excluded_captures = std::move(screening.excluded);
+    cal.notes = std::move(screening.notes);
+    return cal;
   }
   Calibration cal;
   cal.manifest = detections.manifest;
@@ -510,9 +597,16 @@ Calibration Calibrate(const detect::ManifestDetection& detections, const Calibra
   for (int i = 0; i < geometry_x.size(); ++i) {
     corner_board[geometry_x.tag[i] * corners_per_tag + geometry_x.corner[i]] = {geometry_x.x[i][0], geometry_x.x[i][1]};
   }
-  std::set<double> inverse_levels(cal.levels.begin(), cal.levels.end());
-  if (cal.dark_used) inverse_levels.insert(0.0);
   const bool with_intensity = intensity.size() > 0;
+  // With an intensity, the inverse is fitted at the levels it was measured at (a saturated
+  // flat's level is not; calib/capture_screening.h), else at every capture level.
+  std::set<double> inverse_levels;
+  if (with_intensity) {
+    for (const auto& x : intensity.x) inverse_levels.insert(x[2]);
+  } else {
+    inverse_levels.insert(cal.levels.begin(), cal.levels.end());
+  }
+  if (cal.dark_used) inverse_levels.insert(0.0);
   const int inverse_dims = with_intensity ? 3 : 2;
   cal.inverse_inputs = {"pixel_x", "pixel_y"};
   if (with_intensity) cal.inverse_inputs.push_back("intensity");
@@ -535,7 +629,7 @@ Calibration Calibrate(const detect::ManifestDetection& detections, const Calibra
     }
   }
   const int intensity_levels = static_cast<int>(inverse_levels.size());
-  const int capture_levels = static_cast<int>(cal.levels.size());
+  const int capture_levels = static_cast<int>(inverse_levels.size()) - (cal.dark_used ? 1 : 0);
   auto inverse_spec = [&](const std::string& name, const std::string& unit, int intensity_cap, int min_pixel,
                           int levels_available) {
     ComponentSpec s;

@@ -94,6 +94,11 @@ ManifestDetection ReadDetectionsJson(const std::string& path) {
       c.height = im.at("height").get<int>();
       c.bit_depth = im.value("bit_depth", 8);
       c.intensity_source = im.value("intensity_source", std::string("none"));
+      c.flat = im.value("flat", std::string());
+      if (im.contains("white_level")) {
+        c.white_level = im.at("white_level").get<double>();
+        if (!std::isfinite(*c.white_level) || *c.white_level < 0) throw InputError(where + ".white_level must be a finite number >= 0");
+      }
       if (!std::isfinite(c.level) || c.level < 0) throw InputError(where + ".level must be a finite number >= 0");
       if (c.width < 1 || c.height < 1) throw InputError(where + ": width and height must be positive");
       for (const Json& k : im.at("corners")) {

@@ -126,6 +126,7 @@ ManifestDetection DetectManifest(const CaptureManifest& manifest, const Detector
         if (!flat.empty()) {
           CheckSameFormat(flat, manifest.FlatAt(m.level, m.pose)->path, "flat", image, m.path);
           c.intensity_source = "flat";
+          c.flat = manifest.FlatAt(m.level, m.pose)->name;
           for (DetectedCorner& corner : c.detection.corners) {
             corner.intensity = SampleFlat(flat, corner.pixel_x, corner.pixel_y, &c.intensity_excluded);
           }
@@ -143,6 +144,17 @@ ManifestDetection DetectManifest(const CaptureManifest& manifest, const Detector
         } else {
           c.intensity_source = "white_gaps";
           c.white_samples = SampleWhiteGaps(image, *board, c.detection, &c.intensity_excluded);
+        }
+        if (!chessboard) {
+          int ignored = 0;
+          const std::vector<WhiteSample> own =
+              c.intensity_source == "white_gaps" ? c.white_samples : SampleWhiteGaps(image, *board, c.detection, &ignored);
+          std::vector<double> v;
+          for (const WhiteSample& w : own) v.push_back(w.intensity);
+          if (!v.empty()) {
+            std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+            c.white_level = v[v.size() / 2];
+          }
         }
       } catch (const std::exception& e) {
         std::lock_guard<std::mutex> lock(error_mutex);
@@ -203,6 +215,8 @@ std::string ToJson(const ManifestDetection& d) {
                   {"intensity_excluded_pixels", c.intensity_excluded},
                   {"corners", corners}});
     if (!c.detection.pose_warning.empty()) image["pose_warning"] = c.detection.pose_warning;
+    if (c.white_level) image["white_level"] = *c.white_level;
+    if (!c.flat.empty()) image["flat"] = c.flat;
     if (!c.white_samples.empty()) {
       Json white = Json::array();
       for (const WhiteSample& w : c.white_samples) {

@@ -260,6 +260,8 @@ int RunCalibrate(const CalibrateArgs& a) {
       outliers.push_back({{"component", o.component}, {"image", o.image}, {"tag_id", o.tag_id}, {"corner", o.corner},
                           {"loo_residual", o.loo_residual}});
     }
+    Json excluded = Json::array();
+    for (const auto& x : cal.excluded_captures) excluded.push_back({{"image", x.image}, {"reason", x.reason}});
     const calib::FittedComponent& px = cal.forward[0];
     Json j = {{"calibration", a.output},
               {"report", report_index.empty() ? Json(nullptr) : Json(report_index)},
@@ -274,6 +276,8 @@ int RunCalibrate(const CalibrateArgs& a) {
               {"inverse", inverse},
               {"tags_per_image", per_image},
               {"outliers", outliers},
+              {"excluded_captures", excluded},
+              {"notes", cal.notes},
               {"timings_ms", {{"detect", detect_ms}, {"fit", fit_ms}, {"total", ms(t0)}}}};
     std::printf("%s\n", j.dump(2).c_str());
     return kExitOk;
@@ -305,6 +309,10 @@ int RunCalibrate(const CalibrateArgs& a) {
     std::printf("  outlier excluded: %s, %s tag %d corner %d, leave-one-out residual %.3g (robust sigma %.3g)\n",
                 o.component.c_str(), o.image.c_str(), o.tag_id, o.corner, o.loo_residual, o.sigma);
   }
+  for (const calib::ExcludedCapture& x : cal.excluded_captures) {
+    std::printf("  capture excluded: %s: %s\n", x.image.c_str(), x.reason.c_str());
+  }
+  for (const std::string& n : cal.notes) std::printf("  note: %s\n", n.c_str());
   std::printf("  detection %.0f ms, fits %.0f ms\n", detect_ms, fit_ms);
   std::printf("wrote %s\n", a.output.c_str());
   if (!report_index.empty()) std::printf("wrote the report %s\n", report_index.c_str());

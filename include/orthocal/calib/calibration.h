@@ -30,6 +30,7 @@
 
 #include <Eigen/Core>
 
+#include "orthocal/calib/capture_screening.h"
 #include "orthocal/core/polynomial_fit.h"
 #include "orthocal/detect/manifest_detection.h"
 #include "orthocal/model/plane_model.h"
@@ -49,6 +50,9 @@ struct CalibrationOptions {
   bool use_dark = true;
   // Fit pixel_x and pixel_y only: no intensity, no inverse (compare's geometry folds).
   bool geometry_only = false;
+  // Screen the captures first (calib/capture_screening.h): another pose, a wrong level, a
+  // saturated flat.
+  bool screen_captures = true;
 };
 
 // One degree choice the search evaluated.
@@ -94,6 +98,8 @@ struct Calibration {
   std::vector<std::string> inverse_inputs;
   Eigen::Matrix3d board_to_pixel = Eigen::Matrix3d::Identity();  // least-squares homography
   std::vector<Outlier> outliers;
+  std::vector<ExcludedCapture> excluded_captures;  // by the screening, with the reasons
+  std::vector<std::string> notes;                  // the screening's other findings
   double q = 0;
   const FittedComponent* Forward(const std::string& name) const { return FindByName(forward, name); }
   const FittedComponent* Inverse(const std::string& name) const { return FindByName(inverse, name); }

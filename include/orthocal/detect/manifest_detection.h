@@ -11,6 +11,7 @@
 // Intensities are in the image's DN: 0..255 for 8-bit, 0..65535 for 16-bit.
 
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -33,6 +34,10 @@ struct CaptureDetection {
   std::string intensity_source;  // "flat", "white_gaps" or "none"
   int intensity_excluded = 0;     // saturated or clipped pixels left out
   std::vector<WhiteSample> white_samples;
+  // The median of the capture's own white-gap samples (DN), with or without flats: what the
+  // level check of calibrate compares (calib/capture_screening.h). None for chessboards.
+  std::optional<double> white_level;
+  std::string flat;  // the flat its intensities come from, as the manifest names it
 };
 
 struct ManifestDetection {
