@@ -58,7 +58,9 @@ std::optional<Eigen::Vector2d> CornerRefiner::Refine(const FoundTag& t, const cv
   const double square = spec.corner_squares ? 0.9 * spec.gap() / cell : 0.0;
   const double search = std::clamp(0.45 * px_per_cell, 1.5, 4.0);
   EdgeCurve curves[2];
-  const auto [trow, tcol] = frame_.RowCol(t.id);
+  // Named variables, not a structured binding: the lambda below captures them (C++17).
+  const auto row_col = frame_.RowCol(t.id);
+  const int trow = row_col.first, tcol = row_col.second;
   // Is the tag cell that contains board point (bx, by) white?
   auto white_cell = [&](double bx, double by) {
     const int cc = static_cast<int>(std::floor((bx - tcol * p) / cell)) + cells.offset;
