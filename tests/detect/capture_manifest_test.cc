@@ -58,7 +58,8 @@ TEST(CaptureManifest, RejectionsNameTheProblem) {
   io::WriteFileAtomically((dir / "bad.png").string(), "not a png");
   EXPECT_THAT(ErrorOf([&] { io::ReadGrayImage((dir / "bad.png").string()); }), HasSubstr("not a PNG, JPEG, TIFF, BMP or PGM/PPM image"));
   // A PNG signature with a corrupt body: the header is read, and then the decoder refuses it.
-  io::WriteFileAtomically((dir / "bad.png").string(), std::string("\x89PNG\r\n\x1a\n\0\0\0\x0dIHDR\0\0\0\x10\0\0\0\x10\x08\0\0\0\0junk", 37));
+  const char corrupt[] = "\x89PNG\r\n\x1a\n\0\0\0\x0dIHDR\0\0\0\x10\0\0\0\x10\x08\0\0\0\0junk";
+  io::WriteFileAtomically((dir / "bad.png").string(), std::string(corrupt, sizeof corrupt - 1));
   EXPECT_THAT(ErrorOf([&] { io::ReadGrayImage((dir / "bad.png").string()); }), HasSubstr("cannot be read as an image"));
 }
 
