@@ -84,6 +84,14 @@ Eigen::VectorXd GroupLoo(const PolynomialFit& fit, const Eigen::MatrixXd& x, con
   return loo;
 }
 
+// 1.4826 × the median absolute value (the upper median for an even count): the outlier test's σ.
+double RobustSigma(const Eigen::VectorXd& z) {
+  std::vector<double> a(z.data(), z.data() + z.size());
+  for (double& v : a) v = std::abs(v);
+  std::nth_element(a.begin(), a.begin() + a.size() / 2, a.end());
+  return 1.4826 * a[a.size() / 2];
+}
+
 double Rms(const Eigen::VectorXd& v) { return v.size() ? std::sqrt(v.squaredNorm() / v.size()) : 0.0; }
 
 struct Trial {
@@ -262,10 +270,7 @@ FittedComponent FitComponent(const ComponentSpec& spec, const Observations& o, c
                        ": the lattice cannot support it (" + t.error + ")");
     }
     for (int round = 0; round < 3 && options.outlier_sigma > 0; ++round) {
-      std::vector<double> a(t.corner_z.data(), t.corner_z.data() + t.corner_z.size());
-      for (double& v : a) v = std::abs(v);
-      std::nth_element(a.begin(), a.begin() + a.size() / 2, a.end());
-      const double sigma = 1.4826 * a[a.size() / 2];
+      const double sigma = RobustSigma(t.corner_z);
       if (!(sigma > 0)) break;
       std::vector<int> keep;
       std::vector<Outlier> round_found;
@@ -302,10 +307,7 @@ FittedComponent FitComponent(const ComponentSpec& spec, const Observations& o, c
     // the final fit is within the threshold (over its own spread, 1 + its leverage) is taken
     // back, and the fit made again.
     for (int pass = 0; pass < 2 && !found.empty(); ++pass) {
-      std::vector<double> a(t.corner_z.data(), t.corner_z.data() + t.corner_z.size());
-      for (double& v : a) v = std::abs(v);
-      std::nth_element(a.begin(), a.begin() + a.size() / 2, a.end());
-      const double sigma = 1.4826 * a[a.size() / 2];
+      const double sigma = RobustSigma(t.corner_z);
       std::vector<int> out_rows;
       std::set<int> in(rows.begin(), rows.end());
       for (int r : all_rows) {
