@@ -16,6 +16,7 @@ option(ORTHOCAL_WERROR "Treat compiler warnings as errors (CI does)" OFF)
 option(ORTHOCAL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(ORTHOCAL_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(ORTHOCAL_BUILD_BENCH "Build the Google Benchmark programs" ON)
+option(ORTHOCAL_PYTHON "Build the Python module build/python/orthocal*.so (Debian's pybind11-dev, python3-dev)" ON)
 option(ORTHOCAL_FUZZ "Build the libFuzzer targets in fuzz/ (clang only; tools/fuzz does this)" OFF)
 
 include(GNUInstallDirs)
@@ -103,7 +104,7 @@ orthocal_add_module(crosscheck
   PRIVATE Ceres::ceres)
 
 orthocal_add_module(io
-  SOURCES src/io/atomic_file.cc src/io/image_io.cc src/io/image_header.cc src/io/csv.cc
+  SOURCES src/io/atomic_file.cc src/io/image_io.cc src/io/image_header.cc src/io/csv.cc src/io/exif.cc
   PUBLIC orthocal::core opencv_core
   PRIVATE opencv_imgcodecs opencv_imgproc)
 
@@ -133,14 +134,14 @@ orthocal_add_module(detect
   SOURCES src/detect/capture_manifest.cc src/detect/board_detector.cc src/detect/manifest_detection.cc
     src/detect/board_frame.cc src/detect/apriltag_runner.cc src/detect/tag_search.cc
     src/detect/neighbour_check.cc src/detect/tag_recovery.cc src/detect/corner_refinement.cc
-    src/detect/corner_files.cc
+    src/detect/corner_files.cc src/detect/manifest_init.cc
     src/detect/chessboard_detector.cc
   PUBLIC orthocal::target orthocal::io opencv_core
   PRIVATE opencv_imgproc opencv_imgcodecs opencv_calib3d nlohmann_json::nlohmann_json ${APRILTAG_LIBRARY} ${APRILTAG_UTILS_LIBRARY})
 target_include_directories(orthocal_detect SYSTEM PRIVATE ${APRILTAG_INCLUDE_DIR})
 
 orthocal_add_module(calib
-  SOURCES src/calib/observations.cc src/calib/capture_screening.cc src/calib/lattice_assembly.cc src/calib/calibration.cc src/calib/calibration_file.cc
+  SOURCES src/calib/observations.cc src/calib/capture_screening.cc src/calib/lattice_assembly.cc src/calib/calibration.cc src/calib/calibration_file.cc src/calib/quality_verdict.cc
   PUBLIC orthocal::core orthocal::detect orthocal::model
   PRIVATE nlohmann_json::nlohmann_json)
 
@@ -178,6 +179,12 @@ orthocal_add_module(report
   PUBLIC orthocal::calib orthocal::classical orthocal::camera
   PRIVATE opencv_imgproc)
 
+# Exports into other tools' formats: classical models fitted to orthocal's projection, remap maps.
+orthocal_add_module(interop
+  SOURCES src/interop/camera_export.cc src/interop/remap_maps.cc
+  PUBLIC orthocal::model opencv_core
+  PRIVATE orthocal::correct Ceres::ceres)
+
 orthocal_add_module(paper
   SOURCES src/paper/paper_example.cc
   PUBLIC orthocal::core orthocal::sim
@@ -194,8 +201,10 @@ add_executable(orthocal
   tools/orthocal/calibrate_command.cc
   tools/orthocal/undistort_command.cc
   tools/orthocal/map_command.cc
-  tools/orthocal/compare_command.cc)
-target_link_libraries(orthocal PRIVATE orthocal::classical orthocal::paper orthocal::target orthocal::calib orthocal::camera orthocal::report orthocal::correct opencv_imgproc CLI11::CLI11 nlohmann_json::nlohmann_json
+  tools/orthocal/compare_command.cc
+  tools/orthocal/export_command.cc
+  tools/orthocal/init_command.cc)
+target_link_libraries(orthocal PRIVATE orthocal::classical orthocal::paper orthocal::target orthocal::calib orthocal::camera orthocal::report orthocal::correct orthocal::interop opencv_imgproc CLI11::CLI11 nlohmann_json::nlohmann_json
   orthocal_warnings)
 set_target_properties(orthocal PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 install(TARGETS orthocal RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
@@ -211,6 +220,26 @@ write_basic_package_version_file(${PROJECT_BINARY_DIR}/orthocalConfigVersion.cma
   COMPATIBILITY SameMinorVersion)
 install(FILES ${PROJECT_BINARY_DIR}/orthocalConfig.cmake ${PROJECT_BINARY_DIR}/orthocalConfigVersion.cmake
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/orthocal)
+
+# The Python module, for Debian's python3 (not another python3 that may come first on PATH: its
+# numpy and ABI are not the ones built against).
+if(ORTHOCAL_PYTHON)
+  if(NOT DEFINED Python_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python_EXECUTABLE /usr/bin/python3)
+  endif()
+  set(PYBIND11_FINDPYTHON ON)
+  find_package(pybind11 2.10 CONFIG QUIET)
+  if(pybind11_FOUND)
+    # NO_EXTRAS: no link-time optimisation (a minute of serial LTO for nothing measurable here).
+    pybind11_add_module(orthocal_python MODULE NO_EXTRAS python/orthocal_module.cc)
+    set_target_properties(orthocal_python PROPERTIES OUTPUT_NAME orthocal
+      LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/python)
+    target_link_libraries(orthocal_python PRIVATE orthocal::model orthocal::correct orthocal_warnings)
+  else()
+    message(STATUS "orthocal: pybind11 not found (apt install pybind11-dev python3-dev); no Python module")
+    set(ORTHOCAL_PYTHON OFF)
+  endif()
+endif()
 
 if(ORTHOCAL_BUILD_TESTS)
   enable_testing()

@@ -74,6 +74,14 @@ def main():
     write(out, "fuzz_corner_files", "csv", b"\x01" +
           b"view,tag,corner,pixel_x,pixel_y,board_x,board_y,level\n0,0,0,10.5,20.5,0,0,1\n0,0,1,30,20,0.088,0,1\n")
 
+    # An EXIF block (little-endian TIFF: IFD0 -> Exif IFD with ExposureTime 1/25 and ISO 400), bare
+    # and in a JPEG's APP1 segment.
+    tiff = (b"II*\0" + struct.pack("<I", 8) + struct.pack("<H", 1) + struct.pack("<HHII", 0x8769, 4, 1, 26) +
+            struct.pack("<I", 0) + struct.pack("<H", 2) + struct.pack("<HHII", 0x829A, 5, 1, 56) +
+            struct.pack("<HHIHH", 0x8827, 3, 1, 400, 0) + struct.pack("<I", 0) + struct.pack("<II", 1, 25))
+    write(out, "fuzz_exif", "tiff", tiff)
+    app1 = b"Exif\0\0" + tiff
+    write(out, "fuzz_exif", "jpeg", b"\xff\xd8\xff\xe1" + struct.pack(">H", len(app1) + 2) + app1 + b"\xff\xd9")
     write(out, "fuzz_image", "gray8.png", png(16, 8, 8, 0, 1))
     write(out, "fuzz_image", "gray16.png", png(8, 8, 16, 0, 1))
     write(out, "fuzz_image", "rgb8.png", png(8, 4, 8, 2, 3))

@@ -61,6 +61,7 @@ orthocal_add_test(detect manifest_detection LIBS orthocal::detect orthocal::cali
 orthocal_add_test(cli detect_command LIBS orthocal::io nlohmann_json::nlohmann_json)
 add_dependencies(cli_detect_command_test orthocal)
 orthocal_add_test(calib calibration LIBS orthocal::calib orthocal::sim)
+orthocal_add_test(calib quality_verdict LIBS orthocal::calib orthocal::camera orthocal::sim)
 orthocal_add_test(calib degraded_input LIBS orthocal::calib orthocal::sim opencv_imgcodecs opencv_imgproc nlohmann_json::nlohmann_json)
 orthocal_add_test(correct undistort LIBS orthocal::correct orthocal::calib orthocal::sim opencv_imgcodecs)
 orthocal_add_test(correct camera_undistort LIBS orthocal::correct orthocal::camera orthocal::sim opencv_calib3d)
@@ -75,6 +76,10 @@ orthocal_add_test(camera projection_uncertainty LIBS orthocal::camera orthocal::
 orthocal_add_test(camera frame_photometry LIBS orthocal::camera orthocal::sim)
 orthocal_add_test(classical comparison LIBS orthocal::classical orthocal::sim)
 orthocal_add_test(cli compare_command LIBS orthocal::io nlohmann_json::nlohmann_json)
+orthocal_add_test(cli export_command LIBS orthocal::interop orthocal::sim opencv_calib3d opencv_imgcodecs opencv_imgproc)
+add_dependencies(cli_export_command_test orthocal)
+orthocal_add_test(cli init_command LIBS orthocal::detect orthocal::io opencv_imgcodecs opencv_imgproc)
+add_dependencies(cli_init_command_test orthocal)
 orthocal_add_test(cli camera_command LIBS nlohmann_json::nlohmann_json)
 add_dependencies(cli_camera_command_test orthocal)
 

@@ -8,11 +8,13 @@ ORTHOCAL_PACKAGES=(
   cmake ninja-build g++ pkg-config
   libeigen3-dev libceres-dev libopencv-dev libapriltag-dev
   libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev nlohmann-json3-dev
+  pybind11-dev python3-dev python3-numpy
 )
 
 # Baselines that only the tests and compare use (tools/test installs them; a test skips with a
-# message when one is absent): mrcal and the Python it runs in.
-ORTHOCAL_TEST_PACKAGES=(mrcal python3-mrcal python3-opencv python3-numpy)
+# message when one is absent): mrcal and the Python it runs in, PyYAML for the exports' readers,
+# and Chromium for the report pages.
+ORTHOCAL_TEST_PACKAGES=(mrcal python3-mrcal python3-opencv python3-yaml chromium)
 
 # orthocal_install_deps [extra packages...]
 orthocal_install_deps() {
@@ -55,4 +57,20 @@ orthocal_build() {
     cat "$dir/ninja.log" >&2
     return 1
   fi
+}
+
+# orthocal_python_path <build-dir>: makes the Python module in <build-dir>/python importable by
+# Debian's python3 (a .pth file in its site folder, as `pip install -e` would), when root and when
+# the module was built. Says so once; quiet when it is already so.
+orthocal_python_path() {
+  local dir="$1" site pth
+  ls "$dir"/python/orthocal*.so >/dev/null 2>&1 || return 0
+  [ -x /usr/bin/python3 ] && [ "$(id -u)" -eq 0 ] || return 0
+  site="$(/usr/bin/python3 -c 'import site; print(site.getsitepackages()[0])' 2>/dev/null)" || return 0
+  pth="$site/orthocal.pth"
+  if [ "$(cat "$pth" 2>/dev/null)" != "$dir/python" ]; then
+    mkdir -p "$site" && echo "$dir/python" >"$pth" &&
+      echo "orthocal: /usr/bin/python3 now imports orthocal from ${dir}/python ($pth)" >&2
+  fi
+  return 0
 }

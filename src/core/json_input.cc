@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <set>
 
 #include "orthocal/core/error.h"
@@ -34,6 +35,45 @@ std::string Reason(const nlohmann::json::exception& e) {
   const size_t bracket = what.find("] ");
   if (what.rfind("[json.exception.", 0) == 0 && bracket != std::string::npos) what = what.substr(bracket + 2);
   return what;
+}
+
+// What is wrong with a text that does not parse, in our words: an image or other binary file
+// given for a JSON one, or where the JSON breaks (line and column of byte `byte`, 1-based as
+// nlohmann counts it) and what stands there.
+std::string ParseErrorText(const std::string& text, size_t byte) {
+  const struct {
+    const char* magic;
+    size_t size;
+    const char* name;
+  } kBinary[] = {{"\x89PNG", 4, "a PNG image"}, {"\xff\xd8\xff", 3, "a JPEG image"}, {"II*", 3, "a TIFF image"},
+                 {"MM\0*", 4, "a TIFF image"}, {"BM", 2, "a BMP image"}, {"\x1f\x8b", 2, "a gzip file"}};
+  for (const auto& b : kBinary) {
+    if (text.compare(0, b.size, b.magic, b.size) == 0) {
+      return std::string("is ") + b.name + ", not valid JSON; give the .json file here";
+    }
+  }
+  const size_t at = byte > 0 ? std::min(byte - 1, text.size()) : 0;
+  int line = 1, column = 1;
+  for (size_t i = 0; i < at; ++i) {
+    if (text[i] == '\n') {
+      ++line;
+      column = 1;
+    } else {
+      ++column;
+    }
+  }
+  const std::string where = "not valid JSON at line " + std::to_string(line) + ", column " + std::to_string(column);
+  if (at >= text.size()) return where + ": the file ends before the JSON does (a missing '}', ']' or '\"'?)";
+  const unsigned char c = static_cast<unsigned char>(text[at]);
+  std::string shown;
+  if (c >= 0x20 && c < 0x7f) {
+    shown = std::string("'") + static_cast<char>(c) + "'";
+  } else {
+    char buf[16];
+    std::snprintf(buf, sizeof buf, "byte 0x%02x", c);
+    shown = buf;
+  }
+  return where + ": unexpected " + shown + "; fix the file there";
 }
 
 // A value as echoed in a message: JSON-escaped (no raw control characters), and short.
@@ -79,6 +119,8 @@ J ParseAs(const std::string& text, const std::string& source) {
     return J::parse(text, check);
   } catch (const nlohmann::json::out_of_range& e) {
     throw InputError(source + ": a number is out of range (" + Reason(e) + "); give a finite value");
+  } catch (const nlohmann::json::parse_error& e) {
+    throw InputError(source + ": " + ParseErrorText(text, e.byte));
   } catch (const nlohmann::json::exception& e) {
     throw InputError(source + ": not valid JSON (" + Reason(e) + ")");
   }

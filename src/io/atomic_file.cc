@@ -33,6 +33,8 @@ struct PendingFile {
 
 struct OutputBatch::Staged {
   std::vector<PendingFile> files;
+  bool has_stdout = false;
+  std::string stdout_contents;  // the output named "-", written at Commit
 };
 
 namespace {
@@ -40,7 +42,19 @@ namespace {
 std::mutex batch_mutex;
 OutputBatch::Staged* active_batch = nullptr;
 
+std::atomic<int> stdout_fd{STDOUT_FILENO};
+
 std::string Errno() { return std::strerror(errno); }
+
+void WriteToStandardOutput(const std::string& contents) {
+  size_t done = 0;
+  while (done < contents.size()) {
+    const ssize_t n = write(stdout_fd, contents.data() + done, contents.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) throw InputError("-: cannot write to standard output (" + Errno() + ")");
+    done += static_cast<size_t>(n);
+  }
+}
 
 // Writes to the file a symlink points to, leaving the link a link.
 fs::path Destination(const std::string& path) {
@@ -146,8 +160,23 @@ void Place(PendingFile& f) {
 
 }  // namespace
 
+void SetStandardOutput(int fd) { stdout_fd = fd; }
+
 void WriteFileAtomically(const std::string& path, const std::string& contents) {
   if (path.empty()) throw InputError("an output path is empty; give a file name");
+  if (path == kStandardOutput) {
+    std::lock_guard<std::mutex> lock(batch_mutex);
+    if (!active_batch) {
+      WriteToStandardOutput(contents);
+      return;
+    }
+    if (active_batch->has_stdout) {
+      throw InputError("-: two outputs of this run would both go to standard output; give one of them a file name");
+    }
+    active_batch->has_stdout = true;
+    active_batch->stdout_contents = contents;
+    return;
+  }
   const fs::path target = Destination(path);
   CheckRegularOrAbsent(target, path, "output");
   std::error_code ec;
@@ -221,6 +250,10 @@ void OutputBatch::Commit() {
       throw;
     }
   }
+  if (staged_->has_stdout) {
+    staged_->has_stdout = false;
+    WriteToStandardOutput(staged_->stdout_contents);
+  }
 }
 
 void WriteImageAtomically(const std::string& path, const cv::Mat& image) {
@@ -243,6 +276,7 @@ void WriteImageAtomically(const std::string& path, const cv::Mat& image) {
 std::string ReadFile(const std::string& path) { return ReadTextFile(path); }
 
 void CheckNotAnInput(const std::string& output, const std::string& input) {
+  if (output == kStandardOutput) return;
   std::error_code ec;
   if (fs::exists(output, ec) && fs::equivalent(output, input, ec)) {
     throw InputError(output + ": this is an input; choose another output path");
@@ -251,6 +285,7 @@ void CheckNotAnInput(const std::string& output, const std::string& input) {
 
 void CheckOutputFile(const std::string& path, const std::string& what) {
   if (path.empty()) throw InputError(what + ": the path is empty; give a file name");
+  if (path == kStandardOutput) return;
   const fs::path target = Destination(path);
   CheckRegularOrAbsent(target, path, what);
   CheckWritableAncestor(target.parent_path(), path, what);

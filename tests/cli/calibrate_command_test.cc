@@ -1,5 +1,10 @@
 // calibrate, undistort and map as a user runs them, on testdata/demo.
+#include <cstdio>
+#include <cstdlib>
 #include <filesystem>
+#include <sstream>
+#include <string>
+#include <vector>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -160,11 +165,49 @@ TEST_F(Commands, MapRoundTripsThroughTheInverse) {
   EXPECT_THAT(r.err, HasSubstr("level"));
 }
 
-TEST(CommandHelp, EveryNewCommandHasHelp) {
-  for (const char* c : {"calibrate", "undistort", "map"}) {
+// docs/formats.md's numpy recipe for the plane model, run on this calibration of the demo: it
+// prints what its "# prints" comments say, and what orthocal map computes.
+TEST_F(Commands, TheNumpyRecipeOfTheFormatsDocPrintsWhatItSays) {
+  if (std::system("/usr/bin/python3 -c 'import numpy' > /dev/null 2>&1") != 0) {
+    GTEST_SKIP() << "python3-numpy is not installed: the recipe cannot be run";
+  }
+  const std::string doc = orthocal::testing::ReadWholeFile(std::string(ORTHOCAL_SOURCE_DIR) + "/docs/formats.md");
+  const size_t at = doc.find("Python with numpy, evaluating every point of an array at once");
+  ASSERT_NE(at, std::string::npos);
+  const size_t begin = doc.find("```python\n", at) + 10, end = doc.find("```", begin);
+  const std::string recipe = doc.substr(begin, end - begin);
+  orthocal::io::WriteFileAtomically((*dir_ / "recipe.py").string(), recipe);
+  const std::string out = (*dir_ / "recipe.out").string();
+  ASSERT_EQ(std::system(("cd " + dir_->string() + " && /usr/bin/python3 recipe.py > " + out).c_str()), 0);
+  std::vector<std::string> printed, promised;
+  {
+    std::istringstream f(orthocal::testing::ReadWholeFile(out)), r(recipe);
+    for (std::string line; std::getline(f, line);) printed.push_back(line);
+    for (std::string line; std::getline(r, line);) {
+      const size_t p = line.find("# prints ");
+      if (p != std::string::npos) promised.push_back(line.substr(p + 9));
+    }
+  }
+  ASSERT_EQ(promised.size(), 2u);
+  EXPECT_EQ(printed, promised);
+  // orthocal map at the same board point.
+  const std::string board = (*dir_ / "recipe_board.csv").string(), pixels = (*dir_ / "recipe_pixels.csv").string();
+  orthocal::io::WriteFileAtomically(board, "board_x,board_y,level\n0.2,0.1,1.0\n");
+  ASSERT_EQ(RunOrthocal("map " + *calib_ + " --forward " + board + " -o " + pixels).exit_code, 0);
+  const orthocal::io::CsvTable p = orthocal::io::ReadCsv(pixels);
+  char line[96];
+  std::snprintf(line, sizeof line, "%.4f %.4f %.4f", p.rows[0][0], p.rows[0][1], p.rows[0][2]);
+  EXPECT_EQ(printed[0], line);
+}
+
+// Every command has --help with a worked example.
+TEST(CommandHelp, EveryCommandHasHelpWithAnExample) {
+  for (const char* c : {"paper", "target", "simulate", "detect", "calibrate", "undistort", "map", "compare", "export", "init"}) {
     const auto r = RunOrthocal(std::string(c) + " --help");
     EXPECT_EQ(r.exit_code, 0) << c;
     EXPECT_THAT(r.out, HasSubstr("Usage")) << c;
+    EXPECT_THAT(r.out, HasSubstr("Example")) << c;
+    EXPECT_THAT(r.out, HasSubstr("  orthocal " + std::string(c) + " ")) << c;
   }
 }
 

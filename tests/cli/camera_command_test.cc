@@ -148,9 +148,9 @@ TEST_F(CameraCommands, TheNumpyRecipeOfTheFormatsDocPrintsWhatItSays) {
   const auto cal = RunOrthocal("calibrate " + (wide / "corners.csv").string() + " --image-size 960x720 -o " +
                                (wide / "calib.json").string());
   ASSERT_EQ(cal.exit_code, 0) << cal.err;
-  // The recipe: the python block after "Projecting a camera-frame point by hand".
+  // The recipe: the python block after "Projecting camera-frame points by hand".
   const std::string doc = ReadWholeFile(std::string(ORTHOCAL_SOURCE_DIR) + "/docs/formats.md");
-  const size_t at = doc.find("Projecting a camera-frame point by hand");
+  const size_t at = doc.find("Projecting camera-frame points by hand");
   ASSERT_NE(at, std::string::npos);
   const size_t begin = doc.find("```python\n", at) + 10, end = doc.find("```", begin);
   const std::string recipe = doc.substr(begin, end - begin);

@@ -34,6 +34,21 @@ TEST(JsonInput, RefusesNumbersADoubleCannotHoldAndDeepNesting) {
   EXPECT_THAT(ErrorOf([] { Parse("{\"a\": ", "f.json"); }), HasSubstr("f.json: not valid JSON"));
 }
 
+// The parser's own messages are rewritten: where the text breaks and what stands there, printable,
+// and an image given for a JSON file said to be one.
+TEST(JsonInput, SaysWhereTheTextBreaksInItsOwnWords) {
+  EXPECT_EQ(ErrorOf([] { Parse("{\"a\": 1,\n  \"b\": ,}", "f.json"); }),
+            "f.json: not valid JSON at line 2, column 8: unexpected ','; fix the file there");
+  EXPECT_EQ(ErrorOf([] { Parse("{\"a\": [1, 2", "f.json"); }),
+            "f.json: not valid JSON at line 1, column 12: the file ends before the JSON does (a missing '}', ']' or '\"'?)");
+  EXPECT_EQ(ErrorOf([] { Parse("{\"a\": \x01}", "f.json"); }),
+            "f.json: not valid JSON at line 1, column 7: unexpected byte 0x01; fix the file there");
+  EXPECT_EQ(ErrorOf([] { Parse(std::string("\x89PNG\r\n\x1a\n\0\0", 10), "m.json"); }),
+            "m.json: is a PNG image, not valid JSON; give the .json file here");
+  EXPECT_EQ(ErrorOf([] { Parse("\xff\xd8\xff\xe0", "m.json"); }),
+            "m.json: is a JPEG image, not valid JSON; give the .json file here");
+}
+
 TEST(JsonInput, NamesTheUnknownFieldAndSuggestsTheNearest) {
   const Json j = Parse(R"({"flatz": []})", "m.json");
   const std::string e = ErrorOf([&] { Object(j, "m.json", {"target", "captures", "flats", "poses"}); });

@@ -13,6 +13,7 @@
 #include "orthocal/camera/camera_calibration.h"
 #include "orthocal/camera/frame_photometry.h"
 #include "orthocal/calib/calibration_file.h"
+#include "orthocal/calib/quality_verdict.h"
 #include "orthocal/core/error.h"
 #include "orthocal/detect/manifest_detection.h"
 #include "orthocal/io/atomic_file.h"
@@ -63,6 +64,25 @@ std::string Fixed(double v, int digits) {
   return buf;
 }
 
+Json VerdictJson(const calib::Verdict& v) {
+  Json checks = Json::array();
+  for (const calib::QualityCheck& c : v.checks) {
+    checks.push_back({{"name", c.name}, {"status", c.status}, {"value", Number(c.value)}, {"unit", c.unit},
+                      {"threshold", c.threshold}, {"detail", c.detail}});
+  }
+  return {{"status", v.status}, {"checks", checks}};
+}
+
+void PrintVerdict(const calib::Verdict& v) {
+  int applied = 0;
+  for (const calib::QualityCheck& c : v.checks) applied += c.status != "n/a";
+  std::printf("  verdict    %s (the worst of %d checks; docs/calibration.md, \"The verdict\")\n", v.status.c_str(), applied);
+  for (const calib::QualityCheck& c : v.checks) {
+    if (c.status == "n/a") continue;
+    std::printf("    %-4s %-10s %s\n", c.status.c_str(), c.name.c_str(), c.detail.c_str());
+  }
+}
+
 // Many views: the camera model (calib.json version 2).
 int RunCameraCalibration(const CalibrateArgs& a, const detect::ManifestDetection& d, const detect::CaptureManifest& manifest,
                          double detect_ms) {
@@ -96,6 +116,7 @@ int RunCameraCalibration(const CalibrateArgs& a, const detect::ManifestDetection
   Eigen::Matrix2d jac;
   const Eigen::Vector2d axis = m.Forward(Eigen::Vector2d::Zero(), m.gauge_level, &jac);
   const model::CameraSummary& s = m.summary;
+  const calib::Verdict verdict = calib::CameraVerdict(m);
   if (a.json) {
     Json views = Json::array();
     for (const model::CameraView& v : m.views) {
@@ -154,6 +175,7 @@ int RunCameraCalibration(const CalibrateArgs& a, const detect::ManifestDetection
               {"degree_trials", trials},
               {"outliers", outliers},
               {"notes", c.notes},
+              {"verdict", VerdictJson(verdict)},
               {"timings_ms", {{"detect", detect_ms}, {"fit", fit_ms}, {"crosscheck", c.crosscheck_ms}}}};
     std::printf("%s\n", j.dump(2).c_str());
     return kExitOk;
@@ -207,9 +229,10 @@ int RunCameraCalibration(const CalibrateArgs& a, const detect::ManifestDetection
   for (size_t i = 0; i < order.size() && i < 5; ++i) std::printf(" %s %s px%s;", order[i]->id.c_str(), Fixed(order[i]->rms, 3).c_str(), order[i]->excluded ? " (excluded)" : "");
   std::printf("\n");
   for (const std::string& n : c.notes) std::printf("  note       %s\n", n.c_str());
+  PrintVerdict(verdict);
   std::printf("  detection %.0f ms, calibration %.0f ms%s\n", detect_ms, fit_ms,
               s.crosscheck_rms ? (" (cross-check " + Fixed(c.crosscheck_ms, 0) + " ms)").c_str() : "");
-  std::printf("wrote %s\n", a.output.c_str());
+  std::printf("wrote %s\n", io::Shown(a.output).c_str());
   if (!report_index.empty()) std::printf("wrote the report %s\n", report_index.c_str());
   return kExitOk;
 }
@@ -245,6 +268,7 @@ int RunCalibrate(const CalibrateArgs& a) {
   std::string report_index;
   if (!a.report.empty()) report_index = report::WriteCalibrationReport(a.report, cal, d);
 
+  const calib::Verdict verdict = calib::PlaneVerdict(cal, d);
   int tags = 0;
   Json per_image = Json::array();
   for (const detect::CaptureDetection& c : d.captures) {
@@ -278,6 +302,7 @@ int RunCalibrate(const CalibrateArgs& a) {
               {"outliers", outliers},
               {"excluded_captures", excluded},
               {"notes", cal.notes},
+              {"verdict", VerdictJson(verdict)},
               {"timings_ms", {{"detect", detect_ms}, {"fit", fit_ms}, {"total", ms(t0)}}}};
     std::printf("%s\n", j.dump(2).c_str());
     return kExitOk;
@@ -313,8 +338,9 @@ int RunCalibrate(const CalibrateArgs& a) {
     std::printf("  capture excluded: %s: %s\n", x.image.c_str(), x.reason.c_str());
   }
   for (const std::string& n : cal.notes) std::printf("  note: %s\n", n.c_str());
+  PrintVerdict(verdict);
   std::printf("  detection %.0f ms, fits %.0f ms\n", detect_ms, fit_ms);
-  std::printf("wrote %s\n", a.output.c_str());
+  std::printf("wrote %s\n", io::Shown(a.output).c_str());
   if (!report_index.empty()) std::printf("wrote the report %s\n", report_index.c_str());
   return kExitOk;
 }
@@ -361,6 +387,10 @@ Command AddCalibrateCommand(CLI::App& app) {
                 "that projection is from the alternation's");
   AddInputOptions(sub, &a->input);
   sub->add_flag("--json", a->json, "Print a JSON summary on stdout");
+  sub->footer(
+      "Examples:\n"
+      "  orthocal calibrate testdata/demo/manifest.json -o calib.json --report report/\n"
+      "  orthocal calibrate corners.csv --image-size 960x720 -o calib.json   # many views, corners from elsewhere");
   return {sub, [a]() { return RunCalibrate(*a); }};
 }
 

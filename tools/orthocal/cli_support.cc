@@ -188,6 +188,8 @@ int RunMain(int argc, char** argv) {
   commands.push_back(AddUndistortCommand(app));
   commands.push_back(AddMapCommand(app));
   commands.push_back(AddCompareCommand(app));
+  commands.push_back(AddExportCommand(app));
+  commands.push_back(AddInitCommand(app));
 
   // A mistyped command would reach CLI11 as a stray argument ("A subcommand is required").
   if (argc > 1 && argv[1][0] != '-') {
@@ -201,6 +203,19 @@ int RunMain(int argc, char** argv) {
       std::cerr << "orthocal: unknown command '" << OneLine(name) << "'"
                 << (near.empty() ? "" : "; did you mean '" + near + "'?") << " (commands: " << list << "); run 'orthocal --help' for usage\n";
       return kExitBadInput;
+    }
+  }
+  // "-o -" (any output flag given "-"): the output goes to standard output, and what the command
+  // says about it to standard error, so that a pipe gets the data alone.
+  for (int i = 2; i < argc; ++i) {
+    const std::string arg = argv[i], previous = argv[i - 1];
+    const bool dash_value = (arg == "-" && previous.size() > 1 && previous[0] == '-' && previous.find('=') == std::string::npos) ||
+                            (arg.size() > 2 && arg.compare(0, 2, "--") == 0 && arg.size() >= 2 && arg.compare(arg.size() - 2, 2, "=-") == 0);
+    if (dash_value) {
+      std::fflush(stdout);
+      const int data = dup(STDOUT_FILENO);
+      if (data >= 0 && dup2(STDERR_FILENO, STDOUT_FILENO) >= 0) io::SetStandardOutput(data);
+      break;
     }
   }
   try {

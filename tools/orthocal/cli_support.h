@@ -33,6 +33,8 @@ Command AddCalibrateCommand(CLI::App& app);
 Command AddUndistortCommand(CLI::App& app);
 Command AddMapCommand(CLI::App& app);
 Command AddCompareCommand(CLI::App& app);
+Command AddExportCommand(CLI::App& app);
+Command AddInitCommand(CLI::App& app);
 
 // The detections of a command's input: a capture manifest (detected here, with progress on a
 // terminal), or a corner file from elsewhere (orthocal detections .json, corners .csv, mrcal

@@ -92,6 +92,9 @@ Command AddCompareCommand(CLI::App& app) {
   sub->add_option("--outlier-sigma", a->outlier_sigma, "Outlier threshold, in robust sigmas: orthocal-rejecting's (one pose), orthocal's (many views)")->capture_default_str()->check(NumberIn(1e-6, 1e6));
   sub->add_option("--only", a->only, "Compare only 'geometry' or 'photometry'");
   AddInputOptions(sub, &a->input);
+  sub->footer(
+      "Example:\n"
+      "  orthocal compare testdata/demo/manifest.json --report compare/   # orthocal against OpenCV, flat fields, mrcal");
   return {sub, [a]() { return RunCompare(*a); }};
 }
 

@@ -145,7 +145,7 @@ int RunDetect(const DetectArgs& a) {
   } catch (const InputError&) {
     std::printf("lattice: empty, no tags were detected\n");
   }
-  if (!a.output.empty()) std::printf("wrote %s\n", a.output.c_str());
+  if (!a.output.empty()) std::printf("wrote %s\n", io::Shown(a.output).c_str());
   if (!a.overlay.empty()) std::printf("wrote overlays into %s\n", a.overlay.c_str());
   return kExitOk;
 }
@@ -164,6 +164,9 @@ Command AddDetectCommand(CLI::App& app) {
   sub->add_flag("--json", a->json, "Print the detections JSON on stdout instead of the table");
   sub->add_flag("--no-refine", a->no_refine, "Keep libapriltag's corners (no subpixel refinement)");
   sub->add_flag("--no-second-pass", a->no_second_pass, "Do not recover tags predicted from their neighbours");
+  sub->footer(
+      "Example:\n"
+      "  orthocal detect testdata/demo/manifest.json -o detections.json --overlay overlays/");
   return {sub, [a]() { return RunDetect(*a); }};
 }
 

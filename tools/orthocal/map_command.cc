@@ -101,7 +101,7 @@ int RunCameraMap(const MapArgs& a, const model::CameraModel& m) {
   }
   io::WriteFileAtomically(a.output, io::CsvText(out));
   std::printf("orthocal map: %zu points %s; wrote %s\n", out.rows.size(),
-              a.project ? "camera frame -> pixel" : "pixel -> unit ray (camera frame)", a.output.c_str());
+              a.project ? "camera frame -> pixel" : "pixel -> unit ray (camera frame)", io::Shown(a.output).c_str());
   if (uncovered > 0) {
     std::printf("  warning: %d points lie beyond the views' corners (covered = 0), where the lens model extrapolates\n",
                 uncovered);
@@ -167,7 +167,7 @@ int RunMap(const MapArgs& a) {
   }
   io::WriteFileAtomically(a.output, io::CsvText(out));
   std::printf("orthocal map: %zu points %s; wrote %s\n", out.rows.size(),
-              a.forward ? "board -> pixel" : "pixel -> board", a.output.c_str());
+              a.forward ? "board -> pixel" : "pixel -> board", io::Shown(a.output).c_str());
   if (a.inverse && !m.has_level_inverse()) {
     std::printf("  no level column: this calibration has no level inverse (one level, no dark frame)\n");
   }
@@ -196,6 +196,10 @@ Command AddMapCommand(CLI::App& app) {
                 "Camera model (many views): pixel_x,pixel_y (optional level) -> unit ray ray_x,ray_y,ray_z,covered");
   sub->add_option("input", a->input, "CSV with a header row")->required();
   sub->add_option("-o,--output", a->output, "Output CSV")->required();
+  sub->footer(
+      "Examples:\n"
+      "  orthocal map calib.json --inverse pixels.csv -o board.csv       # pixel_x,pixel_y,intensity -> board, level\n"
+      "  orthocal map calib.json --project points.csv -o -              # camera model: x,y,z -> pixels on stdout");
   return {sub, [a]() { return RunMap(*a); }};
 }
 

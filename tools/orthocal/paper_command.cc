@@ -233,6 +233,10 @@ Command AddPaperCommand(CLI::App& app) {
       ->capture_default_str()
       ->check(IntegerIn(0, 1LL << 62));
   Command command;
+  sub->footer(
+      "Examples:\n"
+      "  orthocal paper                 # the paper's worked example: fits, tables and the Ceres cross-check\n"
+      "  orthocal paper --seeds 200 --json");
   command.app = sub;
   command.run = [args]() {
     const paper::Reproduction r = paper::Reproduce(args->seeds, args->seed);

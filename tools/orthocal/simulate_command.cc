@@ -72,6 +72,10 @@ Command AddSimulateCommand(CLI::App& app) {
                   "Also write corners.csv: the truth's corners with Gaussian noise of this many px (for calibrating apart "
                   "from the detector)");
   sub->add_flag("--no-images", a->no_images, "With --corners: write only corners.csv, render nothing");
+  sub->footer(
+      "Examples:\n"
+      "  orthocal simulate testdata/demo/scene.json -o sim/          # captures, flats, manifest.json, truth.json\n"
+      "  orthocal simulate testdata/scenes/wide_brown_30.json -o wide/ --corners 0.03 --no-images");
   return {sub, [a]() { return RunSimulate(*a); }};
 }
 

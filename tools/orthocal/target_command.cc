@@ -101,6 +101,10 @@ Command AddTargetCommand(CLI::App& app) {
   sub->add_option("--level", a->level, "With --display: 8-bit code value of the target's white")
       ->capture_default_str()
       ->check(IntegerIn(1, 255));
+  sub->footer(
+      "Examples:\n"
+      "  orthocal target target.json --paper A4 -o board.pdf          # print at true scale\n"
+      "  orthocal target target.json --display 1920x1080 --level 128 -o level_128.png   # a monitor at one level");
   return {sub, [a]() { return RunTarget(*a); }};
 }
 

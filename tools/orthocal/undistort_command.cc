@@ -264,6 +264,10 @@ Command AddUndistortCommand(CLI::App& app) {
   sub->add_flag("--fill-uncovered", a->fill_uncovered,
                 "Camera model: also set pixels beyond the views' corners (where the lens model extrapolates) to --fill");
   sub->add_option("--mask", a->mask, "Camera model: write the coverage mask here (PNG, 255 = covered)");
+  sub->footer(
+      "Examples:\n"
+      "  orthocal undistort calib.json frame.png -o frame_undistorted.png\n"
+      "  orthocal undistort calib.json captures/*.png --photometric --float -o corrected/");
   return {sub, [a]() { return RunUndistort(*a); }};
 }
 

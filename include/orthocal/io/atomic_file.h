@@ -13,6 +13,15 @@
 
 namespace orthocal::io {
 
+// The output name that means standard output ("-o -"): written in one piece, at the batch's
+// Commit (after the files) inside an OutputBatch.
+inline constexpr const char* kStandardOutput = "-";
+// Where "-" goes (default: file descriptor 1). The command-line tool points it at the original
+// standard output and sends its own messages to standard error when an output is "-".
+void SetStandardOutput(int fd);
+// How to name an output in messages: "standard output" for "-", else the path.
+inline std::string Shown(const std::string& path) { return path == kStandardOutput ? "standard output" : path; }
+
 // Writes `contents` to `path` (creating missing parent folders), or, inside an OutputBatch, stages
 // it for the batch's Commit. Throws InputError naming the path when it cannot be written, and when
 // a batch already holds a file for the same path.

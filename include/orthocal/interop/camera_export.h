@@ -1,0 +1,99 @@
+#pragma once
+// Exports of a calibration into the formats other tools read (docs/formats.md, "Exports"):
+// OpenCV's FileStorage yml, a Kalibr camchain, an mrcal .cameramodel, a ROS camera_info yaml,
+// and remap maps (.npy or OpenCV yml).
+//
+// orthocal's lens model is a polynomial over the whole frame; OpenCV's, Kalibr's, mrcal's and
+// ROS's are a pinhole K with a few distortion coefficients. The classical formats therefore hold a
+// best fit of that model to orthocal's own projection:
+//
+//   grid pixel w of the covered frame ──orthocal unproject──▶ ray r ──classical model──▶ w'
+//
+// K and the coefficients minimise Σ |w' − w|² (Ceres, Levenberg–Marquardt) over a grid of the
+// covered frame (inside some used view's corner hull), and |w' − w| is reported as RMS and max over
+// a second grid offset by half a step, so the figure is not the fit's own residual. Every
+// classical model here takes rays in front of the camera (z > 0) only: a covered pixel whose ray
+// is at or past 90° from the axis cannot be held, and is counted.
+//
+// The maps are orthocal's projection itself, sampled at every pixel: the only export that is exact
+// (up to float32 and the undistorter's interpolation between nodes, also reported).
+//
+//   interop::ClassicalFit f = interop::FitClassical(model, interop::ClassicalModel::kBrown5, level);
+//   std::string yml = interop::OpenCvYaml(f);
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <opencv2/core/mat.hpp>
+
+#include "orthocal/model/camera_model.h"
+#include "orthocal/model/plane_model.h"
+
+namespace orthocal::interop {
+
+// OpenCV's distortion models, with the coefficients in OpenCV's order:
+//  kRadtan4   k1 k2 p1 p2            (Kalibr's pinhole-radtan)
+//  kBrown5    k1 k2 p1 p2 k3         (OpenCV's default, ROS's plumb_bob, mrcal's LENSMODEL_OPENCV5)
+//  kRational8 k1 k2 p1 p2 k3 k4 k5 k6 (CALIB_RATIONAL_MODEL, mrcal's LENSMODEL_OPENCV8)
+//  kFisheye4  k1 k2 k3 k4 of cv::fisheye (Kannala–Brandt; Kalibr's pinhole-equi)
+enum class ClassicalModel { kRadtan4, kBrown5, kRational8, kFisheye4 };
+
+// "opencv-radtan-4", "opencv-5", "opencv-rational-8", "opencv-fisheye-4".
+std::string ClassicalModelName(ClassicalModel model);
+// The inverse of ClassicalModelName; nullopt for another name.
+std::optional<ClassicalModel> ClassicalModelFromName(const std::string& name);
+
+struct ClassicalFit {
+  ClassicalModel model = ClassicalModel::kBrown5;
+  int width = 0, height = 0;
+  double level = 1.0;  // the level of orthocal's geometry the fit was made at
+  double fx = 0, fy = 0, cx = 0, cy = 0;
+  std::vector<double> dist;  // OpenCV's order (above)
+  // Over the evaluation grid of the covered frame: |classical(ray) − pixel|, px.
+  int points = 0;
+  double rms = 0, max = 0;
+  int unrepresentable = 0;  // covered grid pixels whose ray is at or past 90° (not in rms/max)
+  double covered_fraction = 0;  // of the frame, by the grid
+};
+
+// The classical model fitted to orthocal's projection at `level`. Throws InputError when the
+// covered frame has too few pixels with rays in front of the camera to fit it.
+ClassicalFit FitClassical(const model::CameraModel& model, ClassicalModel kind, double level);
+
+// The pixel of a camera-frame point under the fit; nullopt for z ≤ 0.
+std::optional<Eigen::Vector2d> ProjectClassical(const ClassicalFit& fit, const Eigen::Vector3d& point);
+
+// The texts of the classical formats (docs/formats.md). `source` (the calib.json path) is noted
+// in each.
+std::string OpenCvYaml(const ClassicalFit& fit, const std::string& source);
+// Kalibr's camchain: kRadtan4 (pinhole-radtan) or kFisheye4 (pinhole-equi).
+std::string KalibrCamchain(const ClassicalFit& fit, const std::string& source);
+// mrcal's .cameramodel: kRational8 (LENSMODEL_OPENCV8) or kBrown5 (LENSMODEL_OPENCV5), identity
+// extrinsics.
+std::string MrcalCameraModel(const ClassicalFit& fit, const std::string& source);
+// ROS's camera_info yaml (camera_calibration_parsers' layout): plumb_bob (kBrown5),
+// rational_polynomial (kRational8) or equidistant (kFisheye4).
+std::string RosCameraInfo(const ClassicalFit& fit, const std::string& source);
+
+// remap maps: the source pixel of every output pixel, CV_32FC1 each.
+struct RemapMaps {
+  cv::Mat map_x, map_y;
+  Eigen::Matrix3d camera_matrix = Eigen::Matrix3d::Identity();  // the output's K (camera model)
+  bool has_camera_matrix = false;
+  // The interpolated maps against per-pixel evaluation of the model, px.
+  double interpolation_max = 0;
+};
+// The maps of undistort's camera-model correction (a pinhole image, K as getOptimalNewCameraMatrix
+// with `alpha`), and of a plane model's camera-frame correction, at `level`.
+RemapMaps CameraRemapMaps(const model::CameraModel& model, double alpha, double level);
+RemapMaps PlaneRemapMaps(const model::PlaneModel& model, double level);
+
+// A .npy file (format version 1.0) of one float32 array of shape (height, width, 2): x, y per
+// pixel, which cv2.remap takes as map1 with map2 None.
+std::string NpyMaps(const RemapMaps& maps);
+// OpenCV FileStorage yml with mapx, mapy (and camera_matrix where there is one).
+std::string OpenCvMapsYaml(const RemapMaps& maps, const std::string& source);
+
+}  // namespace orthocal::interop

@@ -1,0 +1,369 @@
+#include "orthocal/interop/camera_export.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+
+#include <ceres/ceres.h>
+#include <opencv2/core.hpp>
+
+#include "orthocal/core/error.h"
+
+namespace orthocal::interop {
+namespace {
+
+constexpr int kCoefficients[] = {4, 5, 8, 4};  // by ClassicalModel
+
+int CoefficientCount(ClassicalModel m) { return kCoefficients[static_cast<int>(m)]; }
+
+// A ray's constants for the classical projections: the pinhole point (x, y) = (X/Z, Y/Z), r² and
+// the angle from the axis.
+struct RayTerms {
+  double x = 0, y = 0, r2 = 0, theta = 0;
+  static std::optional<RayTerms> Of(const Eigen::Vector3d& p) {
+    // 1e-6 of the length: 89.99994°, beyond which x/z is not worth holding.
+    if (!(p.z() > 1e-6 * p.norm())) return std::nullopt;
+    RayTerms t;
+    t.x = p.x() / p.z();
+    t.y = p.y() / p.z();
+    t.r2 = t.x * t.x + t.y * t.y;
+    t.theta = std::atan2(std::hypot(p.x(), p.y()), p.z());
+    return t;
+  }
+};
+
+// The classical pixel of a ray: intrinsics k = (fx, fy, cx, cy), coefficients d (OpenCV's order
+// and formulas: calib3d's projectPoints and fisheye::projectPoints).
+// N is the number of coefficients d holds (4, 5 or 8).
+template <int N, typename T>
+void ProjectTerms(ClassicalModel model, const RayTerms& t, const T* k, const T* d, T* u, T* v) {
+  T xd, yd;
+  if (model == ClassicalModel::kFisheye4) {
+    const double r = std::sqrt(t.r2);
+    const double th2 = t.theta * t.theta;
+    const T theta_d = t.theta * (1.0 + th2 * (d[0] + th2 * (d[1] + th2 * (d[2] + th2 * d[3]))));
+    const T scale = r > 1e-12 ? T(theta_d / r) : T(1.0);
+    xd = scale * t.x;
+    yd = scale * t.y;
+  } else {
+    const double r2 = t.r2, r4 = r2 * r2, r6 = r4 * r2;
+    T radial = 1.0 + d[0] * r2 + d[1] * r4;
+    if constexpr (N >= 5) radial += d[4] * r6;
+    if constexpr (N >= 8) radial /= 1.0 + d[5] * r2 + d[6] * r4 + d[7] * r6;
+    xd = t.x * radial + 2.0 * d[2] * t.x * t.y + d[3] * (r2 + 2.0 * t.x * t.x);
+    yd = t.y * radial + d[2] * (r2 + 2.0 * t.y * t.y) + 2.0 * d[3] * t.x * t.y;
+  }
+  *u = k[0] * xd + k[2];
+  *v = k[1] * yd + k[3];
+}
+
+// ProjectTerms with the coefficient count of the model.
+template <typename T>
+void ProjectModel(ClassicalModel model, const RayTerms& t, const T* k, const T* d, T* u, T* v) {
+  switch (CoefficientCount(model)) {
+    case 5: ProjectTerms<5>(model, t, k, d, u, v); break;
+    case 8: ProjectTerms<8>(model, t, k, d, u, v); break;
+    default: ProjectTerms<4>(model, t, k, d, u, v); break;
+  }
+}
+
+template <int N>
+struct PixelResidual {
+  ClassicalModel model;
+  RayTerms ray;
+  Eigen::Vector2d pixel;
+  template <typename T>
+  bool operator()(const T* k, const T* d, T* r) const {
+    T u, v;
+    ProjectTerms<N>(model, ray, k, d, &u, &v);
+    r[0] = u - pixel.x();
+    r[1] = v - pixel.y();
+    return true;
+  }
+};
+
+struct Sample {
+  RayTerms ray;
+  Eigen::Vector2d pixel;
+};
+
+// The covered pixels of a grid `step` px apart starting at `offset`, with their rays; counts the
+// grid's pixels, the covered ones, and the covered ones whose ray no classical model holds.
+std::vector<Sample> GridSamples(const model::CameraModel& m, double level, double step, double offset, int* total,
+                                int* covered, int* unrepresentable) {
+  const model::CoverageIndex coverage = model::CoverageIndex::OfViews(m.views);
+  std::vector<Sample> out;
+  *total = *covered = *unrepresentable = 0;
+  for (double y = offset; y <= m.height - 1; y += step) {
+    for (double x = offset; x <= m.width - 1; x += step) {
+      ++*total;
+      const Eigen::Vector2d pixel(x, y);
+      if (!coverage.Inside(pixel)) continue;
+      ++*covered;
+      const auto ray = m.Unproject(pixel, level);
+      const auto terms = ray ? RayTerms::Of(*ray) : std::nullopt;
+      if (!terms) {
+        ++*unrepresentable;
+        continue;
+      }
+      out.push_back({*terms, pixel});
+    }
+  }
+  return out;
+}
+
+template <int N>
+void Solve(const std::vector<Sample>& samples, ClassicalModel model, double* k, double* d) {
+  ceres::Problem problem;
+  for (const Sample& s : samples) {
+    problem.AddResidualBlock(
+        new ceres::AutoDiffCostFunction<PixelResidual<N>, 2, 4, N>(new PixelResidual<N>{model, s.ray, s.pixel}),
+        nullptr, k, d);
+  }
+  ceres::Solver::Options options;
+  options.linear_solver_type = ceres::DENSE_QR;
+  options.max_num_iterations = 300;
+  options.function_tolerance = 1e-15;
+  options.gradient_tolerance = 1e-15;
+  options.parameter_tolerance = 1e-15;
+  options.num_threads = 1;
+  options.logging_type = ceres::SILENT;
+  ceres::Solver::Summary summary;
+  ceres::Solve(options, &problem, &summary);
+}
+
+std::string Number(double v) {
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.15g", v);
+  std::string s = buf;
+  // A number a YAML or Python reader takes as a float, not an int.
+  if (s.find_first_of(".eEn") == std::string::npos) s += ".0";
+  return s;
+}
+
+std::string List(const std::vector<double>& values) {
+  std::string s = "[";
+  for (size_t i = 0; i < values.size(); ++i) s += (i ? ", " : "") + Number(values[i]);
+  return s + "]";
+}
+
+std::string Provenance(const ClassicalFit& f, const std::string& source, const char* comment) {
+  char buf[512];
+  std::snprintf(buf, sizeof buf,
+                "%s Exported by orthocal from %s: %s fitted to orthocal's projection at level %g.\n"
+                "%s Over %d pixels of the covered frame (%.0f %% of it): %.4f px RMS, %.4f px max from orthocal's map.\n",
+                comment, source.c_str(), ClassicalModelName(f.model).c_str(), f.level, comment, f.points,
+                100 * f.covered_fraction, f.rms, f.max);
+  return buf;
+}
+
+std::vector<double> CameraMatrixRowMajor(const ClassicalFit& f) {
+  return {f.fx, 0, f.cx, 0, f.fy, f.cy, 0, 0, 1};
+}
+
+void Require(const ClassicalFit& f, std::initializer_list<ClassicalModel> allowed, const char* format) {
+  for (ClassicalModel m : allowed) {
+    if (f.model == m) return;
+  }
+  std::string names;
+  for (ClassicalModel m : allowed) names += (names.empty() ? "" : ", ") + ClassicalModelName(m);
+  throw InputError(std::string("--model ") + ClassicalModelName(f.model) + " cannot be written as " + format +
+                   ": give one of " + names);
+}
+
+}  // namespace
+
+std::string ClassicalModelName(ClassicalModel model) {
+  switch (model) {
+    case ClassicalModel::kRadtan4: return "opencv-radtan-4";
+    case ClassicalModel::kBrown5: return "opencv-5";
+    case ClassicalModel::kRational8: return "opencv-rational-8";
+    case ClassicalModel::kFisheye4: return "opencv-fisheye-4";
+  }
+  return "?";
+}
+
+std::optional<ClassicalModel> ClassicalModelFromName(const std::string& name) {
+  for (ClassicalModel m : {ClassicalModel::kRadtan4, ClassicalModel::kBrown5, ClassicalModel::kRational8,
+                           ClassicalModel::kFisheye4}) {
+    if (ClassicalModelName(m) == name) return m;
+  }
+  return std::nullopt;
+}
+
+ClassicalFit FitClassical(const model::CameraModel& m, ClassicalModel kind, double level) {
+  // About 96 grid steps along the longer side: 7000 samples on a 4:3 frame.
+  const double step = std::max(2.0, std::round(std::max(m.width, m.height) / 96.0));
+  int total = 0, covered = 0, unrepresentable = 0;
+  const std::vector<Sample> fit_samples = GridSamples(m, level, step, 0.25 * step, &total, &covered, &unrepresentable);
+  if (fit_samples.size() < 50) {
+    throw InputError(m.source + ": only " + std::to_string(fit_samples.size()) +
+                     " grid pixels of the covered frame have rays in front of the camera, too few to fit " +
+                     ClassicalModelName(kind) + "; export --format maps instead");
+  }
+  ClassicalFit f;
+  f.model = kind;
+  f.width = m.width;
+  f.height = m.height;
+  f.level = level;
+  // The start: K of orthocal's model at the axis (every core is u ≈ (x/z, y/z) there), no
+  // distortion.
+  Eigen::Matrix2d j;
+  m.Forward(Eigen::Vector2d::Zero(), level, &j);
+  double k[4] = {j(0, 0), j(1, 1), m.principal_point.x(), m.principal_point.y()};
+  std::vector<double> d(static_cast<size_t>(CoefficientCount(kind)), 0.0);
+  switch (kind) {
+    case ClassicalModel::kRadtan4:
+    case ClassicalModel::kFisheye4: Solve<4>(fit_samples, kind, k, d.data()); break;
+    case ClassicalModel::kBrown5: Solve<5>(fit_samples, kind, k, d.data()); break;
+    case ClassicalModel::kRational8:
+      // From the 5-coefficient fit: the rational model's denominator starts at 1.
+      Solve<5>(fit_samples, ClassicalModel::kBrown5, k, d.data());
+      Solve<8>(fit_samples, kind, k, d.data());
+      break;
+  }
+  f.fx = k[0];
+  f.fy = k[1];
+  f.cx = k[2];
+  f.cy = k[3];
+  f.dist = d;
+
+  const std::vector<Sample> check = GridSamples(m, level, step, 0.75 * step, &total, &covered, &unrepresentable);
+  double sum = 0;
+  for (const Sample& s : check) {
+    double u = 0, v = 0;
+    ProjectModel(kind, s.ray, k, d.data(), &u, &v);
+    const double e = std::hypot(u - s.pixel.x(), v - s.pixel.y());
+    sum += e * e;
+    f.max = std::max(f.max, std::isfinite(e) ? e : INFINITY);
+  }
+  f.points = static_cast<int>(check.size());
+  f.rms = check.empty() ? INFINITY : std::sqrt(sum / static_cast<double>(check.size()));
+  f.unrepresentable = unrepresentable;
+  f.covered_fraction = total > 0 ? static_cast<double>(covered) / total : 0.0;
+  return f;
+}
+
+std::optional<Eigen::Vector2d> ProjectClassical(const ClassicalFit& f, const Eigen::Vector3d& point) {
+  const auto terms = RayTerms::Of(point);
+  if (!terms) return std::nullopt;
+  const double k[4] = {f.fx, f.fy, f.cx, f.cy};
+  double u = 0, v = 0;
+  ProjectModel(f.model, *terms, k, f.dist.data(), &u, &v);
+  return Eigen::Vector2d(u, v);
+}
+
+std::string OpenCvYaml(const ClassicalFit& f, const std::string& source) {
+  cv::FileStorage fs(".yml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY);
+  fs.writeComment(Provenance(f, source, "").substr(1));
+  fs << "calibration_source" << source;
+  fs << "distortion_model" << ClassicalModelName(f.model);
+  fs << "image_width" << f.width << "image_height" << f.height;
+  const cv::Mat k = (cv::Mat_<double>(3, 3) << f.fx, 0, f.cx, 0, f.fy, f.cy, 0, 0, 1);
+  fs << "camera_matrix" << k;
+  // cv::fisheye takes D as 4×1; calibrateCamera's coefficients are 1×N.
+  cv::Mat d(f.dist, true);
+  if (f.model != ClassicalModel::kFisheye4) d = d.reshape(1, 1);
+  fs << "distortion_coefficients" << d;
+  fs << "level" << f.level;
+  fs << "approximation_rms_px" << f.rms << "approximation_max_px" << f.max;
+  fs << "approximation_points" << f.points;
+  return fs.releaseAndGetString();
+}
+
+std::string KalibrCamchain(const ClassicalFit& f, const std::string& source) {
+  Require(f, {ClassicalModel::kRadtan4, ClassicalModel::kFisheye4}, "a Kalibr camchain");
+  std::string s = Provenance(f, source, "#");
+  s += "cam0:\n";
+  s += "  camera_model: pinhole\n";
+  s += "  intrinsics: " + List({f.fx, f.fy, f.cx, f.cy}) + "\n";
+  s += std::string("  distortion_model: ") + (f.model == ClassicalModel::kFisheye4 ? "equidistant" : "radtan") + "\n";
+  s += "  distortion_coeffs: " + List(f.dist) + "\n";
+  s += "  resolution: [" + std::to_string(f.width) + ", " + std::to_string(f.height) + "]\n";
+  s += "  cam_overlaps: []\n";
+  s += "  rostopic: /cam0/image_raw\n";
+  return s;
+}
+
+std::string MrcalCameraModel(const ClassicalFit& f, const std::string& source) {
+  Require(f, {ClassicalModel::kRational8, ClassicalModel::kBrown5}, "an mrcal .cameramodel");
+  std::vector<double> intrinsics = {f.fx, f.fy, f.cx, f.cy};
+  intrinsics.insert(intrinsics.end(), f.dist.begin(), f.dist.end());
+  std::string s = Provenance(f, source, "#");
+  s += "{\n";
+  s += std::string("    'lensmodel':  '") +
+       (f.model == ClassicalModel::kRational8 ? "LENSMODEL_OPENCV8" : "LENSMODEL_OPENCV5") + "',\n";
+  s += "    # fx, fy, cx, cy, then the distortion coefficients in OpenCV's order\n";
+  s += "    'intrinsics': " + List(intrinsics) + ",\n";
+  s += "    # rotation (Rodrigues), translation: the camera at the reference frame's origin\n";
+  s += "    'extrinsics': [0.0, 0.0, 0.0, 0.0, 0.0, 0.0],\n";
+  s += "    'imagersize': [" + std::to_string(f.width) + ", " + std::to_string(f.height) + "],\n";
+  s += "}\n";
+  return s;
+}
+
+std::string RosCameraInfo(const ClassicalFit& f, const std::string& source) {
+  Require(f, {ClassicalModel::kBrown5, ClassicalModel::kRational8, ClassicalModel::kFisheye4}, "a ROS camera_info");
+  const char* model = f.model == ClassicalModel::kBrown5      ? "plumb_bob"
+                      : f.model == ClassicalModel::kRational8 ? "rational_polynomial"
+                                                              : "equidistant";
+  auto matrix = [](const char* name, int rows, int cols, const std::vector<double>& data) {
+    return std::string(name) + ":\n  rows: " + std::to_string(rows) + "\n  cols: " + std::to_string(cols) +
+           "\n  data: " + List(data) + "\n";
+  };
+  std::string s = Provenance(f, source, "#");
+  s += "image_width: " + std::to_string(f.width) + "\n";
+  s += "image_height: " + std::to_string(f.height) + "\n";
+  s += "camera_name: orthocal\n";
+  s += matrix("camera_matrix", 3, 3, CameraMatrixRowMajor(f));
+  s += std::string("distortion_model: ") + model + "\n";
+  s += matrix("distortion_coefficients", 1, static_cast<int>(f.dist.size()), f.dist);
+  s += matrix("rectification_matrix", 3, 3, {1, 0, 0, 0, 1, 0, 0, 0, 1});
+  s += matrix("projection_matrix", 3, 4, {f.fx, 0, f.cx, 0, 0, f.fy, f.cy, 0, 0, 0, 1, 0});
+  return s;
+}
+
+std::string NpyMaps(const RemapMaps& maps) {
+  cv::Mat xy;
+  cv::merge(std::vector<cv::Mat>{maps.map_x, maps.map_y}, xy);
+  std::string header = "{'descr': '<f4', 'fortran_order': False, 'shape': (" + std::to_string(xy.rows) + ", " +
+                       std::to_string(xy.cols) + ", 2), }";
+  // Magic (6), version (2), header length (2), then the header padded with spaces to a multiple of
+  // 64 bytes in all, ending in a newline.
+  const size_t unpadded = 10 + header.size() + 1;
+  header.append((64 - unpadded % 64) % 64, ' ');
+  header += '\n';
+  std::string s("\x93NUMPY\x01\x00", 8);
+  s += static_cast<char>(header.size() & 0xff);
+  s += static_cast<char>((header.size() >> 8) & 0xff);
+  s += header;
+  const size_t bytes = xy.total() * xy.elemSize();
+  const size_t at = s.size();
+  s.resize(at + bytes);
+  // float32 little-endian: the machine's own order on every platform orthocal builds for.
+  for (int r = 0; r < xy.rows; ++r) {
+    std::memcpy(&s[at + static_cast<size_t>(r) * xy.cols * xy.elemSize()], xy.ptr(r), xy.cols * xy.elemSize());
+  }
+  return s;
+}
+
+std::string OpenCvMapsYaml(const RemapMaps& maps, const std::string& source) {
+  cv::FileStorage fs(".yml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY);
+  fs.writeComment(" Exported by orthocal from " + source +
+                  ": for every output pixel, the source pixel (cv::remap(image, out, mapx, mapy, INTER_LINEAR)).");
+  fs << "calibration_source" << source;
+  fs << "image_width" << maps.map_x.cols << "image_height" << maps.map_x.rows;
+  if (maps.has_camera_matrix) {
+    cv::Mat k(3, 3, CV_64F);
+    for (int r = 0; r < 3; ++r) {
+      for (int c = 0; c < 3; ++c) k.at<double>(r, c) = maps.camera_matrix(r, c);
+    }
+    fs << "camera_matrix" << k;
+  }
+  fs << "interpolation_max_px" << maps.interpolation_max;
+  fs << "mapx" << maps.map_x << "mapy" << maps.map_y;
+  return fs.releaseAndGetString();
+}
+
+}  // namespace orthocal::interop
