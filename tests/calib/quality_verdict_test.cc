@@ -3,6 +3,7 @@
 // sets without those faults.
 #include "orthocal/calib/quality_verdict.h"
 
+#include <cstdio>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -59,6 +60,8 @@ TEST(QualityVerdict, ABoardOverAThirdOfTheFrameIsFlaggedAndAFullOneIsNot) {
   const QualityCheck& full = Check(PlaneVerdict(Calibrate(near), near), "coverage");
   EXPECT_GT(full.value, 0.5);
   EXPECT_EQ(full.status, "pass") << full.detail;
+  std::printf("coverage: %.3f at 0.40 m (%s), %.3f at 0.25 m (%s)\n", c.value, c.status.c_str(), full.value,
+              full.status.c_str());
 }
 
 // The case: two captures of different true brightness entered with no level (both at
@@ -104,12 +107,14 @@ TEST(QualityVerdict, ViewsOfOneTiltAreFlaggedAndTiltedOnesPass) {
   EXPECT_LT(t.value, 10.0);
   EXPECT_EQ(t.status, "fail") << t.detail;
   EXPECT_EQ(one.status, "fail");
+  std::printf("tilt: %.2f deg with tilts up to 2 deg (%s)\n", t.value, t.status.c_str());
   const model::CameraModel tilted = camera::CalibrateCamera(TruthDetections(Views(45.0, 12), 0.05, 6), Pinhole()).model;
   const Verdict good = CameraVerdict(tilted);
   EXPECT_EQ(Check(good, "tilt").status, "pass") << Check(good, "tilt").detail;
   EXPECT_EQ(Check(good, "views").status, "pass");
   EXPECT_EQ(Check(good, "held_out").status, "pass") << Check(good, "held_out").detail;
   EXPECT_EQ(Check(good, "outliers").status, "pass");
+  std::printf("tilt: %.2f deg with tilts up to 45 deg (%s)\n", Check(good, "tilt").value, Check(good, "tilt").status.c_str());
 }
 
 }  // namespace
