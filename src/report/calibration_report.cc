@@ -9,6 +9,9 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "orthocal/calib/quality_verdict.h"
+#include "orthocal/io/image_io.h"
+
 #include "orthocal/io/atomic_file.h"
 #include "drawing.h"
 #include "html.h"
@@ -179,6 +182,109 @@ cv::Mat DegreePlot(const calib::FittedComponent& c) {
   return m;
 }
 
+// The response at three corners of the board (nearest the frame's centre, and the two nearest its
+// corners): the flats' samples (dots; the dark frame at level 0) and the forward intensity
+// polynomial through them (lines), intensity in DN against the level.
+cv::Mat ResponseCurves(const calib::Calibration& cal, const detect::ManifestDetection& d) {
+  cv::Mat m(300, 780, CV_8UC3, cv::Scalar(255, 255, 255));
+  const calib::FittedComponent* in = cal.Forward("intensity");
+  if (!in) return m;
+  struct Corner {
+    int key = -1;
+    double bx = 0, by = 0, px = 0, py = 0;
+  };
+  std::map<int, Corner> corners;
+  for (const detect::CaptureDetection& c : d.captures) {
+    for (const detect::DetectedCorner& k : c.detection.corners) {
+      corners[k.tag_id * 4 + k.corner] = {k.tag_id * 4 + k.corner, k.board_x, k.board_y, k.pixel_x, k.pixel_y};
+    }
+  }
+  if (corners.empty()) return m;
+  auto nearest = [&](double x, double y) {
+    const Corner* best = nullptr;
+    for (const auto& [key, c] : corners) {
+      if (!best || std::hypot(c.px - x, c.py - y) < std::hypot(best->px - x, best->py - y)) best = &c;
+    }
+    return *best;
+  };
+  std::vector<Corner> chosen = {nearest(cal.width / 2.0, cal.height / 2.0), nearest(0, 0),
+                                nearest(cal.width, cal.height)};
+  const double top = cal.levels.back();
+  const double full = cal.bit_depth > 8 ? 65535.0 : 255.0;
+  const int x0 = 60, y0 = 250, w = 300, h = 210;
+  auto at = [&](double level, double dn) {
+    return cv::Point2d(x0 + w * level / top, y0 - h * std::clamp(dn / full, -0.05, 1.05));
+  };
+  cv::rectangle(m, {x0, y0 - h}, {x0 + w, y0}, kGrid, 1);
+  const cv::Scalar colours[] = {kBlue, kRed, kGreen};
+  for (size_t i = 0; i < chosen.size(); ++i) {
+    cv::Point2d last;
+    for (int s = 0; s <= 60; ++s) {
+      const double level = top * s / 60.0;
+      const cv::Point2d p = at(level, in->fit.map().Evaluate(Eigen::Vector3d(chosen[i].bx, chosen[i].by, level))[0]);
+      if (s > 0) cv::line(m, last, p, colours[i], 1, cv::LINE_AA);
+      last = p;
+    }
+    for (const detect::CaptureDetection& c : d.captures) {
+      for (const detect::DetectedCorner& k : c.detection.corners) {
+        if (k.tag_id * 4 + k.corner != chosen[i].key) continue;
+        if (k.intensity) cv::circle(m, at(c.level, *k.intensity), 3, colours[i], cv::FILLED, cv::LINE_AA);
+        if (k.dark_intensity) cv::circle(m, at(0.0, *k.dark_intensity), 3, colours[i], 1, cv::LINE_AA);
+      }
+    }
+    const std::string label = (i == 0 ? "nearest the centre" : i == 1 ? "nearest the top left" : "nearest the bottom right") +
+                              std::string(" (") + Fixed(chosen[i].px, 0) + ", " + Fixed(chosen[i].py, 0) + ")";
+    cv::putText(m, label, {x0 + w + 14, y0 - h + 20 + 22 * static_cast<int>(i)}, cv::FONT_HERSHEY_SIMPLEX, 0.4,
+                colours[i], 1, cv::LINE_AA);
+  }
+  cv::putText(m, "intensity (DN) against level: flats' samples (dots; ring: dark frame) and the fit", {12, 20},
+              cv::FONT_HERSHEY_SIMPLEX, 0.45, kInk, 1, cv::LINE_AA);
+  cv::putText(m, "0", {x0 - 4, y0 + 16}, cv::FONT_HERSHEY_SIMPLEX, 0.4, kInk, 1, cv::LINE_AA);
+  cv::putText(m, "level " + Significant(top), {x0 + w - 50, y0 + 16}, cv::FONT_HERSHEY_SIMPLEX, 0.4, kInk, 1, cv::LINE_AA);
+  cv::putText(m, Fixed(full, 0), {8, y0 - h + 4}, cv::FONT_HERSHEY_SIMPLEX, 0.4, kInk, 1, cv::LINE_AA);
+  cv::putText(m, "0 DN", {16, y0}, cv::FONT_HERSHEY_SIMPLEX, 0.4, kInk, 1, cv::LINE_AA);
+  return m;
+}
+
+// The frame with the hull of every corner seen shaded and the corners dotted.
+cv::Mat CoverageMap(const calib::Calibration& cal, const detect::ManifestDetection& d, double zoom, double fraction) {
+  cv::Mat m = Frame(cal, zoom);
+  std::vector<Eigen::Vector2d> points;
+  for (const detect::CaptureDetection& c : d.captures) {
+    for (const detect::DetectedCorner& k : c.detection.corners) points.emplace_back(k.pixel_x, k.pixel_y);
+  }
+  std::vector<cv::Point> hull;
+  for (const Eigen::Vector2d& p : model::ConvexHull(points)) hull.emplace_back(cv::Point2d(p.x(), p.y()) * zoom);
+  if (hull.size() >= 3) cv::fillConvexPoly(m, hull, cv::Scalar(250, 225, 200), cv::LINE_AA);
+  for (const Eigen::Vector2d& p : points) cv::circle(m, cv::Point2d(p.x(), p.y()) * zoom, 1, kBlue, cv::FILLED);
+  cv::Mat band(32, m.cols, CV_8UC3, cv::Scalar(255, 255, 255));
+  cv::putText(band, "coverage: " + Fixed(100 * fraction, 0) + " % of the frame inside the corners (shaded)", {12, 22},
+              cv::FONT_HERSHEY_SIMPLEX, 0.5, kInk, 1, cv::LINE_AA);
+  cv::vconcat(band, m, m);
+  return m;
+}
+
+// A capture with its detected corners drawn, 240 px wide; empty when the image cannot be read.
+cv::Mat Overlay(const detect::CaptureDetection& c, const std::string& manifest) {
+  fs::path path(c.image);
+  if (path.is_relative()) path = fs::path(manifest).parent_path() / path;
+  cv::Mat image;
+  try {
+    image = io::ReadImage(path.string());
+  } catch (const std::exception&) {
+    return {};
+  }
+  if (image.depth() == CV_16U) image.convertTo(image, CV_8U, 1.0 / 257);
+  if (image.channels() == 1) cv::cvtColor(image, image, cv::COLOR_GRAY2BGR);
+  if (image.channels() == 4) cv::cvtColor(image, image, cv::COLOR_BGRA2BGR);
+  const double s = 240.0 / image.cols;
+  cv::resize(image, image, cv::Size(), s, s, cv::INTER_AREA);
+  for (const detect::DetectedCorner& k : c.detection.corners) {
+    cv::circle(image, cv::Point2d(k.pixel_x + 0.5, k.pixel_y + 0.5) * s, 2, cv::Scalar(0, 200, 255), cv::FILLED, cv::LINE_AA);
+  }
+  return image;
+}
+
 }  // namespace
 
 std::string WriteCalibrationReport(const std::string& dir, const calib::Calibration& cal,
@@ -186,8 +292,10 @@ std::string WriteCalibrationReport(const std::string& dir, const calib::Calibrat
   const double zoom = std::min(1.0, 900.0 / std::max(1, cal.width));
   const CornerVectors v = Vectors(cal, d);
   cv::Mat a = Frame(cal, zoom), b = Frame(cal, zoom);
-  DrawArrows(a, v, v.deviation, zoom, "(a) original distortion: measured corner - best homography", "");
-  DrawArrows(b, v, v.residual, zoom, "(b) residual after the forward polynomial", "");
+  DrawArrows(a, v, v.deviation, zoom, "(a) original distortion: measured corner - best homography",
+             " (per corner, at level " + Significant(cal.levels.back()) + ")");
+  DrawArrows(b, v, v.residual, zoom, "(b) residual after the forward polynomial",
+             " (per corner, the mean of its captures at level " + Significant(cal.levels.back()) + ")");
   cv::Mat both;
   cv::vconcat(a, b, both);
   io::WriteImageAtomically((fs::path(dir) / "distortion.png").string(), both);
@@ -203,6 +311,21 @@ std::string WriteCalibrationReport(const std::string& dir, const calib::Calibrat
   double lo = 0, hi = 0;
   const bool with_intensity = cal.Forward("intensity") != nullptr;
   if (with_intensity) io::WriteImageAtomically((fs::path(dir) / "vignetting.png").string(), Vignetting(cal, zoom, &lo, &hi));
+
+  const calib::Verdict verdict = calib::PlaneVerdict(cal, d);
+  double coverage = 0;
+  for (const calib::QualityCheck& c : verdict.checks) coverage = c.name == "coverage" ? c.value : coverage;
+  io::WriteImageAtomically((fs::path(dir) / "coverage.png").string(), CoverageMap(cal, d, zoom, coverage));
+  if (with_intensity) io::WriteImageAtomically((fs::path(dir) / "response.png").string(), ResponseCurves(cal, d));
+  std::vector<std::string> overlays;
+  for (size_t i = 0; i < d.captures.size() && overlays.size() < 12; ++i) {
+    const cv::Mat o = Overlay(d.captures[i], d.manifest);
+    if (o.empty()) continue;
+    const std::string name = "overlay_" + std::to_string(i) + ".png";
+    io::WriteImageAtomically((fs::path(dir) / name).string(), o);
+    overlays.push_back(name + "\n" + d.captures[i].image + ", level " + Significant(d.captures[i].level) + ", " +
+                       std::to_string(d.captures[i].detection.corners.size()) + " corners");
+  }
 
   std::vector<cv::Mat> plots;
   for (const calib::FittedComponent& c : cal.forward) plots.push_back(DegreePlot(c));
@@ -225,30 +348,54 @@ std::string WriteCalibrationReport(const std::string& dir, const calib::Calibrat
     << cal.levels.size() << " level(s), " << cal.cycles << " cycle(s); "
     << (cal.complete ? "complete lattice (tensor basis)" : "incomplete lattice (general basis)")
     << "; intensity from " << Html(cal.intensity_source) << (cal.dark_used ? " with the dark frame as level 0" : "")
-    << ".</p>\n";
+    << ".</p>\n" << ProvenanceHtml(dir, cal.manifest);
+  WriteVerdictTable(h, verdict);
   auto table = [&](const char* title, const std::vector<calib::FittedComponent>& comps) {
     h << "<h2>" << title << "</h2>\n<table><tr><th>component</th><th>degrees</th><th>terms</th><th>observations</th>"
       << "<th>RMS</th><th>max</th><th>LOO RMS</th><th>noise &sigma;&#770;</th><th>outliers</th><th>unit</th></tr>\n";
     for (const calib::FittedComponent& c : comps) {
       const ComponentDiagnostics& dg = c.fit.diagnostics()[0];
       const std::string deg = calib::DegreesLabel(c.degrees, c.board_total);
+      // Board units small enough to print as 0.00000 are shown in µm (or mm).
+      double f = 1;
+      const std::string unit = ReadableUnit(c.unit, std::max({dg.rms, dg.max_abs, c.loo_rms}), &f);
       h << "<tr><td>" << c.name << "</td><td>" << deg << "</td><td>" << c.fit.map().exponents().size() << "</td><td>"
-        << c.fit.observations() << "</td><td>" << Fixed(dg.rms, 5) << "</td><td>" << Fixed(dg.max_abs, 5) << "</td><td>"
-        << Fixed(c.loo_rms, 5) << "</td><td>" << (dg.noise_sigma ? Fixed(*dg.noise_sigma, 5) : "n/a") << "</td><td>"
-        << c.outliers << "</td><td>" << Html(c.unit) << "</td></tr>\n";
+        << c.fit.observations() << "</td><td>" << Significant(f * dg.rms) << "</td><td>" << Significant(f * dg.max_abs)
+        << "</td><td>" << Significant(f * c.loo_rms) << "</td><td>"
+        << (dg.noise_sigma ? Significant(f * *dg.noise_sigma) : "n/a") << "</td><td>" << c.outliers << "</td><td>"
+        << (unit == c.unit ? Html(unit) : unit) << "</td></tr>\n";
     }
     h << "</table>\n";
   };
   table("Forward map: (board_x, board_y, level) &rarr; component", cal.forward);
   table("Inverse map: (pixel_x, pixel_y, intensity) &rarr; component", cal.inverse);
+  h << "<h2>Coverage</h2>\n<p>Where the board's corners are in the frame: the maps are fitted inside the shaded "
+    << "hull and extrapolate outside it.</p>\n<img src=\"coverage.png\" alt=\"coverage of the frame\">\n";
   h << "<h2>Distortion: before and after</h2>\n<p>(a) Each corner's deviation from the least-squares homography: "
-    << "what the polynomial models. (b) Its residual after the forward fit. The arrow scales differ and are printed "
-    << "on each panel.</p>\n<img src=\"distortion.png\" alt=\"distortion vector plots\">\n"
+    << "what the polynomial models. (b) Its residual after the forward fit. Both are per corner, the mean of its "
+    << "captures at the top level; the table's max is over single observations, one component at a time, so it can be "
+    << "larger than the longest arrow. The arrow scales differ and are printed on each panel.</p>\n"
+    << "<img src=\"distortion.png\" alt=\"distortion vector plots\">\n"
     << "<h2>Residuals</h2>\n<img src=\"residuals.png\" alt=\"residual histograms\">\n";
   if (with_intensity) {
     h << "<h2>Vignetting</h2>\n<p>The forward intensity of the board's white at the top level, from " << Fixed(lo, 1)
       << " to " << Fixed(hi, 1) << " DN: the vignetting times the response, over the calibrated domain.</p>\n"
       << "<img src=\"vignetting.png\" alt=\"vignetting map\">\n";
+  }
+  if (with_intensity) {
+    h << "<h2>Response</h2>\n<p>The intensity against the level at three corners of the board: the flats' samples "
+      << "(dots, the dark frame as rings at level 0) and the forward intensity polynomial through them. Its curvature is "
+      << "the camera's response; the spread between the corners is the vignetting.</p>\n"
+      << "<img src=\"response.png\" alt=\"response curves\">\n";
+  }
+  if (!overlays.empty()) {
+    h << "<h2>Detections</h2>\n<p>Each capture with the corners found (orange).</p>\n<div class=\"thumbs\">\n";
+    for (const std::string& o : overlays) {
+      const size_t nl = o.find('\n');
+      h << "<figure style=\"display:inline-block;margin:4px\"><img src=\"" << o.substr(0, nl) << "\" alt=\"detections\">"
+        << "<figcaption>" << Html(o.substr(nl + 1)) << "</figcaption></figure>\n";
+    }
+    h << "</div>\n";
   }
   h << "<h2>Degree choice</h2>\n<p>Every degree the search tried, by its number of terms and its "
     << "leave-one-tag-out RMS (log scale). The chosen one is red.</p>\n<img src=\"degrees.png\" alt=\"degree search\">\n";

@@ -388,7 +388,9 @@ std::string WriteCameraReport(const std::string& dir, const camera::CameraCalibr
   h << "<!doctype html>\n<html><head><meta charset=\"utf-8\"><title>orthocal camera calibration report</title>\n" << kStyle
     << "</head><body>\n<h1>orthocal camera calibration report</h1>\n<p><code>" << Html(m.manifest) << "</code>: " << used
     << " of " << m.views.size() << " views used, " << s.observations << " corner observations, " << m.width << "&times;"
-    << m.height << ".</p>\n<table>\n"
+    << m.height << ".</p>\n" << ProvenanceHtml(dir, m.manifest);
+  WriteVerdictTable(h, calib::CameraVerdict(m));
+  h << "<h2>Summary</h2>\n<table>\n"
     << "<tr><td>start</td><td>" << Html(s.initialisation) << ", RMS " << Fixed(s.initial_rms, 4) << " px</td></tr>\n"
     << "<tr><td>lens</td><td>" << model::CoreName(m.core) << " core, total degree " << c.degree
     << (c.radial > c.degree ? " + radial terms to degree " + std::to_string(c.radial) : "")

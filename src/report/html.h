@@ -6,16 +6,10 @@
 #include <string>
 #include <vector>
 
+#include "orthocal/calib/quality_verdict.h"
 #include "orthocal/model/plane_model.h"
 
 namespace orthocal::report {
-
-// v with `digits` decimals.
-inline std::string Fixed(double v, int digits) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.*f", digits, v);
-  return buf;
-}
 
 inline std::string Html(const std::string& s) {
   std::string o;
@@ -27,6 +21,63 @@ inline std::string Html(const std::string& s) {
   }
   return o;
 }
+
+// v with 4 significant digits ("0.02582", "1.428", "4.456e-05").
+inline std::string Significant(double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.4g", v);
+  return buf;
+}
+
+// A unit readable at the size of `largest`: metres or millimetres below a millimetre become µm,
+// metres below a metre mm. *factor is what to multiply values in `unit` by.
+inline std::string ReadableUnit(const std::string& unit, double largest, double* factor) {
+  *factor = 1;
+  if (unit == "m" && largest < 1e-3) {
+    *factor = 1e6;
+    return "&micro;m";
+  }
+  if (unit == "m" && largest < 1) {
+    *factor = 1e3;
+    return "mm";
+  }
+  if (unit == "mm" && largest < 1) {
+    *factor = 1e3;
+    return "&micro;m";
+  }
+  return unit;
+}
+
+// What produced a report: orthocal's version, the date (UTC; SOURCE_DATE_EPOCH when set, for
+// byte-identical reports), and the command line, which the command-line tool records here.
+inline std::string& CommandLine() {
+  static std::string line;
+  return line;
+}
+std::string ProvenanceHtml(const std::string& report_dir, const std::string& manifest);
+
+// The verdict's checks as a table (docs/calibration.md, "The verdict").
+inline void WriteVerdictTable(std::ostringstream& h, const calib::Verdict& v) {
+  h << "<h2>Verdict: <span class=\"" << v.status << "\">" << v.status << "</span></h2>\n"
+    << "<p>Each check against its threshold; the verdict is the worst (docs/calibration.md, \"The verdict\").</p>\n"
+    << "<table><tr><th>check</th><th>status</th><th>figure</th><th style=\"text-align:left\">threshold</th><th style=\"text-align:left\">what it found"
+    << "</th></tr>\n";
+  for (const calib::QualityCheck& c : v.checks) {
+    if (c.status == "n/a") continue;
+    const std::string figure = c.unit == "fraction" ? Significant(100 * c.value) + " %" : Significant(c.value) + " " + Html(c.unit);
+    h << "<tr><td>" << c.name << "</td><td class=\"" << c.status << "\">" << c.status << "</td><td>" << figure << "</td><td style=\"text-align:left\">" << Html(c.threshold) << "</td><td style=\"text-align:left\">" << Html(c.detail)
+      << "</td></tr>\n";
+  }
+  h << "</table>\n";
+}
+
+// v with `digits` decimals.
+inline std::string Fixed(double v, int digits) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", digits, v);
+  return buf;
+}
+
 
 // The table of excluded observations, under `heading`; `residual` names the residual's column.
 // Nothing when there are none.
@@ -43,10 +94,11 @@ inline void WriteOutlierTable(std::ostringstream& h, const std::string& heading,
 }
 
 constexpr const char* kStyle =
-    "<style>body{font-family:sans-serif;max-width:1000px;margin:2em auto;color:#222}"
+    "<style>body{font-family:sans-serif;max-width:1200px;margin:2em auto;color:#222}"
     "table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:3px 8px;text-align:right}"
     "th{background:#f3f3f3}td:first-child{text-align:left}img{max-width:100%}"
     ".bar{display:inline-block;height:0.9em;background:#4a7bd0;vertical-align:middle}"
-    ".best{background:#2a9d4a}</style>";
+    ".best{background:#2a9d4a}.pass{color:#1f7a3a;font-weight:bold}.warn{color:#b36b00;font-weight:bold}"
+    ".fail{color:#c0262d;font-weight:bold}.thumbs img{width:240px;margin:2px}.prov{color:#666;font-size:90%}</style>";
 
 }  // namespace orthocal::report

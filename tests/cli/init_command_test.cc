@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <set>
@@ -146,6 +147,37 @@ TEST(InitCommand, LevelsComeFromTheExifExposureTimesIso) {
     EXPECT_FALSE(e.exposure_s || e.iso) << cut;
   }
   EXPECT_TRUE(orthocal::io::ParseExifExposure(whole.substr(0, 76)).exposure_s.has_value());
+}
+
+// The same with JPEGs whose EXIF another writer made (PIL, python3-pil): its ExposureTime and
+// ISOSpeedRatings in IFD0 as PIL writes them.
+TEST(InitCommand, LevelsComeFromExifThatPilWrote) {
+  if (std::system("/usr/bin/python3 -c 'import PIL, numpy' > /dev/null 2>&1") != 0) {
+    GTEST_SKIP() << "python3-pil is not installed: no second EXIF writer to check against";
+  }
+  const fs::path dir = Scratch("pil");
+  const std::string script = (dir / "write.py").string();
+  std::ofstream(script) << R"(import sys
+from PIL import Image, TiffImagePlugin
+import numpy as np
+image = Image.open(sys.argv[1]).convert("L")
+for name, num, den, iso in [("a.jpg", 1, 200, 100), ("b.jpg", 1, 100, 100), ("c.jpg", 1, 50, 200)]:
+    exif = Image.Exif()
+    exif[0x829A] = TiffImagePlugin.IFDRational(num, den)
+    exif[0x8827] = iso
+    image.save(sys.argv[2] + "/" + name, exif=exif.tobytes())
+)";
+  ASSERT_EQ(std::system(("/usr/bin/python3 " + script + " " + kDemo + "/captures/level_1_1.png " + dir.string()).c_str()), 0);
+  const orthocal::io::ExifExposure e = orthocal::io::ReadExifExposure((dir / "b.jpg").string());
+  ASSERT_TRUE(e.exposure_s && e.iso);
+  EXPECT_DOUBLE_EQ(*e.exposure_s, 0.01);
+  EXPECT_EQ(*e.iso, 100);
+  const std::string manifest = (dir / "manifest.json").string();
+  const auto r = RunOrthocal("init " + dir.string() + " -t " + TargetFile(dir) + " --poses one -o " + manifest);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::vector<double> levels;
+  for (const auto& c : orthocal::detect::LoadManifest(manifest).captures) levels.push_back(c.level);
+  EXPECT_EQ(levels, (std::vector<double>{0.125, 0.25, 1.0}));  // 1/200 x 100, 1/100 x 100, 1/50 x 200
 }
 
 TEST(InitCommand, PosesByDetectionPatternOrOnePerCapture) {

@@ -19,6 +19,7 @@
 #include "orthocal/core/json_input.h"
 #include "orthocal/io/atomic_file.h"
 #include "orthocal/model/camera_model.h"
+#include "orthocal/report/calibration_report.h"
 #include "orthocal/detect/capture_manifest.h"
 #include "orthocal/detect/corner_files.h"
 #include "orthocal/target/target_spec.h"
@@ -204,6 +205,15 @@ int RunMain(int argc, char** argv) {
                 << (near.empty() ? "" : "; did you mean '" + near + "'?") << " (commands: " << list << "); run 'orthocal --help' for usage\n";
       return kExitBadInput;
     }
+  }
+  {
+    std::string line = "orthocal";
+    for (int i = 1; i < argc; ++i) {
+      const std::string a = argv[i];
+      const bool plain = !a.empty() && a.find_first_of(" \t'\"\\$`") == std::string::npos;
+      line += " " + (plain ? a : "'" + a + "'");
+    }
+    report::SetCommandLine(line);
   }
   // "-o -" (any output flag given "-"): the output goes to standard output, and what the command
   // says about it to standard error, so that a pipe gets the data alone.

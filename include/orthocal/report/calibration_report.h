@@ -15,6 +15,10 @@
 
 namespace orthocal::report {
 
+// The command line every report written from now on names in its provenance line (the command-line
+// tool sets it to its own argv).
+void SetCommandLine(const std::string& command_line);
+
 // Writes into `dir` (created if missing), every file through a temporary file and a rename.
 // Returns the path of index.html.
 std::string WriteCalibrationReport(const std::string& dir, const calib::Calibration& calibration,
