@@ -6,6 +6,7 @@
 #include <cstring>
 
 #include <ceres/ceres.h>
+#include <ceres/rotation.h>
 #include <opencv2/core.hpp>
 
 #include "orthocal/core/error.h"
@@ -17,66 +18,70 @@ constexpr int kCoefficients[] = {4, 5, 8, 4};  // by ClassicalModel
 
 int CoefficientCount(ClassicalModel m) { return kCoefficients[static_cast<int>(m)]; }
 
-// A ray's constants for the classical projections: the pinhole point (x, y) = (X/Z, Y/Z), r² and
-// the angle from the axis.
-struct RayTerms {
-  double x = 0, y = 0, r2 = 0, theta = 0;
-  static std::optional<RayTerms> Of(const Eigen::Vector3d& p) {
-    // 1e-6 of the length: 89.99994°, beyond which x/z is not worth holding.
-    if (!(p.z() > 1e-6 * p.norm())) return std::nullopt;
-    RayTerms t;
-    t.x = p.x() / p.z();
-    t.y = p.y() / p.z();
-    t.r2 = t.x * t.x + t.y * t.y;
-    t.theta = std::atan2(std::hypot(p.x(), p.y()), p.z());
-    return t;
-  }
-};
-
-// The classical pixel of a ray: intrinsics k = (fx, fy, cx, cy), coefficients d (OpenCV's order
-// and formulas: calib3d's projectPoints and fisheye::projectPoints).
-// N is the number of coefficients d holds (4, 5 or 8).
+// The classical pixel of a camera-frame point p (z > 0): intrinsics k = (fx, fy, cx, cy) and
+// coefficients d in OpenCV's order and formulas (calib3d's projectPoints and
+// fisheye::projectPoints). N is the number of coefficients d holds (4, 5 or 8).
 template <int N, typename T>
-void ProjectTerms(ClassicalModel model, const RayTerms& t, const T* k, const T* d, T* u, T* v) {
+void ProjectPoint(ClassicalModel model, const T* p, const T* k, const T* d, T* u, T* v) {
+  using std::atan;
+  using std::sqrt;
+  const T x = p[0] / p[2], y = p[1] / p[2];
+  const T r2 = x * x + y * y;
   T xd, yd;
   if (model == ClassicalModel::kFisheye4) {
-    const double r = std::sqrt(t.r2);
-    const double th2 = t.theta * t.theta;
-    const T theta_d = t.theta * (1.0 + th2 * (d[0] + th2 * (d[1] + th2 * (d[2] + th2 * d[3]))));
-    const T scale = r > 1e-12 ? T(theta_d / r) : T(1.0);
-    xd = scale * t.x;
-    yd = scale * t.y;
+    // θ_d / r → 1 on the axis (and sqrt's derivative is not finite at 0).
+    T scale(1.0);
+    if (r2 > T(1e-24)) {
+      const T r = sqrt(r2);
+      const T theta = atan(r);
+      const T th2 = theta * theta;
+      scale = theta * (1.0 + th2 * (d[0] + th2 * (d[1] + th2 * (d[2] + th2 * d[3])))) / r;
+    }
+    xd = scale * x;
+    yd = scale * y;
   } else {
-    const double r2 = t.r2, r4 = r2 * r2, r6 = r4 * r2;
+    const T r4 = r2 * r2, r6 = r4 * r2;
     T radial = 1.0 + d[0] * r2 + d[1] * r4;
     if constexpr (N >= 5) radial += d[4] * r6;
     if constexpr (N >= 8) radial /= 1.0 + d[5] * r2 + d[6] * r4 + d[7] * r6;
-    xd = t.x * radial + 2.0 * d[2] * t.x * t.y + d[3] * (r2 + 2.0 * t.x * t.x);
-    yd = t.y * radial + d[2] * (r2 + 2.0 * t.y * t.y) + 2.0 * d[3] * t.x * t.y;
+    xd = x * radial + 2.0 * d[2] * x * y + d[3] * (r2 + 2.0 * x * x);
+    yd = y * radial + d[2] * (r2 + 2.0 * y * y) + 2.0 * d[3] * x * y;
   }
   *u = k[0] * xd + k[2];
   *v = k[1] * yd + k[3];
 }
 
-// ProjectTerms with the coefficient count of the model.
-template <typename T>
-void ProjectModel(ClassicalModel model, const RayTerms& t, const T* k, const T* d, T* u, T* v) {
+// ProjectPoint of R(w)·ray.
+template <int N, typename T>
+void ProjectRotated(ClassicalModel model, const T* w, const Eigen::Vector3d& ray, const T* k, const T* d, T* u, T* v) {
+  const T in[3] = {T(ray.x()), T(ray.y()), T(ray.z())};
+  T p[3];
+  ceres::AngleAxisRotatePoint(w, in, p);
+  ProjectPoint<N>(model, p, k, d, u, v);
+}
+
+// The same in doubles, with the coefficient count of the model.
+void ProjectRotatedAny(ClassicalModel model, const double* w, const Eigen::Vector3d& ray, const double* k,
+                       const double* d, double* u, double* v) {
   switch (CoefficientCount(model)) {
-    case 5: ProjectTerms<5>(model, t, k, d, u, v); break;
-    case 8: ProjectTerms<8>(model, t, k, d, u, v); break;
-    default: ProjectTerms<4>(model, t, k, d, u, v); break;
+    case 5: ProjectRotated<5>(model, w, ray, k, d, u, v); break;
+    case 8: ProjectRotated<8>(model, w, ray, k, d, u, v); break;
+    default: ProjectRotated<4>(model, w, ray, k, d, u, v); break;
   }
 }
+
+// Rays within 89.99994° of the axis (1e-6 of the length in z): beyond, x/z is not worth holding.
+bool InFront(const Eigen::Vector3d& p) { return p.z() > 1e-6 * p.norm(); }
 
 template <int N>
 struct PixelResidual {
   ClassicalModel model;
-  RayTerms ray;
+  Eigen::Vector3d ray;
   Eigen::Vector2d pixel;
   template <typename T>
-  bool operator()(const T* k, const T* d, T* r) const {
+  bool operator()(const T* k, const T* d, const T* w, T* r) const {
     T u, v;
-    ProjectTerms<N>(model, ray, k, d, &u, &v);
+    ProjectRotated<N>(model, w, ray, k, d, &u, &v);
     r[0] = u - pixel.x();
     r[1] = v - pixel.y();
     return true;
@@ -84,7 +89,7 @@ struct PixelResidual {
 };
 
 struct Sample {
-  RayTerms ray;
+  Eigen::Vector3d ray;
   Eigen::Vector2d pixel;
 };
 
@@ -102,24 +107,23 @@ std::vector<Sample> GridSamples(const model::CameraModel& m, double level, doubl
       if (!coverage.Inside(pixel)) continue;
       ++*covered;
       const auto ray = m.Unproject(pixel, level);
-      const auto terms = ray ? RayTerms::Of(*ray) : std::nullopt;
-      if (!terms) {
+      if (!ray || !InFront(*ray)) {
         ++*unrepresentable;
         continue;
       }
-      out.push_back({*terms, pixel});
+      out.push_back({*ray, pixel});
     }
   }
   return out;
 }
 
 template <int N>
-void Solve(const std::vector<Sample>& samples, ClassicalModel model, double* k, double* d) {
+void Solve(const std::vector<Sample>& samples, ClassicalModel model, double* k, double* d, double* w) {
   ceres::Problem problem;
   for (const Sample& s : samples) {
     problem.AddResidualBlock(
-        new ceres::AutoDiffCostFunction<PixelResidual<N>, 2, 4, N>(new PixelResidual<N>{model, s.ray, s.pixel}),
-        nullptr, k, d);
+        new ceres::AutoDiffCostFunction<PixelResidual<N>, 2, 4, N, 3>(new PixelResidual<N>{model, s.ray, s.pixel}),
+        nullptr, k, d, w);
   }
   ceres::Solver::Options options;
   options.linear_solver_type = ceres::DENSE_QR;
@@ -149,12 +153,15 @@ std::string List(const std::vector<double>& values) {
 }
 
 std::string Provenance(const ClassicalFit& f, const std::string& source, const char* comment) {
-  char buf[512];
+  char buf[1024];
+  const Eigen::Vector3d& w = f.rotation;
   std::snprintf(buf, sizeof buf,
                 "%s Exported by orthocal from %s: %s fitted to orthocal's projection at level %g.\n"
-                "%s Over %d pixels of the covered frame (%.0f %% of it): %.4f px RMS, %.4f px max from orthocal's map.\n",
+                "%s Over %d pixels of the covered frame (%.0f %% of it): %.4f px RMS, %.4f px max from orthocal's map.\n"
+                "%s Its camera frame is orthocal's rotated by %.4f deg (Rodrigues %.9g %.9g %.9g): rotate poses "
+                "from orthocal's calib.json by it.\n",
                 comment, source.c_str(), ClassicalModelName(f.model).c_str(), f.level, comment, f.points,
-                100 * f.covered_fraction, f.rms, f.max);
+                100 * f.covered_fraction, f.rms, f.max, comment, w.norm() * 180 / M_PI, w.x(), w.y(), w.z());
   return buf;
 }
 
@@ -213,16 +220,18 @@ ClassicalFit FitClassical(const model::CameraModel& m, ClassicalModel kind, doub
   m.Forward(Eigen::Vector2d::Zero(), level, &j);
   double k[4] = {j(0, 0), j(1, 1), m.principal_point.x(), m.principal_point.y()};
   std::vector<double> d(static_cast<size_t>(CoefficientCount(kind)), 0.0);
+  double w[3] = {0, 0, 0};  // the classical camera frame's rotation from orthocal's
   switch (kind) {
     case ClassicalModel::kRadtan4:
-    case ClassicalModel::kFisheye4: Solve<4>(fit_samples, kind, k, d.data()); break;
-    case ClassicalModel::kBrown5: Solve<5>(fit_samples, kind, k, d.data()); break;
+    case ClassicalModel::kFisheye4: Solve<4>(fit_samples, kind, k, d.data(), w); break;
+    case ClassicalModel::kBrown5: Solve<5>(fit_samples, kind, k, d.data(), w); break;
     case ClassicalModel::kRational8:
       // From the 5-coefficient fit: the rational model's denominator starts at 1.
-      Solve<5>(fit_samples, ClassicalModel::kBrown5, k, d.data());
-      Solve<8>(fit_samples, kind, k, d.data());
+      Solve<5>(fit_samples, ClassicalModel::kBrown5, k, d.data(), w);
+      Solve<8>(fit_samples, kind, k, d.data(), w);
       break;
   }
+  f.rotation = Eigen::Vector3d(w[0], w[1], w[2]);
   f.fx = k[0];
   f.fy = k[1];
   f.cx = k[2];
@@ -233,7 +242,7 @@ ClassicalFit FitClassical(const model::CameraModel& m, ClassicalModel kind, doub
   double sum = 0;
   for (const Sample& s : check) {
     double u = 0, v = 0;
-    ProjectModel(kind, s.ray, k, d.data(), &u, &v);
+    ProjectRotatedAny(kind, w, s.ray, k, d.data(), &u, &v);
     const double e = std::hypot(u - s.pixel.x(), v - s.pixel.y());
     sum += e * e;
     f.max = std::max(f.max, std::isfinite(e) ? e : INFINITY);
@@ -246,12 +255,20 @@ ClassicalFit FitClassical(const model::CameraModel& m, ClassicalModel kind, doub
 }
 
 std::optional<Eigen::Vector2d> ProjectClassical(const ClassicalFit& f, const Eigen::Vector3d& point) {
-  const auto terms = RayTerms::Of(point);
-  if (!terms) return std::nullopt;
+  const Eigen::Vector3d p = f.RotationMatrix() * point;
+  if (!InFront(p)) return std::nullopt;
   const double k[4] = {f.fx, f.fy, f.cx, f.cy};
+  const double zero[3] = {0, 0, 0};
   double u = 0, v = 0;
-  ProjectModel(f.model, *terms, k, f.dist.data(), &u, &v);
+  ProjectRotatedAny(f.model, zero, p, k, f.dist.data(), &u, &v);
   return Eigen::Vector2d(u, v);
+}
+
+Eigen::Matrix3d ClassicalFit::RotationMatrix() const {
+  double r[9];
+  const double w[3] = {rotation.x(), rotation.y(), rotation.z()};
+  ceres::AngleAxisToRotationMatrix(w, r);  // column-major
+  return Eigen::Map<const Eigen::Matrix3d>(r);
 }
 
 std::string OpenCvYaml(const ClassicalFit& f, const std::string& source) {
@@ -267,6 +284,7 @@ std::string OpenCvYaml(const ClassicalFit& f, const std::string& source) {
   if (f.model != ClassicalModel::kFisheye4) d = d.reshape(1, 1);
   fs << "distortion_coefficients" << d;
   fs << "level" << f.level;
+  fs << "rotation_from_orthocal" << cv::Mat(cv::Vec3d(f.rotation.x(), f.rotation.y(), f.rotation.z()));
   fs << "approximation_rms_px" << f.rms << "approximation_max_px" << f.max;
   fs << "approximation_points" << f.points;
   return fs.releaseAndGetString();
@@ -296,8 +314,9 @@ std::string MrcalCameraModel(const ClassicalFit& f, const std::string& source) {
        (f.model == ClassicalModel::kRational8 ? "LENSMODEL_OPENCV8" : "LENSMODEL_OPENCV5") + "',\n";
   s += "    # fx, fy, cx, cy, then the distortion coefficients in OpenCV's order\n";
   s += "    'intrinsics': " + List(intrinsics) + ",\n";
-  s += "    # rotation (Rodrigues), translation: the camera at the reference frame's origin\n";
-  s += "    'extrinsics': [0.0, 0.0, 0.0, 0.0, 0.0, 0.0],\n";
+  s += "    # rt_cam_ref: the reference is orthocal's camera frame, this camera at its origin, rotated by\n";
+  s += "    # the fit's rotation (Rodrigues), no translation\n";
+  s += "    'extrinsics': " + List({f.rotation.x(), f.rotation.y(), f.rotation.z(), 0.0, 0.0, 0.0}) + ",\n";
   s += "    'imagersize': [" + std::to_string(f.width) + ", " + std::to_string(f.height) + "],\n";
   s += "}\n";
   return s;

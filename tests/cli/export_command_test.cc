@@ -186,6 +186,11 @@ TEST_F(ExportCommand, EveryFormatReadsBackInItsConsumerAsOrthocalProjects) {
       << ReadWholeFile(At("read.out"));
   // Each consumer's projection of orthocal's rays: where orthocal puts them, to within the
   // export's own stated figures (RMS, with room for the reference grid being another grid).
+  if (std::system("/usr/bin/python3 -c 'import camera_calibration_parsers' > /dev/null 2>&1") == 0) {
+    EXPECT_THAT(ReadWholeFile(At("read.out")), HasSubstr("camera_info.yaml read by ROS's camera_calibration_parsers"));
+  } else {
+    std::printf("python3-camera-calibration-parsers is not installed: camera_info.yaml was read as YAML\n");
+  }
   const bool have_mrcal = std::system("/usr/bin/python3 -c 'import mrcal' > /dev/null 2>&1") == 0;
   for (const std::string name : {"camera.yml", "camchain.yaml", "camera_info.yaml", "camera.cameramodel"}) {
     if (name == "camera.cameramodel" && !have_mrcal) {

@@ -146,7 +146,8 @@ int RunExport(const ExportArgs& a) {
               "(%.0f %% of the frame): %.4f px RMS, %.4f px max%s; wrote %s\n",
               interop::ClassicalModelName(f.model).c_str(), level, f.points, 100 * f.covered_fraction, f.rms, f.max,
               f.rms > a.max_rms ? " (beyond --max-rms, written because of --force)" : "", io::Shown(a.output).c_str());
-  std::printf("  fx %.4f fy %.4f cx %.4f cy %.4f\n", f.fx, f.fy, f.cx, f.cy);
+  std::printf("  fx %.4f fy %.4f cx %.4f cy %.4f; its camera frame is orthocal's rotated by %.4f deg\n", f.fx, f.fy, f.cx,
+              f.cy, f.rotation.norm() * 180 / M_PI);
   return kExitOk;
 }
 

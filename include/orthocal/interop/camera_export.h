@@ -7,9 +7,10 @@
 // ROS's are a pinhole K with a few distortion coefficients. The classical formats therefore hold a
 // best fit of that model to orthocal's own projection:
 //
-//   grid pixel w of the covered frame ──orthocal unproject──▶ ray r ──classical model──▶ w'
+//   grid pixel w of the covered frame ──orthocal unproject──▶ ray r ──R──▶ ──classical model──▶ w'
 //
-// K and the coefficients minimise Σ |w' − w|² (Ceres, Levenberg–Marquardt) over a grid of the
+// K, the coefficients and the rotation between the two camera frames (ClassicalFit::rotation)
+// minimise Σ |w' − w|² (Ceres, Levenberg–Marquardt) over a grid of the
 // covered frame (inside some used view's corner hull), and |w' − w| is reported as RMS and max over
 // a second grid offset by half a step, so the figure is not the fit's own residual. Every
 // classical model here takes rays in front of the camera (z > 0) only: a covered pixel whose ray
@@ -51,6 +52,13 @@ struct ClassicalFit {
   double level = 1.0;  // the level of orthocal's geometry the fit was made at
   double fx = 0, fy = 0, cx = 0, cy = 0;
   std::vector<double> dist;  // OpenCV's order (above)
+  // The classical model's camera frame against orthocal's: p_classical = R(rotation) p_orthocal
+  // (angle-axis, radians). A camera frame is a gauge: orthocal fixes its own by the principal
+  // point and the pixel rows (model/camera_model.h), a pinhole K by its optical axis, and where the
+  // lens's distortion centre is not orthocal's axis the two differ by a small rotation. The fit
+  // finds it; intrinsics are used in their own frame, and poses of orthocal's frame are rotated by it.
+  Eigen::Vector3d rotation = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d RotationMatrix() const;
   // Over the evaluation grid of the covered frame: |classical(ray) − pixel|, px.
   int points = 0;
   double rms = 0, max = 0;
@@ -62,7 +70,8 @@ struct ClassicalFit {
 // covered frame has too few pixels with rays in front of the camera to fit it.
 ClassicalFit FitClassical(const model::CameraModel& model, ClassicalModel kind, double level);
 
-// The pixel of a camera-frame point under the fit; nullopt for z ≤ 0.
+// The pixel of a point of orthocal's camera frame under the fit (rotated into the fit's own frame);
+// nullopt behind the camera.
 std::optional<Eigen::Vector2d> ProjectClassical(const ClassicalFit& fit, const Eigen::Vector3d& point);
 
 // The texts of the classical formats (docs/formats.md). `source` (the calib.json path) is noted
