@@ -76,7 +76,7 @@ orthocal_add_test(camera projection_uncertainty LIBS orthocal::camera orthocal::
 orthocal_add_test(camera frame_photometry LIBS orthocal::camera orthocal::sim)
 orthocal_add_test(classical comparison LIBS orthocal::classical orthocal::sim)
 orthocal_add_test(cli compare_command LIBS orthocal::io nlohmann_json::nlohmann_json)
-orthocal_add_test(cli export_command LIBS orthocal::interop orthocal::sim opencv_calib3d opencv_imgcodecs opencv_imgproc)
+orthocal_add_test(cli export_command LIBS orthocal::interop orthocal::sim orthocal::io opencv_calib3d opencv_imgcodecs opencv_imgproc)
 add_dependencies(cli_export_command_test orthocal)
 orthocal_add_test(report report_pages)
 add_dependencies(report_report_pages_test orthocal)

@@ -14,35 +14,12 @@
 #include "orthocal/camera/camera_calibration.h"
 #include "orthocal/detect/corner_files.h"
 #include "orthocal/io/csv.h"
+#include "support/yac_corners.h"
 
 namespace orthocal::camera {
 namespace {
 
 namespace fs = std::filesystem;
-
-// yac's corner files (one per image, columns "#ts, tag_rows, tag_cols, tag_size, tag_spacing,
-// kp_x, kp_y, p_x, p_y, p_z, tag_id, corner_idx") as one corners CSV, each image a view.
-std::string CornersCsvOfYac(const fs::path& dir, const std::string& name) {
-  std::vector<fs::path> files;
-  for (const auto& e : fs::directory_iterator(dir)) {
-    if (e.path().extension() == ".csv") files.push_back(e.path());
-  }
-  std::sort(files.begin(), files.end());
-  const std::string out = ::testing::TempDir() + "/" + name + ".csv";
-  std::ofstream csv(out);
-  csv << "image,board_x,board_y,board_z,pixel_x,pixel_y,tag_id,corner\n";
-  for (const fs::path& f : files) {
-    const io::TextTable t = io::ReadTextTable(f.string(), ',');
-    std::vector<int> columns;
-    for (const char* c : {"p_x", "p_y", "p_z", "kp_x", "kp_y", "tag_id", "corner_idx"}) columns.push_back(t.Column(c));
-    for (const std::vector<std::string>& row : t.rows) {
-      csv << f.stem().string();
-      for (int c : columns) csv << ',' << row.at(static_cast<size_t>(c));
-      csv << '\n';
-    }
-  }
-  return out;
-}
 
 TEST(RealCamera, EurocCam0BeatsTheBestReferenceOnHeldOutViews) {
   const char* root = std::getenv("ORTHOCAL_REALDATA");

@@ -25,6 +25,7 @@
 #include "orthocal/model/calibration_file.h"
 #include "orthocal/sim/camera_model.h"
 #include "support/camera_truth.h"
+#include "support/yac_corners.h"
 
 namespace {
 
@@ -245,6 +246,44 @@ TEST_F(ExportCommand, AModelTooFarFromOrthocalsIsRefusedUnlessForced) {
   const auto bad = RunOrthocal("export " + Calib() + " --format matlab -o " + At("m.mat"));
   EXPECT_EQ(bad.exit_code, 2);
   EXPECT_THAT(bad.err, HasSubstr("give opencv, kalibr, mrcal, ros or maps"));
+}
+
+// A real camera: EuRoC cam0 from yac's corners (../shared/realdata), calibrated and exported for
+// OpenCV; the export is within the default threshold and OpenCV reads it back.
+TEST(ExportRealCamera, EurocCam0ExportsForOpenCvWithinTheThreshold) {
+  const char* root = std::getenv("ORTHOCAL_REALDATA");
+  if (!root) GTEST_SKIP() << "ORTHOCAL_REALDATA is not set; it names the folder of real third-party data";
+  const fs::path dir = fs::path(root) / "yac/cam_april/cam0";
+  if (!fs::exists(dir)) GTEST_SKIP() << dir << " does not exist";
+  const fs::path out = fs::path(::testing::TempDir()) / ("export_euroc_" + std::to_string(getpid()));
+  fs::create_directories(out);
+  const std::string corners = orthocal::CornersCsvOfYac(dir, "export_euroc_cam0");
+  const auto cal = RunOrthocal("calibrate " + corners + " --image-size 752x480 -o " + (out / "calib.json").string());
+  ASSERT_EQ(cal.exit_code, 0) << cal.err;
+  const auto r = RunOrthocal("export " + (out / "calib.json").string() + " --format opencv -o " + (out / "cam.yml").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const double rms = PrintedRms(r.out);
+  EXPECT_LE(rms, 0.1);
+  std::printf("EuRoC cam0 export: %s", r.out.c_str());
+  cv::FileStorage fs(out / "cam.yml", cv::FileStorage::READ);
+  ASSERT_TRUE(fs.isOpened());
+  cv::Mat k, d, w;
+  fs["camera_matrix"] >> k;
+  fs["distortion_coefficients"] >> d;
+  fs["rotation_from_orthocal"] >> w;
+  EXPECT_NEAR(static_cast<double>(fs["approximation_rms_px"]), rms, 1e-4);
+  // OpenCV's projection of orthocal's rays, in the export's frame, at orthocal's pixels.
+  const orthocal::model::CameraModel m = orthocal::model::LoadCameraCalibration((out / "calib.json").string());
+  const Reference ref = CoveredReference(m);
+  ASSERT_GT(ref.pixels.size(), 300u);
+  std::vector<cv::Point3d> rays;
+  for (const Eigen::Vector3d& ray : ref.rays) rays.emplace_back(ray.x(), ray.y(), ray.z());
+  std::vector<cv::Point2d> px;
+  cv::projectPoints(rays, w, cv::Vec3d(0, 0, 0), k, d, px);
+  double sum = 0;
+  for (size_t i = 0; i < px.size(); ++i) sum += std::pow(px[i].x - ref.pixels[i].x(), 2) + std::pow(px[i].y - ref.pixels[i].y(), 2);
+  EXPECT_LE(std::sqrt(sum / px.size()), 0.12);
+  fs::remove_all(out);
 }
 
 // "-o -": the data alone on standard output, what was done on standard error, no file named "-".
