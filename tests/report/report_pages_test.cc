@@ -7,6 +7,12 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+// GCC 12 at -O1 (the sanitizer build) warns that std::regex's own std::function members "may be
+// used uninitialized", a known false positive inside <regex>; the whole file, as the templates are
+// instantiated at its end.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
 #include <regex>
 #include <string>
 
