@@ -176,7 +176,7 @@ target_include_directories(orthocal_classical PRIVATE ${PROJECT_BINARY_DIR}/gene
 
 orthocal_add_module(report
   SOURCES src/report/calibration_report.cc src/report/comparison_report.cc src/report/camera_report.cc
-    src/report/provenance.cc
+    src/report/provenance.cc src/report/thumbnail.cc
   PUBLIC orthocal::calib orthocal::classical orthocal::camera
   PRIVATE opencv_imgproc orthocal::io)
 target_compile_definitions(orthocal_report PRIVATE ORTHOCAL_VERSION="${PROJECT_VERSION}")

@@ -239,7 +239,9 @@ Verdict CameraVerdict(const model::CameraModel& m) {
   v.checks.push_back(Outliers(static_cast<int>(m.outliers.size()), s.observations + static_cast<int>(m.outliers.size())));
   if (m.photometry) {
     const double r = m.photometry->level_cv_rms;
-    QualityCheck c{"levels", AtMost(r, 0.02, 0.05), r, "fraction", "held-out level error: pass <= 2 %, warn <= 5 %", ""};
+    // Relative to each sample's level, so the darkest levels' noise dominates it: 2.3 % on the
+    // 20 rendered views of testdata/scenes/photometry_20.json, whose levels are right.
+    QualityCheck c{"levels", AtMost(r, 0.05, 0.10), r, "fraction", "held-out level error: pass <= 5 %, warn <= 10 %", ""};
     c.detail = Format("the photometry predicts held-out views' levels to %.2f %% RMS", 100 * r);
     if (c.status != "pass") c.detail += ": check the flats' levels, and that exposure and gain were locked";
     v.checks.push_back(c);

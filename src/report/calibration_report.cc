@@ -264,27 +264,6 @@ cv::Mat CoverageMap(const calib::Calibration& cal, const detect::ManifestDetecti
   return m;
 }
 
-// A capture with its detected corners drawn, 240 px wide; empty when the image cannot be read.
-cv::Mat Overlay(const detect::CaptureDetection& c, const std::string& manifest) {
-  fs::path path(c.image);
-  if (path.is_relative()) path = fs::path(manifest).parent_path() / path;
-  cv::Mat image;
-  try {
-    image = io::ReadImage(path.string());
-  } catch (const std::exception&) {
-    return {};
-  }
-  if (image.depth() == CV_16U) image.convertTo(image, CV_8U, 1.0 / 257);
-  if (image.channels() == 1) cv::cvtColor(image, image, cv::COLOR_GRAY2BGR);
-  if (image.channels() == 4) cv::cvtColor(image, image, cv::COLOR_BGRA2BGR);
-  const double s = 240.0 / image.cols;
-  cv::resize(image, image, cv::Size(), s, s, cv::INTER_AREA);
-  for (const detect::DetectedCorner& k : c.detection.corners) {
-    cv::circle(image, cv::Point2d(k.pixel_x + 0.5, k.pixel_y + 0.5) * s, 2, cv::Scalar(0, 200, 255), cv::FILLED, cv::LINE_AA);
-  }
-  return image;
-}
-
 }  // namespace
 
 std::string WriteCalibrationReport(const std::string& dir, const calib::Calibration& cal,
@@ -319,7 +298,9 @@ std::string WriteCalibrationReport(const std::string& dir, const calib::Calibrat
   if (with_intensity) io::WriteImageAtomically((fs::path(dir) / "response.png").string(), ResponseCurves(cal, d));
   std::vector<std::string> overlays;
   for (size_t i = 0; i < d.captures.size() && overlays.size() < 12; ++i) {
-    const cv::Mat o = Overlay(d.captures[i], d.manifest);
+    std::vector<cv::Point2d> corners;
+    for (const detect::DetectedCorner& k : d.captures[i].detection.corners) corners.emplace_back(k.pixel_x, k.pixel_y);
+    const cv::Mat o = Thumbnail(ImagePath(d.captures[i].image, d.manifest), corners);
     if (o.empty()) continue;
     const std::string name = "overlay_" + std::to_string(i) + ".png";
     io::WriteImageAtomically((fs::path(dir) / name).string(), o);

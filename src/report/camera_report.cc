@@ -379,6 +379,23 @@ std::string WriteCameraReport(const std::string& dir, const camera::CameraCalibr
   if (m.photometry) io::WriteImageAtomically((fs::path(dir) / "photometry.png").string(), Vignetting(m, zoom));
   std::vector<int> worst_views;
   io::WriteImageAtomically((fs::path(dir) / "worst_views.png").string(), WorstViews(c, zoom, &worst_views));
+  // Up to 12 views, evenly spread, each its first image with its corners (a corner file has none).
+  std::vector<std::pair<std::string, std::string>> thumbs;  // file, caption
+  const size_t n_views = m.views.size(), shown = std::min<size_t>(12, n_views);
+  for (size_t t = 0; t < shown; ++t) {
+    const size_t i = shown > 1 ? t * (n_views - 1) / (shown - 1) : 0;
+    const model::CameraView& v = m.views[i];
+    if (v.images.empty()) continue;
+    std::vector<cv::Point2d> corners;
+    for (const camera::CameraCornerResidual& r : c.residuals) {
+      if (r.view == static_cast<int>(i)) corners.emplace_back(r.pixel.x(), r.pixel.y());
+    }
+    const cv::Mat o = Thumbnail(ImagePath(v.images.front(), m.manifest), corners);
+    if (o.empty()) continue;
+    const std::string name = "view_" + std::to_string(i) + ".png";
+    io::WriteImageAtomically((fs::path(dir) / name).string(), o);
+    thumbs.emplace_back(name, "view " + v.id + ": " + v.images.front() + ", " + std::to_string(corners.size()) + " corner observations");
+  }
   const model::CameraSummary& s = m.summary;
   Eigen::Matrix2d j;
   const Eigen::Vector2d axis = m.Forward(Eigen::Vector2d::Zero(), m.gauge_level, &j);
@@ -437,6 +454,15 @@ std::string WriteCameraReport(const std::string& dir, const camera::CameraCalibr
       << " left out as gross outliers); level error " << Fixed(100 * p.level_rms, 3) << " % RMS, held out by view "
       << Fixed(100 * p.level_cv_rms, 3) << " %. The map is the vignetting and any uneven response together.</p>\n"
       << "<img src=\"photometry.png\" alt=\"photometry over the frame\">\n";
+  }
+  if (!thumbs.empty()) {
+    h << "<h2>Detections</h2>\n<p>Views spread over the set, each its first capture with the corners used (orange).</p>\n"
+      << "<div class=\"thumbs\">\n";
+    for (const auto& [file, caption] : thumbs) {
+      h << "<figure style=\"display:inline-block;margin:4px\"><img src=\"" << file << "\" alt=\"detections\"><figcaption>"
+        << Html(caption) << "</figcaption></figure>\n";
+    }
+    h << "</div>\n";
   }
   h << "<h2>Core and degree</h2>\n<p>Every candidate the search tried, by its cross-validation over views.</p>\n"
     << "<img src=\"degrees.png\" alt=\"degree search\">\n";

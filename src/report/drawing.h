@@ -2,6 +2,8 @@
 // What the reports' figures share: colours and the arrow scale. Private to the report module.
 
 #include <cmath>
+#include <string>
+#include <vector>
 
 #include <opencv2/core.hpp>
 
@@ -20,5 +22,11 @@ inline double ArrowScale(double longest, double target) {
   }
   return decade;
 }
+
+// An image named in a manifest (or a corner file), resolved against the manifest's folder.
+std::string ImagePath(const std::string& image, const std::string& manifest);
+// The image at `path`, 240 px wide and in colour, with `corners` (its pixels, OpenCV's convention)
+// dotted; empty when the image cannot be read.
+cv::Mat Thumbnail(const std::string& path, const std::vector<cv::Point2d>& corners);
 
 }  // namespace orthocal::report
