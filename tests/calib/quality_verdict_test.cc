@@ -57,7 +57,8 @@ TEST(QualityVerdict, ABoardOverAThirdOfTheFrameIsFlaggedAndAFullOneIsNot) {
   EXPECT_NE(v.status, "pass");
   EXPECT_EQ(Check(v, "tilt").status, "n/a");
   const detect::ManifestDetection near = TruthDetections(OnePose(0.25), 0.05, 3);
-  const QualityCheck& full = Check(PlaneVerdict(Calibrate(near), near), "coverage");
+  const Verdict near_verdict = PlaneVerdict(Calibrate(near), near);
+  const QualityCheck& full = Check(near_verdict, "coverage");
   EXPECT_GT(full.value, 0.5);
   EXPECT_EQ(full.status, "pass") << full.detail;
   std::printf("coverage: %.3f at 0.40 m (%s), %.3f at 0.25 m (%s)\n", c.value, c.status.c_str(), full.value,
