@@ -1,6 +1,7 @@
 #include "orthocal/report/camera_report.h"
 
 #include <algorithm>
+#include <optional>
 #include <cmath>
 #include <filesystem>
 #include <limits>
@@ -306,6 +307,59 @@ cv::Mat WorstViews(const camera::CameraCalibration& c, double zoom, std::vector<
 // The photometry over the frame: the relative sensitivity of each pixel (the vignetting, and any
 // non-uniform response): the radiance that gives the centre's intensity at the middle level
 // there, over the middle level; beyond the views' hulls it is extrapolated and drawn pale.
+// The response over the frame: the intensity (DN) against the level at the frame's centre and at
+// the covered points nearest two of its corners, by the photometry's exact inverse (Newton on
+// the level polynomial). The samples are not kept in calib.json, so only the fit is drawn.
+cv::Mat ResponseCurves(const model::CameraModel& m) {
+  cv::Mat out(300, 780, CV_8UC3, cv::Scalar(255, 255, 255));
+  const model::FramePhotometry& p = *m.photometry;
+  const model::CoverageIndex coverage = model::CoverageIndex::OfViews(m.views);
+  const Eigen::Vector2d centre(0.5 * (m.width - 1), 0.5 * (m.height - 1));
+  // From a corner towards the centre, the first covered pixel.
+  auto inward = [&](const Eigen::Vector2d& corner) {
+    for (double t = 0; t <= 1.0; t += 0.01) {
+      const Eigen::Vector2d q = corner + t * (centre - corner);
+      if (coverage.Inside(q)) return q;
+    }
+    return centre;
+  };
+  const std::vector<Eigen::Vector2d> at = {centre, inward(Eigen::Vector2d(0, 0)),
+                                           inward(Eigen::Vector2d(m.width - 1, m.height - 1))};
+  const double full = m.bit_depth > 8 ? 65535.0 : 255.0;
+  const int x0 = 60, y0 = 250, w = 300, h = 210;
+  const double top = p.level_max;
+  auto point = [&](double level, double dn) {
+    return cv::Point2d(x0 + w * level / top, y0 - h * std::clamp(dn / full, -0.05, 1.05));
+  };
+  cv::rectangle(out, {x0, y0 - h}, {x0 + w, y0}, kGrid, 1);
+  const cv::Scalar colours[] = {kBlue, kRed, kGreen};
+  const char* names[] = {"the centre", "towards the top left", "towards the bottom right"};
+  for (size_t i = 0; i < at.size(); ++i) {
+    std::optional<cv::Point2d> last;
+    for (int k = 0; k <= 60; ++k) {
+      const double level = p.level_min + (p.level_max - p.level_min) * k / 60.0;
+      const auto dn = m.Intensity(at[i], level);
+      if (!dn) {
+        last.reset();
+        continue;
+      }
+      const cv::Point2d q = point(level, *dn);
+      if (last) cv::line(out, *last, q, colours[i], 1, cv::LINE_AA);
+      last = q;
+    }
+    cv::putText(out, std::string(names[i]) + " (" + Fixed(at[i].x(), 0) + ", " + Fixed(at[i].y(), 0) + ")",
+                {x0 + w + 14, y0 - h + 20 + 22 * static_cast<int>(i)}, cv::FONT_HERSHEY_SIMPLEX, 0.4, colours[i], 1,
+                cv::LINE_AA);
+  }
+  cv::putText(out, "intensity (DN) against level over the frame, from the photometry's fit", {12, 20},
+              cv::FONT_HERSHEY_SIMPLEX, 0.45, kInk, 1, cv::LINE_AA);
+  cv::putText(out, "0", {x0 - 4, y0 + 16}, cv::FONT_HERSHEY_SIMPLEX, 0.4, kInk, 1, cv::LINE_AA);
+  cv::putText(out, "level " + Fixed(top, 3), {x0 + w - 60, y0 + 16}, cv::FONT_HERSHEY_SIMPLEX, 0.4, kInk, 1, cv::LINE_AA);
+  cv::putText(out, Fixed(full, 0), {8, y0 - h + 4}, cv::FONT_HERSHEY_SIMPLEX, 0.4, kInk, 1, cv::LINE_AA);
+  cv::putText(out, "0 DN", {16, y0}, cv::FONT_HERSHEY_SIMPLEX, 0.4, kInk, 1, cv::LINE_AA);
+  return out;
+}
+
 cv::Mat Vignetting(const model::CameraModel& m, double zoom) {
   const model::FramePhotometry& p = *m.photometry;
   const double level = 0.5 * (p.level_min + p.level_max);
@@ -376,7 +430,10 @@ std::string WriteCameraReport(const std::string& dir, const camera::CameraCalibr
   io::WriteImageAtomically((fs::path(dir) / "views.png").string(), ViewBars(m));
   io::WriteImageAtomically((fs::path(dir) / "degrees.png").string(), DegreePlot(c));
   io::WriteImageAtomically((fs::path(dir) / "coverage.png").string(), CoverageAndUncertainty(c, zoom));
-  if (m.photometry) io::WriteImageAtomically((fs::path(dir) / "photometry.png").string(), Vignetting(m, zoom));
+  if (m.photometry) {
+    io::WriteImageAtomically((fs::path(dir) / "photometry.png").string(), Vignetting(m, zoom));
+    io::WriteImageAtomically((fs::path(dir) / "response.png").string(), ResponseCurves(m));
+  }
   std::vector<int> worst_views;
   io::WriteImageAtomically((fs::path(dir) / "worst_views.png").string(), WorstViews(c, zoom, &worst_views));
   // Up to 12 views, evenly spread, each its first image with its corners (a corner file has none).
@@ -453,7 +510,9 @@ std::string WriteCameraReport(const std::string& dir, const camera::CameraCalibr
       << " samples (" << p.flats << " flats, " << p.white_samples << " white-gap samples, " << p.excluded
       << " left out as gross outliers); level error " << Fixed(100 * p.level_rms, 3) << " % RMS, held out by view "
       << Fixed(100 * p.level_cv_rms, 3) << " %. The map is the vignetting and any uneven response together.</p>\n"
-      << "<img src=\"photometry.png\" alt=\"photometry over the frame\">\n";
+      << "<img src=\"photometry.png\" alt=\"photometry over the frame\">\n"
+      << "<p>The response: the intensity the fit gives against the level at the frame's centre and towards two of its "
+         "corners (calib.json keeps the fit, not the flats' samples).</p>\n<img src=\"response.png\" alt=\"response curves\">\n";
   }
   if (!thumbs.empty()) {
     h << "<h2>Detections</h2>\n<p>Views spread over the set, each its first capture with the corners used (orange).</p>\n"

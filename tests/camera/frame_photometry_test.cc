@@ -8,14 +8,18 @@
 
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <string>
 
 #include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
 
 #include "orthocal/camera/camera_calibration.h"
 #include "orthocal/core/error.h"
 #include "orthocal/detect/capture_manifest.h"
 #include "orthocal/detect/manifest_detection.h"
+#include "orthocal/report/camera_report.h"
 #include "orthocal/sim/scene.h"
 #include "orthocal/sim/simulate.h"
 #include "support/photometry_truth.h"
@@ -62,6 +66,18 @@ TEST(FramePhotometry, RecoversTheLevelOverTheFrameAtLevelsBetweenTheCapturedOnes
   EXPECT_GT(m.summary.coverage, 0.75);
   EXPECT_EQ(m.photometry->level_min, 0.2);
   EXPECT_EQ(m.photometry->level_max, 1.0);
+  // The camera report draws the photometry and its response curves (read back as images).
+  CameraCalibration with_photometry = s.calibration;
+  with_photometry.model = m;
+  const fs::path report = fs::path(::testing::TempDir()) / ("frame_photometry_report_" + std::to_string(getpid()));
+  const std::string index = report::WriteCameraReport(report.string(), with_photometry);
+  for (const char* figure : {"photometry.png", "response.png"}) {
+    EXPECT_FALSE(cv::imread((report / figure).string()).empty()) << figure;
+  }
+  std::ifstream html(index);
+  const std::string text((std::istreambuf_iterator<char>(html)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("<img src=\"response.png\""), std::string::npos);
+  fs::remove_all(report);
   // Intensity() inverts Level() exactly.
   for (const Eigen::Vector2d& p : {Eigen::Vector2d(320, 240), Eigen::Vector2d(100, 400)}) {
     for (double level : {0.25, 0.55, 0.95}) {
