@@ -88,10 +88,7 @@ struct PixelResidual {
   }
 };
 
-struct Sample {
-  Eigen::Vector3d ray;
-  Eigen::Vector2d pixel;
-};
+using Sample = ClassicalGrid::Sample;
 
 // The covered pixels of a grid `step` px apart starting at `offset`, with their rays; counts the
 // grid's pixels, the covered ones, and the covered ones whose ray no classical model holds.
@@ -199,36 +196,53 @@ std::optional<ClassicalModel> ClassicalModelFromName(const std::string& name) {
   return std::nullopt;
 }
 
-ClassicalFit FitClassical(const model::CameraModel& m, ClassicalModel kind, double level) {
+ClassicalGrid SampleClassicalGrid(const model::CameraModel& m, double level) {
+  ClassicalGrid g;
+  g.source = m.source;
+  g.width = m.width;
+  g.height = m.height;
+  g.level = level;
   // About 96 grid steps along the longer side: 7000 samples on a 4:3 frame.
   const double step = std::max(2.0, std::round(std::max(m.width, m.height) / 96.0));
   int total = 0, covered = 0, unrepresentable = 0;
-  const std::vector<Sample> fit_samples = GridSamples(m, level, step, 0.25 * step, &total, &covered, &unrepresentable);
-  if (fit_samples.size() < 50) {
-    throw InputError(m.source + ": only " + std::to_string(fit_samples.size()) +
+  g.fit = GridSamples(m, level, step, 0.25 * step, &total, &covered, &unrepresentable);
+  g.check = GridSamples(m, level, step, 0.75 * step, &g.check_total, &g.check_covered, &g.check_unrepresentable);
+  // The start: K of orthocal's model at the axis (every core is u ≈ (x/z, y/z) there).
+  Eigen::Matrix2d j;
+  m.Forward(Eigen::Vector2d::Zero(), level, &j);
+  g.start[0] = j(0, 0);
+  g.start[1] = j(1, 1);
+  g.start[2] = m.principal_point.x();
+  g.start[3] = m.principal_point.y();
+  return g;
+}
+
+ClassicalFit FitClassical(const model::CameraModel& m, ClassicalModel kind, double level) {
+  return FitClassical(SampleClassicalGrid(m, level), kind);
+}
+
+ClassicalFit FitClassical(const ClassicalGrid& g, ClassicalModel kind) {
+  if (g.fit.size() < 50) {
+    throw InputError(g.source + ": only " + std::to_string(g.fit.size()) +
                      " grid pixels of the covered frame have rays in front of the camera, too few to fit " +
                      ClassicalModelName(kind) + "; export --format maps instead");
   }
   ClassicalFit f;
   f.model = kind;
-  f.width = m.width;
-  f.height = m.height;
-  f.level = level;
-  // The start: K of orthocal's model at the axis (every core is u ≈ (x/z, y/z) there), no
-  // distortion.
-  Eigen::Matrix2d j;
-  m.Forward(Eigen::Vector2d::Zero(), level, &j);
-  double k[4] = {j(0, 0), j(1, 1), m.principal_point.x(), m.principal_point.y()};
-  std::vector<double> d(static_cast<size_t>(CoefficientCount(kind)), 0.0);
+  f.width = g.width;
+  f.height = g.height;
+  f.level = g.level;
+  double k[4] = {g.start[0], g.start[1], g.start[2], g.start[3]};
+  std::vector<double> d(static_cast<size_t>(CoefficientCount(kind)), 0.0);  // no distortion to start
   double w[3] = {0, 0, 0};  // the classical camera frame's rotation from orthocal's
   switch (kind) {
     case ClassicalModel::kRadtan4:
-    case ClassicalModel::kFisheye4: Solve<4>(fit_samples, kind, k, d.data(), w); break;
-    case ClassicalModel::kBrown5: Solve<5>(fit_samples, kind, k, d.data(), w); break;
+    case ClassicalModel::kFisheye4: Solve<4>(g.fit, kind, k, d.data(), w); break;
+    case ClassicalModel::kBrown5: Solve<5>(g.fit, kind, k, d.data(), w); break;
     case ClassicalModel::kRational8:
       // From the 5-coefficient fit: the rational model's denominator starts at 1.
-      Solve<5>(fit_samples, ClassicalModel::kBrown5, k, d.data(), w);
-      Solve<8>(fit_samples, kind, k, d.data(), w);
+      Solve<5>(g.fit, ClassicalModel::kBrown5, k, d.data(), w);
+      Solve<8>(g.fit, kind, k, d.data(), w);
       break;
   }
   f.rotation = Eigen::Vector3d(w[0], w[1], w[2]);
@@ -238,19 +252,18 @@ ClassicalFit FitClassical(const model::CameraModel& m, ClassicalModel kind, doub
   f.cy = k[3];
   f.dist = d;
 
-  const std::vector<Sample> check = GridSamples(m, level, step, 0.75 * step, &total, &covered, &unrepresentable);
   double sum = 0;
-  for (const Sample& s : check) {
+  for (const Sample& s : g.check) {
     double u = 0, v = 0;
     ProjectRotatedAny(kind, w, s.ray, k, d.data(), &u, &v);
     const double e = std::hypot(u - s.pixel.x(), v - s.pixel.y());
     sum += e * e;
     f.max = std::max(f.max, std::isfinite(e) ? e : INFINITY);
   }
-  f.points = static_cast<int>(check.size());
-  f.rms = check.empty() ? INFINITY : std::sqrt(sum / static_cast<double>(check.size()));
-  f.unrepresentable = unrepresentable;
-  f.covered_fraction = total > 0 ? static_cast<double>(covered) / total : 0.0;
+  f.points = static_cast<int>(g.check.size());
+  f.rms = g.check.empty() ? INFINITY : std::sqrt(sum / static_cast<double>(g.check.size()));
+  f.unrepresentable = g.check_unrepresentable;
+  f.covered_fraction = g.check_total > 0 ? static_cast<double>(g.check_covered) / g.check_total : 0.0;
   return f;
 }
 

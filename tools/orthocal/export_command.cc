@@ -107,10 +107,9 @@ int RunExport(const ExportArgs& a) {
     }
     candidates = {*chosen};
   }
+  const interop::ClassicalGrid grid = interop::SampleClassicalGrid(m, level);
   std::vector<interop::ClassicalFit> fits;
-  for (ClassicalModel c : candidates) {
-    fits.push_back(interop::FitClassical(m, c, level));
-  }
+  for (ClassicalModel c : candidates) fits.push_back(interop::FitClassical(grid, c));
   size_t best = 0;
   for (size_t i = 1; i < fits.size(); ++i) {
     if (fits[i].rms < fits[best].rms) best = i;

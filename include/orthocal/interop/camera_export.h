@@ -66,8 +66,27 @@ struct ClassicalFit {
   double covered_fraction = 0;  // of the frame, by the grid
 };
 
-// The classical model fitted to orthocal's projection at `level`. Throws InputError when the
+// orthocal's projection sampled for the fits: the covered pixels of the fit grid and of the
+// check grid (offset by half a step) with their rays. Unprojecting them is most of a fit's cost,
+// so one grid serves every model tried.
+struct ClassicalGrid {
+  struct Sample {
+    Eigen::Vector3d ray;
+    Eigen::Vector2d pixel;
+  };
+  std::string source;  // the model's file, for messages
+  int width = 0, height = 0;
+  double level = 1.0;
+  double start[4] = {0, 0, 0, 0};  // fx, fy, cx, cy of orthocal's pinhole at the axis
+  std::vector<Sample> fit, check;
+  int check_total = 0, check_covered = 0, check_unrepresentable = 0;  // of the check grid's pixels
+};
+ClassicalGrid SampleClassicalGrid(const model::CameraModel& model, double level);
+
+// The classical model fitted to orthocal's projection on the grid. Throws InputError when the
 // covered frame has too few pixels with rays in front of the camera to fit it.
+ClassicalFit FitClassical(const ClassicalGrid& grid, ClassicalModel kind);
+// The same, sampling the grid at `level` first.
 ClassicalFit FitClassical(const model::CameraModel& model, ClassicalModel kind, double level);
 
 // The pixel of a point of orthocal's camera frame under the fit (rotated into the fit's own frame);
