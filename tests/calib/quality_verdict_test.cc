@@ -11,6 +11,7 @@
 #include "orthocal/camera/camera_calibration.h"
 #include "orthocal/core/error.h"
 #include "orthocal/sim/scene.h"
+#include "support/brown_scene.h"
 #include "support/truth_detections.h"
 
 namespace orthocal::calib {
@@ -37,14 +38,7 @@ sim::Scene OnePose(double distance) {
 }
 
 sim::Scene Views(double max_tilt_deg, int seed) {
-  return sim::ParseScene(R"({"type": "camera",
-    "target": {"type": "aprilgrid", "family": "tag36h11", "rows": 5, "cols": 5, "tag_size": 0.04,
-               "tag_spacing": 0.3, "border_bits": 2, "corner_squares": true},
-    "camera": {"width": 800, "height": 600, "fx": 380.0, "fy": 381.5, "cx": 402.3, "cy": 297.1,
-               "model": "brown_conrady", "k1": -0.28, "k2": 0.07, "p1": 0.0005, "p2": -0.0004},
-    "pose_generator": {"count": 12, "distance": [0.22, 0.4], "max_tilt_deg": )" + std::to_string(max_tilt_deg) + R"(,
-                       "max_roll_deg": 12, "margin_px": 8, "in_view": 0.8, "seed": )" + std::to_string(seed) + R"(},
-    "levels": [1.0]})", "views", ".");
+  return sim::ParseScene(BrownSceneJson(12, seed, max_tilt_deg), "views", ".");
 }
 
 TEST(QualityVerdict, ABoardOverAThirdOfTheFrameIsFlaggedAndAFullOneIsNot) {

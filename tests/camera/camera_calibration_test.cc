@@ -12,6 +12,7 @@
 #include "orthocal/model/calibration_file.h"
 #include "orthocal/camera/opencv_camera.h"
 #include "orthocal/sim/scene.h"
+#include "support/brown_scene.h"
 #include "support/camera_truth.h"
 #include "support/truth_detections.h"
 
@@ -23,14 +24,7 @@ namespace {
 const char* kTarget = R"("target": {"type": "aprilgrid", "family": "tag36h11", "rows": 5, "cols": 5,
              "tag_size": 0.04, "tag_spacing": 0.3, "border_bits": 2, "corner_squares": true},)";
 
-sim::Scene BrownScene(int views, int seed) {
-  return sim::ParseScene(std::string(R"({"type": "camera", )") + kTarget + R"(
-    "camera": {"width": 800, "height": 600, "fx": 380.0, "fy": 381.5, "cx": 402.3, "cy": 297.1,
-               "model": "brown_conrady", "k1": -0.28, "k2": 0.07, "p1": 0.0005, "p2": -0.0004},
-    "pose_generator": {"count": )" + std::to_string(views) + R"(, "distance": [0.22, 0.4], "max_tilt_deg": 45,
-                       "max_roll_deg": 12, "margin_px": 8, "in_view": 0.8, "seed": )" + std::to_string(seed) + R"(},
-    "levels": [1.0]})", "brown", ".");
-}
+sim::Scene BrownScene(int views, int seed) { return sim::ParseScene(BrownSceneJson(views, seed), "brown", "."); }
 
 sim::Scene FisheyeScene(int views, int seed) {
   return sim::ParseScene(std::string(R"({"type": "camera", )") + kTarget + R"(

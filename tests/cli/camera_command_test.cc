@@ -16,6 +16,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli/cli_runner.h"
+#include "support/brown_scene.h"
 
 namespace {
 
@@ -30,14 +31,7 @@ class CameraCommands : public ::testing::Test {
     dir_ = new fs::path(fs::path(::testing::TempDir()) / ("camera_cli_" + std::to_string(getpid())));
     fs::remove_all(*dir_);
     fs::create_directories(*dir_);
-    std::ofstream(*dir_ / "scene.json") << R"({"type": "camera",
-      "target": {"type": "aprilgrid", "family": "tag36h11", "rows": 5, "cols": 5, "tag_size": 0.04,
-                 "tag_spacing": 0.3, "border_bits": 2, "corner_squares": true},
-      "camera": {"width": 800, "height": 600, "fx": 380.0, "fy": 381.5, "cx": 402.3, "cy": 297.1,
-                 "model": "brown_conrady", "k1": -0.28, "k2": 0.07, "p1": 0.0005, "p2": -0.0004},
-      "pose_generator": {"count": 10, "distance": [0.22, 0.4], "max_tilt_deg": 45, "max_roll_deg": 12,
-                         "margin_px": 8, "in_view": 0.8, "seed": 202},
-      "levels": [1.0]})";
+    std::ofstream(*dir_ / "scene.json") << orthocal::BrownSceneJson(10, 202);
     const auto r = RunOrthocal("simulate " + (*dir_ / "scene.json").string() + " -o " + (*dir_ / "sim").string() +
                                " --corners 0.05 --no-images");
     ASSERT_EQ(r.exit_code, 0) << r.err;

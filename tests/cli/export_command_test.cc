@@ -24,6 +24,8 @@
 #include "orthocal/interop/camera_export.h"
 #include "orthocal/model/calibration_file.h"
 #include "orthocal/sim/camera_model.h"
+#include "orthocal/sim/scene.h"
+#include "support/brown_scene.h"
 #include "support/camera_truth.h"
 #include "support/yac_corners.h"
 
@@ -34,21 +36,8 @@ using ::orthocal::testing::ReadWholeFile;
 using ::orthocal::testing::RunOrthocal;
 using ::testing::HasSubstr;
 
-orthocal::sim::CameraModel Truth() {
-  orthocal::sim::CameraModel c;
-  c.width = 800;
-  c.height = 600;
-  c.fx = 380.0;
-  c.fy = 381.5;
-  c.cx = 402.3;
-  c.cy = 297.1;
-  c.distortion = orthocal::sim::CameraModel::Distortion::kBrownConrady;
-  c.k1 = -0.28;
-  c.k2 = 0.07;
-  c.p1 = 0.0005;
-  c.p2 = -0.0004;
-  return c;
-}
+// The simulated camera's truth, from the scene the fixture simulates.
+orthocal::sim::CameraModel Truth() { return orthocal::sim::ParseScene(orthocal::BrownSceneJson(2, 1), "brown", ".").camera; }
 
 class ExportCommand : public ::testing::Test {
  protected:
@@ -56,14 +45,7 @@ class ExportCommand : public ::testing::Test {
     dir_ = new fs::path(fs::path(::testing::TempDir()) / ("export_cli_" + std::to_string(getpid())));
     fs::remove_all(*dir_);
     fs::create_directories(*dir_);
-    std::ofstream(*dir_ / "scene.json") << R"({"type": "camera",
-      "target": {"type": "aprilgrid", "family": "tag36h11", "rows": 5, "cols": 5, "tag_size": 0.04,
-                 "tag_spacing": 0.3, "border_bits": 2, "corner_squares": true},
-      "camera": {"width": 800, "height": 600, "fx": 380.0, "fy": 381.5, "cx": 402.3, "cy": 297.1,
-                 "model": "brown_conrady", "k1": -0.28, "k2": 0.07, "p1": 0.0005, "p2": -0.0004},
-      "pose_generator": {"count": 12, "distance": [0.22, 0.4], "max_tilt_deg": 45, "max_roll_deg": 12,
-                         "margin_px": 8, "in_view": 0.8, "seed": 303},
-      "levels": [1.0]})";
+    std::ofstream(*dir_ / "scene.json") << orthocal::BrownSceneJson(12, 303);
     auto r = RunOrthocal("simulate " + (*dir_ / "scene.json").string() + " -o " + (*dir_ / "sim").string() +
                          " --corners 0.05 --no-images");
     ASSERT_EQ(r.exit_code, 0) << r.err;
