@@ -267,7 +267,7 @@ cv::Mat CoverageMap(const calib::Calibration& cal, const detect::ManifestDetecti
 }  // namespace
 
 std::string WriteCalibrationReport(const std::string& dir, const calib::Calibration& cal,
-                                   const detect::ManifestDetection& d) {
+                                   const detect::ManifestDetection& d, const calib::Verdict& verdict) {
   const double zoom = std::min(1.0, 900.0 / std::max(1, cal.width));
   const CornerVectors v = Vectors(cal, d);
   cv::Mat a = Frame(cal, zoom), b = Frame(cal, zoom);
@@ -291,7 +291,6 @@ std::string WriteCalibrationReport(const std::string& dir, const calib::Calibrat
   const bool with_intensity = cal.Forward("intensity") != nullptr;
   if (with_intensity) io::WriteImageAtomically((fs::path(dir) / "vignetting.png").string(), Vignetting(cal, zoom, &lo, &hi));
 
-  const calib::Verdict verdict = calib::PlaneVerdict(cal, d);
   double coverage = 0;
   for (const calib::QualityCheck& c : verdict.checks) coverage = c.name == "coverage" ? c.value : coverage;
   io::WriteImageAtomically((fs::path(dir) / "coverage.png").string(), CoverageMap(cal, d, zoom, coverage));

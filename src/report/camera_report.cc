@@ -423,7 +423,7 @@ cv::Mat Vignetting(const model::CameraModel& m, double zoom) {
 
 }  // namespace
 
-std::string WriteCameraReport(const std::string& dir, const camera::CameraCalibration& c) {
+std::string WriteCameraReport(const std::string& dir, const camera::CameraCalibration& c, const calib::Verdict& verdict) {
   const model::CameraModel& m = c.model;
   const double zoom = std::min(1.0, 900.0 / std::max(1, m.width));
   io::WriteImageAtomically((fs::path(dir) / "distortion.png").string(), DistortionAndResiduals(c, zoom));
@@ -463,7 +463,7 @@ std::string WriteCameraReport(const std::string& dir, const camera::CameraCalibr
     << "</head><body>\n<h1>orthocal camera calibration report</h1>\n<p><code>" << Html(m.manifest) << "</code>: " << used
     << " of " << m.views.size() << " views used, " << s.observations << " corner observations, " << m.width << "&times;"
     << m.height << ".</p>\n" << ProvenanceHtml(dir, m.manifest);
-  WriteVerdictTable(h, calib::CameraVerdict(m));
+  WriteVerdictTable(h, verdict);
   h << "<h2>Summary</h2>\n<table>\n"
     << "<tr><td>start</td><td>" << Html(s.initialisation) << ", RMS " << Fixed(s.initial_rms, 4) << " px</td></tr>\n"
     << "<tr><td>lens</td><td>" << model::CoreName(m.core) << " core, total degree " << c.degree

@@ -70,7 +70,7 @@ TEST(FramePhotometry, RecoversTheLevelOverTheFrameAtLevelsBetweenTheCapturedOnes
   CameraCalibration with_photometry = s.calibration;
   with_photometry.model = m;
   const fs::path report = fs::path(::testing::TempDir()) / ("frame_photometry_report_" + std::to_string(getpid()));
-  const std::string index = report::WriteCameraReport(report.string(), with_photometry);
+  const std::string index = report::WriteCameraReport(report.string(), with_photometry, calib::CameraVerdict(m));
   for (const char* figure : {"photometry.png", "response.png"}) {
     EXPECT_FALSE(cv::imread((report / figure).string()).empty()) << figure;
   }

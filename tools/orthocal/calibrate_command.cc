@@ -109,14 +109,14 @@ int RunCameraCalibration(const CalibrateArgs& a, const detect::ManifestDetection
   const double fit_ms = Ms(t1);
   const model::CameraModel& m = c.model;
   io::WriteFileAtomically(a.output, model::ToJson(m));
+  const calib::Verdict verdict = calib::CameraVerdict(m);
   std::string report_index;
-  if (!a.report.empty()) report_index = report::WriteCameraReport(a.report, c);
+  if (!a.report.empty()) report_index = report::WriteCameraReport(a.report, c, verdict);
   int used = 0;
   for (const model::CameraView& v : m.views) used += v.excluded ? 0 : 1;
   Eigen::Matrix2d jac;
   const Eigen::Vector2d axis = m.Forward(Eigen::Vector2d::Zero(), m.gauge_level, &jac);
   const model::CameraSummary& s = m.summary;
-  const calib::Verdict verdict = calib::CameraVerdict(m);
   if (a.json) {
     Json views = Json::array();
     for (const model::CameraView& v : m.views) {
@@ -265,10 +265,10 @@ int RunCalibrate(const CalibrateArgs& a) {
   });
   const double fit_ms = ms(t1);
   io::WriteFileAtomically(a.output, calib::ToJson(cal));
-  std::string report_index;
-  if (!a.report.empty()) report_index = report::WriteCalibrationReport(a.report, cal, d);
-
   const calib::Verdict verdict = calib::PlaneVerdict(cal, d);
+  std::string report_index;
+  if (!a.report.empty()) report_index = report::WriteCalibrationReport(a.report, cal, d, verdict);
+
   int tags = 0;
   Json per_image = Json::array();
   for (const detect::CaptureDetection& c : d.captures) {

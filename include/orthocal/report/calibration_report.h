@@ -11,6 +11,7 @@
 #include <string>
 
 #include "orthocal/calib/calibration.h"
+#include "orthocal/calib/quality_verdict.h"
 #include "orthocal/detect/manifest_detection.h"
 
 namespace orthocal::report {
@@ -19,9 +20,9 @@ namespace orthocal::report {
 // tool sets it to its own argv).
 void SetCommandLine(const std::string& command_line);
 
-// Writes into `dir` (created if missing), every file through a temporary file and a rename.
-// Returns the path of index.html.
+// Writes into `dir` (created if missing), every file through a temporary file and a rename, with
+// the calibration's verdict (calib::PlaneVerdict). Returns the path of index.html.
 std::string WriteCalibrationReport(const std::string& dir, const calib::Calibration& calibration,
-                                   const detect::ManifestDetection& detections);
+                                   const detect::ManifestDetection& detections, const calib::Verdict& verdict);
 
 }  // namespace orthocal::report
