@@ -20,8 +20,9 @@ namespace orthocal {
 namespace {
 
 const detect::ManifestDetection& Corners() {
-  static const detect::ManifestDetection d =
-      TruthDetections(sim::LoadScene(std::string(ORTHOCAL_SOURCE_DIR) + "/testdata/scenes/wide_brown_30.json"), 0.03, 7);
+  static const detect::ManifestDetection d = TruthDetections(
+      sim::LoadScene(std::string(ORTHOCAL_SOURCE_DIR) + "/testdata/scenes/wide_brown_30.json"),
+      0.03, 7);
   return d;
 }
 
@@ -54,7 +55,8 @@ double OpenCvRational(int extra_flags) {
   const OpenCvInput& in = Input();
   cv::Mat k, d;
   std::vector<cv::Mat> r, t;
-  return cv::calibrateCamera(in.object, in.image, in.size, k, d, r, t, cv::CALIB_RATIONAL_MODEL | extra_flags);
+  return cv::calibrateCamera(in.object, in.image, in.size, k, d, r, t,
+                             cv::CALIB_RATIONAL_MODEL | extra_flags);
 }
 
 void BM_Orthocal(benchmark::State& state) {
@@ -76,8 +78,11 @@ BENCHMARK(BM_OpenCvRationalLu)->Name("Camera/opencv_rational_lu")->Unit(benchmar
 void CheckAgreement() {
   const camera::CameraCalibration c = camera::CalibrateCamera(Corners());
   const double rms = OpenCvRational(0);
-  std::printf("check: orthocal RMS %.4f px (%s core, degree %d+r%d), OpenCV rational RMS %.4f px, %zu views\n",
-              c.model.summary.rms, model::CoreName(c.model.core).c_str(), c.degree, c.radial, rms, Corners().captures.size());
+  std::printf(
+      "check: orthocal RMS %.4f px (%s core, degree %d+r%d), OpenCV rational RMS %.4f px, %zu "
+      "views\n",
+      c.model.summary.rms, model::CoreName(c.model.core).c_str(), c.degree, c.radial, rms,
+      Corners().captures.size());
   if (!(c.model.summary.rms < 0.06) || !(rms < 0.06)) {
     std::fprintf(stderr, "camera_bench: a calibration failed\n");
     std::exit(1);
@@ -91,8 +96,9 @@ int main(int argc, char** argv) {
   mallopt(M_MMAP_THRESHOLD, 256 << 20);  // as the orthocal binary does
   mallopt(M_TRIM_THRESHOLD, 512 << 20);
   orthocal::CheckAgreement();
-  return orthocal::bench::RunWithRatios(
-      argc, argv,
-      {{"orthocal / OpenCV rational calibrateCamera, 30 views", "Camera/orthocal", "Camera/opencv_rational"},
-       {"orthocal / OpenCV rational with CALIB_USE_LU", "Camera/orthocal", "Camera/opencv_rational_lu"}});
+  return orthocal::bench::RunWithRatios(argc, argv,
+                                        {{"orthocal / OpenCV rational calibrateCamera, 30 views",
+                                          "Camera/orthocal", "Camera/opencv_rational"},
+                                         {"orthocal / OpenCV rational with CALIB_USE_LU",
+                                          "Camera/orthocal", "Camera/opencv_rational_lu"}});
 }

@@ -54,7 +54,8 @@ void BM_OrthocalFull(benchmark::State& state) {
   for (auto _ : state) {
     detect::ImageDetection d = Detector().Detect(f.image);
     int excluded = 0;
-    for (detect::DetectedCorner& c : d.corners) c.intensity = detect::SampleFlat(f.flat, c.pixel_x, c.pixel_y, &excluded);
+    for (detect::DetectedCorner& c : d.corners)
+      c.intensity = detect::SampleFlat(f.flat, c.pixel_x, c.pixel_y, &excluded);
     benchmark::DoNotOptimize(d);
   }
 }
@@ -64,7 +65,8 @@ BENCHMARK(BM_OrthocalFull)->Name("Detect/orthocal_full")->Unit(benchmark::kMilli
 }  // namespace orthocal
 
 int main(int argc, char** argv) {
-  const orthocal::detect::ImageDetection d = orthocal::Detector().Detect(orthocal::TheFrame().image);
+  const orthocal::detect::ImageDetection d =
+      orthocal::Detector().Detect(orthocal::TheFrame().image);
   std::printf("check: orthocal finds %d of 36 tags, libapriltag alone %zu\n", d.tags_detected,
               orthocal::Detector().DetectRaw(orthocal::TheFrame().image, 1.0, true).size());
   return orthocal::bench::RunWithRatios(

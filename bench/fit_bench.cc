@@ -1,7 +1,7 @@
 // The same data fitted six ways: the orthonormal recursive estimator on the tensor basis (17)
-// and on the general basis (two constructions), Eigen dense least squares (Householder QR, and LDLT of the normal
-// equations), and Ceres. Plus streaming 10⁶ observations through (13) against a plain loop that
-// evaluates the basis and accumulates. docs/performance.md records the ratios.
+// and on the general basis (two constructions), Eigen dense least squares (Householder QR, and LDLT
+// of the normal equations), and Ceres. Plus streaming 10⁶ observations through (13) against a plain
+// loop that evaluates the basis and accumulates. docs/performance.md records the ratios.
 #include <cstdio>
 #include <cstdlib>
 #include <random>
@@ -95,7 +95,8 @@ Eigen::MatrixXd OrthonormalGeneral(const Problem& p) {
 // The general basis as the plane calibration builds it for its inverse (OnPoints: merged
 // points, monomial start, CholeskyQR2), then the streaming estimator.
 Eigen::MatrixXd OrthonormalGeneralMonomial(const Problem& p) {
-  return EstimateWith(OrthonormalBasis::OnPoints(p.exponents, p.x, Eigen::VectorXd(), p.scaling), p);
+  return EstimateWith(OrthonormalBasis::OnPoints(p.exponents, p.x, Eigen::VectorXd(), p.scaling),
+                      p);
 }
 
 Eigen::MatrixXd MonomialMatrix(const Problem& p) {
@@ -111,10 +112,10 @@ Eigen::MatrixXd EigenLdlt(const Problem& p) {
 
 Eigen::MatrixXd Ceres(const Problem& p) {
   // Only the exponents and the scaling of the basis are used.
-  static const OrthonormalBasis paper = OrthonormalBasis::Tensor(
-      PaperSize().exponents, PaperSize().axis_values, PaperSize().scaling);
-  static const OrthonormalBasis large = OrthonormalBasis::Tensor(
-      LargeSize().exponents, LargeSize().axis_values, LargeSize().scaling);
+  static const OrthonormalBasis paper =
+      OrthonormalBasis::Tensor(PaperSize().exponents, PaperSize().axis_values, PaperSize().scaling);
+  static const OrthonormalBasis large =
+      OrthonormalBasis::Tensor(LargeSize().exponents, LargeSize().axis_values, LargeSize().scaling);
   return FitWithCeres(&p == &PaperSize() ? paper : large, p.x, p.z).coefficients;
 }
 
@@ -133,19 +134,20 @@ void RegisterFitBenchmarks() {
   for (const auto& [suffix, problem] : problems) {
     for (const auto& [name, method] : methods) {
       const std::string label = std::string("Fit/") + name + "/" + suffix;
-      benchmark::RegisterBenchmark(label.c_str(), [method = method, problem = problem](
-                                                      benchmark::State& state) {
-        const Problem& p = *problem();
-        for (auto _ : state) benchmark::DoNotOptimize(method(p));
-      });
+      benchmark::RegisterBenchmark(label.c_str(),
+                                   [method = method, problem = problem](benchmark::State& state) {
+                                     const Problem& p = *problem();
+                                     for (auto _ : state) benchmark::DoNotOptimize(method(p));
+                                   });
     }
-    benchmark::RegisterBenchmark((std::string("Fit/with_diagnostics/") + suffix).c_str(),
-                                 [problem = problem](benchmark::State& state) {
-                                   const Problem& p = *problem();
-                                   for (auto _ : state) {
-                                     benchmark::DoNotOptimize(PolynomialFit::Fit(p.exponents, p.x, p.z));
-                                   }
-                                 });
+    benchmark::RegisterBenchmark(
+        (std::string("Fit/with_diagnostics/") + suffix).c_str(),
+        [problem = problem](benchmark::State& state) {
+          const Problem& p = *problem();
+          for (auto _ : state) {
+            benchmark::DoNotOptimize(PolynomialFit::Fit(p.exponents, p.x, p.z));
+          }
+        });
   }
 }
 
@@ -183,7 +185,8 @@ void BM_StreamPlainLoop(benchmark::State& state) {
     std::vector<double> b(3 * m, 0.0);
     for (int n = 0; n < kStream; ++n) {
       const Eigen::Index row = n % p.x.rows();
-      for (int j = 0; j < 3; ++j) basis.factors()[j].Evaluate(p.scaling.ToUnit(j, p.x(row, j)), v[j]);
+      for (int j = 0; j < 3; ++j)
+        basis.factors()[j].Evaluate(p.scaling.ToUnit(j, p.x(row, j)), v[j]);
       const double z0 = p.z(row, 0), z1 = p.z(row, 1), z2 = p.z(row, 2);
       for (int i = 0; i < m; ++i) {
         const double u = v[0][ex[3 * i]] * v[1][ex[3 * i + 1]] * v[2][ex[3 * i + 2]];
@@ -218,7 +221,9 @@ void BM_StreamNormalEquations(benchmark::State& state) {
   }
   state.SetItemsProcessed(state.iterations() * kStream);
 }
-BENCHMARK(BM_StreamNormalEquations)->Name("Stream/monomial_normal_equations")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_StreamNormalEquations)
+    ->Name("Stream/monomial_normal_equations")
+    ->Unit(benchmark::kMillisecond);
 
 // All methods must give the same answer before their times mean anything.
 void CheckAgreement() {
@@ -251,7 +256,8 @@ int main(int argc, char** argv) {
   orthocal::RegisterFitBenchmarks();
   return orthocal::bench::RunWithRatios(
       argc, argv,
-      {{"ceres / orthonormal tensor, paper 75 x 18", "Fit/ceres/paper", "Fit/orthonormal_tensor/paper"},
+      {{"ceres / orthonormal tensor, paper 75 x 18", "Fit/ceres/paper",
+        "Fit/orthonormal_tensor/paper"},
        {"ceres / orthonormal tensor, lattice 4500 x 196", "Fit/ceres/large",
         "Fit/orthonormal_tensor/large"},
        {"ceres / orthonormal general, paper", "Fit/ceres/paper", "Fit/orthonormal_general/paper"},

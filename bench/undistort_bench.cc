@@ -14,7 +14,6 @@
 #include <opencv2/imgproc.hpp>
 
 #include "bench_ratios.h"
-#include "support/truth_detections.h"
 #include "orthocal/calib/calibration.h"
 #include "orthocal/calib/calibration_file.h"
 #include "orthocal/camera/camera_calibration.h"
@@ -23,6 +22,7 @@
 #include "orthocal/sim/ground_truth.h"
 #include "orthocal/sim/scene.h"
 #include "orthocal/target/board_geometry.h"
+#include "support/truth_detections.h"
 
 namespace orthocal {
 namespace {
@@ -40,7 +40,8 @@ const sim::Scene& TheScene() {
 }
 
 const calib::CalibrationModel& Model() {
-  static const calib::CalibrationModel m = calib::ModelOf(calib::Calibrate(TruthDetections(TheScene())));
+  static const calib::CalibrationModel m =
+      calib::ModelOf(calib::Calibrate(TruthDetections(TheScene())));
   return m;
 }
 
@@ -52,11 +53,14 @@ void BM_OpenCvInitUndistortRectifyMap(benchmark::State& state) {
     // Fixed-point maps ready for remap, as orthocal builds them too; fresh buffers each time,
     // as orthocal's.
     cv::Mat mx, my;
-    cv::initUndistortRectifyMap(k, dist, cv::noArray(), k, cv::Size(s.camera.width, s.camera.height), CV_16SC2, mx, my);
+    cv::initUndistortRectifyMap(k, dist, cv::noArray(), k,
+                                cv::Size(s.camera.width, s.camera.height), CV_16SC2, mx, my);
     benchmark::DoNotOptimize(mx.data);
   }
 }
-BENCHMARK(BM_OpenCvInitUndistortRectifyMap)->Name("Maps/opencv_initUndistortRectifyMap")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_OpenCvInitUndistortRectifyMap)
+    ->Name("Maps/opencv_initUndistortRectifyMap")
+    ->Unit(benchmark::kMillisecond);
 
 void BM_OrthocalCameraMaps(benchmark::State& state) {
   for (auto _ : state) {
@@ -91,7 +95,9 @@ void BM_OrthocalGeometricPhotometric(benchmark::State& state) {
   const cv::Mat frame = Frame8();
   for (auto _ : state) benchmark::DoNotOptimize(u.Apply(frame).data);
 }
-BENCHMARK(BM_OrthocalGeometricPhotometric)->Name("Apply/orthocal_geometric_photometric")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_OrthocalGeometricPhotometric)
+    ->Name("Apply/orthocal_geometric_photometric")
+    ->Unit(benchmark::kMillisecond);
 
 // The same with the domain widened (--margin 1) so that nearly every output pixel is evaluated
 // rather than filled: the worst case.
@@ -103,7 +109,9 @@ void BM_OrthocalGeometricPhotometricWholeFrame(benchmark::State& state) {
   const cv::Mat frame = Frame8();
   for (auto _ : state) benchmark::DoNotOptimize(u.Apply(frame).data);
 }
-BENCHMARK(BM_OrthocalGeometricPhotometricWholeFrame)->Name("Apply/orthocal_geometric_photometric_whole_frame")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_OrthocalGeometricPhotometricWholeFrame)
+    ->Name("Apply/orthocal_geometric_photometric_whole_frame")
+    ->Unit(benchmark::kMillisecond);
 
 // A camera model (many views) of the same lens over the whole frame: 20 views of a board, exact
 // corners, the degrees auto chooses; undistorted to a pinhole image at alpha 0.
@@ -132,7 +140,11 @@ void BM_OrthocalCameraModelMaps(benchmark::State& state) {
     benchmark::DoNotOptimize(u.fixed_xy().data);
   }
 }
-BENCHMARK(BM_OrthocalCameraModelMaps)->Name("Maps/orthocal_camera_model")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_OrthocalCameraModelMaps)
+    ->Name("Maps/orthocal_camera_model")
+    ->Arg(0)
+    ->Arg(1)
+    ->Unit(benchmark::kMillisecond);
 
 void BM_OpenCvRemapCameraModel(benchmark::State& state) {
   const correct::CameraUndistorter u(Camera(), {});
@@ -143,14 +155,18 @@ void BM_OpenCvRemapCameraModel(benchmark::State& state) {
     benchmark::DoNotOptimize(out.data);
   }
 }
-BENCHMARK(BM_OpenCvRemapCameraModel)->Name("Apply/opencv_remap_camera_model")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_OpenCvRemapCameraModel)
+    ->Name("Apply/opencv_remap_camera_model")
+    ->Unit(benchmark::kMillisecond);
 
 void BM_OrthocalCameraModelApply(benchmark::State& state) {
   const correct::CameraUndistorter u(Camera(), {});
   const cv::Mat frame = Frame8();
   for (auto _ : state) benchmark::DoNotOptimize(u.Apply(frame).data);
 }
-BENCHMARK(BM_OrthocalCameraModelApply)->Name("Apply/orthocal_camera_model")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_OrthocalCameraModelApply)
+    ->Name("Apply/orthocal_camera_model")
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace orthocal
@@ -169,25 +185,29 @@ int main(int argc, char** argv) {
   std::printf("the calibrated board covers %.0f %% of the frame (%.0f %% with --margin 1)\n",
               100.0 - 100.0 * u.outside_domain() / u.output_size().area(),
               100.0 - 100.0 * w.outside_domain() / w.output_size().area());
-  std::printf("calibration: forward degrees pixel_x %d,%d; level inverse %d,%d,%d\n",
-              m.forward[0].map.exponents().max_degrees()[0], m.forward[0].map.exponents().max_degrees()[1],
-              m.inverse[2].map.exponents().max_degrees()[0], m.inverse[2].map.exponents().max_degrees()[1],
-              m.inverse[2].map.exponents().max_degrees()[2]);
+  std::printf(
+      "calibration: forward degrees pixel_x %d,%d; level inverse %d,%d,%d\n",
+      m.forward[0].map.exponents().max_degrees()[0], m.forward[0].map.exponents().max_degrees()[1],
+      m.inverse[2].map.exponents().max_degrees()[0], m.inverse[2].map.exponents().max_degrees()[1],
+      m.inverse[2].map.exponents().max_degrees()[2]);
   const orthocal::model::CameraModel& cm = orthocal::Camera();
-  std::printf("camera model: %zu views, %s core, degree %d + radial to %d, coverage %.1f %%\n", cm.views.size(),
-              orthocal::model::CoreName(cm.core).c_str(), cm.lens_degree, cm.lens_radial_degree, 100 * cm.summary.coverage);
+  std::printf("camera model: %zu views, %s core, degree %d + radial to %d, coverage %.1f %%\n",
+              cm.views.size(), orthocal::model::CoreName(cm.core).c_str(), cm.lens_degree,
+              cm.lens_radial_degree, 100 * cm.summary.coverage);
   return orthocal::bench::RunWithRatios(
       argc, argv,
-      {{"orthocal camera-model maps (whole frame, alpha 0) / OpenCV initUndistortRectifyMap, 1920 x 1080",
+      {{"orthocal camera-model maps (whole frame, alpha 0) / OpenCV initUndistortRectifyMap, 1920 "
+        "x 1080",
         "Maps/orthocal_camera_model/0", "Maps/opencv_initUndistortRectifyMap"},
-       {"the same with the coverage flags / OpenCV initUndistortRectifyMap", "Maps/orthocal_camera_model/1",
-        "Maps/opencv_initUndistortRectifyMap"},
-       {"orthocal camera-model undistortion / cv::remap alone with the same maps, 1920 x 1080 8-bit",
+       {"the same with the coverage flags / OpenCV initUndistortRectifyMap",
+        "Maps/orthocal_camera_model/1", "Maps/opencv_initUndistortRectifyMap"},
+       {"orthocal camera-model undistortion / cv::remap alone with the same maps, 1920 x 1080 "
+        "8-bit",
         "Apply/orthocal_camera_model", "Apply/opencv_remap_camera_model"},
-       {"orthocal camera maps / OpenCV initUndistortRectifyMap, 1920 x 1080", "Maps/orthocal_camera",
-        "Maps/opencv_initUndistortRectifyMap"},
-       {"orthocal geometric + photometric / cv::remap alone, 1920 x 1080 8-bit", "Apply/orthocal_geometric_photometric",
-        "Apply/opencv_remap"},
-       {"the same, domain widened to the whole frame / cv::remap alone", "Apply/orthocal_geometric_photometric_whole_frame",
-        "Apply/opencv_remap"}});
+       {"orthocal camera maps / OpenCV initUndistortRectifyMap, 1920 x 1080",
+        "Maps/orthocal_camera", "Maps/opencv_initUndistortRectifyMap"},
+       {"orthocal geometric + photometric / cv::remap alone, 1920 x 1080 8-bit",
+        "Apply/orthocal_geometric_photometric", "Apply/opencv_remap"},
+       {"the same, domain widened to the whole frame / cv::remap alone",
+        "Apply/orthocal_geometric_photometric_whole_frame", "Apply/opencv_remap"}});
 }

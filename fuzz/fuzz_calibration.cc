@@ -18,8 +18,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   fuzz::ExpectValueOrInputError([&] {
     const model::CalibrationFile file = model::LoadCalibration(path);
     const std::string text = ToJson(file);
-    const std::string again_path =
-        fuzz::WriteScratch("again.json", reinterpret_cast<const uint8_t*>(text.data()), text.size());
+    const std::string again_path = fuzz::WriteScratch(
+        "again.json", reinterpret_cast<const uint8_t*>(text.data()), text.size());
     model::CalibrationFile again;
     try {
       again = model::LoadCalibration(again_path);

@@ -18,7 +18,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     } catch (const InputError&) {
       fuzz::Require(false, "CsvText of an accepted table is refused");
     }
-    fuzz::Require(again.header == table.header && again.rows == table.rows, "a table's CSV round trip changes it");
+    fuzz::Require(again.header == table.header && again.rows == table.rows,
+                  "a table's CSV round trip changes it");
   });
   return 0;
 }

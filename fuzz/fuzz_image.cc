@@ -1,8 +1,8 @@
 // Image files (PNG, JPEG, TIFF and what else the decoders take), as every command reads them.
+#include <opencv2/core.hpp>
+
 #include "fuzz_support.h"
 #include "orthocal/io/image_io.h"
-
-#include <opencv2/core.hpp>
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace orthocal;

@@ -4,6 +4,7 @@
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace orthocal;
-  fuzz::ExpectValueOrInputError([&] { sim::ParseScene(fuzz::Text(data, size), "scene.json", fuzz::ScratchFolder()); });
+  fuzz::ExpectValueOrInputError(
+      [&] { sim::ParseScene(fuzz::Text(data, size), "scene.json", fuzz::ScratchFolder()); });
   return 0;
 }

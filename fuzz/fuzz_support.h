@@ -25,7 +25,8 @@ inline const std::string& ScratchFolder() {
     const char* tmp = std::getenv("TMPDIR");
     std::string base = (tmp != nullptr && *tmp != '\0') ? tmp : "/tmp";
     std::string pattern = base + "/orthocal-fuzz-XXXXXX";
-    if (mkdtemp(pattern.data()) == nullptr) throw std::runtime_error("fuzz: cannot make a scratch folder");
+    if (mkdtemp(pattern.data()) == nullptr)
+      throw std::runtime_error("fuzz: cannot make a scratch folder");
     return pattern;
   }();
   return folder;
@@ -36,7 +37,8 @@ inline std::string WriteScratch(const std::string& name, const uint8_t* data, si
   const std::string path = ScratchFolder() + "/" + name;
   std::FILE* f = std::fopen(path.c_str(), "wb");
   if (f == nullptr) throw std::runtime_error("fuzz: cannot write " + path);
-  if (size > 0 && std::fwrite(data, 1, size, f) != size) throw std::runtime_error("fuzz: short write");
+  if (size > 0 && std::fwrite(data, 1, size, f) != size)
+    throw std::runtime_error("fuzz: short write");
   std::fclose(f);
   return path;
 }

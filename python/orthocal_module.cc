@@ -17,11 +17,10 @@
 #include <thread>
 #include <vector>
 
+#include <opencv2/core.hpp>
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
-
-#include <opencv2/core.hpp>
 
 #include "orthocal/core/error.h"
 #include "orthocal/correct/camera_undistort.h"
@@ -59,13 +58,15 @@ size_t Rows(const Doubles& a, const std::vector<int>& widths, const char* what) 
   }
   std::string want;
   for (int k : widths) want += (want.empty() ? "" : " or ") + std::string("N×") + std::to_string(k);
-  throw InputError(std::string(what) + ": give an array of shape " + want + " (got " + std::to_string(a.ndim()) +
-                   " dimensions, last " + std::to_string(w) + ")");
+  throw InputError(std::string(what) + ": give an array of shape " + want + " (got " +
+                   std::to_string(a.ndim()) + " dimensions, last " + std::to_string(w) + ")");
 }
 
 int Width(const Doubles& a) { return static_cast<int>(a.ndim() == 1 ? a.shape(0) : a.shape(1)); }
 
-Doubles Output(size_t rows, int cols) { return Doubles({static_cast<py::ssize_t>(rows), static_cast<py::ssize_t>(cols)}); }
+Doubles Output(size_t rows, int cols) {
+  return Doubles({static_cast<py::ssize_t>(rows), static_cast<py::ssize_t>(cols)});
+}
 
 // out row k = f(in row k) for every row, on up to two threads without the GIL.
 template <class F>
@@ -82,17 +83,20 @@ Doubles MapRows(const Doubles& in, size_t n, int in_width, int out_width, const 
 
 cv::Mat MatOf(const py::array& image, const char* what) {
   const py::buffer_info b = image.request();
-  if (b.ndim != 2 && b.ndim != 3) throw InputError(std::string(what) + ": give an H×W or H×W×C image array");
+  if (b.ndim != 2 && b.ndim != 3)
+    throw InputError(std::string(what) + ": give an H×W or H×W×C image array");
   const int channels = b.ndim == 3 ? static_cast<int>(b.shape[2]) : 1;
   int depth = -1;
   if (image.dtype().is(py::dtype::of<uint8_t>())) depth = CV_8U;
   if (image.dtype().is(py::dtype::of<uint16_t>())) depth = CV_16U;
   if (image.dtype().is(py::dtype::of<float>())) depth = CV_32F;
-  if (depth < 0) throw InputError(std::string(what) + ": the image must be uint8, uint16 or float32");
+  if (depth < 0)
+    throw InputError(std::string(what) + ": the image must be uint8, uint16 or float32");
   if (channels < 1 || channels > 4) throw InputError(std::string(what) + ": 1 to 4 channels");
   py::array c = py::array::ensure(image, py::array::c_style);
   const py::buffer_info cb = c.request();
-  return cv::Mat(static_cast<int>(cb.shape[0]), static_cast<int>(cb.shape[1]), CV_MAKETYPE(depth, channels), cb.ptr)
+  return cv::Mat(static_cast<int>(cb.shape[0]), static_cast<int>(cb.shape[1]),
+                 CV_MAKETYPE(depth, channels), cb.ptr)
       .clone();
 }
 
@@ -101,18 +105,26 @@ py::array ArrayOf(const cv::Mat& m) {
   if (m.channels() > 1) shape.push_back(m.channels());
   py::array out;
   switch (m.depth()) {
-    case CV_8U: out = py::array_t<uint8_t>(shape); break;
-    case CV_16U: out = py::array_t<uint16_t>(shape); break;
-    default: out = py::array_t<float>(shape); break;
+    case CV_8U:
+      out = py::array_t<uint8_t>(shape);
+      break;
+    case CV_16U:
+      out = py::array_t<uint16_t>(shape);
+      break;
+    default:
+      out = py::array_t<float>(shape);
+      break;
   }
   const size_t row = static_cast<size_t>(m.cols) * m.elemSize();
-  for (int r = 0; r < m.rows; ++r) std::memcpy(static_cast<char*>(out.mutable_data()) + r * row, m.ptr(r), row);
+  for (int r = 0; r < m.rows; ++r)
+    std::memcpy(static_cast<char*>(out.mutable_data()) + r * row, m.ptr(r), row);
   return out;
 }
 
 class Calibration {
  public:
-  explicit Calibration(const std::string& path) : path_(path), file_(model::LoadCalibration(path)) {}
+  explicit Calibration(const std::string& path)
+      : path_(path), file_(model::LoadCalibration(path)) {}
 
   std::string kind() const { return camera() ? "camera" : "plane"; }
   int width() const { return camera() ? file_.camera.width : file_.plane.width; }
@@ -172,7 +184,8 @@ class Calibration {
     const size_t n = Rows(y, {2, 3}, "inverse(y)");
     const int w = Width(y);
     if (m.inverse_inputs.size() == 3 && w != 3) {
-      throw InputError(path_ + ": this calibration's inverse takes pixel_x, pixel_y, intensity: give N×3");
+      throw InputError(path_ +
+                       ": this calibration's inverse takes pixel_x, pixel_y, intensity: give N×3");
     }
     return MapRows(y, n, w, 3, [&](const double* in, double* o) {
       const Eigen::Vector3d b = m.Inverse(Eigen::Vector3d(in[0], in[1], w == 3 ? in[2] : 0.0));
@@ -196,7 +209,8 @@ class Calibration {
   }
 
   // The image undistorted (geometry), and with photometric=True in level units (float32).
-  py::array Correct(const py::array& image, bool photometric, double alpha, std::optional<double> level) const {
+  py::array Correct(const py::array& image, bool photometric, double alpha,
+                    std::optional<double> level) const {
     const cv::Mat in = MatOf(image, "correct(image)");
     cv::Mat out;
     if (camera()) {
@@ -230,12 +244,15 @@ class Calibration {
   double Level(std::optional<double> level) const {
     const std::vector<double> l = levels();
     if (!level) return l.empty() ? 1.0 : l.back();
-    if (!std::isfinite(*level) || l.empty() || *level < l.front() - 1e-9 || *level > l.back() + 1e-9) {
-      throw InputError("level " + std::to_string(*level) + " is outside the calibrated levels of " + path_);
+    if (!std::isfinite(*level) || l.empty() || *level < l.front() - 1e-9 ||
+        *level > l.back() + 1e-9) {
+      throw InputError("level " + std::to_string(*level) + " is outside the calibrated levels of " +
+                       path_);
     }
     return *level;
   }
-  correct::CameraUndistortOptions CameraOptions(double alpha, std::optional<double> level, bool photometric) const {
+  correct::CameraUndistortOptions CameraOptions(double alpha, std::optional<double> level,
+                                                bool photometric) const {
     correct::CameraUndistortOptions o;
     o.alpha = alpha;
     o.level = level;
@@ -265,7 +282,8 @@ PYBIND11_MODULE(orthocal, m) {
   py::register_exception<orthocal::InputError>(m, "InputError", PyExc_ValueError);
   py::class_<Calibration>(m, "Calibration")
       .def(py::init<const std::string&>(), py::arg("path"))
-      .def_property_readonly("kind", &Calibration::kind, "'camera' (many views) or 'plane' (one board pose)")
+      .def_property_readonly("kind", &Calibration::kind,
+                             "'camera' (many views) or 'plane' (one board pose)")
       .def_property_readonly("width", &Calibration::width)
       .def_property_readonly("height", &Calibration::height)
       .def_property_readonly("levels", &Calibration::levels)
@@ -277,14 +295,17 @@ PYBIND11_MODULE(orthocal, m) {
       .def("covered", &Calibration::Covered, py::arg("pixels"),
            "Camera model: N booleans, True inside some view's corners (where the model was fitted)")
       .def("forward", &Calibration::Forward, py::arg("x"),
-           "Plane model: N×3 (board_x, board_y, level) or N×2 (top level) -> N×3 (pixel_x, pixel_y, intensity)")
+           "Plane model: N×3 (board_x, board_y, level) or N×2 (top level) -> N×3 (pixel_x, "
+           "pixel_y, intensity)")
       .def("inverse", &Calibration::Inverse, py::arg("y"),
            "Plane model: N×3 (pixel_x, pixel_y, intensity) or N×2 -> N×3 (board_x, board_y, level)")
-      .def("undistort_maps", &Calibration::UndistortMaps, py::arg("alpha") = 0.0, py::arg("level") = py::none(),
+      .def("undistort_maps", &Calibration::UndistortMaps, py::arg("alpha") = 0.0,
+           py::arg("level") = py::none(),
            "(mapx, mapy), float32 H×W: cv2.remap(image, mapx, mapy, cv2.INTER_LINEAR) undistorts")
       .def("correct", &Calibration::Correct, py::arg("image"), py::arg("photometric") = false,
            py::arg("alpha") = 0.0, py::arg("level") = py::none(),
            "The image undistorted; photometric=True also maps intensities to levels (float32)");
-  m.def("load", [](const std::string& path) { return Calibration(path); }, py::arg("path"),
-        "Read calib.json (either model)");
+  m.def(
+      "load", [](const std::string& path) { return Calibration(path); }, py::arg("path"),
+      "Read calib.json (either model)");
 }

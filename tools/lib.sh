@@ -13,8 +13,9 @@ ORTHOCAL_PACKAGES=(
 
 # Baselines that only the tests and compare use (tools/test installs them; a test skips with a
 # message when one is absent): mrcal and the Python it runs in, PyYAML for the exports' readers,
-# PIL as a second EXIF writer, ROS's camera_info parser, and Chromium for the report pages.
-ORTHOCAL_TEST_PACKAGES=(mrcal python3-mrcal python3-opencv python3-yaml python3-pil
+# PIL as a second EXIF writer, ROS's camera_info parser, Chromium for the report pages, and
+# clang-format for the style check (tools/format).
+ORTHOCAL_TEST_PACKAGES=(mrcal python3-mrcal python3-opencv python3-yaml python3-pil clang-format
   python3-camera-calibration-parsers chromium)
 
 # orthocal_install_deps [extra packages...]

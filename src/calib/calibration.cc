@@ -50,8 +50,8 @@ Eigen::MatrixXd InputMatrix(const Observations& o, const std::vector<int>& rows,
 // H = U Uᵀ / (q + n) in the fit's orthonormal basis. Infinite where I − H_GG is singular.
 // `variance`, if given, receives diag (I − H_GG)⁻¹: each residual's variance in units of σ²
 // (large where leaving the group out means extrapolating to it).
-Eigen::VectorXd GroupLoo(const PolynomialFit& fit, const Eigen::MatrixXd& x, const std::vector<int>& groups,
-                         Eigen::VectorXd* variance = nullptr) {
+Eigen::VectorXd GroupLoo(const PolynomialFit& fit, const Eigen::MatrixXd& x,
+                         const std::vector<int>& groups, Eigen::VectorXd* variance = nullptr) {
   const Eigen::MatrixXd u = fit.basis().EvaluateRows(x);
   const double denominator = fit.q() + static_cast<double>(x.rows());
   const Eigen::VectorXd e = fit.residuals().col(0);
@@ -76,8 +76,9 @@ Eigen::VectorXd GroupLoo(const PolynomialFit& fit, const Eigen::MatrixXd& x, con
     }
     for (int i = 0; i < k; ++i) loo[rows[i]] = r[i];
     if (variance) {
-      const Eigen::MatrixXd inv = lu.rank() < k ? Eigen::MatrixXd::Constant(k, k, std::numeric_limits<double>::infinity())
-                                                : Eigen::MatrixXd(lu.inverse());
+      const Eigen::MatrixXd inv =
+          lu.rank() < k ? Eigen::MatrixXd::Constant(k, k, std::numeric_limits<double>::infinity())
+                        : Eigen::MatrixXd(lu.inverse());
       for (int i = 0; i < k; ++i) (*variance)[rows[i]] = inv(i, i);
     }
   }
@@ -92,7 +93,9 @@ double RobustSigma(const Eigen::VectorXd& z) {
   return 1.4826 * a[a.size() / 2];
 }
 
-double Rms(const Eigen::VectorXd& v) { return v.size() ? std::sqrt(v.squaredNorm() / v.size()) : 0.0; }
+double Rms(const Eigen::VectorXd& v) {
+  return v.size() ? std::sqrt(v.squaredNorm() / v.size()) : 0.0;
+}
 
 struct Trial {
   std::optional<PolynomialFit> fit;
@@ -103,8 +106,9 @@ struct Trial {
   std::string error;
 };
 
-Trial FitWith(const std::vector<int>& degrees, int board_total, const Observations& o, const std::vector<int>& rows, int dims,
-              const std::vector<std::string>& input_names, const std::string& name, double q) {
+Trial FitWith(const std::vector<int>& degrees, int board_total, const Observations& o,
+              const std::vector<int>& rows, int dims, const std::vector<std::string>& input_names,
+              const std::string& name, double q) {
   Trial t;
   const Eigen::MatrixXd x = InputMatrix(o, rows, dims);
   Eigen::MatrixXd z(static_cast<Eigen::Index>(rows.size()), 1);
@@ -140,7 +144,6 @@ Trial FitWith(const std::vector<int>& degrees, int board_total, const Observatio
   return t;
 }
 
-
 // Terms over the first two axes alone.
 int BoardTerms(const std::vector<int>& d, int board_total) {
   return board_total < 0 ? (d[0] + 1) * (d[1] + 1) : (board_total + 1) * (board_total + 2) / 2;
@@ -158,13 +161,15 @@ struct ComponentSpec {
   std::vector<std::string> input_names;
   int dims = 3;
   std::vector<int> min_degree, max_degree;  // per axis, for auto
-  bool try_board_total = false;  // auto also tries total-degree sets over the board axes
+  bool try_board_total = false;             // auto also tries total-degree sets over the board axes
 };
 
 // Fits one component: the degree search (or the explicit degrees), then outlier rounds.
-FittedComponent FitComponent(const ComponentSpec& spec, const Observations& o, const CalibrationOptions& options,
+FittedComponent FitComponent(const ComponentSpec& spec, const Observations& o,
+                             const CalibrationOptions& options,
                              const std::optional<std::vector<int>>& explicit_degrees,
-                             const detect::ManifestDetection& detections, std::vector<Outlier>* outliers) {
+                             const detect::ManifestDetection& detections,
+                             std::vector<Outlier>* outliers) {
   std::vector<int> all_rows(o.size());
   for (int i = 0; i < o.size(); ++i) all_rows[i] = i;
   std::vector<int> rows = all_rows;  // those in the fit
@@ -185,8 +190,8 @@ FittedComponent FitComponent(const ComponentSpec& spec, const Observations& o, c
   out.name = spec.name;
   out.unit = spec.unit;
   if (explicit_degrees && static_cast<int>(explicit_degrees->size()) != spec.dims) {
-    throw InputError(spec.name + ": " + std::to_string(explicit_degrees->size()) + " degrees given for " +
-                     std::to_string(spec.dims) + " inputs; give S1,S2,S3");
+    throw InputError(spec.name + ": " + std::to_string(explicit_degrees->size()) +
+                     " degrees given for " + std::to_string(spec.dims) + " inputs; give S1,S2,S3");
   }
   // The degree search on the rows `use`: coordinate search over tensor sets from the diagonal,
   // then (where asked) total-degree sets over the board axes, keeping every trial.
@@ -232,7 +237,8 @@ FittedComponent FitComponent(const ComponentSpec& spec, const Observations& o, c
       // lens does not need and which extrapolate worst.
       const int level_degree = best[2];
       for (int t = std::max(spec.min_degree[0], 2); t <= diagonal; ++t) {
-        for (int l = std::max(0, level_degree - 1); l <= std::min(spec.max_degree[2], level_degree + 1); ++l) {
+        for (int l = std::max(0, level_degree - 1);
+             l <= std::min(spec.max_degree[2], level_degree + 1); ++l) {
           const std::vector<int> d = {t, t, l};
           const double loo = evaluate(d, t);
           if (loo < best_loo) best_loo = loo, best = d, best_total = t;
@@ -240,8 +246,9 @@ FittedComponent FitComponent(const ComponentSpec& spec, const Observations& o, c
       }
     }
     if (!std::isfinite(best_loo)) {
-      throw InputError(spec.name + ": too few points to fit even the lowest degrees (" + std::to_string(o.size()) +
-                       " observations on " + std::to_string(groups) + " tags)");
+      throw InputError(spec.name + ": too few points to fit even the lowest degrees (" +
+                       std::to_string(o.size()) + " observations on " + std::to_string(groups) +
+                       " tags)");
     }
     // The fewest terms within 1 % of the best error.
     for (const auto& [key, loo] : tried) {
@@ -253,7 +260,8 @@ FittedComponent FitComponent(const ComponentSpec& spec, const Observations& o, c
     *degrees = best;
     *board_total = best_total;
     std::sort(out.trials.begin(), out.trials.end(), [](const DegreeTrial& a, const DegreeTrial& b) {
-      return a.terms < b.terms || (a.terms == b.terms && std::tie(a.degrees, a.board_total) < std::tie(b.degrees, b.board_total));
+      return a.terms < b.terms || (a.terms == b.terms && std::tie(a.degrees, a.board_total) <
+                                                             std::tie(b.degrees, b.board_total));
     });
   };
   // The fit with these degrees on every row, then outlier rounds: far beyond the robust spread of
@@ -264,9 +272,11 @@ FittedComponent FitComponent(const ComponentSpec& spec, const Observations& o, c
     found.clear();
     found_rows.clear();
     rows = all_rows;
-    Trial t = FitWith(degrees, board_total, o, rows, spec.dims, spec.input_names, spec.name, options.q);
+    Trial t =
+        FitWith(degrees, board_total, o, rows, spec.dims, spec.input_names, spec.name, options.q);
     if (!t.fit) {
-      throw InputError(std::string(explicit_degrees ? "degrees " : "") + DegreesLabel(degrees, board_total) + " for " + spec.name +
+      throw InputError(std::string(explicit_degrees ? "degrees " : "") +
+                       DegreesLabel(degrees, board_total) + " for " + spec.name +
                        ": the lattice cannot support it (" + t.error + ")");
     }
     for (int round = 0; round < 3 && options.outlier_sigma > 0; ++round) {
@@ -295,7 +305,8 @@ FittedComponent FitComponent(const ComponentSpec& spec, const Observations& o, c
         }
       }
       if (keep.size() == rows.size()) break;
-      Trial again = FitWith(degrees, board_total, o, keep, spec.dims, spec.input_names, spec.name, options.q);
+      Trial again =
+          FitWith(degrees, board_total, o, keep, spec.dims, spec.input_names, spec.name, options.q);
       if (!again.fit) break;  // the degrees need the excluded points: keep them
       found.insert(found.end(), round_found.begin(), round_found.end());
       found_rows.insert(found_rows.end(), round_rows.begin(), round_rows.end());
@@ -320,14 +331,16 @@ FittedComponent FitComponent(const ComponentSpec& spec, const Observations& o, c
       std::vector<int> back;
       for (size_t k = 0; k < out_rows.size(); ++k) {
         const double e = o.z[out_rows[k]] - predicted(static_cast<Eigen::Index>(k), 0);
-        const double spread = std::sqrt(1.0 + u.row(static_cast<Eigen::Index>(k)).squaredNorm() / denominator);
+        const double spread =
+            std::sqrt(1.0 + u.row(static_cast<Eigen::Index>(k)).squaredNorm() / denominator);
         if (std::abs(e) / spread <= options.outlier_sigma * sigma) back.push_back(out_rows[k]);
       }
       if (back.empty()) break;
       std::vector<int> keep = rows;
       keep.insert(keep.end(), back.begin(), back.end());
       std::sort(keep.begin(), keep.end());
-      Trial again = FitWith(degrees, board_total, o, keep, spec.dims, spec.input_names, spec.name, options.q);
+      Trial again =
+          FitWith(degrees, board_total, o, keep, spec.dims, spec.input_names, spec.name, options.q);
       if (!again.fit) break;
       const std::set<int> taken(back.begin(), back.end());
       std::vector<Outlier> still;
@@ -377,7 +390,8 @@ FittedComponent FitComponent(const ComponentSpec& spec, const Observations& o, c
 }
 
 // Normalised DLT: the algebraic least-squares homography board → pixel.
-Eigen::Matrix3d FitHomography(const std::vector<Eigen::Vector2d>& b, const std::vector<Eigen::Vector2d>& p) {
+Eigen::Matrix3d FitHomography(const std::vector<Eigen::Vector2d>& b,
+                              const std::vector<Eigen::Vector2d>& p) {
   auto normaliser = [](const std::vector<Eigen::Vector2d>& v) {
     Eigen::Vector2d mean = Eigen::Vector2d::Zero();
     for (const auto& q : v) mean += q / static_cast<double>(v.size());
@@ -446,29 +460,37 @@ std::optional<std::vector<int>> ParseDegrees(const std::string& text, const std:
       if (used != item.size() || v < 0 || v > 20) throw std::invalid_argument(item);
       out.push_back(v);
     } catch (const std::exception&) {
-      throw InputError(flag + " '" + text + "': each degree must be an integer from 0 to 20, as in 6,6,0, or 'auto'");
+      throw InputError(flag + " '" + text +
+                       "': each degree must be an integer from 0 to 20, as in 6,6,0, or 'auto'");
     }
   }
-  if (out.size() != 3) throw InputError(flag + " '" + text + "': give three degrees S1,S2,S3 (e.g. 6,6,0) or 'auto'");
+  if (out.size() != 3)
+    throw InputError(flag + " '" + text + "': give three degrees S1,S2,S3 (e.g. 6,6,0) or 'auto'");
   return out;
 }
 
-Calibration Calibrate(const detect::ManifestDetection& detections, const CalibrationOptions& options,
+Calibration Calibrate(const detect::ManifestDetection& detections,
+                      const CalibrationOptions& options,
                       const std::function<void(const std::string&)>& progress) {
   auto say = [&](const std::string& m) {
     if (progress) progress(m);
   };
-  if (!(options.q >= 0) || !std::isfinite(options.q)) throw InputError("q must be a finite number ≥ 0 (the prior's weight in observations)");
+  if (!(options.q >= 0) || !std::isfinite(options.q))
+    throw InputError("q must be a finite number ≥ 0 (the prior's weight in observations)");
   if (!(options.outlier_sigma >= 0) || !std::isfinite(options.outlier_sigma)) {
     throw InputError("outlier_sigma must be a finite number ≥ 0 (0 keeps every point)");
   }
   if (detections.captures.empty()) throw InputError(detections.manifest + ": no captures");
   if (detections.multi_pose) {
-    throw InputError(detections.manifest + ": \"poses\": \"multi\" (one pose per capture) is for the classical solvers of "
-                     "'orthocal compare'; orthocal's maps are for one fixed pose: calibrate each pose's manifest on its own");
+    throw InputError(
+        detections.manifest +
+        ": \"poses\": \"multi\" (one pose per capture) is for the classical solvers of "
+        "'orthocal compare'; orthocal's maps are for one fixed pose: calibrate each pose's "
+        "manifest on its own");
   }
   if (detections.target.is_chessboard()) {
-    throw InputError(detections.manifest + ": chessboard targets are for the classical baselines of 'orthocal compare'; "
+    throw InputError(detections.manifest +
+                     ": chessboard targets are for the classical baselines of 'orthocal compare'; "
                      "calibrate needs an aprilgrid (draw one with 'orthocal target')");
   }
   if (options.screen_captures) {
@@ -489,14 +511,17 @@ Calibration Calibrate(const detect::ManifestDetection& detections, const Calibra
   std::map<double, int> per_level;
   for (const detect::CaptureDetection& c : detections.captures) {
     if (c.width != cal.width || c.height != cal.height) {
-      throw InputError(c.image + ": " + std::to_string(c.width) + "x" + std::to_string(c.height) + " but " + first.image +
-                       " is " + std::to_string(cal.width) + "x" + std::to_string(cal.height) +
+      throw InputError(c.image + ": " + std::to_string(c.width) + "x" + std::to_string(c.height) +
+                       " but " + first.image + " is " + std::to_string(cal.width) + "x" +
+                       std::to_string(cal.height) +
                        "; one calibration needs one camera and image size");
     }
     ++per_level[c.level];
   }
   for (const auto& [level, n] : per_level) cal.levels.push_back(level);
-  cal.cycles = std::min_element(per_level.begin(), per_level.end(), [](auto& a, auto& b) { return a.second < b.second; })->second;
+  cal.cycles = std::min_element(per_level.begin(), per_level.end(), [](auto& a, auto& b) {
+                 return a.second < b.second;
+               })->second;
 
   // Geometry: every corner of every capture. Intensity: flats (+ dark) or white gaps.
   const int corners_per_tag = 4;
@@ -529,12 +554,15 @@ Calibration Calibrate(const detect::ManifestDetection& detections, const Calibra
       for (const detect::WhiteSample& w : detections.captures[i].white_samples) {
         const auto key = std::make_pair(w.board_x, w.board_y);
         if (!white_ids.count(key)) white_ids[key] = static_cast<int>(white_ids.size());
-        intensity.Add({w.board_x, w.board_y, detections.captures[i].level}, w.intensity, white_ids[key], static_cast<int>(i), -1, -1);
+        intensity.Add({w.board_x, w.board_y, detections.captures[i].level}, w.intensity,
+                      white_ids[key], static_cast<int>(i), -1, -1);
       }
     }
   }
   if (geometry_x.size() == 0) {
-    throw InputError(detections.manifest + ": no corners were detected in any capture; check the target spec and the images");
+    throw InputError(
+        detections.manifest +
+        ": no corners were detected in any capture; check the target spec and the images");
   }
   cal.corner_points = static_cast<int>(corner_ids.size());
   cal.observations = geometry_x.size();
@@ -542,7 +570,8 @@ Calibration Calibrate(const detect::ManifestDetection& detections, const Calibra
   if (!all_flat && !any_white) cal.intensity_source = "none";
   {
     Eigen::MatrixXd x(geometry_x.size(), 3);
-    for (int i = 0; i < geometry_x.size(); ++i) x.row(i) << geometry_x.x[i][0], geometry_x.x[i][1], geometry_x.x[i][2];
+    for (int i = 0; i < geometry_x.size(); ++i)
+      x.row(i) << geometry_x.x[i][0], geometry_x.x[i][1], geometry_x.x[i][2];
     cal.complete = AnalyzeLattice(x).complete;
   }
 
@@ -554,25 +583,26 @@ Calibration Calibrate(const detect::ManifestDetection& detections, const Calibra
   };
   const std::vector<std::string> forward_inputs = {"board_x", "board_y", "level"};
   const std::string board_unit = cal.target.units;
-  auto forward_spec = [&](const std::string& name, const std::string& unit, const Observations& o, int level_cap,
-                          int min_board) {
+  auto forward_spec = [&](const std::string& name, const std::string& unit, const Observations& o,
+                          int level_cap, int min_board) {
     ComponentSpec s;
     s.name = name;
     s.unit = unit;
     s.input_names = forward_inputs;
     s.min_degree = {min_board, min_board, 0};
-    s.max_degree = {std::min(options.max_degree, distinct(o, 0) - 1), std::min(options.max_degree, distinct(o, 1) - 1),
+    s.max_degree = {std::min(options.max_degree, distinct(o, 0) - 1),
+                    std::min(options.max_degree, distinct(o, 1) - 1),
                     std::min(level_cap, distinct(o, 2) - 1)};
     s.try_board_total = true;
     return s;
   };
   auto t0 = std::chrono::steady_clock::now();
   say("fitting pixel_x");
-  cal.forward.push_back(FitComponent(forward_spec("pixel_x", "px", geometry_x, 2, 1), geometry_x, options,
-                                     options.forward_degrees, detections, &cal.outliers));
+  cal.forward.push_back(FitComponent(forward_spec("pixel_x", "px", geometry_x, 2, 1), geometry_x,
+                                     options, options.forward_degrees, detections, &cal.outliers));
   say("fitting pixel_y");
-  cal.forward.push_back(FitComponent(forward_spec("pixel_y", "px", geometry_y, 2, 1), geometry_y, options,
-                                     options.forward_degrees, detections, &cal.outliers));
+  cal.forward.push_back(FitComponent(forward_spec("pixel_y", "px", geometry_y, 2, 1), geometry_y,
+                                     options, options.forward_degrees, detections, &cal.outliers));
   // A wrong target spec (rows, cols, first_id) puts tags at the wrong board points: the corners
   // then fit no smooth map. Refuse that rather than write it; real fits are a fraction of a pixel.
   for (const FittedComponent& c : cal.forward) {
@@ -580,8 +610,10 @@ Calibration Calibrate(const detect::ManifestDetection& detections, const Calibra
     if (!(rms <= kMaxGeometryRms)) {
       char buf[64];
       std::snprintf(buf, sizeof buf, "%.1f", rms);
-      throw InputError(detections.manifest + ": the corners fit no smooth map (" + c.name + " RMS " + buf +
-                       " px); check that the target spec's rows, cols, tag_size and first_id describe the board in the images");
+      throw InputError(detections.manifest + ": the corners fit no smooth map (" + c.name +
+                       " RMS " + buf +
+                       " px); check that the target spec's rows, cols, tag_size and first_id "
+                       "describe the board in the images");
     }
   }
   if (options.geometry_only) intensity = Observations();
@@ -590,14 +622,16 @@ Calibration Calibrate(const detect::ManifestDetection& detections, const Calibra
     ComponentSpec s = forward_spec("intensity", "DN", intensity, 8, 0);
     s.max_degree[0] = std::min(s.max_degree[0], 6);
     s.max_degree[1] = std::min(s.max_degree[1], 6);
-    cal.forward.push_back(FitComponent(s, intensity, options, options.forward_degrees, detections, &cal.outliers));
+    cal.forward.push_back(
+        FitComponent(s, intensity, options, options.forward_degrees, detections, &cal.outliers));
   }
 
   // The inverse, on the forward estimates at the distinct (corner, level) nodes.
   if (!options.geometry_only) say("fitting the inverse");
   std::map<int, std::array<double, 2>> corner_board;  // by tag_id · 4 + corner
   for (int i = 0; i < geometry_x.size(); ++i) {
-    corner_board[geometry_x.tag[i] * corners_per_tag + geometry_x.corner[i]] = {geometry_x.x[i][0], geometry_x.x[i][1]};
+    corner_board[geometry_x.tag[i] * corners_per_tag + geometry_x.corner[i]] = {geometry_x.x[i][0],
+                                                                                geometry_x.x[i][1]};
   }
   const bool with_intensity = intensity.size() > 0;
   // With an intensity, the inverse is fitted at the levels it was measured at (a saturated
@@ -619,9 +653,9 @@ Calibration Calibrate(const detect::ManifestDetection& detections, const Calibra
     for (double level : inverse_levels) {
       const bool dark = cal.dark_used && level == 0.0;
       const Eigen::Vector3d xg(b[0], b[1], dark ? lowest : level), x(b[0], b[1], level);
-      const std::array<double, 3> y_hat = {cal.forward[0].fit.map().Evaluate(xg)[0],
-                                           cal.forward[1].fit.map().Evaluate(xg)[0],
-                                           with_intensity ? cal.forward[2].fit.map().Evaluate(x)[0] : 0.0};
+      const std::array<double, 3> y_hat = {
+          cal.forward[0].fit.map().Evaluate(xg)[0], cal.forward[1].fit.map().Evaluate(xg)[0],
+          with_intensity ? cal.forward[2].fit.map().Evaluate(x)[0] : 0.0};
       const int tag = g / corners_per_tag, corner = g % corners_per_tag;
       if (!dark) {
         inv_bx.Add(y_hat, b[0], tag, -1, tag, corner);
@@ -632,8 +666,8 @@ Calibration Calibrate(const detect::ManifestDetection& detections, const Calibra
   }
   const int intensity_levels = static_cast<int>(inverse_levels.size());
   const int capture_levels = static_cast<int>(inverse_levels.size()) - (cal.dark_used ? 1 : 0);
-  auto inverse_spec = [&](const std::string& name, const std::string& unit, int intensity_cap, int min_pixel,
-                          int levels_available) {
+  auto inverse_spec = [&](const std::string& name, const std::string& unit, int intensity_cap,
+                          int min_pixel, int levels_available) {
     ComponentSpec s;
     s.name = name;
     s.unit = unit;
@@ -642,7 +676,8 @@ Calibration Calibrate(const detect::ManifestDetection& detections, const Calibra
     s.min_degree.assign(inverse_dims, 0);
     s.min_degree[0] = s.min_degree[1] = min_pixel;
     s.max_degree.assign(inverse_dims, options.max_degree);
-    if (with_intensity) s.max_degree[2] = std::max(0, std::min(intensity_cap, levels_available - 1));
+    if (with_intensity)
+      s.max_degree[2] = std::max(0, std::min(intensity_cap, levels_available - 1));
     return s;
   };
   std::optional<std::vector<int>> inverse_degrees = options.inverse_degrees;
@@ -650,16 +685,19 @@ Calibration Calibrate(const detect::ManifestDetection& detections, const Calibra
   CalibrationOptions inverse_options = options;
   inverse_options.outlier_sigma = 0;  // the forward estimates are smooth: nothing to exclude
   if (!options.geometry_only) {
-    cal.inverse.push_back(FitComponent(inverse_spec("board_x", board_unit, 2, 1, capture_levels), inv_bx, inverse_options,
-                                       inverse_degrees, detections, &cal.outliers));
-    cal.inverse.push_back(FitComponent(inverse_spec("board_y", board_unit, 2, 1, capture_levels), inv_by, inverse_options,
-                                       inverse_degrees, detections, &cal.outliers));
+    cal.inverse.push_back(FitComponent(inverse_spec("board_x", board_unit, 2, 1, capture_levels),
+                                       inv_bx, inverse_options, inverse_degrees, detections,
+                                       &cal.outliers));
+    cal.inverse.push_back(FitComponent(inverse_spec("board_y", board_unit, 2, 1, capture_levels),
+                                       inv_by, inverse_options, inverse_degrees, detections,
+                                       &cal.outliers));
   }
   if (!options.geometry_only && with_intensity && intensity_levels >= 2) {
     ComponentSpec s = inverse_spec("level", "level", 8, 0, intensity_levels);
     s.max_degree[0] = std::min(s.max_degree[0], 6);
     s.max_degree[1] = std::min(s.max_degree[1], 6);
-    cal.inverse.push_back(FitComponent(s, inv_level, inverse_options, inverse_degrees, detections, &cal.outliers));
+    cal.inverse.push_back(
+        FitComponent(s, inv_level, inverse_options, inverse_degrees, detections, &cal.outliers));
   }
 
   // The least-squares homography of the regular parts at the top level, for camera-frame
@@ -668,7 +706,8 @@ Calibration Calibrate(const detect::ManifestDetection& detections, const Calibra
   for (const auto& [g, bb] : corner_board) {
     const Eigen::Vector3d x(bb[0], bb[1], cal.levels.back());
     b.emplace_back(bb[0], bb[1]);
-    p.emplace_back(cal.forward[0].fit.map().Evaluate(x)[0], cal.forward[1].fit.map().Evaluate(x)[0]);
+    p.emplace_back(cal.forward[0].fit.map().Evaluate(x)[0],
+                   cal.forward[1].fit.map().Evaluate(x)[0]);
   }
   if (b.size() >= 4) cal.board_to_pixel = FitHomography(b, p);
   say("fitted in " + std::to_string(static_cast<int>(Ms(t0))) + " ms");

@@ -17,7 +17,8 @@ double Median(std::vector<double> v) {
   const size_t h = v.size() / 2;
   std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(h), v.end());
   double m = v[h];
-  if (v.size() % 2 == 0) m = 0.5 * (m + *std::max_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(h)));
+  if (v.size() % 2 == 0)
+    m = 0.5 * (m + *std::max_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(h)));
   return m;
 }
 
@@ -39,7 +40,8 @@ std::vector<std::optional<double>> PoseShifts(const detect::ManifestDetection& d
   std::map<int, std::vector<std::pair<int, Eigen::Vector2d>>> seen;  // tag · 4 + corner
   for (size_t c = 0; c < d.captures.size(); ++c) {
     for (const detect::DetectedCorner& k : d.captures[c].detection.corners) {
-      seen[k.tag_id * 4 + k.corner].push_back({static_cast<int>(c), Eigen::Vector2d(k.pixel_x, k.pixel_y)});
+      seen[k.tag_id * 4 + k.corner].push_back(
+          {static_cast<int>(c), Eigen::Vector2d(k.pixel_x, k.pixel_y)});
     }
   }
   std::vector<std::vector<double>> distances(d.captures.size());
@@ -48,7 +50,8 @@ std::vector<std::optional<double>> PoseShifts(const detect::ManifestDetection& d
     std::vector<double> xs, ys;
     for (const auto& o : obs) xs.push_back(o.second.x()), ys.push_back(o.second.y());
     const Eigen::Vector2d median(Median(xs), Median(ys));
-    for (const auto& o : obs) distances[static_cast<size_t>(o.first)].push_back((o.second - median).norm());
+    for (const auto& o : obs)
+      distances[static_cast<size_t>(o.first)].push_back((o.second - median).norm());
   }
   std::vector<std::optional<double>> out(d.captures.size());
   for (size_t c = 0; c < d.captures.size(); ++c) {
@@ -58,9 +61,11 @@ std::vector<std::optional<double>> PoseShifts(const detect::ManifestDetection& d
 }
 
 // Two captures: the median distance between the corners both show.
-std::optional<double> PairShift(const detect::CaptureDetection& a, const detect::CaptureDetection& b) {
+std::optional<double> PairShift(const detect::CaptureDetection& a,
+                                const detect::CaptureDetection& b) {
   std::map<int, Eigen::Vector2d> at;
-  for (const detect::DetectedCorner& k : a.detection.corners) at[k.tag_id * 4 + k.corner] = {k.pixel_x, k.pixel_y};
+  for (const detect::DetectedCorner& k : a.detection.corners)
+    at[k.tag_id * 4 + k.corner] = {k.pixel_x, k.pixel_y};
   std::vector<double> v;
   for (const detect::DetectedCorner& k : b.detection.corners) {
     const auto it = at.find(k.tag_id * 4 + k.corner);
@@ -70,15 +75,18 @@ std::optional<double> PairShift(const detect::CaptureDetection& a, const detect:
   return Median(v);
 }
 
-void ScreenPose(const detect::ManifestDetection& d, std::set<int>* excluded, std::vector<ExcludedCapture>* out) {
+void ScreenPose(const detect::ManifestDetection& d, std::set<int>* excluded,
+                std::vector<ExcludedCapture>* out) {
   const int n = static_cast<int>(d.captures.size());
   if (n < 2) return;
   if (n == 2) {
     const auto shift = PairShift(d.captures[0], d.captures[1]);
     if (shift && *shift > kMinPoseShiftPx) {
-      throw InputError(d.manifest + ": " + d.captures[0].image + " and " + d.captures[1].image + " show the board " +
-                       Fixed(*shift, 1) + " px apart, but a manifest without poses is one fixed pose; recapture without "
-                       "moving, or give each its \"pose\" id");
+      throw InputError(
+          d.manifest + ": " + d.captures[0].image + " and " + d.captures[1].image +
+          " show the board " + Fixed(*shift, 1) +
+          " px apart, but a manifest without poses is one fixed pose; recapture without "
+          "moving, or give each its \"pose\" id");
     }
     return;
   }
@@ -91,28 +99,36 @@ void ScreenPose(const detect::ManifestDetection& d, std::set<int>* excluded, std
   const double tolerance = std::max(kMinPoseShiftPx, kPoseShiftOverMedian * Median(known));
   std::vector<int> moved;
   for (int c = 0; c < n; ++c) {
-    if (shifts[static_cast<size_t>(c)] && *shifts[static_cast<size_t>(c)] > tolerance) moved.push_back(c);
+    if (shifts[static_cast<size_t>(c)] && *shifts[static_cast<size_t>(c)] > tolerance)
+      moved.push_back(c);
   }
   if (moved.empty()) return;
   if (2 * moved.size() >= known.size()) {
-    throw InputError(d.manifest + ": " + std::to_string(moved.size()) + " of " + std::to_string(known.size()) +
-                     " captures show the board more than " + Fixed(tolerance, 1) + " px from where the others do (" +
-                     d.captures[static_cast<size_t>(moved[0])].image + " by " + Fixed(*shifts[static_cast<size_t>(moved[0])], 1) +
-                     " px): the board or camera moved; recapture without moving, or give each pose its \"pose\" id");
+    throw InputError(d.manifest + ": " + std::to_string(moved.size()) + " of " +
+                     std::to_string(known.size()) + " captures show the board more than " +
+                     Fixed(tolerance, 1) + " px from where the others do (" +
+                     d.captures[static_cast<size_t>(moved[0])].image + " by " +
+                     Fixed(*shifts[static_cast<size_t>(moved[0])], 1) +
+                     " px): the board or camera moved; recapture without moving, or give each pose "
+                     "its \"pose\" id");
   }
   for (int c : moved) {
     excluded->insert(c);
     out->push_back({d.captures[static_cast<size_t>(c)].image,
-                    "its corners lie " + Fixed(*shifts[static_cast<size_t>(c)], 1) + " px (median) from where the other captures "
-                    "show them (they agree within " + Fixed(Median(known), 2) + " px): another pose in a single-pose set"});
+                    "its corners lie " + Fixed(*shifts[static_cast<size_t>(c)], 1) +
+                        " px (median) from where the other captures "
+                        "show them (they agree within " +
+                        Fixed(Median(known), 2) + " px): another pose in a single-pose set"});
   }
 }
 
 // The level check, on the captures not yet excluded that have a white level.
-void ScreenLevels(const detect::ManifestDetection& d, std::set<int>* excluded, std::vector<ExcludedCapture>* out) {
+void ScreenLevels(const detect::ManifestDetection& d, std::set<int>* excluded,
+                  std::vector<ExcludedCapture>* out) {
   std::map<double, std::vector<int>> by_level;
   for (int c = 0; c < static_cast<int>(d.captures.size()); ++c) {
-    if (!excluded->count(c) && d.captures[static_cast<size_t>(c)].white_level) by_level[d.captures[static_cast<size_t>(c)].level].push_back(c);
+    if (!excluded->count(c) && d.captures[static_cast<size_t>(c)].white_level)
+      by_level[d.captures[static_cast<size_t>(c)].level].push_back(c);
   }
   if (by_level.empty()) return;
   const double full = d.captures.front().bit_depth == 16 ? 65535.0 : 255.0;
@@ -124,7 +140,8 @@ void ScreenLevels(const detect::ManifestDetection& d, std::set<int>* excluded, s
   };
   auto exclude = [&](int c, const std::string& why) {
     excluded->insert(c);
-    for (auto& [level, members] : by_level) members.erase(std::remove(members.begin(), members.end(), c), members.end());
+    for (auto& [level, members] : by_level)
+      members.erase(std::remove(members.begin(), members.end(), c), members.end());
     out->push_back({d.captures[static_cast<size_t>(c)].image, why + "; is its level right?"});
   };
   // The median white level of a level's captures.
@@ -149,8 +166,9 @@ void ScreenLevels(const detect::ManifestDetection& d, std::set<int>* excluded, s
       const double m = level_white(members);
       for (int c : std::vector<int>(members)) {
         if (std::abs(white(c) - m) > tolerance(m)) {
-          exclude(c, "its white gaps read " + Fixed(white(c), 1) + " DN, but the other captures at level " + Level(level) +
-                         " read " + Fixed(m, 1) + " DN");
+          exclude(c, "its white gaps read " + Fixed(white(c), 1) +
+                         " DN, but the other captures at level " + Level(level) + " read " +
+                         Fixed(m, 1) + " DN");
         }
       }
     } else if (members.size() == 2) {
@@ -159,10 +177,12 @@ void ScreenLevels(const detect::ManifestDetection& d, std::set<int>* excluded, s
       const bool a_fits = in_order(level, white(a)), b_fits = in_order(level, white(b));
       if (a_fits == b_fits) {
         throw InputError(d.manifest + ": " + describe(a) + " and " + describe(b) +
-                         " differ by more than 5 %; one of them is at another level: check the levels in the manifest");
+                         " differ by more than 5 %; one of them is at another level: check the "
+                         "levels in the manifest");
       }
       const int bad = a_fits ? b : a;
-      exclude(bad, "its white gaps read " + Fixed(white(bad), 1) + " DN, out of order with the other levels, and the other capture at level " +
+      exclude(bad, "its white gaps read " + Fixed(white(bad), 1) +
+                       " DN, out of order with the other levels, and the other capture at level " +
                        Level(level) + " reads " + Fixed(white(a_fits ? a : b), 1) + " DN");
     }
   }
@@ -179,7 +199,8 @@ void ScreenLevels(const detect::ManifestDetection& d, std::set<int>* excluded, s
     }
     for (size_t i = 0; i + 1 < v.size(); ++i) {
       for (size_t j = i + 1; j < v.size(); ++j) {
-        if (v[j].second < v[i].second - tolerance(v[i].second)) return std::make_optional(std::make_pair(v[i].first, v[j].first));
+        if (v[j].second < v[i].second - tolerance(v[i].second))
+          return std::make_optional(std::make_pair(v[i].first, v[j].first));
       }
     }
     return std::optional<std::pair<double, double>>();
@@ -192,12 +213,14 @@ void ScreenLevels(const detect::ManifestDetection& d, std::set<int>* excluded, s
   }
   if (culprits.size() == 1 && by_level[culprits[0]].size() == 1) {
     const int c = by_level[culprits[0]][0];
-    exclude(c, "its white gaps read " + Fixed(white(c), 1) + " DN, out of order with the captures at the other levels");
+    exclude(c, "its white gaps read " + Fixed(white(c), 1) +
+                   " DN, out of order with the captures at the other levels");
     return;
   }
   const int a = by_level[broken->first][0], b = by_level[broken->second][0];
-  throw InputError(d.manifest + ": " + describe(a) + " is brighter than " + describe(b) +
-                   ", at a higher level; one of their levels is wrong: check the levels in the manifest");
+  throw InputError(
+      d.manifest + ": " + describe(a) + " is brighter than " + describe(b) +
+      ", at a higher level; one of their levels is wrong: check the levels in the manifest");
 }
 
 // Flats with clipped samples: their levels' corner intensities are dropped.
@@ -208,11 +231,15 @@ void ScreenFlats(detect::ManifestDetection* d, std::vector<std::string>* notes) 
     const double sampled = 25.0 * static_cast<double>(c.detection.corners.size());
     const double fraction = c.intensity_excluded / sampled;
     if (fraction <= kMaxFlatClippedFraction) continue;
-    for (detect::DetectedCorner& k : c.detection.corners) k.intensity.reset(), k.dark_intensity.reset();
+    for (detect::DetectedCorner& k : c.detection.corners)
+      k.intensity.reset(), k.dark_intensity.reset();
     const std::string flat = c.flat.empty() ? "the flat at level " + Level(c.level) : c.flat;
     if (said.insert(flat).second) {
-      notes->push_back(flat + " is saturated: " + Fixed(100 * fraction, 0) + " % of the pixels sampled at the corners are at full scale or 0 "
-                       "(at most " + Fixed(100 * kMaxFlatClippedFraction, 0) + " % are taken), so level " + Level(c.level) +
+      notes->push_back(flat + " is saturated: " + Fixed(100 * fraction, 0) +
+                       " % of the pixels sampled at the corners are at full scale or 0 "
+                       "(at most " +
+                       Fixed(100 * kMaxFlatClippedFraction, 0) + " % are taken), so level " +
+                       Level(c.level) +
                        " is left out of the intensity fit; lower the exposure of that flat");
     }
   }
@@ -231,8 +258,9 @@ void NoteCoverage(const detect::ManifestDetection& d, std::vector<std::string>* 
     if (count++ < 12) missing += (missing.empty() ? "" : ", ") + std::to_string(id);
   }
   if (count == 0) return;
-  notes->push_back(std::to_string(count) + " of " + std::to_string(d.target.tag_count()) + " tags are in no capture (ids " +
-                   missing + (count > 12 ? ", …" : "") + "; occluded, out of view or not found): the maps there are "
+  notes->push_back(std::to_string(count) + " of " + std::to_string(d.target.tag_count()) +
+                   " tags are in no capture (ids " + missing + (count > 12 ? ", …" : "") +
+                   "; occluded, out of view or not found): the maps there are "
                    "interpolated from the tags around them, or extrapolated at the board's edge");
 }
 
@@ -248,8 +276,10 @@ void CheckFlatsCoverEveryLevel(const detect::ManifestDetection& d) {
     if (c.intensity_source == "flat") continue;
     std::string levels;
     for (double l : flat_levels) levels += (levels.empty() ? "" : ", ") + Level(l);
-    throw InputError(d.manifest + ": " + c.image + " is at level " + Level(c.level) + ", which has no flat, but the other captures' "
-                     "levels have flats (" + levels + "); give a flat at level " + Level(c.level) + ", or check its level");
+    throw InputError(d.manifest + ": " + c.image + " is at level " + Level(c.level) +
+                     ", which has no flat, but the other captures' "
+                     "levels have flats (" +
+                     levels + "); give a flat at level " + Level(c.level) + ", or check its level");
   }
 }
 

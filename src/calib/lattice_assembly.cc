@@ -11,7 +11,8 @@
 
 namespace orthocal::calib {
 
-LatticeObservations AssembleLattice(const detect::ManifestDetection& detections, bool with_intensity) {
+LatticeObservations AssembleLattice(const detect::ManifestDetection& detections,
+                                    bool with_intensity) {
   LatticeObservations out;
   out.with_intensity = with_intensity;
   std::vector<std::array<double, 6>> rows;
@@ -29,13 +30,15 @@ LatticeObservations AssembleLattice(const detect::ManifestDetection& detections,
       ++out.dropped_without_intensity;
       continue;
     }
-    rows.push_back({k.board_x, k.board_y, k.level, k.pixel_x, k.pixel_y, k.intensity ? *k.intensity : 0.0});
+    rows.push_back(
+        {k.board_x, k.board_y, k.level, k.pixel_x, k.pixel_y, k.intensity ? *k.intensity : 0.0});
     out.capture.push_back(k.capture);
   }
   if (rows.empty()) {
     throw InputError(detections.manifest + ": no lattice points" +
-                     (with_intensity ? " with a sampled intensity (are there flats at the capture levels?)"
-                                     : " (no tags were detected)"));
+                     (with_intensity
+                          ? " with a sampled intensity (are there flats at the capture levels?)"
+                          : " (no tags were detected)"));
   }
   const int zc = with_intensity ? 3 : 2;
   out.x.resize(static_cast<Eigen::Index>(rows.size()), 3);

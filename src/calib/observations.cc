@@ -15,7 +15,8 @@ std::vector<std::string> ViewIds(const detect::ManifestDetection& detections) {
 
 std::vector<CornerObservation> CornerObservations(const detect::ManifestDetection& d) {
   std::map<std::string, int> view_of_pose;
-  for (const std::string& id : ViewIds(d)) view_of_pose.emplace(id, static_cast<int>(view_of_pose.size()));
+  for (const std::string& id : ViewIds(d))
+    view_of_pose.emplace(id, static_cast<int>(view_of_pose.size()));
   std::vector<CornerObservation> out;
   for (size_t i = 0; i < d.captures.size(); ++i) {
     const detect::CaptureDetection& c = d.captures[i];

@@ -36,7 +36,8 @@ QualityCheck NotApplicable(const std::string& name, const std::string& why) {
 
 void Finish(Verdict* v) {
   int worst = 0;
-  for (const QualityCheck& c : v->checks) worst = std::max(worst, c.status == "fail" ? 2 : c.status == "warn" ? 1 : 0);
+  for (const QualityCheck& c : v->checks)
+    worst = std::max(worst, c.status == "fail" ? 2 : c.status == "warn" ? 1 : 0);
   v->status = worst == 2 ? "fail" : worst == 1 ? "warn" : "pass";
 }
 
@@ -52,29 +53,40 @@ double Area(const std::vector<Eigen::Vector2d>& hull) {
 }
 
 QualityCheck Coverage(double fraction, const std::string& what) {
-  QualityCheck c{"coverage", AtLeast(fraction, 0.5, 0.25), fraction, "fraction", "pass >= 0.5, warn >= 0.25", ""};
+  QualityCheck c{"coverage", AtLeast(fraction, 0.5, 0.25), fraction,
+                 "fraction", "pass >= 0.5, warn >= 0.25",  ""};
   c.detail = Format("%.0f %% of the frame lies inside ", 100 * fraction) + what;
   if (c.status != "pass") {
-    c.detail += "; outside it the maps extrapolate: move the board (or the camera) to fill more of the frame, corners "
-                "and edges too";
+    c.detail +=
+        "; outside it the maps extrapolate: move the board (or the camera) to fill more of the "
+        "frame, corners "
+        "and edges too";
   }
   return c;
 }
 
 QualityCheck HeldOut(double held_out, double fit, const std::string& what) {
   const double ratio = fit > 0 ? held_out / fit : kNaN;
-  QualityCheck c{"held_out", std::isfinite(ratio) ? AtMost(ratio, 2.0, 4.0) : "warn", ratio, "ratio",
-                 "pass <= 2, warn <= 4", ""};
-  c.detail = "held-out " + what + " RMS " + Format("%.4f", held_out) + " px against the fit's " + Format("%.4f", fit) + " px";
-  if (c.status != "pass") c.detail += ": the model follows the noise; fewer degrees, or more and better spread corners";
+  QualityCheck c{"held_out",
+                 std::isfinite(ratio) ? AtMost(ratio, 2.0, 4.0) : "warn",
+                 ratio,
+                 "ratio",
+                 "pass <= 2, warn <= 4",
+                 ""};
+  c.detail = "held-out " + what + " RMS " + Format("%.4f", held_out) + " px against the fit's " +
+             Format("%.4f", fit) + " px";
+  if (c.status != "pass")
+    c.detail += ": the model follows the noise; fewer degrees, or more and better spread corners";
   return c;
 }
 
 QualityCheck Outliers(int excluded, int observations) {
   const double f = observations > 0 ? static_cast<double>(excluded) / observations : 0.0;
   QualityCheck c{"outliers", AtMost(f, 0.01, 0.05), f, "fraction", "pass <= 1 %, warn <= 5 %", ""};
-  c.detail = std::to_string(excluded) + " of " + std::to_string(observations) + " observations excluded as outliers";
-  if (c.status != "pass") c.detail += ": look at them in the report (blur, glare, a bent or moving board)";
+  c.detail = std::to_string(excluded) + " of " + std::to_string(observations) +
+             " observations excluded as outliers";
+  if (c.status != "pass")
+    c.detail += ": look at them in the report (blur, glare, a bent or moving board)";
   return c;
 }
 
@@ -95,7 +107,8 @@ Verdict PlaneVerdict(const Calibration& cal, const detect::ManifestDetection& de
     for (const auto& k : c->detection.corners) pixels.emplace_back(k.pixel_x, k.pixel_y);
   }
   const double frame = static_cast<double>(cal.width) * cal.height;
-  v.checks.push_back(Coverage(frame > 0 ? Area(model::ConvexHull(pixels)) / frame : 0.0, "the board's corners"));
+  v.checks.push_back(
+      Coverage(frame > 0 ? Area(model::ConvexHull(pixels)) / frame : 0.0, "the board's corners"));
 
   // Residual against the noise of repeated captures: the pure error of the corners observed more
   // than once at one level.
@@ -104,7 +117,8 @@ Verdict PlaneVerdict(const Calibration& cal, const detect::ManifestDetection& de
   if (px && py) {
     std::map<std::tuple<int, int, double>, std::vector<Eigen::Vector2d>> repeats;
     for (const auto* c : kept) {
-      for (const auto& k : c->detection.corners) repeats[{k.tag_id, k.corner, c->level}].emplace_back(k.pixel_x, k.pixel_y);
+      for (const auto& k : c->detection.corners)
+        repeats[{k.tag_id, k.corner, c->level}].emplace_back(k.pixel_x, k.pixel_y);
     }
     double ss = 0;
     int dof = 0;
@@ -116,20 +130,33 @@ Verdict PlaneVerdict(const Calibration& cal, const detect::ManifestDetection& de
       for (const auto& o : obs) ss += (o - mean).squaredNorm();
       dof += 2 * static_cast<int>(obs.size() - 1);
     }
-    const double rms = std::hypot(px->fit.diagnostics()[0].rms, py->fit.diagnostics()[0].rms) / std::sqrt(2.0);
+    const double rms =
+        std::hypot(px->fit.diagnostics()[0].rms, py->fit.diagnostics()[0].rms) / std::sqrt(2.0);
     if (dof >= 20) {
       const double noise = std::sqrt(ss / dof);
       const double ratio = noise > 0 ? rms / noise : kNaN;
-      QualityCheck c{"residual", std::isfinite(ratio) ? AtMost(ratio, 1.5, 3.0) : "pass", ratio, "ratio",
-                     "pass <= 1.5, warn <= 3", ""};
-      c.detail = "geometric residual " + Format("%.4f", rms) + " px per component against the repeat captures' noise " +
-                 Format("%.4f", noise) + " px";
-      if (c.status != "pass") c.detail += ": the polynomial misses a real distortion; let the degrees search go higher";
+      QualityCheck c{"residual",
+                     std::isfinite(ratio) ? AtMost(ratio, 1.5, 3.0) : "pass",
+                     ratio,
+                     "ratio",
+                     "pass <= 1.5, warn <= 3",
+                     ""};
+      c.detail = "geometric residual " + Format("%.4f", rms) +
+                 " px per component against the repeat captures' noise " + Format("%.4f", noise) +
+                 " px";
+      if (c.status != "pass")
+        c.detail += ": the polynomial misses a real distortion; let the degrees search go higher";
       v.checks.push_back(c);
     } else {
-      QualityCheck c{"residual", AtMost(rms, 0.3, 1.0), rms, "px", "no repeat captures: pass <= 0.3 px, warn <= 1 px", ""};
+      QualityCheck c{"residual",
+                     AtMost(rms, 0.3, 1.0),
+                     rms,
+                     "px",
+                     "no repeat captures: pass <= 0.3 px, warn <= 1 px",
+                     ""};
       c.detail = "geometric residual " + Format("%.4f", rms) +
-                 " px per component (no repeated captures to measure the noise against: take two per level)";
+                 " px per component (no repeated captures to measure the noise against: take two "
+                 "per level)";
       v.checks.push_back(c);
     }
     const double loo = std::hypot(px->loo_rms, py->loo_rms) / std::sqrt(2.0);
@@ -148,9 +175,11 @@ Verdict PlaneVerdict(const Calibration& cal, const detect::ManifestDetection& de
     if (c->white_level) white[c->level].push_back(*c->white_level);
   }
   int level_exclusions = 0;
-  for (const ExcludedCapture& e : cal.excluded_captures) level_exclusions += e.reason.find("level") != std::string::npos;
+  for (const ExcludedCapture& e : cal.excluded_captures)
+    level_exclusions += e.reason.find("level") != std::string::npos;
   if (white.empty()) {
-    v.checks.push_back(NotApplicable("levels", "no white-gap intensities (a chessboard, or no gaps sampled)"));
+    v.checks.push_back(
+        NotApplicable("levels", "no white-gap intensities (a chessboard, or no gaps sampled)"));
   } else {
     double spread = 0;
     std::string where;
@@ -169,13 +198,21 @@ Verdict PlaneVerdict(const Calibration& cal, const detect::ManifestDetection& de
       ordered &= median > previous;
       previous = median;
     }
-    QualityCheck c{"levels", spread <= 0.05 && ordered && level_exclusions == 0 ? "pass" : "fail", spread, "fraction",
-                   "pass when captures at one level agree within 5 % and brighter levels read brighter", ""};
-    c.detail = "the captures' white agree within " + Format("%.1f %%", 100 * spread) + " at each level" +
-               (where.empty() ? "" : " (widest at " + where + ")");
+    QualityCheck c{
+        "levels",
+        spread <= 0.05 && ordered && level_exclusions == 0 ? "pass" : "fail",
+        spread,
+        "fraction",
+        "pass when captures at one level agree within 5 % and brighter levels read brighter",
+        ""};
+    c.detail = "the captures' white agree within " + Format("%.1f %%", 100 * spread) +
+               " at each level" + (where.empty() ? "" : " (widest at " + where + ")");
     if (!ordered) c.detail += "; a higher level reads darker than a lower one";
-    if (level_exclusions > 0) c.detail += "; " + std::to_string(level_exclusions) + " capture(s) left out for their level";
-    if (c.status == "fail") c.detail += ": check each capture's level in the manifest, and that exposure and gain were locked";
+    if (level_exclusions > 0)
+      c.detail += "; " + std::to_string(level_exclusions) + " capture(s) left out for their level";
+    if (c.status == "fail")
+      c.detail +=
+          ": check each capture's level in the manifest, and that exposure and gain were locked";
     v.checks.push_back(c);
   }
 
@@ -189,9 +226,12 @@ Verdict PlaneVerdict(const Calibration& cal, const detect::ManifestDetection& de
     v.checks.push_back(NotApplicable("saturation", "no intensities sampled"));
   } else {
     const double f = static_cast<double>(clipped) / (sampled + clipped);
-    QualityCheck c{"saturation", AtMost(f, 0.005, 0.02), f, "fraction", "pass <= 0.5 %, warn <= 2 %", ""};
+    QualityCheck c{"saturation", AtMost(f, 0.005, 0.02),       f,
+                   "fraction",   "pass <= 0.5 %, warn <= 2 %", ""};
     c.detail = Format("%.2f %% of the intensity samples were clipped (0 or full scale)", 100 * f);
-    if (c.status != "pass") c.detail += ": lower the exposure or the brightest level until the white stays below full scale";
+    if (c.status != "pass")
+      c.detail +=
+          ": lower the exposure or the brightest level until the white stays below full scale";
     v.checks.push_back(c);
   }
   Finish(&v);
@@ -203,9 +243,15 @@ Verdict CameraVerdict(const model::CameraModel& m) {
   const model::CameraSummary& s = m.summary;
   v.checks.push_back(Coverage(s.coverage, "some view's corners"));
   {
-    QualityCheck c{"residual", AtMost(s.rms, 0.3, 1.0), s.rms, "px", "no repeat captures: pass <= 0.3 px, warn <= 1 px", ""};
+    QualityCheck c{"residual",
+                   AtMost(s.rms, 0.3, 1.0),
+                   s.rms,
+                   "px",
+                   "no repeat captures: pass <= 0.3 px, warn <= 1 px",
+                   ""};
     c.detail = "reprojection RMS " + Format("%.4f", s.rms) + " px (Euclidean)";
-    if (s.noise_sigma) c.detail += ", noise estimate " + Format("%.4f", *s.noise_sigma) + " px per component";
+    if (s.noise_sigma)
+      c.detail += ", noise estimate " + Format("%.4f", *s.noise_sigma) + " px per component";
     if (c.status != "pass") c.detail += ": look for blurred views or a board that is not flat";
     v.checks.push_back(c);
   }
@@ -216,34 +262,47 @@ Verdict CameraVerdict(const model::CameraModel& m) {
   }
   const int n = static_cast<int>(normals.size());
   {
-    QualityCheck c{"views", AtLeast(n, 10, 6), static_cast<double>(n), "views", "pass >= 10, warn >= 6", ""};
+    QualityCheck c{"views", AtLeast(n, 10, 6),       static_cast<double>(n),
+                   "views", "pass >= 10, warn >= 6", ""};
     c.detail = std::to_string(n) + " views used";
-    if (c.status != "pass") c.detail += ": take more views, spread over the frame and tilted in different directions";
+    if (c.status != "pass")
+      c.detail += ": take more views, spread over the frame and tilted in different directions";
     v.checks.push_back(c);
   }
   double widest = 0;
   for (int i = 0; i < n; ++i) {
     for (int j = i + 1; j < n; ++j) {
-      widest = std::max(widest, std::acos(std::clamp(normals[i].dot(normals[j]), -1.0, 1.0)) * 180.0 / M_PI);
+      widest = std::max(
+          widest, std::acos(std::clamp(normals[i].dot(normals[j]), -1.0, 1.0)) * 180.0 / M_PI);
     }
   }
   {
-    QualityCheck c{"tilt", AtLeast(widest, 20, 10), widest, "deg", "pass >= 20 deg, warn >= 10 deg", ""};
+    QualityCheck c{"tilt", AtLeast(widest, 20, 10),          widest,
+                   "deg",  "pass >= 20 deg, warn >= 10 deg", ""};
     c.detail = Format("the views' boards differ in tilt by up to %.1f deg", widest);
     if (c.status != "pass") {
-      c.detail += ": with one tilt the focal length and the distortion trade against the distance; tilt the board "
-                  "30-45 deg to the left, right, up and down";
+      c.detail +=
+          ": with one tilt the focal length and the distortion trade against the distance; tilt "
+          "the board "
+          "30-45 deg to the left, right, up and down";
     }
     v.checks.push_back(c);
   }
-  v.checks.push_back(Outliers(static_cast<int>(m.outliers.size()), s.observations + static_cast<int>(m.outliers.size())));
+  v.checks.push_back(Outliers(static_cast<int>(m.outliers.size()),
+                              s.observations + static_cast<int>(m.outliers.size())));
   if (m.photometry) {
     const double r = m.photometry->level_cv_rms;
     // Relative to each sample's level, so the darkest levels' noise dominates it: 2.3 % on the
     // 20 rendered views of testdata/scenes/photometry_20.json, whose levels are right.
-    QualityCheck c{"levels", AtMost(r, 0.05, 0.10), r, "fraction", "held-out level error: pass <= 5 %, warn <= 10 %", ""};
+    QualityCheck c{"levels",
+                   AtMost(r, 0.05, 0.10),
+                   r,
+                   "fraction",
+                   "held-out level error: pass <= 5 %, warn <= 10 %",
+                   ""};
     c.detail = Format("the photometry predicts held-out views' levels to %.2f %% RMS", 100 * r);
-    if (c.status != "pass") c.detail += ": check the flats' levels, and that exposure and gain were locked";
+    if (c.status != "pass")
+      c.detail += ": check the flats' levels, and that exposure and gain were locked";
     v.checks.push_back(c);
   } else {
     v.checks.push_back(NotApplicable("levels", "no photometry (no flats at two levels)"));

@@ -5,11 +5,11 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <exception>
 #include <limits>
 #include <map>
 #include <optional>
 #include <set>
-#include <exception>
 #include <thread>
 
 #include <Eigen/Cholesky>
@@ -33,7 +33,9 @@ namespace {
 using Clock = std::chrono::steady_clock;
 using model::CoreProjection;
 
-double MsSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+double MsSince(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
 
 std::string Fixed(double v, int digits) {
   char buf[64];
@@ -84,7 +86,8 @@ struct View {
     return c;
   }
   int used_count() const {
-    return static_cast<int>(std::count_if(obs.begin(), obs.end(), [](const Observation& o) { return o.used; }));
+    return static_cast<int>(
+        std::count_if(obs.begin(), obs.end(), [](const Observation& o) { return o.used; }));
   }
 };
 
@@ -100,7 +103,8 @@ struct Gauge {
   double level = 1.0;
   std::vector<std::vector<PointConstraint>> Constraints() const {
     const Eigen::Vector3d x0(0, 0, level);
-    return {{{x0, {0, 0, 0}, principal_point.x()}}, {{x0, {0, 0, 0}, principal_point.y()}, {x0, {1, 0, 0}, 0.0}}};
+    return {{{x0, {0, 0, 0}, principal_point.x()}},
+            {{x0, {0, 0, 0}, principal_point.y()}, {x0, {1, 0, 0}, 0.0}}};
   }
 };
 
@@ -113,7 +117,8 @@ struct LensShape {
   CoreProjection core = CoreProjection::kPinhole;
   int degree = 6, radial = 6, level_degree = 0;
   bool operator==(const LensShape& o) const {
-    return core == o.core && degree == o.degree && radial == o.radial && level_degree == o.level_degree;
+    return core == o.core && degree == o.degree && radial == o.radial &&
+           level_degree == o.level_degree;
   }
 };
 
@@ -123,7 +128,9 @@ ExponentSet LensExponents(int degree, int level_degree) {
 }
 ExponentSet LensExponents(const LensShape& s) { return LensExponents(s.radial, s.level_degree); }
 
-int LensTerms(int degree, int level_degree) { return (degree + 1) * (degree + 2) / 2 * (level_degree + 1); }
+int LensTerms(int degree, int level_degree) {
+  return (degree + 1) * (degree + 2) / 2 * (level_degree + 1);
+}
 int LensTerms(const LensShape& s) {
   int radial = 0;
   for (int g = s.degree + 1; g <= s.radial; ++g) radial += g % 2 == 1 ? 1 : 0;
@@ -181,7 +188,8 @@ Eigen::MatrixXd RadialConstraints(const ExponentSet& e, const LensShape& s, int 
     }
   }
   Eigen::MatrixXd out(static_cast<Eigen::Index>(rows.size()), e.size());
-  for (size_t r = 0; r < rows.size(); ++r) out.row(static_cast<Eigen::Index>(r)) = rows[r].transpose();
+  for (size_t r = 0; r < rows.size(); ++r)
+    out.row(static_cast<Eigen::Index>(r)) = rows[r].transpose();
   return out;
 }
 
@@ -189,10 +197,12 @@ Eigen::MatrixXd RadialConstraints(const ExponentSet& e, const LensShape& s, int 
 // level's range to [-1, 1].
 AxisScaling LensScaling(const Eigen::MatrixXd& x) {
   double h = 0;
-  for (Eigen::Index i = 0; i < x.rows(); ++i) h = std::max({h, std::abs(x(i, 0)), std::abs(x(i, 1))});
+  for (Eigen::Index i = 0; i < x.rows(); ++i)
+    h = std::max({h, std::abs(x(i, 0)), std::abs(x(i, 1))});
   const AxisScaling level = AxisScaling::FromPoints(x.col(2));
-  return AxisScaling::FromCenterAndHalfRange(Eigen::Vector3d(0, 0, level.center()[0]),
-                                             Eigen::Vector3d(h > 0 ? h : 1.0, h > 0 ? h : 1.0, level.half_range()[0]));
+  return AxisScaling::FromCenterAndHalfRange(
+      Eigen::Vector3d(0, 0, level.center()[0]),
+      Eigen::Vector3d(h > 0 ? h : 1.0, h > 0 ? h : 1.0, level.half_range()[0]));
 }
 
 // P fitted to the used corners of the used views at their poses.
@@ -205,7 +215,8 @@ struct LensFit {
   Lens lens() const { return Lens::Of(shape.core, fit.map); }
 };
 
-LensFit FitLens(const std::vector<View>& views, const LensShape& shape, const Gauge& gauge, double q, bool values) {
+LensFit FitLens(const std::vector<View>& views, const LensShape& shape, const Gauge& gauge,
+                double q, bool values) {
   LensFit out;
   out.shape = shape;
   const int n = UsedPoints(views);
@@ -237,7 +248,8 @@ LensFit FitLens(const std::vector<View>& views, const LensShape& shape, const Ga
   options.output_names = {"pixel_x", "pixel_y"};
   const ExponentSet exponents = LensExponents(shape);
   if (shape.radial > shape.degree) {
-    options.monomial_constraints = {RadialConstraints(exponents, shape, 0), RadialConstraints(exponents, shape, 1)};
+    options.monomial_constraints = {RadialConstraints(exponents, shape, 0),
+                                    RadialConstraints(exponents, shape, 1)};
   }
   out.fit = FitScattered(exponents, x, z, LensScaling(x), options);
   out.rms = std::sqrt(out.fit.residuals.squaredNorm() / std::max(1, n));
@@ -249,7 +261,8 @@ LensFit FitLens(const std::vector<View>& views, const LensShape& shape, const Ga
 // result does not depend on the threads. An exception in any call is rethrown here.
 template <class Work>
 void ParallelFor(int count, const Work& work) {
-  const int threads = std::max(1, std::min<int>(2, static_cast<int>(std::thread::hardware_concurrency())));
+  const int threads =
+      std::max(1, std::min<int>(2, static_cast<int>(std::thread::hardware_concurrency())));
   std::vector<std::exception_ptr> failed(static_cast<size_t>(threads));
   auto part = [&](int first) {
     try {
@@ -339,7 +352,8 @@ struct CoupledSystem {
   std::vector<Eigen::MatrixXd> m;
 };
 
-CoupledSystem BuildCoupledSystem(const std::vector<View>& views, const LensFit& with_values, const Gauge& gauge, double q) {
+CoupledSystem BuildCoupledSystem(const std::vector<View>& views, const LensFit& with_values,
+                                 const Gauge& gauge, double q) {
   CoupledSystem out;
   for (const auto& [v, k] : with_values.rows) {
     if (!out.offset.count(v)) {
@@ -356,7 +370,8 @@ CoupledSystem BuildCoupledSystem(const std::vector<View>& views, const LensFit& 
   const double denominator = q + n;
   // The gauge row's scale in the fit: the basis at (0, level).
   const double axis_row_norm =
-      with_values.fit.basis.EvaluateDerivative(Eigen::Vector3d(0, 0, gauge.level), {0, 0, 0}).norm();
+      with_values.fit.basis.EvaluateDerivative(Eigen::Vector3d(0, 0, gauge.level), {0, 0, 0})
+          .norm();
   Eigen::MatrixXd& s = out.s;
   Eigen::VectorXd& g = out.g;
   s = Eigen::MatrixXd::Zero(p, p);
@@ -370,7 +385,8 @@ CoupledSystem BuildCoupledSystem(const std::vector<View>& views, const LensFit& 
       const double residual = -with_values.fit.residuals(static_cast<Eigen::Index>(r), c);
       s.block<6, 6>(o, o) += j.transpose() * j;
       g.segment<6>(o) += j.transpose() * residual;
-      b.middleCols<6>(o) += with_values.fit.values.row(static_cast<Eigen::Index>(r)).transpose() * j;
+      b.middleCols<6>(o) +=
+          with_values.fit.values.row(static_cast<Eigen::Index>(r)).transpose() * j;
     }
     const Eigen::MatrixXd& a = with_values.fit.constraint_rows[static_cast<size_t>(c)];
     Eigen::MatrixXd nb = b;  // (I − Π) B
@@ -382,7 +398,8 @@ CoupledSystem BuildCoupledSystem(const std::vector<View>& views, const LensFit& 
       Eigen::VectorXd e0 = Eigen::VectorXd::Zero(a.rows());
       e0[0] = 1.0 / axis_row_norm;
       const Eigen::VectorXd w = a.transpose() * (a * a.transpose()).ldlt().solve(e0);
-      const Eigen::VectorXd ur = -(with_values.fit.values.transpose() * with_values.fit.residuals.col(c));  // Uᵀ r
+      const Eigen::VectorXd ur =
+          -(with_values.fit.values.transpose() * with_values.fit.residuals.col(c));  // Uᵀ r
       const int k = poses + c;
       s.block(0, k, poses, 1) = b.transpose() * w;
       s.block(k, 0, 1, poses) = s.block(0, k, poses, 1).transpose();
@@ -400,8 +417,9 @@ CoupledSystem BuildCoupledSystem(const std::vector<View>& views, const LensFit& 
 //   Cov(c_k, c_l) = σ² n / (q + n)² (I − Π_k) δ_kl + M_k σ² S⁻¹ M_lᵀ,
 // the first term P's own noise at fixed poses, the second what the poses' noise moves it by (the
 // two are uncorrelated: the reduced gradient is orthogonal to P's fit).
-std::optional<ProjectionUncertainty> UncertaintyOf(const std::vector<View>& views, const LensFit& fit, const Gauge& gauge,
-                                                   double q, double sigma) {
+std::optional<ProjectionUncertainty> UncertaintyOf(const std::vector<View>& views,
+                                                   const LensFit& fit, const Gauge& gauge, double q,
+                                                   double sigma) {
   const CoupledSystem system = BuildCoupledSystem(views, fit, gauge, q);
   const Eigen::LDLT<Eigen::MatrixXd> ldlt(system.s);
   if (ldlt.info() != Eigen::Success || !(ldlt.rcond() > 1e-14)) return std::nullopt;
@@ -419,8 +437,9 @@ std::optional<ProjectionUncertainty> UncertaintyOf(const std::vector<View>& view
     if (a.rows() > 0) free -= a.transpose() * (a * a.transpose()).ldlt().solve(a);
     out.covariance.block(k * m, k * m, m, m) += s2 * n / (d * d) * free;
     for (int l = 0; l < 2; ++l) {
-      out.covariance.block(k * m, l * m, m, m) +=
-          s2 * system.m[static_cast<size_t>(k)] * s_inverse * system.m[static_cast<size_t>(l)].transpose();
+      out.covariance.block(k * m, l * m, m, m) += s2 * system.m[static_cast<size_t>(k)] *
+                                                  s_inverse *
+                                                  system.m[static_cast<size_t>(l)].transpose();
     }
   }
   return out;
@@ -474,15 +493,16 @@ LensFit Converge(std::vector<View>* views, const LensShape& shape, Gauge* gauge,
   for (int it = 0; it < options.max_iterations; ++it) {
     const double before = fit.rms;
     const Eigen::MatrixXd residuals_before = fit.fit.residuals;
-    SolvePoses(views, fit);                                // the poses given P
+    SolvePoses(views, fit);                                  // the poses given P
     fit = FitLens(*views, shape, *gauge, options.q, false);  // P given the poses
-    CoupledStep(views, &fit, gauge, options.q);             // the coupled correction (and the axis)
+    CoupledStep(views, &fit, gauge, options.q);  // the coupled correction (and the axis)
     history->push_back(fit.rms);
     // Converged when the RMS changes by less than the tolerance and no corner's fitted pixel
     // moves by more than 100 times it: near the minimum the RMS changes with the square of the
     // step, so the RMS alone stops while the projection still moves along a flat valley.
-    const bool settled = residuals_before.rows() == fit.fit.residuals.rows() &&
-                         (residuals_before - fit.fit.residuals).cwiseAbs().maxCoeff() < 100 * options.tolerance_px;
+    const bool settled =
+        residuals_before.rows() == fit.fit.residuals.rows() &&
+        (residuals_before - fit.fit.residuals).cwiseAbs().maxCoeff() < 100 * options.tolerance_px;
     if (std::abs(before - fit.rms) < options.tolerance_px && settled) break;
   }
   return fit;
@@ -515,7 +535,8 @@ double ViewCrossValidation(const std::vector<View>& views, const LensFit& f, dou
   int count = 0;
   // Per component, B = U N: the basis at the points within the gauge's free directions. The
   // constrained hat matrix is H = B Bᵀ / (q + n), and by Woodbury
-  // (I − H_GG)⁻¹ e_G = e_G + B_G ((q + n) I − B_Gᵀ B_G)⁻¹ B_Gᵀ e_G: a solve of the size of P, not of the view.
+  // (I − H_GG)⁻¹ e_G = e_G + B_G ((q + n) I − B_Gᵀ B_G)⁻¹ B_Gᵀ e_G: a solve of the size of P, not
+  // of the view.
   const int m = static_cast<int>(f.fit.values.cols());
   const std::array<Eigen::MatrixXd, 2> b = {f.fit.values * NullSpace(f.fit.constraint_rows[0], m),
                                             f.fit.values * NullSpace(f.fit.constraint_rows[1], m)};
@@ -533,25 +554,32 @@ double ViewCrossValidation(const std::vector<View>& views, const LensFit& f, dou
       Eigen::MatrixXd inner = -bg.transpose() * bg;
       inner.diagonal().array() += denominator;
       const Eigen::LLT<Eigen::MatrixXd> llt(inner);
-      if (llt.info() != Eigen::Success || llt.rcond() < 1e-12) return std::numeric_limits<double>::infinity();
+      if (llt.info() != Eigen::Success || llt.rcond() < 1e-12)
+        return std::numeric_limits<double>::infinity();
       r.col(c) = e + bg * llt.solve(bg.transpose() * e);
     }
-    const Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, 6, Eigen::RowMajor>> j(&jac[12 * rows.front()], 2 * k, 6);
+    const Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, 6, Eigen::RowMajor>> j(
+        &jac[12 * rows.front()], 2 * k, 6);
     // Halves by physical corner: the same corner at several levels stays in one half.
     const View& v = views[static_cast<size_t>(vi)];
     std::vector<int> keys;
-    for (int row : rows) keys.push_back(v.obs[static_cast<size_t>(f.rows[static_cast<size_t>(row)].second)].key);
+    for (int row : rows)
+      keys.push_back(v.obs[static_cast<size_t>(f.rows[static_cast<size_t>(row)].second)].key);
     std::vector<int> sorted = keys;
     std::sort(sorted.begin(), sorted.end());
     sorted.erase(std::unique(sorted.begin(), sorted.end()), sorted.end());
     std::vector<int> half(static_cast<size_t>(k));
     for (int i = 0; i < k; ++i) {
       half[static_cast<size_t>(i)] =
-          static_cast<int>(std::lower_bound(sorted.begin(), sorted.end(), keys[static_cast<size_t>(i)]) - sorted.begin()) % 2;
+          static_cast<int>(
+              std::lower_bound(sorted.begin(), sorted.end(), keys[static_cast<size_t>(i)]) -
+              sorted.begin()) %
+          2;
     }
     for (int fit_half = 0; fit_half < 2; ++fit_half) {
       std::vector<int> fit_rows, score_rows;
-      for (int i = 0; i < k; ++i) (half[static_cast<size_t>(i)] == fit_half ? fit_rows : score_rows).push_back(i);
+      for (int i = 0; i < k; ++i)
+        (half[static_cast<size_t>(i)] == fit_half ? fit_rows : score_rows).push_back(i);
       if (fit_rows.size() < 3 || score_rows.empty()) continue;
       Eigen::MatrixXd jf(2 * fit_rows.size(), 6);
       Eigen::VectorXd rf(2 * fit_rows.size());
@@ -595,8 +623,9 @@ double WidestRay(const std::vector<View>& views) {
 // helps) and radial extensions of the low degrees (until two in a row bring nothing), then the
 // level degrees. The
 // fewest terms within 0.25 % of the best error win.
-LensShape SearchShape(const std::vector<View>& views, const Gauge& gauge, const CameraCalibrationOptions& options,
-                      int max_level_degree, const LensShape& start, const std::optional<LensShape>& around,
+LensShape SearchShape(const std::vector<View>& views, const Gauge& gauge,
+                      const CameraCalibrationOptions& options, int max_level_degree,
+                      const LensShape& start, const std::optional<LensShape>& around,
                       std::vector<CameraDegreeTrial>* trials) {
   constexpr int kMaxRadial = 11;
   const int points = UsedPoints(views);
@@ -616,15 +645,19 @@ LensShape SearchShape(const std::vector<View>& views, const Gauge& gauge, const 
   }
   std::map<std::tuple<int, int, int, int>, double> tried;
   LensShape best = start;
-  if (std::find(levels.begin(), levels.end(), best.level_degree) == levels.end()) best.level_degree = levels.front();
+  if (std::find(levels.begin(), levels.end(), best.level_degree) == levels.end())
+    best.level_degree = levels.front();
   double best_score = std::numeric_limits<double>::infinity();
   auto allowed = [&](const LensShape& s) {
     if (options.degree && s.degree != *options.degree) return false;
-    if (options.radial_degree && s.radial != std::max(s.degree, *options.radial_degree)) return false;
-    return s.degree >= 1 && s.degree <= std::max(options.max_degree, options.degree.value_or(0)) && s.radial >= s.degree &&
-           s.radial <= std::max(kMaxRadial, s.degree);
+    if (options.radial_degree && s.radial != std::max(s.degree, *options.radial_degree))
+      return false;
+    return s.degree >= 1 && s.degree <= std::max(options.max_degree, options.degree.value_or(0)) &&
+           s.radial >= s.degree && s.radial <= std::max(kMaxRadial, s.degree);
   };
-  auto key_of = [](const LensShape& s) { return std::make_tuple(static_cast<int>(s.core), s.degree, s.radial, s.level_degree); };
+  auto key_of = [](const LensShape& s) {
+    return std::make_tuple(static_cast<int>(s.core), s.degree, s.radial, s.level_degree);
+  };
   auto evaluate = [&](const LensShape& s) {
     if (LensTerms(s) * 4 > points) return std::numeric_limits<double>::infinity();
     try {
@@ -645,7 +678,9 @@ LensShape SearchShape(const std::vector<View>& views, const Gauge& gauge, const 
       }
     }
     std::vector<double> scores(todo.size());
-    ParallelFor(static_cast<int>(todo.size()), [&](int i) { scores[static_cast<size_t>(i)] = evaluate(todo[static_cast<size_t>(i)]); });
+    ParallelFor(static_cast<int>(todo.size()), [&](int i) {
+      scores[static_cast<size_t>(i)] = evaluate(todo[static_cast<size_t>(i)]);
+    });
     for (size_t i = 0; i < todo.size(); ++i) ahead[key_of(todo[i])] = scores[i];
   };
   auto consider = [&](LensShape s) {
@@ -655,7 +690,8 @@ LensShape SearchShape(const std::vector<View>& views, const Gauge& gauge, const 
       const auto found = ahead.find(key);
       const double score = found != ahead.end() ? found->second : evaluate(s);
       tried[key] = score;
-      if (std::isfinite(score)) trials->push_back({s.core, s.degree, s.radial, s.level_degree, LensTerms(s), score});
+      if (std::isfinite(score))
+        trials->push_back({s.core, s.degree, s.radial, s.level_degree, LensTerms(s), score});
     }
     const double score = tried[key];
     if (score < best_score) best_score = score, best = s;
@@ -663,17 +699,20 @@ LensShape SearchShape(const std::vector<View>& views, const Gauge& gauge, const 
   };
   // Explicit degrees are candidates of their own.
   const int fixed_degree = options.degree.value_or(0);
-  const int fixed_radial = options.radial_degree ? std::max(fixed_degree, *options.radial_degree) : fixed_degree;
+  const int fixed_radial =
+      options.radial_degree ? std::max(fixed_degree, *options.radial_degree) : fixed_degree;
   for (int round = 0; round < 2; ++round) {
     const int k = best.level_degree;
     if (around) {
       std::vector<LensShape> near;
       for (int d = around->degree - 1; d <= around->degree + 1; ++d) {
-        for (int r = around->radial - 2; r <= around->radial + 2; r += 2) near.push_back({around->core, d, std::max(d, r), k});
+        for (int r = around->radial - 2; r <= around->radial + 2; r += 2)
+          near.push_back({around->core, d, std::max(d, r), k});
       }
       prefetch(near);
       for (int d = around->degree - 1; d <= around->degree + 1; ++d) {
-        for (int r = around->radial - 2; r <= around->radial + 2; r += 2) consider({around->core, d, std::max(d, r), k});
+        for (int r = around->radial - 2; r <= around->radial + 2; r += 2)
+          consider({around->core, d, std::max(d, r), k});
       }
     } else if (fixed_degree > 0) {
       std::vector<LensShape> fixed;
@@ -719,7 +758,8 @@ LensShape SearchShape(const std::vector<View>& views, const Gauge& gauge, const 
           if (score < core_best[core]) core_best[core] = score, core_best_degree[core] = d;
         }
       }
-      std::vector<LensShape> extensions;  // the first two radial degrees of each line are always tried
+      std::vector<LensShape>
+          extensions;  // the first two radial degrees of each line are always tried
       for (CoreProjection core : kept) {
         if (!(core_best[core] <= 3 * best_score)) continue;
         for (int d = 1; d <= std::min(5, core_best_degree[core]); ++d) {
@@ -732,12 +772,16 @@ LensShape SearchShape(const std::vector<View>& views, const Gauge& gauge, const 
       for (CoreProjection core : kept) {
         if (!(core_best[core] <= 3 * best_score)) continue;
         for (int d = 1; d <= std::min(5, core_best_degree[core]); ++d) {
-          double line_best = tried.count({static_cast<int>(core), d, d, k}) ? tried[{static_cast<int>(core), d, d, k}]
-                                                                           : std::numeric_limits<double>::infinity();
+          double line_best = tried.count({static_cast<int>(core), d, d, k})
+                                 ? tried[{static_cast<int>(core), d, d, k}]
+                                 : std::numeric_limits<double>::infinity();
           int misses = 0;
           for (int r = d + 1 + (d % 2 == 0 ? 0 : 1); r <= kMaxRadial && misses < 2; r += 2) {
             const double score = consider({core, d, r, k});
-            if (score < line_best) line_best = score, misses = 0; else ++misses;
+            if (score < line_best)
+              line_best = score, misses = 0;
+            else
+              ++misses;
           }
         }
       }
@@ -750,14 +794,17 @@ LensShape SearchShape(const std::vector<View>& views, const Gauge& gauge, const 
   }
   if (!std::isfinite(best_score)) {
     if (options.degree) {
-      throw InputError("degree " + std::to_string(*options.degree) + " cannot be fitted to these views: with any one of them left out, " +
+      throw InputError("degree " + std::to_string(*options.degree) +
+                       " cannot be fitted to these views: with any one of them left out, " +
                        "the others do not determine its terms; lower it or add views");
     }
-    throw InputError("too few corners to fit the lens (" + std::to_string(points) + " observations); add views or lower the degree");
+    throw InputError("too few corners to fit the lens (" + std::to_string(points) +
+                     " observations); add views or lower the degree");
   }
   LensShape choice = best;
   for (const auto& [key, score] : tried) {
-    const LensShape s{static_cast<CoreProjection>(std::get<0>(key)), std::get<1>(key), std::get<2>(key), std::get<3>(key)};
+    const LensShape s{static_cast<CoreProjection>(std::get<0>(key)), std::get<1>(key),
+                      std::get<2>(key), std::get<3>(key)};
     if (score <= kFewerTermsTolerance * best_score && LensTerms(s) < LensTerms(choice)) choice = s;
   }
   return choice;
@@ -782,9 +829,9 @@ std::map<int, double> ViewRms(const LensFit& f) {
 
 // Outlier views, or else outlier corners, of a converged fit (with basis values). Marks them and
 // returns how many were found.
-int MarkOutliers(std::vector<View>* views, const detect::ManifestDetection& detections, const LensFit& f,
-                 const CameraCalibrationOptions& options, std::vector<model::Outlier>* outliers,
-                 std::vector<std::string>* notes) {
+int MarkOutliers(std::vector<View>* views, const detect::ManifestDetection& detections,
+                 const LensFit& f, const CameraCalibrationOptions& options,
+                 std::vector<model::Outlier>* outliers, std::vector<std::string>* notes) {
   int found = 0;
   // Views far beyond the rest.
   const std::map<int, double> rms = ViewRms(f);
@@ -798,13 +845,15 @@ int MarkOutliers(std::vector<View>* views, const detect::ManifestDetection& dete
     View& v = (*views)[static_cast<size_t>(vi)];
     if (all.size() >= 4 && r > 3 * median && r > median + 10 * spread) {
       v.excluded = true;
-      v.note = "excluded: RMS " + Fixed(r, 3) + " px, beyond 3x the median view's " + Fixed(median, 3) + " px";
+      v.note = "excluded: RMS " + Fixed(r, 3) + " px, beyond 3x the median view's " +
+               Fixed(median, 3) + " px";
       notes->push_back("view " + v.id + " " + v.note);
       ++found;
     }
   }
   if (found > 0) return found;  // refit without them before judging single corners
-  // Single corners: residuals over their own spread under the gauge, e / sqrt(1 − h), per component.
+  // Single corners: residuals over their own spread under the gauge, e / sqrt(1 − h), per
+  // component.
   const double denominator = options.q + static_cast<double>(f.rows.size());
   Eigen::MatrixXd student(static_cast<Eigen::Index>(f.rows.size()), 2);
   for (int c = 0; c < 2; ++c) {
@@ -818,7 +867,8 @@ int MarkOutliers(std::vector<View>* views, const detect::ManifestDetection& dete
   }
   for (int c = 0; c < 2; ++c) {
     std::vector<double> a(static_cast<size_t>(student.rows()));
-    for (Eigen::Index i = 0; i < student.rows(); ++i) a[static_cast<size_t>(i)] = std::abs(student(i, c));
+    for (Eigen::Index i = 0; i < student.rows(); ++i)
+      a[static_cast<size_t>(i)] = std::abs(student(i, c));
     const double sigma = 1.4826 * Median(a);
     if (!(sigma > 0)) continue;
     for (size_t r = 0; r < f.rows.size(); ++r) {
@@ -846,7 +896,8 @@ int MarkOutliers(std::vector<View>* views, const detect::ManifestDetection& dete
   for (View& v : *views) {
     if (!v.excluded && v.used_count() < kMinViewCorners) {
       v.excluded = true;
-      v.note = "excluded: fewer than " + std::to_string(kMinViewCorners) + " corners left after the outliers";
+      v.note = "excluded: fewer than " + std::to_string(kMinViewCorners) +
+               " corners left after the outliers";
       notes->push_back("view " + v.id + " " + v.note);
     }
   }
@@ -854,8 +905,9 @@ int MarkOutliers(std::vector<View>* views, const detect::ManifestDetection& dete
 }
 
 // One component of a 2-output map as a calib.json component.
-model::ModelComponent Component(const PolynomialMap& map, int k, const std::string& name, const std::string& unit,
-                                const std::vector<std::string>& inputs, std::vector<int> degrees, int total) {
+model::ModelComponent Component(const PolynomialMap& map, int k, const std::string& name,
+                                const std::string& unit, const std::vector<std::string>& inputs,
+                                std::vector<int> degrees, int total) {
   model::ModelComponent c;
   c.name = name;
   c.unit = unit;
@@ -903,23 +955,27 @@ ScatteredFit FitInverse(const LensFit& forward, int max_degree, int* degree_out)
   std::vector<model::CoverageIndex> per_hull;
   for (const auto& h : hulls) per_hull.emplace_back(std::vector<std::vector<Eigen::Vector2d>>{h});
   const AxisScaling& s = forward.fit.map.scaling();
-  const Eigen::Vector2d lo = (s.center() - s.half_range()).head<2>(), hi = (s.center() + s.half_range()).head<2>();
+  const Eigen::Vector2d lo = (s.center() - s.half_range()).head<2>(),
+                        hi = (s.center() + s.half_range()).head<2>();
   const double step = std::max(hi.x() - lo.x(), hi.y() - lo.y()) / 60.0;
   std::vector<Eigen::Vector3d> fit_u, check_u;
-  for (Eigen::Index i = 0; i < n; ++i) fit_u.emplace_back(forward.x(i, 0), forward.x(i, 1), forward.x(i, 2));
+  for (Eigen::Index i = 0; i < n; ++i)
+    fit_u.emplace_back(forward.x(i, 0), forward.x(i, 1), forward.x(i, 2));
   for (int grid = 0; grid < 2; ++grid) {
     const double offset = grid == 0 ? 0.0 : 0.5 * step;
     for (double a = lo.x() + offset; a <= hi.x(); a += step) {
       for (double b = lo.y() + offset; b <= hi.y(); b += step) {
         std::set<double> levels;
         for (size_t h = 0; h < hulls.size(); ++h) {
-          if (per_hull[h].Inside(Eigen::Vector2d(a, b))) levels.insert(hull_levels[h]->begin(), hull_levels[h]->end());
+          if (per_hull[h].Inside(Eigen::Vector2d(a, b)))
+            levels.insert(hull_levels[h]->begin(), hull_levels[h]->end());
         }
         for (double level : levels) (grid == 0 ? fit_u : check_u).emplace_back(a, b, level);
       }
     }
   }
-  auto forward_estimates = [&](const std::vector<Eigen::Vector3d>& u, Eigen::MatrixXd* y, Eigen::MatrixXd* target) {
+  auto forward_estimates = [&](const std::vector<Eigen::Vector3d>& u, Eigen::MatrixXd* y,
+                               Eigen::MatrixXd* target) {
     y->resize(static_cast<Eigen::Index>(u.size()), 3);
     target->resize(static_cast<Eigen::Index>(u.size()), 2);
     for (size_t i = 0; i < u.size(); ++i) {
@@ -941,7 +997,8 @@ ScatteredFit FitInverse(const LensFit& forward, int max_degree, int* degree_out)
     if (LensTerms(d, forward.shape.level_degree) * 4 > y.rows()) break;
     ScatteredFit q;
     try {
-      q = FitScattered(LensExponents(d, forward.shape.level_degree), y, target, AxisScaling::FromPoints(y), options);
+      q = FitScattered(LensExponents(d, forward.shape.level_degree), y, target,
+                       AxisScaling::FromPoints(y), options);
     } catch (const InputError&) {
       break;
     }
@@ -951,7 +1008,8 @@ ScatteredFit FitInverse(const LensFit& forward, int max_degree, int* degree_out)
     const Eigen::MatrixXd p = forward.fit.map.EvaluateRows(u_back);
     const Eigen::VectorXd error = (p - y_check.leftCols(2)).rowwise().norm();
     const double worst = error.size() ? error.maxCoeff() : 0.0;
-    const double rms = error.size() ? std::sqrt(error.squaredNorm() / static_cast<double>(error.size())) : 0.0;
+    const double rms =
+        error.size() ? std::sqrt(error.squaredNorm() / static_cast<double>(error.size())) : 0.0;
     if (rms < best_max) {
       best_max = rms;
       best = std::move(q);
@@ -1007,7 +1065,8 @@ bool SpansThePlane(const View& v) {
 }
 
 // |P_b(u) − pixel| over a grid of the covered frame, u = model a's unprojection of each pixel.
-std::pair<double, double> ProjectionDifference(const model::CameraModel& a, const PolynomialMap& b, double level) {
+std::pair<double, double> ProjectionDifference(const model::CameraModel& a, const PolynomialMap& b,
+                                               double level) {
   double sum2 = 0, worst = 0;
   int n = 0;
   const model::CoverageIndex coverage = model::CoverageIndex::OfViews(a.views);
@@ -1045,13 +1104,15 @@ void SummariseFrame(model::CameraModel* m) {
   double sum2 = 0, worst = 0, newton = 0;
   int count = 0;
   const double level = m->DefaultLevel();
-  for (const Eigen::Vector2d& p : FrameGrid(m->width, m->height, std::max(2.0, std::min(m->width, m->height) / 120.0))) {
+  for (const Eigen::Vector2d& p :
+       FrameGrid(m->width, m->height, std::max(2.0, std::min(m->width, m->height) / 120.0))) {
     if (!coverage.Inside(p)) continue;
     const double d = (m->Forward(m->InverseApprox(p, level), level) - p).norm();
     sum2 += d * d;
     worst = std::max(worst, d);
     const auto u = m->UnprojectToU(p, level);
-    newton = std::max(newton, u ? (m->Forward(*u, level) - p).norm() : std::numeric_limits<double>::infinity());
+    newton = std::max(
+        newton, u ? (m->Forward(*u, level) - p).norm() : std::numeric_limits<double>::infinity());
     ++count;
   }
   s.round_trip_rms = count ? std::sqrt(sum2 / count) : 0.0;
@@ -1062,12 +1123,14 @@ void SummariseFrame(model::CameraModel* m) {
 }  // namespace
 
 // The uncertainty over the frame (a grid 16 px apart, for the report) and its summary figures.
-void SummariseUncertainty(const ProjectionUncertainty& u, model::CameraModel* m, UncertaintyGrid* grid) {
+void SummariseUncertainty(const ProjectionUncertainty& u, model::CameraModel* m,
+                          UncertaintyGrid* grid) {
   const double level = m->DefaultLevel();
   grid->step = 16;
   grid->cols = (m->width + grid->step - 1) / grid->step;
   grid->rows = (m->height + grid->step - 1) / grid->step;
-  grid->sigma.assign(static_cast<size_t>(grid->cols * grid->rows), std::numeric_limits<double>::quiet_NaN());
+  grid->sigma.assign(static_cast<size_t>(grid->cols * grid->rows),
+                     std::numeric_limits<double>::quiet_NaN());
   ParallelFor(grid->rows, [&](int r) {
     for (int c = 0; c < grid->cols; ++c) {
       const auto s = u.SigmaAt(*m, grid->Pixel(c, r), level);
@@ -1083,11 +1146,12 @@ void SummariseUncertainty(const ProjectionUncertainty& u, model::CameraModel* m,
     }
   }
   model::CameraSummary& s = m->summary;
-  s.uncertainty_center = u.SigmaAt(*m, Eigen::Vector2d(0.5 * (m->width - 1), 0.5 * (m->height - 1)), level);
+  s.uncertainty_center =
+      u.SigmaAt(*m, Eigen::Vector2d(0.5 * (m->width - 1), 0.5 * (m->height - 1)), level);
   const double w = m->width - 1.0, h = m->height - 1.0, e = 24.0;
   std::optional<double> worst;
-  for (const Eigen::Vector2d& p : {Eigen::Vector2d(e, e), Eigen::Vector2d(w - e, e), Eigen::Vector2d(e, h - e),
-                                   Eigen::Vector2d(w - e, h - e)}) {
+  for (const Eigen::Vector2d& p : {Eigen::Vector2d(e, e), Eigen::Vector2d(w - e, e),
+                                   Eigen::Vector2d(e, h - e), Eigen::Vector2d(w - e, h - e)}) {
     const auto v = u.SigmaAt(*m, p, level);
     if (v) worst = std::max(worst.value_or(0.0), *v);
   }
@@ -1105,20 +1169,27 @@ Initialisation ParseInitialisation(const std::string& text, const std::string& f
   throw InputError(field + " '" + text + "': give auto, rational or fisheye");
 }
 
-std::vector<std::string> CameraViews(const detect::ManifestDetection& detections) { return calib::ViewIds(detections); }
+std::vector<std::string> CameraViews(const detect::ManifestDetection& detections) {
+  return calib::ViewIds(detections);
+}
 
-CameraCalibration CalibrateCamera(const detect::ManifestDetection& detections, const CameraCalibrationOptions& options,
+CameraCalibration CalibrateCamera(const detect::ManifestDetection& detections,
+                                  const CameraCalibrationOptions& options,
                                   const std::function<void(const std::string&)>& progress) {
   auto say = [&](const std::string& m) {
     if (progress) progress(m);
   };
-  if (!(options.q >= 0) || !std::isfinite(options.q)) throw InputError("q must be a finite number ≥ 0 (the prior's weight in observations)");
+  if (!(options.q >= 0) || !std::isfinite(options.q))
+    throw InputError("q must be a finite number ≥ 0 (the prior's weight in observations)");
   if (!(options.outlier_sigma >= 0) || !std::isfinite(options.outlier_sigma)) {
     throw InputError("outlier_sigma must be a finite number ≥ 0 (0 keeps every corner and view)");
   }
-  if (options.degree && (*options.degree < 1 || *options.degree > 20)) throw InputError("degree must be 1..20");
-  if (options.level_degree && (*options.level_degree < 0 || *options.level_degree > 4)) throw InputError("level degree must be 0..4");
-  if (options.max_degree < 1 || options.max_degree > 20) throw InputError("max degree must be 1..20");
+  if (options.degree && (*options.degree < 1 || *options.degree > 20))
+    throw InputError("degree must be 1..20");
+  if (options.level_degree && (*options.level_degree < 0 || *options.level_degree > 4))
+    throw InputError("level degree must be 0..4");
+  if (options.max_degree < 1 || options.max_degree > 20)
+    throw InputError("max degree must be 1..20");
   if (detections.captures.empty()) throw InputError(detections.manifest + ": no captures");
   const auto t_start = Clock::now();
   CameraCalibration out;
@@ -1133,11 +1204,13 @@ CameraCalibration CalibrateCamera(const detect::ManifestDetection& detections, c
   m.q = options.q;
   for (const detect::CaptureDetection& c : detections.captures) {
     if (c.width != m.width || c.height != m.height) {
-      throw InputError(c.image + ": " + std::to_string(c.width) + "x" + std::to_string(c.height) + " but " +
-                       detections.captures.front().image + " is " + std::to_string(m.width) + "x" + std::to_string(m.height) +
+      throw InputError(c.image + ": " + std::to_string(c.width) + "x" + std::to_string(c.height) +
+                       " but " + detections.captures.front().image + " is " +
+                       std::to_string(m.width) + "x" + std::to_string(m.height) +
                        "; one calibration needs one camera and image size");
     }
-    if (std::find(m.levels.begin(), m.levels.end(), c.level) == m.levels.end()) m.levels.push_back(c.level);
+    if (std::find(m.levels.begin(), m.levels.end(), c.level) == m.levels.end())
+      m.levels.push_back(c.level);
   }
   std::sort(m.levels.begin(), m.levels.end());
 
@@ -1145,15 +1218,17 @@ CameraCalibration CalibrateCamera(const detect::ManifestDetection& detections, c
   for (View& v : views) {
     for (const Observation& o : v.obs) {
       if (o.board.z() != 0.0) {
-        throw InputError(detections.manifest + ": view " + v.id + " has a board point with board_z " + std::to_string(o.board.z()) +
+        throw InputError(detections.manifest + ": view " + v.id +
+                         " has a board point with board_z " + std::to_string(o.board.z()) +
                          "; the OpenCV initialisation needs a flat target (board_z = 0)");
       }
     }
     if (static_cast<int>(v.obs.size()) < kMinViewCorners || !SpansThePlane(v)) {
       v.excluded = true;
       v.note = "excluded: " + std::to_string(v.obs.size()) + " corners" +
-               (static_cast<int>(v.obs.size()) < kMinViewCorners ? " (a pose needs " + std::to_string(kMinViewCorners) + ")"
-                                                                 : ", all on one line");
+               (static_cast<int>(v.obs.size()) < kMinViewCorners
+                    ? " (a pose needs " + std::to_string(kMinViewCorners) + ")"
+                    : ", all on one line");
       out.notes.push_back("view " + v.id + " " + v.note);
     }
   }
@@ -1162,9 +1237,11 @@ CameraCalibration CalibrateCamera(const detect::ManifestDetection& detections, c
     if (!views[v].excluded) usable.push_back(static_cast<int>(v));
   }
   if (usable.size() < 2) {
-    throw InputError(detections.manifest + ": " + std::to_string(usable.size()) + " of " + std::to_string(views.size()) +
-                     " views have enough corners for a pose (" + std::to_string(kMinViewCorners) +
-                     " or more, not on one line); a camera calibration needs at least 2, and 10 or more cover a lens well");
+    throw InputError(detections.manifest + ": " + std::to_string(usable.size()) + " of " +
+                     std::to_string(views.size()) + " views have enough corners for a pose (" +
+                     std::to_string(kMinViewCorners) +
+                     " or more, not on one line); a camera calibration needs at least 2, and 10 or "
+                     "more cover a lens well");
   }
 
   // 1. The start: OpenCV's poses and principal point, or the caller's.
@@ -1174,9 +1251,11 @@ CameraCalibration CalibrateCamera(const detect::ManifestDetection& detections, c
   LensShape shape;
   const auto t_init = Clock::now();
   if (options.start_poses) {
-    if (options.start_poses->size() != views.size()) throw InputError("start poses: one per view is needed");
+    if (options.start_poses->size() != views.size())
+      throw InputError("start poses: one per view is needed");
     start = *options.start_poses;
-    gauge.principal_point = options.start_principal_point.value_or(Eigen::Vector2d(0.5 * (m.width - 1), 0.5 * (m.height - 1)));
+    gauge.principal_point = options.start_principal_point.value_or(
+        Eigen::Vector2d(0.5 * (m.width - 1), 0.5 * (m.height - 1)));
     m.summary.initialisation = "given";
   } else {
     say("initialising from OpenCV on " + std::to_string(usable.size()) + " views");
@@ -1192,7 +1271,8 @@ CameraCalibration CalibrateCamera(const detect::ManifestDetection& detections, c
   }
   out.init_ms = MsSince(t_init);
   for (size_t v = 0; v < views.size(); ++v) views[v].pose = start[v];
-  if (!options.core && shape.core == CoreProjection::kPinhole && WidestRay(views) >= kPinholeStartAngle) {
+  if (!options.core && shape.core == CoreProjection::kPinhole &&
+      WidestRay(views) >= kPinholeStartAngle) {
     shape.core = CoreProjection::kEquidistant;
   }
   if (options.core) shape.core = *options.core;
@@ -1200,18 +1280,21 @@ CameraCalibration CalibrateCamera(const detect::ManifestDetection& detections, c
   m.gauge_level = gauge.level;
   const int max_level_degree = std::min<int>(2, static_cast<int>(m.levels.size()) - 1);
   if (options.level_degree && *options.level_degree > max_level_degree) {
-    throw InputError("level degree " + std::to_string(*options.level_degree) + " needs " + std::to_string(*options.level_degree + 1) +
-                     " levels, the views have " + std::to_string(m.levels.size()));
+    throw InputError("level degree " + std::to_string(*options.level_degree) + " needs " +
+                     std::to_string(*options.level_degree + 1) + " levels, the views have " +
+                     std::to_string(m.levels.size()));
   }
   shape.degree = options.degree.value_or(shape.core == CoreProjection::kPinhole ? 5 : 7);
   shape.radial = std::max(shape.degree, options.radial_degree.value_or(shape.degree));
   shape.level_degree = std::min(options.level_degree.value_or(0), max_level_degree);
   if (options.degree && LensTerms(shape) * 4 > UsedPoints(views)) {
-    throw InputError("degree " + ShapeDegrees(shape) + " has " + std::to_string(LensTerms(shape)) + " terms per component; the " +
-                     std::to_string(UsedPoints(views)) +
-                     " corner observations support at most a quarter as many; lower it or add views");
+    throw InputError(
+        "degree " + ShapeDegrees(shape) + " has " + std::to_string(LensTerms(shape)) +
+        " terms per component; the " + std::to_string(UsedPoints(views)) +
+        " corner observations support at most a quarter as many; lower it or add views");
   }
-  const bool search = !options.degree || !options.core || (!options.level_degree && max_level_degree > 0);
+  const bool search =
+      !options.degree || !options.core || (!options.level_degree && max_level_degree > 0);
 
   // 2.–4. Alternation; outliers; core and degrees by view (a full search, then one around its
   // choice at the poses that choice converges to); outliers again.
@@ -1225,21 +1308,26 @@ CameraCalibration CalibrateCamera(const detect::ManifestDetection& detections, c
     for (int round = 0; round < rounds && options.outlier_sigma > 0; ++round) {
       const std::vector<View> before = views;
       const size_t outliers_before = m.outliers.size(), notes_before = out.notes.size();
-      const int found = MarkOutliers(&views, detections, FitLens(views, shape, gauge, options.q, true), options, &m.outliers,
-                                     &out.notes);
+      const int found =
+          MarkOutliers(&views, detections, FitLens(views, shape, gauge, options.q, true), options,
+                       &m.outliers, &out.notes);
       if (found == 0) return any;
       if (found > kMaxOutlierFraction * UsedPoints(before)) {
         views = before;
         m.outliers.resize(outliers_before);
         out.notes.resize(notes_before);
-        out.notes.push_back(std::to_string(found) + " corners lie beyond " + Fixed(options.outlier_sigma, 1) +
-                            " robust sigmas, too many to be outliers (over 5 %); none were excluded: the lens model may not "
+        out.notes.push_back(std::to_string(found) + " corners lie beyond " +
+                            Fixed(options.outlier_sigma, 1) +
+                            " robust sigmas, too many to be outliers (over 5 %); none were "
+                            "excluded: the lens model may not "
                             "suit these views");
         return any;
       }
       any = true;
-      if (std::count_if(views.begin(), views.end(), [](const View& v) { return !v.excluded; }) < 2) {
-        throw InputError(detections.manifest + ": fewer than 2 views are left after excluding outliers");
+      if (std::count_if(views.begin(), views.end(), [](const View& v) { return !v.excluded; }) <
+          2) {
+        throw InputError(detections.manifest +
+                         ": fewer than 2 views are left after excluding outliers");
       }
       say(std::to_string(found) + " outlier" + (found > 1 ? "s" : "") + " excluded; re-converging");
       converge();
@@ -1247,9 +1335,11 @@ CameraCalibration CalibrateCamera(const detect::ManifestDetection& detections, c
     return any;
   };
   auto search_shape = [&](bool around) {
-    say(around ? "checking the core and degree around the choice, at its poses" : "choosing the core and degree by cross-validation over views");
-    const LensShape next = SearchShape(views, gauge, options, max_level_degree, shape,
-                                       around ? std::optional<LensShape>(shape) : std::nullopt, &out.trials);
+    say(around ? "checking the core and degree around the choice, at its poses"
+               : "choosing the core and degree by cross-validation over views");
+    const LensShape next =
+        SearchShape(views, gauge, options, max_level_degree, shape,
+                    around ? std::optional<LensShape>(shape) : std::nullopt, &out.trials);
     if (next == shape) return false;
     shape = next;
     converge();
@@ -1265,15 +1355,18 @@ CameraCalibration CalibrateCamera(const detect::ManifestDetection& detections, c
   exclude_outliers(3);
   if (search && search_shape(true)) exclude_outliers(2);
   m.core = shape.core;
-  m.principal_point = gauge.principal_point;  // where the lens's axis meets the image, with radial terms
+  m.principal_point =
+      gauge.principal_point;  // where the lens's axis meets the image, with radial terms
   out.degree = shape.degree;
   out.radial = shape.radial;
   out.level_degree = shape.level_degree;
   out.terms = LensTerms(shape);
-  // Every trial once, at its latest poses, in order of core, level degree, degree and radial degree.
+  // Every trial once, at its latest poses, in order of core, level degree, degree and radial
+  // degree.
   {
     std::map<std::tuple<int, int, int, int>, CameraDegreeTrial> latest;
-    for (const CameraDegreeTrial& t : out.trials) latest[{static_cast<int>(t.core), t.level_degree, t.degree, t.radial}] = t;
+    for (const CameraDegreeTrial& t : out.trials)
+      latest[{static_cast<int>(t.core), t.level_degree, t.degree, t.radial}] = t;
     out.trials.clear();
     for (const auto& [key, t] : latest) out.trials.push_back(t);
   }
@@ -1289,15 +1382,21 @@ CameraCalibration CalibrateCamera(const detect::ManifestDetection& detections, c
   say("fitting the inverse");
   const ScatteredFit inverse = FitInverse(fit, 12, &out.inverse_degree);
   const std::vector<int> forward_degrees = {shape.radial, shape.radial, shape.level_degree};
-  const std::vector<int> inverse_degrees = {out.inverse_degree, out.inverse_degree, shape.level_degree};
-  m.forward = {Component(fit.fit.map, 0, "pixel_x", "px", {"u1", "u2", "level"}, forward_degrees, shape.radial),
-               Component(fit.fit.map, 1, "pixel_y", "px", {"u1", "u2", "level"}, forward_degrees, shape.radial)};
+  const std::vector<int> inverse_degrees = {out.inverse_degree, out.inverse_degree,
+                                            shape.level_degree};
+  m.forward = {Component(fit.fit.map, 0, "pixel_x", "px", {"u1", "u2", "level"}, forward_degrees,
+                         shape.radial),
+               Component(fit.fit.map, 1, "pixel_y", "px", {"u1", "u2", "level"}, forward_degrees,
+                         shape.radial)};
   m.lens_degree = shape.degree;
   m.lens_radial_degree = shape.radial;
-  m.inverse = {Component(inverse.map, 0, "u1", "1", {"pixel_x", "pixel_y", "level"}, inverse_degrees, out.inverse_degree),
-               Component(inverse.map, 1, "u2", "1", {"pixel_x", "pixel_y", "level"}, inverse_degrees, out.inverse_degree)};
+  m.inverse = {Component(inverse.map, 0, "u1", "1", {"pixel_x", "pixel_y", "level"},
+                         inverse_degrees, out.inverse_degree),
+               Component(inverse.map, 1, "u2", "1", {"pixel_x", "pixel_y", "level"},
+                         inverse_degrees, out.inverse_degree)};
   const int n = static_cast<int>(fit.rows.size());
-  const int used_views = static_cast<int>(std::count_if(views.begin(), views.end(), [](const View& v) { return !v.excluded; }));
+  const int used_views = static_cast<int>(
+      std::count_if(views.begin(), views.end(), [](const View& v) { return !v.excluded; }));
   // Free parameters: both components' terms less the three gauge constraints, and 6 per view.
   const double dof = 2.0 * n - (2.0 * LensTerms(shape) - 3.0) - 6.0 * used_views;
   for (int c = 0; c < 2; ++c) {
@@ -1308,15 +1407,17 @@ CameraCalibration CalibrateCamera(const detect::ManifestDetection& detections, c
     s.loo_rms = view_cv / std::sqrt(2.0);  // the view cross-validation, per component
     s.loo_max = std::numeric_limits<double>::quiet_NaN();  // not computed: null in calib.json
     if (dof > 0) s.noise_sigma = std::sqrt(fit.fit.residuals.squaredNorm() / dof);
-    s.outliers_excluded = static_cast<int>(std::count_if(m.outliers.begin(), m.outliers.end(), [&](const model::Outlier& o) {
-      return o.component == m.forward[static_cast<size_t>(c)].name;
-    }));
+    s.outliers_excluded = static_cast<int>(
+        std::count_if(m.outliers.begin(), m.outliers.end(), [&](const model::Outlier& o) {
+          return o.component == m.forward[static_cast<size_t>(c)].name;
+        }));
     m.forward[static_cast<size_t>(c)].loo_rms = s.loo_rms;
     model::ComponentStats& si = m.inverse[static_cast<size_t>(c)].stats;
     si.observations = n;
     si.rms = std::sqrt(inverse.residuals.col(c).squaredNorm() / n);
     si.max = inverse.residuals.col(c).cwiseAbs().maxCoeff();
-    si.loo_rms = si.loo_max = std::numeric_limits<double>::quiet_NaN();  // the inverse is not cross-validated
+    si.loo_rms = si.loo_max =
+        std::numeric_limits<double>::quiet_NaN();  // the inverse is not cross-validated
   }
   // Views: poses, residuals and hulls; an excluded view's pose at the final model, for its RMS.
   const std::map<int, double> view_rms = ViewRms(fit);
@@ -1328,7 +1429,8 @@ CameraCalibration CalibrateCamera(const detect::ManifestDetection& detections, c
     cv_out.images = v.images;
     cv_out.excluded = v.excluded;
     cv_out.note = v.note;
-    if (v.excluded && static_cast<int>(v.obs.size()) >= kMinViewCorners && SpansThePlane(v) && !(v.pose.translation.z() == 0)) {
+    if (v.excluded && static_cast<int>(v.obs.size()) >= kMinViewCorners && SpansThePlane(v) &&
+        !(v.pose.translation.z() == 0)) {
       View all = v;
       for (Observation& o : all.obs) o.used = true;
       const ViewCorners corners = all.Used();
@@ -1337,8 +1439,9 @@ CameraCalibration CalibrateCamera(const detect::ManifestDetection& detections, c
       double pose[6];
       PoseArray(v.pose, pose);
       ViewResiduals(lens, corners, pose, r.data(), nullptr, nullptr);
-      cv_out.rms = std::sqrt(Eigen::Map<Eigen::VectorXd>(r.data(), static_cast<Eigen::Index>(r.size())).squaredNorm() /
-                             corners.size());
+      cv_out.rms = std::sqrt(
+          Eigen::Map<Eigen::VectorXd>(r.data(), static_cast<Eigen::Index>(r.size())).squaredNorm() /
+          corners.size());
     }
     cv_out.camera_from_board = v.pose;
     if (!v.excluded) {
@@ -1354,7 +1457,8 @@ CameraCalibration CalibrateCamera(const detect::ManifestDetection& detections, c
   }
   if (dof > 0) {
     say("predicting the projection uncertainty");
-    out.uncertainty = UncertaintyOf(views, fit, gauge, options.q, std::sqrt(fit.fit.residuals.squaredNorm() / dof));
+    out.uncertainty = UncertaintyOf(views, fit, gauge, options.q,
+                                    std::sqrt(fit.fit.residuals.squaredNorm() / dof));
   }
   model::CameraSummary& s = m.summary;
   s.iterations = static_cast<int>(out.rms_history.size()) - 1;
@@ -1363,7 +1467,8 @@ CameraCalibration CalibrateCamera(const detect::ManifestDetection& detections, c
   s.view_cv_rms = view_cv;
   s.observations = n;
   std::set<std::pair<int, int>> corners;
-  for (const auto& [vi, k] : fit.rows) corners.insert({vi, views[static_cast<size_t>(vi)].obs[static_cast<size_t>(k)].key});
+  for (const auto& [vi, k] : fit.rows)
+    corners.insert({vi, views[static_cast<size_t>(vi)].obs[static_cast<size_t>(k)].key});
   s.corners = static_cast<int>(corners.size());
   SummariseFrame(&m);
   if (out.uncertainty) SummariseUncertainty(*out.uncertainty, &m, &out.uncertainty_grid);
@@ -1385,16 +1490,20 @@ CameraCalibration CalibrateCamera(const detect::ManifestDetection& detections, c
     EvaluateMonomialDerivative(shape_map.exponents(), t0v, {0, 0, 0}, e0.data());
     EvaluateMonomialDerivative(shape_map.exponents(), t0v, {1, 0, 0}, e1.data());
     const bool radial = shape.radial > shape.degree;
-    const Eigen::MatrixXd radial_x = radial ? RadialConstraints(shape_map.exponents(), shape, 0) : Eigen::MatrixXd(0, mt);
-    const Eigen::MatrixXd radial_y = radial ? RadialConstraints(shape_map.exponents(), shape, 1) : Eigen::MatrixXd(0, mt);
-    std::vector<Eigen::MatrixXd> rows = {Eigen::MatrixXd(1 + radial_x.rows(), mt), Eigen::MatrixXd(2 + radial_y.rows(), mt)};
+    const Eigen::MatrixXd radial_x =
+        radial ? RadialConstraints(shape_map.exponents(), shape, 0) : Eigen::MatrixXd(0, mt);
+    const Eigen::MatrixXd radial_y =
+        radial ? RadialConstraints(shape_map.exponents(), shape, 1) : Eigen::MatrixXd(0, mt);
+    std::vector<Eigen::MatrixXd> rows = {Eigen::MatrixXd(1 + radial_x.rows(), mt),
+                                         Eigen::MatrixXd(2 + radial_y.rows(), mt)};
     rows[0].row(0) = e0.transpose();
     rows[0].bottomRows(radial_x.rows()) = radial_x;
     rows[1].row(0) = e0.transpose();
     rows[1].row(1) = e1.transpose() / shape_map.scaling().half_range()[0];
     rows[1].bottomRows(radial_y.rows()) = radial_y;
-    const std::vector<Eigen::VectorXd> values = {Eigen::VectorXd::Constant(1, gauge.principal_point.x()),
-                                                 Eigen::Vector2d(gauge.principal_point.y(), 0.0)};
+    const std::vector<Eigen::VectorXd> values = {
+        Eigen::VectorXd::Constant(1, gauge.principal_point.x()),
+        Eigen::Vector2d(gauge.principal_point.y(), 0.0)};
     std::vector<ViewCorners> corners_used;
     std::vector<model::ViewPose> poses_used;
     for (const View& v : joint_views) {
@@ -1402,11 +1511,14 @@ CameraCalibration CalibrateCamera(const detect::ManifestDetection& detections, c
       corners_used.push_back(v.Used());
       poses_used.push_back(v.pose);
     }
-    const JointRefinement joint = RefineJointly(shape.core, shape_map, rows, values, corners_used, poses_used);
+    const JointRefinement joint =
+        RefineJointly(shape.core, shape_map, rows, values, corners_used, poses_used);
     const PolynomialMap joint_map(shape_map.exponents(), shape_map.scaling(), joint.coefficients);
     model::CameraModel jm = m;
-    jm.forward = {Component(joint_map, 0, "pixel_x", "px", {"u1", "u2", "level"}, forward_degrees, shape.radial),
-                  Component(joint_map, 1, "pixel_y", "px", {"u1", "u2", "level"}, forward_degrees, shape.radial)};
+    jm.forward = {Component(joint_map, 0, "pixel_x", "px", {"u1", "u2", "level"}, forward_degrees,
+                            shape.radial),
+                  Component(joint_map, 1, "pixel_y", "px", {"u1", "u2", "level"}, forward_degrees,
+                            shape.radial)};
     double sum2 = 0;
     int count = 0;
     const Lens joint_lens = Lens::Of(shape.core, joint_map);
@@ -1432,7 +1544,8 @@ CameraCalibration CalibrateCamera(const detect::ManifestDetection& detections, c
     s.crosscheck_rms = rms;
     s.crosscheck_max = worst;
     out.crosscheck_ms = MsSince(t0);
-    out.notes.push_back("joint Ceres refinement: " + std::to_string(joint.iterations) + " iterations" +
+    out.notes.push_back("joint Ceres refinement: " + std::to_string(joint.iterations) +
+                        " iterations" +
                         (joint.converged ? "" : " (it did not report convergence)"));
   }
   return out;
@@ -1448,7 +1561,8 @@ Eigen::Matrix2d ProjectionUncertainty::AtU(const Eigen::Vector2d& u, double leve
   return c;
 }
 
-std::optional<double> ProjectionUncertainty::SigmaAt(const model::CameraModel& model, const Eigen::Vector2d& pixel,
+std::optional<double> ProjectionUncertainty::SigmaAt(const model::CameraModel& model,
+                                                     const Eigen::Vector2d& pixel,
                                                      double level) const {
   const auto u = model.UnprojectToU(pixel, level);
   if (!u) return std::nullopt;
@@ -1456,7 +1570,8 @@ std::optional<double> ProjectionUncertainty::SigmaAt(const model::CameraModel& m
 }
 
 model::ViewPose FitPose(const model::CameraModel& m, const std::vector<Eigen::Vector3d>& board,
-                        const std::vector<Eigen::Vector2d>& pixel, const std::vector<double>& level) {
+                        const std::vector<Eigen::Vector2d>& pixel,
+                        const std::vector<double>& level) {
   if (board.size() < 4 || board.size() != pixel.size() || level.size() != pixel.size()) {
     throw InputError("a pose needs at least 4 corners, each with its board point, pixel and level");
   }
@@ -1470,7 +1585,8 @@ model::ViewPose FitPose(const model::CameraModel& m, const std::vector<Eigen::Ve
     object.emplace_back(board[i].x(), board[i].y(), board[i].z());
     image.emplace_back(ray->x() / ray->z(), ray->y() / ray->z());
   }
-  if (object.size() < 4) throw InputError("fewer than 4 corners unproject in front of the camera; no pose start");
+  if (object.size() < 4)
+    throw InputError("fewer than 4 corners unproject in front of the camera; no pose start");
   cv::Mat rvec, tvec;
   bool planar = true;
   for (const cv::Point3d& p : object) planar = planar && p.z == 0;

@@ -39,7 +39,8 @@ struct Fit {
 
 // level over (pixel_x, pixel_y, intensity), or intensity over (pixel_x, pixel_y, level) when
 // `forward`, on the samples `use` selects.
-Fit FitSamples(const std::vector<Sample>& samples, const std::vector<bool>& use, int d, int k, bool forward) {
+Fit FitSamples(const std::vector<Sample>& samples, const std::vector<bool>& use, int d, int k,
+               bool forward) {
   int n = 0;
   for (bool u : use) n += u;
   Eigen::MatrixXd x(n, 3), z(n, 1);
@@ -54,7 +55,8 @@ Fit FitSamples(const std::vector<Sample>& samples, const std::vector<bool>& use,
   ScatteredFitOptions options;
   options.input_names = {"pixel_x", "pixel_y", forward ? "level" : "intensity"};
   options.output_names = {forward ? "intensity" : "level"};
-  const ScatteredFit fit = FitScattered(calib::ComponentExponents({d, d, k}, d), x, z, AxisScaling::FromPoints(x), options);
+  const ScatteredFit fit = FitScattered(calib::ComponentExponents({d, d, k}, d), x, z,
+                                        AxisScaling::FromPoints(x), options);
   Fit out;
   model::ModelComponent& c = out.component;
   c.name = forward ? "intensity" : "level";
@@ -78,7 +80,8 @@ Fit FitSamples(const std::vector<Sample>& samples, const std::vector<bool>& use,
 }
 
 // The relative level error of `c` on the samples `use` selects.
-double RelativeError(const model::ModelComponent& c, const std::vector<Sample>& samples, const std::vector<bool>& use) {
+double RelativeError(const model::ModelComponent& c, const std::vector<Sample>& samples,
+                     const std::vector<bool>& use) {
   double sum = 0;
   int n = 0;
   std::vector<double> scratch(static_cast<size_t>(c.map.scratch_size()));
@@ -96,10 +99,10 @@ double RelativeError(const model::ModelComponent& c, const std::vector<Sample>& 
 
 }  // namespace
 
-std::optional<model::FramePhotometry> FitFramePhotometry(const detect::CaptureManifest& manifest,
-                                                         const model::CameraModel& m,
-                                                         const FramePhotometryOptions& options, std::string* why,
-                                                         const detect::ManifestDetection* detections) {
+std::optional<model::FramePhotometry> FitFramePhotometry(
+    const detect::CaptureManifest& manifest, const model::CameraModel& m,
+    const FramePhotometryOptions& options, std::string* why,
+    const detect::ManifestDetection* detections) {
   auto fail = [&](const std::string& reason) {
     if (why) *why = reason;
     return std::nullopt;
@@ -126,14 +129,19 @@ std::optional<model::FramePhotometry> FitFramePhotometry(const detect::CaptureMa
     if (flats.size() > before || !detections) continue;
     for (const detect::CaptureDetection& c : detections->captures) {
       if (c.pose != view.id || !(c.level > 0) || c.white_samples.empty()) continue;
-      for (const detect::WhiteSample& w : c.white_samples) white.push_back({static_cast<int>(v), w.pixel_x, w.pixel_y, w.intensity, c.level});
+      for (const detect::WhiteSample& w : c.white_samples)
+        white.push_back({static_cast<int>(v), w.pixel_x, w.pixel_y, w.intensity, c.level});
       levels.insert(c.level);
     }
   }
   if (flats.empty() && white.empty()) {
-    return fail("no flats tied to the views (a flat needs the \"pose\" of its view) and no white gaps sampled");
+    return fail(
+        "no flats tied to the views (a flat needs the \"pose\" of its view) and no white gaps "
+        "sampled");
   }
-  if (levels.size() < 2) return fail("flats or white gaps at one level only; the level inverse needs two levels or more");
+  if (levels.size() < 2)
+    return fail(
+        "flats or white gaps at one level only; the level inverse needs two levels or more");
   // The samples' step: as fine as `step`, coarse enough for `max_samples`.
   double area = 0;
   for (const Flat& f : flats) {
@@ -154,14 +162,18 @@ std::optional<model::FramePhotometry> FitFramePhotometry(const detect::CaptureMa
       try {
         const cv::Mat image = io::ReadGrayImage(f.image->path);
         if (image.cols != m.width || image.rows != m.height) {
-          errors[static_cast<size_t>(i)] = f.image->path + ": the flat is " + std::to_string(image.cols) + "x" +
-                                           std::to_string(image.rows) + " but the camera is " + std::to_string(m.width) +
-                                           "x" + std::to_string(m.height);
+          errors[static_cast<size_t>(i)] = f.image->path + ": the flat is " +
+                                           std::to_string(image.cols) + "x" +
+                                           std::to_string(image.rows) + " but the camera is " +
+                                           std::to_string(m.width) + "x" + std::to_string(m.height);
           continue;
         }
-        const std::vector<Eigen::Vector2d> hull = Shrunk(m.views[static_cast<size_t>(f.view)].hull, 0.03);
+        const std::vector<Eigen::Vector2d> hull =
+            Shrunk(m.views[static_cast<size_t>(f.view)].hull, 0.03);
         double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
-        for (const Eigen::Vector2d& p : hull) x0 = std::min(x0, p.x()), y0 = std::min(y0, p.y()), x1 = std::max(x1, p.x()), y1 = std::max(y1, p.y());
+        for (const Eigen::Vector2d& p : hull)
+          x0 = std::min(x0, p.x()), y0 = std::min(y0, p.y()), x1 = std::max(x1, p.x()),
+          y1 = std::max(y1, p.y());
         int excluded = 0;
         for (double y = std::ceil(y0 / step) * step; y <= y1; y += step) {
           for (double x = std::ceil(x0 / step) * step; x <= x1; x += step) {
@@ -181,7 +193,8 @@ std::optional<model::FramePhotometry> FitFramePhotometry(const detect::CaptureMa
   std::vector<Sample> samples;
   for (const auto& s : per_flat) samples.insert(samples.end(), s.begin(), s.end());
   samples.insert(samples.end(), white.begin(), white.end());
-  if (samples.size() < 200) return fail("too few unsaturated samples (" + std::to_string(samples.size()) + ")");
+  if (samples.size() < 200)
+    return fail("too few unsaturated samples (" + std::to_string(samples.size()) + ")");
   // Gross outliers first (a white-gap sample that caught some ink, a flat pixel at the board's
   // edge): relative residuals beyond 6 robust sigmas of a mid-degree fit, twice.
   int excluded = 0;
@@ -217,13 +230,16 @@ std::optional<model::FramePhotometry> FitFramePhotometry(const detect::CaptureMa
   std::vector<bool> all(samples.size(), true), even(samples.size()), odd(samples.size());
   for (size_t i = 0; i < samples.size(); ++i) even[i] = samples[i].view % 2 == 0, odd[i] = !even[i];
   const int level_count = static_cast<int>(levels.size());
-  std::vector<int> ds = options.pixel_degree ? std::vector<int>{*options.pixel_degree} : std::vector<int>{2, 4, 6, 8};
+  std::vector<int> ds =
+      options.pixel_degree ? std::vector<int>{*options.pixel_degree} : std::vector<int>{2, 4, 6, 8};
   // At a fixed pixel the samples sit at the captured levels only: a degree in intensity of
   // levels − 1 would pass through them and swing between them, where a user's levels also fall.
   // Two fewer than the levels (3 at most, which follows a gamma of 2.2 to 1e-4) keeps a fit.
   std::vector<int> ks;
-  if (options.intensity_degree) ks = {*options.intensity_degree};
-  else for (int k = 1; k <= std::max(1, std::min(3, level_count - 2)); ++k) ks.push_back(k);
+  if (options.intensity_degree)
+    ks = {*options.intensity_degree};
+  else
+    for (int k = 1; k <= std::max(1, std::min(3, level_count - 2)); ++k) ks.push_back(k);
   double best = std::numeric_limits<double>::infinity(), best_terms = 0;
   int best_d = ds.front(), best_k = ks.front();
   for (int d : ds) {
@@ -232,8 +248,11 @@ std::optional<model::FramePhotometry> FitFramePhotometry(const detect::CaptureMa
       if (terms * 4 > samples.size()) continue;
       double cv = 0;
       try {
-        const Fit a = FitSamples(samples, even, d, k, false), b = FitSamples(samples, odd, d, k, false);
-        cv = std::hypot(RelativeError(a.component, samples, odd), RelativeError(b.component, samples, even)) / std::sqrt(2.0);
+        const Fit a = FitSamples(samples, even, d, k, false),
+                  b = FitSamples(samples, odd, d, k, false);
+        cv = std::hypot(RelativeError(a.component, samples, odd),
+                        RelativeError(b.component, samples, even)) /
+             std::sqrt(2.0);
       } catch (const InputError&) {
         continue;  // a fold cannot support these degrees
       }
@@ -244,7 +263,8 @@ std::optional<model::FramePhotometry> FitFramePhotometry(const detect::CaptureMa
       }
     }
   }
-  if (!std::isfinite(best)) return fail("the flat samples cannot support a level polynomial of the lowest degrees");
+  if (!std::isfinite(best))
+    return fail("the flat samples cannot support a level polynomial of the lowest degrees");
   model::FramePhotometry out;
   const Fit level = FitSamples(samples, all, best_d, best_k, false);
   out.level = level.component;
@@ -260,8 +280,10 @@ std::optional<model::FramePhotometry> FitFramePhotometry(const detect::CaptureMa
   out.intensity_min = out.level_min = std::numeric_limits<double>::infinity();
   out.intensity_max = out.level_max = -std::numeric_limits<double>::infinity();
   for (const Sample& s : samples) {
-    out.intensity_min = std::min(out.intensity_min, s.intensity), out.intensity_max = std::max(out.intensity_max, s.intensity);
-    out.level_min = std::min(out.level_min, s.level), out.level_max = std::max(out.level_max, s.level);
+    out.intensity_min = std::min(out.intensity_min, s.intensity),
+    out.intensity_max = std::max(out.intensity_max, s.intensity);
+    out.level_min = std::min(out.level_min, s.level),
+    out.level_max = std::max(out.level_max, s.level);
   }
   return out;
 }

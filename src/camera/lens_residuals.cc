@@ -16,7 +16,8 @@ using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::Ro
 using Jet6 = ceres::Jet<double, 6>;
 
 // p = R(r) b + t and ∂p/∂(r, t) (3 × 6, row-major).
-void TransformWithJacobian(const double* pose, const Eigen::Vector3d& board, double* p, double* dp) {
+void TransformWithJacobian(const double* pose, const Eigen::Vector3d& board, double* p,
+                           double* dp) {
   Jet6 r[3], b[3], q[3];
   for (int k = 0; k < 3; ++k) {
     r[k] = Jet6(pose[k], k);
@@ -41,8 +42,10 @@ class ViewCost final : public ceres::CostFunction {
     set_num_residuals(2 * view.size());
     mutable_parameter_block_sizes()->push_back(6);
   }
-  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
-    ViewResiduals(lens_, view_, parameters[0], residuals, jacobians ? jacobians[0] : nullptr, nullptr);
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override {
+    ViewResiduals(lens_, view_, parameters[0], residuals, jacobians ? jacobians[0] : nullptr,
+                  nullptr);
     for (int i = 0; i < num_residuals(); ++i) {
       if (!std::isfinite(residuals[i])) return false;
     }
@@ -64,13 +67,15 @@ class JointCost final : public ceres::CostFunction {
     mutable_parameter_block_sizes()->push_back(shape.exponents().size());
     mutable_parameter_block_sizes()->push_back(shape.exponents().size());
   }
-  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override {
     const Lens lens{core_, &shape_.exponents(), &shape_.scaling(), parameters[1], parameters[2]};
     const int n = view_.size();
     const int m = shape_.exponents().size();
     const bool want = jacobians != nullptr;
     std::vector<double> monomials(want ? static_cast<size_t>(n) * m : 0);
-    ViewResiduals(lens, view_, parameters[0], residuals, want ? jacobians[0] : nullptr, want ? monomials.data() : nullptr);
+    ViewResiduals(lens, view_, parameters[0], residuals, want ? jacobians[0] : nullptr,
+                  want ? monomials.data() : nullptr);
     for (int i = 0; i < 2 * n; ++i) {
       if (!std::isfinite(residuals[i])) return false;
     }
@@ -81,7 +86,8 @@ class JointCost final : public ceres::CostFunction {
       Eigen::Map<RowMajor> j(jac, 2 * n, m);
       j.setZero();
       for (int i = 0; i < n; ++i) {
-        j.row(2 * i + axis) = Eigen::Map<const Eigen::RowVectorXd>(&monomials[static_cast<size_t>(i) * m], m);
+        j.row(2 * i + axis) =
+            Eigen::Map<const Eigen::RowVectorXd>(&monomials[static_cast<size_t>(i) * m], m);
       }
     }
     return true;
@@ -110,7 +116,8 @@ class AffineSubspace final : public ceres::Manifold {
   int TangentSize() const override { return static_cast<int>(null_.cols()); }
   bool Plus(const double* x, const double* delta, double* x_plus_delta) const override {
     Eigen::Map<Eigen::VectorXd>(x_plus_delta, AmbientSize()) =
-        Eigen::Map<const Eigen::VectorXd>(x, AmbientSize()) + null_ * Eigen::Map<const Eigen::VectorXd>(delta, TangentSize());
+        Eigen::Map<const Eigen::VectorXd>(x, AmbientSize()) +
+        null_ * Eigen::Map<const Eigen::VectorXd>(delta, TangentSize());
     return true;
   }
   bool PlusJacobian(const double*, double* jacobian) const override {
@@ -119,7 +126,8 @@ class AffineSubspace final : public ceres::Manifold {
   }
   bool Minus(const double* y, const double* x, double* y_minus_x) const override {
     Eigen::Map<Eigen::VectorXd>(y_minus_x, TangentSize()) =
-        null_.transpose() * (Eigen::Map<const Eigen::VectorXd>(y, AmbientSize()) - Eigen::Map<const Eigen::VectorXd>(x, AmbientSize()));
+        null_.transpose() * (Eigen::Map<const Eigen::VectorXd>(y, AmbientSize()) -
+                             Eigen::Map<const Eigen::VectorXd>(x, AmbientSize()));
     return true;
   }
   bool MinusJacobian(const double*, double* jacobian) const override {
@@ -151,8 +159,8 @@ int Lens::scratch_size() const {
   return 2 * MonomialScratchSize(*exponents) + 4 * exponents->size() + 3;
 }
 
-void Lens::Evaluate(double u1, double u2, double level, double* pixel, double* jacobian, double* e_out,
-                    double* scratch) const {
+void Lens::Evaluate(double u1, double u2, double level, double* pixel, double* jacobian,
+                    double* e_out, double* scratch) const {
   const int m = exponents->size();
   const double t[3] = {scaling->ToUnit(0, u1), scaling->ToUnit(1, u2), scaling->ToUnit(2, level)};
   double* powers = scratch;
@@ -182,8 +190,8 @@ void Lens::Evaluate(double u1, double u2, double level, double* pixel, double* j
   }
 }
 
-void ViewResiduals(const Lens& lens, const ViewCorners& view, const double* pose, double* residuals, double* jacobian,
-                   double* monomials) {
+void ViewResiduals(const Lens& lens, const ViewCorners& view, const double* pose, double* residuals,
+                   double* jacobian, double* monomials) {
   std::vector<double> scratch(static_cast<size_t>(lens.scratch_size()));
   const int m = lens.exponents->size();
   for (int i = 0; i < view.size(); ++i) {
@@ -194,9 +202,11 @@ void ViewResiduals(const Lens& lens, const ViewCorners& view, const double* pose
       Transform(pose, view.board[static_cast<size_t>(i)], p);
     }
     Eigen::Matrix<double, 2, 3> du;
-    const Eigen::Vector2d u = model::CoreFromPoint(lens.core, Eigen::Vector3d(p[0], p[1], p[2]), jacobian ? &du : nullptr);
+    const Eigen::Vector2d u = model::CoreFromPoint(lens.core, Eigen::Vector3d(p[0], p[1], p[2]),
+                                                   jacobian ? &du : nullptr);
     double pixel[2], dpdu[4];
-    lens.Evaluate(u.x(), u.y(), view.level[static_cast<size_t>(i)], pixel, jacobian ? dpdu : nullptr,
+    lens.Evaluate(u.x(), u.y(), view.level[static_cast<size_t>(i)], pixel,
+                  jacobian ? dpdu : nullptr,
                   monomials ? monomials + static_cast<size_t>(i) * m : nullptr, scratch.data());
     residuals[2 * i] = pixel[0] - view.pixel[static_cast<size_t>(i)].x();
     residuals[2 * i + 1] = pixel[1] - view.pixel[static_cast<size_t>(i)].y();
@@ -228,8 +238,10 @@ model::ViewPose SolvePose(const Lens& lens, const ViewCorners& view, const model
   return PoseOf(pose);
 }
 
-JointRefinement RefineJointly(model::CoreProjection core, const PolynomialMap& start_lens, const std::vector<Eigen::MatrixXd>& constraint_rows,
-                              const std::vector<Eigen::VectorXd>& constraint_values, const std::vector<ViewCorners>& views,
+JointRefinement RefineJointly(model::CoreProjection core, const PolynomialMap& start_lens,
+                              const std::vector<Eigen::MatrixXd>& constraint_rows,
+                              const std::vector<Eigen::VectorXd>& constraint_values,
+                              const std::vector<ViewCorners>& views,
                               const std::vector<model::ViewPose>& start_poses) {
   (void)constraint_values;  // the start satisfies them; the manifold keeps them
   const int m = start_lens.exponents().size();
@@ -241,10 +253,15 @@ JointRefinement RefineJointly(model::CoreProjection core, const PolynomialMap& s
   problem_options.manifold_ownership = ceres::TAKE_OWNERSHIP;
   ceres::Problem problem(problem_options);
   for (size_t v = 0; v < views.size(); ++v) {
-    problem.AddResidualBlock(new JointCost(core, start_lens, views[v]), nullptr, &poses[6 * v], ax.data(), ay.data());
+    problem.AddResidualBlock(new JointCost(core, start_lens, views[v]), nullptr, &poses[6 * v],
+                             ax.data(), ay.data());
   }
-  problem.SetManifold(ax.data(), new AffineSubspace(constraint_rows.size() > 0 ? constraint_rows[0] : Eigen::MatrixXd(0, m)));
-  problem.SetManifold(ay.data(), new AffineSubspace(constraint_rows.size() > 1 ? constraint_rows[1] : Eigen::MatrixXd(0, m)));
+  problem.SetManifold(
+      ax.data(),
+      new AffineSubspace(constraint_rows.size() > 0 ? constraint_rows[0] : Eigen::MatrixXd(0, m)));
+  problem.SetManifold(
+      ay.data(),
+      new AffineSubspace(constraint_rows.size() > 1 ? constraint_rows[1] : Eigen::MatrixXd(0, m)));
   auto* ordering = new ceres::ParameterBlockOrdering;
   for (size_t v = 0; v < views.size(); ++v) ordering->AddElementToGroup(&poses[6 * v], 0);
   ordering->AddElementToGroup(ax.data(), 1);

@@ -22,7 +22,8 @@ struct ViewCorners {
   int size() const { return static_cast<int>(pixel.size()); }
 };
 
-// P as raw coefficients: pixel_x = Σ ax_i e_i(t), pixel_y = Σ ay_i e_i(t), t = scaling(u1, u2, level).
+// P as raw coefficients: pixel_x = Σ ax_i e_i(t), pixel_y = Σ ay_i e_i(t), t = scaling(u1, u2,
+// level).
 struct Lens {
   model::CoreProjection core = model::CoreProjection::kPinhole;
   const ExponentSet* exponents = nullptr;
@@ -31,11 +32,13 @@ struct Lens {
   const double* ay = nullptr;
 
   static Lens Of(model::CoreProjection core, const PolynomialMap& map) {
-    return {core, &map.exponents(), &map.scaling(), map.coefficients().col(0).data(), map.coefficients().col(1).data()};
+    return {core, &map.exponents(), &map.scaling(), map.coefficients().col(0).data(),
+            map.coefficients().col(1).data()};
   }
   int scratch_size() const;
   // pixel, ∂pixel/∂u (row-major 2 × 2) and, when e is not null, the monomials e(t) (size()).
-  void Evaluate(double u1, double u2, double level, double* pixel, double* jacobian, double* e, double* scratch) const;
+  void Evaluate(double u1, double u2, double level, double* pixel, double* jacobian, double* e,
+                double* scratch) const;
 };
 
 // r_i = P(core(R b_i + t), L_i) − z_i, two rows per corner, for pose = (angle-axis, translation);
@@ -56,8 +59,10 @@ struct JointRefinement {
 // Every pose and every coefficient at once (Ceres, Schur complement on the poses), from the given
 // start, keeping A_k a_k = d_k for each pixel component k (an affine-subspace manifold): the
 // cross-check of the alternation.
-JointRefinement RefineJointly(model::CoreProjection core, const PolynomialMap& start_lens, const std::vector<Eigen::MatrixXd>& constraint_rows,
+JointRefinement RefineJointly(model::CoreProjection core, const PolynomialMap& start_lens,
+                              const std::vector<Eigen::MatrixXd>& constraint_rows,
                               const std::vector<Eigen::VectorXd>& constraint_values,
-                              const std::vector<ViewCorners>& views, const std::vector<model::ViewPose>& start_poses);
+                              const std::vector<ViewCorners>& views,
+                              const std::vector<model::ViewPose>& start_poses);
 
 }  // namespace orthocal::camera

@@ -35,7 +35,8 @@ double FocalGuess(const View& view, double cx, double cy, int width, int height)
   const cv::Matx33d shift(1, 0, -cx, 0, 1, -cy, 0, 0, 1);
   hm = shift * hm;
   const double a1 = hm(0, 0) * hm(0, 1) + hm(1, 0) * hm(1, 1), b1 = hm(2, 0) * hm(2, 1);
-  const double a2 = hm(0, 0) * hm(0, 0) + hm(1, 0) * hm(1, 0) - hm(0, 1) * hm(0, 1) - hm(1, 1) * hm(1, 1);
+  const double a2 =
+      hm(0, 0) * hm(0, 0) + hm(1, 0) * hm(1, 0) - hm(0, 1) * hm(0, 1) - hm(1, 1) * hm(1, 1);
   const double b2 = hm(2, 0) * hm(2, 0) - hm(2, 1) * hm(2, 1);
   const double u = -(a1 * b1 + a2 * b2) / (a1 * a1 + a2 * a2);
   const double f = 1.0 / std::sqrt(u);
@@ -47,10 +48,14 @@ double FocalGuess(const View& view, double cx, double cy, int width, int height)
 
 std::string ModelName(CameraModelKind model) {
   switch (model) {
-    case CameraModelKind::kBrown5: return "opencv-5";
-    case CameraModelKind::kRational8: return "opencv-rational-8";
-    case CameraModelKind::kThinPrism12: return "opencv-thinprism-12";
-    case CameraModelKind::kFisheye4: return "opencv-fisheye-4";
+    case CameraModelKind::kBrown5:
+      return "opencv-5";
+    case CameraModelKind::kRational8:
+      return "opencv-rational-8";
+    case CameraModelKind::kThinPrism12:
+      return "opencv-thinprism-12";
+    case CameraModelKind::kFisheye4:
+      return "opencv-fisheye-4";
   }
   return "opencv";
 }
@@ -76,7 +81,8 @@ CameraFit FitCamera(CameraModelKind model, const std::vector<View>& views, int w
   const bool single = views.size() == 1;
   const cv::Size size(width, height);
   const double cx = 0.5 * (width - 1), cy = 0.5 * (height - 1);
-  const cv::TermCriteria criteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, options.max_iterations, DBL_EPSILON);
+  const cv::TermCriteria criteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS,
+                                  options.max_iterations, DBL_EPSILON);
   CameraFit fit;
   fit.model = model;
   cv::Matx33d k(1, 0, cx, 0, 1, cy, 0, 0, 1);
@@ -106,13 +112,16 @@ CameraFit FitCamera(CameraModelKind model, const std::vector<View>& views, int w
         km = (cv::Mat_<double>(3, 3) << f0, 0, cx, 0, f0, cy, 0, 0, 1);
         d = cv::Mat::zeros(4, 1, CV_64F);
         rvecs.clear(), tvecs.clear();
-        const int k1_only = flags | cv::fisheye::CALIB_FIX_K2 | cv::fisheye::CALIB_FIX_K3 | cv::fisheye::CALIB_FIX_K4;
-        fit.rms = cv::fisheye::calibrate(object, image, size, km, d, rvecs, tvecs, k1_only, criteria);
+        const int k1_only = flags | cv::fisheye::CALIB_FIX_K2 | cv::fisheye::CALIB_FIX_K3 |
+                            cv::fisheye::CALIB_FIX_K4;
+        fit.rms =
+            cv::fisheye::calibrate(object, image, size, km, d, rvecs, tvecs, k1_only, criteria);
         fit.flags += "; from an equidistant guess, k1 first";
         cv::Mat k2 = km.clone(), d2 = d.clone();
         std::vector<cv::Mat> r2, t2;
         try {
-          const double rms = cv::fisheye::calibrate(object, image, size, k2, d2, r2, t2, flags, criteria);
+          const double rms =
+              cv::fisheye::calibrate(object, image, size, k2, d2, r2, t2, flags, criteria);
           if (rms < fit.rms) fit.rms = rms, km = k2, d = d2, rvecs = r2, tvecs = t2;
         } catch (const cv::Exception&) {
           fit.flags += " (k2..k4 did not converge: k1 alone)";
@@ -160,7 +169,8 @@ CameraFit FitCamera(CameraModelKind model, const std::vector<View>& views, int w
       if (options.start_from_brown5 && coefficients > 5 && !single) {
         // The 5-coefficient fit first; its intrinsics and coefficients start the richer model.
         const CameraFit five = FitCamera(CameraModelKind::kBrown5, views, width, height,
-                                         FitCameraOptions{options.max_iterations, options.use_lu, false, options.fix_aspect_ratio});
+                                         FitCameraOptions{options.max_iterations, options.use_lu,
+                                                          false, options.fix_aspect_ratio});
         km = (cv::Mat_<double>(3, 3) << five.fx, 0, five.cx, 0, five.fy, five.cy, 0, 0, 1);
         for (int i = 0; i < 5; ++i) d.at<double>(i) = five.dist[static_cast<size_t>(i)];
         flags |= cv::CALIB_USE_INTRINSIC_GUESS;
@@ -187,13 +197,15 @@ CameraFit FitCamera(CameraModelKind model, const std::vector<View>& views, int w
   return fit;
 }
 
-std::vector<Eigen::Vector2d> Project(const CameraFit& fit, int view, const std::vector<Eigen::Vector2d>& board) {
+std::vector<Eigen::Vector2d> Project(const CameraFit& fit, int view,
+                                     const std::vector<Eigen::Vector2d>& board) {
   std::vector<Eigen::Vector3d> points;
   for (const Eigen::Vector2d& b : board) points.emplace_back(b.x(), b.y(), 0.0);
   return ProjectWithPose(fit, fit.poses.at(static_cast<size_t>(view)), points);
 }
 
-std::vector<Eigen::Vector2d> ProjectWithPose(const CameraFit& fit, const std::array<double, 6>& pose,
+std::vector<Eigen::Vector2d> ProjectWithPose(const CameraFit& fit,
+                                             const std::array<double, 6>& pose,
                                              const std::vector<Eigen::Vector3d>& board) {
   std::vector<Eigen::Vector2d> out;
   if (board.empty()) return out;
@@ -212,7 +224,8 @@ std::vector<Eigen::Vector2d> ProjectWithPose(const CameraFit& fit, const std::ar
   return out;
 }
 
-std::vector<Eigen::Vector2d> Normalise(const CameraFit& fit, const std::vector<Eigen::Vector2d>& pixel) {
+std::vector<Eigen::Vector2d> Normalise(const CameraFit& fit,
+                                       const std::vector<Eigen::Vector2d>& pixel) {
   std::vector<Eigen::Vector2d> out;
   if (pixel.empty()) return out;
   const cv::Matx33d k(fit.fx, 0, fit.cx, 0, fit.fy, fit.cy, 0, 0, 1);

@@ -2,13 +2,12 @@
 
 #include <algorithm>
 #include <array>
-#include <optional>
-#include <string>
 #include <cfloat>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <set>
-
+#include <string>
 
 #include "orthocal/camera/opencv_camera.h"
 #include "orthocal/core/error.h"
@@ -63,9 +62,10 @@ OpenCvStart StartOf(const CameraFit& fit) {
 }
 
 bool Usable(const OpenCvStart& s) {
-  bool ok = std::isfinite(s.rms) && std::isfinite(s.fx) && std::isfinite(s.fy) && s.fx > 0 && s.fy > 0 &&
-            s.principal_point.allFinite();
-  for (const model::ViewPose& p : s.poses) ok = ok && p.rotation.allFinite() && p.translation.allFinite() && p.translation.z() > 0;
+  bool ok = std::isfinite(s.rms) && std::isfinite(s.fx) && std::isfinite(s.fy) && s.fx > 0 &&
+            s.fy > 0 && s.principal_point.allFinite();
+  for (const model::ViewPose& p : s.poses)
+    ok = ok && p.rotation.allFinite() && p.translation.allFinite() && p.translation.z() > 0;
   return ok;
 }
 
@@ -101,13 +101,16 @@ double WidestAngle(const OpenCvStart& s, const std::vector<ViewCorners>& views) 
 
 }  // namespace
 
-OpenCvStart StartFromOpenCv(const std::vector<ViewCorners>& views, int width, int height, Initialisation choice) {
+OpenCvStart StartFromOpenCv(const std::vector<ViewCorners>& views, int width, int height,
+                            Initialisation choice) {
   const std::vector<View> thin = Thin(views);
   auto attempt = [&](bool fisheye, std::string* error) -> std::optional<OpenCvStart> {
     try {
-      OpenCvStart start = Fit(fisheye ? CameraModelKind::kFisheye4 : CameraModelKind::kRational8, thin, width, height);
+      OpenCvStart start = Fit(fisheye ? CameraModelKind::kFisheye4 : CameraModelKind::kRational8,
+                              thin, width, height);
       if (Usable(start)) return start;
-      *error = (fisheye ? "cv::fisheye::calibrate" : "cv::calibrateCamera") + std::string(" returned unusable parameters");
+      *error = (fisheye ? "cv::fisheye::calibrate" : "cv::calibrateCamera") +
+               std::string(" returned unusable parameters");
     } catch (const InputError& e) {
       *error = e.what();
     }
@@ -122,10 +125,13 @@ OpenCvStart StartFromOpenCv(const std::vector<ViewCorners>& views, int width, in
     if (!rational) {
       try_fisheye = true, why = "the rational model failed";
     } else if (rational->rms > kPoorRms) {
-      try_fisheye = true, why = "the rational model's RMS is " + std::to_string(rational->rms) + " px";
+      try_fisheye = true,
+      why = "the rational model's RMS is " + std::to_string(rational->rms) + " px";
     } else if (WidestAngle(*rational, views) > kWideAngle) {
-      try_fisheye = true, why = "the views reach " + std::to_string(static_cast<int>(WidestAngle(*rational, views) * 180 / M_PI)) +
-                                " degrees from the axis";
+      try_fisheye = true,
+      why = "the views reach " +
+            std::to_string(static_cast<int>(WidestAngle(*rational, views) * 180 / M_PI)) +
+            " degrees from the axis";
     }
   }
   if (try_fisheye) fisheye = attempt(true, &fisheye_error);
@@ -134,14 +140,16 @@ OpenCvStart StartFromOpenCv(const std::vector<ViewCorners>& views, int width, in
   if (!best) {
     std::string reasons = rational_error;
     if (!fisheye_error.empty()) reasons += (reasons.empty() ? "" : "; ") + fisheye_error;
-    throw InputError("the OpenCV initialisation failed (" + reasons +
-                     "); check the target spec, or force the other model with the initialisation option");
+    throw InputError(
+        "the OpenCV initialisation failed (" + reasons +
+        "); check the target spec, or force the other model with the initialisation option");
   }
-  best->note = "started from " + best->model + " (RMS " + std::to_string(best->rms).substr(0, 6) + " px on up to " +
-               std::to_string(kCornersPerView) + " corners per view)";
+  best->note = "started from " + best->model + " (RMS " + std::to_string(best->rms).substr(0, 6) +
+               " px on up to " + std::to_string(kCornersPerView) + " corners per view)";
   if (!why.empty()) {
     best->note += "; cv::fisheye was tried too because " + why +
-                  (fisheye ? " (RMS " + std::to_string(fisheye->rms).substr(0, 6) + " px)" : " and failed: " + fisheye_error);
+                  (fisheye ? " (RMS " + std::to_string(fisheye->rms).substr(0, 6) + " px)"
+                           : " and failed: " + fisheye_error);
   }
   return *best;
 }

@@ -18,10 +18,11 @@ struct OpenCvStart {
   double fx = 0, fy = 0;
   Eigen::Vector2d principal_point = Eigen::Vector2d::Zero();
   std::vector<model::ViewPose> poses;  // one per view
-  std::string note;   // which models were tried, and why
+  std::string note;                    // which models were tried, and why
 };
 
 // Throws InputError when every model tried fails.
-OpenCvStart StartFromOpenCv(const std::vector<ViewCorners>& views, int width, int height, Initialisation choice);
+OpenCvStart StartFromOpenCv(const std::vector<ViewCorners>& views, int width, int height,
+                            Initialisation choice);
 
 }  // namespace orthocal::camera

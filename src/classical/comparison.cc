@@ -24,17 +24,19 @@
 namespace orthocal::classical {
 namespace {
 
-
 // One corner observation.
 using Obs = calib::CornerObservation;
 
 // The detections without the corners of `drop` tags, or without the captures at `drop_level`.
-detect::ManifestDetection WithoutTags(const detect::ManifestDetection& d, const std::set<int>& drop) {
+detect::ManifestDetection WithoutTags(const detect::ManifestDetection& d,
+                                      const std::set<int>& drop) {
   detect::ManifestDetection out = d;
   for (detect::CaptureDetection& c : out.captures) {
     auto& corners = c.detection.corners;
-    corners.erase(std::remove_if(corners.begin(), corners.end(), [&](const detect::DetectedCorner& k) { return drop.count(k.tag_id) > 0; }),
-                  corners.end());
+    corners.erase(
+        std::remove_if(corners.begin(), corners.end(),
+                       [&](const detect::DetectedCorner& k) { return drop.count(k.tag_id) > 0; }),
+        corners.end());
   }
   return out;
 }
@@ -48,9 +50,13 @@ detect::ManifestDetection WithoutLevel(const detect::ManifestDetection& d, doubl
   return out;
 }
 
-int Terms(const calib::FittedComponent& c) { return static_cast<int>(c.fit.orthonormal_coefficients().rows()); }
+int Terms(const calib::FittedComponent& c) {
+  return static_cast<int>(c.fit.orthonormal_coefficients().rows());
+}
 
-std::string Pad(const std::string& s, size_t width) { return s.size() >= width ? s : std::string(width - s.size(), ' ') + s; }
+std::string Pad(const std::string& s, size_t width) {
+  return s.size() >= width ? s : std::string(width - s.size(), ' ') + s;
+}
 
 // ---------------------------------------------------------------------------------------------
 // Geometry.
@@ -62,13 +68,15 @@ struct GeometryData {
 
 Eigen::MatrixXd Inputs(const std::vector<const Obs*>& rows) {
   Eigen::MatrixXd x(static_cast<Eigen::Index>(rows.size()), 3);
-  for (size_t i = 0; i < rows.size(); ++i) x.row(static_cast<Eigen::Index>(i)) << rows[i]->board_x, rows[i]->board_y, rows[i]->level;
+  for (size_t i = 0; i < rows.size(); ++i)
+    x.row(static_cast<Eigen::Index>(i)) << rows[i]->board_x, rows[i]->board_y, rows[i]->level;
   return x;
 }
 
 Eigen::MatrixXd Outputs(const std::vector<const Obs*>& rows, int axis) {
   Eigen::MatrixXd z(static_cast<Eigen::Index>(rows.size()), 1);
-  for (size_t i = 0; i < rows.size(); ++i) z(static_cast<Eigen::Index>(i), 0) = axis == 0 ? rows[i]->pixel_x : rows[i]->pixel_y;
+  for (size_t i = 0; i < rows.size(); ++i)
+    z(static_cast<Eigen::Index>(i), 0) = axis == 0 ? rows[i]->pixel_x : rows[i]->pixel_y;
   return z;
 }
 
@@ -77,12 +85,15 @@ Eigen::MatrixXd Outputs(const std::vector<const Obs*>& rows, int axis) {
 struct Routing {
   bool full = false;
   std::set<const Obs*> outside;
-  Errors* Of(Accumulator& a, const Obs* o) const { return full ? &a.fit : outside.count(o) ? &a.outside : &a.held; }
+  Errors* Of(Accumulator& a, const Obs* o) const {
+    return full ? &a.fit : outside.count(o) ? &a.outside : &a.held;
+  }
 };
 
 // Adds the distance of each observation in `rows` from its prediction to its errors.
 template <class Predict>
-void Score(const std::vector<const Obs*>& rows, const Predict& predict, const Routing& routing, Accumulator& a) {
+void Score(const std::vector<const Obs*>& rows, const Predict& predict, const Routing& routing,
+           Accumulator& a) {
   for (const Obs* o : rows) {
     const Eigen::Vector2d p = predict(*o);
     routing.Of(a, o)->Add(std::hypot(p.x() - o->pixel_x, p.y() - o->pixel_y));
@@ -91,7 +102,8 @@ void Score(const std::vector<const Obs*>& rows, const Predict& predict, const Ro
 
 // The held-out observations outside the convex hull of the training corners' board points
 // (scoring there is extrapolation).
-std::set<const Obs*> OutsideHull(const std::vector<const Obs*>& train, const std::vector<const Obs*>& held) {
+std::set<const Obs*> OutsideHull(const std::vector<const Obs*>& train,
+                                 const std::vector<const Obs*>& held) {
   std::vector<cv::Point2f> points;
   double scale = 0;
   for (const Obs* o : train) {
@@ -107,7 +119,8 @@ std::set<const Obs*> OutsideHull(const std::vector<const Obs*>& train, const std
   cv::convexHull(points, contour);
   for (const Obs* o : held) {
     // Signed distance, positive inside; on the hull's edge (within rounding) counts as inside.
-    const double d = cv::pointPolygonTest(contour, cv::Point2f(static_cast<float>(o->board_x), static_cast<float>(o->board_y)), true);
+    const double d = cv::pointPolygonTest(
+        contour, cv::Point2f(static_cast<float>(o->board_x), static_cast<float>(o->board_y)), true);
     if (d < -1e-5 * std::max(scale, 1e-12)) out.insert(o);
   }
   return out;
@@ -123,7 +136,8 @@ double RobustSigma(const Eigen::VectorXd& residuals) {
 }
 
 void CompareGeometry(const detect::ManifestDetection& detections, const CompareOptions& options,
-                     const GeometryData& data, Comparison* out, const std::function<void(const std::string&)>& say) {
+                     const GeometryData& data, Comparison* out,
+                     const std::function<void(const std::string&)>& say) {
   const int k = options.folds;
   std::map<std::string, Accumulator> acc;
   std::vector<std::string> order;
@@ -143,7 +157,8 @@ void CompareGeometry(const detect::ManifestDetection& detections, const CompareO
   for (const std::string& m : methods) row(m);
 
   for (int fold = -1; fold < k; ++fold) {
-    say(fold < 0 ? "geometry: fitting every method to every corner" : "geometry: fold " + std::to_string(fold + 1) + " of " + std::to_string(k));
+    say(fold < 0 ? "geometry: fitting every method to every corner"
+                 : "geometry: fold " + std::to_string(fold + 1) + " of " + std::to_string(k));
     std::set<int> held_tags;
     for (const auto& [tag, f] : data.fold_of_tag) {
       if (f == fold) held_tags.insert(tag);
@@ -174,22 +189,30 @@ void CompareGeometry(const detect::ManifestDetection& detections, const CompareO
           const double search = MsSince(t0);
           const PolynomialMap& mx = cal.forward[0].fit.map();
           const PolynomialMap& my = cal.forward[1].fit.map();
-          Score(scored, [&](const Obs& q) {
-            const Eigen::Vector3d v(q.board_x, q.board_y, q.level);
-            return Eigen::Vector2d(mx.Evaluate(v)[0], my.Evaluate(v)[0]);
-          }, routing, a);
+          Score(
+              scored,
+              [&](const Obs& q) {
+                const Eigen::Vector3d v(q.board_x, q.board_y, q.level);
+                return Eigen::Vector2d(mx.Evaluate(v)[0], my.Evaluate(v)[0]);
+              },
+              routing, a);
           if (full) {
             a.row.params = Terms(cal.forward[0]) + Terms(cal.forward[1]);
-            a.row.note = "degrees " + calib::DegreesLabel(cal.forward[0].degrees, cal.forward[0].board_total) + " / " +
+            a.row.note = "degrees " +
+                         calib::DegreesLabel(cal.forward[0].degrees, cal.forward[0].board_total) +
+                         " / " +
                          calib::DegreesLabel(cal.forward[1].degrees, cal.forward[1].board_total);
             if (rejecting) {
               a.row.fit_ms = search;
-              a.row.note += ", " + std::to_string(cal.outliers.size()) + " outliers excluded (fit_ms includes the degree search)";
+              a.row.note += ", " + std::to_string(cal.outliers.size()) +
+                            " outliers excluded (fit_ms includes the degree search)";
             } else {
               // The solve at the chosen degrees alone, as Ceres is timed.
               const auto t1 = Clock::now();
-              const PolynomialFit fx = PolynomialFit::Fit(cal.forward[0].fit.map().exponents(), x, zx);
-              const PolynomialFit fy = PolynomialFit::Fit(cal.forward[1].fit.map().exponents(), x, zy);
+              const PolynomialFit fx =
+                  PolynomialFit::Fit(cal.forward[0].fit.map().exponents(), x, zx);
+              const PolynomialFit fy =
+                  PolynomialFit::Fit(cal.forward[1].fit.map().exponents(), x, zy);
               a.row.fit_ms = MsSince(t1);
               (void)fx, (void)fy;
               a.row.search_ms = search;
@@ -221,12 +244,16 @@ void CompareGeometry(const detect::ManifestDetection& detections, const CompareO
             const auto t0 = Clock::now();
             const CeresFitResult r = FitWithCeres(reference.basis(), x, axis == 0 ? zx : zy, co);
             ms += MsSince(t0);
-            maps[static_cast<size_t>(axis)] = PolynomialMap(reference.basis().exponents(), reference.basis().scaling(), r.coefficients);
+            maps[static_cast<size_t>(axis)] = PolynomialMap(
+                reference.basis().exponents(), reference.basis().scaling(), r.coefficients);
           }
-          Score(scored, [&](const Obs& q) {
-            const Eigen::Vector3d v(q.board_x, q.board_y, q.level);
-            return Eigen::Vector2d(maps[0].Evaluate(v)[0], maps[1].Evaluate(v)[0]);
-          }, routing, a);
+          Score(
+              scored,
+              [&](const Obs& q) {
+                const Eigen::Vector3d v(q.board_x, q.board_y, q.level);
+                return Eigen::Vector2d(maps[0].Evaluate(v)[0], maps[1].Evaluate(v)[0]);
+              },
+              routing, a);
           if (full) {
             a.row.fit_ms = ms;
             a.row.params = Terms(plain->forward[0]) + Terms(plain->forward[1]);
@@ -277,14 +304,17 @@ void CompareGeometry(const detect::ManifestDetection& detections, const CompareO
           std::vector<Eigen::Vector2d> board;
           for (const Obs* o : rows) board.emplace_back(o->board_x, o->board_y);
           const std::vector<Eigen::Vector2d> p = Project(fit, view, board);
-          for (size_t i = 0; i < rows.size(); ++i) routing.Of(a, rows[i])->Add(std::hypot(p[i].x() - rows[i]->pixel_x, p[i].y() - rows[i]->pixel_y));
+          for (size_t i = 0; i < rows.size(); ++i)
+            routing.Of(a, rows[i])
+                ->Add(std::hypot(p[i].x() - rows[i]->pixel_x, p[i].y() - rows[i]->pixel_y));
         }
         if (full) {
           a.row.fit_ms = ms;
           a.row.params = fit.params;
           a.row.intrinsics = std::array<double, 4>{fit.fx, fit.fy, fit.cx, fit.cy};
           a.row.dist = fit.dist;
-          a.row.note = fit.flags + "; OpenCV's RMS " + Fixed(fit.rms, 4) + " px over " + std::to_string(usable.size()) + " view(s)";
+          a.row.note = fit.flags + "; OpenCV's RMS " + Fixed(fit.rms, 4) + " px over " +
+                       std::to_string(usable.size()) + " view(s)";
         }
       } catch (const InputError& e) {
         a.Fail(e.what());
@@ -324,8 +354,9 @@ double Nearest(const std::set<double>& levels, double level) {
   return best;
 }
 
-void ComparePhotometry(const detect::CaptureManifest& manifest, const detect::ManifestDetection& detections,
-                       const CompareOptions& options, const std::vector<Obs>& obs, Comparison* out,
+void ComparePhotometry(const detect::CaptureManifest& manifest,
+                       const detect::ManifestDetection& detections, const CompareOptions& options,
+                       const std::vector<Obs>& obs, Comparison* out,
                        const std::function<void(const std::string&)>& say) {
   if (detections.multi_pose) {
     out->notes.push_back("photometry: skipped, a multi-pose set has no brightness lattice");
@@ -340,14 +371,18 @@ void ComparePhotometry(const detect::CaptureManifest& manifest, const detect::Ma
   std::set<double> flat_levels;
   for (const detect::ManifestImage& f : manifest.flats) flat_levels.insert(f.level);
   if (!all_flat || capture_levels.size() < 2) {
-    out->notes.push_back("photometry: skipped, it needs a flat at every capture level and at least two levels (three with the dark frame)");
+    out->notes.push_back(
+        "photometry: skipped, it needs a flat at every capture level and at least two levels "
+        "(three with the dark frame)");
     return;
   }
   for (double l : capture_levels) {
     if (l > *flat_levels.begin() && l < *flat_levels.rbegin()) out->heldout_levels.push_back(l);
   }
   if (out->heldout_levels.empty()) {
-    out->notes.push_back("photometry: skipped, no capture level lies strictly inside the flats' levels (add a dark frame or a third level)");
+    out->notes.push_back(
+        "photometry: skipped, no capture level lies strictly inside the flats' levels (add a dark "
+        "frame or a third level)");
     return;
   }
   const bool with_dark = manifest.FlatAt(0.0) != nullptr;
@@ -360,23 +395,27 @@ void ComparePhotometry(const detect::CaptureManifest& manifest, const detect::Ma
   for (const detect::ManifestImage& m : manifest.captures) {
     if (m.level > 0 && !stack_paths.count(m.level)) stack_paths[m.level] = m.path;
   }
-  std::map<double, cv::Mat> stack;  // read when first needed; an unreadable one fails those rows only
-  const int flat_count = static_cast<int>(std::count_if(manifest.flats.begin(), manifest.flats.end(),
-                                                        [](const detect::ManifestImage& f) { return f.level > 0; }));
+  std::map<double, cv::Mat>
+      stack;  // read when first needed; an unreadable one fails those rows only
+  const int flat_count =
+      static_cast<int>(std::count_if(manifest.flats.begin(), manifest.flats.end(),
+                                     [](const detect::ManifestImage& f) { return f.level > 0; }));
   const double pixels = static_cast<double>(out->width) * out->height;
 
   Accumulator orthocal, flat_field;
   orthocal.row.method = "orthocal";
   flat_field.row.method = "flat-field";
   std::map<ResponseMethod, Accumulator> response;
-  for (ResponseMethod m : {ResponseMethod::kDebevec, ResponseMethod::kRobertson}) response[m].row.method = ResponseName(m);
+  for (ResponseMethod m : {ResponseMethod::kDebevec, ResponseMethod::kRobertson})
+    response[m].row.method = ResponseName(m);
 
   // fold: the held-out level, or −1 for the fit to every level.
   std::vector<double> folds = {-1.0};
   folds.insert(folds.end(), out->heldout_levels.begin(), out->heldout_levels.end());
   for (const double held_level : folds) {
     const bool full = held_level < 0;
-    say(full ? "photometry: fitting every method to every level" : "photometry: holding out level " + Fixed(held_level, 4));
+    say(full ? "photometry: fitting every method to every level"
+             : "photometry: holding out level " + Fixed(held_level, 4));
     std::set<double> train_levels;
     for (double l : capture_levels) {
       if (l != held_level) train_levels.insert(l);
@@ -387,26 +426,33 @@ void ComparePhotometry(const detect::CaptureManifest& manifest, const detect::Ma
       if (o.intensity && (full ? o.level > 0 : o.level == held_level)) scored.push_back(&o);
     }
     auto target = [&](Accumulator& a) { return full ? &a.fit : &a.held; };
-    auto relative = [](double estimate, double level) { return 100.0 * (estimate - level) / level; };
+    auto relative = [](double estimate, double level) {
+      return 100.0 * (estimate - level) / level;
+    };
 
     // orthocal: calibrate on the remaining levels, then the level inverse.
     try {
       const auto t0 = Clock::now();
       calib::CalibrationOptions o;
       o.forward_degrees = options.degrees;
-      const calib::Calibration cal = calib::Calibrate(full ? detections : WithoutLevel(detections, held_level), o);
+      const calib::Calibration cal =
+          calib::Calibrate(full ? detections : WithoutLevel(detections, held_level), o);
       const double ms = MsSince(t0);
       const calib::FittedComponent* level = cal.Inverse("level");
       const calib::FittedComponent* intensity = cal.Forward("intensity");
-      if (!level || !intensity) throw InputError("the calibration has no level inverse with these levels");
+      if (!level || !intensity)
+        throw InputError("the calibration has no level inverse with these levels");
       const PolynomialMap& map = level->fit.map();
-      for (const Obs* q : scored) target(orthocal)->Add(relative(map.Evaluate(Eigen::Vector3d(q->pixel_x, q->pixel_y, *q->intensity))[0], q->level));
+      for (const Obs* q : scored)
+        target(orthocal)->Add(relative(
+            map.Evaluate(Eigen::Vector3d(q->pixel_x, q->pixel_y, *q->intensity))[0], q->level));
       if (full) {
         orthocal.row.fit_ms = ms;
         orthocal.row.params = Terms(*intensity) + Terms(*level);
-        orthocal.row.note = "intensity " + calib::DegreesLabel(intensity->degrees, intensity->board_total) + ", level inverse " +
-                            calib::DegreesLabel(level->degrees, level->board_total) +
-                            (cal.dark_used ? ", dark frame used" : "") + " (fit_ms: the whole calibration)";
+        orthocal.row.note =
+            "intensity " + calib::DegreesLabel(intensity->degrees, intensity->board_total) +
+            ", level inverse " + calib::DegreesLabel(level->degrees, level->board_total) +
+            (cal.dark_used ? ", dark frame used" : "") + " (fit_ms: the whole calibration)";
       }
     } catch (const InputError& e) {
       orthocal.Fail(e.what());
@@ -439,27 +485,34 @@ void ComparePhotometry(const detect::CaptureManifest& manifest, const detect::Ma
       const auto it = at.find(q->tag * 4 + q->corner);
       if (it == at.end()) continue;
       const double f = it->second, d = with_dark && q->dark ? *q->dark : 0.0;
-      if (f - d > 0) target(flat_field)->Add(relative(reference * (*q->intensity - d) / (f - d), q->level));
+      if (f - d > 0)
+        target(flat_field)->Add(relative(reference * (*q->intensity - d) / (f - d), q->level));
       for (auto& [m, curve] : curves) {
         const double scale = 255.0 / full_scale;
         const double r = curve.Evaluate(f * scale);
-        if (r > 0) target(response[m])->Add(relative(reference * curve.Evaluate(*q->intensity * scale) / r, q->level));
+        if (r > 0)
+          target(response[m])
+              ->Add(relative(reference * curve.Evaluate(*q->intensity * scale) / r, q->level));
       }
     }
     if (full) {
       const int flats = flat_count + (with_dark ? 1 : 0);
       flat_field.row.params = static_cast<int>(pixels) * flats;
       flat_field.row.fit_ms = 0.0;
-      flat_field.row.note = std::string("nearest flat") + (with_dark ? ", dark frame subtracted" : "") +
+      flat_field.row.note = std::string("nearest flat") +
+                            (with_dark ? ", dark frame subtracted" : "") +
                             "; params: one per pixel per flat";
       for (auto& [m, a] : response) {
         a.row.params = 256 + static_cast<int>(pixels) * flat_count;
         a.row.fit_ms = curve_ms.count(m) ? curve_ms[m] : 0.0;
-        a.row.note = "response from one capture per level (levels as exposure times), nearest flat as the gain map";
+        a.row.note =
+            "response from one capture per level (levels as exposure times), nearest flat as the "
+            "gain map";
       }
     }
   }
-  for (Accumulator* a : {&orthocal, &flat_field, &response[ResponseMethod::kDebevec], &response[ResponseMethod::kRobertson]}) {
+  for (Accumulator* a : {&orthocal, &flat_field, &response[ResponseMethod::kDebevec],
+                         &response[ResponseMethod::kRobertson]}) {
     a->row.kind = "photometry";
     a->row.unit = "%";
     out->rows.push_back(a->Finish());
@@ -475,8 +528,9 @@ const ComparisonRow* Comparison::Row(const std::string& method) const {
   return nullptr;
 }
 
-Comparison Compare(const detect::CaptureManifest& manifest, const detect::ManifestDetection& detections,
-                   const CompareOptions& options, const std::function<void(const std::string&)>& progress) {
+Comparison Compare(const detect::CaptureManifest& manifest,
+                   const detect::ManifestDetection& detections, const CompareOptions& options,
+                   const std::function<void(const std::string&)>& progress) {
   auto say = [&](const std::string& m) {
     if (progress) progress(m);
   };
@@ -492,7 +546,9 @@ Comparison Compare(const detect::CaptureManifest& manifest, const detect::Manife
   GeometryData data;
   data.obs = calib::CornerObservations(detections);
   if (data.obs.empty()) {
-    throw InputError(detections.manifest + ": no corners were detected in any capture; check the target spec and the images");
+    throw InputError(
+        detections.manifest +
+        ": no corners were detected in any capture; check the target spec and the images");
   }
   std::set<int> tags;
   for (const Obs& o : data.obs) tags.insert(o.tag);
@@ -501,12 +557,14 @@ Comparison Compare(const detect::CaptureManifest& manifest, const detect::Manife
   if (detections.multi_pose) {
     // Many views: the camera models, folded by view; no brightness lattice.
     if (options.geometry) CompareViews(detections, options, &out, say);
-    if (options.photometry) out.notes.push_back("photometry: skipped, a multi-pose set has no brightness lattice");
+    if (options.photometry)
+      out.notes.push_back("photometry: skipped, a multi-pose set has no brightness lattice");
     return out;
   }
   if (options.folds < 2 || options.folds > out.tags) {
-    throw InputError("folds " + std::to_string(options.folds) + ": give 2 to " + std::to_string(out.tags) +
-                     " (the number of " + (detections.target.is_chessboard() ? "corners" : "tags") + " detected)");
+    throw InputError("folds " + std::to_string(options.folds) + ": give 2 to " +
+                     std::to_string(out.tags) + " (the number of " +
+                     (detections.target.is_chessboard() ? "corners" : "tags") + " detected)");
   }
   int rank = 0;
   for (int tag : tags) data.fold_of_tag[tag] = rank++ % options.folds;
@@ -517,7 +575,9 @@ Comparison Compare(const detect::CaptureManifest& manifest, const detect::Manife
 
 std::string ToJson(const Comparison& c) {
   using Json = nlohmann::ordered_json;
-  auto figure = [](const ComparisonRow& r, double v) { return r.error.empty() && std::isfinite(v) ? Json(v) : Json(nullptr); };
+  auto figure = [](const ComparisonRow& r, double v) {
+    return r.error.empty() && std::isfinite(v) ? Json(v) : Json(nullptr);
+  };
   Json rows = Json::array();
   for (const ComparisonRow& r : c.rows) {
     Json j = {{"method", r.method},
@@ -537,7 +597,10 @@ std::string ToJson(const Comparison& c) {
     }
     if (r.search_ms) j["search_ms"] = *r.search_ms;
     if (r.intrinsics && r.error.empty()) {
-      j["intrinsics"] = {{"fx", (*r.intrinsics)[0]}, {"fy", (*r.intrinsics)[1]}, {"cx", (*r.intrinsics)[2]}, {"cy", (*r.intrinsics)[3]}};
+      j["intrinsics"] = {{"fx", (*r.intrinsics)[0]},
+                         {"fy", (*r.intrinsics)[1]},
+                         {"cx", (*r.intrinsics)[2]},
+                         {"cy", (*r.intrinsics)[3]}};
       j["dist"] = r.dist;
     }
     if (!r.note.empty()) j["note"] = r.note;
@@ -564,8 +627,9 @@ std::string ToJson(const Comparison& c) {
 }
 
 std::string ToText(const Comparison& c) {
-  std::string s = c.manifest + ": " + std::to_string(c.captures) + " capture(s), " + std::to_string(c.tags) + " tags or corners, " +
-                  std::to_string(c.observations) + " corner observations, " +
+  std::string s = c.manifest + ": " + std::to_string(c.captures) + " capture(s), " +
+                  std::to_string(c.tags) + " tags or corners, " + std::to_string(c.observations) +
+                  " corner observations, " +
                   (c.multi_pose ? std::to_string(c.views) + " views" : "one pose") + "\n";
   auto table = [&](const std::string& kind, const std::string& title) {
     bool any = false;
@@ -573,8 +637,9 @@ std::string ToText(const Comparison& c) {
     if (!any) return;
     const bool geometry = kind == "geometry";
     char line[256];
-    std::snprintf(line, sizeof line, "\n%s\n  %-20s %8s %9s %12s %12s %s%9s\n", title.c_str(), "method", "params", "fit RMS",
-                  "held-out RMS", "held-out max", geometry ? " outside RMS" : "", "fit ms");
+    std::snprintf(line, sizeof line, "\n%s\n  %-20s %8s %9s %12s %12s %s%9s\n", title.c_str(),
+                  "method", "params", "fit RMS", "held-out RMS", "held-out max",
+                  geometry ? " outside RMS" : "", "fit ms");
     s += line;
     for (const ComparisonRow& r : c.rows) {
       if (r.kind != kind) continue;
@@ -584,18 +649,24 @@ std::string ToText(const Comparison& c) {
         continue;
       }
       const int digits = geometry ? 4 : 3;
-      const std::string outside = !geometry ? "" : r.outside_points ? " " + Pad(Fixed(r.outside_rms, digits), 11) : " " + Pad("-", 11);
+      const std::string outside = !geometry          ? ""
+                                  : r.outside_points ? " " + Pad(Fixed(r.outside_rms, digits), 11)
+                                                     : " " + Pad("-", 11);
       const std::string held = r.heldout_points ? Fixed(r.heldout_rms, digits) : "-";
       const std::string held_max = r.heldout_points ? Fixed(r.heldout_max, digits) : "-";
-      std::snprintf(line, sizeof line, "  %-20s %8d %9s %12s %12s %s%9s\n", r.method.c_str(), r.params, Fixed(r.fit_rms, digits).c_str(),
-                    held.c_str(), held_max.c_str(), outside.c_str(), Fixed(r.fit_ms, 1).c_str());
+      std::snprintf(line, sizeof line, "  %-20s %8d %9s %12s %12s %s%9s\n", r.method.c_str(),
+                    r.params, Fixed(r.fit_rms, digits).c_str(), held.c_str(), held_max.c_str(),
+                    outside.c_str(), Fixed(r.fit_ms, 1).c_str());
       s += line;
     }
   };
-  table("geometry", c.multi_pose ? "geometry, px (" + std::to_string(c.folds) + "-fold by view over " + std::to_string(c.views) +
-                                       " views; a held-out view's pose from half its corners, scored on the other half, and back)"
+  table("geometry", c.multi_pose ? "geometry, px (" + std::to_string(c.folds) +
+                                       "-fold by view over " + std::to_string(c.views) +
+                                       " views; a held-out view's pose from half its corners, "
+                                       "scored on the other half, and back)"
                                  : "geometry, px (" + std::to_string(c.folds) +
-                                       "-fold by tag; held-out: corners inside the training corners' hull; outside: beyond it)");
+                                       "-fold by tag; held-out: corners inside the training "
+                                       "corners' hull; outside: beyond it)");
   std::string levels;
   for (double l : c.heldout_levels) levels += (levels.empty() ? "" : ", ") + Fixed(l, 3);
   table("photometry", "photometry, % of the true level (leave-one-level-out over " + levels + ")");
@@ -608,7 +679,9 @@ std::string ToText(const Comparison& c) {
         best = &r;
       }
     }
-    if (best) s += "\nbest held-out " + kind + ": " + best->method + " (" + Fixed(best->heldout_rms, 4) + " " + best->unit + ")";
+    if (best)
+      s += "\nbest held-out " + kind + ": " + best->method + " (" + Fixed(best->heldout_rms, 4) +
+           " " + best->unit + ")";
   }
   s += "\n";
   for (const std::string& n : c.notes) s += "note: " + n + "\n";

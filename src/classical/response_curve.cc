@@ -22,7 +22,8 @@ double ResponseCurve::Evaluate(double value8) const {
   return (1 - t) * table[static_cast<size_t>(i)] + t * table[static_cast<size_t>(i) + 1];
 }
 
-ResponseCurve FitResponse(ResponseMethod method, const std::vector<cv::Mat>& images, const std::vector<double>& times) {
+ResponseCurve FitResponse(ResponseMethod method, const std::vector<cv::Mat>& images,
+                          const std::vector<double>& times) {
   const std::string name = ResponseName(method);
   if (images.size() < 2 || images.size() != times.size()) {
     throw InputError(name + ": needs at least two images with one exposure (level) each");
@@ -58,24 +59,30 @@ ResponseCurve FitResponse(ResponseMethod method, const std::vector<cv::Mat>& ima
   ResponseCurve curve;
   // One curve per channel, all the same for a gray stack: channel 0.
   response = response.reshape(1, static_cast<int>(response.total()));
-  for (int i = 0; i < response.rows && i < 256; ++i) curve.table.push_back(response.at<float>(i, 0));
-  if (curve.table.size() != 256) throw InputError(name + ": OpenCV returned a response of the wrong size");
+  for (int i = 0; i < response.rows && i < 256; ++i)
+    curve.table.push_back(response.at<float>(i, 0));
+  if (curve.table.size() != 256)
+    throw InputError(name + ": OpenCV returned a response of the wrong size");
   // Robertson leaves values that no pixel had undefined (0/0): they are interpolated linearly from
   // the nearest defined values on either side (held at the nearest one beyond the ends).
   std::vector<int> defined;
   for (int i = 0; i < 256; ++i) {
     if (std::isfinite(curve.table[static_cast<size_t>(i)])) defined.push_back(i);
   }
-  if (defined.size() < 2) throw InputError(name + ": OpenCV returned a response defined at fewer than two values");
+  if (defined.size() < 2)
+    throw InputError(name + ": OpenCV returned a response defined at fewer than two values");
   for (int i = 0; i < 256; ++i) {
     if (std::isfinite(curve.table[static_cast<size_t>(i)])) continue;
     const auto hi = std::lower_bound(defined.begin(), defined.end(), i);
-    if (hi == defined.begin()) curve.table[static_cast<size_t>(i)] = curve.table[static_cast<size_t>(*hi)];
-    else if (hi == defined.end()) curve.table[static_cast<size_t>(i)] = curve.table[static_cast<size_t>(defined.back())];
+    if (hi == defined.begin())
+      curve.table[static_cast<size_t>(i)] = curve.table[static_cast<size_t>(*hi)];
+    else if (hi == defined.end())
+      curve.table[static_cast<size_t>(i)] = curve.table[static_cast<size_t>(defined.back())];
     else {
       const int a = *(hi - 1), b = *hi;
       const double t = static_cast<double>(i - a) / (b - a);
-      curve.table[static_cast<size_t>(i)] = (1 - t) * curve.table[static_cast<size_t>(a)] + t * curve.table[static_cast<size_t>(b)];
+      curve.table[static_cast<size_t>(i)] =
+          (1 - t) * curve.table[static_cast<size_t>(a)] + t * curve.table[static_cast<size_t>(b)];
     }
   }
   return curve;

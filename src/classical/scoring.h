@@ -25,7 +25,9 @@ using camera::View;
 
 using Clock = std::chrono::steady_clock;
 
-inline double MsSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+inline double MsSince(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
 
 // v with `digits` decimals.
 inline std::string Fixed(double v, int digits) {

@@ -3,29 +3,28 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <cstdlib>
-#include <filesystem>
-#include <fstream>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
 #include <map>
 #include <set>
 
+#include <nlohmann/json.hpp>
+
+#include "mrcal_baseline_script.h"
 #include "orthocal/calib/observations.h"
 #include "orthocal/camera/camera_calibration.h"
 #include "orthocal/camera/opencv_camera.h"
 #include "orthocal/classical/view_pose.h"
 #include "orthocal/core/error.h"
 #include "orthocal/io/atomic_file.h"
-#include "mrcal_baseline_script.h"
 #include "scoring.h"
-
-#include <nlohmann/json.hpp>
 
 namespace orthocal::classical {
 namespace {
-
 
 // One view's corners, and the halves they are split into: by the physical corner's rank among
 // the view's corners (so that one corner at several levels stays in one half), even and odd.
@@ -49,7 +48,9 @@ HeldView HeldOut(const std::vector<calib::CornerObservation>& obs, int view) {
   std::vector<int> sorted = keys;
   std::sort(sorted.begin(), sorted.end());
   sorted.erase(std::unique(sorted.begin(), sorted.end()), sorted.end());
-  for (int k : keys) h.half.push_back(static_cast<int>(std::lower_bound(sorted.begin(), sorted.end(), k) - sorted.begin()) % 2);
+  for (int k : keys)
+    h.half.push_back(
+        static_cast<int>(std::lower_bound(sorted.begin(), sorted.end(), k) - sorted.begin()) % 2);
   return h;
 }
 
@@ -77,8 +78,9 @@ void ScoreView(const Method& method, const HeldView& v, Errors* errors) {
     }
     if (board.size() < 4) continue;
     // One level per view in practice; the pose is shared by the view's levels.
-    const std::array<double, 6> pose = FitViewPose(
-        [&](const Eigen::Vector3d& p) { return method.project(p, level); }, board, normalised, pixel);
+    const std::array<double, 6> pose =
+        FitViewPose([&](const Eigen::Vector3d& p) { return method.project(p, level); }, board,
+                    normalised, pixel);
     for (size_t i = 0; i < v.board.size(); ++i) {
       if (v.half[i] == fit_half) continue;
       const auto q = method.project(ApplyPose(pose, v.board[i]), v.level[i]);
@@ -90,7 +92,8 @@ void ScoreView(const Method& method, const HeldView& v, Errors* errors) {
 Method OfCameraModel(const model::CameraModel& m) {
   Method out;
   out.project = [&m](const Eigen::Vector3d& p, double level) { return m.Project(p, level); };
-  out.normalise = [&m](const Eigen::Vector2d& pixel, double level) -> std::optional<Eigen::Vector2d> {
+  out.normalise = [&m](const Eigen::Vector2d& pixel,
+                       double level) -> std::optional<Eigen::Vector2d> {
     const auto ray = m.Unproject(pixel, level);
     if (!ray || ray->z() < 0.2) return std::nullopt;
     return Eigen::Vector2d(ray->x() / ray->z(), ray->y() / ray->z());
@@ -111,7 +114,8 @@ Method OfOpenCv(const CameraFit& fit) {
 }
 
 // The detections of the views not in `held`.
-detect::ManifestDetection Training(const detect::ManifestDetection& d, const std::set<std::string>& held) {
+detect::ManifestDetection Training(const detect::ManifestDetection& d,
+                                   const std::set<std::string>& held) {
   detect::ManifestDetection out = d;
   out.captures.clear();
   for (const detect::CaptureDetection& c : d.captures) {
@@ -128,7 +132,8 @@ std::string MrcalPython() {
   static const std::string python = [] {
     const char* candidate = "/usr/bin/python3";
     if (::access(candidate, X_OK) != 0) return std::string();
-    const std::string probe = std::string(candidate) + " -c 'import mrcal, cv2, numpy' >/dev/null 2>&1";
+    const std::string probe =
+        std::string(candidate) + " -c 'import mrcal, cv2, numpy' >/dev/null 2>&1";
     return std::system(probe.c_str()) == 0 ? std::string(candidate) : std::string();
   }();
   return python;
@@ -137,14 +142,16 @@ std::string MrcalPython() {
 // mrcal's OPENCV8 and splined stereographic models on one fold (src/classical/mrcal_baseline.py):
 // the training views seeded with OpenCV's rational fit, the held-out views scored by the same
 // protocol. Returns its JSON output, or {"error": …}.
-nlohmann::json RunMrcal(const std::string& python, const std::vector<View>& train, const std::vector<CameraFit::Pose>& poses,
-                        const CameraFit& seed, const std::vector<HeldView>& held, int width, int height) {
+nlohmann::json RunMrcal(const std::string& python, const std::vector<View>& train,
+                        const std::vector<CameraFit::Pose>& poses, const CameraFit& seed,
+                        const std::vector<HeldView>& held, int width, int height) {
   namespace fs = std::filesystem;
   nlohmann::json in;
   in["width"] = width;
   in["height"] = height;
   in["models"] = {"opencv8", "splined"};
-  in["seed"] = {{"fx", seed.fx}, {"fy", seed.fy}, {"cx", seed.cx}, {"cy", seed.cy}, {"dist", seed.dist}};
+  in["seed"] = {
+      {"fx", seed.fx}, {"fy", seed.fy}, {"cx", seed.cx}, {"cy", seed.cy}, {"dist", seed.dist}};
   for (size_t v = 0; v < train.size(); ++v) {
     nlohmann::json board = nlohmann::json::array(), pixel = nlohmann::json::array();
     for (size_t i = 0; i < train[v].board.size(); ++i) {
@@ -164,10 +171,12 @@ nlohmann::json RunMrcal(const std::string& python, const std::vector<View>& trai
   }
   const fs::path dir = fs::temp_directory_path() / ("orthocal_mrcal_" + std::to_string(::getpid()));
   fs::create_directories(dir);
-  const fs::path script = dir / "mrcal_baseline.py", input = dir / "in.json", output = dir / "out.json";
+  const fs::path script = dir / "mrcal_baseline.py", input = dir / "in.json",
+                 output = dir / "out.json";
   std::ofstream(script) << kMrcalBaselineScript;
   std::ofstream(input) << in.dump();
-  const std::string command = python + " " + script.string() + " " + input.string() + " " + output.string() + " 2>/dev/null";
+  const std::string command = python + " " + script.string() + " " + input.string() + " " +
+                              output.string() + " 2>/dev/null";
   nlohmann::json out;
   if (std::system(command.c_str()) != 0 || !fs::exists(output)) {
     out = {{"error", "mrcal's run failed"}};
@@ -185,8 +194,8 @@ nlohmann::json RunMrcal(const std::string& python, const std::vector<View>& trai
 
 }  // namespace
 
-void CompareViews(const detect::ManifestDetection& detections, const CompareOptions& options, Comparison* out,
-                  const std::function<void(const std::string&)>& say) {
+void CompareViews(const detect::ManifestDetection& detections, const CompareOptions& options,
+                  Comparison* out, const std::function<void(const std::string&)>& say) {
   const std::vector<std::string> ids = calib::ViewIds(detections);
   const std::vector<calib::CornerObservation> obs = calib::CornerObservations(detections);
   const int k = options.folds;
@@ -203,7 +212,9 @@ void CompareViews(const detect::ManifestDetection& detections, const CompareOpti
     order.push_back("mrcal-opencv8");
     order.push_back("mrcal-splined");
   } else {
-    out->notes.push_back("mrcal: not compared, Debian's python3 with mrcal is not installed (apt install python3-mrcal)");
+    out->notes.push_back(
+        "mrcal: not compared, Debian's python3 with mrcal is not installed (apt install "
+        "python3-mrcal)");
   }
   for (const std::string& m : order) {
     acc[m].row.method = m;
@@ -217,7 +228,8 @@ void CompareViews(const detect::ManifestDetection& detections, const CompareOpti
   cv_options.fix_aspect_ratio = false;
   for (int fold = -1; fold < k; ++fold) {
     const bool full = fold < 0;
-    say(full ? "geometry: fitting every method to every view" : "geometry: fold " + std::to_string(fold + 1) + " of " + std::to_string(k));
+    say(full ? "geometry: fitting every method to every view"
+             : "geometry: fold " + std::to_string(fold + 1) + " of " + std::to_string(k));
     std::set<std::string> held;
     std::vector<int> held_views;
     for (size_t v = 0; v < ids.size(); ++v) {
@@ -227,7 +239,8 @@ void CompareViews(const detect::ManifestDetection& detections, const CompareOpti
       }
     }
     const detect::ManifestDetection training = full ? detections : Training(detections, held);
-    std::optional<CameraFit> orthocal_seed;  // orthocal's poses and pinhole at the axis: mrcal's start where OpenCV's fails
+    std::optional<CameraFit> orthocal_seed;  // orthocal's poses and pinhole at the axis: mrcal's
+                                             // start where OpenCV's fails
     // orthocal, and the joint Ceres refinement of the same model from the same start.
     try {
       camera::CameraCalibrationOptions o = options.camera;
@@ -236,7 +249,8 @@ void CompareViews(const detect::ManifestDetection& detections, const CompareOpti
       const camera::CameraCalibration c = camera::CalibrateCamera(training, o);
       {
         Eigen::Matrix2d j;
-        const Eigen::Vector2d axis = c.model.Forward(Eigen::Vector2d::Zero(), c.model.gauge_level, &j);
+        const Eigen::Vector2d axis =
+            c.model.Forward(Eigen::Vector2d::Zero(), c.model.gauge_level, &j);
         CameraFit f;
         f.model = CameraModelKind::kBrown5;
         f.fx = j(0, 0), f.fy = j(1, 1), f.cx = axis.x(), f.cy = axis.y();
@@ -245,7 +259,8 @@ void CompareViews(const detect::ManifestDetection& detections, const CompareOpti
         for (const model::CameraView& v : c.model.views) {
           if (v.excluded || v.corners == 0) continue;
           const model::ViewPose& p = v.camera_from_board;
-          f.poses.push_back({p.rotation.x(), p.rotation.y(), p.rotation.z(), p.translation.x(), p.translation.y(), p.translation.z()});
+          f.poses.push_back({p.rotation.x(), p.rotation.y(), p.rotation.z(), p.translation.x(),
+                             p.translation.y(), p.translation.z()});
         }
         if (f.poses.size() == c.model.views.size()) orthocal_seed = f;
       }
@@ -264,7 +279,9 @@ void CompareViews(const detect::ManifestDetection& detections, const CompareOpti
           a.row.note = model::CoreName(c.model.core) + " core, degree " + std::to_string(c.degree) +
                        (c.radial > c.degree ? " + radial to " + std::to_string(c.radial) : "") +
                        (joint ? ", solved jointly by Ceres from the alternation's start" : "") +
-                       (c.model.outliers.empty() ? "" : ", " + std::to_string(c.model.outliers.size()) + " outlier corners excluded");
+                       (c.model.outliers.empty() ? ""
+                                                 : ", " + std::to_string(c.model.outliers.size()) +
+                                                       " outlier corners excluded");
           continue;
         }
         const Method method = OfCameraModel(m);
@@ -293,10 +310,13 @@ void CompareViews(const detect::ManifestDetection& detections, const CompareOpti
     for (CameraModelKind kind : AllCameraModels()) {
       Accumulator& a = acc[ModelName(kind)];
       try {
-        if (views.size() < 2) throw InputError(ModelName(kind) + ": fewer than 2 training views with 6 corners");
+        if (views.size() < 2)
+          throw InputError(ModelName(kind) + ": fewer than 2 training views with 6 corners");
         const auto t0 = Clock::now();
         const CameraFit fit = FitCamera(kind, views, out->width, out->height, cv_options);
-        if (kind != CameraModelKind::kFisheye4 && std::isfinite(fit.rms) && (!seed || fit.rms < seed->rms)) seed = fit;
+        if (kind != CameraModelKind::kFisheye4 && std::isfinite(fit.rms) &&
+            (!seed || fit.rms < seed->rms))
+          seed = fit;
         const double ms = MsSince(t0);
         if (full) {
           a.row.params = fit.params;
@@ -305,7 +325,8 @@ void CompareViews(const detect::ManifestDetection& detections, const CompareOpti
           a.row.fit_ms = ms;
           a.row.intrinsics = std::array<double, 4>{fit.fx, fit.fy, fit.cx, fit.cy};
           a.row.dist = fit.dist;
-          a.row.note = fit.flags + "; OpenCV's RMS " + Fixed(fit.rms, 4) + " px over " + std::to_string(views.size()) + " views";
+          a.row.note = fit.flags + "; OpenCV's RMS " + Fixed(fit.rms, 4) + " px over " +
+                       std::to_string(views.size()) + " views";
 
           continue;
         }
@@ -318,17 +339,21 @@ void CompareViews(const detect::ManifestDetection& detections, const CompareOpti
     // mrcal, seeded with OpenCV's best fit of the pinhole family, or (where that is off by more
     // than a pixel) with orthocal's poses and its pinhole at the axis.
     if (!python.empty()) {
-      if ((!seed || !(seed->rms < 1.0)) && orthocal_seed && orthocal_seed->poses.size() == views.size()) seed = orthocal_seed;
+      if ((!seed || !(seed->rms < 1.0)) && orthocal_seed &&
+          orthocal_seed->poses.size() == views.size())
+        seed = orthocal_seed;
       if (!seed) {
         acc["mrcal-opencv8"].Fail("no OpenCV fit to seed mrcal from");
         acc["mrcal-splined"].Fail("no OpenCV fit to seed mrcal from");
       } else {
-        say(full ? "geometry: mrcal on every view" : "geometry: mrcal, fold " + std::to_string(fold + 1));
+        say(full ? "geometry: mrcal on every view"
+                 : "geometry: mrcal, fold " + std::to_string(fold + 1));
         std::vector<HeldView> held_out;
         if (!full) {
           for (int v : held_views) held_out.push_back(HeldOut(obs, v));
         }
-        const nlohmann::json r = RunMrcal(python, views, seed->poses, *seed, held_out, out->width, out->height);
+        const nlohmann::json r =
+            RunMrcal(python, views, seed->poses, *seed, held_out, out->width, out->height);
         for (const char* model : {"opencv8", "splined"}) {
           Accumulator& a = acc[std::string("mrcal-") + model];
           if (r.contains("error")) {
@@ -341,9 +366,11 @@ void CompareViews(const detect::ManifestDetection& detections, const CompareOpti
             a.row.fit_rms = m.at("fit_rms").get<double>();
             a.row.fit_points = static_cast<int>(obs.size());
             a.row.fit_ms = m.at("ms").get<double>();
-            a.row.note = std::string(model) == "splined" ? "mrcal " + m.value("lensmodel", std::string()) +
-                                                               ", from the OPENCV8 fit; regularised, no outlier rejection"
-                                                         : "mrcal LENSMODEL_OPENCV8, from " + ModelName(seed->model) + "; regularised";
+            a.row.note =
+                std::string(model) == "splined"
+                    ? "mrcal " + m.value("lensmodel", std::string()) +
+                          ", from the OPENCV8 fit; regularised, no outlier rejection"
+                    : "mrcal LENSMODEL_OPENCV8, from " + ModelName(seed->model) + "; regularised";
             continue;
           }
           for (double e : m.at("errors")) a.held.Add(e);

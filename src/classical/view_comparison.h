@@ -13,7 +13,7 @@ namespace orthocal::classical {
 
 // Adds the geometry rows of orthocal, ceres-joint and OpenCV's four models to `out`. Throws
 // InputError for folds outside [2, views].
-void CompareViews(const detect::ManifestDetection& detections, const CompareOptions& options, Comparison* out,
-                  const std::function<void(const std::string&)>& say);
+void CompareViews(const detect::ManifestDetection& detections, const CompareOptions& options,
+                  Comparison* out, const std::function<void(const std::string&)>& say);
 
 }  // namespace orthocal::classical

@@ -12,12 +12,14 @@ namespace orthocal::classical {
 namespace {
 
 // Residuals of all corners (2 per corner); a corner the method cannot project counts 1e3 px.
-Eigen::VectorXd Residuals(const Projection& project, const std::array<double, 6>& pose, const std::vector<Eigen::Vector3d>& board,
+Eigen::VectorXd Residuals(const Projection& project, const std::array<double, 6>& pose,
+                          const std::vector<Eigen::Vector3d>& board,
                           const std::vector<Eigen::Vector2d>& pixel) {
   Eigen::VectorXd r(2 * static_cast<Eigen::Index>(board.size()));
   for (size_t i = 0; i < board.size(); ++i) {
     const auto p = project(ApplyPose(pose, board[i]));
-    const Eigen::Vector2d d = p && p->allFinite() ? Eigen::Vector2d(*p - pixel[i]) : Eigen::Vector2d(1e3, 1e3);
+    const Eigen::Vector2d d =
+        p && p->allFinite() ? Eigen::Vector2d(*p - pixel[i]) : Eigen::Vector2d(1e3, 1e3);
     r.segment<2>(2 * static_cast<Eigen::Index>(i)) = d;
   }
   return r;
@@ -28,11 +30,13 @@ Eigen::VectorXd Residuals(const Projection& project, const std::array<double, 6>
 Eigen::Vector3d ApplyPose(const std::array<double, 6>& pose, const Eigen::Vector3d& board) {
   const Eigen::Vector3d r(pose[0], pose[1], pose[2]);
   const double angle = r.norm();
-  const Eigen::Matrix3d rot = angle > 0 ? Eigen::AngleAxisd(angle, r / angle).toRotationMatrix() : Eigen::Matrix3d::Identity();
+  const Eigen::Matrix3d rot = angle > 0 ? Eigen::AngleAxisd(angle, r / angle).toRotationMatrix()
+                                        : Eigen::Matrix3d::Identity();
   return rot * board + Eigen::Vector3d(pose[3], pose[4], pose[5]);
 }
 
-std::array<double, 6> FitViewPose(const Projection& project, const std::vector<Eigen::Vector3d>& board,
+std::array<double, 6> FitViewPose(const Projection& project,
+                                  const std::vector<Eigen::Vector3d>& board,
                                   const std::vector<std::optional<Eigen::Vector2d>>& normalised,
                                   const std::vector<Eigen::Vector2d>& pixel) {
   std::vector<cv::Point3d> object;
@@ -44,7 +48,9 @@ std::array<double, 6> FitViewPose(const Projection& project, const std::vector<E
     image.emplace_back(normalised[i]->x(), normalised[i]->y());
     planar = planar && board[i].z() == 0;
   }
-  if (object.size() < 4) throw InputError("a held-out pose needs 4 corners with a start, got " + std::to_string(object.size()));
+  if (object.size() < 4)
+    throw InputError("a held-out pose needs 4 corners with a start, got " +
+                     std::to_string(object.size()));
   cv::Mat rvec, tvec;
   try {
     cv::solvePnP(object, image, cv::Mat::eye(3, 3, CV_64F), cv::Mat(), rvec, tvec, false,
@@ -77,7 +83,8 @@ std::array<double, 6> FitViewPose(const Projection& project, const std::vector<E
       const Eigen::VectorXd rn = Residuals(project, next, board, pixel);
       if (rn.squaredNorm() < cost) {
         const double gain = cost - rn.squaredNorm();
-        pose = next, r = rn, cost = rn.squaredNorm(), lambda = std::max(1e-10, lambda / 10), improved = true;
+        pose = next, r = rn, cost = rn.squaredNorm(), lambda = std::max(1e-10, lambda / 10),
+        improved = true;
         if (gain < 1e-14 * std::max(cost, 1e-30) || step.norm() < 1e-12) return pose;
       } else {
         lambda *= 10;

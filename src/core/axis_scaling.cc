@@ -38,7 +38,8 @@ AxisScaling AxisScaling::FromPoints(const Eigen::MatrixXd& points) {
     throw InputError("axis scaling: no points to take the ranges from");
   }
   if (!points.allFinite()) throw InputError("axis scaling: the points have non-finite coordinates");
-  return FromBounds(points.colwise().minCoeff().transpose(), points.colwise().maxCoeff().transpose());
+  return FromBounds(points.colwise().minCoeff().transpose(),
+                    points.colwise().maxCoeff().transpose());
 }
 
 AxisScaling AxisScaling::FromCenterAndHalfRange(const Eigen::VectorXd& center,

@@ -112,12 +112,12 @@ ExponentSet ExponentSet::DownwardClosed(int dims, std::vector<MultiIndex> terms)
   }
   for (const MultiIndex& t : terms) {
     if (static_cast<int>(t.size()) != dims) {
-      throw InputError("exponent set: term " + FormatTerm(t) + " has " +
-                       std::to_string(t.size()) + " exponents, expected " +
-                       std::to_string(dims));
+      throw InputError("exponent set: term " + FormatTerm(t) + " has " + std::to_string(t.size()) +
+                       " exponents, expected " + std::to_string(dims));
     }
     for (int e : t) {
-      if (e < 0) throw InputError("exponent set: term " + FormatTerm(t) + " has a negative exponent");
+      if (e < 0)
+        throw InputError("exponent set: term " + FormatTerm(t) + " has a negative exponent");
     }
   }
   std::sort(terms.begin(), terms.end(), ColexLess);

@@ -33,7 +33,8 @@ size_t EditDistance(const std::string& a, const std::string& b) {
 std::string Reason(const nlohmann::json::exception& e) {
   std::string what = e.what();
   const size_t bracket = what.find("] ");
-  if (what.rfind("[json.exception.", 0) == 0 && bracket != std::string::npos) what = what.substr(bracket + 2);
+  if (what.rfind("[json.exception.", 0) == 0 && bracket != std::string::npos)
+    what = what.substr(bracket + 2);
   return what;
 }
 
@@ -45,8 +46,9 @@ std::string ParseErrorText(const std::string& text, size_t byte) {
     const char* magic;
     size_t size;
     const char* name;
-  } kBinary[] = {{"\x89PNG", 4, "a PNG image"}, {"\xff\xd8\xff", 3, "a JPEG image"}, {"II*", 3, "a TIFF image"},
-                 {"MM\0*", 4, "a TIFF image"}, {"BM", 2, "a BMP image"}, {"\x1f\x8b", 2, "a gzip file"}};
+  } kBinary[] = {{"\x89PNG", 4, "a PNG image"}, {"\xff\xd8\xff", 3, "a JPEG image"},
+                 {"II*", 3, "a TIFF image"},    {"MM\0*", 4, "a TIFF image"},
+                 {"BM", 2, "a BMP image"},      {"\x1f\x8b", 2, "a gzip file"}};
   for (const auto& b : kBinary) {
     if (text.compare(0, b.size, b.magic, b.size) == 0) {
       return std::string("is ") + b.name + ", not valid JSON; give the .json file here";
@@ -62,8 +64,10 @@ std::string ParseErrorText(const std::string& text, size_t byte) {
       ++column;
     }
   }
-  const std::string where = "not valid JSON at line " + std::to_string(line) + ", column " + std::to_string(column);
-  if (at >= text.size()) return where + ": the file ends before the JSON does (a missing '}', ']' or '\"'?)";
+  const std::string where =
+      "not valid JSON at line " + std::to_string(line) + ", column " + std::to_string(column);
+  if (at >= text.size())
+    return where + ": the file ends before the JSON does (a missing '}', ']' or '\"'?)";
   const unsigned char c = static_cast<unsigned char>(text[at]);
   std::string shown;
   if (c >= 0x20 && c < 0x7f) {
@@ -87,9 +91,11 @@ template <typename J>
 J ParseAs(const std::string& text, const std::string& source) {
   // One set of keys per open object, to refuse a key given twice (nlohmann keeps the last).
   std::vector<std::set<std::string>> open;
-  const typename J::parser_callback_t check = [&](int depth, typename J::parse_event_t event, J& parsed) {
+  const typename J::parser_callback_t check = [&](int depth, typename J::parse_event_t event,
+                                                  J& parsed) {
     if (depth >= kMaxDepth) {  // depth counts from 0
-      throw InputError(source + ": nested deeper than " + std::to_string(kMaxDepth) + " levels; is this the right file?");
+      throw InputError(source + ": nested deeper than " + std::to_string(kMaxDepth) +
+                       " levels; is this the right file?");
     }
     switch (event) {
       case J::parse_event_t::object_start:
@@ -101,7 +107,8 @@ J ParseAs(const std::string& text, const std::string& source) {
       case J::parse_event_t::key: {
         const std::string key = parsed.template get<std::string>();
         if (!open.empty() && !open.back().insert(key).second) {
-          throw InputError(source + ": the key '" + key + "' is given twice in one object; keep one");
+          throw InputError(source + ": the key '" + key +
+                           "' is given twice in one object; keep one");
         }
         break;
       }
@@ -118,7 +125,8 @@ J ParseAs(const std::string& text, const std::string& source) {
   try {
     return J::parse(text, check);
   } catch (const nlohmann::json::out_of_range& e) {
-    throw InputError(source + ": a number is out of range (" + Reason(e) + "); give a finite value");
+    throw InputError(source + ": a number is out of range (" + Reason(e) +
+                     "); give a finite value");
   } catch (const nlohmann::json::parse_error& e) {
     throw InputError(source + ": " + ParseErrorText(text, e.byte));
   } catch (const nlohmann::json::exception& e) {
@@ -128,7 +136,9 @@ J ParseAs(const std::string& text, const std::string& source) {
 
 }  // namespace
 
-Json Parse(const std::string& text, const std::string& source) { return ParseAs<Json>(text, source); }
+Json Parse(const std::string& text, const std::string& source) {
+  return ParseAs<Json>(text, source);
+}
 
 nlohmann::ordered_json ParseOrdered(const std::string& text, const std::string& source) {
   return ParseAs<nlohmann::ordered_json>(text, source);
@@ -149,7 +159,8 @@ std::string Nearest(const std::string& name, const std::vector<std::string>& kno
   return best;
 }
 
-Object::Object(const Json& j, std::string where, std::vector<std::string> known) : j_(j), where_(std::move(where)) {
+Object::Object(const Json& j, std::string where, std::vector<std::string> known)
+    : j_(j), where_(std::move(where)) {
   if (!j_.is_object()) throw InputError(where_ + " must be a JSON object");
   for (const auto& item : j_.items()) {
     if (std::find(known.begin(), known.end(), item.key()) != known.end()) continue;
@@ -157,7 +168,8 @@ Object::Object(const Json& j, std::string where, std::vector<std::string> known)
     std::string list;
     for (const std::string& k : known) list += (list.empty() ? "" : ", ") + k;
     throw InputError(where_ + ": unknown field '" + item.key() + "'" +
-                     (near.empty() ? "" : "; did you mean '" + near + "'?") + " (known: " + list + ")");
+                     (near.empty() ? "" : "; did you mean '" + near + "'?") + " (known: " + list +
+                     ")");
   }
 }
 
@@ -168,19 +180,22 @@ const Json& Object::Raw(const char* key) const { return j_.at(key); }
 std::string Object::Name(const char* key) const { return where_ + "." + key; }
 
 void Object::Require(const char* key, const std::string& hint) const {
-  if (!Has(key)) throw InputError(where_ + ": missing '" + key + "'" + (hint.empty() ? "" : " (" + hint + ")"));
+  if (!Has(key))
+    throw InputError(where_ + ": missing '" + key + "'" + (hint.empty() ? "" : " (" + hint + ")"));
 }
 
 double Object::Number(const char* key, double fallback, double lo, double hi) const {
   if (!Has(key)) return fallback;
   const Json& v = j_.at(key);
-  if (!v.is_number() || !std::isfinite(v.get<double>())) throw InputError(Name(key) + " must be a finite number");
+  if (!v.is_number() || !std::isfinite(v.get<double>()))
+    throw InputError(Name(key) + " must be a finite number");
   const double x = v.get<double>();
   if (x < lo || x > hi) {
     const double big = std::numeric_limits<double>::max();
-    const std::string range = hi == big    ? ">= " + Json(lo).dump()
-                              : lo == -big ? "<= " + Json(hi).dump()
-                                           : "in [" + Json(lo).dump() + ", " + Json(hi).dump() + "]";
+    const std::string range = hi == big ? ">= " + Json(lo).dump()
+                              : lo == -big
+                                  ? "<= " + Json(hi).dump()
+                                  : "in [" + Json(lo).dump() + ", " + Json(hi).dump() + "]";
     throw InputError(Name(key) + " is " + Shown(v) + "; it must be " + range);
   }
   return x;
@@ -191,23 +206,26 @@ int Object::Integer(const char* key, int fallback, int lo, int hi) const {
   const Json& v = j_.at(key);
   if (!v.is_number_integer()) throw InputError(Name(key) + " must be an integer, got " + Shown(v));
   const bool huge = v.is_number_unsigned() &&
-                    v.get<unsigned long long>() > static_cast<unsigned long long>(std::numeric_limits<long long>::max());
+                    v.get<unsigned long long>() >
+                        static_cast<unsigned long long>(std::numeric_limits<long long>::max());
   if (huge || v.get<long long>() < lo || v.get<long long>() > hi) {
-    throw InputError(Name(key) + " is " + Shown(v) + "; it must be an integer from " + std::to_string(lo) + " to " +
-                     std::to_string(hi));
+    throw InputError(Name(key) + " is " + Shown(v) + "; it must be an integer from " +
+                     std::to_string(lo) + " to " + std::to_string(hi));
   }
   return static_cast<int>(v.get<long long>());
 }
 
 bool Object::Boolean(const char* key, bool fallback) const {
   if (!Has(key)) return fallback;
-  if (!j_.at(key).is_boolean()) throw InputError(Name(key) + " must be true or false, got " + Shown(j_.at(key)));
+  if (!j_.at(key).is_boolean())
+    throw InputError(Name(key) + " must be true or false, got " + Shown(j_.at(key)));
   return j_.at(key).get<bool>();
 }
 
 std::string Object::String(const char* key, const std::string& fallback) const {
   if (!Has(key)) return fallback;
-  if (!j_.at(key).is_string()) throw InputError(Name(key) + " must be a string, got " + Shown(j_.at(key)));
+  if (!j_.at(key).is_string())
+    throw InputError(Name(key) + " must be a string, got " + Shown(j_.at(key)));
   return j_.at(key).get<std::string>();
 }
 
@@ -215,11 +233,13 @@ std::vector<double> Object::Numbers(const char* key, size_t size) const {
   Require(key);
   const Json& v = j_.at(key);
   if (!v.is_array() || (size && v.size() != size)) {
-    throw InputError(Name(key) + " must be a list of " + (size ? std::to_string(size) + " numbers" : std::string("numbers")));
+    throw InputError(Name(key) + " must be a list of " +
+                     (size ? std::to_string(size) + " numbers" : std::string("numbers")));
   }
   std::vector<double> out;
   for (const Json& e : v) {
-    if (!e.is_number() || !std::isfinite(e.get<double>())) throw InputError(Name(key) + " must hold finite numbers");
+    if (!e.is_number() || !std::isfinite(e.get<double>()))
+      throw InputError(Name(key) + " must hold finite numbers");
     out.push_back(e.get<double>());
   }
   return out;

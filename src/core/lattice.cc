@@ -48,9 +48,8 @@ LatticeStructure AnalyzeLattice(const Eigen::MatrixXd& points) {
   }
   double product = 1.0;
   for (const auto& v : s.axis_values) product *= static_cast<double>(v.size());
-  const bool equal_multiplicity =
-      std::all_of(s.multiplicity.begin(), s.multiplicity.end(),
-                  [&](int m) { return m == s.multiplicity.front(); });
+  const bool equal_multiplicity = std::all_of(s.multiplicity.begin(), s.multiplicity.end(),
+                                              [&](int m) { return m == s.multiplicity.front(); });
   // Distinct nodes drawn from the product, as many as the product has: all of them.
   s.complete = product == static_cast<double>(nodes.size()) && equal_multiplicity;
   s.cycles = s.complete ? s.multiplicity.front() : 0;

@@ -36,8 +36,8 @@ void EvaluateMonomials(const ExponentSet& exponents, const double* t, double* po
   }
 }
 
-void EvaluateMonomialsWithGradient(const ExponentSet& exponents, const double* t, double* powers, double* e,
-                                   double* gradient) {
+void EvaluateMonomialsWithGradient(const ExponentSet& exponents, const double* t, double* powers,
+                                   double* e, double* gradient) {
   const int dims = exponents.dims();
   const int terms = exponents.size();
   const std::vector<int>& s = exponents.max_degrees();
@@ -66,10 +66,12 @@ void EvaluateMonomialsWithGradient(const ExponentSet& exponents, const double* t
   const double* derivative = powers + scratch;
   if (dims == 3) {
     const double *p0 = powers + offset[0], *p1 = powers + offset[1], *p2 = powers + offset[2];
-    const double *d0 = derivative + offset[0], *d1 = derivative + offset[1], *d2 = derivative + offset[2];
+    const double *d0 = derivative + offset[0], *d1 = derivative + offset[1],
+                 *d2 = derivative + offset[2];
     double *g0 = gradient, *g1 = gradient + terms, *g2 = gradient + 2 * terms;
     for (int i = 0; i < terms; ++i) {
-      const int a = exponents.exponent(i, 0), b = exponents.exponent(i, 1), c = exponents.exponent(i, 2);
+      const int a = exponents.exponent(i, 0), b = exponents.exponent(i, 1),
+                c = exponents.exponent(i, 2);
       const double yz = p1[b] * p2[c];
       e[i] = p0[a] * yz;
       g0[i] = d0[a] * yz;
@@ -92,8 +94,8 @@ void EvaluateMonomialsWithGradient(const ExponentSet& exponents, const double* t
   }
 }
 
-void EvaluateMonomialDerivative(const ExponentSet& exponents, const double* t, const MultiIndex& alpha,
-                                double* out) {
+void EvaluateMonomialDerivative(const ExponentSet& exponents, const double* t,
+                                const MultiIndex& alpha, double* out) {
   for (int i = 0; i < exponents.size(); ++i) {
     double v = 1.0;
     for (int j = 0; j < exponents.dims() && v != 0.0; ++j) {
@@ -122,7 +124,8 @@ Eigen::MatrixXd MonomialMatrix(const ExponentSet& exponents, const AxisScaling& 
   return out;
 }
 
-Eigen::MatrixXd ScaledToOriginalMonomials(const ExponentSet& exponents, const AxisScaling& scaling) {
+Eigen::MatrixXd ScaledToOriginalMonomials(const ExponentSet& exponents,
+                                          const AxisScaling& scaling) {
   const int m = exponents.size();
   const int dims = exponents.dims();
   Eigen::MatrixXd T = Eigen::MatrixXd::Zero(m, m);

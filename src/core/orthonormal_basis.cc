@@ -29,22 +29,22 @@ Eigen::MatrixXd InverseTransposeWithPositiveDiagonal(Eigen::MatrixXd r) {
 
 void CheckDegreesAgainstValues(const ExponentSet& exponents,
                                const std::vector<std::vector<double>>& axis_values,
-                               const std::vector<std::string>& axis_names,
-                               const char* holder) {
+                               const std::vector<std::string>& axis_names, const char* holder) {
   for (int j = 0; j < exponents.dims(); ++j) {
     const int degree = exponents.max_degrees()[j];
     const int distinct = static_cast<int>(axis_values[j].size());
     if (degree >= distinct) {
       throw InputError("degree " + std::to_string(degree) + " along axis " +
-                       AxisName(axis_names, j) + " needs at least " +
-                       std::to_string(degree + 1) + " distinct values, " + holder + " " +
-                       std::to_string(distinct) + "; lower the degree or add values along that axis");
+                       AxisName(axis_names, j) + " needs at least " + std::to_string(degree + 1) +
+                       " distinct values, " + holder + " " + std::to_string(distinct) +
+                       "; lower the degree or add values along that axis");
     }
   }
 }
 
 // (17): γ_i'i = Π_j ε⁽ʲ⁾_{i'_j i_j}; zero unless i ≤ i' componentwise.
-Eigen::MatrixXd TensorGamma(const ExponentSet& exponents, const std::vector<OrthonormalPolynomials1D>& factors) {
+Eigen::MatrixXd TensorGamma(const ExponentSet& exponents,
+                            const std::vector<OrthonormalPolynomials1D>& factors) {
   const int m = exponents.size();
   const int dims = exponents.dims();
   Eigen::MatrixXd gamma = Eigen::MatrixXd::Zero(m, m);
@@ -66,7 +66,8 @@ void CheckFinitePoints(const Eigen::MatrixXd& points, const std::vector<std::str
   for (Eigen::Index n = 0; n < points.rows(); ++n) {
     for (Eigen::Index j = 0; j < points.cols(); ++j) {
       if (!std::isfinite(points(n, j))) {
-        throw InputError("point " + std::to_string(n) + " has a non-finite " + AxisName(axis_names, static_cast<int>(j)) +
+        throw InputError("point " + std::to_string(n) + " has a non-finite " +
+                         AxisName(axis_names, static_cast<int>(j)) +
                          "; remove it or fix its source");
       }
     }
@@ -98,17 +99,19 @@ OrthonormalBasis OrthonormalBasis::Tensor(const ExponentSet& exponents,
   for (int j = 0; j < dims; ++j) {
     std::vector<double> t(axis_values[j].size());
     for (size_t n = 0; n < t.size(); ++n) t[n] = scaling.ToUnit(j, axis_values[j][n]);
-    basis.factors_.push_back(OrthonormalPolynomials1D::OnPoints(
-        t, exponents.max_degrees()[j], {}, AxisName(axis_names, j)));
+    basis.factors_.push_back(OrthonormalPolynomials1D::OnPoints(t, exponents.max_degrees()[j], {},
+                                                                AxisName(axis_names, j)));
     basis.total_weight_ *= static_cast<double>(t.size());
   }
   // (17): γ_i'i = Π_j ε⁽ʲ⁾_{i'_j i_j}; zero unless i ≤ i' componentwise.
   const int m = exponents.size();
   std::vector<int> axis_start(dims, 0);
-  for (int j = 1; j < dims; ++j) axis_start[j] = axis_start[j - 1] + exponents.max_degrees()[j - 1] + 1;
+  for (int j = 1; j < dims; ++j)
+    axis_start[j] = axis_start[j - 1] + exponents.max_degrees()[j - 1] + 1;
   basis.tensor_offsets_.resize(static_cast<size_t>(m) * dims);
   for (int i = 0; i < m; ++i) {
-    for (int j = 0; j < dims; ++j) basis.tensor_offsets_[i * dims + j] = axis_start[j] + exponents.exponent(i, j);
+    for (int j = 0; j < dims; ++j)
+      basis.tensor_offsets_[i * dims + j] = axis_start[j] + exponents.exponent(i, j);
   }
   basis.gamma_ = TensorGamma(exponents, basis.factors_);
   return basis;
@@ -138,7 +141,8 @@ OrthonormalBasis OrthonormalBasis::OnPoints(const ExponentSet& exponents,
       }
     }
     if (weights.size() && !(std::isfinite(weights[n]) && weights[n] > 0.0)) {
-      throw InputError("point " + std::to_string(n) + " has a weight that is not finite and positive");
+      throw InputError("point " + std::to_string(n) +
+                       " has a weight that is not finite and positive");
     }
   }
   if (points.rows() == 0) throw InputError("orthonormal basis: no points");
@@ -194,11 +198,11 @@ OrthonormalBasis OrthonormalBasis::OnPoints(const ExponentSet& exponents,
       for (int i = 0; i < m; ++i) {
         const double column_norm = a.col(i).norm();
         if (!(std::abs(r(i, i)) > kSingularPivot * column_norm)) {
-          throw InputError("term " + exponents.TermName(i, axis_names) +
-                           " is linearly dependent on the lower terms on these " +
-                           std::to_string(distinct) +
-                           " distinct points, so the point set is singular for this exponent set; " +
-                           "lower the degrees or add points that vary along every axis");
+          throw InputError(
+              "term " + exponents.TermName(i, axis_names) +
+              " is linearly dependent on the lower terms on these " + std::to_string(distinct) +
+              " distinct points, so the point set is singular for this exponent set; " +
+              "lower the degrees or add points that vary along every axis");
         }
       }
       gamma = InverseTransposeWithPositiveDiagonal(r);
@@ -230,10 +234,9 @@ OrthonormalBasis OrthonormalBasis::OnPoints(const ExponentSet& exponents,
   return basis;
 }
 
-OrthonormalBasis OrthonormalBasis::OnScatteredPoints(const ExponentSet& exponents, const Eigen::MatrixXd& points,
-                                                     const AxisScaling& scaling,
-                                                     const std::vector<std::string>& axis_names,
-                                                     Eigen::MatrixXd* start, Eigen::MatrixXd* factor) {
+OrthonormalBasis OrthonormalBasis::OnScatteredPoints(
+    const ExponentSet& exponents, const Eigen::MatrixXd& points, const AxisScaling& scaling,
+    const std::vector<std::string>& axis_names, Eigen::MatrixXd* start, Eigen::MatrixXd* factor) {
   const int dims = exponents.dims();
   const int m = exponents.size();
   const Eigen::Index n = points.rows();
@@ -252,12 +255,15 @@ OrthonormalBasis OrthonormalBasis::OnScatteredPoints(const ExponentSet& exponent
   std::vector<OrthonormalPolynomials1D> marginals;
   std::vector<int> axis_start(dims, 0);
   int values_per_point = 0;
-  std::vector<std::vector<double>> unit(static_cast<size_t>(dims));  // the points on [−1, 1], per axis
+  std::vector<std::vector<double>> unit(
+      static_cast<size_t>(dims));  // the points on [−1, 1], per axis
   for (int j = 0; j < dims; ++j) {
     std::vector<double>& t = unit[static_cast<size_t>(j)];
     t.resize(static_cast<size_t>(n));
-    for (Eigen::Index k = 0; k < n; ++k) t[static_cast<size_t>(k)] = scaling.ToUnit(j, points(k, j));
-    marginals.push_back(OrthonormalPolynomials1D::OnPoints(t, exponents.max_degrees()[j], {}, AxisName(axis_names, j)));
+    for (Eigen::Index k = 0; k < n; ++k)
+      t[static_cast<size_t>(k)] = scaling.ToUnit(j, points(k, j));
+    marginals.push_back(OrthonormalPolynomials1D::OnPoints(t, exponents.max_degrees()[j], {},
+                                                           AxisName(axis_names, j)));
     axis_start[j] = values_per_point;
     values_per_point += exponents.max_degrees()[j] + 1;
   }
@@ -265,10 +271,13 @@ OrthonormalBasis OrthonormalBasis::OnScatteredPoints(const ExponentSet& exponent
   {
     std::vector<double> axis_values(static_cast<size_t>(values_per_point));
     for (Eigen::Index k = 0; k < n; ++k) {
-      for (int j = 0; j < dims; ++j) marginals[j].Evaluate(unit[static_cast<size_t>(j)][static_cast<size_t>(k)], &axis_values[axis_start[j]]);
+      for (int j = 0; j < dims; ++j)
+        marginals[j].Evaluate(unit[static_cast<size_t>(j)][static_cast<size_t>(k)],
+                              &axis_values[axis_start[j]]);
       for (int i = 0; i < m; ++i) {
         double value = axis_values[axis_start[0] + exponents.exponent(i, 0)];
-        for (int j = 1; j < dims; ++j) value *= axis_values[axis_start[j] + exponents.exponent(i, j)];
+        for (int j = 1; j < dims; ++j)
+          value *= axis_values[axis_start[j] + exponents.exponent(i, j)];
         v(k, i) = value;
       }
     }
@@ -291,7 +300,9 @@ OrthonormalBasis OrthonormalBasis::OnScatteredPoints(const ExponentSet& exponent
     // 1/2 of 1, so its condition number is below 3), no estimate is needed; otherwise the
     // estimate, which costs a few triangular solves.
     const double off_identity = (g - Eigen::MatrixXd::Identity(m, m)).norm();
-    const double rcond = llt.info() != Eigen::Success ? 0.0 : off_identity < 0.5 ? 1.0 / 3.0 : llt.rcond();
+    const double rcond = llt.info() != Eigen::Success ? 0.0
+                         : off_identity < 0.5         ? 1.0 / 3.0
+                                                      : llt.rcond();
     if (rcond > kSingularPivot * kSingularPivot) {
       f = llt.matrixL();
       second_step = !(rcond > kOneStepRcond);
@@ -301,7 +312,8 @@ OrthonormalBasis OrthonormalBasis::OnScatteredPoints(const ExponentSet& exponent
       for (int i = 0; i < m; ++i) {
         if (!(std::abs(r(i, i)) > kSingularPivot * std::sqrt(g(i, i)))) {
           throw InputError("term " + exponents.TermName(i, axis_names) +
-                           " is linearly dependent on the lower terms on these " + std::to_string(n) +
+                           " is linearly dependent on the lower terms on these " +
+                           std::to_string(n) +
                            " points, so the point set is singular for this exponent set; " +
                            "lower the degrees or add points that vary along every axis");
         }
@@ -317,8 +329,9 @@ OrthonormalBasis OrthonormalBasis::OnScatteredPoints(const ExponentSet& exponent
     f.transpose().triangularView<Eigen::Upper>().solveInPlace<Eigen::OnTheRight>(u1);
     const Eigen::LLT<Eigen::MatrixXd> llt2(gram_of(u1));
     if (llt2.info() != Eigen::Success) {
-      throw InputError("the point set is too close to singular for this exponent set (" + std::to_string(m) +
-                       " terms on " + std::to_string(n) + " points); lower the degrees or add points");
+      throw InputError("the point set is too close to singular for this exponent set (" +
+                       std::to_string(m) + " terms on " + std::to_string(n) +
+                       " points); lower the degrees or add points");
     }
     f = (f.triangularView<Eigen::Lower>() * Eigen::MatrixXd(llt2.matrixL())).eval();
   }
@@ -334,7 +347,8 @@ OrthonormalBasis OrthonormalBasis::OnScatteredPoints(const ExponentSet& exponent
   return basis;
 }
 
-Eigen::VectorXd OrthonormalBasis::EvaluateDerivative(const Eigen::VectorXd& x, const MultiIndex& alpha) const {
+Eigen::VectorXd OrthonormalBasis::EvaluateDerivative(const Eigen::VectorXd& x,
+                                                     const MultiIndex& alpha) const {
   const int dims = exponents_.dims();
   std::vector<double> t(static_cast<size_t>(dims));
   double scale = 1.0;

@@ -32,8 +32,8 @@ OrthonormalPolynomials1D OrthonormalPolynomials1D::OnPoints(const std::vector<do
   }
   const size_t n = points.size();
   if (!weights.empty() && weights.size() != n) {
-    throw InputError("axis " + axis_name + ": " + std::to_string(weights.size()) +
-                     " weights for " + std::to_string(n) + " points");
+    throw InputError("axis " + axis_name + ": " + std::to_string(weights.size()) + " weights for " +
+                     std::to_string(n) + " points");
   }
   for (size_t i = 0; i < n; ++i) {
     if (!std::isfinite(points[i])) {
@@ -53,11 +53,10 @@ OrthonormalPolynomials1D OrthonormalPolynomials1D::OnPoints(const std::vector<do
   }
 
   Eigen::Map<const Eigen::VectorXd> t(points.data(), static_cast<Eigen::Index>(n));
-  Eigen::VectorXd w = weights.empty()
-                          ? Eigen::VectorXd::Constant(static_cast<Eigen::Index>(n), 1.0)
-                          : Eigen::Map<const Eigen::VectorXd>(weights.data(),
-                                                              static_cast<Eigen::Index>(n))
-                                .eval();
+  Eigen::VectorXd w =
+      weights.empty()
+          ? Eigen::VectorXd::Constant(static_cast<Eigen::Index>(n), 1.0)
+          : Eigen::Map<const Eigen::VectorXd>(weights.data(), static_cast<Eigen::Index>(n)).eval();
   w /= w.sum();
 
   OrthonormalPolynomials1D p;

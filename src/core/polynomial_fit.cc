@@ -34,8 +34,8 @@ PolynomialFit PolynomialFit::Fit(const ExponentSet& exponents, const Eigen::Matr
   if (z.cols() < 1) throw InputError("fit: the measurements have no components");
   if (x.rows() < exponents.size()) {
     throw InputError(std::to_string(exponents.size()) + " polynomial terms need at least " +
-                     std::to_string(exponents.size()) + " points, got " +
-                     std::to_string(x.rows()) + "; lower the degrees or add points");
+                     std::to_string(exponents.size()) + " points, got " + std::to_string(x.rows()) +
+                     "; lower the degrees or add points");
   }
   for (Eigen::Index n = 0; n < x.rows(); ++n) {
     for (Eigen::Index j = 0; j < x.cols(); ++j) {
@@ -65,11 +65,11 @@ PolynomialFit PolynomialFit::Fit(const ExponentSet& exponents, const Eigen::Matr
                      std::string("equally often; these points are not one (use the general path)"));
   }
   if (lattice.complete && options.path != BasisPath::kGeneral) {
-    fit.basis_ = OrthonormalBasis::Tensor(exponents, lattice.axis_values, scaling,
-                                          options.input_names);
+    fit.basis_ =
+        OrthonormalBasis::Tensor(exponents, lattice.axis_values, scaling, options.input_names);
   } else {
-    fit.basis_ = OrthonormalBasis::OnPoints(exponents, x, Eigen::VectorXd(), scaling,
-                                            options.input_names);
+    fit.basis_ =
+        OrthonormalBasis::OnPoints(exponents, x, Eigen::VectorXd(), scaling, options.input_names);
   }
 
   const int p = static_cast<int>(z.cols());
@@ -130,9 +130,9 @@ Eigen::VectorXd PolynomialFit::PredictionStddev(const Eigen::VectorXd& x) const 
   const double spread = std::sqrt(n) * basis_.Evaluate(x).norm() / (q_ + n);
   Eigen::VectorXd sd(static_cast<Eigen::Index>(diagnostics_.size()));
   for (size_t c = 0; c < diagnostics_.size(); ++c) {
-    sd[static_cast<Eigen::Index>(c)] =
-        diagnostics_[c].noise_sigma ? *diagnostics_[c].noise_sigma * spread
-                                    : std::numeric_limits<double>::infinity();
+    sd[static_cast<Eigen::Index>(c)] = diagnostics_[c].noise_sigma
+                                           ? *diagnostics_[c].noise_sigma * spread
+                                           : std::numeric_limits<double>::infinity();
   }
   return sd;
 }

@@ -41,10 +41,12 @@ void PolynomialMap::Evaluate(const double* x, double* y, double* scratch) const 
 }
 
 int PolynomialMap::jacobian_scratch_size() const {
-  return 2 * MonomialScratchSize(exponents_) + (1 + exponents_.dims()) * exponents_.size() + exponents_.dims();
+  return 2 * MonomialScratchSize(exponents_) + (1 + exponents_.dims()) * exponents_.size() +
+         exponents_.dims();
 }
 
-void PolynomialMap::EvaluateWithJacobian(const double* x, double* y, double* jacobian, double* scratch) const {
+void PolynomialMap::EvaluateWithJacobian(const double* x, double* y, double* jacobian,
+                                         double* scratch) const {
   const int dims = exponents_.dims();
   const int m = exponents_.size();
   const int p = outputs();

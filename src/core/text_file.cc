@@ -15,14 +15,16 @@ namespace orthocal {
 
 std::string ReadTextFile(const std::string& path) {
   struct stat st {};
-  if (stat(path.c_str(), &st) != 0) throw InputError(path + ": cannot open the file; check the path");
+  if (stat(path.c_str(), &st) != 0)
+    throw InputError(path + ": cannot open the file; check the path");
   if (S_ISDIR(st.st_mode)) throw InputError(path + ": is a folder; give the file inside it");
   if (!S_ISREG(st.st_mode)) {
     throw InputError(path + ": not a regular file (a device, pipe or socket); give a file on disk");
   }
   if (st.st_size > kMaxTextFileBytes) {
-    throw InputError(path + ": " + std::to_string(st.st_size / (1 << 20)) + " MiB is more than the " +
-                     std::to_string(kMaxTextFileBytes >> 20) + " MiB a text input may have; is this the right file?");
+    throw InputError(path + ": " + std::to_string(st.st_size / (1 << 20)) +
+                     " MiB is more than the " + std::to_string(kMaxTextFileBytes >> 20) +
+                     " MiB a text input may have; is this the right file?");
   }
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path + ": cannot open the file (no permission?); check the path");

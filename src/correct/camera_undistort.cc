@@ -39,7 +39,8 @@ struct LensAtLevel {
 
 }  // namespace
 
-Eigen::Matrix3d OptimalNewCameraMatrix(const model::CameraModel& m, double alpha, cv::Size size, double level) {
+Eigen::Matrix3d OptimalNewCameraMatrix(const model::CameraModel& m, double alpha, cv::Size size,
+                                       double level) {
   if (!(alpha >= 0 && alpha <= 1)) throw InputError("alpha must be between 0 and 1");
   const double max_tan = std::tan(kMaxPinholeAngle);
   // The border of the source frame, on the pinhole plane: 64 points a side, corners included.
@@ -60,8 +61,10 @@ Eigen::Matrix3d OptimalNewCameraMatrix(const model::CameraModel& m, double alpha
   });
   for (int s = 0; s < 4; ++s) {
     if (sides[s].size() < 3) {
-      throw InputError(m.source + ": too little of the frame's border unprojects to rays within 80 degrees of the axis "
-                       "to place a pinhole image (is this a lens wider than 160 degrees?)");
+      throw InputError(
+          m.source +
+          ": too little of the frame's border unprojects to rays within 80 degrees of the axis "
+          "to place a pinhole image (is this a lens wider than 160 degrees?)");
     }
   }
   const double inf = std::numeric_limits<double>::infinity();
@@ -72,11 +75,13 @@ Eigen::Matrix3d OptimalNewCameraMatrix(const model::CameraModel& m, double alpha
   for (const Eigen::Vector2d& p : sides[3]) inner[3] = std::min(inner[3], p.y());
   for (const auto& side : sides) {
     for (const Eigen::Vector2d& p : side) {
-      outer << std::min(outer[0], p.x()), std::max(outer[1], p.x()), std::min(outer[2], p.y()), std::max(outer[3], p.y());
+      outer << std::min(outer[0], p.x()), std::max(outer[1], p.x()), std::min(outer[2], p.y()),
+          std::max(outer[3], p.y());
     }
   }
   if (!(inner[1] > inner[0] && inner[3] > inner[2])) {
-    throw InputError(m.source + ": the unprojected frame border does not enclose a rectangle; try --alpha 1");
+    throw InputError(m.source +
+                     ": the unprojected frame border does not enclose a rectangle; try --alpha 1");
   }
   // K of a rectangle on the pinhole plane spread over the output's pixel centres.
   auto k_of = [&](const Eigen::Vector4d& r) {
@@ -90,28 +95,32 @@ Eigen::Matrix3d OptimalNewCameraMatrix(const model::CameraModel& m, double alpha
   return (1.0 - alpha) * k_of(inner) + alpha * k_of(outer);
 }
 
-CameraUndistorter::CameraUndistorter(const model::CameraModel& model, const CameraUndistortOptions& options)
+CameraUndistorter::CameraUndistorter(const model::CameraModel& model,
+                                     const CameraUndistortOptions& options)
     : model_(model), options_(options) {
   level_ = options.level.value_or(model.DefaultLevel());
   if (!model.levels.empty() && (!std::isfinite(level_) || level_ < model.levels.front() - 1e-9 ||
                                 level_ > model.levels.back() + 1e-9)) {
     throw InputError("level " + std::to_string(level_) + " is outside the calibrated levels [" +
-                     std::to_string(model.levels.front()) + ", " + std::to_string(model.levels.back()) + "]");
+                     std::to_string(model.levels.front()) + ", " +
+                     std::to_string(model.levels.back()) + "]");
   }
   if (!std::isfinite(options.fill)) throw InputError("the fill value must be finite");
   size_ = options.size.value_or(cv::Size(model.width, model.height));
   if (size_.width < 4 || size_.height < 4 || size_.width > 20000 || size_.height > 20000) {
-    throw InputError("the output size " + std::to_string(size_.width) + "x" + std::to_string(size_.height) +
-                     " is not between 4x4 and 20000x20000");
+    throw InputError("the output size " + std::to_string(size_.width) + "x" +
+                     std::to_string(size_.height) + " is not between 4x4 and 20000x20000");
   }
   if (options.photometric && !model.photometry) {
-    throw InputError(model.source + ": this camera model has no photometry over the frame (calibrate it from "
+    throw InputError(model.source +
+                     ": this camera model has no photometry over the frame (calibrate it from "
                      "captures with flats at two levels or more); --photometric cannot be applied");
   }
   k_ = OptimalNewCameraMatrix(model, options.alpha, size_, level_);
   // The covered source pixels: the used views' hulls, filled once on the source frame.
   cv::Mat hulls;
-  if (options.coverage || options.fill_uncovered) hulls = cv::Mat::zeros(model.height, model.width, CV_8UC1);
+  if (options.coverage || options.fill_uncovered)
+    hulls = cv::Mat::zeros(model.height, model.width, CV_8UC1);
   constexpr int kShift = 4;
   for (const model::CameraView& view : model.views) {
     if (hulls.empty() || view.excluded || view.hull.size() < 3) continue;
@@ -126,31 +135,37 @@ CameraUndistorter::CameraUndistorter(const model::CameraModel& model, const Came
   const MaskCounts counts = BuildSmoothMaps(
       size_, [&](int i, int v) { return lens.SourcePixel(k_, i, v); },
       [&](int) { return std::make_pair(0, size_.width - 1); }, options.float_maps, &map_x_, &map_y_,
-      hulls.empty() ? nullptr : &covered_, &fixed_xy_, &fixed_frac_, hulls.empty() ? nullptr : &hulls);
+      hulls.empty() ? nullptr : &covered_, &fixed_xy_, &fixed_frac_,
+      hulls.empty() ? nullptr : &hulls);
   outside_frame_ = counts.off_frame;
   uncovered_ = counts.masked;
   if (options.photometric) {
     level_maps_ = BuildLevelMaps(model.photometry->level.map, fixed_xy_, fixed_frac_);
-    photometric_mask_ = options.fill_uncovered ? covered_ : cv::Mat(size_, CV_8UC1, cv::Scalar(255));
+    photometric_mask_ =
+        options.fill_uncovered ? covered_ : cv::Mat(size_, CV_8UC1, cv::Scalar(255));
   }
 }
 
 cv::Mat CameraUndistorter::Apply(const cv::Mat& image, ApplyReport* report) const {
   if (image.cols != model_.width || image.rows != model_.height) {
-    throw InputError("the image is " + std::to_string(image.cols) + "x" + std::to_string(image.rows) +
-                     " but the calibration is for " + std::to_string(model_.width) + "x" + std::to_string(model_.height));
+    throw InputError("the image is " + std::to_string(image.cols) + "x" +
+                     std::to_string(image.rows) + " but the calibration is for " +
+                     std::to_string(model_.width) + "x" + std::to_string(model_.height));
   }
-  if (image.depth() != CV_8U && image.depth() != CV_16U) throw InputError("undistort reads 8- or 16-bit images");
+  if (image.depth() != CV_8U && image.depth() != CV_16U)
+    throw InputError("undistort reads 8- or 16-bit images");
   if (options_.photometric) {
     const int bits = image.depth() == CV_16U ? 16 : 8;
     if (bits != model_.bit_depth) {
-      throw InputError("the image is " + std::to_string(bits) + "-bit but the calibration's intensities are " +
-                       std::to_string(model_.bit_depth) + "-bit; photometric correction needs the same scale");
+      throw InputError(
+          "the image is " + std::to_string(bits) + "-bit but the calibration's intensities are " +
+          std::to_string(model_.bit_depth) + "-bit; photometric correction needs the same scale");
     }
     int outside_intensity = 0;
     const model::FramePhotometry& p = *model_.photometry;
-    cv::Mat out = ApplyLevelMaps(image, fixed_xy_, fixed_frac_, photometric_mask_, level_maps_, p.intensity_min,
-                                 p.intensity_max, options_.fill, &outside_intensity);
+    cv::Mat out =
+        ApplyLevelMaps(image, fixed_xy_, fixed_frac_, photometric_mask_, level_maps_,
+                       p.intensity_min, p.intensity_max, options_.fill, &outside_intensity);
     if (report) {
       report->outside_domain = outside_frame_ + uncovered_;
       report->outside_intensity = outside_intensity;
@@ -158,8 +173,10 @@ cv::Mat CameraUndistorter::Apply(const cv::Mat& image, ApplyReport* report) cons
     return out;
   }
   cv::Mat out;
-  cv::remap(image, out, fixed_xy_, fixed_frac_, cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar::all(options_.fill));
-  if (options_.fill_uncovered && uncovered_ > 0) out.setTo(cv::Scalar::all(options_.fill), ~covered_);
+  cv::remap(image, out, fixed_xy_, fixed_frac_, cv::INTER_LINEAR, cv::BORDER_CONSTANT,
+            cv::Scalar::all(options_.fill));
+  if (options_.fill_uncovered && uncovered_ > 0)
+    out.setTo(cv::Scalar::all(options_.fill), ~covered_);
   if (report) {
     report->outside_domain = outside_frame_ + uncovered_;
     report->outside_intensity = 0;
@@ -167,8 +184,8 @@ cv::Mat CameraUndistorter::Apply(const cv::Mat& image, ApplyReport* report) cons
   return out;
 }
 
-void CameraModelMapsDirect(const model::CameraModel& model, const Eigen::Matrix3d& k, double level, cv::Size size,
-                           cv::Mat* map_x, cv::Mat* map_y) {
+void CameraModelMapsDirect(const model::CameraModel& model, const Eigen::Matrix3d& k, double level,
+                           cv::Size size, cv::Mat* map_x, cv::Mat* map_y) {
   map_x->create(size, CV_32FC1);
   map_y->create(size, CV_32FC1);
   for (int v = 0; v < size.height; ++v) {

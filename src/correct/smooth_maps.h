@@ -39,19 +39,20 @@ struct MaskCounts {
   int off_frame = 0, masked = 0;
 };
 MaskCounts BuildSmoothMaps(cv::Size size, const std::function<Eigen::Vector2d(int, int)>& exact,
-                           const std::function<std::pair<int, int>(int)>& interval, bool keep_float, cv::Mat* map_x,
-                           cv::Mat* map_y, cv::Mat* inside, cv::Mat* fixed_xy, cv::Mat* fixed_frac,
-                           const cv::Mat* source_mask = nullptr);
+                           const std::function<std::pair<int, int>(int)>& interval, bool keep_float,
+                           cv::Mat* map_x, cv::Mat* map_y, cv::Mat* inside, cv::Mat* fixed_xy,
+                           cv::Mat* fixed_frac, const cv::Mat* source_mask = nullptr);
 
 // The level maps of `level_map` (inputs pixel_x, pixel_y, intensity) at the source position of
 // every output pixel of remap's fixed-point maps.
-LevelMaps BuildLevelMaps(const PolynomialMap& level_map, const cv::Mat& fixed_xy, const cv::Mat& fixed_frac);
+LevelMaps BuildLevelMaps(const PolynomialMap& level_map, const cv::Mat& fixed_xy,
+                         const cv::Mat& fixed_frac);
 // Photometric correction of an 8- or 16-bit image in one pass: the bilinear sample at each output
 // pixel's source (as remap's), then the level by Horner in intensity. Pixels outside `inside`
 // or the frame are `fill`; so are intensities beyond [intensity_min, intensity_max] widened by 5 %
 // of the range, which are counted in `outside_intensity`.
-cv::Mat ApplyLevelMaps(const cv::Mat& image, const cv::Mat& fixed_xy, const cv::Mat& fixed_frac, const cv::Mat& inside,
-                       const LevelMaps& maps, double intensity_min, double intensity_max, double fill,
-                       int* outside_intensity);
+cv::Mat ApplyLevelMaps(const cv::Mat& image, const cv::Mat& fixed_xy, const cv::Mat& fixed_frac,
+                       const cv::Mat& inside, const LevelMaps& maps, double intensity_min,
+                       double intensity_max, double fill, int* outside_intensity);
 
 }  // namespace orthocal::correct

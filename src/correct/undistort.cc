@@ -1,14 +1,14 @@
 #include "orthocal/correct/undistort.h"
 
 #include <algorithm>
-#include <cmath>
-#include <limits>
-#include <vector>
-#include <cstring>
 #include <atomic>
+#include <cmath>
+#include <cstring>
 #include <functional>
+#include <limits>
 #include <type_traits>
 #include <utility>
+#include <vector>
 
 #include <Eigen/Dense>
 #include <opencv2/imgproc.hpp>
@@ -69,21 +69,32 @@ Undistorter::Undistorter(const model::PlaneModel& model, const UndistortOptions&
   if (!std::isfinite(level_) || level_ < 0) throw InputError("level must be a finite level ≥ 0");
   if (level_ < model.levels.front() - 1e-9 || level_ > model.levels.back() + 1e-9) {
     throw InputError("level " + std::to_string(level_) + " is outside the calibrated levels [" +
-                     std::to_string(model.levels.front()) + ", " + std::to_string(model.levels.back()) + "]");
+                     std::to_string(model.levels.front()) + ", " +
+                     std::to_string(model.levels.back()) + "]");
   }
-  if (!(options.margin >= 0) || options.margin > 1) throw InputError("margin must be between 0 and 1");
+  if (!(options.margin >= 0) || options.margin > 1)
+    throw InputError("margin must be between 0 and 1");
   if (options.photometric && !model.has_level_inverse()) {
-    throw InputError(model.source + ": this calibration has no level inverse (it needs an intensity and two levels, "
-                     "or flats with a dark frame); --photometric cannot be applied");
+    throw InputError(
+        model.source +
+        ": this calibration has no level inverse (it needs an intensity and two levels, "
+        "or flats with a dark frame); --photometric cannot be applied");
   }
   for (int c = 0; c < 2; ++c) {
     const ExponentSet& e = model.forward[c].map.exponents();
-    iterate_level_ = iterate_level_ || (options.photometric && e.dims() > 2 && e.max_degrees()[2] > 0);
+    iterate_level_ =
+        iterate_level_ || (options.photometric && e.dims() > 2 && e.max_degrees()[2] > 0);
   }
   switch (options.geometry) {
-    case Geometry::kCamera: BuildCameraMaps(); break;
-    case Geometry::kPlane: BuildPlaneMaps(); break;
-    case Geometry::kNone: BuildIdentityMaps(); break;
+    case Geometry::kCamera:
+      BuildCameraMaps();
+      break;
+    case Geometry::kPlane:
+      BuildPlaneMaps();
+      break;
+    case Geometry::kNone:
+      BuildIdentityMaps();
+      break;
   }
   outside_ = static_cast<int>(inside_.total()) - cv::countNonZero(inside_);
   if (fixed_xy_.empty()) cv::convertMaps(map_x_, map_y_, fixed_xy_, fixed_frac_, CV_16SC2);
@@ -130,9 +141,9 @@ std::vector<int> Nodes(int size, int step) {
 }  // namespace
 
 MaskCounts BuildSmoothMaps(cv::Size size, const std::function<Eigen::Vector2d(int, int)>& exact,
-                           const std::function<std::pair<int, int>(int)>& interval, bool keep_float, cv::Mat* map_x,
-                           cv::Mat* map_y, cv::Mat* inside, cv::Mat* fixed_xy, cv::Mat* fixed_frac,
-                           const cv::Mat* source_mask) {
+                           const std::function<std::pair<int, int>(int)>& interval, bool keep_float,
+                           cv::Mat* map_x, cv::Mat* map_y, cv::Mat* inside, cv::Mat* fixed_xy,
+                           cv::Mat* fixed_frac, const cv::Mat* source_mask) {
   const int width = size.width, height = size.height;
   // The float maps only on request: remap needs the fixed-point ones, and writing 16 MB more of
   // fresh memory costs more than computing them.
@@ -150,7 +161,9 @@ MaskCounts BuildSmoothMaps(cv::Size size, const std::function<Eigen::Vector2d(in
   const std::vector<int> gx = Nodes(width, std::max(1, std::min(12, (width - 1) / 3)));
   const std::vector<int> gy = Nodes(height, std::max(1, std::min(12, (height - 1) / 3)));
   const int nx = static_cast<int>(gx.size()), ny = static_cast<int>(gy.size());
-  if (nx < 4 || ny < 4) throw InputError("the image is too small to undistort (" + std::to_string(width) + "x" + std::to_string(height) + ")");
+  if (nx < 4 || ny < 4)
+    throw InputError("the image is too small to undistort (" + std::to_string(width) + "x" +
+                     std::to_string(height) + ")");
   std::vector<double> ex(nx * ny), ey(nx * ny);
   cv::parallel_for_(cv::Range(0, ny), [&](const cv::Range& range) {
     for (int r = range.start; r < range.end; ++r) {
@@ -165,8 +178,10 @@ MaskCounts BuildSmoothMaps(cv::Size size, const std::function<Eigen::Vector2d(in
   // The column weights, one array per tap.
   std::vector<float> w0s(width), w1s(width), w2s(width), w3s(width);
   for (int i = 0; i < width; ++i) {
-    w0s[i] = static_cast<float>(cols.weight[4 * i]), w1s[i] = static_cast<float>(cols.weight[4 * i + 1]);
-    w2s[i] = static_cast<float>(cols.weight[4 * i + 2]), w3s[i] = static_cast<float>(cols.weight[4 * i + 3]);
+    w0s[i] = static_cast<float>(cols.weight[4 * i]),
+    w1s[i] = static_cast<float>(cols.weight[4 * i + 1]);
+    w2s[i] = static_cast<float>(cols.weight[4 * i + 2]),
+    w3s[i] = static_cast<float>(cols.weight[4 * i + 3]);
   }
   std::atomic<int> off_frame{0}, masked{0};
   cv::parallel_for_(cv::Range(0, height), [&](const cv::Range& range) {
@@ -203,20 +218,25 @@ MaskCounts BuildSmoothMaps(cv::Size size, const std::function<Eigen::Vector2d(in
         // Far outside the frame the coordinates are clamped to what remap's shorts hold (it
         // reads them as the border).
         for (int i = start; i < end; ++i) {
-          out_x[i] = std::min(std::max(q0[i] * ax0 + q1[i] * ax1 + q2[i] * ax2 + q3[i] * ax3, -1000.0f), 30000.0f);
-          out_y[i] = std::min(std::max(q0[i] * ay0 + q1[i] * ay1 + q2[i] * ay2 + q3[i] * ay3, -1000.0f), 30000.0f);
+          out_x[i] = std::min(
+              std::max(q0[i] * ax0 + q1[i] * ax1 + q2[i] * ax2 + q3[i] * ax3, -1000.0f), 30000.0f);
+          out_y[i] = std::min(
+              std::max(q0[i] * ay0 + q1[i] * ay1 + q2[i] * ay2 + q3[i] * ay3, -1000.0f), 30000.0f);
         }
       }
       // Outside the interval: −1, which remap reads as the border (the fill).
       if (in) std::memset(in, 0, width);
-      if (in && first <= last) std::memset(in + std::max(first, 0), 255, std::min(last, width - 1) - std::max(first, 0) + 1);
+      if (in && first <= last)
+        std::memset(in + std::max(first, 0), 255,
+                    std::min(last, width - 1) - std::max(first, 0) + 1);
       for (int i = 0; i < std::min(first, width); ++i) sxs[i] = sys[i] = -1.0f;
       for (int i = std::max(0, last + 1); i < width; ++i) sxs[i] = sys[i] = -1.0f;
       if (source_mask && in) {
         // Inside also needs the nearest source pixel in the frame and in the mask.
         for (int i = std::max(first, 0); i <= std::min(last, width - 1); ++i) {
           // Rounded to the nearest (the offset makes the truncation a floor: sources are ≥ −1000).
-          const int x = static_cast<int>(sxs[i] + 1024.5f) - 1024, y = static_cast<int>(sys[i] + 1024.5f) - 1024;
+          const int x = static_cast<int>(sxs[i] + 1024.5f) - 1024,
+                    y = static_cast<int>(sys[i] + 1024.5f) - 1024;
           const bool in_frame = x >= 0 && y >= 0 && x < source_mask->cols && y < source_mask->rows;
           const bool keep = in_frame && source_mask->ptr<uchar>(y)[x] != 0;
           off += !in_frame;
@@ -236,7 +256,8 @@ MaskCounts BuildSmoothMaps(cv::Size size, const std::function<Eigen::Vector2d(in
         const int iy = static_cast<int>(cy * cv::INTER_TAB_SIZE + 32768.5f) - 32768;
         xy[2 * i] = static_cast<short>(ix >> cv::INTER_BITS);
         xy[2 * i + 1] = static_cast<short>(iy >> cv::INTER_BITS);
-        frac[i] = static_cast<ushort>((iy & (cv::INTER_TAB_SIZE - 1)) * cv::INTER_TAB_SIZE + (ix & (cv::INTER_TAB_SIZE - 1)));
+        frac[i] = static_cast<ushort>((iy & (cv::INTER_TAB_SIZE - 1)) * cv::INTER_TAB_SIZE +
+                                      (ix & (cv::INTER_TAB_SIZE - 1)));
       }
     }
     off_frame += off;
@@ -254,19 +275,24 @@ void Undistorter::BuildCameraMaps() {
   const double limit = 1.0 + 2.0 * options_.margin;
   // The domain in the scaling of pixel_x: t = (board − c)/h within ±limit, in front of the plane
   // (the side of it the image centre sees).
-  const double sign = (hinv.row(2).dot(Eigen::Vector3d(0.5 * width, 0.5 * height, 1.0)) > 0) ? 1.0 : -1.0;
+  const double sign =
+      (hinv.row(2).dot(Eigen::Vector3d(0.5 * width, 0.5 * height, 1.0)) > 0) ? 1.0 : -1.0;
   // The calibrated pixels of a row: the board box maps to a convex quadrilateral, so they are one
   // interval [first, last], where five linear conditions in i hold (in front of the plane, and
   // |t1|, |t2| ≤ limit, multiplied through by the positive w).
   auto interval = [&](int v) {
-    const double x0 = (hinv(0, 1) * v + hinv(0, 2)) * sign, y0 = (hinv(1, 1) * v + hinv(1, 2)) * sign;
+    const double x0 = (hinv(0, 1) * v + hinv(0, 2)) * sign,
+                 y0 = (hinv(1, 1) * v + hinv(1, 2)) * sign;
     const double w0 = (hinv(2, 1) * v + hinv(2, 2)) * sign;
     const double xi = hinv(0, 0) * sign, yi = hinv(1, 0) * sign, wi = hinv(2, 0) * sign;
     double lower = 0, upper = width - 1;
     auto require = [&](double a, double b) {  // a + b·i ≤ 0
-      if (b > 0) upper = std::min(upper, -a / b);
-      else if (b < 0) lower = std::max(lower, -a / b);
-      else if (a > 0) upper = -1;
+      if (b > 0)
+        upper = std::min(upper, -a / b);
+      else if (b < 0)
+        lower = std::max(lower, -a / b);
+      else if (a > 0)
+        upper = -1;
     };
     require(1e-12 - w0, -wi);  // w > 0
     const double l1 = limit * px.h1, l2 = limit * px.h2;
@@ -280,7 +306,8 @@ void Undistorter::BuildCameraMaps() {
       size_,
       [&](int i, int v) {
         const Eigen::Vector3d b = hinv * Eigen::Vector3d(i, v, 1.0);
-        return Eigen::Vector2d(Evaluate(px, b.x() / b.z(), b.y() / b.z()), Evaluate(py, b.x() / b.z(), b.y() / b.z()));
+        return Eigen::Vector2d(Evaluate(px, b.x() / b.z(), b.y() / b.z()),
+                               Evaluate(py, b.x() / b.z(), b.y() / b.z()));
       },
       interval, options_.float_maps, &map_x_, &map_y_, &inside_, &fixed_xy_, &fixed_frac_);
 }
@@ -289,12 +316,15 @@ void Undistorter::BuildPlaneMaps() {
   const Poly2 px = Collapse(model_.forward[0].map, Scaled(model_, 0, level_), -1);
   const Poly2 py = Collapse(model_.forward[1].map, Scaled(model_, 1, level_), -1);
   const Eigen::Vector2d span = model_.board_max - model_.board_min;
-  const Eigen::Vector2d lo = model_.board_min - options_.margin * span, hi = model_.board_max + options_.margin * span;
+  const Eigen::Vector2d lo = model_.board_min - options_.margin * span,
+                        hi = model_.board_max + options_.margin * span;
   plane_scale_ = options_.plane_scale;
   if (plane_scale_ <= 0) {
     // About the image's own resolution: the box's area in pixels over its area on the board.
-    const double bx[4] = {model_.board_min.x(), model_.board_max.x(), model_.board_max.x(), model_.board_min.x()};
-    const double by[4] = {model_.board_min.y(), model_.board_min.y(), model_.board_max.y(), model_.board_max.y()};
+    const double bx[4] = {model_.board_min.x(), model_.board_max.x(), model_.board_max.x(),
+                          model_.board_min.x()};
+    const double by[4] = {model_.board_min.y(), model_.board_min.y(), model_.board_max.y(),
+                          model_.board_max.y()};
     double area = 0;
     for (int k = 0; k < 4; ++k) {
       const int n = (k + 1) % 4;
@@ -304,12 +334,14 @@ void Undistorter::BuildPlaneMaps() {
     }
     plane_scale_ = std::sqrt(std::abs(0.5 * area) / (span.x() * span.y()));
   }
-  if (!std::isfinite(plane_scale_) || plane_scale_ <= 0) throw InputError("plane scale must be a positive number of px per board unit");
+  if (!std::isfinite(plane_scale_) || plane_scale_ <= 0)
+    throw InputError("plane scale must be a positive number of px per board unit");
   const int width = static_cast<int>(std::ceil((hi.x() - lo.x()) * plane_scale_)) + 1;
   const int height = static_cast<int>(std::ceil((hi.y() - lo.y()) * plane_scale_)) + 1;
   if (width > 20000 || height > 20000) {
-    throw InputError("plane scale " + std::to_string(plane_scale_) + " gives a " + std::to_string(width) + "x" +
-                     std::to_string(height) + " orthophoto; choose fewer px per board unit");
+    throw InputError("plane scale " + std::to_string(plane_scale_) + " gives a " +
+                     std::to_string(width) + "x" + std::to_string(height) +
+                     " orthophoto; choose fewer px per board unit");
   }
   size_ = {width, height};
   map_x_.create(size_, CV_32FC1);
@@ -353,7 +385,8 @@ void Undistorter::BuildIdentityMaps() {
   for (int v = 0; v < size_.height; ++v) {
     float* mx = map_x_.ptr<float>(v);
     float* my = map_y_.ptr<float>(v);
-    for (int i = 0; i < size_.width; ++i) mx[i] = static_cast<float>(i), my[i] = static_cast<float>(v);
+    for (int i = 0; i < size_.width; ++i)
+      mx[i] = static_cast<float>(i), my[i] = static_cast<float>(v);
   }
   // The domain: the corners' box (widened by the margin) mapped forward into the image, its
   // boundary traced densely. (Not the inverse map's verdict per pixel: far from the board the
@@ -361,23 +394,29 @@ void Undistorter::BuildIdentityMaps() {
   const Poly2 px = Collapse(model_.forward[0].map, Scaled(model_, 0, level_), -1);
   const Poly2 py = Collapse(model_.forward[1].map, Scaled(model_, 1, level_), -1);
   const Eigen::Vector2d span = model_.board_max - model_.board_min;
-  const Eigen::Vector2d lo = model_.board_min - options_.margin * span, hi = model_.board_max + options_.margin * span;
+  const Eigen::Vector2d lo = model_.board_min - options_.margin * span,
+                        hi = model_.board_max + options_.margin * span;
   const int per_side = 256;
   std::vector<cv::Point> boundary;
-  const Eigen::Vector2d corners[5] = {{lo.x(), lo.y()}, {hi.x(), lo.y()}, {hi.x(), hi.y()}, {lo.x(), hi.y()}, {lo.x(), lo.y()}};
+  const Eigen::Vector2d corners[5] = {
+      {lo.x(), lo.y()}, {hi.x(), lo.y()}, {hi.x(), hi.y()}, {lo.x(), hi.y()}, {lo.x(), lo.y()}};
   constexpr int kShift = 4;  // fillPoly's subpixel bits
   for (int side = 0; side < 4; ++side) {
     for (int k = 0; k < per_side; ++k) {
-      const Eigen::Vector2d b = corners[side] + (corners[side + 1] - corners[side]) * (k / static_cast<double>(per_side));
-      boundary.emplace_back(static_cast<int>(std::lround(Evaluate(px, b.x(), b.y()) * (1 << kShift))),
-                            static_cast<int>(std::lround(Evaluate(py, b.x(), b.y()) * (1 << kShift))));
+      const Eigen::Vector2d b =
+          corners[side] + (corners[side + 1] - corners[side]) * (k / static_cast<double>(per_side));
+      boundary.emplace_back(
+          static_cast<int>(std::lround(Evaluate(px, b.x(), b.y()) * (1 << kShift))),
+          static_cast<int>(std::lround(Evaluate(py, b.x(), b.y()) * (1 << kShift))));
     }
   }
   inside_ = cv::Mat::zeros(size_, CV_8UC1);
-  cv::fillPoly(inside_, std::vector<std::vector<cv::Point>>{boundary}, cv::Scalar(255), cv::LINE_8, kShift);
+  cv::fillPoly(inside_, std::vector<std::vector<cv::Point>>{boundary}, cv::Scalar(255), cv::LINE_8,
+               kShift);
 }
 
-LevelMaps BuildLevelMaps(const PolynomialMap& level_map, const cv::Mat& fixed_xy, const cv::Mat& fixed_frac) {
+LevelMaps BuildLevelMaps(const PolynomialMap& level_map, const cv::Mat& fixed_xy,
+                         const cv::Mat& fixed_frac) {
   LevelMaps out;
   const AxisScaling& s = level_map.scaling();
   out.intensity_center = s.center()[2];
@@ -398,8 +437,10 @@ LevelMaps BuildLevelMaps(const PolynomialMap& level_map, const cv::Mat& fixed_xy
       const short* xy = fixed_xy.ptr<short>(v);
       const ushort* frac = fixed_frac.ptr<ushort>(v);
       for (int i = 0; i < size.width; ++i) {
-        const double sx = xy[2 * i] + (frac[i] & (cv::INTER_TAB_SIZE - 1)) / static_cast<double>(cv::INTER_TAB_SIZE);
-        const double sy = xy[2 * i + 1] + (frac[i] >> cv::INTER_BITS) / static_cast<double>(cv::INTER_TAB_SIZE);
+        const double sx = xy[2 * i] + (frac[i] & (cv::INTER_TAB_SIZE - 1)) /
+                                          static_cast<double>(cv::INTER_TAB_SIZE);
+        const double sy =
+            xy[2 * i + 1] + (frac[i] >> cv::INTER_BITS) / static_cast<double>(cv::INTER_TAB_SIZE);
         const double t1 = (sx - p0.c1) / p0.h1, t2 = (sy - p0.c2) / p0.h2;
         pow1[0] = pow2[0] = 1.0;
         for (int a = 1; a <= p0.n1; ++a) pow1[a] = pow1[a - 1] * t1;
@@ -420,8 +461,9 @@ LevelMaps BuildLevelMaps(const PolynomialMap& level_map, const cv::Mat& fixed_xy
   return out;
 }
 
-cv::Mat ApplyLevelMaps(const cv::Mat& image, const cv::Mat& fixed_xy, const cv::Mat& fixed_frac, const cv::Mat& inside,
-                       const LevelMaps& maps, double intensity_min, double intensity_max, double fill, int* outside_intensity) {
+cv::Mat ApplyLevelMaps(const cv::Mat& image, const cv::Mat& fixed_xy, const cv::Mat& fixed_frac,
+                       const cv::Mat& inside, const LevelMaps& maps, double intensity_min,
+                       double intensity_max, double fill, int* outside_intensity) {
   const cv::Size size = fixed_xy.size();
   // One pass per row: remap's bilinear sample at the fixed-point source position (1/32 px, as
   // cv::remap), in float so that no precision is lost to rounding, then the Horner in intensity.
@@ -439,7 +481,8 @@ cv::Mat ApplyLevelMaps(const cv::Mat& image, const cv::Mat& fixed_xy, const cv::
   float weights[cv::INTER_TAB_SIZE * cv::INTER_TAB_SIZE][4];
   for (int fy = 0; fy < cv::INTER_TAB_SIZE; ++fy) {
     for (int fx = 0; fx < cv::INTER_TAB_SIZE; ++fx) {
-      const float ax = fx / static_cast<float>(cv::INTER_TAB_SIZE), ay = fy / static_cast<float>(cv::INTER_TAB_SIZE);
+      const float ax = fx / static_cast<float>(cv::INTER_TAB_SIZE),
+                  ay = fy / static_cast<float>(cv::INTER_TAB_SIZE);
       float* w = weights[fy * cv::INTER_TAB_SIZE + fx];
       w[0] = (1 - ax) * (1 - ay), w[1] = ax * (1 - ay), w[2] = (1 - ax) * ay, w[3] = ax * ay;
     }
@@ -468,7 +511,8 @@ cv::Mat ApplyLevelMaps(const cv::Mat& image, const cv::Mat& fixed_xy, const cv::
           const T* p0 = pixels + static_cast<size_t>(y) * step + static_cast<size_t>(x) * channels;
           const T* p1 = p0 + step;
           for (int ch = 0; ch < channels; ++ch) {
-            const float value = w[0] * p0[ch] + w[1] * p0[ch + channels] + w[2] * p1[ch] + w[3] * p1[ch + channels];
+            const float value =
+                w[0] * p0[ch] + w[1] * p0[ch + channels] + w[2] * p1[ch] + w[3] * p1[ch + channels];
             const float t = value * scale + offset;
             float level = c[degree][i];
             for (int k = degree - 1; k >= 0; --k) level = level * t + c[k][i];
@@ -481,39 +525,48 @@ cv::Mat ApplyLevelMaps(const cv::Mat& image, const cv::Mat& fixed_xy, const cv::
       outside_total += outside;
     });
   };
-  if (image.depth() == CV_8U) run(image.ptr<uchar>());
-  else run(image.ptr<uint16_t>());
+  if (image.depth() == CV_8U)
+    run(image.ptr<uchar>());
+  else
+    run(image.ptr<uint16_t>());
   if (outside_intensity) *outside_intensity = outside_total;
   return out;
 }
 
-void Undistorter::BuildPhotometricMaps() { level_maps_ = BuildLevelMaps(model_.inverse[2].map, fixed_xy_, fixed_frac_); }
+void Undistorter::BuildPhotometricMaps() {
+  level_maps_ = BuildLevelMaps(model_.inverse[2].map, fixed_xy_, fixed_frac_);
+}
 
 cv::Mat Undistorter::Apply(const cv::Mat& image, ApplyReport* report) const {
   if (image.cols != model_.width || image.rows != model_.height) {
-    throw InputError("the image is " + std::to_string(image.cols) + "x" + std::to_string(image.rows) +
-                     " but the calibration is for " + std::to_string(model_.width) + "x" + std::to_string(model_.height));
+    throw InputError("the image is " + std::to_string(image.cols) + "x" +
+                     std::to_string(image.rows) + " but the calibration is for " +
+                     std::to_string(model_.width) + "x" + std::to_string(model_.height));
   }
-  if (image.depth() != CV_8U && image.depth() != CV_16U) throw InputError("undistort reads 8- or 16-bit images");
+  if (image.depth() != CV_8U && image.depth() != CV_16U)
+    throw InputError("undistort reads 8- or 16-bit images");
   ApplyReport r;
   r.outside_domain = outside_;
   if (!options_.photometric) {
     cv::Mat out;
-    cv::remap(image, out, fixed_xy_, fixed_frac_, cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar::all(options_.fill));
+    cv::remap(image, out, fixed_xy_, fixed_frac_, cv::INTER_LINEAR, cv::BORDER_CONSTANT,
+              cv::Scalar::all(options_.fill));
     if (outside_ > 0) out.setTo(cv::Scalar::all(options_.fill), ~inside_);
     if (report) *report = r;
     return out;
   }
   const int bits = image.depth() == CV_16U ? 16 : 8;
   if (bits != model_.bit_depth) {
-    throw InputError("the image is " + std::to_string(bits) + "-bit but the calibration's intensities are " +
-                     std::to_string(model_.bit_depth) + "-bit; photometric correction needs the same scale");
+    throw InputError(
+        "the image is " + std::to_string(bits) + "-bit but the calibration's intensities are " +
+        std::to_string(model_.bit_depth) + "-bit; photometric correction needs the same scale");
   }
   const int channels = image.channels();
   const float fill = static_cast<float>(options_.fill);
   int outside_intensity = 0;
-  cv::Mat out = ApplyLevelMaps(image, fixed_xy_, fixed_frac_, inside_, level_maps_, model_.intensity_min,
-                               model_.intensity_max, options_.fill, &outside_intensity);
+  cv::Mat out =
+      ApplyLevelMaps(image, fixed_xy_, fixed_frac_, inside_, level_maps_, model_.intensity_min,
+                     model_.intensity_max, options_.fill, &outside_intensity);
   if (iterate_level_) {
     // The geometry depends on the level: refine each pixel's source and level together.
     const Eigen::Matrix3d hinv = model_.board_to_pixel.inverse();
@@ -537,7 +590,8 @@ cv::Mat Undistorter::Apply(const cv::Mat& image, ApplyReport* report) const {
             break;
           }
           const Eigen::Vector3d z = model_.Forward(Eigen::Vector3d(board.x(), board.y(), level));
-          const int x0 = static_cast<int>(std::floor(z.x())), y0 = static_cast<int>(std::floor(z.y()));
+          const int x0 = static_cast<int>(std::floor(z.x())),
+                    y0 = static_cast<int>(std::floor(z.y()));
           if (x0 < 0 || y0 < 0 || x0 + 1 >= image.cols || y0 + 1 >= image.rows) break;
           const double fx = z.x() - x0, fy = z.y() - y0;
           for (int ch = 0; ch < channels; ++ch) {
@@ -561,7 +615,8 @@ cv::Mat Undistorter::Apply(const cv::Mat& image, ApplyReport* report) const {
   return out;
 }
 
-void CameraMapsDirect(const model::PlaneModel& model, double level, cv::Mat* map_x, cv::Mat* map_y) {
+void CameraMapsDirect(const model::PlaneModel& model, double level, cv::Mat* map_x,
+                      cv::Mat* map_y) {
   map_x->create(model.height, model.width, CV_32FC1);
   map_y->create(model.height, model.width, CV_32FC1);
   const Eigen::Matrix3d hinv = model.board_to_pixel.inverse();

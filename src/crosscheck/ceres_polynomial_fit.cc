@@ -62,9 +62,12 @@ class PriorResidual final : public ceres::CostFunction {
 
 std::string RobustLossName(RobustLoss loss) {
   switch (loss) {
-    case RobustLoss::kNone: return "none";
-    case RobustLoss::kHuber: return "huber";
-    case RobustLoss::kCauchy: return "cauchy";
+    case RobustLoss::kNone:
+      return "none";
+    case RobustLoss::kHuber:
+      return "huber";
+    case RobustLoss::kCauchy:
+      return "cauchy";
   }
   return "unknown";
 }
@@ -111,12 +114,13 @@ CeresFitResult FitWithCeres(const OrthonormalBasis& basis, const Eigen::MatrixXd
       ceres::LossFunction* loss = nullptr;
       if (options.loss == RobustLoss::kHuber) loss = new ceres::HuberLoss(options.loss_scale);
       if (options.loss == RobustLoss::kCauchy) loss = new ceres::CauchyLoss(options.loss_scale);
-      problem.AddResidualBlock(new MonomialResidual(monomials.row(n).transpose(), z(n, c)), loss, a);
+      problem.AddResidualBlock(new MonomialResidual(monomials.row(n).transpose(), z(n, c)), loss,
+                               a);
     }
     if (options.q > 0.0) {
       const double root_q = std::sqrt(options.q);
-      const Eigen::VectorXd c0 = options.prior.size() ? Eigen::VectorXd(options.prior.col(c))
-                                                      : Eigen::VectorXd::Zero(m);
+      const Eigen::VectorXd c0 =
+          options.prior.size() ? Eigen::VectorXd(options.prior.col(c)) : Eigen::VectorXd::Zero(m);
       problem.AddResidualBlock(new PriorResidual(root_q * g, root_q * c0), nullptr, a);
     }
     ceres::Solver::Options solver;

@@ -33,7 +33,8 @@ struct AprilTagRunner::Pool {
       }
     }
     if (td == nullptr) {
-      std::shared_ptr<apriltag_family> family = target::CreateDetectionFamily(family_name, border_bits);
+      std::shared_ptr<apriltag_family> family =
+          target::CreateDetectionFamily(family_name, border_bits);
       td = apriltag_detector_create();
       apriltag_detector_add_family_bits(td, family.get(), 2);
       td->nthreads = 1;
@@ -51,7 +52,8 @@ struct AprilTagRunner::Pool {
   }
 };
 
-AprilTagRunner::AprilTagRunner(const std::string& family, int border_bits) : pool_(std::make_unique<Pool>()) {
+AprilTagRunner::AprilTagRunner(const std::string& family, int border_bits)
+    : pool_(std::make_unique<Pool>()) {
   pool_->family_name = family;
   pool_->border_bits = border_bits;
   target::GetTagFamily(family);  // an unknown family fails here, not in a worker
@@ -59,13 +61,15 @@ AprilTagRunner::AprilTagRunner(const std::string& family, int border_bits) : poo
 
 AprilTagRunner::~AprilTagRunner() = default;
 
-std::vector<RawTag> AprilTagRunner::Detect(const cv::Mat& gray8, double quad_decimate, bool refine_edges) const {
+std::vector<RawTag> AprilTagRunner::Detect(const cv::Mat& gray8, double quad_decimate,
+                                           bool refine_edges) const {
   if (gray8.type() != CV_8UC1) throw InputError("libapriltag needs an 8-bit gray image");
   // libapriltag's quad thresholding reads out of bounds on images a few pixels across (a 6 px tall
   // image crashes it). No tag fits in fewer than kMinApriltagSide pixels after decimation anyway.
   if (std::min(gray8.cols, gray8.rows) < kMinApriltagSide * std::max(1.0, quad_decimate)) return {};
   apriltag_detector_t* td = pool_->Acquire(quad_decimate, refine_edges);
-  image_u8_t im = {gray8.cols, gray8.rows, static_cast<int32_t>(gray8.step), const_cast<uint8_t*>(gray8.data)};
+  image_u8_t im = {gray8.cols, gray8.rows, static_cast<int32_t>(gray8.step),
+                   const_cast<uint8_t*>(gray8.data)};
   zarray_t* found = apriltag_detector_detect(td, &im);
   std::vector<RawTag> out;
   for (int i = 0; i < zarray_size(found); ++i) {

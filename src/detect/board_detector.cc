@@ -18,7 +18,8 @@ struct BoardDetector::Impl {
 };
 
 BoardDetector::BoardDetector(const target::BoardGeometry& board, DetectorOptions options)
-    : board_(board), options_(options),
+    : board_(board),
+      options_(options),
       impl_(std::make_unique<Impl>(board.spec().family, board.spec().border_bits)) {}
 
 BoardDetector::~BoardDetector() = default;
@@ -38,19 +39,21 @@ ImageDetection BoardDetector::Detect(const cv::Mat& image) const {
   const cv::Mat view = internal::EightBitView(image);
   ImageDetection result;
 
-  internal::TagSet tags = internal::SearchTags(frame, impl_->apriltag, view, options_.quad_decimate, &result.rejections);
+  internal::TagSet tags = internal::SearchTags(frame, impl_->apriltag, view, options_.quad_decimate,
+                                               &result.rejections);
   internal::RejectInconsistentTags(frame, &tags, &result.rejections);
   const internal::CornerRefiner refiner(frame, gray, full_scale);
   if (options_.second_pass) {
-    result.tags_recovered = internal::RecoverMissingTags(frame, impl_->apriltag, gray, view, full_scale,
-                                                         {options_.max_code_mismatches},
-                                                         options_.refine ? &refiner : nullptr, &tags);
+    result.tags_recovered = internal::RecoverMissingTags(
+        frame, impl_->apriltag, gray, view, full_scale, {options_.max_code_mismatches},
+        options_.refine ? &refiner : nullptr, &tags);
   }
   internal::CornerFlags refined, dropped;
   for (const auto& [id, t] : tags) refined[id] = dropped[id] = {false, false, false, false};
   if (options_.refine) {
     refined = internal::RefineAllCorners(frame, refiner, &tags);
-    dropped = internal::CheckCornersAgainstNeighbours(frame, refiner, &tags, &refined, &result.corners_repaired);
+    dropped = internal::CheckCornersAgainstNeighbours(frame, refiner, &tags, &refined,
+                                                      &result.corners_repaired);
   }
 
   // A corner beyond the frame's edge (a tag decoded while partly cut by it) was extrapolated,
@@ -86,7 +89,8 @@ ImageDetection BoardDetector::Detect(const cv::Mat& image) const {
 
 std::string PoseWarning(const target::BoardGeometry& board, const std::vector<int>& tag_ids) {
   if (tag_ids.size() < 2) {
-    return tag_ids.empty() ? "no tags found" : "only 1 tag found: too few for a pose (2 or more are needed)";
+    return tag_ids.empty() ? "no tags found"
+                           : "only 1 tag found: too few for a pose (2 or more are needed)";
   }
   const target::TargetSpec& spec = board.spec();
   std::set<int> rows, cols;
@@ -94,13 +98,17 @@ std::string PoseWarning(const target::BoardGeometry& board, const std::vector<in
     rows.insert((id - spec.first_id) / spec.cols);
     cols.insert((id - spec.first_id) % spec.cols);
   }
-  if (rows.size() == 1) return "every tag found is in one row of the board (collinear): too weak for a pose";
-  if (cols.size() == 1) return "every tag found is in one column of the board (collinear): too weak for a pose";
+  if (rows.size() == 1)
+    return "every tag found is in one row of the board (collinear): too weak for a pose";
+  if (cols.size() == 1)
+    return "every tag found is in one column of the board (collinear): too weak for a pose";
   return "";
 }
 
-std::optional<double> SampleFlat(const cv::Mat& flat, double pixel_x, double pixel_y, int* excluded) {
-  const int cx = static_cast<int>(std::lround(pixel_x)), cy = static_cast<int>(std::lround(pixel_y));
+std::optional<double> SampleFlat(const cv::Mat& flat, double pixel_x, double pixel_y,
+                                 int* excluded) {
+  const int cx = static_cast<int>(std::lround(pixel_x)),
+            cy = static_cast<int>(std::lround(pixel_y));
   const double full = flat.depth() == CV_16U ? 65535.0 : 255.0;
   std::vector<double> values;
   int total = 0, clipped = 0;

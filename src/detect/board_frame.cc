@@ -13,7 +13,8 @@ Eigen::Vector2d Apply(const cv::Matx33d& h, double x, double y) {
   return {(h(0, 0) * x + h(0, 1) * y + h(0, 2)) / w, (h(1, 0) * x + h(1, 1) * y + h(1, 2)) / w};
 }
 
-std::optional<cv::Matx33d> FitHomography(const std::vector<cv::Point2d>& from, const std::vector<cv::Point2d>& to) {
+std::optional<cv::Matx33d> FitHomography(const std::vector<cv::Point2d>& from,
+                                         const std::vector<cv::Point2d>& to) {
   if (from.size() < 4) return std::nullopt;
   const cv::Mat h = cv::findHomography(from, to, 0);
   if (h.empty()) return std::nullopt;
@@ -21,14 +22,16 @@ std::optional<cv::Matx33d> FitHomography(const std::vector<cv::Point2d>& from, c
 }
 
 std::optional<double> Sample(const cv::Mat& image, double x, double y) {
-  if (!(x >= 0 && y >= 0 && x <= image.cols - 1.001 && y <= image.rows - 1.001)) return std::nullopt;
+  if (!(x >= 0 && y >= 0 && x <= image.cols - 1.001 && y <= image.rows - 1.001))
+    return std::nullopt;
   const int x0 = static_cast<int>(x), y0 = static_cast<int>(y);
   const double fx = x - x0, fy = y - y0;
   return (1 - fy) * ((1 - fx) * Pixel(image, x0, y0) + fx * Pixel(image, x0 + 1, y0)) +
          fy * ((1 - fx) * Pixel(image, x0, y0 + 1) + fx * Pixel(image, x0 + 1, y0 + 1));
 }
 
-std::optional<LocalMap> LocalMap::Fit(const std::vector<cv::Point2d>& board, const std::vector<cv::Point2d>& pixel,
+std::optional<LocalMap> LocalMap::Fit(const std::vector<cv::Point2d>& board,
+                                      const std::vector<cv::Point2d>& pixel,
                                       const Eigen::Vector2d& at, double scale) {
   LocalMap map;
   map.at_ = at;
@@ -68,13 +71,16 @@ Eigen::Vector2d LocalMap::operator()(const Eigen::Vector2d& board) const {
 Eigen::Matrix<double, 1, 10> LocalMap::Basis(const Eigen::Vector2d& board) const {
   const Eigen::Vector2d u = (board - at_) / scale_;
   Eigen::Matrix<double, 1, 10> row;
-  row << 1, u.x(), u.y(), u.x() * u.x(), u.x() * u.y(), u.y() * u.y(), u.x() * u.x() * u.x(), u.x() * u.x() * u.y(),
-      u.x() * u.y() * u.y(), u.y() * u.y() * u.y();
+  row << 1, u.x(), u.y(), u.x() * u.x(), u.x() * u.y(), u.y() * u.y(), u.x() * u.x() * u.x(),
+      u.x() * u.x() * u.y(), u.x() * u.y() * u.y(), u.y() * u.y() * u.y();
   return row;
 }
 
 BoardFrame::BoardFrame(const target::BoardGeometry& board)
-    : board_(board), tag_size_(board.spec().tag_size), pitch_(board.spec().pitch()), cell_(board.cell_size()) {}
+    : board_(board),
+      tag_size_(board.spec().tag_size),
+      pitch_(board.spec().pitch()),
+      cell_(board.cell_size()) {}
 
 cv::Point2d BoardFrame::Corner(int id, int k) const {
   const target::BoardCorner c = board_.Corner(id, k);
@@ -114,7 +120,8 @@ std::optional<cv::Matx33d> BoardFrame::TagHomography(const FoundTag& tag) const 
   return FitHomography(b, i);
 }
 
-void BoardFrame::NeighbourCorners(const TagSet& tags, int id, bool with_self, std::vector<cv::Point2d>* board,
+void BoardFrame::NeighbourCorners(const TagSet& tags, int id, bool with_self,
+                                  std::vector<cv::Point2d>* board,
                                   std::vector<cv::Point2d>* image) const {
   std::vector<int> ids = Neighbours(id);
   if (with_self) ids.push_back(id);
@@ -134,12 +141,15 @@ std::optional<cv::Matx33d> BoardFrame::NeighbourHomography(const TagSet& tags, i
   return FitHomography(b, i);
 }
 
-std::optional<LocalMap> BoardFrame::NeighbourhoodMap(const TagSet& tags, int id, bool with_self) const {
+std::optional<LocalMap> BoardFrame::NeighbourhoodMap(const TagSet& tags, int id,
+                                                     bool with_self) const {
   std::vector<cv::Point2d> b, i;
   NeighbourCorners(tags, id, with_self, &b, &i);
   return LocalMap::Fit(b, i, Centre(id), pitch_);
 }
 
-double BoardFrame::TagPixels(const FoundTag& tag) { return (tag.corners[0] - tag.corners[2]).norm() / std::sqrt(2.0); }
+double BoardFrame::TagPixels(const FoundTag& tag) {
+  return (tag.corners[0] - tag.corners[2]).norm() / std::sqrt(2.0);
+}
 
 }  // namespace orthocal::detect::internal

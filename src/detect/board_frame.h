@@ -24,8 +24,8 @@ namespace orthocal::detect::internal {
 // A tag accepted so far, its corners in the image (OpenCV's pixel convention).
 struct FoundTag {
   int id = 0;
-  std::array<Eigen::Vector2d, 4> corners = {Eigen::Vector2d::Zero(), Eigen::Vector2d::Zero(), Eigen::Vector2d::Zero(),
-                                            Eigen::Vector2d::Zero()};
+  std::array<Eigen::Vector2d, 4> corners = {Eigen::Vector2d::Zero(), Eigen::Vector2d::Zero(),
+                                            Eigen::Vector2d::Zero(), Eigen::Vector2d::Zero()};
   bool recovered = false;  // found by the recovery stage rather than the search
 };
 using TagSet = std::map<int, FoundTag>;
@@ -48,7 +48,8 @@ inline double Pixel(const cv::Mat& image, int x, int y) {
 
 Eigen::Vector2d Apply(const cv::Matx33d& h, double x, double y);
 // Least-squares homography from point pairs (at least 4); nullopt when degenerate.
-std::optional<cv::Matx33d> FitHomography(const std::vector<cv::Point2d>& from, const std::vector<cv::Point2d>& to);
+std::optional<cv::Matx33d> FitHomography(const std::vector<cv::Point2d>& from,
+                                         const std::vector<cv::Point2d>& to);
 // Bilinear sample of a one-channel image (see Pixel); nullopt outside it.
 std::optional<double> Sample(const cv::Mat& image, double x, double y);
 
@@ -59,7 +60,8 @@ std::optional<double> Sample(const cv::Mat& image, double x, double y);
 class LocalMap {
  public:
   // `scale`: the board distance that maps to one unit. nullopt with fewer than 16 pairs.
-  static std::optional<LocalMap> Fit(const std::vector<cv::Point2d>& board, const std::vector<cv::Point2d>& pixel,
+  static std::optional<LocalMap> Fit(const std::vector<cv::Point2d>& board,
+                                     const std::vector<cv::Point2d>& pixel,
                                      const Eigen::Vector2d& at, double scale);
   Eigen::Vector2d operator()(const Eigen::Vector2d& board) const;
   // The RMS residual (px, per coordinate) of the pairs the final fit kept, corrected for the 10

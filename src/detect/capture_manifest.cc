@@ -7,8 +7,8 @@
 #include <nlohmann/json.hpp>
 
 #include "orthocal/core/error.h"
-#include "orthocal/io/atomic_file.h"
 #include "orthocal/core/json_input.h"
+#include "orthocal/io/atomic_file.h"
 
 namespace orthocal::detect {
 namespace {
@@ -28,7 +28,8 @@ std::vector<ManifestImage> ReadList(const Json& j, const char* key, const std::s
       throw InputError(where + " needs an \"image\" path");
     }
     const json::Object fields(item, where, {"image", "level", "pose"});
-    if (item.at("image").get<std::string>().empty()) throw InputError(where + ".image is empty; give the image's path");
+    if (item.at("image").get<std::string>().empty())
+      throw InputError(where + ".image is empty; give the image's path");
     ManifestImage m;
     m.name = item.at("image").get<std::string>();
     m.path = (base / m.name).lexically_normal().string();
@@ -47,7 +48,8 @@ std::vector<ManifestImage> ReadList(const Json& j, const char* key, const std::s
       } else if (p.is_number_integer()) {
         m.pose = std::to_string(p.get<long long>());
       } else {
-        throw InputError(where + ".pose must be a non-empty string or an integer (the id of the board pose)");
+        throw InputError(
+            where + ".pose must be a non-empty string or an integer (the id of the board pose)");
       }
       ++*with_pose;
     }
@@ -83,7 +85,8 @@ CaptureManifest LoadManifest(const std::string& path) {
   const fs::path base = fs::path(path).parent_path();
   CaptureManifest m;
   m.path = path;
-  if (!j.contains("target")) throw InputError(path + ": missing 'target' (a spec file or an inline spec)");
+  if (!j.contains("target"))
+    throw InputError(path + ": missing 'target' (a spec file or an inline spec)");
   if (j.at("target").is_string()) {
     m.target = target::LoadTargetSpec((base / j.at("target").get<std::string>()).string());
   } else {
@@ -94,31 +97,40 @@ CaptureManifest LoadManifest(const std::string& path) {
   m.flats = ReadList(j, "flats", path, base, &flat_levels, &flat_poses);
   if (m.captures.empty()) throw InputError(path + ": 'captures' must list at least one image");
   if (with_level != 0 && with_level != static_cast<int>(m.captures.size())) {
-    throw InputError(path + ": some captures have a level and some do not; give every capture its "
+    throw InputError(path +
+                     ": some captures have a level and some do not; give every capture its "
                      "level, or none for a single-level set");
   }
   m.levels_given = with_level != 0;
   if (j.contains("poses")) {
     const Json& poses = j.at("poses");
     if (!poses.is_string() || (poses != "single" && poses != "multi")) {
-      throw InputError(path + ": 'poses' must be \"single\" (every capture one pose, the default) or \"multi\" "
-                       "(one board pose per capture)");
+      throw InputError(
+          path +
+          ": 'poses' must be \"single\" (every capture one pose, the default) or \"multi\" "
+          "(one board pose per capture)");
     }
     if (poses == "single" && with_pose > 0) {
-      throw InputError(path + ": \"poses\": \"single\" says every capture shares one pose, but the captures have "
-                       "\"pose\" ids; remove one or the other");
+      throw InputError(
+          path +
+          ": \"poses\": \"single\" says every capture shares one pose, but the captures have "
+          "\"pose\" ids; remove one or the other");
     }
     if (poses == "multi") {
       if (with_pose > 0) {
-        throw InputError(path + ": \"poses\": \"multi\" gives every capture a pose of its own; remove it, or the "
-                         "captures' \"pose\" ids");
+        throw InputError(
+            path +
+            ": \"poses\": \"multi\" gives every capture a pose of its own; remove it, or the "
+            "captures' \"pose\" ids");
       }
       for (ManifestImage& c : m.captures) c.pose = c.name;
     }
   }
   if (with_pose != 0 && with_pose != static_cast<int>(m.captures.size())) {
-    throw InputError(path + ": some captures have a \"pose\" and some do not; give every capture its pose id, or none "
-                     "for a single-pose set");
+    throw InputError(
+        path +
+        ": some captures have a \"pose\" and some do not; give every capture its pose id, or none "
+        "for a single-pose set");
   }
   m.multi_pose = m.PoseIds().size() > 1;
   if (flat_levels != static_cast<int>(m.flats.size())) {

@@ -14,7 +14,8 @@ ImageDetection DetectChessboard(const cv::Mat& image, const target::TargetSpec& 
   const cv::Size size(spec.cols, spec.rows);
   if (spec.detector == "classic") {
     // OpenCV's sample calibration program, step for step.
-    const int flags = cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_FAST_CHECK | cv::CALIB_CB_NORMALIZE_IMAGE;
+    const int flags =
+        cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_FAST_CHECK | cv::CALIB_CB_NORMALIZE_IMAGE;
     if (!cv::findChessboardCorners(gray8, size, found, flags)) return out;
     cv::cornerSubPix(gray8, found, cv::Size(11, 11), cv::Size(-1, -1),
                      cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 30, 0.1));

@@ -10,8 +10,8 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "orthocal/core/error.h"
-#include "orthocal/io/atomic_file.h"
 #include "orthocal/core/json_input.h"
+#include "orthocal/io/atomic_file.h"
 #include "orthocal/io/csv.h"
 
 namespace orthocal::detect {
@@ -22,13 +22,15 @@ namespace fs = std::filesystem;
 
 std::string Extension(const std::string& path) {
   std::string e = fs::path(path).extension().string();
-  std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  std::transform(e.begin(), e.end(), e.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
   return e;
 }
 
 // Every capture's size and bit depth: the first image the file names that can be read
 // (relative to the file's folder), the size given in the options over it.
-void SetImageSizes(const std::string& path, const CornerFileOptions& options, ManifestDetection* d) {
+void SetImageSizes(const std::string& path, const CornerFileOptions& options,
+                   ManifestDetection* d) {
   int width = options.width.value_or(0), height = options.height.value_or(0), bits = 8;
   const fs::path base = fs::path(path).parent_path();
   for (const CaptureDetection& c : d->captures) {
@@ -42,7 +44,9 @@ void SetImageSizes(const std::string& path, const CornerFileOptions& options, Ma
     break;
   }
   if (width < 1 || height < 1) {
-    throw InputError(path + ": the image size is unknown (the images it names are not beside it); give it with --image-size WxH");
+    throw InputError(path +
+                     ": the image size is unknown (the images it names are not beside it); give it "
+                     "with --image-size WxH");
   }
   for (CaptureDetection& c : d->captures) {
     c.width = width, c.height = height, c.bit_depth = bits;
@@ -80,9 +84,12 @@ ManifestDetection ReadDetectionsJson(const std::string& path) {
   ManifestDetection d;
   d.manifest = path;
   try {
-    if (!j.contains("target")) throw InputError(path + ": 'target' is missing; is this a file written by orthocal detect -o?");
+    if (!j.contains("target"))
+      throw InputError(path +
+                       ": 'target' is missing; is this a file written by orthocal detect -o?");
     d.target = target::ParseTargetSpec(j.at("target").dump(), path + ": target");
-    if (!j.contains("images") || !j.at("images").is_array()) throw InputError(path + ": 'images' must be a list");
+    if (!j.contains("images") || !j.at("images").is_array())
+      throw InputError(path + ": 'images' must be a list");
     int index = 0;
     for (const Json& im : j.at("images")) {
       const std::string where = path + ": images[" + std::to_string(index++) + "]";
@@ -97,10 +104,13 @@ ManifestDetection ReadDetectionsJson(const std::string& path) {
       c.flat = im.value("flat", std::string());
       if (im.contains("white_level")) {
         c.white_level = im.at("white_level").get<double>();
-        if (!std::isfinite(*c.white_level) || *c.white_level < 0) throw InputError(where + ".white_level must be a finite number >= 0");
+        if (!std::isfinite(*c.white_level) || *c.white_level < 0)
+          throw InputError(where + ".white_level must be a finite number >= 0");
       }
-      if (!std::isfinite(c.level) || c.level < 0) throw InputError(where + ".level must be a finite number >= 0");
-      if (c.width < 1 || c.height < 1) throw InputError(where + ": width and height must be positive");
+      if (!std::isfinite(c.level) || c.level < 0)
+        throw InputError(where + ".level must be a finite number >= 0");
+      if (c.width < 1 || c.height < 1)
+        throw InputError(where + ": width and height must be positive");
       for (const Json& k : im.at("corners")) {
         DetectedCorner corner;
         corner.tag_id = k.at("tag_id").get<int>();
@@ -111,8 +121,10 @@ ManifestDetection ReadDetectionsJson(const std::string& path) {
         corner.pixel_x = k.at("pixel_x").get<double>();
         corner.pixel_y = k.at("pixel_y").get<double>();
         corner.refined = k.value("refined", true);
-        if (k.contains("intensity") && k.at("intensity").is_number()) corner.intensity = k.at("intensity").get<double>();
-        for (double v : {corner.board_x, corner.board_y, corner.board_z, corner.pixel_x, corner.pixel_y}) {
+        if (k.contains("intensity") && k.at("intensity").is_number())
+          corner.intensity = k.at("intensity").get<double>();
+        for (double v :
+             {corner.board_x, corner.board_y, corner.board_z, corner.pixel_x, corner.pixel_y}) {
           if (!std::isfinite(v)) throw InputError(where + ": a corner has a non-finite coordinate");
         }
         c.detection.corners.push_back(corner);
@@ -120,7 +132,8 @@ ManifestDetection ReadDetectionsJson(const std::string& path) {
       d.captures.push_back(c);
     }
   } catch (const Json::exception& e) {
-    throw InputError(path + ": a field is missing or has the wrong type (" + std::string(e.what()) + ")");
+    throw InputError(path + ": a field is missing or has the wrong type (" + std::string(e.what()) +
+                     ")");
   }
   if (d.captures.empty()) throw InputError(path + ": no images");
   Finish(&d);
@@ -133,21 +146,25 @@ ManifestDetection ReadCornersCsv(const std::string& path, const CornerFileOption
     const int c = t.Column(name);
     if (required && c < 0) {
       throw InputError(path + ": the column '" + std::string(name) +
-                       "' is missing; a corners CSV needs image, board_x, board_y, board_z, pixel_x, pixel_y (and may have level, "
+                       "' is missing; a corners CSV needs image, board_x, board_y, board_z, "
+                       "pixel_x, pixel_y (and may have level, "
                        "pose, tag_id, corner)");
     }
     return c;
   };
-  const int image = column("image", true), bx = column("board_x", true), by = column("board_y", true),
-            bz = column("board_z", true), px = column("pixel_x", true), py = column("pixel_y", true);
-  const int level = column("level", false), pose = column("pose", false), tag = column("tag_id", false),
-            corner = column("corner", false);
-  if ((tag < 0) != (corner < 0)) throw InputError(path + ": give both tag_id and corner columns, or neither");
+  const int image = column("image", true), bx = column("board_x", true),
+            by = column("board_y", true), bz = column("board_z", true),
+            px = column("pixel_x", true), py = column("pixel_y", true);
+  const int level = column("level", false), pose = column("pose", false),
+            tag = column("tag_id", false), corner = column("corner", false);
+  if ((tag < 0) != (corner < 0))
+    throw InputError(path + ": give both tag_id and corner columns, or neither");
   // Ids of board points, where the file has none: distinct points in sorted order.
   std::map<std::array<double, 3>, int> point_ids;
   if (tag < 0) {
     for (size_t r = 0; r < t.rows.size(); ++r) {
-      point_ids[{io::CellNumber(t, r, bx, path), io::CellNumber(t, r, by, path), io::CellNumber(t, r, bz, path)}] = 0;
+      point_ids[{io::CellNumber(t, r, bx, path), io::CellNumber(t, r, by, path),
+                 io::CellNumber(t, r, bz, path)}] = 0;
     }
     int next = 0;
     for (auto& [p, id] : point_ids) id = next++;
@@ -158,7 +175,8 @@ ManifestDetection ReadCornersCsv(const std::string& path, const CornerFileOption
   std::map<std::string, size_t> capture_of;
   for (size_t r = 0; r < t.rows.size(); ++r) {
     const std::string& name = t.rows[r][static_cast<size_t>(image)];
-    if (name.empty()) throw InputError(path + ":" + std::to_string(t.lines[r]) + ": the image name is empty");
+    if (name.empty())
+      throw InputError(path + ":" + std::to_string(t.lines[r]) + ": the image name is empty");
     auto it = capture_of.find(name);
     const double l = level >= 0 ? io::CellNumber(t, r, level, path) : 1.0;
     if (l < 0) throw InputError(path + ":" + std::to_string(t.lines[r]) + ": level must be >= 0");
@@ -200,13 +218,18 @@ ManifestDetection ReadCornersCsv(const std::string& path, const CornerFileOption
 
 ManifestDetection ReadMrcalVnl(const std::string& path, const CornerFileOptions& options) {
   if (!options.target || !options.target->is_chessboard()) {
-    throw InputError(path + ": mrcal's corners.vnl lists chessboard corners without their board points; give the chessboard "
-                     "with --target (a spec {\"type\": \"chessboard\", \"cols\", \"rows\", \"square\"})");
+    throw InputError(
+        path +
+        ": mrcal's corners.vnl lists chessboard corners without their board points; give the "
+        "chessboard "
+        "with --target (a spec {\"type\": \"chessboard\", \"cols\", \"rows\", \"square\"})");
   }
   const target::TargetSpec& spec = *options.target;
   const io::TextTable t = io::ReadTextTable(path, ' ');
-  const int file = t.Column("filename"), x = t.Column("x"), y = t.Column("y"), level = t.Column("level");
-  if (file < 0 || x < 0 || y < 0) throw InputError(path + ": a corners.vnl needs the columns filename, x, y (and level)");
+  const int file = t.Column("filename"), x = t.Column("x"), y = t.Column("y"),
+            level = t.Column("level");
+  if (file < 0 || x < 0 || y < 0)
+    throw InputError(path + ": a corners.vnl needs the columns filename, x, y (and level)");
   ManifestDetection d;
   d.manifest = path;
   d.target = spec;
@@ -228,11 +251,13 @@ ManifestDetection ReadMrcalVnl(const std::string& path, const CornerFileOptions&
     if (xs == "-") continue;  // no board in this image
     const int k = rows_of[ci]++;
     if (k >= spec.tag_count()) {
-      throw InputError(path + ":" + std::to_string(t.lines[r]) + ": image " + name + " has more than the " +
-                       std::to_string(spec.tag_count()) + " corners of a " + std::to_string(spec.cols) + " x " +
-                       std::to_string(spec.rows) + " chessboard; check --target");
+      throw InputError(path + ":" + std::to_string(t.lines[r]) + ": image " + name +
+                       " has more than the " + std::to_string(spec.tag_count()) + " corners of a " +
+                       std::to_string(spec.cols) + " x " + std::to_string(spec.rows) +
+                       " chessboard; check --target");
     }
-    if (level >= 0 && t.rows[r][static_cast<size_t>(level)] == "-") continue;  // a corner mrgingham did not find
+    if (level >= 0 && t.rows[r][static_cast<size_t>(level)] == "-")
+      continue;  // a corner mrgingham did not find
     DetectedCorner c;
     c.tag_id = k;
     c.corner = 0;
@@ -245,9 +270,10 @@ ManifestDetection ReadMrcalVnl(const std::string& path, const CornerFileOptions&
   }
   for (size_t ci = 0; ci < d.captures.size(); ++ci) {
     if (rows_of[ci] != 0 && rows_of[ci] != spec.tag_count()) {
-      throw InputError(path + ": image " + d.captures[ci].image + " has " + std::to_string(rows_of[ci]) + " corner rows, a " +
-                       std::to_string(spec.cols) + " x " + std::to_string(spec.rows) + " chessboard has " +
-                       std::to_string(spec.tag_count()) + "; check --target");
+      throw InputError(path + ": image " + d.captures[ci].image + " has " +
+                       std::to_string(rows_of[ci]) + " corner rows, a " +
+                       std::to_string(spec.cols) + " x " + std::to_string(spec.rows) +
+                       " chessboard has " + std::to_string(spec.tag_count()) + "; check --target");
     }
   }
   if (d.captures.empty()) throw InputError(path + ": no images");
@@ -265,7 +291,8 @@ CornerFileKind CornerFileKindOf(const std::string& path) {
   if (e == ".json") {
     try {
       const Json j = Json::parse(io::ReadFile(path));
-      if (j.is_object() && j.contains("format") && j["format"] == "orthocal-detections") return CornerFileKind::kDetectionsJson;
+      if (j.is_object() && j.contains("format") && j["format"] == "orthocal-detections")
+        return CornerFileKind::kDetectionsJson;
     } catch (const Json::exception&) {
     }
   }
@@ -277,12 +304,17 @@ ManifestDetection LoadCornerFile(const std::string& path, const CornerFileOption
     throw InputError("the image size must be positive");
   }
   switch (CornerFileKindOf(path)) {
-    case CornerFileKind::kDetectionsJson: return ReadDetectionsJson(path);
-    case CornerFileKind::kCornersCsv: return ReadCornersCsv(path, options);
-    case CornerFileKind::kMrcalVnl: return ReadMrcalVnl(path, options);
-    case CornerFileKind::kNone: break;
+    case CornerFileKind::kDetectionsJson:
+      return ReadDetectionsJson(path);
+    case CornerFileKind::kCornersCsv:
+      return ReadCornersCsv(path, options);
+    case CornerFileKind::kMrcalVnl:
+      return ReadMrcalVnl(path, options);
+    case CornerFileKind::kNone:
+      break;
   }
-  throw InputError(path + ": not a corner file (orthocal detections .json, corners .csv or mrcal corners .vnl)");
+  throw InputError(
+      path + ": not a corner file (orthocal detections .json, corners .csv or mrcal corners .vnl)");
 }
 
 }  // namespace orthocal::detect

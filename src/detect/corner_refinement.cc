@@ -14,8 +14,12 @@ namespace {
 struct EdgeCurve {
   Eigen::Vector2d origin, along, normal;
   Eigen::Vector3d b = Eigen::Vector3d::Zero();
-  Eigen::Vector2d Point(double t) const { return origin + t * along + (b[0] + t * (b[1] + t * b[2])) * normal; }
-  Eigen::Vector2d Tangent(double t) const { return (along + (b[1] + 2 * t * b[2]) * normal).normalized(); }
+  Eigen::Vector2d Point(double t) const {
+    return origin + t * along + (b[0] + t * (b[1] + t * b[2])) * normal;
+  }
+  Eigen::Vector2d Tangent(double t) const {
+    return (along + (b[1] + 2 * t * b[2]) * normal).normalized();
+  }
 };
 
 // The standard normal quantile: Newton from the logistic approximation (p within [0.01, 0.99]).
@@ -35,23 +39,29 @@ CornerRefiner::CornerRefiner(const BoardFrame& frame, const cv::Mat& gray, doubl
     : frame_(frame), gray_(gray), full_scale_(full_scale) {}
 
 std::optional<Eigen::Vector2d> CornerRefiner::Refine(const FoundTag& t, const cv::Matx33d& h, int k,
-                                                     std::optional<double> delta, std::vector<double>* deltas,
+                                                     std::optional<double> delta,
+                                                     std::vector<double>* deltas,
                                                      const LocalMap* bend) const {
   const target::TargetSpec& spec = frame_.spec();
-  const double s = frame_.tag_size(), p = frame_.pitch(), cell = frame_.cell(), full_scale = full_scale_;
+  const double s = frame_.tag_size(), p = frame_.pitch(), cell = frame_.cell(),
+               full_scale = full_scale_;
   const cv::Mat& gray = gray_;
   // Board → image: the neighbourhood's smooth map where there is one (it bends with the lens
   // and follows the scale's change across a tag), else the tag's homography.
-  auto to_image = [&](double bx, double by) { return bend ? (*bend)(Eigen::Vector2d(bx, by)) : Apply(h, bx, by); };
+  auto to_image = [&](double bx, double by) {
+    return bend ? (*bend)(Eigen::Vector2d(bx, by)) : Apply(h, bx, by);
+  };
   const cv::Point2d c = frame_.Corner(t.id, k);
   const Eigen::Vector2d start = to_image(c.x, c.y);
   // The two edges leaving corner k, towards corners k+1 and k−1, in board directions.
-  const cv::Point2d next = frame_.Corner(t.id, (k + 1) % 4), prev = frame_.Corner(t.id, (k + 3) % 4);
+  const cv::Point2d next = frame_.Corner(t.id, (k + 1) % 4),
+                    prev = frame_.Corner(t.id, (k + 3) % 4);
   const Eigen::Vector2d dirs[2] = {Eigen::Vector2d(next.x - c.x, next.y - c.y).normalized(),
                                    Eigen::Vector2d(prev.x - c.x, prev.y - c.y).normalized()};
   const double px_per_cell = (to_image(c.x + cell, c.y) - start).norm();
   const target::TagCells cells = target::GetTagCells(spec.family, t.id, spec.border_bits);
-  if (!(px_per_cell > 1.2 && px_per_cell < 1e4)) return std::nullopt;  // too small to refine reliably (or degenerate)
+  if (!(px_per_cell > 1.2 && px_per_cell < 1e4))
+    return std::nullopt;  // too small to refine reliably (or degenerate)
   // Along the edge: with corner squares, 2.4 cells each side of the corner; without, most of
   // the tag's side, so that the fit interpolates the corner rather than extrapolating to it.
   const double reach = spec.corner_squares ? 2.4 : cells.border_cells - 0.6;
@@ -109,7 +119,8 @@ std::optional<Eigen::Vector2d> CornerRefiner::Refine(const FoundTag& t, const cv
   }
   for (int e = 0; e < 2; ++e) {
     const Eigen::Vector2d d = dirs[e], inward = dirs[1 - e];
-    const Eigen::Vector2d along_img = (to_image(c.x + d.x() * cell, c.y + d.y() * cell) - start).normalized();
+    const Eigen::Vector2d along_img =
+        (to_image(c.x + d.x() * cell, c.y + d.y() * cell) - start).normalized();
     EdgeCurve& curve = curves[e];
     curve.origin = start;
     curve.along = along_img;
@@ -127,7 +138,8 @@ std::optional<Eigen::Vector2d> CornerRefiner::Refine(const FoundTag& t, const cv
     std::vector<Candidate> candidates;
     const double step_cells = std::max(0.1, std::min(0.3, 1.0 / px_per_cell));  // about 1 px apart
     for (double tc = 0.6; tc <= reach + 1e-9; tc += step_cells) candidates.push_back({tc, 0.0, +1});
-    for (double tc = 0.6; tc <= std::min(reach, square) + 1e-9; tc += step_cells) candidates.push_back({-tc, 0.0, -1});
+    for (double tc = 0.6; tc <= std::min(reach, square) + 1e-9; tc += step_cells)
+      candidates.push_back({-tc, 0.0, -1});
     for (double tc = border + 0.4; tc <= std::max(reach, border + 2.0) + 1e-9; tc += step_cells) {
       const double bx = c.x + d.x() * tc * cell + inward.x() * (border + 0.5) * cell;
       const double by = c.y + d.y() * tc * cell + inward.y() * (border + 0.5) * cell;
@@ -150,17 +162,23 @@ std::optional<Eigen::Vector2d> CornerRefiner::Refine(const FoundTag& t, const cv
       // A degenerate map (a point at infinity) gives no pixels.
       if (!(std::abs(q.x()) < 1e6 && std::abs(q.y()) < 1e6 && nq.allFinite())) continue;
       const Eigen::Vector2d eq(-nq.y(), nq.x());
-      const double local_search = cand.depth > 0 ? std::min(search, 0.45 * (q_in - q).norm()) : search;
+      const double local_search =
+          cand.depth > 0 ? std::min(search, 0.45 * (q_in - q).norm()) : search;
       const double half = 0.5 * step_px;
       // The pixels of this stretch of edge: within half a step along it, local_search across.
       // The two sides' levels, for the checks, from a stretch at least 3 px long.
       const double wide = std::max(half, 1.5);
       const double rx = std::abs(eq.x()) * wide + std::abs(nq.x()) * local_search;
       const double ry = std::abs(eq.y()) * wide + std::abs(nq.y()) * local_search;
-      const int x0 = static_cast<int>(std::ceil(q.x() - rx)), x1 = static_cast<int>(std::floor(q.x() + rx));
-      const int y0 = static_cast<int>(std::ceil(q.y() - ry)), y1 = static_cast<int>(std::floor(q.y() + ry));
+      const int x0 = static_cast<int>(std::ceil(q.x() - rx)),
+                x1 = static_cast<int>(std::floor(q.x() + rx));
+      const int y0 = static_cast<int>(std::ceil(q.y() - ry)),
+                y1 = static_cast<int>(std::floor(q.y() + ry));
       if (x0 < 0 || y0 < 0 || x1 >= gray.cols || y1 >= gray.rows) continue;
-      struct Pix { Eigen::Vector2d x; double across, value; };
+      struct Pix {
+        Eigen::Vector2d x;
+        double across, value;
+      };
       std::vector<Pix> pix;
       double lo_sum = 0, hi_sum = 0;
       int lo_n = 0, hi_n = 0;
@@ -190,7 +208,8 @@ std::optional<Eigen::Vector2d> CornerRefiner::Refine(const FoundTag& t, const cv
       const double towards_black = cand.black_side * nq.dot(curve.normal);
       const double pol = towards_black > 0 ? 1.0 : -1.0;
       // Where this sample's edge lies relative to the outer edge, across it, in px.
-      const Eigen::Vector2d q_outer = to_image(c.x + d.x() * cand.t * cell, c.y + d.y() * cand.t * cell);
+      const Eigen::Vector2d q_outer =
+          to_image(c.x + d.x() * cand.t * cell, c.y + d.y() * cand.t * cell);
       const double off = (q - q_outer).dot(curve.normal);
       for (const Pix& px : pix) {
         // The fraction of black the pixel sees; its probit is the distance into black over σ.
@@ -232,21 +251,24 @@ std::optional<Eigen::Vector2d> CornerRefiner::Refine(const FoundTag& t, const cv
       for (int i = 0; i < 9; ++i) {
         const double lo = spec.corner_squares ? -std::min(reach, square) : 0.0;
         const double tc = lo + i * (reach - lo) / 8.0;
-        const Eigen::Vector2d mi = (*bend)(Eigen::Vector2d(c.x + d.x() * tc * cell, c.y + d.y() * tc * cell)) - m0;
+        const Eigen::Vector2d mi =
+            (*bend)(Eigen::Vector2d(c.x + d.x() * tc * cell, c.y + d.y() * tc * cell)) - m0;
         const double tt = mi.dot(curve.along) / px_per_cell;
         qa.row(i) << 1, tt, tt * tt;
         qw[i] = mi.dot(curve.normal);
       }
       fixed_b2 = Eigen::Vector3d(qa.colPivHouseholderQr().solve(qw))[2];
     }
-    auto solve = [&](const std::vector<int>& rows, bool quadratic, bool fit_delta, std::optional<double> given) {
+    auto solve = [&](const std::vector<int>& rows, bool quadratic, bool fit_delta,
+                     std::optional<double> given) {
       if (fixed_b2) quadratic = false;
       const int cols = 3 + (quadratic ? 1 : 0) + (fit_delta ? 1 : 0);
       Eigen::MatrixXd as(rows.size(), cols);
       Eigen::VectorXd ys(rows.size());
       for (size_t r = 0; r < rows.size(); ++r) {
         const int i = rows[r];
-        const double tt = (points[i] - start).dot(curve.along) / px_per_cell;  // cells: conditioning
+        const double tt =
+            (points[i] - start).dot(curve.along) / px_per_cell;  // cells: conditioning
         double across = (points[i] - start).dot(curve.normal) - offset[i];
         if (!fit_delta && given) across -= *given * polarity[i];
         if (fixed_b2) across -= *fixed_b2 * tt * tt;
@@ -293,7 +315,8 @@ std::optional<Eigen::Vector2d> CornerRefiner::Refine(const FoundTag& t, const cv
         const double tt = (points[i] - start).dot(curve.along) / px_per_cell;
         const double edge = fit.curve[0] + tt * (fit.curve[1] + tt * fit.curve[2]) +
                             (both ? fit.delta : delta.value_or(0.0)) * polarity[i];
-        r[i] = std::abs((points[i] - start).dot(curve.normal) - offset[i] - edge - polarity[i] * probit[i] / fit.beta);
+        r[i] = std::abs((points[i] - start).dot(curve.normal) - offset[i] - edge -
+                        polarity[i] * probit[i] / fit.beta);
       }
       std::vector<double> sorted = r;
       std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
@@ -322,7 +345,8 @@ std::optional<Eigen::Vector2d> CornerRefiner::Refine(const FoundTag& t, const cv
         outer_polarity = polarity[i];
       }
       const Fit one_sided = solve(outer_rows, fit.curve[2] != 0.0, false, std::nullopt);
-      if (one_sided.ok && outer_rows.size() >= 8) deltas->push_back((one_sided.curve[0] - fit.curve[0]) * outer_polarity);
+      if (one_sided.ok && outer_rows.size() >= 8)
+        deltas->push_back((one_sided.curve[0] - fit.curve[0]) * outer_polarity);
     }
   }
   // Where the two curves meet: intersect their tangents, re-take the tangents there, repeat.
@@ -357,23 +381,29 @@ CornerFlags RefineAllCorners(const BoardFrame& frame, const CornerRefiner& refin
       // the pass before, or the image's. (One δ for the whole image is better with a linear
       // response, worse under gamma 2.2: measured on the simulator, see docs/detection.md.)
       std::optional<double> delta;
-      if (pass >= 1) delta = tag_delta.count(id) ? std::optional<double>(tag_delta[id]) : image_delta;
+      if (pass >= 1)
+        delta = tag_delta.count(id) ? std::optional<double>(tag_delta[id]) : image_delta;
       std::vector<double> deltas;
       // The homography of the neighbours' corners, to repair a corner libapriltag misplaced.
-      const std::optional<cv::Matx33d> neighbour_h = pass == 0 ? frame.NeighbourHomography(*tags, id) : std::nullopt;
-      const std::optional<LocalMap> bend = pass == 2 ? frame.NeighbourhoodMap(*tags, id, true) : std::nullopt;
+      const std::optional<cv::Matx33d> neighbour_h =
+          pass == 0 ? frame.NeighbourHomography(*tags, id) : std::nullopt;
+      const std::optional<LocalMap> bend =
+          pass == 2 ? frame.NeighbourhoodMap(*tags, id, true) : std::nullopt;
       std::array<Eigen::Vector2d, 4> next;
       for (int k = 0; k < 4; ++k) {
-        std::optional<Eigen::Vector2d> x = refiner.Refine(t, *h, k, delta, &deltas, bend ? &*bend : nullptr);
+        std::optional<Eigen::Vector2d> x =
+            refiner.Refine(t, *h, k, delta, &deltas, bend ? &*bend : nullptr);
         if (!x && neighbour_h) {
           // libapriltag sometimes puts one corner of a quad on a corner square's far corner;
           // start again from where the neighbours put it, with this tag's other corners.
           FoundTag moved = t;
           const cv::Point2d bc = frame.Corner(id, k);
           moved.corners[k] = Apply(*neighbour_h, bc.x, bc.y);
-          if (const auto hm = frame.TagHomography(moved)) x = refiner.Refine(moved, *hm, k, delta, nullptr, nullptr);
+          if (const auto hm = frame.TagHomography(moved))
+            x = refiner.Refine(moved, *hm, k, delta, nullptr, nullptr);
         }
-        refined[id][k] = refined[id][k] || x.has_value();  // a pass that fails keeps the last refined place
+        refined[id][k] =
+            refined[id][k] || x.has_value();  // a pass that fails keeps the last refined place
         next[k] = x ? *x : t.corners[k];
       }
       t.corners = next;
@@ -384,7 +414,8 @@ CornerFlags RefineAllCorners(const BoardFrame& frame, const CornerRefiner& refin
       }
     }
     if (!all_deltas.empty()) {
-      std::nth_element(all_deltas.begin(), all_deltas.begin() + all_deltas.size() / 2, all_deltas.end());
+      std::nth_element(all_deltas.begin(), all_deltas.begin() + all_deltas.size() / 2,
+                       all_deltas.end());
       image_delta = all_deltas[all_deltas.size() / 2];
     }
   }

@@ -34,8 +34,9 @@ class CornerRefiner {
   // `delta`: the shift to correct edges seen with one polarity by; `deltas` collects the shifts
   // measured on edges seen with both. nullopt where the tag is too small (a cell under 1.2 px),
   // too few ramp pixels were found, or the refined corner moved implausibly far.
-  std::optional<Eigen::Vector2d> Refine(const FoundTag& tag, const cv::Matx33d& h, int k, std::optional<double> delta,
-                                        std::vector<double>* deltas, const LocalMap* bend) const;
+  std::optional<Eigen::Vector2d> Refine(const FoundTag& tag, const cv::Matx33d& h, int k,
+                                        std::optional<double> delta, std::vector<double>* deltas,
+                                        const LocalMap* bend) const;
 
  private:
   const BoardFrame& frame_;

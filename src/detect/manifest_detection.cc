@@ -40,7 +40,8 @@ std::vector<WhiteSample> SampleWhiteGaps(const cv::Mat& image, const target::Boa
     double best_d = 1e300;
     for (const auto& [id, h] : homographies) {
       const int row = (id - spec.first_id) / spec.cols, col = (id - spec.first_id) % spec.cols;
-      const double cx = col * spec.pitch() + 0.5 * spec.tag_size, cy = row * spec.pitch() + 0.5 * spec.tag_size;
+      const double cx = col * spec.pitch() + 0.5 * spec.tag_size,
+                   cy = row * spec.pitch() + 0.5 * spec.tag_size;
       const double dist = std::hypot(w.x() - cx, w.y() - cy);
       if (dist < best_d) {
         best_d = dist;
@@ -59,13 +60,15 @@ std::vector<WhiteSample> SampleWhiteGaps(const cv::Mat& image, const target::Boa
 }
 
 // Throws unless a flat or dark frame has the capture's size and bit depth.
-void CheckSameFormat(const cv::Mat& other, const std::string& other_path, const char* what, const cv::Mat& image,
-                     const std::string& image_path) {
+void CheckSameFormat(const cv::Mat& other, const std::string& other_path, const char* what,
+                     const cv::Mat& image, const std::string& image_path) {
   auto format = [](const cv::Mat& m) {
-    return std::to_string(m.cols) + "x" + std::to_string(m.rows) + " " + (m.depth() == CV_16U ? "16" : "8") + "-bit";
+    return std::to_string(m.cols) + "x" + std::to_string(m.rows) + " " +
+           (m.depth() == CV_16U ? "16" : "8") + "-bit";
   };
   if (other.size() != image.size() || other.depth() != image.depth()) {
-    throw InputError(other_path + ": the " + what + " is " + format(other) + " but " + image_path + " is " + format(image) +
+    throw InputError(other_path + ": the " + what + " is " + format(other) + " but " + image_path +
+                     " is " + format(image) +
                      "; flats and dark frames must come from the same camera in the same format");
   }
 }
@@ -101,80 +104,92 @@ ManifestDetection DetectManifest(const CaptureManifest& manifest, const Detector
   std::atomic<int> done{0};
   std::mutex error_mutex, progress_mutex;
   std::string first_error;
-  cv::parallel_for_(cv::Range(0, static_cast<int>(manifest.captures.size())), [&](const cv::Range& range) {
-    for (int i = range.start; i < range.end; ++i) {
-      try {
-        const ManifestImage& m = manifest.captures[i];
-        CaptureDetection& c = out.captures[i];
-        const cv::Mat image = io::ReadGrayImage(m.path);
-        if (image.cols < kMinCaptureSide || image.rows < kMinCaptureSide) {
-          throw InputError(m.path + ": the image is " + std::to_string(image.cols) + "x" + std::to_string(image.rows) +
-                           ", too small to show a target; captures need at least " + std::to_string(kMinCaptureSide) +
-                           " px a side");
-        }
-        c.image = m.name;
-        c.level = m.level;
-        c.pose = m.pose;
-        c.width = image.cols;
-        c.height = image.rows;
-        c.bit_depth = image.depth() == CV_16U ? 16 : 8;
-        c.detection = chessboard ? DetectChessboard(image, manifest.target) : detector->Detect(image);
-        for (int id = manifest.target.first_id; id < manifest.target.first_id + manifest.target.tag_count(); ++id) {
-          if (!std::binary_search(c.detection.tag_ids.begin(), c.detection.tag_ids.end(), id)) c.missing_tags.push_back(id);
-        }
-        const cv::Mat flat = flat_at(m.level, m.pose);
-        if (!flat.empty()) {
-          CheckSameFormat(flat, manifest.FlatAt(m.level, m.pose)->path, "flat", image, m.path);
-          c.intensity_source = "flat";
-          c.flat = manifest.FlatAt(m.level, m.pose)->name;
-          for (DetectedCorner& corner : c.detection.corners) {
-            corner.intensity = SampleFlat(flat, corner.pixel_x, corner.pixel_y, &c.intensity_excluded);
-          }
-          // The dark frame at the same pixels: the level-0 plane of the intensity lattice.
-          const cv::Mat dark = m.level > 0 ? flat_at(0.0, m.pose) : cv::Mat();
-          if (!dark.empty()) {
-            CheckSameFormat(dark, manifest.FlatAt(0.0, m.pose)->path, "dark frame", image, m.path);
-            int ignored = 0;
-            for (DetectedCorner& corner : c.detection.corners) {
-              corner.dark_intensity = SampleFlat(dark, corner.pixel_x, corner.pixel_y, &ignored);
+  cv::parallel_for_(
+      cv::Range(0, static_cast<int>(manifest.captures.size())), [&](const cv::Range& range) {
+        for (int i = range.start; i < range.end; ++i) {
+          try {
+            const ManifestImage& m = manifest.captures[i];
+            CaptureDetection& c = out.captures[i];
+            const cv::Mat image = io::ReadGrayImage(m.path);
+            if (image.cols < kMinCaptureSide || image.rows < kMinCaptureSide) {
+              throw InputError(m.path + ": the image is " + std::to_string(image.cols) + "x" +
+                               std::to_string(image.rows) +
+                               ", too small to show a target; captures need at least " +
+                               std::to_string(kMinCaptureSide) + " px a side");
             }
+            c.image = m.name;
+            c.level = m.level;
+            c.pose = m.pose;
+            c.width = image.cols;
+            c.height = image.rows;
+            c.bit_depth = image.depth() == CV_16U ? 16 : 8;
+            c.detection =
+                chessboard ? DetectChessboard(image, manifest.target) : detector->Detect(image);
+            for (int id = manifest.target.first_id;
+                 id < manifest.target.first_id + manifest.target.tag_count(); ++id) {
+              if (!std::binary_search(c.detection.tag_ids.begin(), c.detection.tag_ids.end(), id))
+                c.missing_tags.push_back(id);
+            }
+            const cv::Mat flat = flat_at(m.level, m.pose);
+            if (!flat.empty()) {
+              CheckSameFormat(flat, manifest.FlatAt(m.level, m.pose)->path, "flat", image, m.path);
+              c.intensity_source = "flat";
+              c.flat = manifest.FlatAt(m.level, m.pose)->name;
+              for (DetectedCorner& corner : c.detection.corners) {
+                corner.intensity =
+                    SampleFlat(flat, corner.pixel_x, corner.pixel_y, &c.intensity_excluded);
+              }
+              // The dark frame at the same pixels: the level-0 plane of the intensity lattice.
+              const cv::Mat dark = m.level > 0 ? flat_at(0.0, m.pose) : cv::Mat();
+              if (!dark.empty()) {
+                CheckSameFormat(dark, manifest.FlatAt(0.0, m.pose)->path, "dark frame", image,
+                                m.path);
+                int ignored = 0;
+                for (DetectedCorner& corner : c.detection.corners) {
+                  corner.dark_intensity =
+                      SampleFlat(dark, corner.pixel_x, corner.pixel_y, &ignored);
+                }
+              }
+            } else if (chessboard) {
+              c.intensity_source = "none";
+            } else {
+              c.intensity_source = "white_gaps";
+              c.white_samples = SampleWhiteGaps(image, *board, c.detection, &c.intensity_excluded);
+            }
+            if (!chessboard) {
+              int ignored = 0;
+              const std::vector<WhiteSample> own =
+                  c.intensity_source == "white_gaps"
+                      ? c.white_samples
+                      : SampleWhiteGaps(image, *board, c.detection, &ignored);
+              std::vector<double> v;
+              for (const WhiteSample& w : own) v.push_back(w.intensity);
+              if (!v.empty()) {
+                std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2),
+                                 v.end());
+                c.white_level = v[v.size() / 2];
+              }
+            }
+          } catch (const std::exception& e) {
+            std::lock_guard<std::mutex> lock(error_mutex);
+            if (first_error.empty()) first_error = e.what();
           }
-        } else if (chessboard) {
-          c.intensity_source = "none";
-        } else {
-          c.intensity_source = "white_gaps";
-          c.white_samples = SampleWhiteGaps(image, *board, c.detection, &c.intensity_excluded);
-        }
-        if (!chessboard) {
-          int ignored = 0;
-          const std::vector<WhiteSample> own =
-              c.intensity_source == "white_gaps" ? c.white_samples : SampleWhiteGaps(image, *board, c.detection, &ignored);
-          std::vector<double> v;
-          for (const WhiteSample& w : own) v.push_back(w.intensity);
-          if (!v.empty()) {
-            std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
-            c.white_level = v[v.size() / 2];
+          const int n = ++done;
+          if (progress) {
+            std::lock_guard<std::mutex> lock(progress_mutex);
+            progress(n, static_cast<int>(manifest.captures.size()));
           }
         }
-      } catch (const std::exception& e) {
-        std::lock_guard<std::mutex> lock(error_mutex);
-        if (first_error.empty()) first_error = e.what();
-      }
-      const int n = ++done;
-      if (progress) {
-        std::lock_guard<std::mutex> lock(progress_mutex);
-        progress(n, static_cast<int>(manifest.captures.size()));
-      }
-    }
-  });
+      });
   if (!first_error.empty()) throw InputError(first_error);
   // One camera, one format: every capture of the size and bit depth of the first.
   for (const CaptureDetection& c : out.captures) {
     const CaptureDetection& f = out.captures.front();
     if (c.width != f.width || c.height != f.height || c.bit_depth != f.bit_depth) {
-      throw InputError(manifest.path + ": " + c.image + " is " + std::to_string(c.width) + "x" + std::to_string(c.height) +
-                       " " + std::to_string(c.bit_depth) + "-bit but " + f.image + " is " + std::to_string(f.width) +
-                       "x" + std::to_string(f.height) + " " + std::to_string(f.bit_depth) +
+      throw InputError(manifest.path + ": " + c.image + " is " + std::to_string(c.width) + "x" +
+                       std::to_string(c.height) + " " + std::to_string(c.bit_depth) + "-bit but " +
+                       f.image + " is " + std::to_string(f.width) + "x" + std::to_string(f.height) +
+                       " " + std::to_string(f.bit_depth) +
                        "-bit; every capture must come from one camera in one format");
     }
   }
@@ -187,7 +202,10 @@ std::string ToJson(const ManifestDetection& d) {
   for (const CaptureDetection& c : d.captures) {
     Json corners = Json::array();
     for (const DetectedCorner& k : c.detection.corners) {
-      Json j = {{"tag_id", k.tag_id}, {"corner", k.corner}, {"board_x", k.board_x}, {"board_y", k.board_y}};
+      Json j = {{"tag_id", k.tag_id},
+                {"corner", k.corner},
+                {"board_x", k.board_x},
+                {"board_y", k.board_y}};
       if (k.board_z != 0) j["board_z"] = k.board_z;
       j["pixel_x"] = k.pixel_x;
       j["pixel_y"] = k.pixel_y;
@@ -196,32 +214,36 @@ std::string ToJson(const ManifestDetection& d) {
       corners.push_back(j);
     }
     Json rejections = Json::array();
-    for (const TagRejection& r : c.detection.rejections) rejections.push_back({{"tag_id", r.tag_id}, {"reason", r.reason}});
+    for (const TagRejection& r : c.detection.rejections)
+      rejections.push_back({{"tag_id", r.tag_id}, {"reason", r.reason}});
     Json image = {{"image", c.image}};
     if (!c.pose.empty()) image["pose"] = c.pose;
     image.update(Json{{"level", c.level},
-                  {"width", c.width},
-                  {"height", c.height},
-                  {"bit_depth", c.bit_depth},
-                  {"tags_detected", c.detection.tags_detected},
-                  {"tags_recovered", c.detection.tags_recovered},
-                  {"tags_rejected", c.detection.tags_rejected},
-                  {"corners_refined", c.detection.corners_refined},
-                  {"corners_repaired", c.detection.corners_repaired},
-                  {"corners_dropped", c.detection.corners_dropped},
-                  {"missing_tags", c.missing_tags},
-                  {"rejections", rejections},
-                  {"intensity_source", c.intensity_source},
-                  {"intensity_excluded_pixels", c.intensity_excluded},
-                  {"corners", corners}});
+                      {"width", c.width},
+                      {"height", c.height},
+                      {"bit_depth", c.bit_depth},
+                      {"tags_detected", c.detection.tags_detected},
+                      {"tags_recovered", c.detection.tags_recovered},
+                      {"tags_rejected", c.detection.tags_rejected},
+                      {"corners_refined", c.detection.corners_refined},
+                      {"corners_repaired", c.detection.corners_repaired},
+                      {"corners_dropped", c.detection.corners_dropped},
+                      {"missing_tags", c.missing_tags},
+                      {"rejections", rejections},
+                      {"intensity_source", c.intensity_source},
+                      {"intensity_excluded_pixels", c.intensity_excluded},
+                      {"corners", corners}});
     if (!c.detection.pose_warning.empty()) image["pose_warning"] = c.detection.pose_warning;
     if (c.white_level) image["white_level"] = *c.white_level;
     if (!c.flat.empty()) image["flat"] = c.flat;
     if (!c.white_samples.empty()) {
       Json white = Json::array();
       for (const WhiteSample& w : c.white_samples) {
-        white.push_back({{"board_x", w.board_x}, {"board_y", w.board_y}, {"pixel_x", w.pixel_x},
-                         {"pixel_y", w.pixel_y}, {"intensity", w.intensity}});
+        white.push_back({{"board_x", w.board_x},
+                         {"board_y", w.board_y},
+                         {"pixel_x", w.pixel_x},
+                         {"pixel_y", w.pixel_y},
+                         {"intensity", w.intensity}});
       }
       image["white_samples"] = white;
     }

@@ -34,7 +34,8 @@ using Json = nlohmann::ordered_json;
 
 bool IsImage(const fs::path& p) {
   std::string e = p.extension().string();
-  std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  std::transform(e.begin(), e.end(), e.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
   for (const char* x : {".png", ".jpg", ".jpeg", ".tif", ".tiff", ".bmp", ".pgm", ".ppm", ".pnm"}) {
     if (e == x) return true;
   }
@@ -55,7 +56,9 @@ std::vector<fs::path> Collect(const std::vector<std::string>& inputs) {
       for (const auto& e : fs::recursive_directory_iterator(in, ec)) {
         if (e.is_regular_file(ec) && IsImage(e.path())) files.push_back(fs::absolute(e.path()));
       }
-      if (files.size() == before) throw InputError(in + ": no images in this folder or below it (png, jpg, tif, bmp, pgm/ppm)");
+      if (files.size() == before)
+        throw InputError(in +
+                         ": no images in this folder or below it (png, jpg, tif, bmp, pgm/ppm)");
     } else if (fs::is_regular_file(in, ec)) {
       if (!IsImage(in)) throw InputError(in + ": not an image file (png, jpg, tif, bmp, pgm/ppm)");
       files.push_back(fs::absolute(in));
@@ -65,11 +68,13 @@ std::vector<fs::path> Collect(const std::vector<std::string>& inputs) {
       const size_t before = files.size();
       if (r == 0) {
         for (size_t i = 0; i < g.gl_pathc; ++i) {
-          if (fs::is_regular_file(g.gl_pathv[i], ec) && IsImage(g.gl_pathv[i])) files.push_back(fs::absolute(g.gl_pathv[i]));
+          if (fs::is_regular_file(g.gl_pathv[i], ec) && IsImage(g.gl_pathv[i]))
+            files.push_back(fs::absolute(g.gl_pathv[i]));
         }
       }
       globfree(&g);
-      if (files.size() == before) throw InputError(in + ": no such folder or image, and no image matches it as a pattern");
+      if (files.size() == before)
+        throw InputError(in + ": no such folder or image, and no image matches it as a pattern");
     }
   }
   std::sort(files.begin(), files.end(), [](const fs::path& a, const fs::path& b) {
@@ -83,7 +88,8 @@ std::vector<fs::path> Collect(const std::vector<std::string>& inputs) {
 std::string Relative(const fs::path& file, const fs::path& folder) {
   std::error_code ec;
   const fs::path r = fs::relative(file, folder, ec);
-  return ec || r.empty() || r.string().rfind("..", 0) == 0 ? fs::weakly_canonical(file, ec).string() : r.string();
+  return ec || r.empty() || r.string().rfind("..", 0) == 0 ? fs::weakly_canonical(file, ec).string()
+                                                           : r.string();
 }
 
 std::string Number(double v) {
@@ -107,10 +113,12 @@ std::optional<double> MedianShift(const ImageDetection& a, const ImageDetection&
   std::vector<double> shifts;
   for (const auto& c : b.corners) {
     const auto it = at.find({c.tag_id, c.corner});
-    if (it != at.end()) shifts.push_back(std::hypot(c.pixel_x - it->second.first, c.pixel_y - it->second.second));
+    if (it != at.end())
+      shifts.push_back(std::hypot(c.pixel_x - it->second.first, c.pixel_y - it->second.second));
   }
   if (shifts.size() < 4) return std::nullopt;
-  std::nth_element(shifts.begin(), shifts.begin() + static_cast<long>(shifts.size() / 2), shifts.end());
+  std::nth_element(shifts.begin(), shifts.begin() + static_cast<long>(shifts.size() / 2),
+                   shifts.end());
   return shifts[shifts.size() / 2];
 }
 
@@ -126,7 +134,8 @@ InitResult InitManifest(const std::vector<std::string>& inputs, const std::strin
   if (std::find(pose_modes.begin(), pose_modes.end(), o.poses) == pose_modes.end()) {
     throw InputError("--poses '" + o.poses + "': give auto, one, multi, pattern or detect");
   }
-  if (o.poses == "pattern" && o.pose_regex.empty()) throw InputError("--poses pattern needs --pose-regex, e.g. 'view([0-9]+)'");
+  if (o.poses == "pattern" && o.pose_regex.empty())
+    throw InputError("--poses pattern needs --pose-regex, e.g. 'view([0-9]+)'");
   if (!(o.pose_tolerance_px > 0) || !std::isfinite(o.pose_tolerance_px)) {
     throw InputError("--pose-tolerance must be a positive number of px");
   }
@@ -135,10 +144,13 @@ InitResult InitManifest(const std::vector<std::string>& inputs, const std::strin
     level_re = std::regex(o.level_regex, std::regex::icase);
     if (!o.pose_regex.empty()) pose_re = std::regex(o.pose_regex, std::regex::icase);
   } catch (const std::regex_error&) {
-    throw InputError("--level-regex or --pose-regex is not a valid regular expression; give one with a group, e.g. "
-                     "'level_([0-9.]+)'");
+    throw InputError(
+        "--level-regex or --pose-regex is not a valid regular expression; give one with a group, "
+        "e.g. "
+        "'level_([0-9.]+)'");
   }
-  if (o.target.empty()) throw InputError("-t: give the target spec file (orthocal target writes one)");
+  if (o.target.empty())
+    throw InputError("-t: give the target spec file (orthocal target writes one)");
   const target::TargetSpec spec = target::LoadTargetSpec(o.target);
 
   InitResult result;
@@ -152,7 +164,8 @@ InitResult InitManifest(const std::vector<std::string>& inputs, const std::strin
   }
   std::vector<Entry*> captures, flats;
   for (Entry& e : entries) (e.dark || e.flat ? flats : captures).push_back(&e);
-  if (captures.empty()) throw InputError("no captures among the images given (every one matched --flats or --dark)");
+  if (captures.empty())
+    throw InputError("no captures among the images given (every one matched --flats or --dark)");
 
   // Levels.
   auto by_pattern = [&](const Entry& e) -> std::optional<double> {
@@ -172,12 +185,14 @@ InitResult InitManifest(const std::vector<std::string>& inputs, const std::strin
     for (Entry& e : entries) {
       if (!e.dark) all &= by_pattern(e).has_value();
     }
-    if (all) mode = "pattern";
+    if (all)
+      mode = "pattern";
     else if (mode == "pattern") {
       for (Entry& e : entries) {
         if (!e.dark && !by_pattern(e)) {
           throw InputError(e.path.filename().string() + ": --level-regex '" + o.level_regex +
-                           "' finds no level in the name; give a regex whose first group is the level, or --levels exif/one");
+                           "' finds no level in the name; give a regex whose first group is the "
+                           "level, or --levels exif/one");
         }
       }
     }
@@ -190,11 +205,13 @@ InitResult InitManifest(const std::vector<std::string>& inputs, const std::strin
       exif[&e] = io::ReadExifExposure(e.path.string());
       all &= exif[&e].exposure_s.has_value();
     }
-    if (all) mode = "exif";
+    if (all)
+      mode = "exif";
     else if (mode == "exif") {
       for (Entry& e : entries) {
         if (!e.dark && !exif[&e].exposure_s) {
-          throw InputError(e.path.filename().string() + ": no EXIF exposure time; --levels exif needs JPEG or TIFF files "
+          throw InputError(e.path.filename().string() +
+                           ": no EXIF exposure time; --levels exif needs JPEG or TIFF files "
                            "from the camera, or use --levels pattern / one");
         }
       }
@@ -209,20 +226,24 @@ InitResult InitManifest(const std::vector<std::string>& inputs, const std::strin
     bool iso_everywhere = true;
     for (Entry* e : captures) iso_everywhere &= exif[e].iso.has_value();
     for (Entry* e : flats) iso_everywhere &= e->dark || exif[e].iso.has_value();
-    auto exposure = [&](const Entry* e) { return *exif[e].exposure_s * (iso_everywhere ? *exif[e].iso : 1.0); };
+    auto exposure = [&](const Entry* e) {
+      return *exif[e].exposure_s * (iso_everywhere ? *exif[e].iso : 1.0);
+    };
     double top = 0;
     for (const Entry* e : captures) top = std::max(top, exposure(e));
     for (Entry& e : entries) {
       // Rounded to 6 digits: 1/60 s against 1/30 s is 0.5, not 0.49999999.
       e.level = e.dark ? 0.0 : std::stod(Number(exposure(&e) / top));
     }
-    result.decisions.push_back(std::string("levels: EXIF exposure time") + (iso_everywhere ? " x ISO" : " (no ISO in every file)") +
+    result.decisions.push_back(std::string("levels: EXIF exposure time") +
+                               (iso_everywhere ? " x ISO" : " (no ISO in every file)") +
                                ", relative to the brightest capture (" + Number(top) +
                                (iso_everywhere ? " s x ISO" : " s") + " = level 1)");
   } else {
     for (Entry& e : entries) e.level = e.dark ? std::optional<double>(0.0) : std::nullopt;
-    result.decisions.push_back("levels: one level for every capture (no level in the names, no EXIF exposure; "
-                               "give --levels pattern or exif to change that)");
+    result.decisions.push_back(
+        "levels: one level for every capture (no level in the names, no EXIF exposure; "
+        "give --levels pattern or exif to change that)");
   }
 
   // Poses.
@@ -233,7 +254,8 @@ InitResult InitManifest(const std::vector<std::string>& inputs, const std::strin
       std::smatch m;
       const std::string name = e->path.stem().string();
       if (!std::regex_search(name, m, pose_re) || m.size() < 2) {
-        throw InputError(e->path.filename().string() + ": --pose-regex '" + o.pose_regex + "' finds no pose id in the name");
+        throw InputError(e->path.filename().string() + ": --pose-regex '" + o.pose_regex +
+                         "' finds no pose id in the name");
       }
       e->pose = m[1].str();
     }
@@ -251,7 +273,8 @@ InitResult InitManifest(const std::vector<std::string>& inputs, const std::strin
     double widest_same = 0;
     for (size_t i = 0; i < captures.size(); ++i) {
       if (found[i].corners.empty()) {
-        result.decisions.push_back("warning: no board found in " + captures[i]->path.filename().string() +
+        result.decisions.push_back("warning: no board found in " +
+                                   captures[i]->path.filename().string() +
                                    "; it is given a pose of its own");
       }
       std::optional<double> shift = i > 0 ? MedianShift(found[i - 1], found[i]) : std::nullopt;
@@ -262,9 +285,10 @@ InitResult InitManifest(const std::vector<std::string>& inputs, const std::strin
       }
       captures[i]->pose = std::to_string(id);
     }
-    result.decisions.push_back("poses: by detection, consecutive captures whose corners moved by at most " +
-                               Number(o.pose_tolerance_px) + " px (median) share a pose: " + std::to_string(id + 1) +
-                               " pose(s); the largest shift within one was " + Number(widest_same) + " px");
+    result.decisions.push_back(
+        "poses: by detection, consecutive captures whose corners moved by at most " +
+        Number(o.pose_tolerance_px) + " px (median) share a pose: " + std::to_string(id + 1) +
+        " pose(s); the largest shift within one was " + Number(widest_same) + " px");
   } else if (poses == "multi") {
     result.decisions.push_back("poses: every capture is a view of its own (\"poses\": \"multi\")");
   } else {
@@ -272,9 +296,11 @@ InitResult InitManifest(const std::vector<std::string>& inputs, const std::strin
   }
   std::map<std::string, int> pose_count;
   for (const Entry* e : captures) ++pose_count[e->pose];
-  result.poses = poses == "multi" ? static_cast<int>(captures.size()) : static_cast<int>(pose_count.size());
+  result.poses =
+      poses == "multi" ? static_cast<int>(captures.size()) : static_cast<int>(pose_count.size());
   const bool write_poses = (poses == "pattern" || poses == "detect") && pose_count.size() > 1;
-  if (poses == "detect" && pose_count.size() == 1) result.decisions.push_back("  (one pose: no pose ids written)");
+  if (poses == "detect" && pose_count.size() == 1)
+    result.decisions.push_back("  (one pose: no pose ids written)");
 
   // The manifest.
   const fs::path folder = fs::absolute(manifest_path).parent_path();
@@ -300,17 +326,20 @@ InitResult InitManifest(const std::vector<std::string>& inputs, const std::strin
   result.captures = static_cast<int>(captures.size());
   result.flats = static_cast<int>(flats.size());
   std::string levels;
-  for (const auto& [l, n] : per_level) levels += (levels.empty() ? "" : ", ") + Number(l) + " x" + std::to_string(n);
-  result.decisions.push_back("captures: " + std::to_string(captures.size()) + " at level(s) " + levels);
+  for (const auto& [l, n] : per_level)
+    levels += (levels.empty() ? "" : ", ") + Number(l) + " x" + std::to_string(n);
+  result.decisions.push_back("captures: " + std::to_string(captures.size()) + " at level(s) " +
+                             levels);
   int darks = 0;
   for (const Entry* e : flats) darks += e->dark;
   std::string flat_levels;
   for (const Entry* e : flats) {
     if (!e->dark) flat_levels += (flat_levels.empty() ? "" : ", ") + Number(e->level.value_or(1.0));
   }
-  result.decisions.push_back("flats: " + std::to_string(flats.size() - darks) + (flat_levels.empty() ? "" : " at " + flat_levels) +
-                             " (names matching " + o.flat_glob + "); dark frames: " + std::to_string(darks) +
-                             " (names matching " + o.dark_glob + ")");
+  result.decisions.push_back(
+      "flats: " + std::to_string(flats.size() - darks) +
+      (flat_levels.empty() ? "" : " at " + flat_levels) + " (names matching " + o.flat_glob +
+      "); dark frames: " + std::to_string(darks) + " (names matching " + o.dark_glob + ")");
   return result;
 }
 

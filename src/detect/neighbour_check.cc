@@ -4,7 +4,8 @@
 
 namespace orthocal::detect::internal {
 
-std::vector<int> RejectInconsistentTags(const BoardFrame& frame, TagSet* tags, std::vector<TagRejection>* rejections) {
+std::vector<int> RejectInconsistentTags(const BoardFrame& frame, TagSet* tags,
+                                        std::vector<TagRejection>* rejections) {
   std::vector<int> reject;
   for (const auto& [id, t] : *tags) {
     const auto h = frame.TagHomography(t);
@@ -31,15 +32,16 @@ std::vector<int> RejectInconsistentTags(const BoardFrame& frame, TagSet* tags, s
   return reject;
 }
 
-CornerFlags CheckCornersAgainstNeighbours(const BoardFrame& frame, const CornerRefiner& refiner, TagSet* tags,
-                                          CornerFlags* refined, int* repaired) {
+CornerFlags CheckCornersAgainstNeighbours(const BoardFrame& frame, const CornerRefiner& refiner,
+                                          TagSet* tags, CornerFlags* refined, int* repaired) {
   CornerFlags dropped;
   for (auto& [id, t] : *tags) dropped[id] = {false, false, false, false};
   for (auto& [id, t] : *tags) {
     const std::optional<LocalMap> map = frame.NeighbourhoodMap(*tags, id, false);
     if (!map) continue;
-    const double limit = std::max({0.35, 0.07 * BoardFrame::TagPixels(t) * frame.cell() / frame.tag_size(),
-                                   4.0 * map->residual_rms()});
+    const double limit =
+        std::max({0.35, 0.07 * BoardFrame::TagPixels(t) * frame.cell() / frame.tag_size(),
+                  4.0 * map->residual_rms()});
     for (int k = 0; k < 4; ++k) {
       const cv::Point2d bc = frame.Corner(id, k);
       const Eigen::Vector2d predicted = (*map)(Eigen::Vector2d(bc.x, bc.y));

@@ -15,7 +15,8 @@ namespace orthocal::detect::internal {
 // its size: generous, as a fisheye bends the grid one pitch away) is a mis-decode or a
 // reflection, and is removed, when at least two neighbours were found to judge by. Returns the
 // ids removed, with their reasons added to `rejections`.
-std::vector<int> RejectInconsistentTags(const BoardFrame& frame, TagSet* tags, std::vector<TagRejection>* rejections);
+std::vector<int> RejectInconsistentTags(const BoardFrame& frame, TagSet* tags,
+                                        std::vector<TagRejection>* rejections);
 
 // Stage 5: each corner against the smooth map of its tag's 3 × 3 neighbourhood (the neighbours'
 // corners only). A corner farther from the prediction than max(0.35 px, 7 % of a cell, 4 × the
@@ -23,7 +24,7 @@ std::vector<int> RejectInconsistentTags(const BoardFrame& frame, TagSet* tags, s
 // structure: it is refined again from the prediction, and dropped when that fails
 // too: a wrong corner costs a calibration far more than a missing one. `refined` is updated for
 // corners refined again; returns the corners dropped and counts the repaired ones.
-CornerFlags CheckCornersAgainstNeighbours(const BoardFrame& frame, const CornerRefiner& refiner, TagSet* tags,
-                                          CornerFlags* refined, int* repaired);
+CornerFlags CheckCornersAgainstNeighbours(const BoardFrame& frame, const CornerRefiner& refiner,
+                                          TagSet* tags, CornerFlags* refined, int* repaired);
 
 }  // namespace orthocal::detect::internal

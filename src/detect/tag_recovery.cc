@@ -12,20 +12,24 @@ namespace {
 
 // libapriltag on the region where tag `id` should be, upsampled 2×; its corners in the image
 // (OpenCV convention), or nullopt.
-std::optional<std::array<Eigen::Vector2d, 4>> DetectInPatch(const BoardFrame& frame, const AprilTagRunner& apriltag,
-                                                            const cv::Mat& view8, const cv::Matx33d& h, int id) {
+std::optional<std::array<Eigen::Vector2d, 4>> DetectInPatch(const BoardFrame& frame,
+                                                            const AprilTagRunner& apriltag,
+                                                            const cv::Mat& view8,
+                                                            const cv::Matx33d& h, int id) {
   const target::TargetSpec& spec = frame.spec();
   double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
   for (int k = 0; k < 4; ++k) {
     const cv::Point2d bc = frame.Corner(id, k);
     const Eigen::Vector2d q = Apply(h, bc.x, bc.y);
-    x0 = std::min(x0, q.x()), y0 = std::min(y0, q.y()), x1 = std::max(x1, q.x()), y1 = std::max(y1, q.y());
+    x0 = std::min(x0, q.x()), y0 = std::min(y0, q.y()), x1 = std::max(x1, q.x()),
+    y1 = std::max(y1, q.y());
   }
   if (!(x1 - x0 < 1e5 && y1 - y0 < 1e5)) return std::nullopt;
   const double margin = 0.6 * std::max(x1 - x0, y1 - y0);
-  const cv::Rect box = cv::Rect(cv::Point(static_cast<int>(x0 - margin), static_cast<int>(y0 - margin)),
-                                cv::Point(static_cast<int>(x1 + margin) + 1, static_cast<int>(y1 + margin) + 1)) &
-                       cv::Rect(0, 0, view8.cols, view8.rows);
+  const cv::Rect box =
+      cv::Rect(cv::Point(static_cast<int>(x0 - margin), static_cast<int>(y0 - margin)),
+               cv::Point(static_cast<int>(x1 + margin) + 1, static_cast<int>(y1 + margin) + 1)) &
+      cv::Rect(0, 0, view8.cols, view8.rows);
   if (box.width < 8 || box.height < 8 || box.area() > 400 * 400) return std::nullopt;
   cv::Mat patch = view8(box).clone();
   if (spec.corner_squares) {
@@ -43,9 +47,11 @@ std::optional<std::array<Eigen::Vector2d, 4>> DetectInPatch(const BoardFrame& fr
         for (const auto& [ux, uy] : {std::pair<double, double>{0, 0}, {1, 0}, {1, 1}, {0, 1}}) {
           // 1.5 × the square about its centre: the prediction is rough, and a sliver of square
           // left touching the tag would merge them again.
-          const double bx = sx0 + g * (0.5 + 1.5 * (ux - 0.5)), by = sy0 + g * (0.5 + 1.5 * (uy - 0.5));
+          const double bx = sx0 + g * (0.5 + 1.5 * (ux - 0.5)),
+                       by = sy0 + g * (0.5 + 1.5 * (uy - 0.5));
           const Eigen::Vector2d q = Apply(h, bx, by);
-          polygon.emplace_back(static_cast<int>(std::lround(q.x() - box.x)), static_cast<int>(std::lround(q.y() - box.y)));
+          polygon.emplace_back(static_cast<int>(std::lround(q.x() - box.x)),
+                               static_cast<int>(std::lround(q.y() - box.y)));
         }
         cv::fillConvexPoly(patch, polygon, cv::Scalar(white), cv::LINE_8);
       }
@@ -67,7 +73,8 @@ std::optional<std::array<Eigen::Vector2d, 4>> DetectInPatch(const BoardFrame& fr
 
 }  // namespace
 
-std::optional<int> CodeMismatches(const BoardFrame& frame, const cv::Mat& gray, double full_scale, int id,
+std::optional<int> CodeMismatches(const BoardFrame& frame, const cv::Mat& gray, double full_scale,
+                                  int id,
                                   const std::function<Eigen::Vector2d(double, double)>& to_image) {
   const target::TargetSpec& spec = frame.spec();
   const target::TagCells cells = target::GetTagCells(spec.family, id, spec.border_bits);
@@ -78,7 +85,8 @@ std::optional<int> CodeMismatches(const BoardFrame& frame, const cv::Mat& gray, 
     for (int c = 0; c < cells.cells; ++c) {
       const int expected = cells.at(r, c);
       if (expected < 0) continue;
-      const Eigen::Vector2d px = to_image(col * p + (c - cells.offset + 0.5) * cell, row * p + s - (r - cells.offset + 0.5) * cell);
+      const Eigen::Vector2d px = to_image(col * p + (c - cells.offset + 0.5) * cell,
+                                          row * p + s - (r - cells.offset + 0.5) * cell);
       const auto v = Sample(gray, px.x(), px.y());
       if (!v) return std::nullopt;
       samples.push_back({*v, expected});
@@ -113,7 +121,8 @@ int RecoverMissingTags(const BoardFrame& frame, const AprilTagRunner& apriltag, 
       // A tag the homography puts partly outside the image (or on a blank region) is not looked
       // for at all: nothing is invented beyond the frame's edge.
       const auto by_homography = [&](double x, double y) { return Apply(*h, x, y); };
-      const std::optional<int> mismatches = CodeMismatches(frame, gray, full_scale, id, by_homography);
+      const std::optional<int> mismatches =
+          CodeMismatches(frame, gray, full_scale, id, by_homography);
       if (!mismatches) continue;
       FoundTag t;
       t.id = id;
@@ -128,7 +137,8 @@ int RecoverMissingTags(const BoardFrame& frame, const AprilTagRunner& apriltag, 
       };
       // The prediction's corners refined on the image's edges, and the cells read again where
       // they put the tag: a prediction a few px off still finds the tag's edges.
-      auto refined_prediction = [&](const std::function<Eigen::Vector2d(double, double)>& predict) -> std::optional<FoundTag> {
+      auto refined_prediction = [&](const std::function<Eigen::Vector2d(double, double)>& predict)
+          -> std::optional<FoundTag> {
         if (!refiner) return std::nullopt;
         FoundTag guess = t;
         guess.corners = predicted(predict);

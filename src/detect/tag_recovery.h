@@ -32,7 +32,8 @@ int RecoverMissingTags(const BoardFrame& frame, const AprilTagRunner& apriltag, 
 
 // How many of tag `id`'s code cells, sampled where `to_image` puts them, disagree with its code;
 // nullopt when a cell falls outside the image or the samples have no contrast.
-std::optional<int> CodeMismatches(const BoardFrame& frame, const cv::Mat& gray, double full_scale, int id,
+std::optional<int> CodeMismatches(const BoardFrame& frame, const cv::Mat& gray, double full_scale,
+                                  int id,
                                   const std::function<Eigen::Vector2d(double, double)>& to_image);
 
 }  // namespace orthocal::detect::internal

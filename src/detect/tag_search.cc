@@ -17,7 +17,8 @@ cv::Mat EightBitView(const cv::Mat& gray) {
     for (int x = 0; x < gray.cols; x += 4) values.push_back(row[x]);
   }
   std::sort(values.begin(), values.end());
-  const double lo = values[values.size() / 200], hi = std::max<double>(values[values.size() * 199 / 200], lo + 1);
+  const double lo = values[values.size() / 200],
+               hi = std::max<double>(values[values.size() * 199 / 200], lo + 1);
   cv::Mat out;
   gray.convertTo(out, CV_8U, 255.0 / (hi - lo), -lo * 255.0 / (hi - lo));
   return out;

@@ -23,13 +23,13 @@ constexpr double kFullResolutionPixels = 16.0 * (1 << 20);
 // libapriltag instead of 10).
 double MemoryBoundDecimate(const cv::Mat& view8, double requested);
 
-// libapriltag at decimation `first_decimate` (at least MemoryBoundDecimate's), then 2 and 3 until every tag is found: full
-// resolution keeps small tags, decimation finds tags in soft or noisy images (fisheye frames)
-// that full resolution misses. Then, if tags are still missing, on the image with its dark parts
-// thinned by a pixel, which separates a Kalibr grid's corner squares from the tags they touch
-// (a board turned about 45°). Later passes only add ids not yet found. An id not on the board,
-// or found twice in one pass, is rejected with its reason. Corners are returned in OpenCV's
-// convention.
+// libapriltag at decimation `first_decimate` (at least MemoryBoundDecimate's), then 2 and 3 until
+// every tag is found: full resolution keeps small tags, decimation finds tags in soft or noisy
+// images (fisheye frames) that full resolution misses. Then, if tags are still missing, on the
+// image with its dark parts thinned by a pixel, which separates a Kalibr grid's corner squares from
+// the tags they touch (a board turned about 45°). Later passes only add ids not yet found. An id
+// not on the board, or found twice in one pass, is rejected with its reason. Corners are returned
+// in OpenCV's convention.
 TagSet SearchTags(const BoardFrame& frame, const AprilTagRunner& apriltag, const cv::Mat& view8,
                   double first_decimate, std::vector<TagRejection>* rejections);
 

@@ -53,7 +53,8 @@ void ProjectPoint(ClassicalModel model, const T* p, const T* k, const T* d, T* u
 
 // ProjectPoint of R(w)·ray.
 template <int N, typename T>
-void ProjectRotated(ClassicalModel model, const T* w, const Eigen::Vector3d& ray, const T* k, const T* d, T* u, T* v) {
+void ProjectRotated(ClassicalModel model, const T* w, const Eigen::Vector3d& ray, const T* k,
+                    const T* d, T* u, T* v) {
   const T in[3] = {T(ray.x()), T(ray.y()), T(ray.z())};
   T p[3];
   ceres::AngleAxisRotatePoint(w, in, p);
@@ -61,12 +62,18 @@ void ProjectRotated(ClassicalModel model, const T* w, const Eigen::Vector3d& ray
 }
 
 // The same in doubles, with the coefficient count of the model.
-void ProjectRotatedAny(ClassicalModel model, const double* w, const Eigen::Vector3d& ray, const double* k,
-                       const double* d, double* u, double* v) {
+void ProjectRotatedAny(ClassicalModel model, const double* w, const Eigen::Vector3d& ray,
+                       const double* k, const double* d, double* u, double* v) {
   switch (CoefficientCount(model)) {
-    case 5: ProjectRotated<5>(model, w, ray, k, d, u, v); break;
-    case 8: ProjectRotated<8>(model, w, ray, k, d, u, v); break;
-    default: ProjectRotated<4>(model, w, ray, k, d, u, v); break;
+    case 5:
+      ProjectRotated<5>(model, w, ray, k, d, u, v);
+      break;
+    case 8:
+      ProjectRotated<8>(model, w, ray, k, d, u, v);
+      break;
+    default:
+      ProjectRotated<4>(model, w, ray, k, d, u, v);
+      break;
   }
 }
 
@@ -92,8 +99,8 @@ using Sample = ClassicalGrid::Sample;
 
 // The covered pixels of a grid `step` px apart starting at `offset`, with their rays; counts the
 // grid's pixels, the covered ones, and the covered ones whose ray no classical model holds.
-std::vector<Sample> GridSamples(const model::CameraModel& m, double level, double step, double offset, int* total,
-                                int* covered, int* unrepresentable) {
+std::vector<Sample> GridSamples(const model::CameraModel& m, double level, double step,
+                                double offset, int* total, int* covered, int* unrepresentable) {
   const model::CoverageIndex coverage = model::CoverageIndex::OfViews(m.views);
   std::vector<Sample> out;
   *total = *covered = *unrepresentable = 0;
@@ -115,12 +122,13 @@ std::vector<Sample> GridSamples(const model::CameraModel& m, double level, doubl
 }
 
 template <int N>
-void Solve(const std::vector<Sample>& samples, ClassicalModel model, double* k, double* d, double* w) {
+void Solve(const std::vector<Sample>& samples, ClassicalModel model, double* k, double* d,
+           double* w) {
   ceres::Problem problem;
   for (const Sample& s : samples) {
-    problem.AddResidualBlock(
-        new ceres::AutoDiffCostFunction<PixelResidual<N>, 2, 4, N, 3>(new PixelResidual<N>{model, s.ray, s.pixel}),
-        nullptr, k, d, w);
+    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<PixelResidual<N>, 2, 4, N, 3>(
+                                 new PixelResidual<N>{model, s.ray, s.pixel}),
+                             nullptr, k, d, w);
   }
   ceres::Solver::Options options;
   options.linear_solver_type = ceres::DENSE_QR;
@@ -154,11 +162,14 @@ std::string Provenance(const ClassicalFit& f, const std::string& source, const c
   const Eigen::Vector3d& w = f.rotation;
   std::snprintf(buf, sizeof buf,
                 "%s Exported by orthocal from %s: %s fitted to orthocal's projection at level %g.\n"
-                "%s Over %d pixels of the covered frame (%.0f %% of it): %.4f px RMS, %.4f px max from orthocal's map.\n"
-                "%s Its camera frame is orthocal's rotated by %.4f deg (Rodrigues %.9g %.9g %.9g): rotate poses "
+                "%s Over %d pixels of the covered frame (%.0f %% of it): %.4f px RMS, %.4f px max "
+                "from orthocal's map.\n"
+                "%s Its camera frame is orthocal's rotated by %.4f deg (Rodrigues %.9g %.9g %.9g): "
+                "rotate poses "
                 "from orthocal's calib.json by it.\n",
-                comment, source.c_str(), ClassicalModelName(f.model).c_str(), f.level, comment, f.points,
-                100 * f.covered_fraction, f.rms, f.max, comment, w.norm() * 180 / M_PI, w.x(), w.y(), w.z());
+                comment, source.c_str(), ClassicalModelName(f.model).c_str(), f.level, comment,
+                f.points, 100 * f.covered_fraction, f.rms, f.max, comment, w.norm() * 180 / M_PI,
+                w.x(), w.y(), w.z());
   return buf;
 }
 
@@ -166,31 +177,36 @@ std::vector<double> CameraMatrixRowMajor(const ClassicalFit& f) {
   return {f.fx, 0, f.cx, 0, f.fy, f.cy, 0, 0, 1};
 }
 
-void Require(const ClassicalFit& f, std::initializer_list<ClassicalModel> allowed, const char* format) {
+void Require(const ClassicalFit& f, std::initializer_list<ClassicalModel> allowed,
+             const char* format) {
   for (ClassicalModel m : allowed) {
     if (f.model == m) return;
   }
   std::string names;
   for (ClassicalModel m : allowed) names += (names.empty() ? "" : ", ") + ClassicalModelName(m);
-  throw InputError(std::string("--model ") + ClassicalModelName(f.model) + " cannot be written as " + format +
-                   ": give one of " + names);
+  throw InputError(std::string("--model ") + ClassicalModelName(f.model) +
+                   " cannot be written as " + format + ": give one of " + names);
 }
 
 }  // namespace
 
 std::string ClassicalModelName(ClassicalModel model) {
   switch (model) {
-    case ClassicalModel::kRadtan4: return "opencv-radtan-4";
-    case ClassicalModel::kBrown5: return "opencv-5";
-    case ClassicalModel::kRational8: return "opencv-rational-8";
-    case ClassicalModel::kFisheye4: return "opencv-fisheye-4";
+    case ClassicalModel::kRadtan4:
+      return "opencv-radtan-4";
+    case ClassicalModel::kBrown5:
+      return "opencv-5";
+    case ClassicalModel::kRational8:
+      return "opencv-rational-8";
+    case ClassicalModel::kFisheye4:
+      return "opencv-fisheye-4";
   }
   return "?";
 }
 
 std::optional<ClassicalModel> ClassicalModelFromName(const std::string& name) {
-  for (ClassicalModel m : {ClassicalModel::kRadtan4, ClassicalModel::kBrown5, ClassicalModel::kRational8,
-                           ClassicalModel::kFisheye4}) {
+  for (ClassicalModel m : {ClassicalModel::kRadtan4, ClassicalModel::kBrown5,
+                           ClassicalModel::kRational8, ClassicalModel::kFisheye4}) {
     if (ClassicalModelName(m) == name) return m;
   }
   return std::nullopt;
@@ -206,7 +222,8 @@ ClassicalGrid SampleClassicalGrid(const model::CameraModel& m, double level) {
   const double step = std::max(2.0, std::round(std::max(m.width, m.height) / 96.0));
   int total = 0, covered = 0, unrepresentable = 0;
   g.fit = GridSamples(m, level, step, 0.25 * step, &total, &covered, &unrepresentable);
-  g.check = GridSamples(m, level, step, 0.75 * step, &g.check_total, &g.check_covered, &g.check_unrepresentable);
+  g.check = GridSamples(m, level, step, 0.75 * step, &g.check_total, &g.check_covered,
+                        &g.check_unrepresentable);
   // The start: K of orthocal's model at the axis (every core is u ≈ (x/z, y/z) there).
   Eigen::Matrix2d j;
   m.Forward(Eigen::Vector2d::Zero(), level, &j);
@@ -223,9 +240,10 @@ ClassicalFit FitClassical(const model::CameraModel& m, ClassicalModel kind, doub
 
 ClassicalFit FitClassical(const ClassicalGrid& g, ClassicalModel kind) {
   if (g.fit.size() < 50) {
-    throw InputError(g.source + ": only " + std::to_string(g.fit.size()) +
-                     " grid pixels of the covered frame have rays in front of the camera, too few to fit " +
-                     ClassicalModelName(kind) + "; export --format maps instead");
+    throw InputError(
+        g.source + ": only " + std::to_string(g.fit.size()) +
+        " grid pixels of the covered frame have rays in front of the camera, too few to fit " +
+        ClassicalModelName(kind) + "; export --format maps instead");
   }
   ClassicalFit f;
   f.model = kind;
@@ -233,12 +251,17 @@ ClassicalFit FitClassical(const ClassicalGrid& g, ClassicalModel kind) {
   f.height = g.height;
   f.level = g.level;
   double k[4] = {g.start[0], g.start[1], g.start[2], g.start[3]};
-  std::vector<double> d(static_cast<size_t>(CoefficientCount(kind)), 0.0);  // no distortion to start
-  double w[3] = {0, 0, 0};  // the classical camera frame's rotation from orthocal's
+  std::vector<double> d(static_cast<size_t>(CoefficientCount(kind)),
+                        0.0);  // no distortion to start
+  double w[3] = {0, 0, 0};     // the classical camera frame's rotation from orthocal's
   switch (kind) {
     case ClassicalModel::kRadtan4:
-    case ClassicalModel::kFisheye4: Solve<4>(g.fit, kind, k, d.data(), w); break;
-    case ClassicalModel::kBrown5: Solve<5>(g.fit, kind, k, d.data(), w); break;
+    case ClassicalModel::kFisheye4:
+      Solve<4>(g.fit, kind, k, d.data(), w);
+      break;
+    case ClassicalModel::kBrown5:
+      Solve<5>(g.fit, kind, k, d.data(), w);
+      break;
     case ClassicalModel::kRational8:
       // From the 5-coefficient fit: the rational model's denominator starts at 1.
       Solve<5>(g.fit, ClassicalModel::kBrown5, k, d.data(), w);
@@ -263,11 +286,13 @@ ClassicalFit FitClassical(const ClassicalGrid& g, ClassicalModel kind) {
   f.points = static_cast<int>(g.check.size());
   f.rms = g.check.empty() ? INFINITY : std::sqrt(sum / static_cast<double>(g.check.size()));
   f.unrepresentable = g.check_unrepresentable;
-  f.covered_fraction = g.check_total > 0 ? static_cast<double>(g.check_covered) / g.check_total : 0.0;
+  f.covered_fraction =
+      g.check_total > 0 ? static_cast<double>(g.check_covered) / g.check_total : 0.0;
   return f;
 }
 
-std::optional<Eigen::Vector2d> ProjectClassical(const ClassicalFit& f, const Eigen::Vector3d& point) {
+std::optional<Eigen::Vector2d> ProjectClassical(const ClassicalFit& f,
+                                                const Eigen::Vector3d& point) {
   const Eigen::Vector3d p = f.RotationMatrix() * point;
   if (!InFront(p)) return std::nullopt;
   const double k[4] = {f.fx, f.fy, f.cx, f.cy};
@@ -297,7 +322,8 @@ std::string OpenCvYaml(const ClassicalFit& f, const std::string& source) {
   if (f.model != ClassicalModel::kFisheye4) d = d.reshape(1, 1);
   fs << "distortion_coefficients" << d;
   fs << "level" << f.level;
-  fs << "rotation_from_orthocal" << cv::Mat(cv::Vec3d(f.rotation.x(), f.rotation.y(), f.rotation.z()));
+  fs << "rotation_from_orthocal"
+     << cv::Mat(cv::Vec3d(f.rotation.x(), f.rotation.y(), f.rotation.z()));
   fs << "approximation_rms_px" << f.rms << "approximation_max_px" << f.max;
   fs << "approximation_points" << f.points;
   return fs.releaseAndGetString();
@@ -309,7 +335,8 @@ std::string KalibrCamchain(const ClassicalFit& f, const std::string& source) {
   s += "cam0:\n";
   s += "  camera_model: pinhole\n";
   s += "  intrinsics: " + List({f.fx, f.fy, f.cx, f.cy}) + "\n";
-  s += std::string("  distortion_model: ") + (f.model == ClassicalModel::kFisheye4 ? "equidistant" : "radtan") + "\n";
+  s += std::string("  distortion_model: ") +
+       (f.model == ClassicalModel::kFisheye4 ? "equidistant" : "radtan") + "\n";
   s += "  distortion_coeffs: " + List(f.dist) + "\n";
   s += "  resolution: [" + std::to_string(f.width) + ", " + std::to_string(f.height) + "]\n";
   s += "  cam_overlaps: []\n";
@@ -327,22 +354,26 @@ std::string MrcalCameraModel(const ClassicalFit& f, const std::string& source) {
        (f.model == ClassicalModel::kRational8 ? "LENSMODEL_OPENCV8" : "LENSMODEL_OPENCV5") + "',\n";
   s += "    # fx, fy, cx, cy, then the distortion coefficients in OpenCV's order\n";
   s += "    'intrinsics': " + List(intrinsics) + ",\n";
-  s += "    # rt_cam_ref: the reference is orthocal's camera frame, this camera at its origin, rotated by\n";
+  s += "    # rt_cam_ref: the reference is orthocal's camera frame, this camera at its origin, "
+       "rotated by\n";
   s += "    # the fit's rotation (Rodrigues), no translation\n";
-  s += "    'extrinsics': " + List({f.rotation.x(), f.rotation.y(), f.rotation.z(), 0.0, 0.0, 0.0}) + ",\n";
+  s +=
+      "    'extrinsics': " + List({f.rotation.x(), f.rotation.y(), f.rotation.z(), 0.0, 0.0, 0.0}) +
+      ",\n";
   s += "    'imagersize': [" + std::to_string(f.width) + ", " + std::to_string(f.height) + "],\n";
   s += "}\n";
   return s;
 }
 
 std::string RosCameraInfo(const ClassicalFit& f, const std::string& source) {
-  Require(f, {ClassicalModel::kBrown5, ClassicalModel::kRational8, ClassicalModel::kFisheye4}, "a ROS camera_info");
+  Require(f, {ClassicalModel::kBrown5, ClassicalModel::kRational8, ClassicalModel::kFisheye4},
+          "a ROS camera_info");
   const char* model = f.model == ClassicalModel::kBrown5      ? "plumb_bob"
                       : f.model == ClassicalModel::kRational8 ? "rational_polynomial"
                                                               : "equidistant";
   auto matrix = [](const char* name, int rows, int cols, const std::vector<double>& data) {
-    return std::string(name) + ":\n  rows: " + std::to_string(rows) + "\n  cols: " + std::to_string(cols) +
-           "\n  data: " + List(data) + "\n";
+    return std::string(name) + ":\n  rows: " + std::to_string(rows) +
+           "\n  cols: " + std::to_string(cols) + "\n  data: " + List(data) + "\n";
   };
   std::string s = Provenance(f, source, "#");
   s += "image_width: " + std::to_string(f.width) + "\n";
@@ -359,8 +390,8 @@ std::string RosCameraInfo(const ClassicalFit& f, const std::string& source) {
 std::string NpyMaps(const RemapMaps& maps) {
   cv::Mat xy;
   cv::merge(std::vector<cv::Mat>{maps.map_x, maps.map_y}, xy);
-  std::string header = "{'descr': '<f4', 'fortran_order': False, 'shape': (" + std::to_string(xy.rows) + ", " +
-                       std::to_string(xy.cols) + ", 2), }";
+  std::string header = "{'descr': '<f4', 'fortran_order': False, 'shape': (" +
+                       std::to_string(xy.rows) + ", " + std::to_string(xy.cols) + ", 2), }";
   // Magic (6), version (2), header length (2), then the header padded with spaces to a multiple of
   // 64 bytes in all, ending in a newline.
   const size_t unpadded = 10 + header.size() + 1;
@@ -375,7 +406,8 @@ std::string NpyMaps(const RemapMaps& maps) {
   s.resize(at + bytes);
   // float32 little-endian: the machine's own order on every platform orthocal builds for.
   for (int r = 0; r < xy.rows; ++r) {
-    std::memcpy(&s[at + static_cast<size_t>(r) * xy.cols * xy.elemSize()], xy.ptr(r), xy.cols * xy.elemSize());
+    std::memcpy(&s[at + static_cast<size_t>(r) * xy.cols * xy.elemSize()], xy.ptr(r),
+                xy.cols * xy.elemSize());
   }
   return s;
 }
@@ -383,7 +415,8 @@ std::string NpyMaps(const RemapMaps& maps) {
 std::string OpenCvMapsYaml(const RemapMaps& maps, const std::string& source) {
   cv::FileStorage fs(".yml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY);
   fs.writeComment(" Exported by orthocal from " + source +
-                  ": for every output pixel, the source pixel (cv::remap(image, out, mapx, mapy, INTER_LINEAR)).");
+                  ": for every output pixel, the source pixel (cv::remap(image, out, mapx, mapy, "
+                  "INTER_LINEAR)).");
   fs << "calibration_source" << source;
   fs << "image_width" << maps.map_x.cols << "image_height" << maps.map_x.rows;
   if (maps.has_camera_matrix) {

@@ -18,7 +18,8 @@ double MapDistanceMax(const cv::Mat& ax, const cv::Mat& ay, const cv::Mat& bx, c
   for (int r = 0; r < ax.rows; ++r) {
     for (int c = 0; c < ax.cols; ++c) {
       if (!mask.empty() && mask.at<unsigned char>(r, c) == 0) continue;
-      const double dx = ax.at<float>(r, c) - bx.at<float>(r, c), dy = ay.at<float>(r, c) - by.at<float>(r, c);
+      const double dx = ax.at<float>(r, c) - bx.at<float>(r, c),
+                   dy = ay.at<float>(r, c) - by.at<float>(r, c);
       const double e = std::hypot(dx, dy);
       if (std::isfinite(e)) worst = std::max(worst, e);
     }

@@ -67,17 +67,22 @@ fs::path Destination(const std::string& path) {
   return p;
 }
 
-std::string Folder(const fs::path& target) { return target.has_parent_path() ? target.parent_path().string() : "."; }
+std::string Folder(const fs::path& target) {
+  return target.has_parent_path() ? target.parent_path().string() : ".";
+}
 
 // The first folder above `path` (itself included) that exists; throws when it is not a writable
 // folder.
-void CheckWritableAncestor(const fs::path& start, const std::string& path, const std::string& what) {
+void CheckWritableAncestor(const fs::path& start, const std::string& path,
+                           const std::string& what) {
   std::error_code ec;
   fs::path p = start.empty() ? fs::path(".") : start;
-  while (!fs::exists(fs::symlink_status(p, ec)) && p.has_parent_path() && p.parent_path() != p) p = p.parent_path();
+  while (!fs::exists(fs::symlink_status(p, ec)) && p.has_parent_path() && p.parent_path() != p)
+    p = p.parent_path();
   if (!fs::exists(p, ec)) p = ".";
   if (!fs::is_directory(p, ec)) {
-    throw InputError(what + " '" + path + "': '" + p.string() + "' is a file, not a folder; choose another output path");
+    throw InputError(what + " '" + path + "': '" + p.string() +
+                     "' is a file, not a folder; choose another output path");
   }
   // Try it: permissions alone miss read-only and pseudo file systems (/proc) and, for root, say
   // nothing. An unnamed temporary file leaves no trace.
@@ -94,15 +99,18 @@ void CheckWritableAncestor(const fs::path& start, const std::string& path, const
   close(probe);
 }
 
-void CheckRegularOrAbsent(const fs::path& target, const std::string& path, const std::string& what) {
+void CheckRegularOrAbsent(const fs::path& target, const std::string& path,
+                          const std::string& what) {
   std::error_code ec;
   const fs::file_status st = fs::status(target, ec);
   if (!fs::exists(st)) return;
   if (fs::is_directory(st)) {
-    throw InputError(what + " '" + path + "' is a folder; give a file name (e.g. " + (fs::path(path) / "out").string() + "...)");
+    throw InputError(what + " '" + path + "' is a folder; give a file name (e.g. " +
+                     (fs::path(path) / "out").string() + "...)");
   }
   if (!fs::is_regular_file(st)) {
-    throw InputError(what + " '" + path + "' is not a regular file (a device, pipe or socket); give a file on disk");
+    throw InputError(what + " '" + path +
+                     "' is not a regular file (a device, pipe or socket); give a file on disk");
   }
 }
 
@@ -111,11 +119,14 @@ void WriteAll(int fd, const std::string& contents, const std::string& path) {
   while (done < contents.size()) {
     const ssize_t n = write(fd, contents.data() + done, contents.size() - done);
     if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) throw InputError(path + ": cannot write (" + Errno() + "); free some space or choose another output path");
+    if (n <= 0)
+      throw InputError(path + ": cannot write (" + Errno() +
+                       "); free some space or choose another output path");
     done += static_cast<size_t>(n);
   }
   if (fsync(fd) != 0 && errno != EINVAL) {
-    throw InputError(path + ": cannot write (" + Errno() + "); free some space or choose another output path");
+    throw InputError(path + ": cannot write (" + Errno() +
+                     "); free some space or choose another output path");
   }
 }
 
@@ -131,7 +142,8 @@ void Place(PendingFile& f) {
   std::string temporary = f.named_temporary;
   if (temporary.empty()) {
     // Link the unnamed file in under a temporary name, then rename it over the destination.
-    temporary = (fs::path(Folder(f.target)) / ("." + f.target.filename().string() + ".tmp" + std::to_string(getpid())))
+    temporary = (fs::path(Folder(f.target)) /
+                 ("." + f.target.filename().string() + ".tmp" + std::to_string(getpid())))
                     .string();
     const std::string proc = "/proc/self/fd/" + std::to_string(f.fd);
     unlink(temporary.c_str());
@@ -146,7 +158,8 @@ void Place(PendingFile& f) {
     unlink(temporary.c_str());
     f.named_temporary.clear();
     Discard(f);
-    throw InputError(f.shown + ": cannot replace the file (" + reason + "); choose another output path");
+    throw InputError(f.shown + ": cannot replace the file (" + reason +
+                     "); choose another output path");
   }
   f.named_temporary.clear();
   Discard(f);
@@ -171,7 +184,9 @@ void WriteFileAtomically(const std::string& path, const std::string& contents) {
       return;
     }
     if (active_batch->has_stdout) {
-      throw InputError("-: two outputs of this run would both go to standard output; give one of them a file name");
+      throw InputError(
+          "-: two outputs of this run would both go to standard output; give one of them a file "
+          "name");
     }
     active_batch->has_stdout = true;
     active_batch->stdout_contents = contents;
@@ -181,16 +196,19 @@ void WriteFileAtomically(const std::string& path, const std::string& contents) {
   CheckRegularOrAbsent(target, path, "output");
   std::error_code ec;
   if (target.has_parent_path()) fs::create_directories(target.parent_path(), ec);
-  if (ec) throw InputError(path + ": cannot create its folder (" + ec.message() + "); choose a writable output path");
+  if (ec)
+    throw InputError(path + ": cannot create its folder (" + ec.message() +
+                     "); choose a writable output path");
   PendingFile f;
   f.target = target;
   f.shown = path;
   f.fd = open(Folder(target).c_str(), O_TMPFILE | O_WRONLY | O_CLOEXEC, 0666);
   if (f.fd < 0) {
     static std::atomic<int> count{0};
-    f.named_temporary = (fs::path(Folder(target)) / ("." + target.filename().string() + ".tmp" + std::to_string(getpid()) +
-                                                     "_" + std::to_string(++count)))
-                            .string();
+    f.named_temporary =
+        (fs::path(Folder(target)) / ("." + target.filename().string() + ".tmp" +
+                                     std::to_string(getpid()) + "_" + std::to_string(++count)))
+            .string();
     f.fd = open(f.named_temporary.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
     if (f.fd < 0) {
       const std::string reason = Errno();
@@ -213,8 +231,8 @@ void WriteFileAtomically(const std::string& path, const std::string& contents) {
   for (const PendingFile& other : active_batch->files) {
     if (other.key == f.key) {
       Discard(f);
-      throw InputError(path + ": two outputs of this run would both be written here ('" + other.shown + "' and '" + path +
-                       "'); give them different names");
+      throw InputError(path + ": two outputs of this run would both be written here ('" +
+                       other.shown + "' and '" + path + "'); give them different names");
     }
   }
   active_batch->files.push_back(f);
@@ -296,7 +314,8 @@ void CheckOutputFolder(const std::string& path, const std::string& what) {
   std::error_code ec;
   const fs::file_status st = fs::status(path, ec);
   if (fs::exists(st) && !fs::is_directory(st)) {
-    throw InputError(what + " '" + path + "' is a file, not a folder; give a folder (it is created if missing)");
+    throw InputError(what + " '" + path +
+                     "' is a file, not a folder; give a folder (it is created if missing)");
   }
   CheckWritableAncestor(fs::path(path), path, what);
 }

@@ -71,28 +71,34 @@ TextTable ReadTextTable(const std::string& path, char separator) {
     const std::vector<std::string> cells = Split(trimmed, separator);
     if (t.header.empty()) {
       for (const std::string& c : cells) {
-        if (c.empty()) throw InputError(path + ":" + std::to_string(number) + ": an empty column name in the header");
+        if (c.empty())
+          throw InputError(path + ":" + std::to_string(number) +
+                           ": an empty column name in the header");
         if (IsNumber(c)) {
-          throw InputError(path + ":" + std::to_string(number) + ": the first line must be a header naming the columns, not '" + c + "'");
+          throw InputError(path + ":" + std::to_string(number) +
+                           ": the first line must be a header naming the columns, not '" + c + "'");
         }
       }
       t.header = cells;
       continue;
     }
     if (cells.size() != t.header.size()) {
-      throw InputError(path + ":" + std::to_string(number) + ": " + std::to_string(cells.size()) + " values, but the header has " +
-                       std::to_string(t.header.size()) + " columns");
+      throw InputError(path + ":" + std::to_string(number) + ": " + std::to_string(cells.size()) +
+                       " values, but the header has " + std::to_string(t.header.size()) +
+                       " columns");
     }
     t.rows.push_back(cells);
     t.lines.push_back(number);
   }
-  if (t.header.empty()) throw InputError(path + ": empty; a header row naming the columns is required");
+  if (t.header.empty())
+    throw InputError(path + ": empty; a header row naming the columns is required");
   return t;
 }
 
 double CellNumber(const TextTable& t, size_t row, int column, const std::string& path) {
   const std::string& cell = t.rows[row][static_cast<size_t>(column)];
-  const std::string where = path + ":" + std::to_string(t.lines[row]) + ": column " + t.header[static_cast<size_t>(column)];
+  const std::string where = path + ":" + std::to_string(t.lines[row]) + ": column " +
+                            t.header[static_cast<size_t>(column)];
   const std::optional<double> v = ParseDecimal(cell);
   if (v) return *v;
   const std::string lower = [&] {
@@ -100,7 +106,8 @@ double CellNumber(const TextTable& t, size_t row, int column, const std::string&
     for (char ch : cell) l += static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
     return l;
   }();
-  if (lower.find("inf") != std::string::npos || lower.find("nan") != std::string::npos || std::strtod(cell.c_str(), nullptr) != 0.0) {
+  if (lower.find("inf") != std::string::npos || lower.find("nan") != std::string::npos ||
+      std::strtod(cell.c_str(), nullptr) != 0.0) {
     // A number, but not a finite decimal one (inf, nan, 1e400, 0x10).
     throw InputError(where + " holds '" + cell + "', not a finite decimal number");
   }
@@ -113,7 +120,8 @@ CsvTable ReadCsv(const std::string& path) {
   t.header = text.header;
   for (size_t r = 0; r < text.rows.size(); ++r) {
     std::vector<double> row;
-    for (size_t i = 0; i < text.header.size(); ++i) row.push_back(CellNumber(text, r, static_cast<int>(i), path));
+    for (size_t i = 0; i < text.header.size(); ++i)
+      row.push_back(CellNumber(text, r, static_cast<int>(i), path));
     t.rows.push_back(row);
   }
   return t;
@@ -127,8 +135,10 @@ std::string CsvText(const CsvTable& t) {
   for (const auto& row : t.rows) {
     for (size_t i = 0; i < row.size(); ++i) {
       // A value that could not be computed is an empty field, never "nan".
-      if (std::isnan(row[i])) buf[0] = '\0';
-      else std::snprintf(buf, sizeof buf, "%.17g", row[i]);
+      if (std::isnan(row[i]))
+        buf[0] = '\0';
+      else
+        std::snprintf(buf, sizeof buf, "%.17g", row[i]);
       out += (i ? "," : "") + std::string(buf);
     }
     out += "\n";

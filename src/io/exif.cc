@@ -16,9 +16,12 @@ class Tiff {
   explicit Tiff(const std::string& data) : d_(data) {}
   bool Valid() const {
     if (d_.size() < 8) return false;
-    if (d_.compare(0, 4, "II*\0", 4) == 0) little_ = true;
-    else if (d_.compare(0, 4, "MM\0*", 4) == 0) little_ = false;
-    else return false;
+    if (d_.compare(0, 4, "II*\0", 4) == 0)
+      little_ = true;
+    else if (d_.compare(0, 4, "MM\0*", 4) == 0)
+      little_ = false;
+    else
+      return false;
     return true;
   }
   std::optional<uint32_t> U32(size_t at) const {
@@ -32,7 +35,8 @@ class Tiff {
   }
   std::optional<uint16_t> U16(size_t at) const {
     if (at + 2 > d_.size()) return std::nullopt;
-    const uint16_t a = static_cast<unsigned char>(d_[at]), b = static_cast<unsigned char>(d_[at + 1]);
+    const uint16_t a = static_cast<unsigned char>(d_[at]),
+                   b = static_cast<unsigned char>(d_[at + 1]);
     return static_cast<uint16_t>(little_ ? (a | b << 8) : (b | a << 8));
   }
 
@@ -63,7 +67,8 @@ class Tiff {
           if (!num || !den || *den == 0) return std::nullopt;
           return static_cast<double>(*num) / *den;
         }
-        default: return std::nullopt;
+        default:
+          return std::nullopt;
       }
     }
     return std::nullopt;
@@ -83,7 +88,8 @@ ExifExposure FromTiff(const std::string& block) {
   const auto ifd0 = t.U32(4);
   if (!ifd0) return out;
   std::vector<size_t> ifds = {*ifd0};
-  if (const auto exif = t.Number(*ifd0, kExifIfd)) ifds.insert(ifds.begin(), static_cast<size_t>(*exif));
+  if (const auto exif = t.Number(*ifd0, kExifIfd))
+    ifds.insert(ifds.begin(), static_cast<size_t>(*exif));
   for (size_t ifd : ifds) {
     if (!out.exposure_s) {
       const auto v = t.Number(ifd, kExposureTime);
@@ -100,13 +106,16 @@ ExifExposure FromTiff(const std::string& block) {
 }  // namespace
 
 ExifExposure ParseExifExposure(const std::string& bytes) {
-  if (bytes.size() >= 4 && (bytes.compare(0, 4, "II*\0", 4) == 0 || bytes.compare(0, 4, "MM\0*", 4) == 0)) {
+  if (bytes.size() >= 4 &&
+      (bytes.compare(0, 4, "II*\0", 4) == 0 || bytes.compare(0, 4, "MM\0*", 4) == 0)) {
     return FromTiff(bytes);
   }
-  if (bytes.size() < 4 || static_cast<unsigned char>(bytes[0]) != 0xFF || static_cast<unsigned char>(bytes[1]) != 0xD8) {
+  if (bytes.size() < 4 || static_cast<unsigned char>(bytes[0]) != 0xFF ||
+      static_cast<unsigned char>(bytes[1]) != 0xD8) {
     return {};
   }
-  // JPEG: the segments before the image data, each FF <marker> <length, big-endian, itself included>.
+  // JPEG: the segments before the image data, each FF <marker> <length, big-endian, itself
+  // included>.
   size_t at = 2;
   while (at + 4 <= bytes.size() && static_cast<unsigned char>(bytes[at]) == 0xFF) {
     const unsigned char marker = static_cast<unsigned char>(bytes[at + 1]);
@@ -129,8 +138,10 @@ ExifExposure ReadExifExposure(const std::string& path) {
   std::string bytes(1 << 20, '\0');
   in.read(&bytes[0], static_cast<std::streamsize>(bytes.size()));
   bytes.resize(static_cast<size_t>(in.gcount()));
-  const bool tiff = bytes.size() >= 4 && (bytes.compare(0, 4, "II*\0", 4) == 0 || bytes.compare(0, 4, "MM\0*", 4) == 0);
-  if (tiff && bytes.size() == (1u << 20)) bytes += std::string(std::istreambuf_iterator<char>(in), {});
+  const bool tiff = bytes.size() >= 4 &&
+                    (bytes.compare(0, 4, "II*\0", 4) == 0 || bytes.compare(0, 4, "MM\0*", 4) == 0);
+  if (tiff && bytes.size() == (1u << 20))
+    bytes += std::string(std::istreambuf_iterator<char>(in), {});
   return ParseExifExposure(bytes);
 }
 

@@ -13,11 +13,14 @@ namespace {
 
 class Bytes {
  public:
-  Bytes(const unsigned char* data, size_t size, const std::string& path) : data_(data), size_(size), path_(path) {}
+  Bytes(const unsigned char* data, size_t size, const std::string& path)
+      : data_(data), size_(size), path_(path) {}
   size_t size() const { return size_; }
   // Throws unless [at, at + n) is inside the file.
   void Need(size_t at, size_t n, const char* what) const {
-    if (at > size_ || n > size_ - at) throw InputError(path_ + ": the file ends inside its " + what + "; it is truncated or corrupt");
+    if (at > size_ || n > size_ - at)
+      throw InputError(path_ + ": the file ends inside its " + what +
+                       "; it is truncated or corrupt");
   }
   uint32_t Big(size_t at, int n, const char* what) const {
     Need(at, static_cast<size_t>(n), what);
@@ -31,7 +34,9 @@ class Bytes {
     for (int i = n - 1; i >= 0; --i) v = (v << 8) | data_[at + static_cast<size_t>(i)];
     return v;
   }
-  uint32_t Read(size_t at, int n, bool big, const char* what) const { return big ? Big(at, n, what) : Little(at, n, what); }
+  uint32_t Read(size_t at, int n, bool big, const char* what) const {
+    return big ? Big(at, n, what) : Little(at, n, what);
+  }
   unsigned char operator[](size_t i) const { return data_[i]; }
   bool StartsWith(const char* s, size_t n) const {
     return size_ >= n && std::equal(s, s + n, reinterpret_cast<const char*>(data_));
@@ -72,9 +77,11 @@ ImageHeader Jpeg(const Bytes& b) {
       at += 2;
       continue;
     }
-    if (marker == 0xD9 || marker == 0xDA) throw InputError("JPEG frame");  // no frame before the scan
+    if (marker == 0xD9 || marker == 0xDA)
+      throw InputError("JPEG frame");  // no frame before the scan
     const uint32_t length = b.Big(at + 2, 2, "JPEG markers");
-    const bool frame = marker >= 0xC0 && marker <= 0xCF && marker != 0xC4 && marker != 0xC8 && marker != 0xCC;
+    const bool frame =
+        marker >= 0xC0 && marker <= 0xCF && marker != 0xC4 && marker != 0xC8 && marker != 0xCC;
     if (frame) {
       const int precision = static_cast<int>(b.Big(at + 4, 1, "JPEG frame"));
       h.height = b.Big(at + 5, 2, "JPEG frame");
@@ -98,7 +105,8 @@ ImageHeader Tiff(const Bytes& b) {
   int samples = 1, bits = 8;
   for (uint32_t i = 0; i < entries; ++i) {
     const size_t e = ifd + 2 + 12 * static_cast<size_t>(i);
-    const uint32_t tag = b.Read(e, 2, big, "TIFF directory"), type = b.Read(e + 2, 2, big, "TIFF directory");
+    const uint32_t tag = b.Read(e, 2, big, "TIFF directory"),
+                   type = b.Read(e + 2, 2, big, "TIFF directory");
     const uint32_t count = b.Read(e + 4, 4, big, "TIFF directory");
     // A SHORT (3) or LONG (4) value held in the entry itself; for several SHORTs, the first.
     auto value = [&]() -> uint32_t {
@@ -161,7 +169,8 @@ ImageHeader Pnm(const Bytes& b) {
     return w;
   };
   auto number = [&](const std::string& w) {
-    if (w.empty() || w.size() > 10 || w.find_first_not_of("0123456789") != std::string::npos) throw InputError("PNM header");
+    if (w.empty() || w.size() > 10 || w.find_first_not_of("0123456789") != std::string::npos)
+      throw InputError("PNM header");
     return std::stoll(w);
   };
   long long maxval = 255;
@@ -204,24 +213,31 @@ ImageHeader ReadImageHeader(const unsigned char* data, size_t size, const std::s
     } else if (size >= 2 && data[0] == 'P' && data[1] >= '1' && data[1] <= '7') {
       h = Pnm(b);
     } else {
-      throw InputError(path + ": not a PNG, JPEG, TIFF, BMP or PGM/PPM image (by its first bytes); convert it to PNG");
+      throw InputError(
+          path +
+          ": not a PNG, JPEG, TIFF, BMP or PGM/PPM image (by its first bytes); convert it to PNG");
     }
   } catch (const InputError& e) {
     const std::string what = e.what();
     if (what.compare(0, path.size(), path) == 0) throw;
     throw InputError(path + ": the " + what + " is corrupt; the file cannot be read as an image");
   }
-  if (h.width <= 0 || h.height <= 0) throw InputError(path + ": its " + h.format + " header gives no size; the file is corrupt");
+  if (h.width <= 0 || h.height <= 0)
+    throw InputError(path + ": its " + h.format + " header gives no size; the file is corrupt");
   if (h.width > kMaxImageSide || h.height > kMaxImageSide || h.width * h.height > kMaxImagePixels) {
-    throw InputError(path + ": " + std::to_string(h.width) + "x" + std::to_string(h.height) + " (by its " + h.format +
-                     " header) is larger than orthocal reads (" + std::to_string(kMaxImageSide) + " px a side, " +
+    throw InputError(path + ": " + std::to_string(h.width) + "x" + std::to_string(h.height) +
+                     " (by its " + h.format + " header) is larger than orthocal reads (" +
+                     std::to_string(kMaxImageSide) + " px a side, " +
                      std::to_string(kMaxImagePixels >> 20) + " Mpx)");
   }
-  const long long decoded = h.width * h.height * std::max(h.channels, 1) * std::max(h.bytes_per_sample, 1);
+  const long long decoded =
+      h.width * h.height * std::max(h.channels, 1) * std::max(h.bytes_per_sample, 1);
   if (h.channels > 4 || decoded > kMaxDecodedBytes) {
-    throw InputError(path + ": " + std::to_string(h.width) + "x" + std::to_string(h.height) + " with " +
-                     std::to_string(h.channels) + " channels would decode to more than the " +
-                     std::to_string(kMaxDecodedBytes >> 20) + " MiB orthocal reads; convert it to 8- or 16-bit gray");
+    throw InputError(path + ": " + std::to_string(h.width) + "x" + std::to_string(h.height) +
+                     " with " + std::to_string(h.channels) +
+                     " channels would decode to more than the " +
+                     std::to_string(kMaxDecodedBytes >> 20) +
+                     " MiB orthocal reads; convert it to 8- or 16-bit gray");
   }
   return h;
 }

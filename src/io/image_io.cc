@@ -49,16 +49,21 @@ class QuietStderr {
   static inline int saved_ = -1;
 };
 
-std::string Size(const cv::Mat& image) { return std::to_string(image.cols) + "x" + std::to_string(image.rows); }
+std::string Size(const cv::Mat& image) {
+  return std::to_string(image.cols) + "x" + std::to_string(image.rows);
+}
 
 }  // namespace
 
 cv::Mat ReadImage(const std::string& path) {
   struct stat st {};
   if (stat(path.c_str(), &st) != 0) {
-    throw InputError(path + ": no such image; check the path in the manifest (paths are relative to it)");
+    throw InputError(path +
+                     ": no such image; check the path in the manifest (paths are relative to it)");
   }
-  if (!S_ISREG(st.st_mode)) throw InputError(path + ": not an image file (a folder, device or pipe); give a PNG, JPEG or TIFF");
+  if (!S_ISREG(st.st_mode))
+    throw InputError(path +
+                     ": not an image file (a folder, device or pipe); give a PNG, JPEG or TIFF");
   if (st.st_size > kMaxImageFileBytes) {
     throw InputError(path + ": " + std::to_string(st.st_size >> 20) + " MiB is more than the " +
                      std::to_string(kMaxImageFileBytes >> 20) + " MiB an image file may have");
@@ -82,19 +87,22 @@ cv::Mat ReadImage(const std::string& path) {
     }
   }
   if (image.empty()) {
-    throw InputError(path + ": cannot be read as an image (corrupt, truncated, or not PNG/JPEG/TIFF)");
+    throw InputError(path +
+                     ": cannot be read as an image (corrupt, truncated, or not PNG/JPEG/TIFF)");
   }
   if (image.dims != 2 || image.cols > kMaxImageSide || image.rows > kMaxImageSide ||
       static_cast<double>(image.cols) * image.rows > kMaxImagePixels) {
-    throw InputError(path + ": " + Size(image) + " is larger than orthocal reads (" + std::to_string(kMaxImageSide) +
-                     " px a side, " + std::to_string(kMaxImagePixels >> 20) + " Mpx)");
+    throw InputError(path + ": " + Size(image) + " is larger than orthocal reads (" +
+                     std::to_string(kMaxImageSide) + " px a side, " +
+                     std::to_string(kMaxImagePixels >> 20) + " Mpx)");
   }
   if (image.depth() != CV_8U && image.depth() != CV_16U) {
     throw InputError(path + ": only 8- and 16-bit images are supported; convert it first");
   }
   if (image.channels() == 4) cv::cvtColor(image, image, cv::COLOR_BGRA2BGR);
   if (image.channels() != 1 && image.channels() != 3) {
-    throw InputError(path + ": " + std::to_string(image.channels()) + " channels; expected gray or colour");
+    throw InputError(path + ": " + std::to_string(image.channels()) +
+                     " channels; expected gray or colour");
   }
   return image;
 }

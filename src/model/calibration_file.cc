@@ -49,7 +49,9 @@ Json ComponentJson(const ModelComponent& c) {
           {"degrees", c.degrees},
           {"board_total_degree", c.board_total >= 0 ? Json(c.board_total) : Json(nullptr)},
           {"basis", c.basis},
-          {"scaling", {{"center", VectorJson(map.scaling().center())}, {"half_range", VectorJson(map.scaling().half_range())}}},
+          {"scaling",
+           {{"center", VectorJson(map.scaling().center())},
+            {"half_range", VectorJson(map.scaling().half_range())}}},
           {"exponents", exponents},
           {"coefficients", VectorJson(map.coefficients().col(0))},
           {"stats", stats}};
@@ -60,15 +62,23 @@ Json Range(double lo, double hi) { return Json::array({lo, hi}); }
 Json OutliersJson(const std::vector<Outlier>& outliers) {
   Json out = Json::array();
   for (const Outlier& o : outliers) {
-    out.push_back({{"component", o.component}, {"image", o.image}, {"tag_id", o.tag_id}, {"corner", o.corner},
-                   {"board_x", o.board_x}, {"board_y", o.board_y}, {"level", o.level},
-                   {"loo_residual", o.loo_residual}, {"robust_sigma", o.sigma}});
+    out.push_back({{"component", o.component},
+                   {"image", o.image},
+                   {"tag_id", o.tag_id},
+                   {"corner", o.corner},
+                   {"board_x", o.board_x},
+                   {"board_y", o.board_y},
+                   {"level", o.level},
+                   {"loo_residual", o.loo_residual},
+                   {"robust_sigma", o.sigma}});
   }
   return out;
 }
 
 Json ImageJson(int width, int height, int bit_depth) {
-  return {{"width", width}, {"height", height}, {"bit_depth", bit_depth},
+  return {{"width", width},
+          {"height", height},
+          {"bit_depth", bit_depth},
           {"intensity_full_scale", bit_depth == 16 ? 65535 : 255}};
 }
 
@@ -84,7 +94,8 @@ Json CoreJson(CoreProjection core) {
       ray = "the ray of u is (u1, u2, 1), normalised";
       break;
     case CoreProjection::kEquidistant:
-      u = "u = theta (x, y) / r, r = sqrt(x^2 + y^2), theta = atan2(r, z) (u = (x / z, y / z) in the limit r -> 0)";
+      u = "u = theta (x, y) / r, r = sqrt(x^2 + y^2), theta = atan2(r, z) (u = (x / z, y / z) in "
+          "the limit r -> 0)";
       ray = "the unit ray of u is (sin|u| u / |u|, cos|u|)";
       break;
     case CoreProjection::kStereographic:
@@ -100,33 +111,42 @@ Json Vec(const Eigen::Vector3d& v) { return Json::array({v.x(), v.y(), v.z()}); 
 struct Reader {
   std::string path;
   const Json& At(const Json& j, const std::string& key, const std::string& where) const {
-    if (!j.is_object() || !j.contains(key)) throw InputError(path + ": " + where + key + " is missing; is this a calib.json written by orthocal calibrate?");
+    if (!j.is_object() || !j.contains(key))
+      throw InputError(path + ": " + where + key +
+                       " is missing; is this a calib.json written by orthocal calibrate?");
     return j.at(key);
   }
   double Number(const Json& j, const std::string& field) const {
-    if (!j.is_number() || !std::isfinite(j.get<double>())) throw InputError(path + ": " + field + " must be a finite number");
+    if (!j.is_number() || !std::isfinite(j.get<double>()))
+      throw InputError(path + ": " + field + " must be a finite number");
     return j.get<double>();
   }
   Eigen::VectorXd Vector(const Json& j, const std::string& field, int size = -1) const {
     if (!j.is_array() || (size >= 0 && static_cast<int>(j.size()) != size)) {
-      throw InputError(path + ": " + field + " must be an array of " + (size >= 0 ? std::to_string(size) + " " : "") + "numbers");
+      throw InputError(path + ": " + field + " must be an array of " +
+                       (size >= 0 ? std::to_string(size) + " " : "") + "numbers");
     }
     Eigen::VectorXd v(static_cast<Eigen::Index>(j.size()));
-    for (size_t i = 0; i < j.size(); ++i) v[static_cast<Eigen::Index>(i)] = Number(j[i], field + "[" + std::to_string(i) + "]");
+    for (size_t i = 0; i < j.size(); ++i)
+      v[static_cast<Eigen::Index>(i)] = Number(j[i], field + "[" + std::to_string(i) + "]");
     return v;
   }
-  ModelComponent Component(const Json& j, const std::string& where, const std::vector<std::string>& inputs) const {
+  ModelComponent Component(const Json& j, const std::string& where,
+                           const std::vector<std::string>& inputs) const {
     ModelComponent c;
     c.name = At(j, "name", where).get<std::string>();
     const std::string w = where + c.name + ".";
     c.unit = At(j, "unit", w).get<std::string>();
     const Json& scaling = At(j, "scaling", w);
-    const Eigen::VectorXd center = Vector(At(scaling, "center", w + "scaling."), w + "scaling.center");
-    const Eigen::VectorXd half = Vector(At(scaling, "half_range", w + "scaling."), w + "scaling.half_range");
+    const Eigen::VectorXd center =
+        Vector(At(scaling, "center", w + "scaling."), w + "scaling.center");
+    const Eigen::VectorXd half =
+        Vector(At(scaling, "half_range", w + "scaling."), w + "scaling.half_range");
     const Json& exps = At(j, "exponents", w);
     const Eigen::VectorXd coef = Vector(At(j, "coefficients", w), w + "coefficients");
     if (!exps.is_array() || static_cast<Eigen::Index>(exps.size()) != coef.size()) {
-      throw InputError(path + ": " + w + "exponents and coefficients must be arrays of the same length");
+      throw InputError(path + ": " + w +
+                       "exponents and coefficients must be arrays of the same length");
     }
     if (static_cast<size_t>(center.size()) != inputs.size() || half.size() != center.size()) {
       throw InputError(path + ": " + w + "scaling must have one center and half_range per input (" +
@@ -140,26 +160,32 @@ struct Reader {
       terms.push_back(e.get<MultiIndex>());
     }
     try {
-      c.map = PolynomialMap(ExponentSet::DownwardClosed(static_cast<int>(center.size()), terms),
-                            AxisScaling::FromCenterAndHalfRange(center, half), coef, inputs, {c.name});
+      c.map =
+          PolynomialMap(ExponentSet::DownwardClosed(static_cast<int>(center.size()), terms),
+                        AxisScaling::FromCenterAndHalfRange(center, half), coef, inputs, {c.name});
     } catch (const InputError& e) {
       throw InputError(path + ": " + w + " " + e.what());
     }
-    if (j.contains("degrees") && j["degrees"].is_array()) c.degrees = j["degrees"].get<std::vector<int>>();
-    if (j.contains("board_total_degree") && j["board_total_degree"].is_number_integer()) c.board_total = j["board_total_degree"].get<int>();
+    if (j.contains("degrees") && j["degrees"].is_array())
+      c.degrees = j["degrees"].get<std::vector<int>>();
+    if (j.contains("board_total_degree") && j["board_total_degree"].is_number_integer())
+      c.board_total = j["board_total_degree"].get<int>();
     if (j.contains("basis") && j["basis"].is_string()) c.basis = j["basis"].get<std::string>();
     if (j.contains("stats") && j["stats"].is_object()) {
       const Json& s = j["stats"];
       auto number = [&](const char* key, double* out) {
         if (s.contains(key) && s[key].is_number()) *out = s[key].get<double>();
-        if (s.contains(key) && s[key].is_null()) *out = std::numeric_limits<double>::quiet_NaN();  // not computed
+        if (s.contains(key) && s[key].is_null())
+          *out = std::numeric_limits<double>::quiet_NaN();  // not computed
       };
       number("rms", &c.stats.rms);
       number("max", &c.stats.max);
       number("loo_rms", &c.stats.loo_rms);
       number("loo_max", &c.stats.loo_max);
-      if (s.contains("noise_sigma") && s["noise_sigma"].is_number()) c.stats.noise_sigma = s["noise_sigma"].get<double>();
-      if (s.contains("observations") && s["observations"].is_number_integer()) c.stats.observations = s["observations"].get<int>();
+      if (s.contains("noise_sigma") && s["noise_sigma"].is_number())
+        c.stats.noise_sigma = s["noise_sigma"].get<double>();
+      if (s.contains("observations") && s["observations"].is_number_integer())
+        c.stats.observations = s["observations"].get<int>();
       if (s.contains("outliers_excluded") && s["outliers_excluded"].is_number_integer()) {
         c.stats.outliers_excluded = s["outliers_excluded"].get<int>();
       }
@@ -167,7 +193,8 @@ struct Reader {
     }
     return c;
   }
-  std::vector<ModelComponent> Components(const Json& j, const std::string& where, const std::vector<std::string>& inputs) const {
+  std::vector<ModelComponent> Components(const Json& j, const std::string& where,
+                                         const std::vector<std::string>& inputs) const {
     std::vector<ModelComponent> out;
     const Json& list = At(j, "components", where);
     if (!list.is_array()) throw InputError(path + ": " + where + "components must be an array");
@@ -177,7 +204,9 @@ struct Reader {
   // The calibrated levels: at least one, finite.
   std::vector<double> Levels(const Json& j) const {
     const Eigen::VectorXd v = Vector(At(j, "levels", ""), "levels");
-    if (v.size() == 0) throw InputError(path + ": levels must list at least one level; recalibrate, or restore the file");
+    if (v.size() == 0)
+      throw InputError(path +
+                       ": levels must list at least one level; recalibrate, or restore the file");
     return std::vector<double>(v.data(), v.data() + v.size());
   }
   std::vector<Outlier> Outliers(const Json& j) const {
@@ -204,7 +233,8 @@ void ReadImage(const Reader& r, const Json& j, int* width, int* height, int* bit
   const Json& image = r.At(j, "image", "");
   auto integer = [&](const char* key) {
     const Json& v = r.At(image, key, "image.");
-    if (!v.is_number_integer()) throw InputError(r.path + ": image." + key + " must be a whole number, got " + v.dump());
+    if (!v.is_number_integer())
+      throw InputError(r.path + ": image." + key + " must be a whole number, got " + v.dump());
     const long long x = v.get<long long>();
     return static_cast<int>(std::clamp<long long>(x, -1, 1LL << 30));
   };
@@ -213,10 +243,12 @@ void ReadImage(const Reader& r, const Json& j, int* width, int* height, int* bit
   *bit_depth = integer("bit_depth");
   if (*width < 1 || *height < 1 || *width > kMaxModelSide || *height > kMaxModelSide ||
       static_cast<long long>(*width) * *height > kMaxModelPixels) {
-    throw InputError(r.path + ": image.width and image.height must be 1.." + std::to_string(kMaxModelSide) + " px, at most " +
+    throw InputError(r.path + ": image.width and image.height must be 1.." +
+                     std::to_string(kMaxModelSide) + " px, at most " +
                      std::to_string(kMaxModelPixels >> 20) + " Mpx in all");
   }
-  if (*bit_depth != 8 && *bit_depth != 16) throw InputError(r.path + ": image.bit_depth must be 8 or 16");
+  if (*bit_depth != 8 && *bit_depth != 16)
+    throw InputError(r.path + ": image.bit_depth must be 8 or 16");
 }
 
 PlaneModel ReadPlane(const Reader& r, const Json& j) {
@@ -224,27 +256,36 @@ PlaneModel ReadPlane(const Reader& r, const Json& j) {
   m.source = r.path;
   ReadImage(r, j, &m.width, &m.height, &m.bit_depth);
   m.levels = r.Levels(j);
-  if (j.contains("manifest") && j["manifest"].is_string()) m.manifest = j["manifest"].get<std::string>();
-  if (j.contains("intensity_source") && j["intensity_source"].is_string()) m.intensity_source = j["intensity_source"].get<std::string>();
-  if (j.contains("dark_frame_used") && j["dark_frame_used"].is_boolean()) m.dark_used = j["dark_frame_used"].get<bool>();
+  if (j.contains("manifest") && j["manifest"].is_string())
+    m.manifest = j["manifest"].get<std::string>();
+  if (j.contains("intensity_source") && j["intensity_source"].is_string())
+    m.intensity_source = j["intensity_source"].get<std::string>();
+  if (j.contains("dark_frame_used") && j["dark_frame_used"].is_boolean())
+    m.dark_used = j["dark_frame_used"].get<bool>();
   const Json& fwd = r.At(j, "forward", "");
-  const std::vector<std::string> fin = r.At(fwd, "inputs", "forward.").get<std::vector<std::string>>();
+  const std::vector<std::string> fin =
+      r.At(fwd, "inputs", "forward.").get<std::vector<std::string>>();
   m.forward = r.Components(fwd, "forward.", fin);
   const Json& inv = r.At(j, "inverse", "");
   m.inverse_inputs = r.At(inv, "inputs", "inverse.").get<std::vector<std::string>>();
   m.inverse = r.Components(inv, "inverse.", m.inverse_inputs);
   const Json& h = r.At(r.At(j, "homography", ""), "board_to_pixel", "homography.");
   for (int a = 0; a < 3; ++a) {
-    for (int b = 0; b < 3; ++b) m.board_to_pixel(a, b) = r.Number(h.at(a).at(b), "homography.board_to_pixel");
+    for (int b = 0; b < 3; ++b)
+      m.board_to_pixel(a, b) = r.Number(h.at(a).at(b), "homography.board_to_pixel");
   }
   const double scale = m.board_to_pixel.cwiseAbs().maxCoeff();
   if (!(scale > 0) || !(std::abs(m.board_to_pixel.determinant()) > 1e-12 * scale * scale * scale)) {
-    throw InputError(r.path + ": homography.board_to_pixel is singular (all zero, or of rank < 3); recalibrate, or restore "
+    throw InputError(r.path +
+                     ": homography.board_to_pixel is singular (all zero, or of rank < 3); "
+                     "recalibrate, or restore "
                      "the file");
   }
   const Json& d = r.At(j, "domain", "");
-  m.board_min = {r.Number(r.At(d, "board_x", "domain.").at(0), "domain.board_x"), r.Number(r.At(d, "board_y", "domain.").at(0), "domain.board_y")};
-  m.board_max = {r.Number(d["board_x"].at(1), "domain.board_x"), r.Number(d["board_y"].at(1), "domain.board_y")};
+  m.board_min = {r.Number(r.At(d, "board_x", "domain.").at(0), "domain.board_x"),
+                 r.Number(r.At(d, "board_y", "domain.").at(0), "domain.board_y")};
+  m.board_max = {r.Number(d["board_x"].at(1), "domain.board_x"),
+                 r.Number(d["board_y"].at(1), "domain.board_y")};
   m.level_min = r.Number(r.At(d, "level", "domain.").at(0), "domain.level");
   m.level_max = r.Number(d["level"].at(1), "domain.level");
   m.intensity_min = r.Number(r.At(d, "intensity", "domain.").at(0), "domain.intensity");
@@ -263,7 +304,9 @@ PlaneModel ReadPlane(const Reader& r, const Json& j) {
   }
   m.outliers = r.Outliers(j);
   if (m.forward.size() < 2 || m.inverse.size() < 2) {
-    throw InputError(r.path + ": the forward and inverse maps need at least the pixel_x/pixel_y and board_x/board_y components");
+    throw InputError(r.path +
+                     ": the forward and inverse maps need at least the pixel_x/pixel_y and "
+                     "board_x/board_y components");
   }
   return m;
 }
@@ -273,7 +316,8 @@ CameraModel ReadCamera(const Reader& r, const Json& j) {
   m.source = r.path;
   ReadImage(r, j, &m.width, &m.height, &m.bit_depth);
   m.levels = r.Levels(j);
-  if (j.contains("manifest") && j["manifest"].is_string()) m.manifest = j["manifest"].get<std::string>();
+  if (j.contains("manifest") && j["manifest"].is_string())
+    m.manifest = j["manifest"].get<std::string>();
   if (j.contains("target") && j["target"].is_object()) {
     m.target_json = j["target"].dump();
     if (j["target"].contains("units")) m.board_units = j["target"]["units"].get<std::string>();
@@ -282,12 +326,14 @@ CameraModel ReadCamera(const Reader& r, const Json& j) {
   const std::string projection = r.At(core, "projection", "core.").get<std::string>();
   const std::optional<CoreProjection> known = CoreFromName(projection);
   if (!known) {
-    throw InputError(r.path + ": core.projection '" + projection +
-                     "' is not known to this orthocal (it reads pinhole, equidistant and stereographic)");
+    throw InputError(
+        r.path + ": core.projection '" + projection +
+        "' is not known to this orthocal (it reads pinhole, equidistant and stereographic)");
   }
   m.core = *known;
   const Json& gauge = r.At(j, "gauge", "");
-  const Eigen::VectorXd pp = r.Vector(r.At(gauge, "principal_point", "gauge."), "gauge.principal_point", 2);
+  const Eigen::VectorXd pp =
+      r.Vector(r.At(gauge, "principal_point", "gauge."), "gauge.principal_point", 2);
   m.principal_point = pp.head<2>();
   m.gauge_level = r.Number(r.At(gauge, "level", "gauge."), "gauge.level");
   if (j.contains("estimator") && j["estimator"].is_object()) {
@@ -302,17 +348,21 @@ CameraModel ReadCamera(const Reader& r, const Json& j) {
   const std::vector<std::string> fin = {"u1", "u2", "level"};
   const Json& fwd = r.At(j, "forward", "");
   if (r.At(fwd, "inputs", "forward.").get<std::vector<std::string>>() != fin) {
-    throw InputError(r.path + ": forward.inputs must be [\"u1\", \"u2\", \"level\"] for a camera model");
+    throw InputError(r.path +
+                     ": forward.inputs must be [\"u1\", \"u2\", \"level\"] for a camera model");
   }
   m.forward = r.Components(fwd, "forward.", fin);
   const std::vector<std::string> iin = {"pixel_x", "pixel_y", "level"};
   const Json& inv = r.At(j, "inverse", "");
   if (r.At(inv, "inputs", "inverse.").get<std::vector<std::string>>() != iin) {
-    throw InputError(r.path + ": inverse.inputs must be [\"pixel_x\", \"pixel_y\", \"level\"] for a camera model");
+    throw InputError(
+        r.path +
+        ": inverse.inputs must be [\"pixel_x\", \"pixel_y\", \"level\"] for a camera model");
   }
   m.inverse = r.Components(inv, "inverse.", iin);
   if (m.forward.size() != 2 || m.forward[0].name != "pixel_x" || m.forward[1].name != "pixel_y") {
-    throw InputError(r.path + ": a camera model's forward map has the components pixel_x and pixel_y");
+    throw InputError(r.path +
+                     ": a camera model's forward map has the components pixel_x and pixel_y");
   }
   if (m.inverse.size() != 2 || m.inverse[0].name != "u1" || m.inverse[1].name != "u2") {
     throw InputError(r.path + ": a camera model's inverse map has the components u1 and u2");
@@ -321,7 +371,8 @@ CameraModel ReadCamera(const Reader& r, const Json& j) {
     const Json& s = j["summary"];
     CameraSummary& o = m.summary;
     o.rms = s.value("rms", 0.0);
-    if (s.contains("noise_sigma") && s["noise_sigma"].is_number()) o.noise_sigma = s["noise_sigma"].get<double>();
+    if (s.contains("noise_sigma") && s["noise_sigma"].is_number())
+      o.noise_sigma = s["noise_sigma"].get<double>();
     o.view_cv_rms = s.value("view_cv_rms", 0.0);
     o.corners = s.value("corners", 0);
     o.observations = s.value("observations", 0);
@@ -349,24 +400,29 @@ CameraModel ReadCamera(const Reader& r, const Json& j) {
   if (j.contains("photometry") && j["photometry"].is_object()) {
     const Json& p = j["photometry"];
     FramePhotometry f;
-    const std::vector<ModelComponent> level =
-        r.Components(r.At(p, "level", "photometry."), "photometry.level.", {"pixel_x", "pixel_y", "intensity"});
+    const std::vector<ModelComponent> level = r.Components(
+        r.At(p, "level", "photometry."), "photometry.level.", {"pixel_x", "pixel_y", "intensity"});
     const std::vector<ModelComponent> intensity =
-        r.Components(r.At(p, "intensity", "photometry."), "photometry.intensity.", {"pixel_x", "pixel_y", "level"});
+        r.Components(r.At(p, "intensity", "photometry."), "photometry.intensity.",
+                     {"pixel_x", "pixel_y", "level"});
     if (level.size() != 1 || intensity.size() != 1) {
-      throw InputError(r.path + ": photometry.level and photometry.intensity each have one component");
+      throw InputError(r.path +
+                       ": photometry.level and photometry.intensity each have one component");
     }
     f.level = level[0];
     f.intensity = intensity[0];
-    const std::vector<double> ir = r.At(p, "intensity_range", "photometry.").get<std::vector<double>>();
+    const std::vector<double> ir =
+        r.At(p, "intensity_range", "photometry.").get<std::vector<double>>();
     const std::vector<double> lr = r.At(p, "level_range", "photometry.").get<std::vector<double>>();
-    if (ir.size() != 2 || lr.size() != 2) throw InputError(r.path + ": photometry's ranges are [low, high]");
+    if (ir.size() != 2 || lr.size() != 2)
+      throw InputError(r.path + ": photometry's ranges are [low, high]");
     f.intensity_min = ir[0], f.intensity_max = ir[1], f.level_min = lr[0], f.level_max = lr[1];
     f.samples = p.value("samples", 0);
     f.flats = p.value("flats", 0);
     f.white_samples = p.value("white_samples", 0);
     f.excluded = p.value("excluded", 0);
-    if (p.contains("level_rms_relative") && p["level_rms_relative"].is_number()) f.level_rms = p["level_rms_relative"].get<double>();
+    if (p.contains("level_rms_relative") && p["level_rms_relative"].is_number())
+      f.level_rms = p["level_rms_relative"].get<double>();
     if (p.contains("level_cv_rms_relative") && p["level_cv_rms_relative"].is_number()) {
       f.level_cv_rms = p["level_cv_rms_relative"].get<double>();
     }
@@ -379,7 +435,8 @@ CameraModel ReadCamera(const Reader& r, const Json& j) {
     const std::string w = "views[" + std::to_string(i) + "].";
     CameraView view;
     view.id = r.At(v, "id", w).get<std::string>();
-    if (v.contains("images") && v["images"].is_array()) view.images = v["images"].get<std::vector<std::string>>();
+    if (v.contains("images") && v["images"].is_array())
+      view.images = v["images"].get<std::vector<std::string>>();
     view.camera_from_board.rotation = r.Vector(r.At(v, "rotation", w), w + "rotation", 3);
     view.camera_from_board.translation = r.Vector(r.At(v, "translation", w), w + "translation", 3);
     view.corners = v.value("corners", 0);
@@ -405,7 +462,8 @@ std::string ToJson(const PlaneModel& m) {
   for (const ModelComponent& c : m.forward) forward.push_back(ComponentJson(c));
   for (const ModelComponent& c : m.inverse) inverse.push_back(ComponentJson(c));
   Json h = Json::array();
-  for (int r = 0; r < 3; ++r) h.push_back({m.board_to_pixel(r, 0), m.board_to_pixel(r, 1), m.board_to_pixel(r, 2)});
+  for (int r = 0; r < 3; ++r)
+    h.push_back({m.board_to_pixel(r, 0), m.board_to_pixel(r, 1), m.board_to_pixel(r, 2)});
   Json j = {{"format", kFormat},
             {"version", 1},
             {"pixel_convention", kPixelConvention},
@@ -415,16 +473,18 @@ std::string ToJson(const PlaneModel& m) {
             {"levels", m.levels},
             {"intensity_source", m.intensity_source},
             {"dark_frame_used", m.dark_used},
-            {"estimator", {{"method", "orthonormal recursive estimator (Sizov), diagonal weight matrix"},
-                           {"q", m.q},
-                           {"cycles", m.cycles},
-                           {"corner_points", m.corner_points},
-                           {"observations", m.observations},
-                           {"complete_lattice", m.complete}}},
-            {"domain", {{"board_x", Range(m.board_min.x(), m.board_max.x())},
-                        {"board_y", Range(m.board_min.y(), m.board_max.y())},
-                        {"level", Range(m.level_min, m.level_max)},
-                        {"intensity", Range(m.intensity_min, m.intensity_max)}}},
+            {"estimator",
+             {{"method", "orthonormal recursive estimator (Sizov), diagonal weight matrix"},
+              {"q", m.q},
+              {"cycles", m.cycles},
+              {"corner_points", m.corner_points},
+              {"observations", m.observations},
+              {"complete_lattice", m.complete}}},
+            {"domain",
+             {{"board_x", Range(m.board_min.x(), m.board_max.x())},
+              {"board_y", Range(m.board_min.y(), m.board_max.y())},
+              {"level", Range(m.level_min, m.level_max)},
+              {"intensity", Range(m.intensity_min, m.intensity_max)}}},
             {"forward", {{"inputs", {"board_x", "board_y", "level"}}, {"components", forward}}},
             {"inverse", {{"inputs", m.inverse_inputs}, {"components", inverse}}},
             {"homography", {{"board_to_pixel", h}}},
@@ -455,27 +515,36 @@ std::string ToJson(const CameraModel& m) {
   if (m.forward.size() == 2) {
     Eigen::Matrix2d jac;
     const Eigen::Vector2d c = m.Forward(Eigen::Vector2d::Zero(), m.gauge_level, &jac);
-    pinhole = {{"fx", jac(0, 0)}, {"fy", jac(1, 1)}, {"cx", c.x()}, {"cy", c.y()}, {"skew", jac(0, 1)}};
+    pinhole = {
+        {"fx", jac(0, 0)}, {"fy", jac(1, 1)}, {"cx", c.x()}, {"cy", c.y()}, {"skew", jac(0, 1)}};
   }
   const CameraSummary& s = m.summary;
   Json crosscheck = nullptr;
-  if (s.crosscheck_rms) crosscheck = {{"rms", Number(*s.crosscheck_rms)}, {"max", Number(s.crosscheck_max.value_or(NAN))}};
+  if (s.crosscheck_rms)
+    crosscheck = {{"rms", Number(*s.crosscheck_rms)},
+                  {"max", Number(s.crosscheck_max.value_or(NAN))}};
   Json photometry = nullptr;
   if (m.photometry) {
     const FramePhotometry& p = *m.photometry;
-    photometry = {{"source", p.white_samples == 0 ? "flats of every view, sampled over each view's corner hull"
-                              : p.flats == 0  ? "white gaps of every view's captures"
-                                              : "flats of the views that have them, white gaps of the others"},
-                  {"level", {{"inputs", {"pixel_x", "pixel_y", "intensity"}}, {"components", {ComponentJson(p.level)}}}},
-                  {"intensity", {{"inputs", {"pixel_x", "pixel_y", "level"}}, {"components", {ComponentJson(p.intensity)}}}},
-                  {"intensity_range", Range(p.intensity_min, p.intensity_max)},
-                  {"level_range", Range(p.level_min, p.level_max)},
-                  {"samples", p.samples},
-                  {"flats", p.flats},
-                  {"white_samples", p.white_samples},
-                  {"excluded", p.excluded},
-                  {"level_rms_relative", Number(p.level_rms)},
-                  {"level_cv_rms_relative", Number(p.level_cv_rms)}};
+    photometry = {
+        {"source", p.white_samples == 0
+                       ? "flats of every view, sampled over each view's corner hull"
+                   : p.flats == 0 ? "white gaps of every view's captures"
+                                  : "flats of the views that have them, white gaps of the others"},
+        {"level",
+         {{"inputs", {"pixel_x", "pixel_y", "intensity"}},
+          {"components", {ComponentJson(p.level)}}}},
+        {"intensity",
+         {{"inputs", {"pixel_x", "pixel_y", "level"}},
+          {"components", {ComponentJson(p.intensity)}}}},
+        {"intensity_range", Range(p.intensity_min, p.intensity_max)},
+        {"level_range", Range(p.level_min, p.level_max)},
+        {"samples", p.samples},
+        {"flats", p.flats},
+        {"white_samples", p.white_samples},
+        {"excluded", p.excluded},
+        {"level_rms_relative", Number(p.level_rms)},
+        {"level_cv_rms_relative", Number(p.level_cv_rms)}};
   }
   Json uncertainty = nullptr;
   if (s.uncertainty_center) {
@@ -485,44 +554,50 @@ std::string ToJson(const CameraModel& m) {
                    {"covered_median", Optional(s.uncertainty_covered_median)},
                    {"covered_max", Optional(s.uncertainty_covered_max)}};
   }
-  Json j = {{"format", kFormat},
-            {"version", 2},
-            {"model", "camera"},
-            {"pixel_convention", kPixelConvention},
-            {"camera_frame", "x right, y down, z forward; p_camera = R(rotation) p_board + translation"},
-            {"manifest", m.manifest},
-            {"image", ImageJson(m.width, m.height, m.bit_depth)},
-            {"target", m.target_json.empty() ? Json::object() : Json::parse(m.target_json)},
-            {"levels", m.levels},
-            {"core", CoreJson(m.core)},
-            {"gauge", {{"principal_point", Vec(m.principal_point)},
-                       {"level", m.gauge_level},
-                       {"rule", "pixel(u = 0, level) = principal_point and d pixel_y / d u1 = 0 there"}}},
-            {"pinhole_at_axis", pinhole},
-            {"estimator", {{"method", "orthonormal recursive estimator (Sizov) on the scattered u points, alternating with "
-                                      "the poses"},
-                           {"q", m.q},
-                           {"lens_degree", m.lens_degree},
-                           {"lens_radial_degree", m.lens_radial_degree},
-                           {"initialisation", s.initialisation},
-                           {"initial_rms", Number(s.initial_rms)},
-                           {"iterations", s.iterations}}},
-            {"forward", {{"inputs", {"u1", "u2", "level"}}, {"components", forward}}},
-            {"inverse", {{"inputs", {"pixel_x", "pixel_y", "level"}}, {"components", inverse}}},
-            {"summary", {{"rms", Number(s.rms)},
-                         {"noise_sigma", Optional(s.noise_sigma)},
-                         {"view_cv_rms", Number(s.view_cv_rms)},
-                         {"corners", s.corners},
-                         {"observations", s.observations},
-                         {"coverage", Number(s.coverage)},
-                         {"round_trip", {{"polynomial_rms", Number(s.round_trip_rms)},
-                                         {"polynomial_max", Number(s.round_trip_max)},
-                                         {"newton_max", Number(s.newton_max)}}},
-                         {"crosscheck", crosscheck},
-                         {"projection_uncertainty", uncertainty}}},
-            {"photometry", photometry},
-            {"views", views},
-            {"outliers", OutliersJson(m.outliers)}};
+  Json j = {
+      {"format", kFormat},
+      {"version", 2},
+      {"model", "camera"},
+      {"pixel_convention", kPixelConvention},
+      {"camera_frame", "x right, y down, z forward; p_camera = R(rotation) p_board + translation"},
+      {"manifest", m.manifest},
+      {"image", ImageJson(m.width, m.height, m.bit_depth)},
+      {"target", m.target_json.empty() ? Json::object() : Json::parse(m.target_json)},
+      {"levels", m.levels},
+      {"core", CoreJson(m.core)},
+      {"gauge",
+       {{"principal_point", Vec(m.principal_point)},
+        {"level", m.gauge_level},
+        {"rule", "pixel(u = 0, level) = principal_point and d pixel_y / d u1 = 0 there"}}},
+      {"pinhole_at_axis", pinhole},
+      {"estimator",
+       {{"method",
+         "orthonormal recursive estimator (Sizov) on the scattered u points, alternating with "
+         "the poses"},
+        {"q", m.q},
+        {"lens_degree", m.lens_degree},
+        {"lens_radial_degree", m.lens_radial_degree},
+        {"initialisation", s.initialisation},
+        {"initial_rms", Number(s.initial_rms)},
+        {"iterations", s.iterations}}},
+      {"forward", {{"inputs", {"u1", "u2", "level"}}, {"components", forward}}},
+      {"inverse", {{"inputs", {"pixel_x", "pixel_y", "level"}}, {"components", inverse}}},
+      {"summary",
+       {{"rms", Number(s.rms)},
+        {"noise_sigma", Optional(s.noise_sigma)},
+        {"view_cv_rms", Number(s.view_cv_rms)},
+        {"corners", s.corners},
+        {"observations", s.observations},
+        {"coverage", Number(s.coverage)},
+        {"round_trip",
+         {{"polynomial_rms", Number(s.round_trip_rms)},
+          {"polynomial_max", Number(s.round_trip_max)},
+          {"newton_max", Number(s.newton_max)}}},
+        {"crosscheck", crosscheck},
+        {"projection_uncertainty", uncertainty}}},
+      {"photometry", photometry},
+      {"views", views},
+      {"outliers", OutliersJson(m.outliers)}};
   return j.dump(2) + "\n";
 }
 
@@ -530,17 +605,23 @@ CalibrationFile LoadCalibration(const std::string& path) {
   const Json j = json::ParseOrdered(ReadTextFile(path), path);
   const Reader r{path};
   if (!j.is_object() || !j.contains("format") || j["format"] != kFormat) {
-    throw InputError(path + ": not an orthocal calibration (its \"format\" is not \"" + kFormat + "\"); write one with orthocal calibrate");
+    throw InputError(path + ": not an orthocal calibration (its \"format\" is not \"" + kFormat +
+                     "\"); write one with orthocal calibrate");
   }
-  const int version = j.contains("version") && j["version"].is_number_integer() ? j["version"].get<int>() : -1;
+  const int version =
+      j.contains("version") && j["version"].is_number_integer() ? j["version"].get<int>() : -1;
   if (version != 1 && version != 2) {
-    throw InputError(path + ": calibration version " + (j.contains("version") ? j["version"].dump() : "missing") +
+    throw InputError(path + ": calibration version " +
+                     (j.contains("version") ? j["version"].dump() : "missing") +
                      " is not supported by this orthocal (it reads versions 1 and 2)");
   }
   CalibrationFile f;
   f.version = version;
   try {
-    const std::string model = version == 1 ? "plane" : j.contains("model") && j["model"].is_string() ? j["model"].get<std::string>() : "";
+    const std::string model = version == 1 ? "plane"
+                              : j.contains("model") && j["model"].is_string()
+                                  ? j["model"].get<std::string>()
+                                  : "";
     if (model == "plane") {
       f.kind = ModelKind::kPlane;
       f.plane = ReadPlane(r, j);
@@ -548,7 +629,8 @@ CalibrationFile LoadCalibration(const std::string& path) {
       f.kind = ModelKind::kCamera;
       f.camera = ReadCamera(r, j);
     } else {
-      throw InputError(path + ": \"model\" must be \"plane\" or \"camera\" in a version 2 calibration");
+      throw InputError(path +
+                       ": \"model\" must be \"plane\" or \"camera\" in a version 2 calibration");
     }
   } catch (const nlohmann::json::exception& e) {
     throw InputError(path + ": a field has the wrong type (" + std::string(e.what()) + ")");
@@ -559,7 +641,9 @@ CalibrationFile LoadCalibration(const std::string& path) {
 PlaneModel LoadPlaneCalibration(const std::string& path) {
   CalibrationFile f = LoadCalibration(path);
   if (f.kind != ModelKind::kPlane) {
-    throw InputError(path + ": this is a camera model (many views); this command needs the plane model of one board pose "
+    throw InputError(path +
+                     ": this is a camera model (many views); this command needs the plane model of "
+                     "one board pose "
                      "(calibrate a single-pose manifest)");
   }
   return f.plane;
@@ -568,7 +652,9 @@ PlaneModel LoadPlaneCalibration(const std::string& path) {
 CameraModel LoadCameraCalibration(const std::string& path) {
   CalibrationFile f = LoadCalibration(path);
   if (f.kind != ModelKind::kCamera) {
-    throw InputError(path + ": this is a plane model of one board pose; this needs a camera model (calibrate a manifest "
+    throw InputError(path +
+                     ": this is a plane model of one board pose; this needs a camera model "
+                     "(calibrate a manifest "
                      "with several poses)");
   }
   return f.camera;

@@ -11,23 +11,30 @@ namespace orthocal::model {
 
 std::string CoreName(CoreProjection core) {
   switch (core) {
-    case CoreProjection::kPinhole: return "pinhole";
-    case CoreProjection::kEquidistant: return "equidistant";
-    case CoreProjection::kStereographic: return "stereographic";
+    case CoreProjection::kPinhole:
+      return "pinhole";
+    case CoreProjection::kEquidistant:
+      return "equidistant";
+    case CoreProjection::kStereographic:
+      return "stereographic";
   }
   return "stereographic";
 }
 
 std::optional<CoreProjection> CoreFromName(const std::string& name) {
-  for (CoreProjection c : {CoreProjection::kPinhole, CoreProjection::kEquidistant, CoreProjection::kStereographic}) {
+  for (CoreProjection c :
+       {CoreProjection::kPinhole, CoreProjection::kEquidistant, CoreProjection::kStereographic}) {
     if (CoreName(c) == name) return c;
   }
   return std::nullopt;
 }
 
-double CoreMaxAngle(CoreProjection core) { return core == CoreProjection::kPinhole ? M_PI / 2 : M_PI; }
+double CoreMaxAngle(CoreProjection core) {
+  return core == CoreProjection::kPinhole ? M_PI / 2 : M_PI;
+}
 
-Eigen::Vector2d CoreFromPoint(CoreProjection core, const Eigen::Vector3d& p, Eigen::Matrix<double, 2, 3>* jacobian) {
+Eigen::Vector2d CoreFromPoint(CoreProjection core, const Eigen::Vector3d& p,
+                              Eigen::Matrix<double, 2, 3>* jacobian) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   switch (core) {
     case CoreProjection::kStereographic:
@@ -123,7 +130,9 @@ namespace {
 // Scratch for one evaluation, on the stack for the usual sizes.
 class Scratch {
  public:
-  explicit Scratch(int size) : data_(size <= kSmall ? small_ : (large_.resize(static_cast<size_t>(size)), large_.data())) {}
+  explicit Scratch(int size)
+      : data_(size <= kSmall ? small_ : (large_.resize(static_cast<size_t>(size)), large_.data())) {
+  }
   double* data() { return data_; }
 
  private:
@@ -142,7 +151,8 @@ double EvaluateOne(const PolynomialMap& map, const double* x) {
 
 }  // namespace
 
-Eigen::Vector2d CameraModel::Forward(const Eigen::Vector2d& u, double level, Eigen::Matrix2d* jacobian) const {
+Eigen::Vector2d CameraModel::Forward(const Eigen::Vector2d& u, double level,
+                                     Eigen::Matrix2d* jacobian) const {
   const double x[3] = {u.x(), u.y(), level};
   Eigen::Vector2d pixel;
   if (!jacobian) {
@@ -174,7 +184,8 @@ std::optional<Eigen::Vector2d> CameraModel::Project(const Eigen::Vector3d& p, do
   return Forward(u, level);
 }
 
-std::optional<Eigen::Vector2d> CameraModel::UnprojectToU(const Eigen::Vector2d& pixel, double level) const {
+std::optional<Eigen::Vector2d> CameraModel::UnprojectToU(const Eigen::Vector2d& pixel,
+                                                         double level) const {
   if (!pixel.allFinite() || !std::isfinite(level)) return std::nullopt;
   // Newton from Q; a step that does not reduce the residual is halved (Q extrapolates poorly
   // beyond the views, and a full step from a poor start can overshoot).
@@ -202,7 +213,8 @@ std::optional<Eigen::Vector2d> CameraModel::UnprojectToU(const Eigen::Vector2d& 
   return std::nullopt;
 }
 
-std::optional<Eigen::Vector3d> CameraModel::Unproject(const Eigen::Vector2d& pixel, double level) const {
+std::optional<Eigen::Vector3d> CameraModel::Unproject(const Eigen::Vector2d& pixel,
+                                                      double level) const {
   const auto u = UnprojectToU(pixel, level);
   if (!u) return std::nullopt;
   if (core == CoreProjection::kEquidistant && !(u->norm() < M_PI)) return std::nullopt;
@@ -238,11 +250,15 @@ bool CameraModel::Covered(const Eigen::Vector2d& pixel) const {
   return false;
 }
 
-CoverageIndex::CoverageIndex(std::vector<std::vector<Eigen::Vector2d>> hulls) : hulls_(std::move(hulls)) {
+CoverageIndex::CoverageIndex(std::vector<std::vector<Eigen::Vector2d>> hulls)
+    : hulls_(std::move(hulls)) {
   for (const std::vector<Eigen::Vector2d>& h : hulls_) {
-    Eigen::Vector4d box(std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity(),
-                        -std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity());
-    for (const Eigen::Vector2d& p : h) box << std::min(box[0], p.x()), std::min(box[1], p.y()), std::max(box[2], p.x()), std::max(box[3], p.y());
+    Eigen::Vector4d box(
+        std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity(),
+        -std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity());
+    for (const Eigen::Vector2d& p : h)
+      box << std::min(box[0], p.x()), std::min(box[1], p.y()), std::max(box[2], p.x()),
+          std::max(box[3], p.y());
     boxes_.push_back(box);
   }
 }
@@ -270,7 +286,8 @@ bool InsideConvexPolygon(const std::vector<Eigen::Vector2d>& hull, const Eigen::
   for (size_t i = 0; i < hull.size(); ++i) {
     const Eigen::Vector2d& a = hull[i];
     const Eigen::Vector2d& b = hull[(i + 1) % hull.size()];
-    const double cross = (b.x() - a.x()) * (point.y() - a.y()) - (b.y() - a.y()) * (point.x() - a.x());
+    const double cross =
+        (b.x() - a.x()) * (point.y() - a.y()) - (b.y() - a.y()) * (point.x() - a.x());
     const double scale = (b - a).norm() * (1.0 + (point - a).norm());
     if (std::abs(cross) <= 1e-12 * scale) continue;  // on this edge's line
     const int s = cross > 0 ? 1 : -1;

@@ -58,7 +58,8 @@ Statistic Summarise(std::vector<double> values, double bound) {
   s.max = values.back();
   if (bound > 0.0) {
     s.fraction_within_paper =
-        static_cast<double>(std::upper_bound(values.begin(), values.end(), bound) - values.begin()) /
+        static_cast<double>(std::upper_bound(values.begin(), values.end(), bound) -
+                            values.begin()) /
         n;
   }
   return s;
@@ -90,7 +91,8 @@ TrialErrors RunTrial(const Scenario& scenario, std::uint64_t seed) {
   // The exact orthonormal coefficients: (1/N) Σ u(x_n) y(x_n)ᵀ, since y lies in the span.
   const Eigen::MatrixXd u = forward.basis().EvaluateRows(x);
   const Eigen::MatrixXd c_true = u.transpose() * y / static_cast<double>(x.rows());
-  e.orthonormal_coefficient_max = (forward.orthonormal_coefficients() - c_true).cwiseAbs().maxCoeff();
+  e.orthonormal_coefficient_max =
+      (forward.orthonormal_coefficients() - c_true).cwiseAbs().maxCoeff();
 
   // Inverse: (15)/(16) in the basis (7) built on ŷ(n) = P̂(x(n)).
   FitOptions inverse_options;  // names follow from the forward fit
@@ -163,17 +165,17 @@ Reproduction Reproduce(int seeds, std::uint64_t seed) {
   const OrthonormalBasis basis = OrthonormalBasis::Tensor(exponents, lattice.axis_values, scaling);
   for (int j = 0; j < 3; ++j) {
     const ExponentSet one_axis = ExponentSet::Tensor({exponents.max_degrees()[j]});
-    AxisScaling axis_scaling = AxisScaling::FromCenterAndHalfRange(
-        Eigen::VectorXd::Constant(1, scaling.center()[j]),
-        Eigen::VectorXd::Constant(1, scaling.half_range()[j]));
+    AxisScaling axis_scaling =
+        AxisScaling::FromCenterAndHalfRange(Eigen::VectorXd::Constant(1, scaling.center()[j]),
+                                            Eigen::VectorXd::Constant(1, scaling.half_range()[j]));
     r.v.push_back(basis.factors()[j].monomial_coefficients() *
                   ScaledToOriginalMonomials(one_axis, axis_scaling));
   }
   r.gamma_16 = UnscaledGamma(basis).row(kTerm16);
 
   // The inverse basis (7) on the noise-free regular parts.
-  const OrthonormalBasis inverse_true = OrthonormalBasis::OnPoints(
-      exponents, y, Eigen::VectorXd(), AxisScaling::FromPoints(y));
+  const OrthonormalBasis inverse_true =
+      OrthonormalBasis::OnPoints(exponents, y, Eigen::VectorXd(), AxisScaling::FromPoints(y));
   r.inverse_gamma_16_true_y = UnscaledGamma(inverse_true).row(kTerm16);
 
   const Eigen::MatrixXd distortion = y - x;

@@ -1,11 +1,11 @@
 #include "orthocal/report/camera_report.h"
 
 #include <algorithm>
-#include <optional>
 #include <cmath>
 #include <filesystem>
 #include <limits>
 #include <map>
+#include <optional>
 #include <sstream>
 
 #include <opencv2/imgproc.hpp>
@@ -20,8 +20,8 @@ namespace {
 namespace fs = std::filesystem;
 
 cv::Mat Frame(const model::CameraModel& m, double zoom) {
-  cv::Mat f(static_cast<int>(std::ceil(m.height * zoom)), static_cast<int>(std::ceil(m.width * zoom)), CV_8UC3,
-            cv::Scalar(255, 255, 255));
+  cv::Mat f(static_cast<int>(std::ceil(m.height * zoom)),
+            static_cast<int>(std::ceil(m.width * zoom)), CV_8UC3, cv::Scalar(255, 255, 255));
   cv::rectangle(f, {0, 0}, {f.cols - 1, f.rows - 1}, kGrid, 1);
   return f;
 }
@@ -31,13 +31,15 @@ void DrawCoverage(cv::Mat& f, const model::CameraModel& m, double zoom) {
   const model::CoverageIndex coverage = model::CoverageIndex::OfViews(m.views);
   for (int y = 0; y < f.rows; ++y) {
     for (int x = 0; x < f.cols; ++x) {
-      if (coverage.Inside(Eigen::Vector2d(x / zoom, y / zoom))) f.at<cv::Vec3b>(y, x) = cv::Vec3b(235, 235, 235);
+      if (coverage.Inside(Eigen::Vector2d(x / zoom, y / zoom)))
+        f.at<cv::Vec3b>(y, x) = cv::Vec3b(235, 235, 235);
     }
   }
   for (const model::CameraView& v : m.views) {
     if (v.excluded || v.hull.size() < 3) continue;
     std::vector<cv::Point> h;
-    for (const Eigen::Vector2d& p : v.hull) h.emplace_back(static_cast<int>(p.x() * zoom), static_cast<int>(p.y() * zoom));
+    for (const Eigen::Vector2d& p : v.hull)
+      h.emplace_back(static_cast<int>(p.x() * zoom), static_cast<int>(p.y() * zoom));
     cv::polylines(f, h, true, kGrid, 1, cv::LINE_AA);
   }
 }
@@ -79,23 +81,31 @@ cv::Mat DistortionAndResiduals(const camera::CameraCalibration& c, double zoom) 
   cv::Mat a = Frame(m, zoom);
   DrawCoverage(a, m, zoom);
   for (const Arrow& f : field) {
-    const cv::Point2d p(f.at.x() * zoom, f.at.y() * zoom), q = p + cv::Point2d(f.d.x(), f.d.y()) * scale_a * zoom;
+    const cv::Point2d p(f.at.x() * zoom, f.at.y() * zoom),
+        q = p + cv::Point2d(f.d.x(), f.d.y()) * scale_a * zoom;
     cv::circle(a, p, 1, f.covered ? kInk : kGrid, cv::FILLED, cv::LINE_AA);
     cv::arrowedLine(a, p, q, f.covered ? kBlue : cv::Scalar(200, 170, 140), 1, cv::LINE_AA, 0, 0.2);
   }
-  a = Titled(a, "(a) the lens against its pinhole core: P(u) - (c + J u); pale beyond the views (extrapolated)",
-             "arrows x" + (scale_a >= 1 ? Fixed(scale_a, 0) : Fixed(scale_a, 2)) + ", longest " + Fixed(longest, 2) + " px");
+  a = Titled(a,
+             "(a) the lens against its pinhole core: P(u) - (c + J u); pale beyond the views "
+             "(extrapolated)",
+             "arrows x" + (scale_a >= 1 ? Fixed(scale_a, 0) : Fixed(scale_a, 2)) + ", longest " +
+                 Fixed(longest, 2) + " px");
   double worst = 0;
-  for (const camera::CameraCornerResidual& r : c.residuals) worst = std::max(worst, r.residual.norm());
+  for (const camera::CameraCornerResidual& r : c.residuals)
+    worst = std::max(worst, r.residual.norm());
   const double scale_b = ArrowScale(worst, 30.0);
   cv::Mat b = Frame(m, zoom);
   DrawCoverage(b, m, zoom);
   for (const camera::CameraCornerResidual& r : c.residuals) {
-    const cv::Point2d p(r.pixel.x() * zoom, r.pixel.y() * zoom), q = p + cv::Point2d(r.residual.x(), r.residual.y()) * scale_b * zoom;
-    cv::arrowedLine(b, p, q, r.residual.norm() > 4 * m.summary.rms ? kRed : kBlue, 1, cv::LINE_AA, 0, 0.2);
+    const cv::Point2d p(r.pixel.x() * zoom, r.pixel.y() * zoom),
+        q = p + cv::Point2d(r.residual.x(), r.residual.y()) * scale_b * zoom;
+    cv::arrowedLine(b, p, q, r.residual.norm() > 4 * m.summary.rms ? kRed : kBlue, 1, cv::LINE_AA,
+                    0, 0.2);
   }
   b = Titled(b, "(b) residual of every corner, observed - model (red: beyond 4x the RMS)",
-             "arrows x" + (scale_b >= 1 ? Fixed(scale_b, 0) : Fixed(scale_b, 2)) + ", longest " + Fixed(worst, 3) + " px");
+             "arrows x" + (scale_b >= 1 ? Fixed(scale_b, 0) : Fixed(scale_b, 2)) + ", longest " +
+                 Fixed(worst, 3) + " px");
   cv::Mat both;
   cv::vconcat(a, b, both);
   return both;
@@ -114,21 +124,25 @@ cv::Mat ViewBars(const model::CameraModel& m) {
   for (int i = 0; i < n; ++i) {
     const model::CameraView& v = m.views[static_cast<size_t>(i)];
     const int bh = static_cast<int>(v.rms / top * h);
-    cv::rectangle(f, {x0 + i * bar + 1, y0 - bh}, {x0 + (i + 1) * bar - 2, y0}, v.excluded ? kRed : kBlue, cv::FILLED);
+    cv::rectangle(f, {x0 + i * bar + 1, y0 - bh}, {x0 + (i + 1) * bar - 2, y0},
+                  v.excluded ? kRed : kBlue, cv::FILLED);
   }
   const int median_y = y0 - static_cast<int>(m.summary.rms / top * h);
   cv::line(f, {x0, median_y}, {x0 + n * bar, median_y}, kGreen, 1, cv::LINE_AA);
-  cv::putText(f, "RMS per view, px (red: excluded; green: all used corners)", {12, 22}, cv::FONT_HERSHEY_SIMPLEX, 0.5, kInk, 1,
+  cv::putText(f, "RMS per view, px (red: excluded; green: all used corners)", {12, 22},
+              cv::FONT_HERSHEY_SIMPLEX, 0.5, kInk, 1, cv::LINE_AA);
+  cv::putText(f, Fixed(top, 3), {4, y0 - h + 4}, cv::FONT_HERSHEY_SIMPLEX, 0.35, kInk, 1,
               cv::LINE_AA);
-  cv::putText(f, Fixed(top, 3), {4, y0 - h + 4}, cv::FONT_HERSHEY_SIMPLEX, 0.35, kInk, 1, cv::LINE_AA);
   cv::putText(f, "0", {30, y0}, cv::FONT_HERSHEY_SIMPLEX, 0.35, kInk, 1, cv::LINE_AA);
-  cv::putText(f, "views in order", {x0, y0 + 22}, cv::FONT_HERSHEY_SIMPLEX, 0.4, kInk, 1, cv::LINE_AA);
+  cv::putText(f, "views in order", {x0, y0 + 22}, cv::FONT_HERSHEY_SIMPLEX, 0.4, kInk, 1,
+              cv::LINE_AA);
   return f;
 }
 
 cv::Mat DegreePlot(const camera::CameraCalibration& c) {
   cv::Mat f(260, 460, CV_8UC3, cv::Scalar(255, 255, 255));
-  cv::putText(f, "held-out views RMS by total degree (log scale)", {12, 22}, cv::FONT_HERSHEY_SIMPLEX, 0.5, kInk, 1, cv::LINE_AA);
+  cv::putText(f, "held-out views RMS by total degree (log scale)", {12, 22},
+              cv::FONT_HERSHEY_SIMPLEX, 0.5, kInk, 1, cv::LINE_AA);
   if (c.trials.empty()) return f;
   double lo = 1e300, hi = -1e300;
   int dmax = 1;
@@ -143,19 +157,28 @@ cv::Mat DegreePlot(const camera::CameraCalibration& c) {
   const cv::Scalar colour[3] = {kBlue, kGreen, cv::Scalar(20, 140, 220)};
   std::map<std::pair<int, int>, std::vector<cv::Point>> lines;
   for (const camera::CameraDegreeTrial& t : c.trials) {
-    const cv::Point p(x0 + t.degree * w / dmax, y0 - static_cast<int>((std::log10(t.cv_rms) - lo) / (hi - lo) * h));
+    const cv::Point p(x0 + t.degree * w / dmax,
+                      y0 - static_cast<int>((std::log10(t.cv_rms) - lo) / (hi - lo) * h));
     if (t.radial == t.degree) lines[{static_cast<int>(t.core), t.level_degree}].push_back(p);
-    const bool chosen = t.core == c.model.core && t.degree == c.degree && t.radial == c.radial && t.level_degree == c.level_degree;
-    cv::circle(f, p, chosen ? 5 : 2, chosen ? kRed : colour[static_cast<int>(t.core)], chosen ? 2 : cv::FILLED, cv::LINE_AA);
+    const bool chosen = t.core == c.model.core && t.degree == c.degree && t.radial == c.radial &&
+                        t.level_degree == c.level_degree;
+    cv::circle(f, p, chosen ? 5 : 2, chosen ? kRed : colour[static_cast<int>(t.core)],
+               chosen ? 2 : cv::FILLED, cv::LINE_AA);
   }
-  for (const auto& [key, points] : lines) cv::polylines(f, points, false, colour[key.first], 1, cv::LINE_AA);
+  for (const auto& [key, points] : lines)
+    cv::polylines(f, points, false, colour[key.first], 1, cv::LINE_AA);
   const char* names[3] = {"pinhole", "equidistant", "stereographic"};
   for (int k = 0; k < 3; ++k) {
-    cv::putText(f, names[k], {x0 + w + 10, 60 + 18 * k}, cv::FONT_HERSHEY_SIMPLEX, 0.4, colour[k], 1, cv::LINE_AA);
+    cv::putText(f, names[k], {x0 + w + 10, 60 + 18 * k}, cv::FONT_HERSHEY_SIMPLEX, 0.4, colour[k],
+                1, cv::LINE_AA);
   }
-  cv::putText(f, Fixed(std::pow(10, hi), 4), {2, y0 - h + 4}, cv::FONT_HERSHEY_SIMPLEX, 0.35, kInk, 1, cv::LINE_AA);
-  cv::putText(f, Fixed(std::pow(10, lo), 4), {2, y0}, cv::FONT_HERSHEY_SIMPLEX, 0.35, kInk, 1, cv::LINE_AA);
-  cv::putText(f, "total degree (max " + std::to_string(dmax) + "); dots off the lines: + radial terms; red: chosen",
+  cv::putText(f, Fixed(std::pow(10, hi), 4), {2, y0 - h + 4}, cv::FONT_HERSHEY_SIMPLEX, 0.35, kInk,
+              1, cv::LINE_AA);
+  cv::putText(f, Fixed(std::pow(10, lo), 4), {2, y0}, cv::FONT_HERSHEY_SIMPLEX, 0.35, kInk, 1,
+              cv::LINE_AA);
+  cv::putText(f,
+              "total degree (max " + std::to_string(dmax) +
+                  "); dots off the lines: + radial terms; red: chosen",
               {x0, y0 + 22}, cv::FONT_HERSHEY_SIMPLEX, 0.4, kInk, 1, cv::LINE_AA);
   return f;
 }
@@ -169,7 +192,8 @@ cv::Mat ColourBar(int width, double lo, double hi, const std::string& unit) {
   cv::Mat bar(44, width, CV_8UC3, cv::Scalar(255, 255, 255));
   const int x0 = 12, w = width - 24;
   for (int x = 0; x < w; ++x) {
-    cv::line(bar, {x0 + x, 4}, {x0 + x, 18}, colours.at<cv::Vec3b>(0, x * 255 / std::max(1, w - 1)), 1);
+    cv::line(bar, {x0 + x, 4}, {x0 + x, 18}, colours.at<cv::Vec3b>(0, x * 255 / std::max(1, w - 1)),
+             1);
   }
   for (double f : {0.0, 0.5, 1.0}) {
     const double v = lo * std::pow(hi / lo, f);
@@ -190,7 +214,8 @@ cv::Mat CoverageAndUncertainty(const camera::CameraCalibration& c, double zoom) 
     if (v.excluded || v.hull.size() < 3) continue;
     cv::Mat one = cv::Mat::zeros(m.height, m.width, CV_16UC1);
     std::vector<cv::Point> h;
-    for (const Eigen::Vector2d& p : v.hull) h.emplace_back(static_cast<int>(std::lround(p.x())), static_cast<int>(std::lround(p.y())));
+    for (const Eigen::Vector2d& p : v.hull)
+      h.emplace_back(static_cast<int>(std::lround(p.x())), static_cast<int>(std::lround(p.y())));
     cv::fillConvexPoly(one, h, cv::Scalar(1));
     count += one;
   }
@@ -201,8 +226,10 @@ cv::Mat CoverageAndUncertainty(const camera::CameraCalibration& c, double zoom) 
   count.convertTo(grey, CV_8UC1, -200.0 / most, 255.0);  // white: no view; darker: more
   cv::Mat a;
   cv::cvtColor(grey, a, cv::COLOR_GRAY2BGR);
-  cv::resize(a, a, cv::Size(static_cast<int>(std::ceil(m.width * zoom)), static_cast<int>(std::ceil(m.height * zoom))), 0, 0,
-             cv::INTER_AREA);
+  cv::resize(a, a,
+             cv::Size(static_cast<int>(std::ceil(m.width * zoom)),
+                      static_cast<int>(std::ceil(m.height * zoom))),
+             0, 0, cv::INTER_AREA);
   cv::rectangle(a, {0, 0}, {a.cols - 1, a.rows - 1}, kGrid, 1);
   a = Titled(a, "(a) views covering each pixel: white none, darkest " + std::to_string(most),
              Fixed(100 * m.summary.coverage, 1) + " % of the frame inside some view's corners");
@@ -228,9 +255,12 @@ cv::Mat CoverageAndUncertainty(const camera::CameraCalibration& c, double zoom) 
       index.at<uchar>(r, col) = static_cast<uchar>(std::lround(255 * f));
     }
   }
-  const cv::Size size(static_cast<int>(std::ceil(m.width * zoom)), static_cast<int>(std::ceil(m.height * zoom)));
-  cv::resize(index, index, cv::Size(static_cast<int>(g.cols * g.step * zoom), static_cast<int>(g.rows * g.step * zoom)), 0, 0,
-             cv::INTER_LINEAR);
+  const cv::Size size(static_cast<int>(std::ceil(m.width * zoom)),
+                      static_cast<int>(std::ceil(m.height * zoom)));
+  cv::resize(
+      index, index,
+      cv::Size(static_cast<int>(g.cols * g.step * zoom), static_cast<int>(g.rows * g.step * zoom)),
+      0, 0, cv::INTER_LINEAR);
   cv::resize(missing, missing, index.size(), 0, 0, cv::INTER_NEAREST);
   cv::Mat b;
   cv::applyColorMap(index, b, cv::COLORMAP_VIRIDIS);
@@ -239,14 +269,21 @@ cv::Mat CoverageAndUncertainty(const camera::CameraCalibration& c, double zoom) 
   for (const model::CameraView& v : m.views) {
     if (v.excluded || v.hull.size() < 3) continue;
     std::vector<cv::Point> h;
-    for (const Eigen::Vector2d& p : v.hull) h.emplace_back(static_cast<int>(p.x() * zoom), static_cast<int>(p.y() * zoom));
+    for (const Eigen::Vector2d& p : v.hull)
+      h.emplace_back(static_cast<int>(p.x() * zoom), static_cast<int>(p.y() * zoom));
     cv::polylines(b, h, true, cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
   }
   const model::CameraSummary& s = m.summary;
-  b = Titled(b, "(b) predicted projection uncertainty, 1 sigma per component (log scale; views' hulls in white)",
-             "centre " + (s.uncertainty_center ? Fixed(*s.uncertainty_center, 4) : std::string("-")) + " px, covered median " +
-                 (s.uncertainty_covered_median ? Fixed(*s.uncertainty_covered_median, 4) : std::string("-")) +
-                 " px, frame corners up to " + (s.uncertainty_corners ? Fixed(*s.uncertainty_corners, 4) : std::string("-")) +
+  b = Titled(b,
+             "(b) predicted projection uncertainty, 1 sigma per component (log scale; views' hulls "
+             "in white)",
+             "centre " +
+                 (s.uncertainty_center ? Fixed(*s.uncertainty_center, 4) : std::string("-")) +
+                 " px, covered median " +
+                 (s.uncertainty_covered_median ? Fixed(*s.uncertainty_covered_median, 4)
+                                               : std::string("-")) +
+                 " px, frame corners up to " +
+                 (s.uncertainty_corners ? Fixed(*s.uncertainty_corners, 4) : std::string("-")) +
                  " px; grey: no ray");
   cv::Mat bar = ColourBar(b.cols, lo, hi, "px");
   cv::Mat out;
@@ -268,31 +305,37 @@ cv::Mat WorstViews(const camera::CameraCalibration& c, double zoom, std::vector<
   *shown = order;
   double worst = 0;
   for (const camera::CameraCornerResidual& r : c.residuals) {
-    if (std::find(order.begin(), order.end(), r.view) != order.end()) worst = std::max(worst, r.residual.norm());
+    if (std::find(order.begin(), order.end(), r.view) != order.end())
+      worst = std::max(worst, r.residual.norm());
   }
   const double half = 0.5 * zoom;
   const double scale = ArrowScale(worst, 40.0);
   std::vector<cv::Mat> panels;
   for (int v : order) {
-    cv::Mat f(static_cast<int>(std::ceil(m.height * half)), static_cast<int>(std::ceil(m.width * half)), CV_8UC3,
-              cv::Scalar(255, 255, 255));
+    cv::Mat f(static_cast<int>(std::ceil(m.height * half)),
+              static_cast<int>(std::ceil(m.width * half)), CV_8UC3, cv::Scalar(255, 255, 255));
     cv::rectangle(f, {0, 0}, {f.cols - 1, f.rows - 1}, kGrid, 1);
     const model::CameraView& view = m.views[static_cast<size_t>(v)];
     std::vector<cv::Point> h;
-    for (const Eigen::Vector2d& p : view.hull) h.emplace_back(static_cast<int>(p.x() * half), static_cast<int>(p.y() * half));
+    for (const Eigen::Vector2d& p : view.hull)
+      h.emplace_back(static_cast<int>(p.x() * half), static_cast<int>(p.y() * half));
     if (h.size() >= 3) cv::fillConvexPoly(f, h, kShade);
     for (const camera::CameraCornerResidual& r : c.residuals) {
       if (r.view != v) continue;
       const cv::Point2d p(r.pixel.x() * half, r.pixel.y() * half);
       const cv::Point2d q = p + cv::Point2d(r.residual.x(), r.residual.y()) * scale * half;
       cv::circle(f, p, 1, kInk, cv::FILLED, cv::LINE_AA);
-      cv::arrowedLine(f, p, q, r.residual.norm() > 4 * m.summary.rms ? kRed : kBlue, 1, cv::LINE_AA, 0, 0.25);
+      cv::arrowedLine(f, p, q, r.residual.norm() > 4 * m.summary.rms ? kRed : kBlue, 1, cv::LINE_AA,
+                      0, 0.25);
     }
-    panels.push_back(Titled(f, "view " + view.id + ": RMS " + Fixed(view.rms, 4) + " px, " + std::to_string(view.corners) +
-                                   " corners", "arrows x" + Fixed(scale, scale >= 1 ? 0 : 2)));
+    panels.push_back(Titled(f,
+                            "view " + view.id + ": RMS " + Fixed(view.rms, 4) + " px, " +
+                                std::to_string(view.corners) + " corners",
+                            "arrows x" + Fixed(scale, scale >= 1 ? 0 : 2)));
   }
   if (panels.empty()) return cv::Mat(40, 200, CV_8UC3, cv::Scalar(255, 255, 255));
-  while (panels.size() % 2) panels.push_back(cv::Mat(panels[0].size(), CV_8UC3, cv::Scalar(255, 255, 255)));
+  while (panels.size() % 2)
+    panels.push_back(cv::Mat(panels[0].size(), CV_8UC3, cv::Scalar(255, 255, 255)));
   std::vector<cv::Mat> rows;
   for (size_t i = 0; i < panels.size(); i += 2) {
     cv::Mat row;
@@ -347,15 +390,18 @@ cv::Mat ResponseCurves(const model::CameraModel& m) {
       if (last) cv::line(out, *last, q, colours[i], 1, cv::LINE_AA);
       last = q;
     }
-    cv::putText(out, std::string(names[i]) + " (" + Fixed(at[i].x(), 0) + ", " + Fixed(at[i].y(), 0) + ")",
-                {x0 + w + 14, y0 - h + 20 + 22 * static_cast<int>(i)}, cv::FONT_HERSHEY_SIMPLEX, 0.4, colours[i], 1,
-                cv::LINE_AA);
+    cv::putText(
+        out, std::string(names[i]) + " (" + Fixed(at[i].x(), 0) + ", " + Fixed(at[i].y(), 0) + ")",
+        {x0 + w + 14, y0 - h + 20 + 22 * static_cast<int>(i)}, cv::FONT_HERSHEY_SIMPLEX, 0.4,
+        colours[i], 1, cv::LINE_AA);
   }
-  cv::putText(out, "intensity (DN) against level over the frame, from the photometry's fit", {12, 20},
-              cv::FONT_HERSHEY_SIMPLEX, 0.45, kInk, 1, cv::LINE_AA);
+  cv::putText(out, "intensity (DN) against level over the frame, from the photometry's fit",
+              {12, 20}, cv::FONT_HERSHEY_SIMPLEX, 0.45, kInk, 1, cv::LINE_AA);
   cv::putText(out, "0", {x0 - 4, y0 + 16}, cv::FONT_HERSHEY_SIMPLEX, 0.4, kInk, 1, cv::LINE_AA);
-  cv::putText(out, "level " + Fixed(top, 3), {x0 + w - 60, y0 + 16}, cv::FONT_HERSHEY_SIMPLEX, 0.4, kInk, 1, cv::LINE_AA);
-  cv::putText(out, Fixed(full, 0), {8, y0 - h + 4}, cv::FONT_HERSHEY_SIMPLEX, 0.4, kInk, 1, cv::LINE_AA);
+  cv::putText(out, "level " + Fixed(top, 3), {x0 + w - 60, y0 + 16}, cv::FONT_HERSHEY_SIMPLEX, 0.4,
+              kInk, 1, cv::LINE_AA);
+  cv::putText(out, Fixed(full, 0), {8, y0 - h + 4}, cv::FONT_HERSHEY_SIMPLEX, 0.4, kInk, 1,
+              cv::LINE_AA);
   cv::putText(out, "0 DN", {16, y0}, cv::FONT_HERSHEY_SIMPLEX, 0.4, kInk, 1, cv::LINE_AA);
   return out;
 }
@@ -381,17 +427,20 @@ cv::Mat Vignetting(const model::CameraModel& m, double zoom) {
       lo = std::min(lo, v), hi = std::max(hi, v);
     }
   }
-  const cv::Size size(static_cast<int>(std::ceil(m.width * zoom)), static_cast<int>(std::ceil(m.height * zoom)));
+  const cv::Size size(static_cast<int>(std::ceil(m.width * zoom)),
+                      static_cast<int>(std::ceil(m.height * zoom)));
   cv::Mat index(rows, cols, CV_8UC1, cv::Scalar(0));
   if (!(hi > lo)) hi = lo + 1e-6;
   for (int r = 0; r < rows; ++r) {
     for (int c = 0; c < cols; ++c) {
       const double v = ratio.at<double>(r, c);
-      index.at<uchar>(r, c) = std::isfinite(v) ? static_cast<uchar>(std::lround(255 * (v - lo) / (hi - lo))) : 0;
+      index.at<uchar>(r, c) =
+          std::isfinite(v) ? static_cast<uchar>(std::lround(255 * (v - lo) / (hi - lo))) : 0;
     }
   }
-  cv::resize(index, index, cv::Size(static_cast<int>(cols * step * zoom), static_cast<int>(rows * step * zoom)), 0, 0,
-             cv::INTER_LINEAR);
+  cv::resize(index, index,
+             cv::Size(static_cast<int>(cols * step * zoom), static_cast<int>(rows * step * zoom)),
+             0, 0, cv::INTER_LINEAR);
   cv::Mat f;
   cv::applyColorMap(index, f, cv::COLORMAP_VIRIDIS);
   f = f(cv::Rect(0, 0, std::min(size.width, f.cols), std::min(size.height, f.rows))).clone();
@@ -403,19 +452,23 @@ cv::Mat Vignetting(const model::CameraModel& m, double zoom) {
       for (int k = 0; k < 3; ++k) c[k] = static_cast<uchar>(0.35 * c[k] + 0.65 * 255);
     }
   }
-  f = Titled(f, "vignetting: relative sensitivity at level " + Fixed(level, 2) + ", pale beyond the views",
-             "from " + std::to_string(p.samples) + " samples of " + std::to_string(p.flats) + " flats" +
-                 (p.white_samples ? " and white gaps" : "") + "; level error held out by view " +
-                 Fixed(100 * p.level_cv_rms, 2) + " % RMS");
+  f = Titled(
+      f, "vignetting: relative sensitivity at level " + Fixed(level, 2) + ", pale beyond the views",
+      "from " + std::to_string(p.samples) + " samples of " + std::to_string(p.flats) + " flats" +
+          (p.white_samples ? " and white gaps" : "") + "; level error held out by view " +
+          Fixed(100 * p.level_cv_rms, 2) + " % RMS");
   cv::Mat bar(44, f.cols, CV_8UC3, cv::Scalar(255, 255, 255));
   cv::Mat ramp(1, 256, CV_8UC1);
   for (int i = 0; i < 256; ++i) ramp.at<uchar>(0, i) = static_cast<uchar>(i);
   cv::Mat colours;
   cv::applyColorMap(ramp, colours, cv::COLORMAP_VIRIDIS);
   const int x0 = 12, w = f.cols - 24;
-  for (int x = 0; x < w; ++x) cv::line(bar, {x0 + x, 4}, {x0 + x, 18}, colours.at<cv::Vec3b>(0, x * 255 / std::max(1, w - 1)), 1);
+  for (int x = 0; x < w; ++x)
+    cv::line(bar, {x0 + x, 4}, {x0 + x, 18}, colours.at<cv::Vec3b>(0, x * 255 / std::max(1, w - 1)),
+             1);
   cv::putText(bar, Fixed(lo, 3), {x0, 36}, cv::FONT_HERSHEY_SIMPLEX, 0.4, kInk, 1, cv::LINE_AA);
-  cv::putText(bar, Fixed(hi, 3), {x0 + w - 40, 36}, cv::FONT_HERSHEY_SIMPLEX, 0.4, kInk, 1, cv::LINE_AA);
+  cv::putText(bar, Fixed(hi, 3), {x0 + w - 40, 36}, cv::FONT_HERSHEY_SIMPLEX, 0.4, kInk, 1,
+              cv::LINE_AA);
   cv::Mat out;
   cv::vconcat(f, bar, out);
   return out;
@@ -423,19 +476,23 @@ cv::Mat Vignetting(const model::CameraModel& m, double zoom) {
 
 }  // namespace
 
-std::string WriteCameraReport(const std::string& dir, const camera::CameraCalibration& c, const calib::Verdict& verdict) {
+std::string WriteCameraReport(const std::string& dir, const camera::CameraCalibration& c,
+                              const calib::Verdict& verdict) {
   const model::CameraModel& m = c.model;
   const double zoom = std::min(1.0, 900.0 / std::max(1, m.width));
-  io::WriteImageAtomically((fs::path(dir) / "distortion.png").string(), DistortionAndResiduals(c, zoom));
+  io::WriteImageAtomically((fs::path(dir) / "distortion.png").string(),
+                           DistortionAndResiduals(c, zoom));
   io::WriteImageAtomically((fs::path(dir) / "views.png").string(), ViewBars(m));
   io::WriteImageAtomically((fs::path(dir) / "degrees.png").string(), DegreePlot(c));
-  io::WriteImageAtomically((fs::path(dir) / "coverage.png").string(), CoverageAndUncertainty(c, zoom));
+  io::WriteImageAtomically((fs::path(dir) / "coverage.png").string(),
+                           CoverageAndUncertainty(c, zoom));
   if (m.photometry) {
     io::WriteImageAtomically((fs::path(dir) / "photometry.png").string(), Vignetting(m, zoom));
     io::WriteImageAtomically((fs::path(dir) / "response.png").string(), ResponseCurves(m));
   }
   std::vector<int> worst_views;
-  io::WriteImageAtomically((fs::path(dir) / "worst_views.png").string(), WorstViews(c, zoom, &worst_views));
+  io::WriteImageAtomically((fs::path(dir) / "worst_views.png").string(),
+                           WorstViews(c, zoom, &worst_views));
   // Up to 12 views, evenly spread, each its first image with its corners (a corner file has none).
   std::vector<std::pair<std::string, std::string>> thumbs;  // file, caption
   const size_t n_views = m.views.size(), shown = std::min<size_t>(12, n_views);
@@ -451,7 +508,8 @@ std::string WriteCameraReport(const std::string& dir, const camera::CameraCalibr
     if (o.empty()) continue;
     const std::string name = "view_" + std::to_string(i) + ".png";
     io::WriteImageAtomically((fs::path(dir) / name).string(), o);
-    thumbs.emplace_back(name, "view " + v.id + ": " + v.images.front() + ", " + std::to_string(corners.size()) + " corner observations");
+    thumbs.emplace_back(name, "view " + v.id + ": " + v.images.front() + ", " +
+                                  std::to_string(corners.size()) + " corner observations");
   }
   const model::CameraSummary& s = m.summary;
   Eigen::Matrix2d j;
@@ -459,71 +517,97 @@ std::string WriteCameraReport(const std::string& dir, const camera::CameraCalibr
   int used = 0;
   for (const model::CameraView& v : m.views) used += v.excluded ? 0 : 1;
   std::ostringstream h;
-  h << "<!doctype html>\n<html><head><meta charset=\"utf-8\"><title>orthocal camera calibration report</title>\n" << kStyle
-    << "</head><body>\n<h1>orthocal camera calibration report</h1>\n<p><code>" << Html(m.manifest) << "</code>: " << used
-    << " of " << m.views.size() << " views used, " << s.observations << " corner observations, " << m.width << "&times;"
-    << m.height << ".</p>\n" << ProvenanceHtml(dir, m.manifest);
+  h << "<!doctype html>\n<html><head><meta charset=\"utf-8\"><title>orthocal camera calibration "
+       "report</title>\n"
+    << kStyle << "</head><body>\n<h1>orthocal camera calibration report</h1>\n<p><code>"
+    << Html(m.manifest) << "</code>: " << used << " of " << m.views.size() << " views used, "
+    << s.observations << " corner observations, " << m.width << "&times;" << m.height << ".</p>\n"
+    << ProvenanceHtml(dir, m.manifest);
   WriteVerdictTable(h, verdict);
   h << "<h2>Summary</h2>\n<table>\n"
-    << "<tr><td>start</td><td>" << Html(s.initialisation) << ", RMS " << Fixed(s.initial_rms, 4) << " px</td></tr>\n"
+    << "<tr><td>start</td><td>" << Html(s.initialisation) << ", RMS " << Fixed(s.initial_rms, 4)
+    << " px</td></tr>\n"
     << "<tr><td>lens</td><td>" << model::CoreName(m.core) << " core, total degree " << c.degree
     << (c.radial > c.degree ? " + radial terms to degree " + std::to_string(c.radial) : "")
     << (c.level_degree ? ", level degree " + std::to_string(c.level_degree) : "") << "</td></tr>\n"
-    << "<tr><td>fit RMS</td><td>" << Fixed(s.rms, 4) << " px after " << s.iterations << " alternations</td></tr>\n"
-    << "<tr><td>held-out views</td><td>" << Fixed(s.view_cv_rms, 4) << " px (cross-validation by view, split halves)</td></tr>\n"
-    << "<tr><td>principal point (gauge)</td><td>" << Fixed(axis.x(), 2) << ", " << Fixed(axis.y(), 2) << "; pinhole at the axis fx "
-    << Fixed(j(0, 0), 2) << ", fy " << Fixed(j(1, 1), 2) << "</td></tr>\n"
+    << "<tr><td>fit RMS</td><td>" << Fixed(s.rms, 4) << " px after " << s.iterations
+    << " alternations</td></tr>\n"
+    << "<tr><td>held-out views</td><td>" << Fixed(s.view_cv_rms, 4)
+    << " px (cross-validation by view, split halves)</td></tr>\n"
+    << "<tr><td>principal point (gauge)</td><td>" << Fixed(axis.x(), 2) << ", "
+    << Fixed(axis.y(), 2) << "; pinhole at the axis fx " << Fixed(j(0, 0), 2) << ", fy "
+    << Fixed(j(1, 1), 2) << "</td></tr>\n"
     << "<tr><td>covered</td><td>" << Fixed(100 * s.coverage, 1) << " % of the frame</td></tr>\n"
-    << "<tr><td>unprojection round trip</td><td>inverse polynomial " << Fixed(s.round_trip_rms, 4) << " px RMS ("
-    << Fixed(s.round_trip_max, 3) << " max); with Newton " << Fixed(s.newton_max * 1e9, 3) << "e-9 px max</td></tr>\n";
+    << "<tr><td>unprojection round trip</td><td>inverse polynomial " << Fixed(s.round_trip_rms, 4)
+    << " px RMS (" << Fixed(s.round_trip_max, 3) << " max); with Newton "
+    << Fixed(s.newton_max * 1e9, 3) << "e-9 px max</td></tr>\n";
   if (s.crosscheck_rms) {
-    h << "<tr><td>joint Ceres cross-check</td><td>" << *s.crosscheck_rms << " px RMS, " << *s.crosscheck_max
-      << " px max from the alternation</td></tr>\n";
+    h << "<tr><td>joint Ceres cross-check</td><td>" << *s.crosscheck_rms << " px RMS, "
+      << *s.crosscheck_max << " px max from the alternation</td></tr>\n";
   }
   if (s.uncertainty_center) {
-    h << "<tr><td>predicted projection uncertainty</td><td>centre " << Fixed(*s.uncertainty_center, 4)
-      << " px, covered frame median " << (s.uncertainty_covered_median ? Fixed(*s.uncertainty_covered_median, 4) : "-")
-      << " / max " << (s.uncertainty_covered_max ? Fixed(*s.uncertainty_covered_max, 4) : "-") << " px, frame corners up to "
-      << (s.uncertainty_corners ? Fixed(*s.uncertainty_corners, 4) : "-") << " px (1 sigma per component)</td></tr>\n";
+    h << "<tr><td>predicted projection uncertainty</td><td>centre "
+      << Fixed(*s.uncertainty_center, 4) << " px, covered frame median "
+      << (s.uncertainty_covered_median ? Fixed(*s.uncertainty_covered_median, 4) : "-") << " / max "
+      << (s.uncertainty_covered_max ? Fixed(*s.uncertainty_covered_max, 4) : "-")
+      << " px, frame corners up to "
+      << (s.uncertainty_corners ? Fixed(*s.uncertainty_corners, 4) : "-")
+      << " px (1 sigma per component)</td></tr>\n";
   }
-  h << "</table>\n<h2>Coverage and uncertainty</h2>\n<p>(a) How many views' corners surround each pixel. (b) The "
-       "predicted projection uncertainty: how far, 1 sigma per component, the model may put a fixed ray's pixel, from the "
-       "corners' noise through the joint estimate of the lens and every view's pose. It grows beyond the views; where it "
-       "is large, take views whose board reaches there.</p>\n<img src=\"coverage.png\" alt=\"coverage and uncertainty\">\n";
-  h << "<h2>Distortion and residuals</h2>\n<p>(a) How far the lens is from a pinhole camera with the same axis and "
-       "focal lengths, over the frame (shaded where the views cover it, each view's hull outlined; pale arrows beyond, where the model extrapolates). (b) Every corner's residual. "
-       "The arrow scales are printed on each panel.</p>\n<img src=\"distortion.png\" alt=\"distortion and residuals\">\n"
-    << "<h2>Views</h2>\n<img src=\"views.png\" alt=\"RMS per view\">\n<table><tr><th>view</th><th>images</th><th>corners</th>"
+  h << "</table>\n<h2>Coverage and uncertainty</h2>\n<p>(a) How many views' corners surround each "
+       "pixel. (b) The "
+       "predicted projection uncertainty: how far, 1 sigma per component, the model may put a "
+       "fixed ray's pixel, from the "
+       "corners' noise through the joint estimate of the lens and every view's pose. It grows "
+       "beyond the views; where it "
+       "is large, take views whose board reaches there.</p>\n<img src=\"coverage.png\" "
+       "alt=\"coverage and uncertainty\">\n";
+  h << "<h2>Distortion and residuals</h2>\n<p>(a) How far the lens is from a pinhole camera with "
+       "the same axis and "
+       "focal lengths, over the frame (shaded where the views cover it, each view's hull outlined; "
+       "pale arrows beyond, where the model extrapolates). (b) Every corner's residual. "
+       "The arrow scales are printed on each panel.</p>\n<img src=\"distortion.png\" "
+       "alt=\"distortion and residuals\">\n"
+    << "<h2>Views</h2>\n<img src=\"views.png\" alt=\"RMS per "
+       "view\">\n<table><tr><th>view</th><th>images</th><th>corners</th>"
        "<th>RMS, px</th><th>note</th></tr>\n";
   for (const model::CameraView& v : m.views) {
-    h << "<tr><td>" << Html(v.id) << "</td><td>" << v.images.size() << "</td><td>" << v.corners << "</td><td>" << Fixed(v.rms, 4)
-      << "</td><td>" << Html(v.note) << "</td></tr>\n";
+    h << "<tr><td>" << Html(v.id) << "</td><td>" << v.images.size() << "</td><td>" << v.corners
+      << "</td><td>" << Fixed(v.rms, 4) << "</td><td>" << Html(v.note) << "</td></tr>\n";
   }
   h << "</table>\n<h2>The worst views</h2>\n<p>The residuals of the " << worst_views.size()
-    << " views with the largest RMS, observed &minus; model, at one scale: a pattern (a swirl, a gradient across the "
+    << " views with the largest RMS, observed &minus; model, at one scale: a pattern (a swirl, a "
+       "gradient across the "
        "board) rather than noise points at a wrong pose or a board that is not flat.</p>\n"
        "<img src=\"worst_views.png\" alt=\"residuals of the worst views\">\n";
   if (m.photometry) {
     const model::FramePhotometry& p = *m.photometry;
-    h << "<h2>Photometry over the frame</h2>\n<p>The level (true relative radiance) over (pixel, intensity), degree "
-      << p.level.degrees[0] << " in the pixel and " << p.level.degrees[2] << " in intensity, from " << p.samples
-      << " samples (" << p.flats << " flats, " << p.white_samples << " white-gap samples, " << p.excluded
-      << " left out as gross outliers); level error " << Fixed(100 * p.level_rms, 3) << " % RMS, held out by view "
-      << Fixed(100 * p.level_cv_rms, 3) << " %. The map is the vignetting and any uneven response together.</p>\n"
+    h << "<h2>Photometry over the frame</h2>\n<p>The level (true relative radiance) over (pixel, "
+         "intensity), degree "
+      << p.level.degrees[0] << " in the pixel and " << p.level.degrees[2] << " in intensity, from "
+      << p.samples << " samples (" << p.flats << " flats, " << p.white_samples
+      << " white-gap samples, " << p.excluded << " left out as gross outliers); level error "
+      << Fixed(100 * p.level_rms, 3) << " % RMS, held out by view "
+      << Fixed(100 * p.level_cv_rms, 3)
+      << " %. The map is the vignetting and any uneven response together.</p>\n"
       << "<img src=\"photometry.png\" alt=\"photometry over the frame\">\n"
-      << "<p>The response: the intensity the fit gives against the level at the frame's centre and towards two of its "
-         "corners (calib.json keeps the fit, not the flats' samples).</p>\n<img src=\"response.png\" alt=\"response curves\">\n";
+      << "<p>The response: the intensity the fit gives against the level at the frame's centre and "
+         "towards two of its "
+         "corners (calib.json keeps the fit, not the flats' samples).</p>\n<img "
+         "src=\"response.png\" alt=\"response curves\">\n";
   }
   if (!thumbs.empty()) {
-    h << "<h2>Detections</h2>\n<p>Views spread over the set, each its first capture with the corners used (orange).</p>\n"
+    h << "<h2>Detections</h2>\n<p>Views spread over the set, each its first capture with the "
+         "corners used (orange).</p>\n"
       << "<div class=\"thumbs\">\n";
     for (const auto& [file, caption] : thumbs) {
-      h << "<figure style=\"display:inline-block;margin:4px\"><img src=\"" << file << "\" alt=\"detections\"><figcaption>"
-        << Html(caption) << "</figcaption></figure>\n";
+      h << "<figure style=\"display:inline-block;margin:4px\"><img src=\"" << file
+        << "\" alt=\"detections\"><figcaption>" << Html(caption) << "</figcaption></figure>\n";
     }
     h << "</div>\n";
   }
-  h << "<h2>Core and degree</h2>\n<p>Every candidate the search tried, by its cross-validation over views.</p>\n"
+  h << "<h2>Core and degree</h2>\n<p>Every candidate the search tried, by its cross-validation "
+       "over views.</p>\n"
     << "<img src=\"degrees.png\" alt=\"degree search\">\n";
   WriteOutlierTable(h, "Outlier corners excluded", "studentised residual, px", m.outliers);
   if (!c.notes.empty()) {

@@ -9,8 +9,8 @@
 
 namespace orthocal::report {
 
-inline const cv::Scalar kInk(40, 40, 40), kGrid(200, 200, 200), kBlue(180, 90, 20), kRed(30, 30, 200),
-    kGreen(60, 160, 40), kShade(235, 235, 235);
+inline const cv::Scalar kInk(40, 40, 40), kGrid(200, 200, 200), kBlue(180, 90, 20),
+    kRed(30, 30, 200), kGreen(60, 160, 40), kShade(235, 235, 235);
 
 // A "nice" arrow scale: the largest 1-2-5 step with the longest arrow at most `target` px.
 inline double ArrowScale(double longest, double target) {

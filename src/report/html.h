@@ -14,10 +14,14 @@ namespace orthocal::report {
 inline std::string Html(const std::string& s) {
   std::string o;
   for (char c : s) {
-    if (c == '<') o += "&lt;";
-    else if (c == '>') o += "&gt;";
-    else if (c == '&') o += "&amp;";
-    else o += c;
+    if (c == '<')
+      o += "&lt;";
+    else if (c == '>')
+      o += "&gt;";
+    else if (c == '&')
+      o += "&amp;";
+    else
+      o += c;
   }
   return o;
 }
@@ -59,14 +63,18 @@ std::string ProvenanceHtml(const std::string& report_dir, const std::string& man
 // The verdict's checks as a table (docs/calibration.md, "The verdict").
 inline void WriteVerdictTable(std::ostringstream& h, const calib::Verdict& v) {
   h << "<h2>Verdict: <span class=\"" << v.status << "\">" << v.status << "</span></h2>\n"
-    << "<p>Each check against its threshold; the verdict is the worst (docs/calibration.md, \"The verdict\").</p>\n"
-    << "<table><tr><th>check</th><th>status</th><th>figure</th><th style=\"text-align:left\">threshold</th><th style=\"text-align:left\">what it found"
+    << "<p>Each check against its threshold; the verdict is the worst (docs/calibration.md, \"The "
+       "verdict\").</p>\n"
+    << "<table><tr><th>check</th><th>status</th><th>figure</th><th "
+       "style=\"text-align:left\">threshold</th><th style=\"text-align:left\">what it found"
     << "</th></tr>\n";
   for (const calib::QualityCheck& c : v.checks) {
     if (c.status == "n/a") continue;
-    const std::string figure = c.unit == "fraction" ? Significant(100 * c.value) + " %" : Significant(c.value) + " " + Html(c.unit);
-    h << "<tr><td>" << c.name << "</td><td class=\"" << c.status << "\">" << c.status << "</td><td>" << figure << "</td><td style=\"text-align:left\">" << Html(c.threshold) << "</td><td style=\"text-align:left\">" << Html(c.detail)
-      << "</td></tr>\n";
+    const std::string figure = c.unit == "fraction" ? Significant(100 * c.value) + " %"
+                                                    : Significant(c.value) + " " + Html(c.unit);
+    h << "<tr><td>" << c.name << "</td><td class=\"" << c.status << "\">" << c.status << "</td><td>"
+      << figure << "</td><td style=\"text-align:left\">" << Html(c.threshold)
+      << "</td><td style=\"text-align:left\">" << Html(c.detail) << "</td></tr>\n";
   }
   h << "</table>\n";
 }
@@ -78,17 +86,19 @@ inline std::string Fixed(double v, int digits) {
   return buf;
 }
 
-
 // The table of excluded observations, under `heading`; `residual` names the residual's column.
 // Nothing when there are none.
-inline void WriteOutlierTable(std::ostringstream& h, const std::string& heading, const std::string& residual,
+inline void WriteOutlierTable(std::ostringstream& h, const std::string& heading,
+                              const std::string& residual,
                               const std::vector<model::Outlier>& outliers) {
   if (outliers.empty()) return;
-  h << "<h2>" << heading << "</h2>\n<table><tr><th>component</th><th>image</th><th>tag</th><th>corner</th>"
+  h << "<h2>" << heading
+    << "</h2>\n<table><tr><th>component</th><th>image</th><th>tag</th><th>corner</th>"
     << "<th>" << residual << "</th><th>robust &sigma;</th></tr>\n";
   for (const model::Outlier& o : outliers) {
-    h << "<tr><td>" << o.component << "</td><td>" << Html(o.image) << "</td><td>" << o.tag_id << "</td><td>" << o.corner
-      << "</td><td>" << Fixed(o.loo_residual, 4) << "</td><td>" << Fixed(o.sigma, 4) << "</td></tr>\n";
+    h << "<tr><td>" << o.component << "</td><td>" << Html(o.image) << "</td><td>" << o.tag_id
+      << "</td><td>" << o.corner << "</td><td>" << Fixed(o.loo_residual, 4) << "</td><td>"
+      << Fixed(o.sigma, 4) << "</td></tr>\n";
   }
   h << "</table>\n";
 }
@@ -98,7 +108,9 @@ constexpr const char* kStyle =
     "table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:3px 8px;text-align:right}"
     "th{background:#f3f3f3}td:first-child{text-align:left}img{max-width:100%}"
     ".bar{display:inline-block;height:0.9em;background:#4a7bd0;vertical-align:middle}"
-    ".best{background:#2a9d4a}.pass{color:#1f7a3a;font-weight:bold}.warn{color:#b36b00;font-weight:bold}"
-    ".fail{color:#c0262d;font-weight:bold}.thumbs img{width:240px;margin:2px}.prov{color:#666;font-size:90%}</style>";
+    ".best{background:#2a9d4a}.pass{color:#1f7a3a;font-weight:bold}.warn{color:#b36b00;font-weight:"
+    "bold}"
+    ".fail{color:#c0262d;font-weight:bold}.thumbs "
+    "img{width:240px;margin:2px}.prov{color:#666;font-size:90%}</style>";
 
 }  // namespace orthocal::report

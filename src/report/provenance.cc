@@ -25,13 +25,15 @@ std::string ProvenanceHtml(const std::string& report_dir, const std::string& man
   std::error_code ec;
   std::string shown = manifest;
   if (!manifest.empty() && std::filesystem::exists(manifest, ec)) {
-    const std::filesystem::path rel = std::filesystem::relative(std::filesystem::absolute(manifest, ec),
-                                                                std::filesystem::absolute(report_dir, ec), ec);
+    const std::filesystem::path rel = std::filesystem::relative(
+        std::filesystem::absolute(manifest, ec), std::filesystem::absolute(report_dir, ec), ec);
     if (!ec && !rel.empty()) shown = rel.string();
   }
   std::string h = "<p class=\"prov\">orthocal " ORTHOCAL_VERSION ", " + std::string(date);
   if (!CommandLine().empty()) h += ", <code>" + Html(CommandLine()) + "</code>";
-  if (!manifest.empty()) h += "; input <a href=\"" + Html(shown) + "\"><code>" + Html(shown) + "</code></a> (from this report's folder)";
+  if (!manifest.empty())
+    h += "; input <a href=\"" + Html(shown) + "\"><code>" + Html(shown) +
+         "</code></a> (from this report's folder)";
   return h + ".</p>\n";
 }
 

@@ -28,7 +28,8 @@ cv::Mat Thumbnail(const std::string& path, const std::vector<cv::Point2d>& corne
   const double s = 240.0 / image.cols;
   cv::resize(image, image, cv::Size(), s, s, cv::INTER_AREA);
   for (const cv::Point2d& p : corners) {
-    cv::circle(image, (p + cv::Point2d(0.5, 0.5)) * s, 2, cv::Scalar(0, 200, 255), cv::FILLED, cv::LINE_AA);
+    cv::circle(image, (p + cv::Point2d(0.5, 0.5)) * s, 2, cv::Scalar(0, 200, 255), cv::FILLED,
+               cv::LINE_AA);
   }
   return image;
 }

@@ -67,7 +67,8 @@ std::optional<Eigen::Vector3d> CameraModel::Unproject(const Eigen::Vector2d& pix
     if (td == 0) return Eigen::Vector3d(0, 0, 1);
     double theta = td;
     for (int i = 0; i < 50; ++i) {
-      const double f = KannalaBrandtTheta(*this, theta) - td, df = KannalaBrandtDerivative(*this, theta);
+      const double f = KannalaBrandtTheta(*this, theta) - td,
+                   df = KannalaBrandtDerivative(*this, theta);
       if (df <= 0) return std::nullopt;  // past the fold of the model
       const double step = f / df;
       theta -= step;
@@ -101,7 +102,8 @@ void CameraModel::Validate(const std::string& source) const {
                      std::to_string(width) + " x " + std::to_string(height));
   }
   for (double v : {fx, fy}) {
-    if (!(std::isfinite(v) && v > 0)) throw InputError(source + ": camera fx and fy must be positive");
+    if (!(std::isfinite(v) && v > 0))
+      throw InputError(source + ": camera fx and fy must be positive");
   }
   for (double v : {cx, cy, k1, k2, k3, k4, p1, p2}) {
     if (!std::isfinite(v)) throw InputError(source + ": camera parameters must be finite numbers");

@@ -4,9 +4,7 @@
 
 namespace orthocal::sim {
 
-double GaussianNoise::Uniform() {
-  return static_cast<double>(engine_() >> 11) * 0x1.0p-53;
-}
+double GaussianNoise::Uniform() { return static_cast<double>(engine_() >> 11) * 0x1.0p-53; }
 
 double GaussianNoise::Normal() {
   if (has_spare_) {

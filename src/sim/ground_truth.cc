@@ -27,20 +27,23 @@ CameraTruth::CameraTruth(const Scene& scene) : scene_(scene) {
   double distance = scene.distance;
   if (distance <= 0) distance = scene.camera.fx * width / (0.7 * scene.camera.width);
   translation_ = Eigen::Vector3d(scene.offset.x(), scene.offset.y(), distance) - rotation_ * centre;
-  vignetting_center_ = scene.vignetting_center_set
-                           ? scene.vignetting_center
-                           : Eigen::Vector2d((scene.camera.width - 1) / 2.0, (scene.camera.height - 1) / 2.0);
+  vignetting_center_ =
+      scene.vignetting_center_set
+          ? scene.vignetting_center
+          : Eigen::Vector2d((scene.camera.width - 1) / 2.0, (scene.camera.height - 1) / 2.0);
   vignetting_radius_ = 0.5 * std::hypot(scene.camera.width, scene.camera.height);
 }
 
-std::optional<Eigen::Vector2d> CameraTruth::PixelOfBoard(const Eigen::Vector2d& board, double level) const {
+std::optional<Eigen::Vector2d> CameraTruth::PixelOfBoard(const Eigen::Vector2d& board,
+                                                         double level) const {
   const Eigen::Vector3d p = rotation_ * Eigen::Vector3d(board.x(), board.y(), 0.0) + translation_;
   const auto pixel = scene_.camera.Project(p);
   if (!pixel) return std::nullopt;
   return *pixel + scene_.shift_per_level * level;
 }
 
-std::optional<Eigen::Vector2d> CameraTruth::BoardOfPixel(const Eigen::Vector2d& pixel, double level) const {
+std::optional<Eigen::Vector2d> CameraTruth::BoardOfPixel(const Eigen::Vector2d& pixel,
+                                                         double level) const {
   const auto ray = scene_.camera.Unproject(pixel - scene_.shift_per_level * level);
   if (!ray) return std::nullopt;
   const Eigen::Vector3d normal = rotation_.col(2);
@@ -53,7 +56,8 @@ std::optional<Eigen::Vector2d> CameraTruth::BoardOfPixel(const Eigen::Vector2d& 
 }
 
 double CameraTruth::Vignetting(const Eigen::Vector2d& pixel) const {
-  const double rho2 = (pixel - vignetting_center_).squaredNorm() / (vignetting_radius_ * vignetting_radius_);
+  const double rho2 =
+      (pixel - vignetting_center_).squaredNorm() / (vignetting_radius_ * vignetting_radius_);
   return std::max(0.0, 1.0 + rho2 * (scene_.v2 + rho2 * (scene_.v4 + rho2 * scene_.v6)));
 }
 

@@ -59,12 +59,15 @@ std::vector<ScenePose> GeneratePoses(const Scene& scene, const std::string& wher
         const auto z = truth.PixelOfBoard(Eigen::Vector2d(k.x, k.y), top);
         ++total;
         visible = visible && z.has_value();
-        inside += z && z->x() >= g.margin_px && z->y() >= g.margin_px && z->x() <= c.width - 1 - g.margin_px &&
-                  z->y() <= c.height - 1 - g.margin_px;
+        inside += z && z->x() >= g.margin_px && z->y() >= g.margin_px &&
+                  z->x() <= c.width - 1 - g.margin_px && z->y() <= c.height - 1 - g.margin_px;
       }
       // Not seen edge-on: the line of sight to the board's centre within 70° of its normal.
-      const Eigen::Vector3d centre_camera = truth.translation() + truth.rotation() * Eigen::Vector3d(
-          0.5 * (board.x_values().front() + board.x_values().back()), 0.5 * (board.y_values().front() + board.y_values().back()), 0);
+      const Eigen::Vector3d centre_camera =
+          truth.translation() +
+          truth.rotation() *
+              Eigen::Vector3d(0.5 * (board.x_values().front() + board.x_values().back()),
+                              0.5 * (board.y_values().front() + board.y_values().back()), 0);
       const double facing = std::abs(centre_camera.normalized().dot(truth.rotation().col(2)));
       if (visible && facing > std::cos(70.0 * M_PI / 180.0) && inside >= g.in_view * total - 1e-9) {
         out.push_back(p);
@@ -72,7 +75,8 @@ std::vector<ScenePose> GeneratePoses(const Scene& scene, const std::string& wher
       }
     }
     if (!placed) {
-      throw InputError(where + ": view " + std::to_string(i) + " does not fit in the frame even at the centre and " +
+      throw InputError(where + ": view " + std::to_string(i) +
+                       " does not fit in the frame even at the centre and " +
                        std::to_string(distance) + " away; raise distance or lower max_tilt_deg");
     }
   }

@@ -28,10 +28,13 @@ void Require(bool ok, const std::string& message) {
 
 Scene ParseScene(const std::string& text, const std::string& source, const std::string& base_dir) {
   const Json j = json::Parse(text, source);
-  const Fields top(j, source,
-                   {"type", "target", "camera", "pose", "poses", "pose_generator", "levels", "repeats",
-                    "black_reflectance", "vignetting", "response", "noise", "blur_sigma", "bit_depth",
-                    "flats", "dark_frame", "shift_per_level", "supersample", "seed", "sigma", "cycles"});
+  const Fields top(j, source, {"type",       "target",          "camera",
+                               "pose",       "poses",           "pose_generator",
+                               "levels",     "repeats",         "black_reflectance",
+                               "vignetting", "response",        "noise",
+                               "blur_sigma", "bit_depth",       "flats",
+                               "dark_frame", "shift_per_level", "supersample",
+                               "seed",       "sigma",           "cycles"});
   Scene s;
   s.type = top.String("type", "camera");
   if (s.type == "paper_sensor") {
@@ -42,19 +45,22 @@ Scene ParseScene(const std::string& text, const std::string& source, const std::
     Require(s.paper_cycles >= 1 && s.paper_cycles <= 1000, top.Name("cycles") + " must be 1..1000");
     return s;
   }
-  Require(s.type == "camera", top.Name("type") + " must be \"camera\" or \"paper_sensor\", got '" + s.type + "'");
+  Require(s.type == "camera",
+          top.Name("type") + " must be \"camera\" or \"paper_sensor\", got '" + s.type + "'");
 
   Require(top.Has("target"), source + ": missing 'target' (a spec object or a file name)");
   if (top.Raw("target").is_string()) {
-    const std::filesystem::path p = std::filesystem::path(base_dir) / top.Raw("target").get<std::string>();
+    const std::filesystem::path p =
+        std::filesystem::path(base_dir) / top.Raw("target").get<std::string>();
     s.target = target::LoadTargetSpec(p.string());
   } else {
     s.target = target::ParseTargetSpec(top.Raw("target").dump(), top.Name("target"));
   }
 
   Require(top.Has("camera"), source + ": missing 'camera'");
-  const Fields cam(top.Raw("camera"), top.Name("camera"),
-                   {"width", "height", "fx", "fy", "cx", "cy", "model", "k1", "k2", "k3", "k4", "p1", "p2"});
+  const Fields cam(
+      top.Raw("camera"), top.Name("camera"),
+      {"width", "height", "fx", "fy", "cx", "cy", "model", "k1", "k2", "k3", "k4", "p1", "p2"});
   CameraModel& c = s.camera;
   c.width = cam.Integer("width", c.width, 8, kMaxSimulatedSide);
   c.height = cam.Integer("height", c.height, 8, kMaxSimulatedSide);
@@ -70,7 +76,8 @@ Scene ParseScene(const std::string& text, const std::string& source, const std::
   } else if (model == "kannala_brandt") {
     c.distortion = CameraModel::Distortion::kKannalaBrandt;
   } else {
-    throw InputError(cam.Name("model") + " must be pinhole, brown_conrady or kannala_brandt, got '" + model + "'");
+    throw InputError(cam.Name("model") +
+                     " must be pinhole, brown_conrady or kannala_brandt, got '" + model + "'");
   }
   c.k1 = cam.Number("k1", 0);
   c.k2 = cam.Number("k2", 0);
@@ -78,8 +85,9 @@ Scene ParseScene(const std::string& text, const std::string& source, const std::
   c.k4 = cam.Number("k4", 0);
   c.p1 = cam.Number("p1", 0);
   c.p2 = cam.Number("p2", 0);
-  Require(c.distortion == CameraModel::Distortion::kKannalaBrandt || c.k4 == 0,
-          cam.Name("k4") + " is a Kannala-Brandt coefficient; brown_conrady uses k1, k2, k3, p1, p2");
+  Require(
+      c.distortion == CameraModel::Distortion::kKannalaBrandt || c.k4 == 0,
+      cam.Name("k4") + " is a Kannala-Brandt coefficient; brown_conrady uses k1, k2, k3, p1, p2");
   Require(c.distortion != CameraModel::Distortion::kKannalaBrandt || (c.p1 == 0 && c.p2 == 0),
           cam.Name("p1") + "/p2 are Brown-Conrady coefficients; kannala_brandt uses k1..k4");
   c.Validate(top.Name("camera"));
@@ -91,7 +99,8 @@ Scene ParseScene(const std::string& text, const std::string& source, const std::
     if (pose.Has("rotation_deg")) {
       const auto r = pose.Numbers("rotation_deg", 3);
       p.rotation_deg = Eigen::Vector3d(r[0], r[1], r[2]);
-      for (double a : r) Require(std::abs(a) < 80, pose.Name("rotation_deg") + " angles must be within ±80 degrees");
+      for (double a : r)
+        Require(std::abs(a) < 80, pose.Name("rotation_deg") + " angles must be within ±80 degrees");
     }
     if (pose.Has("offset")) {
       const auto o = pose.Numbers("offset", 2);
@@ -100,7 +109,9 @@ Scene ParseScene(const std::string& text, const std::string& source, const std::
     Require(p.distance >= 0, pose.Name("distance") + " must be > 0 (or 0 for automatic)");
     return p;
   };
-  Require(static_cast<int>(top.Has("pose")) + static_cast<int>(top.Has("poses")) + static_cast<int>(top.Has("pose_generator")) <= 1,
+  Require(static_cast<int>(top.Has("pose")) + static_cast<int>(top.Has("poses")) +
+                  static_cast<int>(top.Has("pose_generator")) <=
+              1,
           source + ": give one of 'pose' (one view), 'poses' (a list) or 'pose_generator'");
   if (top.Has("pose")) {
     const ScenePose p = parse_pose(top.Raw("pose"), top.Name("pose"));
@@ -110,28 +121,36 @@ Scene ParseScene(const std::string& text, const std::string& source, const std::
   }
   if (top.Has("poses")) {
     const Json& list = top.Raw("poses");
-    Require(list.is_array() && !list.empty() && list.size() <= 1000, top.Name("poses") + " must be a list of 1 to 1000 poses");
-    for (size_t i = 0; i < list.size(); ++i) s.views.push_back(parse_pose(list[i], top.Name("poses") + "[" + std::to_string(i) + "]"));
+    Require(list.is_array() && !list.empty() && list.size() <= 1000,
+            top.Name("poses") + " must be a list of 1 to 1000 poses");
+    for (size_t i = 0; i < list.size(); ++i)
+      s.views.push_back(parse_pose(list[i], top.Name("poses") + "[" + std::to_string(i) + "]"));
   }
   if (top.Has("pose_generator")) {
-    const Fields g(top.Raw("pose_generator"), top.Name("pose_generator"),
-                   {"count", "distance", "max_tilt_deg", "max_roll_deg", "margin_px", "in_view", "seed"});
+    const Fields g(
+        top.Raw("pose_generator"), top.Name("pose_generator"),
+        {"count", "distance", "max_tilt_deg", "max_roll_deg", "margin_px", "in_view", "seed"});
     PoseGenerator& pg = s.generator;
     pg.count = g.Integer("count", 0);
     Require(pg.count >= 1 && pg.count <= 1000, g.Name("count") + " must be 1..1000");
-    Require(g.Has("distance"), g.Name("distance") + " is required: [nearest, farthest] distance of the board centre");
+    Require(g.Has("distance"),
+            g.Name("distance") + " is required: [nearest, farthest] distance of the board centre");
     const auto d = g.Numbers("distance", 2);
     pg.distance_min = d[0];
     pg.distance_max = d[1];
-    Require(pg.distance_min > 0 && pg.distance_max >= pg.distance_min, g.Name("distance") + " must be [min, max] with 0 < min <= max");
+    Require(pg.distance_min > 0 && pg.distance_max >= pg.distance_min,
+            g.Name("distance") + " must be [min, max] with 0 < min <= max");
     pg.max_tilt_deg = g.Number("max_tilt_deg", pg.max_tilt_deg);
-    Require(pg.max_tilt_deg >= 0 && pg.max_tilt_deg <= 75, g.Name("max_tilt_deg") + " must be 0..75");
+    Require(pg.max_tilt_deg >= 0 && pg.max_tilt_deg <= 75,
+            g.Name("max_tilt_deg") + " must be 0..75");
     pg.max_roll_deg = g.Number("max_roll_deg", pg.max_roll_deg);
-    Require(pg.max_roll_deg >= 0 && pg.max_roll_deg <= 75, g.Name("max_roll_deg") + " must be 0..75");
+    Require(pg.max_roll_deg >= 0 && pg.max_roll_deg <= 75,
+            g.Name("max_roll_deg") + " must be 0..75");
     pg.margin_px = g.Number("margin_px", pg.margin_px);
     Require(pg.margin_px >= 0, g.Name("margin_px") + " must be >= 0");
     pg.in_view = g.Number("in_view", pg.in_view);
-    Require(pg.in_view > 0 && pg.in_view <= 1, g.Name("in_view") + " must be in (0, 1]: the fraction of tag corners in view");
+    Require(pg.in_view > 0 && pg.in_view <= 1,
+            g.Name("in_view") + " must be in (0, 1]: the fraction of tag corners in view");
     const int seed = g.Integer("seed", 1);
     Require(seed >= 0, g.Name("seed") + " must be >= 0");
     pg.seed = static_cast<std::uint64_t>(seed);
@@ -139,11 +158,13 @@ Scene ParseScene(const std::string& text, const std::string& source, const std::
 
   if (top.Has("levels")) s.levels = top.Numbers("levels", 0);
   Require(!s.levels.empty(), top.Name("levels") + " must list at least one level");
-  for (double l : s.levels) Require(l > 0 && l <= 10, top.Name("levels") + " must be relative radiances in (0, 10]");
+  for (double l : s.levels)
+    Require(l > 0 && l <= 10, top.Name("levels") + " must be relative radiances in (0, 10]");
   s.repeats = top.Integer("repeats", s.repeats);
   Require(s.repeats >= 1 && s.repeats <= 100, top.Name("repeats") + " must be 1..100");
   s.black_reflectance = top.Number("black_reflectance", s.black_reflectance);
-  Require(s.black_reflectance >= 0 && s.black_reflectance < 1, top.Name("black_reflectance") + " must be in [0, 1)");
+  Require(s.black_reflectance >= 0 && s.black_reflectance < 1,
+          top.Name("black_reflectance") + " must be in [0, 1)");
 
   if (top.Has("vignetting")) {
     const Fields v(top.Raw("vignetting"), top.Name("vignetting"), {"v2", "v4", "v6", "center"});
@@ -170,17 +191,20 @@ Scene ParseScene(const std::string& text, const std::string& source, const std::
     s.dark = r.Number("dark", s.dark);
     s.saturation = r.Number("saturation", full);
     if (s.response == "polynomial") {
-      Require(r.Has("coefficients"), r.Name("coefficients") + " is required for a polynomial response");
+      Require(r.Has("coefficients"),
+              r.Name("coefficients") + " is required for a polynomial response");
       s.polynomial = r.Numbers("coefficients", 0);
       Require(!s.polynomial.empty(), r.Name("coefficients") + " must not be empty");
     } else {
-      Require(s.response == "gamma", r.Name("model") + " must be gamma or polynomial, got '" + s.response + "'");
+      Require(s.response == "gamma",
+              r.Name("model") + " must be gamma or polynomial, got '" + s.response + "'");
       Require(s.gamma > 0, r.Name("gamma") + " must be > 0");
     }
     Require(s.gain > 0, r.Name("gain") + " must be > 0");
     Require(s.dark >= 0 && s.dark < s.saturation, r.Name("dark") + " must be in [0, saturation)");
-    Require(s.saturation > 0 && s.saturation <= full,
-            r.Name("saturation") + " must be in (0, " + std::to_string(static_cast<int>(full)) + "]");
+    Require(
+        s.saturation > 0 && s.saturation <= full,
+        r.Name("saturation") + " must be in (0, " + std::to_string(static_cast<int>(full)) + "]");
   }
   if (top.Has("noise")) {
     const Fields n(top.Raw("noise"), top.Name("noise"), {"read", "electrons_per_dn", "seed"});
@@ -188,10 +212,12 @@ Scene ParseScene(const std::string& text, const std::string& source, const std::
     s.electrons_per_dn = n.Number("electrons_per_dn", 0);
     s.seed = static_cast<std::uint64_t>(n.Integer("seed", 1, 0));
     Require(s.read_noise >= 0, n.Name("read") + " must be >= 0");
-    Require(s.electrons_per_dn >= 0, n.Name("electrons_per_dn") + " must be >= 0 (0: no shot noise)");
+    Require(s.electrons_per_dn >= 0,
+            n.Name("electrons_per_dn") + " must be >= 0 (0: no shot noise)");
   }
   s.blur_sigma = top.Number("blur_sigma", 0);
-  Require(s.blur_sigma >= 0 && s.blur_sigma <= 20, top.Name("blur_sigma") + " must be in [0, 20] px");
+  Require(s.blur_sigma >= 0 && s.blur_sigma <= 20,
+          top.Name("blur_sigma") + " must be in [0, 20] px");
   s.flats = top.Boolean("flats", true);
   s.dark_frame = top.Boolean("dark_frame", true);
   if (top.Has("shift_per_level")) {

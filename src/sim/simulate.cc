@@ -1,9 +1,9 @@
 #include "orthocal/sim/simulate.h"
 
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <array>
 #include <map>
 
 #include <nlohmann/json.hpp>
@@ -60,8 +60,9 @@ SimulationOutput SimulatePaperSensor(const Scene& scene, const std::string& dire
   Json truth = {{"format", "orthocal-truth"},
                 {"version", 1},
                 {"type", "paper_sensor"},
-                {"model", "y1=(x1+0.36*x1*x2^2)*(1+0.1*x3); y2=(x2+0.36*x1^2*x2)*(1+0.1*x3); "
-                          "y3=x3*(1-0.18*(x1^2+x2^2))"},
+                {"model",
+                 "y1=(x1+0.36*x1*x2^2)*(1+0.1*x3); y2=(x2+0.36*x1^2*x2)*(1+0.1*x3); "
+                 "y3=x3*(1-0.18*(x1^2+x2^2))"},
                 {"sigma", scene.paper_sigma},
                 {"cycles", scene.paper_cycles},
                 {"seed", scene.seed},
@@ -86,8 +87,8 @@ double Jitter(int u, int v, int s, int axis) {
 
 }  // namespace
 
-cv::Mat RenderReflectance(const CameraTruth& truth, const target::BoardGeometry& board, double level,
-                          bool flat) {
+cv::Mat RenderReflectance(const CameraTruth& truth, const target::BoardGeometry& board,
+                          double level, bool flat) {
   const Scene& s = truth.scene();
   cv::Mat out(s.camera.height, s.camera.width, CV_64F);
   const int n = s.supersample;
@@ -120,7 +121,8 @@ cv::Mat ExposeImage(const CameraTruth& truth, const cv::Mat& reflectance, double
   const Scene& s = truth.scene();
   cv::Mat radiance = reflectance * level;
   if (s.blur_sigma > 0) {
-    cv::GaussianBlur(radiance, radiance, cv::Size(0, 0), s.blur_sigma, s.blur_sigma, cv::BORDER_REPLICATE);
+    cv::GaussianBlur(radiance, radiance, cv::Size(0, 0), s.blur_sigma, s.blur_sigma,
+                     cv::BORDER_REPLICATE);
   }
   const double full = s.bit_depth == 8 ? 255.0 : 65535.0;
   cv::Mat image(radiance.rows, radiance.cols, s.bit_depth == 8 ? CV_8U : CV_16U);
@@ -147,18 +149,28 @@ cv::Mat ExposeImage(const CameraTruth& truth, const cv::Mat& reflectance, double
 namespace {
 
 Json CameraJson(const CameraModel& c) {
-  return {{"width", c.width}, {"height", c.height}, {"fx", c.fx}, {"fy", c.fy}, {"cx", c.cx},
+  return {{"width", c.width},
+          {"height", c.height},
+          {"fx", c.fx},
+          {"fy", c.fy},
+          {"cx", c.cx},
           {"cy", c.cy},
-          {"model", c.distortion == CameraModel::Distortion::kNone ? "pinhole"
+          {"model", c.distortion == CameraModel::Distortion::kNone           ? "pinhole"
                     : c.distortion == CameraModel::Distortion::kBrownConrady ? "brown_conrady"
                                                                              : "kannala_brandt"},
-          {"k1", c.k1}, {"k2", c.k2}, {"k3", c.k3}, {"k4", c.k4}, {"p1", c.p1}, {"p2", c.p2}};
+          {"k1", c.k1},
+          {"k2", c.k2},
+          {"k3", c.k3},
+          {"k4", c.k4},
+          {"p1", c.p1},
+          {"p2", c.p2}};
 }
 
 Json PoseJson(const CameraTruth& truth) {
   const Eigen::Matrix3d& R = truth.rotation();
   const Eigen::Vector3d& t = truth.translation();
-  return {{"rotation", {{R(0, 0), R(0, 1), R(0, 2)}, {R(1, 0), R(1, 1), R(1, 2)}, {R(2, 0), R(2, 1), R(2, 2)}}},
+  return {{"rotation",
+           {{R(0, 0), R(0, 1), R(0, 2)}, {R(1, 0), R(1, 1), R(1, 2)}, {R(2, 0), R(2, 1), R(2, 2)}}},
           {"translation", {t.x(), t.y(), t.z()}}};
 }
 
@@ -170,7 +182,8 @@ SimulationOutput SimulateViews(const Scene& scene, const std::string& directory,
   const target::BoardGeometry board(scene.target);
   SimulationOutput out;
   Json captures = Json::array(), flats = Json::array(), views = Json::array();
-  const int per_view = static_cast<int>(scene.levels.size()) * (scene.repeats + (scene.flats ? 1 : 0));
+  const int per_view =
+      static_cast<int>(scene.levels.size()) * (scene.repeats + (scene.flats ? 1 : 0));
   const int total = static_cast<int>(scene.views.size()) * per_view + (scene.dark_frame ? 1 : 0);
   int index = 0;
   auto write = [&](const std::string& relative, const cv::Mat& image) {
@@ -190,27 +203,39 @@ SimulationOutput SimulateViews(const Scene& scene, const std::string& directory,
     cv::Mat shared_target, shared_flat;
     Json points = Json::array();
     for (double level : scene.levels) {
-      cv::Mat target = shifts || shared_target.empty() ? RenderReflectance(truth, board, level, false) : shared_target;
+      cv::Mat target = shifts || shared_target.empty()
+                           ? RenderReflectance(truth, board, level, false)
+                           : shared_target;
       if (!shifts) shared_target = target;
       for (int r = 0; r < scene.repeats; ++r) {
-        const std::string name = std::string("captures/") + prefix + "_level_" + LevelName(level) + "_" + std::to_string(r + 1) + ".png";
+        const std::string name = std::string("captures/") + prefix + "_level_" + LevelName(level) +
+                                 "_" + std::to_string(r + 1) + ".png";
         write(name, ExposeImage(truth, target, level, ImageSeed(scene.seed, index)));
         captures.push_back({{"image", name}, {"level", level}, {"pose", static_cast<int>(v)}});
       }
       if (scene.flats) {
-        cv::Mat flat = shifts || shared_flat.empty() ? RenderReflectance(truth, board, level, true) : shared_flat;
+        cv::Mat flat = shifts || shared_flat.empty() ? RenderReflectance(truth, board, level, true)
+                                                     : shared_flat;
         if (!shifts) shared_flat = flat;
-        const std::string name = std::string("flats/") + prefix + "_flat_" + LevelName(level) + ".png";
+        const std::string name =
+            std::string("flats/") + prefix + "_flat_" + LevelName(level) + ".png";
         write(name, ExposeImage(truth, flat, level, ImageSeed(scene.seed, index)));
         flats.push_back({{"image", name}, {"level", level}, {"pose", static_cast<int>(v)}});
       }
       for (const target::BoardCorner& corner : board.corners()) {
         const auto z = truth.Forward(Eigen::Vector3d(corner.x, corner.y, level));
         if (!z) continue;
-        const bool inside = z->x() >= -0.5 && z->y() >= -0.5 && z->x() <= c.width - 0.5 && z->y() <= c.height - 0.5;
-        points.push_back({{"tag_id", corner.tag_id}, {"corner", corner.corner}, {"board_x", corner.x},
-                          {"board_y", corner.y}, {"level", level}, {"pixel_x", z->x()}, {"pixel_y", z->y()},
-                          {"intensity", z->z()}, {"in_image", inside}});
+        const bool inside =
+            z->x() >= -0.5 && z->y() >= -0.5 && z->x() <= c.width - 0.5 && z->y() <= c.height - 0.5;
+        points.push_back({{"tag_id", corner.tag_id},
+                          {"corner", corner.corner},
+                          {"board_x", corner.x},
+                          {"board_y", corner.y},
+                          {"level", level},
+                          {"pixel_x", z->x()},
+                          {"pixel_y", z->y()},
+                          {"intensity", z->z()},
+                          {"in_image", inside}});
         ++out.points;
       }
     }
@@ -241,8 +266,9 @@ SimulationOutput SimulateViews(const Scene& scene, const std::string& directory,
       {"type", "camera"},
       {"pixel_convention", "OpenCV: (0,0) is the centre of the top-left pixel"},
       {"camera", CameraJson(c)},
-      {"intensity", "expected DN of a white board point: dark + gain * f(level * V(pixel)), before "
-                    "noise and quantisation"},
+      {"intensity",
+       "expected DN of a white board point: dark + gain * f(level * V(pixel)), before "
+       "noise and quantisation"},
       {"views", views}};
   out.truth = (fs::path(directory) / "truth.json").string();
   io::WriteFileAtomically(out.truth, truth_json.dump(1) + "\n");
@@ -255,7 +281,8 @@ SimulationOutput SimulateViews(const Scene& scene, const std::string& directory,
 std::string SimulateCorners(const Scene& scene, const std::string& directory, double sigma) {
   namespace fs = std::filesystem;
   if (scene.type != "camera") throw InputError("corners: only a camera scene has corners");
-  if (!(sigma >= 0) || !std::isfinite(sigma)) throw InputError("corner noise must be a finite number >= 0 px");
+  if (!(sigma >= 0) || !std::isfinite(sigma))
+    throw InputError("corner noise must be a finite number >= 0 px");
   const target::BoardGeometry board(scene.target);
   const CameraModel& c = scene.camera;
   GaussianNoise noise(ImageSeed(scene.seed, 1 << 20));
@@ -267,15 +294,18 @@ std::string SimulateCorners(const Scene& scene, const std::string& directory, do
     std::snprintf(prefix, sizeof prefix, "view_%02d_", v);
     for (double level : scene.levels) {
       for (int r = 0; r < scene.repeats; ++r) {
-        const std::string image = "captures/" + std::string(scene.views.empty() ? "" : prefix) + "level_" + LevelName(level) + "_" +
-                                  std::to_string(r + 1) + ".png";
-        for (int id = scene.target.first_id; id < scene.target.first_id + scene.target.tag_count(); ++id) {
+        const std::string image = "captures/" + std::string(scene.views.empty() ? "" : prefix) +
+                                  "level_" + LevelName(level) + "_" + std::to_string(r + 1) +
+                                  ".png";
+        for (int id = scene.target.first_id; id < scene.target.first_id + scene.target.tag_count();
+             ++id) {
           std::array<Eigen::Vector2d, 4> pixel;
           bool inside = true;
           for (int k = 0; k < 4 && inside; ++k) {
             const target::BoardCorner b = board.Corner(id, k);
             const auto z = truth.PixelOfBoard(Eigen::Vector2d(b.x, b.y), level);
-            inside = z && z->x() >= 2 && z->y() >= 2 && z->x() <= c.width - 3 && z->y() <= c.height - 3;
+            inside =
+                z && z->x() >= 2 && z->y() >= 2 && z->x() <= c.width - 3 && z->y() <= c.height - 3;
             if (inside) pixel[static_cast<size_t>(k)] = *z;
           }
           if (!inside) continue;
@@ -284,8 +314,8 @@ std::string SimulateCorners(const Scene& scene, const std::string& directory, do
             const double px = pixel[static_cast<size_t>(k)].x() + noise.Normal(0.0, sigma);
             const double py = pixel[static_cast<size_t>(k)].y() + noise.Normal(0.0, sigma);
             char line[320];
-            std::snprintf(line, sizeof line, "%s,%d,%.17g,%d,%d,%.17g,%.17g,0,%.17g,%.17g\n", image.c_str(), v, level, id, k, b.x,
-                          b.y, px, py);
+            std::snprintf(line, sizeof line, "%s,%d,%.17g,%d,%d,%.17g,%.17g,0,%.17g,%.17g\n",
+                          image.c_str(), v, level, id, k, b.x, b.y, px, py);
             csv += line;
           }
         }
@@ -306,8 +336,9 @@ SimulationOutput Simulate(const Scene& scene, const std::string& directory,
   const CameraTruth truth(scene);
   SimulationOutput out;
   Json captures = Json::array(), flats = Json::array();
-  const int total = static_cast<int>(scene.levels.size()) * (scene.repeats + (scene.flats ? 1 : 0)) +
-                    (scene.dark_frame ? 1 : 0);
+  const int total =
+      static_cast<int>(scene.levels.size()) * (scene.repeats + (scene.flats ? 1 : 0)) +
+      (scene.dark_frame ? 1 : 0);
   int index = 0;
   auto write = [&](const std::string& relative, const cv::Mat& image) {
     const std::string path = (fs::path(directory) / relative).string();
@@ -320,15 +351,18 @@ SimulationOutput Simulate(const Scene& scene, const std::string& directory,
   cv::Mat shared_target, shared_flat;
   for (double level : scene.levels) {
     // Without a brightness-dependent shift, one geometry serves every level.
-    cv::Mat target = shifts || shared_target.empty() ? RenderReflectance(truth, board, level, false) : shared_target;
+    cv::Mat target = shifts || shared_target.empty() ? RenderReflectance(truth, board, level, false)
+                                                     : shared_target;
     if (!shifts) shared_target = target;
     for (int r = 0; r < scene.repeats; ++r) {
-      const std::string name = "captures/level_" + LevelName(level) + "_" + std::to_string(r + 1) + ".png";
+      const std::string name =
+          "captures/level_" + LevelName(level) + "_" + std::to_string(r + 1) + ".png";
       write(name, ExposeImage(truth, target, level, ImageSeed(scene.seed, index)));
       captures.push_back({{"image", name}, {"level", level}});
     }
     if (scene.flats) {
-      cv::Mat flat = shifts || shared_flat.empty() ? RenderReflectance(truth, board, level, true) : shared_flat;
+      cv::Mat flat = shifts || shared_flat.empty() ? RenderReflectance(truth, board, level, true)
+                                                   : shared_flat;
       if (!shifts) shared_flat = flat;
       const std::string name = "flats/flat_" + LevelName(level) + ".png";
       write(name, ExposeImage(truth, flat, level, ImageSeed(scene.seed, index)));
@@ -356,7 +390,8 @@ SimulationOutput Simulate(const Scene& scene, const std::string& directory,
     for (const target::BoardCorner& corner : board.corners()) {
       const auto z = truth.Forward(Eigen::Vector3d(corner.x, corner.y, level));
       if (!z) continue;
-      const bool inside = z->x() >= -0.5 && z->y() >= -0.5 && z->x() <= c.width - 0.5 && z->y() <= c.height - 0.5;
+      const bool inside =
+          z->x() >= -0.5 && z->y() >= -0.5 && z->x() <= c.width - 0.5 && z->y() <= c.height - 0.5;
       points.push_back({{"tag_id", corner.tag_id},
                         {"corner", corner.corner},
                         {"board_x", corner.x},
@@ -376,8 +411,9 @@ SimulationOutput Simulate(const Scene& scene, const std::string& directory,
       {"pixel_convention", "OpenCV: (0,0) is the centre of the top-left pixel"},
       {"camera", CameraJson(c)},
       {"camera_from_board", PoseJson(truth)},
-      {"intensity", "expected DN of a white board point: dark + gain * f(level * V(pixel)), before "
-                    "noise and quantisation"},
+      {"intensity",
+       "expected DN of a white board point: dark + gain * f(level * V(pixel)), before "
+       "noise and quantisation"},
       {"points", points}};
   out.truth = (fs::path(directory) / "truth.json").string();
   io::WriteFileAtomically(out.truth, truth_json.dump(1) + "\n");

@@ -84,8 +84,10 @@ double BoardGeometry::Reflectance(double x, double y) const {
     }
   }
   // The nearest tag; its drawing may reach outside its square (reversed-border families).
-  const int col = std::clamp(static_cast<int>(std::floor((x - 0.5 * s) / p + 0.5)), 0, spec_.cols - 1);
-  const int row = std::clamp(static_cast<int>(std::floor((y - 0.5 * s) / p + 0.5)), 0, spec_.rows - 1);
+  const int col =
+      std::clamp(static_cast<int>(std::floor((x - 0.5 * s) / p + 0.5)), 0, spec_.cols - 1);
+  const int row =
+      std::clamp(static_cast<int>(std::floor((y - 0.5 * s) / p + 0.5)), 0, spec_.rows - 1);
   const TagCells& c = cells_[row * spec_.cols + col];
   const double cell = s / c.border_cells;
   // Cell coordinates with row 0 at the top of the upright tag, i.e. at high board y.

@@ -64,21 +64,27 @@ Page Layout(const BoardGeometry& board, const std::string& paper) {
   page.height_mm = board_h + 2 * margin + label_height;
   if (paper != "none") {
     double w = 0, h = 0;
-    if (paper == "A4") w = 210, h = 297;
-    else if (paper == "A3") w = 297, h = 420;
-    else if (paper == "letter") w = 215.9, h = 279.4;
-    else throw InputError("paper size '" + paper + "' unknown; use none, A4, A3 or letter");
+    if (paper == "A4")
+      w = 210, h = 297;
+    else if (paper == "A3")
+      w = 297, h = 420;
+    else if (paper == "letter")
+      w = 215.9, h = 279.4;
+    else
+      throw InputError("paper size '" + paper + "' unknown; use none, A4, A3 or letter");
     if (page.width_mm > w || page.height_mm > h) {
-      throw InputError("the target needs " + Format(page.width_mm) + " x " + Format(page.height_mm) +
-                       " mm with its margins and does not fit " + paper + " (" + Format(w) + " x " +
-                       Format(h) + " mm); use --paper none, a larger paper, or a smaller tag_size");
+      throw InputError("the target needs " + Format(page.width_mm) + " x " +
+                       Format(page.height_mm) + " mm with its margins and does not fit " + paper +
+                       " (" + Format(w) + " x " + Format(h) +
+                       " mm); use --paper none, a larger paper, or a smaller tag_size");
     }
     page.width_mm = w;
     page.height_mm = h;
   }
   // Board origin on the page: centred horizontally, the label strip below.
   const double ox = 0.5 * (page.width_mm - board_w) - board.min_x() * mm;
-  const double oy = label_height + 0.5 * (page.height_mm - label_height - board_h) - board.min_y() * mm;
+  const double oy =
+      label_height + 0.5 * (page.height_mm - label_height - board_h) - board.min_y() * mm;
   for (const BlackRectangle& r : board.BlackRectangles()) {
     page.rectangles.push_back({ox + r.x0 * mm, oy + r.y0 * mm, ox + r.x1 * mm, oy + r.y1 * mm});
   }
@@ -91,24 +97,29 @@ Page Layout(const BoardGeometry& board, const std::string& paper) {
   page.rectangles.push_back({bx + bar - 0.4, 3.0, bx + bar, 6.5});
   page.texts.push_back({bx, 8.0, 3.0,
                         "Print at 100 % (no fit-to-page): this bar must measure " + Format(bar) +
-                            " mm, each tag's black square " + Format(spec.tag_size * mm, 2) + " mm."});
-  page.texts.push_back({bx, 12.0, 3.0,
-                        "orthocal target: " + spec.family + " " + std::to_string(spec.rows) + " x " +
-                            std::to_string(spec.cols) + ", gap " + Format(spec.gap() * mm, 2) +
-                            " mm (spacing " + Format(spec.tag_spacing, 3) + "), border " +
-                            std::to_string(spec.border_bits) + " bit" +
-                            (spec.corner_squares ? ", corner squares" : "") + ", first id " +
-                            std::to_string(spec.first_id)});
+                            " mm, each tag's black square " + Format(spec.tag_size * mm, 2) +
+                            " mm."});
+  page.texts.push_back(
+      {bx, 12.0, 3.0,
+       "orthocal target: " + spec.family + " " + std::to_string(spec.rows) + " x " +
+           std::to_string(spec.cols) + ", gap " + Format(spec.gap() * mm, 2) + " mm (spacing " +
+           Format(spec.tag_spacing, 3) + "), border " + std::to_string(spec.border_bits) + " bit" +
+           (spec.corner_squares ? ", corner squares" : "") + ", first id " +
+           std::to_string(spec.first_id)});
   return page;
 }
 
 std::string EscapeXml(const std::string& s) {
   std::string out;
   for (char c : s) {
-    if (c == '&') out += "&amp;";
-    else if (c == '<') out += "&lt;";
-    else if (c == '>') out += "&gt;";
-    else out += c;
+    if (c == '&')
+      out += "&amp;";
+    else if (c == '<')
+      out += "&lt;";
+    else if (c == '>')
+      out += "&gt;";
+    else
+      out += c;
   }
   return out;
 }
@@ -129,7 +140,8 @@ double MillimetresPerUnit(const std::string& units) {
   if (units == "cm") return 10.0;
   if (units == "mm") return 1.0;
   if (units == "in") return 25.4;
-  throw InputError("units '" + units + "' have no physical size, so the target cannot be printed to "
+  throw InputError("units '" + units +
+                   "' have no physical size, so the target cannot be printed to "
                    "scale; give tag_size in m, cm, mm or in, or render a PNG with --px-per-unit");
 }
 
@@ -142,7 +154,8 @@ cv::Mat RenderTargetImage(const BoardGeometry& board, double px_per_unit, double
   const double h = board.max_y() - board.min_y() + 2 * margin;
   const long width = std::lround(w * px_per_unit), height = std::lround(h * px_per_unit);
   if (width < 8 || height < 8 || width * height > 400000000L) {
-    throw InputError("the target would be " + std::to_string(width) + " x " + std::to_string(height) +
+    throw InputError("the target would be " + std::to_string(width) + " x " +
+                     std::to_string(height) +
                      " px; choose a resolution that gives between 8 px and 20000 px per side");
   }
   return Rasterize(board, static_cast<int>(width), static_cast<int>(height), board.min_x() - margin,
@@ -155,7 +168,8 @@ cv::Mat RenderDisplayImage(const BoardGeometry& board, int width, int height, in
                      ": it must be between 16x16 and 16384x16384 pixels");
   }
   if (white_level < 1 || white_level > 255) {
-    throw InputError("white level must be an 8-bit code value 1..255, got " + std::to_string(white_level));
+    throw InputError("white level must be an 8-bit code value 1..255, got " +
+                     std::to_string(white_level));
   }
   const double margin = board.quiet_zone();
   const double w = board.max_x() - board.min_x() + 2 * margin;
@@ -206,8 +220,7 @@ std::string RenderTargetPdf(const BoardGeometry& board, const std::string& paper
   }
   const std::string stream = content.str();
   std::vector<std::string> objects = {
-      "<< /Type /Catalog /Pages 2 0 R >>",
-      "<< /Type /Pages /Kids [3 0 R] /Count 1 >>",
+      "<< /Type /Catalog /Pages 2 0 R >>", "<< /Type /Pages /Kids [3 0 R] /Count 1 >>",
       "<< /Type /Page /Parent 2 0 R /MediaBox [0 0 " + Format(page.width_mm * pt, 3) + " " +
           Format(page.height_mm * pt, 3) +
           "] /Contents 4 0 R /Resources << /Font << /F1 5 0 R >> >> >>",
@@ -226,8 +239,8 @@ std::string RenderTargetPdf(const BoardGeometry& board, const std::string& paper
     std::snprintf(line, sizeof(line), "%010zu 00000 n \n", offset);
     pdf += line;
   }
-  pdf += "trailer\n<< /Size " + std::to_string(objects.size() + 1) + " /Root 1 0 R >>\nstartxref\n" +
-         std::to_string(xref) + "\n%%EOF\n";
+  pdf += "trailer\n<< /Size " + std::to_string(objects.size() + 1) +
+         " /Root 1 0 R >>\nstartxref\n" + std::to_string(xref) + "\n%%EOF\n";
   return pdf;
 }
 

@@ -8,8 +8,8 @@
 #include <nlohmann/json.hpp>
 
 #include "orthocal/core/error.h"
-#include "orthocal/core/text_file.h"
 #include "orthocal/core/json_input.h"
+#include "orthocal/core/text_file.h"
 #include "orthocal/io/atomic_file.h"
 #include "orthocal/target/tag_family.h"
 
@@ -26,7 +26,8 @@ std::string Trim(const std::string& s) {
 }
 
 // Kalibr's target yaml is flat `key: value` lines; that is all this reads.
-std::map<std::string, std::string> ParseFlatYaml(const std::string& text, const std::string& source) {
+std::map<std::string, std::string> ParseFlatYaml(const std::string& text,
+                                                 const std::string& source) {
   std::map<std::string, std::string> out;
   std::istringstream in(text);
   std::string line;
@@ -49,7 +50,8 @@ std::map<std::string, std::string> ParseFlatYaml(const std::string& text, const 
     }
     const std::string key = Trim(line.substr(0, colon));
     if (!out.emplace(key, value).second) {
-      throw InputError(source + ": line " + std::to_string(number) + ": '" + key + "' is given twice; keep one");
+      throw InputError(source + ": line " + std::to_string(number) + ": '" + key +
+                       "' is given twice; keep one");
     }
   }
   return out;
@@ -60,17 +62,19 @@ double YamlNumber(const std::map<std::string, std::string>& y, const std::string
   const auto it = y.find(key);
   if (it == y.end()) throw InputError(source + ": missing '" + key + "'");
   const std::optional<double> v = ParseDecimal(it->second);
-  if (!v) throw InputError(source + ": '" + key + "' must be a finite decimal number, got '" + it->second + "'");
+  if (!v)
+    throw InputError(source + ": '" + key + "' must be a finite decimal number, got '" +
+                     it->second + "'");
   return *v;
 }
 
 // An integer field of the yaml: digits only, 1..limit.
-int YamlInteger(const std::map<std::string, std::string>& y, const std::string& key, const std::string& source,
-                int limit) {
+int YamlInteger(const std::map<std::string, std::string>& y, const std::string& key,
+                const std::string& source, int limit) {
   const double v = YamlNumber(y, key, source);
   if (v != std::floor(v) || v < 0 || v > limit) {
-    throw InputError(source + ": '" + key + "' must be a whole number from 0 to " + std::to_string(limit) + ", got '" +
-                     y.at(key) + "'");
+    throw InputError(source + ": '" + key + "' must be a whole number from 0 to " +
+                     std::to_string(limit) + ", got '" + y.at(key) + "'");
   }
   return static_cast<int>(v);
 }
@@ -83,16 +87,20 @@ TargetSpec FromKalibrYaml(const std::string& text, const std::string& source) {
     throw InputError(source + ": target_type '" + type->second +
                      "' is not supported; orthocal reads Kalibr 'aprilgrid' targets");
   }
-  const std::vector<std::string> known = {"target_type", "tagCols", "tagRows", "tagSize", "tagSpacing", "codeOffset",
-                                          "tag_cols", "tag_rows", "tag_size", "tag_spacing"};
+  const std::vector<std::string> known = {"target_type", "tagCols",    "tagRows",  "tagSize",
+                                          "tagSpacing",  "codeOffset", "tag_cols", "tag_rows",
+                                          "tag_size",    "tag_spacing"};
   for (const auto& [key, value] : y) {
     if (std::find(known.begin(), known.end(), key) != known.end()) continue;
     const std::string near = json::Nearest(key, known);
-    throw InputError(source + ": unknown key '" + key + "'" + (near.empty() ? "" : "; did you mean '" + near + "'?") +
-                     " (a Kalibr aprilgrid has target_type, tagCols, tagRows, tagSize, tagSpacing, codeOffset)");
+    throw InputError(
+        source + ": unknown key '" + key + "'" +
+        (near.empty() ? "" : "; did you mean '" + near + "'?") +
+        " (a Kalibr aprilgrid has target_type, tagCols, tagRows, tagSize, tagSpacing, codeOffset)");
   }
   auto name = [&](const char* a, const char* b) -> std::string {
-    if (y.count(a) && y.count(b)) throw InputError(source + ": both '" + a + "' and '" + b + "' are given; keep one");
+    if (y.count(a) && y.count(b))
+      throw InputError(source + ": both '" + a + "' and '" + b + "' are given; keep one");
     if (!y.count(a) && !y.count(b)) throw InputError(source + ": missing '" + a + "'");
     return y.count(a) ? a : b;
   };
@@ -132,8 +140,9 @@ TargetSpec ChessboardFromJson(const Json& j, const std::string& source) {
 TargetSpec FromJson(const Json& j, const std::string& source) {
   if (!j.is_object()) throw InputError(source + ": a target spec must be a JSON object");
   if (j.contains("type") && j.at("type") == "chessboard") return ChessboardFromJson(j, source);
-  const json::Object o(j, source, {"type", "family", "rows", "cols", "tag_size", "tag_spacing", "border_bits",
-                                   "corner_squares", "first_id", "units"});
+  const json::Object o(j, source,
+                       {"type", "family", "rows", "cols", "tag_size", "tag_spacing", "border_bits",
+                        "corner_squares", "first_id", "units"});
   for (const char* required : {"rows", "cols", "tag_size", "tag_spacing"}) o.Require(required);
   TargetSpec spec;
   spec.type = o.String("type", spec.type);
@@ -165,7 +174,9 @@ TargetSpec ParseTargetSpec(const std::string& text, const std::string& source) {
   return spec;
 }
 
-TargetSpec LoadTargetSpec(const std::string& path) { return ParseTargetSpec(io::ReadFile(path), path); }
+TargetSpec LoadTargetSpec(const std::string& path) {
+  return ParseTargetSpec(io::ReadFile(path), path);
+}
 
 namespace {
 
@@ -174,7 +185,8 @@ void ValidateUnits(const TargetSpec& spec, const std::string& source) {
   bool known_unit = false;
   for (const char* u : kUnits) known_unit = known_unit || spec.units == u;
   if (!known_unit) {
-    throw InputError(source + ": units '" + spec.units + "' unknown; use m, cm, mm, in, px or unit");
+    throw InputError(source + ": units '" + spec.units +
+                     "' unknown; use m, cm, mm, in, px or unit");
   }
 }
 
@@ -182,23 +194,29 @@ void ValidateUnits(const TargetSpec& spec, const std::string& source) {
 
 void Validate(const TargetSpec& spec, const std::string& source) {
   if (spec.type == "chessboard") {
-    if (spec.rows < 2 || spec.cols < 2 || spec.rows > kMaxTargetSide || spec.cols > kMaxTargetSide) {
-      throw InputError(source + ": a chessboard needs 2.." + std::to_string(kMaxTargetSide) + " inner corners each way (cols, rows), got " +
-                       std::to_string(spec.cols) + " x " + std::to_string(spec.rows));
+    if (spec.rows < 2 || spec.cols < 2 || spec.rows > kMaxTargetSide ||
+        spec.cols > kMaxTargetSide) {
+      throw InputError(source + ": a chessboard needs 2.." + std::to_string(kMaxTargetSide) +
+                       " inner corners each way (cols, rows), got " + std::to_string(spec.cols) +
+                       " x " + std::to_string(spec.rows));
     }
     if (!(std::isfinite(spec.square) && spec.square > 0)) {
-      throw InputError(source + ": square must be a positive length (the side of one square), got " +
+      throw InputError(source +
+                       ": square must be a positive length (the side of one square), got " +
                        std::to_string(spec.square));
     }
     if (spec.detector != "sb" && spec.detector != "classic") {
-      throw InputError(source + ": detector '" + spec.detector + "' unknown; use \"sb\" (findChessboardCornersSB) or "
-                       "\"classic\" (findChessboardCorners + cornerSubPix, as OpenCV's sample calibration)");
+      throw InputError(
+          source + ": detector '" + spec.detector +
+          "' unknown; use \"sb\" (findChessboardCornersSB) or "
+          "\"classic\" (findChessboardCorners + cornerSubPix, as OpenCV's sample calibration)");
     }
     ValidateUnits(spec, source);
     return;
   }
   if (spec.type != "aprilgrid") {
-    throw InputError(source + ": type '" + spec.type + "' is not supported; use \"aprilgrid\" or \"chessboard\"");
+    throw InputError(source + ": type '" + spec.type +
+                     "' is not supported; use \"aprilgrid\" or \"chessboard\"");
   }
   TagFamilyInfo family;
   try {
@@ -207,15 +225,16 @@ void Validate(const TargetSpec& spec, const std::string& source) {
     throw InputError(source + ": family: " + e.what());
   }
   if (spec.rows < 1 || spec.cols < 1 || spec.rows > kMaxTargetSide || spec.cols > kMaxTargetSide) {
-    throw InputError(source + ": rows and cols must be 1.." + std::to_string(kMaxTargetSide) + ", got " +
-                     std::to_string(spec.rows) + " x " + std::to_string(spec.cols));
+    throw InputError(source + ": rows and cols must be 1.." + std::to_string(kMaxTargetSide) +
+                     ", got " + std::to_string(spec.rows) + " x " + std::to_string(spec.cols));
   }
   if (!(std::isfinite(spec.tag_size) && spec.tag_size > 0)) {
     throw InputError(source + ": tag_size must be a positive length, got " +
                      std::to_string(spec.tag_size));
   }
   if (!(std::isfinite(spec.tag_spacing) && spec.tag_spacing > 0)) {
-    throw InputError(source + ": tag_spacing must be > 0 (the gap divided by tag_size, e.g. 0.3), got " +
+    throw InputError(source +
+                     ": tag_spacing must be > 0 (the gap divided by tag_size, e.g. 0.3), got " +
                      std::to_string(spec.tag_spacing));
   }
   if (spec.border_bits != 1 && spec.border_bits != 2) {
@@ -223,8 +242,10 @@ void Validate(const TargetSpec& spec, const std::string& source) {
                      std::to_string(spec.border_bits));
   }
   if (spec.border_bits == 2 && !family.classic()) {
-    throw InputError(source + ": border_bits 2 needs a classic family (tag36h11, tag36h10, tag25h9, "
-                     "tag16h5); " + spec.family + " has data outside its border");
+    throw InputError(source +
+                     ": border_bits 2 needs a classic family (tag36h11, tag36h10, tag25h9, "
+                     "tag16h5); " +
+                     spec.family + " has data outside its border");
   }
   if (!family.classic()) {
     if (spec.corner_squares) {
@@ -234,8 +255,9 @@ void Validate(const TargetSpec& spec, const std::string& source) {
     const double outside = (family.total_width - family.width_at_border) / 2.0;
     const double needed = 2.0 * outside / family.width_at_border;
     if (spec.tag_spacing < needed) {
-      throw InputError(source + ": tag_spacing " + std::to_string(spec.tag_spacing) + " is too small for " +
-                       spec.family + ", whose bits reach outside the border; use at least " +
+      throw InputError(source + ": tag_spacing " + std::to_string(spec.tag_spacing) +
+                       " is too small for " + spec.family +
+                       ", whose bits reach outside the border; use at least " +
                        std::to_string(needed));
     }
   }
@@ -244,8 +266,9 @@ void Validate(const TargetSpec& spec, const std::string& source) {
   }
   const long last = static_cast<long>(spec.first_id) + static_cast<long>(spec.rows) * spec.cols - 1;
   if (last >= family.codes) {
-    throw InputError(source + ": ids " + std::to_string(spec.first_id) + ".." + std::to_string(last) +
-                     " go beyond " + spec.family + "'s " + std::to_string(family.codes) +
+    throw InputError(source + ": ids " + std::to_string(spec.first_id) + ".." +
+                     std::to_string(last) + " go beyond " + spec.family + "'s " +
+                     std::to_string(family.codes) +
                      " tags; use fewer rows or cols, or a lower first_id");
   }
   ValidateUnits(spec, source);
@@ -257,8 +280,9 @@ std::string ToJson(const TargetSpec& spec) {
     return j.dump(2);
   }
   if (spec.type == "chessboard") {
-    const nlohmann::ordered_json j = {{"type", spec.type}, {"cols", spec.cols}, {"rows", spec.rows},
-                                      {"square", spec.square}, {"units", spec.units}, {"detector", spec.detector}};
+    const nlohmann::ordered_json j = {{"type", spec.type},   {"cols", spec.cols},
+                                      {"rows", spec.rows},   {"square", spec.square},
+                                      {"units", spec.units}, {"detector", spec.detector}};
     return j.dump(2);
   }
   nlohmann::ordered_json j = {{"type", spec.type},

@@ -1,7 +1,6 @@
 // The main job against the simulator's ground truth, on scenes no other test tunes against.
 #include "orthocal/calib/calibration.h"
 
-#include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <cmath>
@@ -10,6 +9,9 @@
 #include <memory>
 #include <string>
 
+#include <gtest/gtest.h>
+
+#include "calib/strong_barrel_scene.h"
 #include "orthocal/calib/calibration_file.h"
 #include "orthocal/core/error.h"
 #include "orthocal/detect/capture_manifest.h"
@@ -18,7 +20,6 @@
 #include "orthocal/sim/ground_truth.h"
 #include "orthocal/sim/scene.h"
 #include "orthocal/sim/simulate.h"
-#include "calib/strong_barrel_scene.h"
 #include "support/plane_truth.h"
 
 namespace orthocal::calib {
@@ -42,7 +43,9 @@ Simulated SimulateAndDetect(const std::string& scene_text, const std::string& na
 
 class StrongBarrel : public ::testing::Test {
  protected:
-  static void SetUpTestSuite() { data_ = new Simulated(SimulateAndDetect(StrongBarrelScene(true, true), "barrel")); }
+  static void SetUpTestSuite() {
+    data_ = new Simulated(SimulateAndDetect(StrongBarrelScene(true, true), "barrel"));
+  }
   static void TearDownTestSuite() {
     delete data_;
     data_ = nullptr;
@@ -57,15 +60,18 @@ TEST_F(StrongBarrel, GeometryAndBrightnessMeetTheTargets) {
   ASSERT_TRUE(m.has_level_inverse());
   const Errors at_levels = Measure(m, *data_->truth, cal.levels);
   const Errors between = Measure(m, *data_->truth, {0.35, 0.45, 0.65, 0.9});
-  std::printf("forward %.4f px, round trip %.4f px; brightness at the levels %.3f %% RMS (max %.3f %%), "
-              "between them %.3f %% RMS (max %.3f %%)\n",
-              at_levels.forward_rms, at_levels.round_trip_rms, 100 * at_levels.brightness_rms,
-              100 * at_levels.brightness_max, 100 * between.brightness_rms, 100 * between.brightness_max);
+  std::printf(
+      "forward %.4f px, round trip %.4f px; brightness at the levels %.3f %% RMS (max %.3f %%), "
+      "between them %.3f %% RMS (max %.3f %%)\n",
+      at_levels.forward_rms, at_levels.round_trip_rms, 100 * at_levels.brightness_rms,
+      100 * at_levels.brightness_max, 100 * between.brightness_rms, 100 * between.brightness_max);
   for (const FittedComponent& c : cal.forward) {
-    std::printf("  forward %s degrees %d,%d,%d LOO %.4g\n", c.name.c_str(), c.degrees[0], c.degrees[1], c.degrees[2], c.loo_rms);
+    std::printf("  forward %s degrees %d,%d,%d LOO %.4g\n", c.name.c_str(), c.degrees[0],
+                c.degrees[1], c.degrees[2], c.loo_rms);
   }
   for (const FittedComponent& c : cal.inverse) {
-    std::printf("  inverse %s degrees %d,%d,%d LOO %.4g\n", c.name.c_str(), c.degrees[0], c.degrees[1], c.degrees[2], c.loo_rms);
+    std::printf("  inverse %s degrees %d,%d,%d LOO %.4g\n", c.name.c_str(), c.degrees[0],
+                c.degrees[1], c.degrees[2], c.loo_rms);
   }
   // Issue 5's targets.
   EXPECT_LE(at_levels.forward_rms, 0.05);
@@ -76,7 +82,8 @@ TEST_F(StrongBarrel, GeometryAndBrightnessMeetTheTargets) {
 
 TEST_F(StrongBarrel, TheFileEvaluatesExactlyAsTheFits) {
   const Calibration cal = Calibrate(data_->detections);
-  const fs::path path = fs::temp_directory_path() / ("orthocal_calib_roundtrip_" + std::to_string(::getpid()) + ".json");
+  const fs::path path = fs::temp_directory_path() /
+                        ("orthocal_calib_roundtrip_" + std::to_string(::getpid()) + ".json");
   {
     std::FILE* f = std::fopen(path.c_str(), "w");
     const std::string text = ToJson(cal);
@@ -154,8 +161,8 @@ TEST_F(StrongBarrel, AMisplacedCornerIsReportedAndExcluded) {
   const Calibration cal = Calibrate(d);
   bool found = false;
   for (const Outlier& o : cal.outliers) {
-    found = found || (o.component == "pixel_x" && o.tag_id == bad.tag_id && o.corner == bad.corner &&
-                      o.image == d.captures[1].image);
+    found = found || (o.component == "pixel_x" && o.tag_id == bad.tag_id &&
+                      o.corner == bad.corner && o.image == d.captures[1].image);
   }
   EXPECT_TRUE(found);
   // Excluded, the fit is as good as without the fault.
@@ -173,8 +180,8 @@ TEST(Calibration, WithoutFlatsTheWhiteGapsGiveTheBrightness) {
   const CalibrationModel m = ModelOf(cal);
   ASSERT_TRUE(m.has_level_inverse());
   const Errors e = Measure(m, *s.truth, cal.levels);
-  std::printf("without flats: forward %.4f px, brightness %.3f %% RMS (max %.3f %%)\n", e.forward_rms,
-              100 * e.brightness_rms, 100 * e.brightness_max);
+  std::printf("without flats: forward %.4f px, brightness %.3f %% RMS (max %.3f %%)\n",
+              e.forward_rms, 100 * e.brightness_rms, 100 * e.brightness_max);
   EXPECT_LE(e.forward_rms, 0.05);
   // Measured 1.1 % RMS: the gaps sit between the corners, with blur from the tags beside them.
   EXPECT_LE(e.brightness_rms, 0.03);
@@ -196,9 +203,12 @@ TEST(Calibration, LeaveOneTagOutPicksDegreesNearlyAsGoodAsTheBest) {
     if (e < best) best = e, best_degree = d;
   }
   const double chosen = Measure(ModelOf(automatic), *s.truth, {1.0}).forward_rms;
-  std::printf("auto chose %s / %s: truth error %.4f px; the best diagonal tensor degree by the truth is %d (%.4f px)\n",
-              DegreesLabel(automatic.forward[0].degrees, automatic.forward[0].board_total).c_str(),
-              DegreesLabel(automatic.forward[1].degrees, automatic.forward[1].board_total).c_str(), chosen, best_degree, best);
+  std::printf(
+      "auto chose %s / %s: truth error %.4f px; the best diagonal tensor degree by the truth is %d "
+      "(%.4f px)\n",
+      DegreesLabel(automatic.forward[0].degrees, automatic.forward[0].board_total).c_str(),
+      DegreesLabel(automatic.forward[1].degrees, automatic.forward[1].board_total).c_str(), chosen,
+      best_degree, best);
   EXPECT_LE(chosen, 1.2 * best);
 }
 
@@ -223,21 +233,25 @@ TEST(RealImages, EuRoCCalibratesToTheTarget) {
   if (!root) GTEST_SKIP() << "ORTHOCAL_REALDATA is not set; skipping EuRoC.png";
   const fs::path image = fs::path(root) / "aprilgrid-rs" / "EuRoC.png";
   if (!fs::exists(image)) GTEST_SKIP() << image << " is missing";
-  const fs::path manifest = fs::temp_directory_path() / ("orthocal_euroc_" + std::to_string(::getpid()) + ".json");
+  const fs::path manifest =
+      fs::temp_directory_path() / ("orthocal_euroc_" + std::to_string(::getpid()) + ".json");
   {
     std::FILE* f = std::fopen(manifest.c_str(), "w");
-    std::fprintf(f, R"({"target": {"type": "aprilgrid", "rows": 6, "cols": 6, "tag_size": 0.088, "tag_spacing": 0.3,
+    std::fprintf(
+        f,
+        R"({"target": {"type": "aprilgrid", "rows": 6, "cols": 6, "tag_size": 0.088, "tag_spacing": 0.3,
                   "border_bits": 2, "corner_squares": true}, "captures": [{"image": "%s"}]})",
-                 image.c_str());
+        image.c_str());
     std::fclose(f);
   }
-  const detect::ManifestDetection d = detect::DetectManifest(detect::LoadManifest(manifest.string()));
+  const detect::ManifestDetection d =
+      detect::DetectManifest(detect::LoadManifest(manifest.string()));
   fs::remove(manifest);
   const Calibration cal = Calibrate(d);
   const double lx = cal.forward[0].loo_rms, ly = cal.forward[1].loo_rms;
   const double geometric = std::sqrt(lx * lx + ly * ly);
-  std::printf("EuRoC.png: %d corners; LOO RMS pixel_x %.4f, pixel_y %.4f, as a distance %.4f px\n", cal.corner_points, lx,
-              ly, geometric);
+  std::printf("EuRoC.png: %d corners; LOO RMS pixel_x %.4f, pixel_y %.4f, as a distance %.4f px\n",
+              cal.corner_points, lx, ly, geometric);
   EXPECT_EQ(cal.corner_points, 144);
   EXPECT_LE(geometric, 0.12);
 }

@@ -10,7 +10,6 @@
 //
 // Occlusion is the exception: the tags are named and none is detected under the card, but the
 // error is about 3 × the clean fit's (see the test), which the closing note of issue 14 reports.
-#include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -24,10 +23,12 @@
 #include <string>
 #include <tuple>
 
+#include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "calib/strong_barrel_scene.h"
 #include "orthocal/calib/calibration.h"
 #include "orthocal/core/error.h"
 #include "orthocal/core/text_file.h"
@@ -36,7 +37,6 @@
 #include "orthocal/io/image_io.h"
 #include "orthocal/sim/scene.h"
 #include "orthocal/sim/simulate.h"
-#include "calib/strong_barrel_scene.h"
 #include "support/plane_truth.h"
 
 namespace orthocal::calib {
@@ -57,7 +57,8 @@ struct Set {
 };
 
 fs::path Scratch(const std::string& name) {
-  const fs::path p = fs::path(::testing::TempDir()) / ("orthocal_degraded_" + name + "_" + std::to_string(getpid()));
+  const fs::path p = fs::path(::testing::TempDir()) /
+                     ("orthocal_degraded_" + name + "_" + std::to_string(getpid()));
   fs::create_directories(p);
   return p;
 }
@@ -88,19 +89,24 @@ const Set& GetSet(const std::string& name) {
     s.manifest = detect::LoadManifest(manifest);
     s.clean = detect::DetectManifest(s.manifest);
     const Calibration cal = Calibrate(s.clean);
-    EXPECT_TRUE(cal.excluded_captures.empty()) << name << ": " << cal.excluded_captures.front().reason;
+    EXPECT_TRUE(cal.excluded_captures.empty())
+        << name << ": " << cal.excluded_captures.front().reason;
     s.clean_errors = MeasureAt(cal, s);
-    std::printf("%s clean: forward %.4f px, round trip %.4f px, brightness %.3f %% RMS\n", name.c_str(),
-                s.clean_errors.forward_rms, s.clean_errors.round_trip_rms, 100 * s.clean_errors.brightness_rms);
+    std::printf("%s clean: forward %.4f px, round trip %.4f px, brightness %.3f %% RMS\n",
+                name.c_str(), s.clean_errors.forward_rms, s.clean_errors.round_trip_rms,
+                100 * s.clean_errors.brightness_rms);
   }
   return *slot;
 }
 
 // The fault's fit against the clean one: at most 1.2 × its errors.
 void ExpectNearlyClean(const Errors& e, const Errors& clean, const std::string& what) {
-  std::printf("%s: forward %.4f px (%.2f x clean), round trip %.4f px, brightness %.3f %% RMS (%.2f x clean)\n", what.c_str(),
-              e.forward_rms, e.forward_rms / clean.forward_rms, e.round_trip_rms, 100 * e.brightness_rms,
-              clean.brightness_rms > 0 ? e.brightness_rms / clean.brightness_rms : 0.0);
+  std::printf(
+      "%s: forward %.4f px (%.2f x clean), round trip %.4f px, brightness %.3f %% RMS (%.2f x "
+      "clean)\n",
+      what.c_str(), e.forward_rms, e.forward_rms / clean.forward_rms, e.round_trip_rms,
+      100 * e.brightness_rms,
+      clean.brightness_rms > 0 ? e.brightness_rms / clean.brightness_rms : 0.0);
   EXPECT_LE(e.forward_rms, 1.2 * clean.forward_rms) << what;
   EXPECT_LE(e.round_trip_rms, 1.2 * clean.round_trip_rms) << what;
   EXPECT_LE(e.brightness_rms, 1.2 * clean.brightness_rms) << what;
@@ -113,7 +119,8 @@ TEST_P(Degraded, DisplacedCornersAreExcluded) {
   detect::ManifestDetection d = s.clean;
   std::vector<std::pair<int, int>> all;  // (capture, corner index)
   for (size_t c = 0; c < d.captures.size(); ++c) {
-    for (size_t k = 0; k < d.captures[c].detection.corners.size(); ++k) all.push_back({static_cast<int>(c), static_cast<int>(k)});
+    for (size_t k = 0; k < d.captures[c].detection.corners.size(); ++k)
+      all.push_back({static_cast<int>(c), static_cast<int>(k)});
   }
   std::mt19937 rng(14);
   std::shuffle(all.begin(), all.end(), rng);
@@ -133,8 +140,10 @@ TEST_P(Degraded, DisplacedCornersAreExcluded) {
   for (const Outlier& o : cal.outliers) flagged.insert({o.image, o.tag_id, o.corner});
   int found = 0;
   for (const auto& x : displaced) found += flagged.count(x) ? 1 : 0;
-  std::printf("%s: %zu of %zu observations displaced, %d of them excluded as outliers, %zu outliers in all\n",
-              s.name.c_str(), displaced.size(), all.size(), found, flagged.size());
+  std::printf(
+      "%s: %zu of %zu observations displaced, %d of them excluded as outliers, %zu outliers in "
+      "all\n",
+      s.name.c_str(), displaced.size(), all.size(), found, flagged.size());
   EXPECT_EQ(found, static_cast<int>(displaced.size()));
   ExpectNearlyClean(MeasureAt(cal, s), s.clean_errors, s.name + " with displaced corners");
 }
@@ -142,10 +151,13 @@ TEST_P(Degraded, DisplacedCornersAreExcluded) {
 TEST_P(Degraded, OccludedTagsAreNamedAndTheRestCalibrates) {
   const Set& s = GetSet(GetParam());
   std::vector<int> ids;
-  for (int id = s.manifest.target.first_id; id < s.manifest.target.first_id + s.manifest.target.tag_count(); ++id) ids.push_back(id);
+  for (int id = s.manifest.target.first_id;
+       id < s.manifest.target.first_id + s.manifest.target.tag_count(); ++id)
+    ids.push_back(id);
   std::mt19937 rng(20);
   std::shuffle(ids.begin(), ids.end(), rng);
-  const std::set<int> hidden(ids.begin(), ids.begin() + static_cast<std::ptrdiff_t>(std::lround(0.2 * ids.size())));
+  const std::set<int> hidden(
+      ids.begin(), ids.begin() + static_cast<std::ptrdiff_t>(std::lround(0.2 * ids.size())));
   const fs::path dir = Scratch(s.name + "_occluded");
   detect::CaptureManifest m = s.manifest;
   for (size_t c = 0; c < m.captures.size(); ++c) {
@@ -168,12 +180,14 @@ TEST_P(Degraded, OccludedTagsAreNamedAndTheRestCalibrates) {
   }
   const detect::ManifestDetection d = detect::DetectManifest(m);
   for (const detect::CaptureDetection& c : d.captures) {
-    for (const detect::DetectedCorner& k : c.detection.corners) EXPECT_FALSE(hidden.count(k.tag_id)) << c.image << " tag " << k.tag_id;
+    for (const detect::DetectedCorner& k : c.detection.corners)
+      EXPECT_FALSE(hidden.count(k.tag_id)) << c.image << " tag " << k.tag_id;
   }
   const Calibration cal = Calibrate(d);
   bool named = false;
   for (const std::string& n : cal.notes) {
-    named = named || n.find(std::to_string(hidden.size()) + " of " + std::to_string(ids.size()) + " tags are in no capture") == 0;
+    named = named || n.find(std::to_string(hidden.size()) + " of " + std::to_string(ids.size()) +
+                            " tags are in no capture") == 0;
   }
   EXPECT_TRUE(named) << "no note names the occluded tags";
   // Where the error is: at the corners of the tags seen and of those hidden. The card reaches
@@ -195,13 +209,17 @@ TEST_P(Degraded, OccludedTagsAreNamedAndTheRestCalibrates) {
         ++n;
       }
     }
-    std::printf("%s, corners of the tags %s: forward %.4f px, clean fit %.4f px\n", s.name.c_str(), in_hole ? "hidden" : "seen",
-                std::sqrt(e2 / n), std::sqrt(c2 / n));
+    std::printf("%s, corners of the tags %s: forward %.4f px, clean fit %.4f px\n", s.name.c_str(),
+                in_hole ? "hidden" : "seen", std::sqrt(e2 / n), std::sqrt(c2 / n));
   }
   const Errors e = MeasureAt(cal, s);
-  std::printf("%s with %zu tags occluded: forward %.4f px (%.2f x clean), round trip %.4f px, brightness %.3f %% RMS (%.2f x clean), "
-              "%zu outliers\n", s.name.c_str(), hidden.size(), e.forward_rms, e.forward_rms / s.clean_errors.forward_rms,
-              e.round_trip_rms, 100 * e.brightness_rms, e.brightness_rms / s.clean_errors.brightness_rms, cal.outliers.size());
+  std::printf(
+      "%s with %zu tags occluded: forward %.4f px (%.2f x clean), round trip %.4f px, brightness "
+      "%.3f %% RMS (%.2f x clean), "
+      "%zu outliers\n",
+      s.name.c_str(), hidden.size(), e.forward_rms, e.forward_rms / s.clean_errors.forward_rms,
+      e.round_trip_rms, 100 * e.brightness_rms, e.brightness_rms / s.clean_errors.brightness_rms,
+      cal.outliers.size());
   EXPECT_LE(e.forward_rms, std::min(4.0 * s.clean_errors.forward_rms, 0.06));
   EXPECT_LE(e.round_trip_rms, std::min(4.0 * s.clean_errors.round_trip_rms, 0.06));
   EXPECT_LE(e.brightness_rms, 1.2 * s.clean_errors.brightness_rms);
@@ -211,14 +229,16 @@ TEST_P(Degraded, OccludedTagsAreNamedAndTheRestCalibrates) {
 detect::ManifestImage CaptureFromAnotherPose(const Set& s, double level) {
   Json scene = Json::parse(s.scene_text);
   Json& rotation = scene["pose"]["rotation_deg"];
-  for (size_t i = 0; i < rotation.size(); ++i) rotation[i] = rotation[i].get<double>() + (i == 2 ? 6.0 : -5.0);
+  for (size_t i = 0; i < rotation.size(); ++i)
+    rotation[i] = rotation[i].get<double>() + (i == 2 ? 6.0 : -5.0);
   scene["levels"] = {level};
   scene["repeats"] = 1;
   scene["flats"] = false;
   scene["dark_frame"] = false;
   const fs::path dir = Scratch(s.name + "_other_pose");
   sim::Simulate(sim::ParseScene(scene.dump(), "other pose", "."), (dir / "sim").string());
-  detect::ManifestImage image = detect::LoadManifest((dir / "sim" / "manifest.json").string()).captures.at(0);
+  detect::ManifestImage image =
+      detect::LoadManifest((dir / "sim" / "manifest.json").string()).captures.at(0);
   image.name = "other_pose.png";
   image.level = level;
   return image;
@@ -231,22 +251,27 @@ TEST_P(Degraded, ACaptureFromAnotherPoseIsExcluded) {
   const Calibration cal = Calibrate(detect::DetectManifest(m));
   ASSERT_EQ(cal.excluded_captures.size(), 1u);
   EXPECT_EQ(cal.excluded_captures[0].image, "other_pose.png");
-  std::printf("%s: %s excluded: %s\n", s.name.c_str(), cal.excluded_captures[0].image.c_str(), cal.excluded_captures[0].reason.c_str());
-  ExpectNearlyClean(MeasureAt(cal, s), s.clean_errors, s.name + " with a capture from another pose");
+  std::printf("%s: %s excluded: %s\n", s.name.c_str(), cal.excluded_captures[0].image.c_str(),
+              cal.excluded_captures[0].reason.c_str());
+  ExpectNearlyClean(MeasureAt(cal, s), s.clean_errors,
+                    s.name + " with a capture from another pose");
 }
 
 TEST_P(Degraded, ACaptureAtAWrongLevelIsExcludedOrRefused) {
   const Set& s = GetSet(GetParam());
   // Labelled with the top level: beside the top level's own capture(s), it reads too dark.
   detect::CaptureManifest m = s.manifest;
-  const double top = std::max_element(m.captures.begin(), m.captures.end(), [](auto& a, auto& b) { return a.level < b.level; })->level;
+  const double top = std::max_element(m.captures.begin(), m.captures.end(), [](auto& a, auto& b) {
+                       return a.level < b.level;
+                     })->level;
   detect::ManifestImage& wrong = m.captures[1];
   ASSERT_LT(wrong.level, top);
   wrong.level = top;
   const Calibration cal = Calibrate(detect::DetectManifest(m));
   ASSERT_EQ(cal.excluded_captures.size(), 1u);
   EXPECT_EQ(cal.excluded_captures[0].image, wrong.name);
-  std::printf("%s: %s excluded: %s\n", s.name.c_str(), wrong.name.c_str(), cal.excluded_captures[0].reason.c_str());
+  std::printf("%s: %s excluded: %s\n", s.name.c_str(), wrong.name.c_str(),
+              cal.excluded_captures[0].reason.c_str());
   ExpectNearlyClean(MeasureAt(cal, s), s.clean_errors, s.name + " with a capture at a wrong level");
 
   // Labelled with a level between two others, where the data cannot say which capture is wrong
@@ -267,7 +292,8 @@ TEST_P(Degraded, ACaptureAtAWrongLevelIsExcludedOrRefused) {
 TEST_P(Degraded, ASaturatedFlatLeavesItsLevelOutOfTheIntensityFit) {
   const Set& s = GetSet(GetParam());
   detect::CaptureManifest m = s.manifest;
-  auto flat = std::max_element(m.flats.begin(), m.flats.end(), [](auto& a, auto& b) { return a.level < b.level; });
+  auto flat = std::max_element(m.flats.begin(), m.flats.end(),
+                               [](auto& a, auto& b) { return a.level < b.level; });
   ASSERT_NE(flat, m.flats.end());
   // Overexposed: 1.6 × the exposure, clipped at full scale.
   cv::Mat image = io::ReadImage(flat->path);
@@ -278,7 +304,8 @@ TEST_P(Degraded, ASaturatedFlatLeavesItsLevelOutOfTheIntensityFit) {
   const double level = flat->level;
   const Calibration cal = Calibrate(detect::DetectManifest(m));
   bool noted = false;
-  for (const std::string& n : cal.notes) noted = noted || n.find("is saturated") != std::string::npos;
+  for (const std::string& n : cal.notes)
+    noted = noted || n.find("is saturated") != std::string::npos;
   EXPECT_TRUE(noted) << "the saturated flat passed silently";
   // Against the clean fit at the levels whose flats are good; the geometry everywhere.
   std::vector<double> good;
@@ -293,7 +320,9 @@ TEST_P(Degraded, ASaturatedFlatLeavesItsLevelOutOfTheIntensityFit) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Sets, Degraded, ::testing::Values("demo", "barrel"),
-                         [](const ::testing::TestParamInfo<std::string>& i) { return i.param == "demo" ? "Demo" : "RenderedScene"; });
+                         [](const ::testing::TestParamInfo<std::string>& i) {
+                           return i.param == "demo" ? "Demo" : "RenderedScene";
+                         });
 
 }  // namespace
 }  // namespace orthocal::calib

@@ -33,8 +33,10 @@ sim::Scene OnePose(double distance) {
                "tag_size": 0.088, "tag_spacing": 0.3, "border_bits": 2, "corner_squares": true},
     "camera": {"width": 800, "height": 640, "fx": 300.0, "fy": 300.5, "cx": 401.3, "cy": 318.2,
                "model": "kannala_brandt", "k1": 0.02, "k2": -0.01, "k3": 0.004, "k4": -0.001},
-    "pose": {"distance": )" + std::to_string(distance) + R"(, "rotation_deg": [8.0, -10.0, 2.0], "offset": [0.0, 0.0]},
-    "levels": [0.3, 0.6, 1.0]})", "one_pose", ".");
+    "pose": {"distance": )" + std::to_string(distance) +
+                             R"(, "rotation_deg": [8.0, -10.0, 2.0], "offset": [0.0, 0.0]},
+    "levels": [0.3, 0.6, 1.0]})",
+                         "one_pose", ".");
 }
 
 sim::Scene Views(double max_tilt_deg, int seed) {
@@ -55,8 +57,8 @@ TEST(QualityVerdict, ABoardOverAThirdOfTheFrameIsFlaggedAndAFullOneIsNot) {
   const QualityCheck& full = Check(near_verdict, "coverage");
   EXPECT_GT(full.value, 0.5);
   EXPECT_EQ(full.status, "pass") << full.detail;
-  std::printf("coverage: %.3f at 0.40 m (%s), %.3f at 0.25 m (%s)\n", c.value, c.status.c_str(), full.value,
-              full.status.c_str());
+  std::printf("coverage: %.3f at 0.40 m (%s), %.3f at 0.25 m (%s)\n", c.value, c.status.c_str(),
+              full.value, full.status.c_str());
 }
 
 // The issue's case: two captures of different true brightness entered with no level (both at
@@ -96,20 +98,23 @@ camera::CameraCalibrationOptions Pinhole() {
 }
 
 TEST(QualityVerdict, ViewsOfOneTiltAreFlaggedAndTiltedOnesPass) {
-  const model::CameraModel flat = camera::CalibrateCamera(TruthDetections(Views(2.0, 11), 0.05, 5), Pinhole()).model;
+  const model::CameraModel flat =
+      camera::CalibrateCamera(TruthDetections(Views(2.0, 11), 0.05, 5), Pinhole()).model;
   const Verdict one = CameraVerdict(flat);
   const QualityCheck& t = Check(one, "tilt");
   EXPECT_LT(t.value, 10.0);
   EXPECT_EQ(t.status, "fail") << t.detail;
   EXPECT_EQ(one.status, "fail");
   std::printf("tilt: %.2f deg with tilts up to 2 deg (%s)\n", t.value, t.status.c_str());
-  const model::CameraModel tilted = camera::CalibrateCamera(TruthDetections(Views(45.0, 12), 0.05, 6), Pinhole()).model;
+  const model::CameraModel tilted =
+      camera::CalibrateCamera(TruthDetections(Views(45.0, 12), 0.05, 6), Pinhole()).model;
   const Verdict good = CameraVerdict(tilted);
   EXPECT_EQ(Check(good, "tilt").status, "pass") << Check(good, "tilt").detail;
   EXPECT_EQ(Check(good, "views").status, "pass");
   EXPECT_EQ(Check(good, "held_out").status, "pass") << Check(good, "held_out").detail;
   EXPECT_EQ(Check(good, "outliers").status, "pass");
-  std::printf("tilt: %.2f deg with tilts up to 45 deg (%s)\n", Check(good, "tilt").value, Check(good, "tilt").status.c_str());
+  std::printf("tilt: %.2f deg with tilts up to 45 deg (%s)\n", Check(good, "tilt").value,
+              Check(good, "tilt").status.c_str());
 }
 
 }  // namespace

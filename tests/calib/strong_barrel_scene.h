@@ -26,8 +26,10 @@ inline std::string StrongBarrelScene(bool flats, bool noise) {
     "levels": [0.3, 0.55, 0.8, 1.0],
     "vignetting": {"v2": -0.42, "v4": 0.05},
     "response": {"model": "gamma", "gamma": 2.2, "gain": 220, "dark": 8},
-    )") + (noise ? R"("noise": {"read": 1.5, "electrons_per_dn": 6, "seed": 4711},)" : "") + R"(
-    "flats": )" + (flats ? "true" : "false") + R"(, "dark_frame": )" + (flats ? "true" : "false") + R"(,
+    )") + (noise ? R"("noise": {"read": 1.5, "electrons_per_dn": 6, "seed": 4711},)" : "") +
+         R"(
+    "flats": )" +
+         (flats ? "true" : "false") + R"(, "dark_frame": )" + (flats ? "true" : "false") + R"(,
     "blur_sigma": 0.7, "supersample": 4})";
 }
 
@@ -41,7 +43,8 @@ inline std::string CachedSimulation(const std::string& scene_text, const std::st
   namespace fs = std::filesystem;
   struct stat self {};
   ::stat("/proc/self/exe", &self);
-  const std::string key = std::to_string(std::hash<std::string>{}(scene_text)) + "_" + std::to_string(self.st_mtime);
+  const std::string key =
+      std::to_string(std::hash<std::string>{}(scene_text)) + "_" + std::to_string(self.st_mtime);
   const fs::path cache = fs::temp_directory_path() / ("orthocal_simcache_" + name + "_" + key);
   if (!fs::exists(cache / "manifest.json")) {
     const fs::path scratch = cache.string() + ".tmp" + std::to_string(::getpid());

@@ -8,9 +8,9 @@
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
+#include "orthocal/camera/opencv_camera.h"
 #include "orthocal/core/error.h"
 #include "orthocal/model/calibration_file.h"
-#include "orthocal/camera/opencv_camera.h"
 #include "orthocal/sim/scene.h"
 #include "support/brown_scene.h"
 #include "support/camera_truth.h"
@@ -24,15 +24,21 @@ namespace {
 const char* kTarget = R"("target": {"type": "aprilgrid", "family": "tag36h11", "rows": 5, "cols": 5,
              "tag_size": 0.04, "tag_spacing": 0.3, "border_bits": 2, "corner_squares": true},)";
 
-sim::Scene BrownScene(int views, int seed) { return sim::ParseScene(BrownSceneJson(views, seed), "brown", "."); }
+sim::Scene BrownScene(int views, int seed) {
+  return sim::ParseScene(BrownSceneJson(views, seed), "brown", ".");
+}
 
 sim::Scene FisheyeScene(int views, int seed) {
   return sim::ParseScene(std::string(R"({"type": "camera", )") + kTarget + R"(
     "camera": {"width": 720, "height": 600, "fx": 260.0, "fy": 260.4, "cx": 361.0, "cy": 299.4,
                "model": "kannala_brandt", "k1": 0.03, "k2": -0.012, "k3": 0.003, "k4": -0.0008},
-    "pose_generator": {"count": )" + std::to_string(views) + R"(, "distance": [0.2, 0.4], "max_tilt_deg": 45,
-                       "max_roll_deg": 12, "margin_px": 8, "in_view": 1.0, "seed": )" + std::to_string(seed) + R"(},
-    "levels": [1.0]})", "fisheye", ".");
+    "pose_generator": {"count": )" +
+                             std::to_string(views) +
+                             R"(, "distance": [0.2, 0.4], "max_tilt_deg": 45,
+                       "max_roll_deg": 12, "margin_px": 8, "in_view": 1.0, "seed": )" +
+                             std::to_string(seed) + R"(},
+    "levels": [1.0]})",
+                         "fisheye", ".");
 }
 
 CameraCalibrationOptions Fixed(model::CoreProjection core, int degree, int radial) {
@@ -68,14 +74,16 @@ TEST(CameraCalibration, ABrownConradyLensIsExactInThePinholeCore) {
   // Brown–Conrady is a polynomial of u = (x/z, y/z): total degree 3 (the tangential terms) and
   // radial terms to degree 5. Noise-free corners must give the truth to rounding.
   const sim::Scene scene = BrownScene(10, 101);
-  const CameraCalibration c = CalibrateCamera(TruthDetections(scene), Fixed(model::CoreProjection::kPinhole, 3, 5));
+  const CameraCalibration c =
+      CalibrateCamera(TruthDetections(scene), Fixed(model::CoreProjection::kPinhole, 3, 5));
   EXPECT_EQ(c.model.core, model::CoreProjection::kPinhole);
   EXPECT_LT(c.model.summary.rms, 1e-5);
   const TruthError e = ProjectionErrorAgainstTruth(c.model, scene.camera);
   EXPECT_GT(e.points, 1000);
   EXPECT_LT(e.rms, 1e-5) << "max " << e.max;
   // One degree too few radially is visibly wrong: the test can tell a right model from a wrong one.
-  const CameraCalibration low = CalibrateCamera(TruthDetections(scene), Fixed(model::CoreProjection::kPinhole, 3, 3));
+  const CameraCalibration low =
+      CalibrateCamera(TruthDetections(scene), Fixed(model::CoreProjection::kPinhole, 3, 3));
   EXPECT_GT(ProjectionErrorAgainstTruth(low.model, scene.camera).rms, 100 * e.rms + 1e-4);
 }
 
@@ -89,7 +97,8 @@ TEST(CameraCalibration, AKannalaBrandtFisheyeIsExactInTheEquidistantCore) {
   EXPECT_GT(e.points, 1000);
   EXPECT_LT(e.rms, 1e-5) << "max " << e.max;
   // The axis found: the principal point is the truth's, wherever OpenCV's start put it.
-  EXPECT_LT((c.model.principal_point - Eigen::Vector2d(scene.camera.cx, scene.camera.cy)).norm(), 1e-4);
+  EXPECT_LT((c.model.principal_point - Eigen::Vector2d(scene.camera.cx, scene.camera.cy)).norm(),
+            1e-4);
   // Unprojection: Newton on P from the inverse polynomial, exact over the covered frame.
   EXPECT_LT(c.model.summary.newton_max, 1e-6);
   EXPECT_LT(c.model.summary.round_trip_max, 0.5);
@@ -98,8 +107,8 @@ TEST(CameraCalibration, AKannalaBrandtFisheyeIsExactInTheEquidistantCore) {
 // OpenCV's fit of the simulator's own model family to the same corners, measured against the
 // truth over the frame that `calibration` covers: the error the view geometry and the noise
 // leave to any estimator of the right model.
-TruthError OpenCvTruthError(CameraModelKind kind, const detect::ManifestDetection& d, const sim::Scene& scene,
-                            const model::CameraModel& calibration) {
+TruthError OpenCvTruthError(CameraModelKind kind, const detect::ManifestDetection& d,
+                            const sim::Scene& scene, const model::CameraModel& calibration) {
   std::vector<View> views;
   for (const detect::CaptureDetection& capture : d.captures) {
     View v;
@@ -115,7 +124,9 @@ TruthError OpenCvTruthError(CameraModelKind kind, const detect::ManifestDetectio
   const CameraFit fit = FitCamera(kind, views, scene.camera.width, scene.camera.height, options);
   const model::CoverageIndex coverage = model::CoverageIndex::OfViews(calibration.views);
   return ProjectionErrorAgainstTruth(
-      [&](const Eigen::Vector3d& p) -> std::optional<Eigen::Vector2d> { return ProjectWithPose(fit, {0, 0, 0, 0, 0, 0}, {p})[0]; },
+      [&](const Eigen::Vector3d& p) -> std::optional<Eigen::Vector2d> {
+        return ProjectWithPose(fit, {0, 0, 0, 0, 0, 0}, {p})[0];
+      },
       [&](const Eigen::Vector2d& p) { return coverage.Inside(p); }, scene.camera);
 }
 
@@ -162,7 +173,9 @@ TEST(CameraCalibration, ARotatedAndRescaledStartConvergesToTheSameProjection) {
   // translation scaled by 1.15 (the board's scale wrong): both are gauge directions that the
   // constraints on P and the board's known size must bring back.
   CameraCalibrationOptions moved = options;
-  const Eigen::Matrix3d turn = Eigen::AngleAxisd(3.0 * M_PI / 180, Eigen::Vector3d(0.3, -0.5, 0.8).normalized()).toRotationMatrix();
+  const Eigen::Matrix3d turn =
+      Eigen::AngleAxisd(3.0 * M_PI / 180, Eigen::Vector3d(0.3, -0.5, 0.8).normalized())
+          .toRotationMatrix();
   std::vector<model::ViewPose> start;
   for (const model::CameraView& v : reference.model.views) {
     model::ViewPose p;
@@ -177,7 +190,10 @@ TEST(CameraCalibration, ARotatedAndRescaledStartConvergesToTheSameProjection) {
   EXPECT_LT(ProjectionDistanceMax(reference.model, c.model), 1e-4);
   ASSERT_EQ(c.model.views.size(), reference.model.views.size());
   for (size_t i = 0; i < c.model.views.size(); ++i) {
-    EXPECT_LT((c.model.views[i].camera_from_board.translation - reference.model.views[i].camera_from_board.translation).norm(), 1e-6);
+    EXPECT_LT((c.model.views[i].camera_from_board.translation -
+               reference.model.views[i].camera_from_board.translation)
+                  .norm(),
+              1e-6);
   }
 }
 
@@ -204,7 +220,8 @@ TEST(CameraCalibration, AWrongViewAndAWrongCornerAreReportedAndExcluded) {
   for (detect::CaptureDetection& capture : d.captures) {
     if (capture.pose == "4") {
       corrupted_view = capture.pose;
-      for (detect::DetectedCorner& k : capture.detection.corners) k.pixel_x += noise(rng), k.pixel_y += noise(rng);
+      for (detect::DetectedCorner& k : capture.detection.corners)
+        k.pixel_x += noise(rng), k.pixel_y += noise(rng);
     }
     if (capture.pose == "7") capture.detection.corners[5].pixel_x += 1.5;
   }
@@ -228,7 +245,8 @@ TEST(CameraCalibration, AWrongViewAndAWrongCornerAreReportedAndExcluded) {
   // that the wrong view pulled a pixel away.
   EXPECT_NEAR(c.model.summary.rms, 0.05 * std::sqrt(2.0), 0.01);
   EXPECT_LT(ProjectionErrorAgainstTruth(c.model, scene.camera).rms, 0.05);
-  EXPECT_LT((c.model.principal_point - Eigen::Vector2d(scene.camera.cx, scene.camera.cy)).norm(), 0.2);
+  EXPECT_LT((c.model.principal_point - Eigen::Vector2d(scene.camera.cx, scene.camera.cy)).norm(),
+            0.2);
 }
 
 TEST(CameraCalibration, APoseFittedWithTheModelFixedIsTheCalibrationsOwn) {
@@ -253,10 +271,13 @@ TEST(CameraCalibration, APoseFittedWithTheModelFixedIsTheCalibrationsOwn) {
 TEST(CameraCalibration, CalibJsonVersionTwoHoldsTheModelExactly) {
   const sim::Scene scene = FisheyeScene(8, 110);
   const detect::ManifestDetection d = TruthDetections(scene, 0.03, 11);
-  const CameraCalibration c = CalibrateCamera(d, Fixed(model::CoreProjection::kStereographic, 5, 9));
+  const CameraCalibration c =
+      CalibrateCamera(d, Fixed(model::CoreProjection::kStereographic, 5, 9));
   const std::string text = model::ToJson(c.model);
   // Identical inputs, identical bytes (the views are solved on two threads).
-  EXPECT_EQ(model::ToJson(CalibrateCamera(d, Fixed(model::CoreProjection::kStereographic, 5, 9)).model), text);
+  EXPECT_EQ(
+      model::ToJson(CalibrateCamera(d, Fixed(model::CoreProjection::kStereographic, 5, 9)).model),
+      text);
   const std::string path = ::testing::TempDir() + "/orthocal_camera_roundtrip.json";
   {
     std::ofstream out(path);
@@ -269,7 +290,8 @@ TEST(CameraCalibration, CalibJsonVersionTwoHoldsTheModelExactly) {
   EXPECT_EQ(m.core, model::CoreProjection::kStereographic);
   ASSERT_EQ(m.views.size(), c.model.views.size());
   for (double angle : {0.0, 0.4, 0.9, 1.2}) {
-    const Eigen::Vector3d p(std::sin(angle) * std::cos(0.6), std::sin(angle) * std::sin(0.6), std::cos(angle));
+    const Eigen::Vector3d p(std::sin(angle) * std::cos(0.6), std::sin(angle) * std::sin(0.6),
+                            std::cos(angle));
     const auto a = c.model.Project(p, 1.0), b = m.Project(p, 1.0);
     ASSERT_TRUE(a && b);
     EXPECT_LT((*a - *b).norm(), 1e-9);
@@ -279,7 +301,10 @@ TEST(CameraCalibration, CalibJsonVersionTwoHoldsTheModelExactly) {
   }
   for (size_t v = 0; v < m.views.size(); ++v) {
     EXPECT_EQ(m.views[v].id, c.model.views[v].id);
-    EXPECT_LT((m.views[v].camera_from_board.translation - c.model.views[v].camera_from_board.translation).norm(), 1e-15);
+    EXPECT_LT(
+        (m.views[v].camera_from_board.translation - c.model.views[v].camera_from_board.translation)
+            .norm(),
+        1e-15);
   }
   EXPECT_DOUBLE_EQ(m.summary.view_cv_rms, c.model.summary.view_cv_rms);
   // Written again, the same bytes: nothing is lost on the way through.

@@ -38,9 +38,12 @@ struct Set {
 const Set& Rendered() {
   static const Set s = [] {
     Set out;
-    out.scene = sim::LoadScene(std::string(ORTHOCAL_SOURCE_DIR) + "/testdata/scenes/photometry_20.json");
-    out.scene.supersample = 1;  // the flats are uniform inside the board; the test's time goes to rendering
-    const fs::path dir = fs::path(::testing::TempDir()) / ("frame_photometry_" + std::to_string(getpid()));
+    out.scene =
+        sim::LoadScene(std::string(ORTHOCAL_SOURCE_DIR) + "/testdata/scenes/photometry_20.json");
+    out.scene.supersample =
+        1;  // the flats are uniform inside the board; the test's time goes to rendering
+    const fs::path dir =
+        fs::path(::testing::TempDir()) / ("frame_photometry_" + std::to_string(getpid()));
     fs::remove_all(dir);
     sim::Simulate(out.scene, dir.string());
     out.manifest = detect::LoadManifest((dir / "manifest.json").string());
@@ -57,10 +60,13 @@ TEST(FramePhotometry, RecoversTheLevelOverTheFrameAtLevelsBetweenTheCapturedOnes
   m.photometry = FitFramePhotometry(s.manifest, m, {}, &why);
   ASSERT_TRUE(m.photometry) << why;
   const PhotometryTruthError e = PhotometryErrorAgainstTruth(m, s.scene, 20000, 11);
-  std::printf("%d flats, %d samples, degree %d in the pixel and %d in intensity: %.3f %% RMS, p99 %.3f %%, max %.3f %% "
-              "over %.1f %% of the frame\n",
-              m.photometry->flats, m.photometry->samples, m.photometry->level.degrees[0], m.photometry->level.degrees[2],
-              100 * e.rms, 100 * e.p99, 100 * e.max, 100 * m.summary.coverage);
+  std::printf(
+      "%d flats, %d samples, degree %d in the pixel and %d in intensity: %.3f %% RMS, p99 %.3f %%, "
+      "max %.3f %% "
+      "over %.1f %% of the frame\n",
+      m.photometry->flats, m.photometry->samples, m.photometry->level.degrees[0],
+      m.photometry->level.degrees[2], 100 * e.rms, 100 * e.p99, 100 * e.max,
+      100 * m.summary.coverage);
   EXPECT_LT(e.rms, 0.005);
   EXPECT_LT(e.p99, 0.015);
   EXPECT_GT(m.summary.coverage, 0.75);
@@ -69,8 +75,10 @@ TEST(FramePhotometry, RecoversTheLevelOverTheFrameAtLevelsBetweenTheCapturedOnes
   // The camera report draws the photometry and its response curves (read back as images).
   CameraCalibration with_photometry = s.calibration;
   with_photometry.model = m;
-  const fs::path report = fs::path(::testing::TempDir()) / ("frame_photometry_report_" + std::to_string(getpid()));
-  const std::string index = report::WriteCameraReport(report.string(), with_photometry, calib::CameraVerdict(m));
+  const fs::path report =
+      fs::path(::testing::TempDir()) / ("frame_photometry_report_" + std::to_string(getpid()));
+  const std::string index =
+      report::WriteCameraReport(report.string(), with_photometry, calib::CameraVerdict(m));
   for (const char* figure : {"photometry.png", "response.png"}) {
     EXPECT_FALSE(cv::imread((report / figure).string()).empty()) << figure;
   }
@@ -99,7 +107,8 @@ TEST(FramePhotometry, WithoutFlatsAtTwoLevelsThereIsNoneAndItSaysWhy) {
     m.views.push_back(v);
   }
   detect::CaptureManifest one;
-  for (const char* id : {"0", "1"}) one.flats.push_back({"flat.png", "/nonexistent/flat.png", 1.0, id});
+  for (const char* id : {"0", "1"})
+    one.flats.push_back({"flat.png", "/nonexistent/flat.png", 1.0, id});
   std::string why;
   EXPECT_FALSE(FitFramePhotometry(one, m, {}, &why));
   EXPECT_NE(why.find("one level"), std::string::npos) << why;

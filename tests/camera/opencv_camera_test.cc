@@ -16,16 +16,21 @@ namespace {
 std::vector<View> SimulatedViews(const sim::CameraModel& camera, int count) {
   std::vector<View> views;
   for (int v = 0; v < count; ++v) {
-    const double ax = 0.35 * std::sin(1.3 * v + 0.4), ay = 0.4 * std::cos(0.9 * v + 0.2), az = 0.1 * v;
-    const Eigen::Matrix3d r = (Eigen::AngleAxisd(az, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(ay, Eigen::Vector3d::UnitY()) *
-                               Eigen::AngleAxisd(ax, Eigen::Vector3d::UnitX())).toRotationMatrix();
+    const double ax = 0.35 * std::sin(1.3 * v + 0.4), ay = 0.4 * std::cos(0.9 * v + 0.2),
+                 az = 0.1 * v;
+    const Eigen::Matrix3d r = (Eigen::AngleAxisd(az, Eigen::Vector3d::UnitZ()) *
+                               Eigen::AngleAxisd(ay, Eigen::Vector3d::UnitY()) *
+                               Eigen::AngleAxisd(ax, Eigen::Vector3d::UnitX()))
+                                  .toRotationMatrix();
     const Eigen::Vector3d t(-0.1 + 0.01 * v, -0.06 + 0.005 * v, 0.45 + 0.02 * v);
     View view;
     for (int row = 0; row < 6; ++row) {
       for (int col = 0; col < 9; ++col) {
         const Eigen::Vector2d b(0.025 * col, 0.025 * row);
         const auto p = camera.Project(r * Eigen::Vector3d(b.x(), b.y(), 0.0) + t);
-        if (!p || p->x() < 0 || p->y() < 0 || p->x() > camera.width - 1 || p->y() > camera.height - 1) continue;
+        if (!p || p->x() < 0 || p->y() < 0 || p->x() > camera.width - 1 ||
+            p->y() > camera.height - 1)
+          continue;
         view.board.push_back(b);
         view.pixel.push_back(*p);
       }
@@ -45,7 +50,8 @@ sim::CameraModel Brown() {
 
 TEST(OpenCvCamera, SeveralViewsRecoverTheSimulatorsBrownConradyCamera) {
   const sim::CameraModel truth = Brown();
-  const CameraFit fit = FitCamera(CameraModelKind::kBrown5, SimulatedViews(truth, 10), truth.width, truth.height);
+  const CameraFit fit =
+      FitCamera(CameraModelKind::kBrown5, SimulatedViews(truth, 10), truth.width, truth.height);
   EXPECT_LT(fit.rms, 1e-3);
   EXPECT_NEAR(fit.fx, truth.fx, 0.05);
   EXPECT_NEAR(fit.fy, truth.fy, 0.05);
@@ -65,10 +71,12 @@ TEST(OpenCvCamera, EveryModelFitsAndProjectsLikeTheSimulator) {
     const CameraFit fit = FitCamera(m, views, truth.width, truth.height);
     const std::vector<Eigen::Vector2d> p = Project(fit, 3, views[3].board);
     double worst = 0;
-    for (size_t i = 0; i < p.size(); ++i) worst = std::max(worst, (p[i] - views[3].pixel[i]).norm());
+    for (size_t i = 0; i < p.size(); ++i)
+      worst = std::max(worst, (p[i] - views[3].pixel[i]).norm());
     // The fisheye model is not the simulator's: it only approximates.
     EXPECT_LT(worst, m == CameraModelKind::kFisheye4 ? 1.0 : 0.01) << ModelName(m);
-    EXPECT_EQ(fit.rms <= (m == CameraModelKind::kFisheye4 ? 1.0 : 0.005), true) << ModelName(m) << " " << fit.rms;
+    EXPECT_EQ(fit.rms <= (m == CameraModelKind::kFisheye4 ? 1.0 : 0.005), true)
+        << ModelName(m) << " " << fit.rms;
   }
 }
 

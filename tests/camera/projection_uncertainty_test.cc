@@ -48,7 +48,8 @@ TEST(ProjectionUncertainty, MatchesTheSpreadOverFiftyNoiseSeeds) {
   std::vector<std::vector<Eigen::Vector2d>> projected(probes.size());
   std::vector<double> predicted(probes.size(), 0.0);  // mean predicted variance per component
   for (int seed = 1; seed <= kSeeds; ++seed) {
-    const CameraCalibration c = CalibrateCamera(TruthDetections(scene, kSigma, 1000 + seed), Fixed());
+    const CameraCalibration c =
+        CalibrateCamera(TruthDetections(scene, kSigma, 1000 + seed), Fixed());
     ASSERT_TRUE(c.uncertainty);
     for (size_t i = 0; i < probes.size(); ++i) {
       const auto p = c.model.Project(rays[i], c.model.DefaultLevel());
@@ -62,10 +63,12 @@ TEST(ProjectionUncertainty, MatchesTheSpreadOverFiftyNoiseSeeds) {
     Eigen::Vector2d mean = Eigen::Vector2d::Zero();
     for (const Eigen::Vector2d& p : projected[i]) mean += p / kSeeds;
     double spread = 0;
-    for (const Eigen::Vector2d& p : projected[i]) spread += (p - mean).squaredNorm() / (2.0 * (kSeeds - 1));
+    for (const Eigen::Vector2d& p : projected[i])
+      spread += (p - mean).squaredNorm() / (2.0 * (kSeeds - 1));
     const double ratio = std::sqrt(predicted[i] / spread);
-    std::printf("pixel (%5.1f, %5.1f): predicted %.4f px, spread over %d seeds %.4f px, ratio %.3f\n", probes[i].x(),
-                probes[i].y(), std::sqrt(predicted[i]), kSeeds, std::sqrt(spread), ratio);
+    std::printf(
+        "pixel (%5.1f, %5.1f): predicted %.4f px, spread over %d seeds %.4f px, ratio %.3f\n",
+        probes[i].x(), probes[i].y(), std::sqrt(predicted[i]), kSeeds, std::sqrt(spread), ratio);
     EXPECT_GT(ratio, 0.75) << i;
     EXPECT_LT(ratio, 1.25) << i;
   }
@@ -79,7 +82,8 @@ TEST(ProjectionUncertainty, AnEmptyCornerOfTheFrameShowsAsUncertain) {
   some.captures.clear();
   for (const auto& capture : all.captures) {
     bool near = false;
-    for (const auto& corner : capture.detection.corners) near = near || std::hypot(corner.pixel_x, corner.pixel_y) < 300;
+    for (const auto& corner : capture.detection.corners)
+      near = near || std::hypot(corner.pixel_x, corner.pixel_y) < 300;
     if (!near) some.captures.push_back(capture);
   }
   ASSERT_GT(some.captures.size(), 15u);
@@ -88,7 +92,8 @@ TEST(ProjectionUncertainty, AnEmptyCornerOfTheFrameShowsAsUncertain) {
   // beyond the views it is free to bend, and the map must say so.
   CameraCalibrationOptions options = Fixed();
   options.degree = 4;
-  const CameraCalibration full = CalibrateCamera(all, options), partial = CalibrateCamera(some, options);
+  const CameraCalibration full = CalibrateCamera(all, options),
+                          partial = CalibrateCamera(some, options);
   std::printf("%zu of %zu views kept\n", some.captures.size(), all.captures.size());
   const double level = full.model.DefaultLevel();
   const Eigen::Vector2d centre(479.5, 359.5), corner(24, 24), opposite(935, 695);
@@ -96,8 +101,10 @@ TEST(ProjectionUncertainty, AnEmptyCornerOfTheFrameShowsAsUncertain) {
   const double partial_corner = *partial.uncertainty->SigmaAt(partial.model, corner, level);
   const double partial_centre = *partial.uncertainty->SigmaAt(partial.model, centre, level);
   const double partial_opposite = *partial.uncertainty->SigmaAt(partial.model, opposite, level);
-  std::printf("top-left corner: %.4f px with every view, %.4f px without the views near it (centre %.4f, "
-              "opposite corner %.4f)\n", full_corner, partial_corner, partial_centre, partial_opposite);
+  std::printf(
+      "top-left corner: %.4f px with every view, %.4f px without the views near it (centre %.4f, "
+      "opposite corner %.4f)\n",
+      full_corner, partial_corner, partial_centre, partial_opposite);
   EXPECT_GT(partial_corner, 2 * full_corner);
   EXPECT_GT(partial_corner, 5 * partial_centre);
   EXPECT_GT(partial_corner, 1.4 * partial_opposite);  // the far corner keeps some of its views

@@ -23,20 +23,26 @@ namespace fs = std::filesystem;
 
 TEST(RealCamera, EurocCam0BeatsTheBestReferenceOnHeldOutViews) {
   const char* root = std::getenv("ORTHOCAL_REALDATA");
-  if (!root) GTEST_SKIP() << "ORTHOCAL_REALDATA is not set; it names the folder of real third-party data";
+  if (!root)
+    GTEST_SKIP() << "ORTHOCAL_REALDATA is not set; it names the folder of real third-party data";
   const fs::path dir = fs::path(root) / "yac/cam_april/cam0";
   if (!fs::exists(dir)) GTEST_SKIP() << dir << " does not exist";
   detect::CornerFileOptions files;
   files.width = 752, files.height = 480;
-  const detect::ManifestDetection d = detect::LoadCornerFile(CornersCsvOfYac(dir, "euroc_cam0"), files);
+  const detect::ManifestDetection d =
+      detect::LoadCornerFile(CornersCsvOfYac(dir, "euroc_cam0"), files);
   CameraCalibrationOptions o;
   o.crosscheck = true;
   const CameraCalibration c = CalibrateCamera(d, o);
   const model::CameraSummary& s = c.model.summary;
-  std::printf("EuRoC cam0: %s core, degree %d + r%d; RMS %.4f px, held-out views %.4f px, coverage %.1f %%\n",
-              model::CoreName(c.model.core).c_str(), c.degree, c.radial, s.rms, s.view_cv_rms, 100 * s.coverage);
+  std::printf(
+      "EuRoC cam0: %s core, degree %d + r%d; RMS %.4f px, held-out views %.4f px, coverage %.1f "
+      "%%\n",
+      model::CoreName(c.model.core).c_str(), c.degree, c.radial, s.rms, s.view_cv_rms,
+      100 * s.coverage);
   EXPECT_EQ(c.model.views.size(), 30u);
-  for (const model::CameraView& v : c.model.views) EXPECT_FALSE(v.excluded) << v.id << ": " << v.note;
+  for (const model::CameraView& v : c.model.views)
+    EXPECT_FALSE(v.excluded) << v.id << ": " << v.note;
   // users.md, held-out views on these corners: mrcal's splined model 0.076 px, OpenCV's best
   // (thin prism) 0.080.
   EXPECT_LT(s.view_cv_rms, 0.076);

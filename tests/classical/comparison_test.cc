@@ -29,7 +29,8 @@ sim::Scene Barrel(double gamma) {
     "pose": {"distance": 0.52, "rotation_deg": [-11, 15, -4]},
     "levels": [0.3, 0.55, 0.8, 1.0],
     "vignetting": {"v2": -0.42, "v4": 0.05},
-    "response": {"model": "gamma", "gamma": )" + std::to_string(gamma) + R"(, "gain": 220, "dark": 8}})",
+    "response": {"model": "gamma", "gamma": )" +
+                             std::to_string(gamma) + R"(, "gain": 220, "dark": 8}})",
                          "barrel", ".");
 }
 
@@ -37,7 +38,8 @@ detect::CaptureManifest NoFiles(const detect::ManifestDetection& d, const sim::S
   detect::CaptureManifest m;
   m.path = d.manifest;
   m.target = d.target;
-  for (const detect::CaptureDetection& c : d.captures) m.captures.push_back({c.image, "/nonexistent/" + c.image, c.level, c.pose});
+  for (const detect::CaptureDetection& c : d.captures)
+    m.captures.push_back({c.image, "/nonexistent/" + c.image, c.level, c.pose});
   for (double l : scene.levels) m.flats.push_back({"flat", "/nonexistent/flat", l, ""});
   m.flats.push_back({"dark", "/nonexistent/dark", 0.0, ""});
   return m;
@@ -54,8 +56,10 @@ TEST(Comparison, CeresAgreesWithTheEstimatorOnHeldOutTags) {
   ASSERT_TRUE(a && b);
   ASSERT_TRUE(a->error.empty()) << a->error;
   ASSERT_TRUE(b->error.empty()) << b->error;
-  std::printf("held-out RMS: orthocal %.9f, ceres %.9f px (difference %.2e); fit RMS difference %.2e\n", a->heldout_rms,
-              b->heldout_rms, std::abs(a->heldout_rms - b->heldout_rms), std::abs(a->fit_rms - b->fit_rms));
+  std::printf(
+      "held-out RMS: orthocal %.9f, ceres %.9f px (difference %.2e); fit RMS difference %.2e\n",
+      a->heldout_rms, b->heldout_rms, std::abs(a->heldout_rms - b->heldout_rms),
+      std::abs(a->fit_rms - b->fit_rms));
   EXPECT_LE(std::abs(a->heldout_rms - b->heldout_rms), 1e-6);
   EXPECT_LE(std::abs(a->fit_rms - b->fit_rms), 1e-6);
   EXPECT_LE(std::abs(a->outside_rms - b->outside_rms), 1e-6);
@@ -66,8 +70,8 @@ TEST(Comparison, CeresAgreesWithTheEstimatorOnHeldOutTags) {
   EXPECT_GT(a->heldout_rms, 0.03);
   EXPECT_LT(a->heldout_rms, 0.08);
   for (const ComparisonRow& r : c.rows) {
-    std::printf("  %-20s params %4d  fit %.4f  held-out %.4f (max %.4f)  outside %.4f px\n", r.method.c_str(), r.params,
-                r.fit_rms, r.heldout_rms, r.heldout_max, r.outside_rms);
+    std::printf("  %-20s params %4d  fit %.4f  held-out %.4f (max %.4f)  outside %.4f px\n",
+                r.method.c_str(), r.params, r.fit_rms, r.heldout_rms, r.heldout_max, r.outside_rms);
   }
 }
 
@@ -97,8 +101,11 @@ TEST(Comparison, TheRobustLossWinsWhenOutliersAreInjected) {
   const ComparisonRow* rejecting = c.Row("orthocal-rejecting");
   const ComparisonRow* orthocal = c.Row("orthocal");
   ASSERT_TRUE(plain && robust && rejecting && orthocal);
-  std::printf("%d outliers: held-out RMS ceres %.4f, ceres-cauchy %.4f, orthocal %.4f, orthocal-rejecting %.4f px\n", injected,
-              plain->heldout_rms, robust->heldout_rms, orthocal->heldout_rms, rejecting->heldout_rms);
+  std::printf(
+      "%d outliers: held-out RMS ceres %.4f, ceres-cauchy %.4f, orthocal %.4f, orthocal-rejecting "
+      "%.4f px\n",
+      injected, plain->heldout_rms, robust->heldout_rms, orthocal->heldout_rms,
+      rejecting->heldout_rms);
   EXPECT_LT(robust->heldout_rms, plain->heldout_rms);
   EXPECT_LT(rejecting->heldout_rms, orthocal->heldout_rms);
   EXPECT_LE(std::abs(orthocal->heldout_rms - plain->heldout_rms), 1e-6);
@@ -119,7 +126,8 @@ TEST(Comparison, FlatFieldDivisionIsExactForALinearResponse) {
   EXPECT_LT(flat->heldout_rms, 1e-6);
   EXPECT_GT(flat->heldout_points, 0);
   ASSERT_TRUE(orthocal->error.empty()) << orthocal->error;
-  std::printf("gamma 1: held-out level error flat-field %.2e %%, orthocal %.4f %%\n", flat->heldout_rms, orthocal->heldout_rms);
+  std::printf("gamma 1: held-out level error flat-field %.2e %%, orthocal %.4f %%\n",
+              flat->heldout_rms, orthocal->heldout_rms);
   EXPECT_LT(orthocal->heldout_rms, 1.0);
   const ComparisonRow* debevec = c.Row("opencv-debevec");
   ASSERT_TRUE(debevec);
@@ -135,7 +143,8 @@ TEST(Comparison, ForAGammaResponseOrthocalRecoversLevelsBetterThanFlatFieldDivis
   const ComparisonRow* flat = c.Row("flat-field");
   const ComparisonRow* orthocal = c.Row("orthocal");
   ASSERT_TRUE(flat && orthocal && orthocal->error.empty());
-  std::printf("gamma 2.2: held-out level error flat-field %.3f %%, orthocal %.3f %%\n", flat->heldout_rms, orthocal->heldout_rms);
+  std::printf("gamma 2.2: held-out level error flat-field %.3f %%, orthocal %.3f %%\n",
+              flat->heldout_rms, orthocal->heldout_rms);
   EXPECT_LT(orthocal->heldout_rms, flat->heldout_rms / 3);
 }
 
@@ -153,7 +162,8 @@ TEST(Comparison, FoldsMustBeBetweenTwoAndTheTags) {
 // fx = fy = 535.9157, cx 342.2832, cy 235.5708, RMS 0.3926 px.
 TEST(Comparison, ReproducesOpenCvsCalibrationOfItsLeftImages) {
   const char* root = std::getenv("ORTHOCAL_REALDATA");
-  if (!root) GTEST_SKIP() << "ORTHOCAL_REALDATA is not set; it names the folder of real third-party data";
+  if (!root)
+    GTEST_SKIP() << "ORTHOCAL_REALDATA is not set; it names the folder of real third-party data";
   const fs::path dir = fs::path(root) / "opencv";
   if (!fs::exists(dir / "left01.jpg")) GTEST_SKIP() << dir << " has no left01.jpg";
   for (const std::string detector : {"classic", "sb"}) {
@@ -161,9 +171,15 @@ TEST(Comparison, ReproducesOpenCvsCalibrationOfItsLeftImages) {
     for (int i = 1; i <= 14; ++i) {
       char name[32];
       std::snprintf(name, sizeof name, "left%02d.jpg", i);
-      if (fs::exists(dir / name)) captures.push_back({{"image", fs::absolute(dir / name).string()}});
+      if (fs::exists(dir / name))
+        captures.push_back({{"image", fs::absolute(dir / name).string()}});
     }
-    const nlohmann::json manifest = {{"target", {{"type", "chessboard"}, {"cols", 9}, {"rows", 6}, {"square", 0.025}, {"detector", detector}}},
+    const nlohmann::json manifest = {{"target",
+                                      {{"type", "chessboard"},
+                                       {"cols", 9},
+                                       {"rows", 6},
+                                       {"square", 0.025},
+                                       {"detector", detector}}},
                                      {"poses", "multi"},
                                      {"captures", captures}};
     const std::string path = ::testing::TempDir() + "/left_" + detector + ".json";
@@ -183,9 +199,10 @@ TEST(Comparison, ReproducesOpenCvsCalibrationOfItsLeftImages) {
       observations += static_cast<int>(v.board.size());
       if (v.board.size() >= 6) views.push_back(v);
     }
-    const camera::CameraFit fit = camera::FitCamera(camera::CameraModelKind::kBrown5, views, 640, 480);
-    std::printf("%s corners: %d observations; fx %.3f fy %.3f cx %.3f cy %.3f, RMS %.4f px\n", detector.c_str(), observations,
-                fit.fx, fit.fy, fit.cx, fit.cy, fit.rms);
+    const camera::CameraFit fit =
+        camera::FitCamera(camera::CameraModelKind::kBrown5, views, 640, 480);
+    std::printf("%s corners: %d observations; fx %.3f fy %.3f cx %.3f cy %.3f, RMS %.4f px\n",
+                detector.c_str(), observations, fit.fx, fit.fy, fit.cx, fit.cy, fit.rms);
     const std::array<double, 4> k = {fit.fx, fit.fy, fit.cx, fit.cy};
     if (detector == "classic") {
       EXPECT_EQ(observations, 13 * 54);

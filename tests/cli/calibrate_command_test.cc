@@ -29,11 +29,12 @@ const std::string kManifest = kDemo + "/manifest.json";
 class Commands : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = new fs::path(fs::path(::testing::TempDir()) / ("calibrate_command_" + std::to_string(getpid())));
+    dir_ = new fs::path(fs::path(::testing::TempDir()) /
+                        ("calibrate_command_" + std::to_string(getpid())));
     fs::remove_all(*dir_);
     calib_ = new std::string((*dir_ / "calib.json").string());
-    first_ = new orthocal::testing::RunResult(
-        RunOrthocal("calibrate " + kManifest + " -o " + *calib_ + " --report " + (*dir_ / "report").string()));
+    first_ = new orthocal::testing::RunResult(RunOrthocal(
+        "calibrate " + kManifest + " -o " + *calib_ + " --report " + (*dir_ / "report").string()));
   }
   static void TearDownTestSuite() {
     fs::remove_all(*dir_);
@@ -58,7 +59,8 @@ TEST_F(Commands, CalibrateWritesTheFileTheReportAndASummary) {
   EXPECT_EQ(j["format"], "orthocal-calibration");
   EXPECT_EQ(j["forward"]["components"].size(), 3u);
   EXPECT_EQ(j["inverse"]["components"].size(), 3u);
-  for (const char* f : {"index.html", "distortion.png", "residuals.png", "vignetting.png", "degrees.png"}) {
+  for (const char* f :
+       {"index.html", "distortion.png", "residuals.png", "vignetting.png", "degrees.png"}) {
     EXPECT_TRUE(fs::exists(*dir_ / "report" / f)) << f;
   }
   // The same inputs give a byte-identical file.
@@ -68,14 +70,16 @@ TEST_F(Commands, CalibrateWritesTheFileTheReportAndASummary) {
 }
 
 TEST_F(Commands, CalibrateJsonSummaryNamesEveryFigure) {
-  const auto r = RunOrthocal("calibrate " + kManifest + " -o " + (*dir_ / "j.json").string() + " --json");
+  const auto r =
+      RunOrthocal("calibrate " + kManifest + " -o " + (*dir_ / "j.json").string() + " --json");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["points"], 144);
   EXPECT_EQ(j["levels"].size(), 3u);
   EXPECT_EQ(j["cycles"], 2);
   for (const auto& c : j["forward"]) {
-    EXPECT_TRUE(c.contains("rms") && c.contains("loo_rms") && c.contains("unit") && c.contains("degrees"));
+    EXPECT_TRUE(c.contains("rms") && c.contains("loo_rms") && c.contains("unit") &&
+                c.contains("degrees"));
   }
   EXPECT_EQ(j["forward"][0]["unit"], "px");
   EXPECT_EQ(j["forward"][2]["unit"], "DN");
@@ -85,14 +89,16 @@ TEST_F(Commands, CalibrateJsonSummaryNamesEveryFigure) {
 
 TEST_F(Commands, BadRequestsAreOneLineAndExitTwo) {
   const std::string out = (*dir_ / "bad.json").string();
-  for (const std::string& args : {"calibrate " + kManifest + " -o " + out + " --degrees 4,4",
-                                  "calibrate " + kManifest + " -o " + out + " --degrees 30,4,0",
-                                  "calibrate " + kManifest + " -o " + out + " --q -1",
-                                  "calibrate " + kManifest + " -o " + kManifest,
-                                  "undistort " + kManifest + " " + kDemo + "/captures/level_1_1.png -o " + out + ".png",
-                                  "undistort " + *calib_ + " " + kDemo + "/nothing.png -o " + out + ".png",
-                                  "undistort " + *calib_ + " " + kDemo + "/captures/level_1_1.png -o x.png --geometry fisheye",
-                                  "map " + *calib_ + " --forward " + kManifest + " -o " + out + ".csv"}) {
+  for (const std::string& args :
+       {"calibrate " + kManifest + " -o " + out + " --degrees 4,4",
+        "calibrate " + kManifest + " -o " + out + " --degrees 30,4,0",
+        "calibrate " + kManifest + " -o " + out + " --q -1",
+        "calibrate " + kManifest + " -o " + kManifest,
+        "undistort " + kManifest + " " + kDemo + "/captures/level_1_1.png -o " + out + ".png",
+        "undistort " + *calib_ + " " + kDemo + "/nothing.png -o " + out + ".png",
+        "undistort " + *calib_ + " " + kDemo +
+            "/captures/level_1_1.png -o x.png --geometry fisheye",
+        "map " + *calib_ + " --forward " + kManifest + " -o " + out + ".csv"}) {
     const auto r = RunOrthocal(args);
     EXPECT_EQ(r.exit_code, 2) << args << "\n" << r.err;
     EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << args << "\n" << r.err;
@@ -114,10 +120,12 @@ TEST_F(Commands, AFailedRunLeavesTheEarlierOutputAsItWas) {
 TEST_F(Commands, UndistortWritesCameraPlaneAndPhotometricImages) {
   const std::string in = kDemo + "/captures/level_1_1.png";
   const fs::path out = *dir_ / "undistorted";
-  auto r = RunOrthocal("undistort " + *calib_ + " " + in + " " + kDemo + "/captures/level_0.5_1.png -o " + out.string());
+  auto r = RunOrthocal("undistort " + *calib_ + " " + in + " " + kDemo +
+                       "/captures/level_0.5_1.png -o " + out.string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_THAT(r.out, HasSubstr("outside the calibrated board area"));
-  const cv::Mat camera = cv::imread((out / "level_1_1_undistorted.png").string(), cv::IMREAD_UNCHANGED);
+  const cv::Mat camera =
+      cv::imread((out / "level_1_1_undistorted.png").string(), cv::IMREAD_UNCHANGED);
   ASSERT_FALSE(camera.empty());
   EXPECT_EQ(camera.cols, 752);
   EXPECT_TRUE(fs::exists(out / "level_0.5_1_undistorted.png"));
@@ -127,15 +135,18 @@ TEST_F(Commands, UndistortWritesCameraPlaneAndPhotometricImages) {
   const cv::Mat plane = cv::imread((out / "plane.tif").string(), cv::IMREAD_UNCHANGED);
   ASSERT_EQ(plane.type(), CV_32FC1);
   EXPECT_THAT(r.out, HasSubstr("px per m"));
-  r = RunOrthocal("undistort " + *calib_ + " " + in + " -o " + (out / "photo.png").string() + " --geometry none --photometric");
+  r = RunOrthocal("undistort " + *calib_ + " " + in + " -o " + (out / "photo.png").string() +
+                  " --geometry none --photometric");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(cv::imread((out / "photo.png").string(), cv::IMREAD_UNCHANGED).type(), CV_16UC1);
   EXPECT_THAT(r.out, HasSubstr("65535 = the top calibrated level"));
 }
 
 TEST_F(Commands, MapRoundTripsThroughTheInverse) {
-  const std::string board = (*dir_ / "board.csv").string(), pixels = (*dir_ / "pixels.csv").string();
-  orthocal::io::WriteFileAtomically(board, "level, board_y ,board_x\n1.0,0.1,0.2\n0.5,0.3,0.05\n0.25,0.45,0.4\n");
+  const std::string board = (*dir_ / "board.csv").string(),
+                    pixels = (*dir_ / "pixels.csv").string();
+  orthocal::io::WriteFileAtomically(
+      board, "level, board_y ,board_x\n1.0,0.1,0.2\n0.5,0.3,0.05\n0.25,0.45,0.4\n");
   auto r = RunOrthocal("map " + *calib_ + " --forward " + board + " -o " + pixels);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const orthocal::io::CsvTable p = orthocal::io::ReadCsv(pixels);
@@ -171,14 +182,16 @@ TEST_F(Commands, TheNumpyRecipeOfTheFormatsDocPrintsWhatItSays) {
   if (std::system("/usr/bin/python3 -c 'import numpy' > /dev/null 2>&1") != 0) {
     GTEST_SKIP() << "python3-numpy is not installed: the recipe cannot be run";
   }
-  const std::string doc = orthocal::testing::ReadWholeFile(std::string(ORTHOCAL_SOURCE_DIR) + "/docs/formats.md");
+  const std::string doc =
+      orthocal::testing::ReadWholeFile(std::string(ORTHOCAL_SOURCE_DIR) + "/docs/formats.md");
   const size_t at = doc.find("Python with numpy, evaluating every point of an array at once");
   ASSERT_NE(at, std::string::npos);
   const size_t begin = doc.find("```python\n", at) + 10, end = doc.find("```", begin);
   const std::string recipe = doc.substr(begin, end - begin);
   orthocal::io::WriteFileAtomically((*dir_ / "recipe.py").string(), recipe);
   const std::string out = (*dir_ / "recipe.out").string();
-  ASSERT_EQ(std::system(("cd " + dir_->string() + " && /usr/bin/python3 recipe.py > " + out).c_str()), 0);
+  ASSERT_EQ(
+      std::system(("cd " + dir_->string() + " && /usr/bin/python3 recipe.py > " + out).c_str()), 0);
   std::vector<std::string> printed, promised;
   {
     std::istringstream f(orthocal::testing::ReadWholeFile(out)), r(recipe);
@@ -191,7 +204,8 @@ TEST_F(Commands, TheNumpyRecipeOfTheFormatsDocPrintsWhatItSays) {
   ASSERT_EQ(promised.size(), 2u);
   EXPECT_EQ(printed, promised);
   // orthocal map at the same board point.
-  const std::string board = (*dir_ / "recipe_board.csv").string(), pixels = (*dir_ / "recipe_pixels.csv").string();
+  const std::string board = (*dir_ / "recipe_board.csv").string(),
+                    pixels = (*dir_ / "recipe_pixels.csv").string();
   orthocal::io::WriteFileAtomically(board, "board_x,board_y,level\n0.2,0.1,1.0\n");
   ASSERT_EQ(RunOrthocal("map " + *calib_ + " --forward " + board + " -o " + pixels).exit_code, 0);
   const orthocal::io::CsvTable p = orthocal::io::ReadCsv(pixels);
@@ -202,7 +216,8 @@ TEST_F(Commands, TheNumpyRecipeOfTheFormatsDocPrintsWhatItSays) {
 
 // Every command has --help with a worked example.
 TEST(CommandHelp, EveryCommandHasHelpWithAnExample) {
-  for (const char* c : {"paper", "target", "simulate", "detect", "calibrate", "undistort", "map", "compare", "export", "init"}) {
+  for (const char* c : {"paper", "target", "simulate", "detect", "calibrate", "undistort", "map",
+                        "compare", "export", "init"}) {
     const auto r = RunOrthocal(std::string(c) + " --help");
     EXPECT_EQ(r.exit_code, 0) << c;
     EXPECT_THAT(r.out, HasSubstr("Usage")) << c;

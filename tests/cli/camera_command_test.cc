@@ -2,10 +2,10 @@
 // (simulate --corners), calibrated from the corners CSV, compared by view; and bad requests.
 #include <unistd.h>
 
-#include <filesystem>
-#include <fstream>
 #include <cmath>
 #include <cstdlib>
+#include <filesystem>
+#include <fstream>
 #include <set>
 #include <sstream>
 #include <string>
@@ -28,12 +28,13 @@ using ::testing::HasSubstr;
 class CameraCommands : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = new fs::path(fs::path(::testing::TempDir()) / ("camera_cli_" + std::to_string(getpid())));
+    dir_ =
+        new fs::path(fs::path(::testing::TempDir()) / ("camera_cli_" + std::to_string(getpid())));
     fs::remove_all(*dir_);
     fs::create_directories(*dir_);
     std::ofstream(*dir_ / "scene.json") << orthocal::BrownSceneJson(10, 202);
-    const auto r = RunOrthocal("simulate " + (*dir_ / "scene.json").string() + " -o " + (*dir_ / "sim").string() +
-                               " --corners 0.05 --no-images");
+    const auto r = RunOrthocal("simulate " + (*dir_ / "scene.json").string() + " -o " +
+                               (*dir_ / "sim").string() + " --corners 0.05 --no-images");
     ASSERT_EQ(r.exit_code, 0) << r.err;
   }
   static void TearDownTestSuite() {
@@ -48,20 +49,22 @@ fs::path* CameraCommands::dir_ = nullptr;
 TEST_F(CameraCommands, SimulateWritesOnlyTheCornersWhenAsked) {
   EXPECT_TRUE(fs::exists(Corners()));
   EXPECT_FALSE(fs::exists(*dir_ / "sim" / "captures"));
-  EXPECT_THAT(ReadWholeFile(Corners()), HasSubstr("image,pose,level,tag_id,corner,board_x,board_y,board_z,pixel_x,pixel_y"));
+  EXPECT_THAT(ReadWholeFile(Corners()),
+              HasSubstr("image,pose,level,tag_id,corner,board_x,board_y,board_z,pixel_x,pixel_y"));
 }
 
 TEST_F(CameraCommands, CalibrateFitsTheCameraModelAndSaysWhatItWroteWhere) {
   const std::string calib = (*dir_ / "calib.json").string(), report = (*dir_ / "report").string();
-  const auto r = RunOrthocal("calibrate " + Corners() + " --image-size 800x600 -o " + calib + " --json --report " + report);
+  const auto r = RunOrthocal("calibrate " + Corners() + " --image-size 800x600 -o " + calib +
+                             " --json --report " + report);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const nlohmann::json s = nlohmann::json::parse(r.out);
   EXPECT_EQ(s.at("model"), "camera");
   EXPECT_EQ(s.at("calibration"), calib);
   EXPECT_EQ(s.at("views"), 10);
   EXPECT_EQ(s.at("core"), "pinhole");
-  for (const char* key : {"rms", "view_cv_rms", "noise_sigma_px", "coverage", "round_trip", "per_view", "principal_point",
-                          "projection_uncertainty"}) {
+  for (const char* key : {"rms", "view_cv_rms", "noise_sigma_px", "coverage", "round_trip",
+                          "per_view", "principal_point", "projection_uncertainty"}) {
     EXPECT_TRUE(s.contains(key)) << key;
   }
   // The simulator's camera: its focal lengths and principal point, to a fraction of a pixel.
@@ -75,7 +78,8 @@ TEST_F(CameraCommands, CalibrateFitsTheCameraModelAndSaysWhatItWroteWhere) {
   EXPECT_EQ(file.at("model"), "camera");
   EXPECT_EQ(file.at("core").at("projection"), "pinhole");
   EXPECT_EQ(file.at("views").size(), 10u);
-  for (const char* f : {"index.html", "views.png", "distortion.png", "degrees.png", "coverage.png", "worst_views.png"}) {
+  for (const char* f : {"index.html", "views.png", "distortion.png", "degrees.png", "coverage.png",
+                        "worst_views.png"}) {
     EXPECT_TRUE(fs::exists(fs::path(report) / f)) << f;
   }
   // The text form names the files too.
@@ -93,7 +97,8 @@ TEST_F(CameraCommands, BadCameraRequestsAreOneLineAndExitTwo) {
       {"calibrate " + Corners() + " --image-size 800x600 --core fisheye -o " + out, "--core"},
       {"calibrate " + Corners() + " --image-size 800x600 --init magic -o " + out, "--init"},
       {"calibrate " + Corners() + " --image-size 800x600 --degrees 18 -o " + out, "degree 18"},
-      {"calibrate " + Corners() + " --image-size 800x600 --degrees 19 -o " + out, "degree 19 has 210 terms"},
+      {"calibrate " + Corners() + " --image-size 800x600 --degrees 19 -o " + out,
+       "degree 19 has 210 terms"},
       {"compare " + Corners() + " --image-size 800x600 --degrees x", "--degrees"},
   };
   for (const auto& [args, what] : cases) {
@@ -106,7 +111,8 @@ TEST_F(CameraCommands, BadCameraRequestsAreOneLineAndExitTwo) {
 }
 
 TEST_F(CameraCommands, CompareFoldsByViewAndScoresEveryMethod) {
-  const auto r = RunOrthocal("compare " + Corners() + " --image-size 800x600 --only geometry --folds 2 --json");
+  const auto r = RunOrthocal("compare " + Corners() +
+                             " --image-size 800x600 --only geometry --folds 2 --json");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const nlohmann::json j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j.at("folds"), 2);
@@ -122,11 +128,13 @@ TEST_F(CameraCommands, CompareFoldsByViewAndScoresEveryMethod) {
       EXPECT_LT(row.at("heldout_rms").get<double>(), 0.10) << m;
     }
   }
-  for (const char* m : {"orthocal", "ceres-joint", "opencv-5", "opencv-rational-8", "opencv-thinprism-12", "opencv-fisheye-4"}) {
+  for (const char* m : {"orthocal", "ceres-joint", "opencv-5", "opencv-rational-8",
+                        "opencv-thinprism-12", "opencv-fisheye-4"}) {
     EXPECT_EQ(methods.count(m), 1u) << m;
   }
   if (methods.count("mrcal-splined") == 0) {
-    std::printf("mrcal is not installed (python3-mrcal): its rows were left out, as they should be\n");
+    std::printf(
+        "mrcal is not installed (python3-mrcal): its rows were left out, as they should be\n");
   }
 }
 
@@ -137,10 +145,14 @@ TEST_F(CameraCommands, TheNumpyRecipeOfTheFormatsDocPrintsWhatItSays) {
     GTEST_SKIP() << "python3-numpy is not installed: the recipe cannot be run";
   }
   const fs::path wide = *dir_ / "wide";
-  const std::string scene = std::string(ORTHOCAL_SOURCE_DIR) + "/testdata/scenes/wide_brown_30.json";
-  ASSERT_EQ(RunOrthocal("simulate " + scene + " -o " + wide.string() + " --corners 0.03 --no-images").exit_code, 0);
-  const auto cal = RunOrthocal("calibrate " + (wide / "corners.csv").string() + " --image-size 960x720 -o " +
-                               (wide / "calib.json").string());
+  const std::string scene =
+      std::string(ORTHOCAL_SOURCE_DIR) + "/testdata/scenes/wide_brown_30.json";
+  ASSERT_EQ(
+      RunOrthocal("simulate " + scene + " -o " + wide.string() + " --corners 0.03 --no-images")
+          .exit_code,
+      0);
+  const auto cal = RunOrthocal("calibrate " + (wide / "corners.csv").string() +
+                               " --image-size 960x720 -o " + (wide / "calib.json").string());
   ASSERT_EQ(cal.exit_code, 0) << cal.err;
   // The recipe: the python block after "Projecting camera-frame points by hand".
   const std::string doc = ReadWholeFile(std::string(ORTHOCAL_SOURCE_DIR) + "/docs/formats.md");
@@ -150,7 +162,8 @@ TEST_F(CameraCommands, TheNumpyRecipeOfTheFormatsDocPrintsWhatItSays) {
   const std::string recipe = doc.substr(begin, end - begin);
   std::ofstream(wide / "recipe.py") << recipe;
   const std::string out = (wide / "recipe.out").string();
-  ASSERT_EQ(std::system(("cd " + wide.string() + " && /usr/bin/python3 recipe.py > " + out).c_str()), 0);
+  ASSERT_EQ(
+      std::system(("cd " + wide.string() + " && /usr/bin/python3 recipe.py > " + out).c_str()), 0);
   std::vector<std::string> printed, promised;
   {
     std::ifstream f(out);
@@ -166,10 +179,14 @@ TEST_F(CameraCommands, TheNumpyRecipeOfTheFormatsDocPrintsWhatItSays) {
   // orthocal map on the same point and pixel.
   std::ofstream(wide / "p.csv") << "x,y,z\n0.10,-0.05,0.30\n";
   std::ofstream(wide / "q.csv") << "pixel_x,pixel_y\n100,650\n";
-  ASSERT_EQ(RunOrthocal("map " + (wide / "calib.json").string() + " --project " + (wide / "p.csv").string() + " -o " +
-                        (wide / "pp.csv").string()).exit_code, 0);
-  ASSERT_EQ(RunOrthocal("map " + (wide / "calib.json").string() + " --unproject " + (wide / "q.csv").string() + " -o " +
-                        (wide / "qq.csv").string()).exit_code, 0);
+  ASSERT_EQ(RunOrthocal("map " + (wide / "calib.json").string() + " --project " +
+                        (wide / "p.csv").string() + " -o " + (wide / "pp.csv").string())
+                .exit_code,
+            0);
+  ASSERT_EQ(RunOrthocal("map " + (wide / "calib.json").string() + " --unproject " +
+                        (wide / "q.csv").string() + " -o " + (wide / "qq.csv").string())
+                .exit_code,
+            0);
   auto second_line = [](const fs::path& p) {
     std::ifstream f(p);
     std::string header, line;
@@ -180,7 +197,8 @@ TEST_F(CameraCommands, TheNumpyRecipeOfTheFormatsDocPrintsWhatItSays) {
     for (std::string field; std::getline(s, field, ',');) v.push_back(std::stod(field));
     return v;
   };
-  const std::vector<double> pixel = second_line(wide / "pp.csv"), ray = second_line(wide / "qq.csv");
+  const std::vector<double> pixel = second_line(wide / "pp.csv"),
+                            ray = second_line(wide / "qq.csv");
   double a = 0, b = 0, x = 0, y = 0, z = 0;
   ASSERT_EQ(std::sscanf(printed[0].c_str(), "%lf %lf", &a, &b), 2);
   ASSERT_EQ(std::sscanf(printed[1].c_str(), "%lf %lf %lf", &x, &y, &z), 3);
@@ -195,7 +213,8 @@ TEST_F(CameraCommands, TheNumpyRecipeOfTheFormatsDocPrintsWhatItSays) {
 // map --unproject then --project, through the CSV files, over a grid of the frame.
 TEST_F(CameraCommands, UnprojectThenProjectReturnsToThePixel) {
   const std::string calib = (*dir_ / "roundtrip_calib.json").string();
-  ASSERT_EQ(RunOrthocal("calibrate " + Corners() + " --image-size 800x600 -o " + calib).exit_code, 0);
+  ASSERT_EQ(RunOrthocal("calibrate " + Corners() + " --image-size 800x600 -o " + calib).exit_code,
+            0);
   {
     std::ofstream f(*dir_ / "grid.csv");
     f << "pixel_x,pixel_y\n";
@@ -203,8 +222,8 @@ TEST_F(CameraCommands, UnprojectThenProjectReturnsToThePixel) {
       for (int x = 4; x < 800; x += 16) f << x << "," << y << "\n";
     }
   }
-  const auto u = RunOrthocal("map " + calib + " --unproject " + (*dir_ / "grid.csv").string() + " -o " +
-                             (*dir_ / "rays.csv").string());
+  const auto u = RunOrthocal("map " + calib + " --unproject " + (*dir_ / "grid.csv").string() +
+                             " -o " + (*dir_ / "rays.csv").string());
   ASSERT_EQ(u.exit_code, 0) << u.err;
   // The covered rays as points for --project (the same columns renamed), with their pixels.
   std::ifstream grid(*dir_ / "grid.csv"), rays(*dir_ / "rays.csv");
@@ -225,8 +244,8 @@ TEST_F(CameraCommands, UnprojectThenProjectReturnsToThePixel) {
     points << line.substr(0, line.rfind(',')) << "\n";
   }
   points.close();
-  const auto p = RunOrthocal("map " + calib + " --project " + (*dir_ / "points.csv").string() + " -o " +
-                             (*dir_ / "back.csv").string());
+  const auto p = RunOrthocal("map " + calib + " --project " + (*dir_ / "points.csv").string() +
+                             " -o " + (*dir_ / "back.csv").string());
   ASSERT_EQ(p.exit_code, 0) << p.err;
   std::ifstream back(*dir_ / "back.csv");
   std::getline(back, line);
@@ -247,7 +266,8 @@ TEST_F(CameraCommands, UnprojectThenProjectReturnsToThePixel) {
 // the camera options refused one line at a time where they do not apply.
 TEST_F(CameraCommands, UndistortGivesAPinholeImageOfTheWholeFrame) {
   const std::string calib = (*dir_ / "undistort_calib.json").string();
-  ASSERT_EQ(RunOrthocal("calibrate " + Corners() + " --image-size 800x600 -o " + calib).exit_code, 0);
+  ASSERT_EQ(RunOrthocal("calibrate " + Corners() + " --image-size 800x600 -o " + calib).exit_code,
+            0);
   const fs::path image = *dir_ / "frame.pgm";
   {
     std::ofstream f(image, std::ios::binary);
@@ -257,7 +277,8 @@ TEST_F(CameraCommands, UndistortGivesAPinholeImageOfTheWholeFrame) {
     }
   }
   const std::string out = (*dir_ / "pinhole.png").string(), mask = (*dir_ / "covered.png").string();
-  const auto r = RunOrthocal("undistort " + calib + " " + image.string() + " -o " + out + " --alpha 0.5 --mask " + mask);
+  const auto r = RunOrthocal("undistort " + calib + " " + image.string() + " -o " + out +
+                             " --alpha 0.5 --mask " + mask);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_TRUE(fs::exists(out));
   EXPECT_TRUE(fs::exists(mask));
@@ -268,11 +289,16 @@ TEST_F(CameraCommands, UndistortGivesAPinholeImageOfTheWholeFrame) {
   std::ofstream(*dir_ / "ab.csv") << "a,b\n1,2\n";
   const std::pair<std::string, std::string> bad[] = {
       {"undistort " + calib + " " + image.string() + " -o " + out + " --alpha 2", "--alpha"},
-      {"undistort " + calib + " " + image.string() + " -o " + out + " --geometry plane", "--geometry plane"},
-      {"undistort " + calib + " " + image.string() + " -o " + out + " --photometric", "no photometry"},
+      {"undistort " + calib + " " + image.string() + " -o " + out + " --geometry plane",
+       "--geometry plane"},
+      {"undistort " + calib + " " + image.string() + " -o " + out + " --photometric",
+       "no photometry"},
       {"undistort " + calib + " " + image.string() + " -o " + out + " --size 10", "--size"},
-      {"map " + calib + " --forward " + Corners() + " -o " + (*dir_ / "m.csv").string(), "--project"},
-      {"map " + calib + " --project " + (*dir_ / "ab.csv").string() + " -o " + (*dir_ / "m.csv").string(), "no column named x"},
+      {"map " + calib + " --forward " + Corners() + " -o " + (*dir_ / "m.csv").string(),
+       "--project"},
+      {"map " + calib + " --project " + (*dir_ / "ab.csv").string() + " -o " +
+           (*dir_ / "m.csv").string(),
+       "no column named x"},
   };
   for (const auto& [args, what] : bad) {
     const auto b = RunOrthocal(args);

@@ -19,7 +19,8 @@ TEST(DetectCommand, WritesTheContractJsonAndOverlays) {
   const fs::path dir = fs::path(::testing::TempDir()) / "detect_command";
   fs::remove_all(dir);
   const std::string out = (dir / "detections.json").string();
-  const auto r = RunOrthocal("detect " + kManifest + " -o " + out + " --overlay " + (dir / "overlay").string());
+  const auto r = RunOrthocal("detect " + kManifest + " -o " + out + " --overlay " +
+                             (dir / "overlay").string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_THAT(r.out, HasSubstr("36/36"));
   EXPECT_THAT(r.out, HasSubstr("complete (tensor basis)"));
@@ -37,10 +38,12 @@ TEST(DetectCommand, BadInputIsOneLineAndExitTwo) {
   const fs::path dir = fs::path(::testing::TempDir()) / "detect_bad";
   fs::create_directories(dir);
   const std::string missing_image = (dir / "m.json").string();
-  orthocal::io::WriteFileAtomically(missing_image, R"({"target": {"rows": 2, "cols": 2, "tag_size": 0.1,
+  orthocal::io::WriteFileAtomically(missing_image,
+                                    R"({"target": {"rows": 2, "cols": 2, "tag_size": 0.1,
       "tag_spacing": 0.3}, "captures": [{"image": "nothere.png"}]})");
-  for (const std::string& args : {"detect " + missing_image, "detect " + (dir / "absent.json").string(),
-                                  "detect " + kManifest + " -o " + kManifest, std::string("detect")}) {
+  for (const std::string& args :
+       {"detect " + missing_image, "detect " + (dir / "absent.json").string(),
+        "detect " + kManifest + " -o " + kManifest, std::string("detect")}) {
     const auto r = RunOrthocal(args);
     EXPECT_EQ(r.exit_code, 2) << args;
     EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << args << ": " << r.err;

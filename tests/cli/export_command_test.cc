@@ -37,19 +37,23 @@ using ::orthocal::testing::RunOrthocal;
 using ::testing::HasSubstr;
 
 // The simulated camera's truth, from the scene the fixture simulates.
-orthocal::sim::CameraModel Truth() { return orthocal::sim::ParseScene(orthocal::BrownSceneJson(2, 1), "brown", ".").camera; }
+orthocal::sim::CameraModel Truth() {
+  return orthocal::sim::ParseScene(orthocal::BrownSceneJson(2, 1), "brown", ".").camera;
+}
 
 class ExportCommand : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = new fs::path(fs::path(::testing::TempDir()) / ("export_cli_" + std::to_string(getpid())));
+    dir_ =
+        new fs::path(fs::path(::testing::TempDir()) / ("export_cli_" + std::to_string(getpid())));
     fs::remove_all(*dir_);
     fs::create_directories(*dir_);
     std::ofstream(*dir_ / "scene.json") << orthocal::BrownSceneJson(12, 303);
-    auto r = RunOrthocal("simulate " + (*dir_ / "scene.json").string() + " -o " + (*dir_ / "sim").string() +
-                         " --corners 0.05 --no-images");
+    auto r = RunOrthocal("simulate " + (*dir_ / "scene.json").string() + " -o " +
+                         (*dir_ / "sim").string() + " --corners 0.05 --no-images");
     ASSERT_EQ(r.exit_code, 0) << r.err;
-    r = RunOrthocal("calibrate " + (*dir_ / "sim" / "corners.csv").string() + " --image-size 800x600 -o " + Calib());
+    r = RunOrthocal("calibrate " + (*dir_ / "sim" / "corners.csv").string() +
+                    " --image-size 800x600 -o " + Calib());
     ASSERT_EQ(r.exit_code, 0) << r.err;
   }
   static void TearDownTestSuite() {
@@ -134,20 +138,25 @@ TEST_F(ExportCommand, TheOpenCvExportReproducesTheTruthAndReadsBackInFileStorage
   EXPECT_GT(e.points, 2000);
   EXPECT_LE(e.rms, 0.05) << "max " << e.max;  // the target
   const orthocal::TruthError own = orthocal::ProjectionErrorAgainstTruth(m, Truth());
-  std::printf("OpenCV export against the truth: %.4f px RMS (max %.4f) over %d pixels; orthocal's own %.4f px RMS; "
-              "export against orthocal %.4f px RMS\n",
-              e.rms, e.max, e.points, own.rms, printed);
+  std::printf(
+      "OpenCV export against the truth: %.4f px RMS (max %.4f) over %d pixels; orthocal's own %.4f "
+      "px RMS; "
+      "export against orthocal %.4f px RMS\n",
+      e.rms, e.max, e.points, own.rms, printed);
 }
 
 TEST_F(ExportCommand, EveryFormatReadsBackInItsConsumerAsOrthocalProjects) {
-  for (const std::string& a : {"--format opencv -o " + At("camera.yml"), "--format kalibr -o " + At("camchain.yaml"),
-                               "--format ros -o " + At("camera_info.yaml"), "--format mrcal -o " + At("camera.cameramodel"),
-                               "--format maps -o " + At("maps.npy"), "--format maps -o " + At("maps.yml")}) {
+  for (const std::string& a :
+       {"--format opencv -o " + At("camera.yml"), "--format kalibr -o " + At("camchain.yaml"),
+        "--format ros -o " + At("camera_info.yaml"),
+        "--format mrcal -o " + At("camera.cameramodel"), "--format maps -o " + At("maps.npy"),
+        "--format maps -o " + At("maps.yml")}) {
     const auto r = RunOrthocal("export " + Calib() + " " + a);
     ASSERT_EQ(r.exit_code, 0) << a << ": " << r.err;
   }
   if (std::system("/usr/bin/python3 -c 'import cv2, yaml, numpy' > /dev/null 2>&1") != 0) {
-    GTEST_SKIP() << "python3-opencv, python3-yaml or python3-numpy is not installed: the exports were written but "
+    GTEST_SKIP() << "python3-opencv, python3-yaml or python3-numpy is not installed: the exports "
+                    "were written but "
                     "not read back by their consumers";
   }
   const orthocal::model::CameraModel m = orthocal::model::LoadCameraCalibration(Calib());
@@ -157,25 +166,32 @@ TEST_F(ExportCommand, EveryFormatReadsBackInItsConsumerAsOrthocalProjects) {
     std::ofstream f(At("rays.csv"));
     f << "ray_x,ray_y,ray_z\n";
     f.precision(17);
-    for (const Eigen::Vector3d& ray : ref.rays) f << ray.x() << "," << ray.y() << "," << ray.z() << "\n";
+    for (const Eigen::Vector3d& ray : ref.rays)
+      f << ray.x() << "," << ray.y() << "," << ray.z() << "\n";
   }
   cv::Mat frame(600, 800, CV_8UC1);
   cv::randu(frame, 0, 255);
   cv::GaussianBlur(frame, frame, cv::Size(0, 0), 2.0);
   cv::imwrite(At("frame.png"), frame);
-  ASSERT_EQ(std::system(("/usr/bin/python3 " + std::string(ORTHOCAL_SOURCE_DIR) + "/tests/interop/read_exports.py " +
-                         dir_->string() + " > " + At("read.out") + " 2>&1").c_str()),
+  ASSERT_EQ(std::system(("/usr/bin/python3 " + std::string(ORTHOCAL_SOURCE_DIR) +
+                         "/tests/interop/read_exports.py " + dir_->string() + " > " +
+                         At("read.out") + " 2>&1")
+                            .c_str()),
             0)
       << ReadWholeFile(At("read.out"));
   // Each consumer's projection of orthocal's rays: where orthocal puts them, to within the
   // export's own stated figures (RMS, with room for the reference grid being another grid).
-  if (std::system("/usr/bin/python3 -c 'import camera_calibration_parsers' > /dev/null 2>&1") == 0) {
-    EXPECT_THAT(ReadWholeFile(At("read.out")), HasSubstr("camera_info.yaml read by ROS's camera_calibration_parsers"));
+  if (std::system("/usr/bin/python3 -c 'import camera_calibration_parsers' > /dev/null 2>&1") ==
+      0) {
+    EXPECT_THAT(ReadWholeFile(At("read.out")),
+                HasSubstr("camera_info.yaml read by ROS's camera_calibration_parsers"));
   } else {
-    std::printf("python3-camera-calibration-parsers is not installed: camera_info.yaml was read as YAML\n");
+    std::printf(
+        "python3-camera-calibration-parsers is not installed: camera_info.yaml was read as YAML\n");
   }
   const bool have_mrcal = std::system("/usr/bin/python3 -c 'import mrcal' > /dev/null 2>&1") == 0;
-  for (const std::string name : {"camera.yml", "camchain.yaml", "camera_info.yaml", "camera.cameramodel"}) {
+  for (const std::string name :
+       {"camera.yml", "camchain.yaml", "camera_info.yaml", "camera.cameramodel"}) {
     if (name == "camera.cameramodel" && !have_mrcal) {
       std::printf("python3-mrcal is not installed: the .cameramodel was not read back\n");
       continue;
@@ -190,12 +206,14 @@ TEST_F(ExportCommand, EveryFormatReadsBackInItsConsumerAsOrthocalProjects) {
     }
     const double rms = std::sqrt(sum / px.size());
     EXPECT_LT(rms, 0.02) << name << " max " << worst;
-    std::printf("%-20s read back by its consumer: %.4f px RMS, %.4f px max from orthocal's projection\n", name.c_str(),
-                rms, worst);
+    std::printf(
+        "%-20s read back by its consumer: %.4f px RMS, %.4f px max from orthocal's projection\n",
+        name.c_str(), rms, worst);
   }
   // The maps: cv2.remap with the .npy and with the yml gives what cv::remap gives with
   // orthocal's own undistorter maps.
-  const orthocal::interop::RemapMaps maps = orthocal::interop::CameraRemapMaps(m, 0.0, m.DefaultLevel());
+  const orthocal::interop::RemapMaps maps =
+      orthocal::interop::CameraRemapMaps(m, 0.0, m.DefaultLevel());
   cv::Mat expected;
   cv::remap(frame, expected, maps.map_x, maps.map_y, cv::INTER_LINEAR);
   for (const std::string name : {"remapped_npy.png", "remapped_yml.png"}) {
@@ -211,18 +229,22 @@ TEST_F(ExportCommand, EveryFormatReadsBackInItsConsumerAsOrthocalProjects) {
 
 TEST_F(ExportCommand, AModelTooFarFromOrthocalsIsRefusedUnlessForced) {
   const std::string out = At("refused.yml");
-  const auto r = RunOrthocal("export " + Calib() + " --format opencv --model opencv-radtan-4 --max-rms 0.00001 -o " + out);
+  const auto r = RunOrthocal(
+      "export " + Calib() + " --format opencv --model opencv-radtan-4 --max-rms 0.00001 -o " + out);
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_THAT(r.err, HasSubstr("beyond --max-rms"));
   EXPECT_THAT(r.err, HasSubstr("--force"));
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1);
   EXPECT_FALSE(fs::exists(out));
-  const auto forced = RunOrthocal("export " + Calib() + " --format opencv --model opencv-radtan-4 --max-rms 0.00001 --force -o " + out);
+  const auto forced =
+      RunOrthocal("export " + Calib() +
+                  " --format opencv --model opencv-radtan-4 --max-rms 0.00001 --force -o " + out);
   EXPECT_EQ(forced.exit_code, 0) << forced.err;
   EXPECT_THAT(forced.out, HasSubstr("written because of --force"));
   EXPECT_TRUE(fs::exists(out));
   // A model a format cannot hold, and a plane model's classical export, are refused with a way out.
-  const auto kalibr = RunOrthocal("export " + Calib() + " --format kalibr --model opencv-rational-8 -o " + At("k.yaml"));
+  const auto kalibr = RunOrthocal("export " + Calib() +
+                                  " --format kalibr --model opencv-rational-8 -o " + At("k.yaml"));
   EXPECT_EQ(kalibr.exit_code, 2);
   EXPECT_THAT(kalibr.err, HasSubstr("opencv-radtan-4, opencv-fisheye-4"));
   const auto bad = RunOrthocal("export " + Calib() + " --format matlab -o " + At("m.mat"));
@@ -234,15 +256,19 @@ TEST_F(ExportCommand, AModelTooFarFromOrthocalsIsRefusedUnlessForced) {
 // OpenCV; the export is within the default threshold and OpenCV reads it back.
 TEST(ExportRealCamera, EurocCam0ExportsForOpenCvWithinTheThreshold) {
   const char* root = std::getenv("ORTHOCAL_REALDATA");
-  if (!root) GTEST_SKIP() << "ORTHOCAL_REALDATA is not set; it names the folder of real third-party data";
+  if (!root)
+    GTEST_SKIP() << "ORTHOCAL_REALDATA is not set; it names the folder of real third-party data";
   const fs::path dir = fs::path(root) / "yac/cam_april/cam0";
   if (!fs::exists(dir)) GTEST_SKIP() << dir << " does not exist";
-  const fs::path out = fs::path(::testing::TempDir()) / ("export_euroc_" + std::to_string(getpid()));
+  const fs::path out =
+      fs::path(::testing::TempDir()) / ("export_euroc_" + std::to_string(getpid()));
   fs::create_directories(out);
   const std::string corners = orthocal::CornersCsvOfYac(dir, "export_euroc_cam0");
-  const auto cal = RunOrthocal("calibrate " + corners + " --image-size 752x480 -o " + (out / "calib.json").string());
+  const auto cal = RunOrthocal("calibrate " + corners + " --image-size 752x480 -o " +
+                               (out / "calib.json").string());
   ASSERT_EQ(cal.exit_code, 0) << cal.err;
-  const auto r = RunOrthocal("export " + (out / "calib.json").string() + " --format opencv -o " + (out / "cam.yml").string());
+  const auto r = RunOrthocal("export " + (out / "calib.json").string() + " --format opencv -o " +
+                             (out / "cam.yml").string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const double rms = PrintedRms(r.out);
   EXPECT_LE(rms, 0.1);
@@ -255,7 +281,8 @@ TEST(ExportRealCamera, EurocCam0ExportsForOpenCvWithinTheThreshold) {
   fs["rotation_from_orthocal"] >> w;
   EXPECT_NEAR(static_cast<double>(fs["approximation_rms_px"]), rms, 1e-4);
   // OpenCV's projection of orthocal's rays, in the export's frame, at orthocal's pixels.
-  const orthocal::model::CameraModel m = orthocal::model::LoadCameraCalibration((out / "calib.json").string());
+  const orthocal::model::CameraModel m =
+      orthocal::model::LoadCameraCalibration((out / "calib.json").string());
   const Reference ref = CoveredReference(m);
   ASSERT_GT(ref.pixels.size(), 300u);
   std::vector<cv::Point3d> rays;
@@ -263,7 +290,8 @@ TEST(ExportRealCamera, EurocCam0ExportsForOpenCvWithinTheThreshold) {
   std::vector<cv::Point2d> px;
   cv::projectPoints(rays, w, cv::Vec3d(0, 0, 0), k, d, px);
   double sum = 0;
-  for (size_t i = 0; i < px.size(); ++i) sum += std::pow(px[i].x - ref.pixels[i].x(), 2) + std::pow(px[i].y - ref.pixels[i].y(), 2);
+  for (size_t i = 0; i < px.size(); ++i)
+    sum += std::pow(px[i].x - ref.pixels[i].x(), 2) + std::pow(px[i].y - ref.pixels[i].y(), 2);
   EXPECT_LE(std::sqrt(sum / px.size()), 0.12);
   fs::remove_all(out);
 }
@@ -286,7 +314,8 @@ TEST_F(ExportCommand, DashAsTheOutputIsStandardOutput) {
 
 TEST_F(ExportCommand, ThePlaneModelExportsItsMapsOnly) {
   const std::string demo = At("demo_calib.json");
-  const auto cal = RunOrthocal("calibrate " + std::string(ORTHOCAL_SOURCE_DIR) + "/testdata/demo/manifest.json -o " + demo);
+  const auto cal = RunOrthocal("calibrate " + std::string(ORTHOCAL_SOURCE_DIR) +
+                               "/testdata/demo/manifest.json -o " + demo);
   ASSERT_EQ(cal.exit_code, 0) << cal.err;
   const auto classical = RunOrthocal("export " + demo + " --format opencv -o " + At("plane.yml"));
   EXPECT_EQ(classical.exit_code, 2);
@@ -296,7 +325,8 @@ TEST_F(ExportCommand, ThePlaneModelExportsItsMapsOnly) {
   const std::string npy = ReadWholeFile(At("plane.npy"));
   ASSERT_GT(npy.size(), 128u);
   EXPECT_EQ(npy.substr(0, 6), "\x93NUMPY");
-  const size_t header = static_cast<unsigned char>(npy[8]) + 256u * static_cast<unsigned char>(npy[9]);
+  const size_t header =
+      static_cast<unsigned char>(npy[8]) + 256u * static_cast<unsigned char>(npy[9]);
   EXPECT_EQ((10 + header) % 64, 0u);
   EXPECT_THAT(npy.substr(10, header), HasSubstr("'shape': (480, 752, 2)"));
   EXPECT_EQ(npy.size(), 10 + header + 480u * 752u * 2u * 4u);
@@ -307,17 +337,27 @@ TEST_F(ExportCommand, ThePlaneModelExportsItsMapsOnly) {
 TEST_F(ExportCommand, ThePythonModuleComputesWhatOrthocalMapDoes) {
   const fs::path module_dir = fs::path(ORTHOCAL_BINARY).parent_path() / "python";
   bool built = false;
-  for (const auto& e : fs::directory_iterator(module_dir.parent_path())) built |= e.path() == module_dir;
-  if (!built) GTEST_SKIP() << "the Python module was not built (pybind11-dev and python3-dev missing at configure time)";
-  if (std::system("/usr/bin/python3 -c 'import numpy' > /dev/null 2>&1") != 0) GTEST_SKIP() << "python3-numpy is not installed";
+  for (const auto& e : fs::directory_iterator(module_dir.parent_path()))
+    built |= e.path() == module_dir;
+  if (!built)
+    GTEST_SKIP() << "the Python module was not built (pybind11-dev and python3-dev missing at "
+                    "configure time)";
+  if (std::system("/usr/bin/python3 -c 'import numpy' > /dev/null 2>&1") != 0)
+    GTEST_SKIP() << "python3-numpy is not installed";
   const std::string plane = At("module_plane.json");
-  ASSERT_EQ(RunOrthocal("calibrate " + std::string(ORTHOCAL_SOURCE_DIR) + "/testdata/demo/manifest.json -o " + plane).exit_code, 0);
-  std::ofstream(At("points.csv")) << "x,y,z\n0.1,-0.05,0.3\n-0.2,0.1,0.35\n0.0,0.0,1.0\n0.05,0.12,0.25\n";
+  ASSERT_EQ(RunOrthocal("calibrate " + std::string(ORTHOCAL_SOURCE_DIR) +
+                        "/testdata/demo/manifest.json -o " + plane)
+                .exit_code,
+            0);
+  std::ofstream(At("points.csv"))
+      << "x,y,z\n0.1,-0.05,0.3\n-0.2,0.1,0.35\n0.0,0.0,1.0\n0.05,0.12,0.25\n";
   std::ofstream(At("pixels.csv")) << "pixel_x,pixel_y\n100,500\n400,300\n700.5,120.25\n";
-  std::ofstream(At("board.csv")) << "board_x,board_y,level\n0.2,0.1,1.0\n0.5,0.4,0.5\n0.1,0.6,0.25\n";
-  const std::string run = "cd " + dir_->string() + " && PYTHONPATH=" + module_dir.string() + " /usr/bin/python3 " +
-                          std::string(ORTHOCAL_SOURCE_DIR) + "/tests/python/module_check.py " + Calib() + " " + plane +
-                          " " + dir_->string() + " > " + At("module.out") + " 2>&1";
+  std::ofstream(At("board.csv"))
+      << "board_x,board_y,level\n0.2,0.1,1.0\n0.5,0.4,0.5\n0.1,0.6,0.25\n";
+  const std::string run = "cd " + dir_->string() + " && PYTHONPATH=" + module_dir.string() +
+                          " /usr/bin/python3 " + std::string(ORTHOCAL_SOURCE_DIR) +
+                          "/tests/python/module_check.py " + Calib() + " " + plane + " " +
+                          dir_->string() + " > " + At("module.out") + " 2>&1";
   ASSERT_EQ(std::system(run.c_str()), 0) << ReadWholeFile(At("module.out"));
   auto rows = [](const std::string& path, bool header) {
     std::ifstream f(path);
@@ -336,15 +376,17 @@ TEST_F(ExportCommand, ThePythonModuleComputesWhatOrthocalMapDoes) {
     std::string args, python;
     size_t columns;
   };
-  for (const Case& c : {Case{"map " + Calib() + " --project " + At("points.csv"), "py_project.csv", 2},
-                        Case{"map " + Calib() + " --unproject " + At("pixels.csv"), "py_unproject.csv", 3},
-                        Case{"map " + plane + " --forward " + At("board.csv"), "py_forward.csv", 3}}) {
+  for (const Case& c :
+       {Case{"map " + Calib() + " --project " + At("points.csv"), "py_project.csv", 2},
+        Case{"map " + Calib() + " --unproject " + At("pixels.csv"), "py_unproject.csv", 3},
+        Case{"map " + plane + " --forward " + At("board.csv"), "py_forward.csv", 3}}) {
     const auto r = RunOrthocal(c.args + " -o " + At("cli.csv"));
     ASSERT_EQ(r.exit_code, 0) << r.err;
     const auto cli = rows(At("cli.csv"), true), py = rows(At(c.python), false);
     ASSERT_EQ(cli.size(), py.size()) << c.python;
     for (size_t i = 0; i < cli.size(); ++i) {
-      for (size_t k = 0; k < c.columns; ++k) EXPECT_NEAR(py[i][k], cli[i][k], 1e-9) << c.python << " row " << i;
+      for (size_t k = 0; k < c.columns; ++k)
+        EXPECT_NEAR(py[i][k], cli[i][k], 1e-9) << c.python << " row " << i;
     }
   }
   // The inverse of the forward map's pixels and intensities gives the board points back.

@@ -27,7 +27,8 @@ using ::orthocal::testing::RunOrthocal;
 using ::testing::HasSubstr;
 
 fs::path Scratch(const std::string& name) {
-  const fs::path d = fs::path(::testing::TempDir()) / ("init_cli_" + std::to_string(getpid())) / name;
+  const fs::path d =
+      fs::path(::testing::TempDir()) / ("init_cli_" + std::to_string(getpid())) / name;
   fs::remove_all(d);
   fs::create_directories(d);
   return d;
@@ -62,34 +63,40 @@ TEST(InitCommand, TheDemosFolderRebuildsTheDemosManifest) {
   EXPECT_THAT(r.out, HasSubstr("captures: 6 at level(s) 0.25 x2, 0.5 x2, 1 x2"));
   EXPECT_THAT(r.out, HasSubstr("dark frames: 1"));
   const orthocal::detect::CaptureManifest got = orthocal::detect::LoadManifest(manifest);
-  const orthocal::detect::CaptureManifest want = orthocal::detect::LoadManifest(kDemo + "/manifest.json");
+  const orthocal::detect::CaptureManifest want =
+      orthocal::detect::LoadManifest(kDemo + "/manifest.json");
   EXPECT_EQ(Images(got.captures), Images(want.captures));
   EXPECT_EQ(Images(got.flats), Images(want.flats));
   EXPECT_EQ(got.multi_pose, want.multi_pose);
   EXPECT_EQ(got.target.rows, want.target.rows);
   EXPECT_EQ(got.target.tag_size, want.target.tag_size);
   // And it calibrates.
-  EXPECT_EQ(RunOrthocal("calibrate " + manifest + " -o " + (dir / "calib.json").string()).exit_code, 0);
+  EXPECT_EQ(RunOrthocal("calibrate " + manifest + " -o " + (dir / "calib.json").string()).exit_code,
+            0);
 }
 
 // A JPEG with an APP1 EXIF block holding ExposureTime (RATIONAL) and ISO (SHORT) in its Exif IFD,
 // written byte by byte here in either byte order.
-std::string ExifJpeg(const cv::Mat& image, unsigned num, unsigned den, unsigned iso, bool big_endian) {
+std::string ExifJpeg(const cv::Mat& image, unsigned num, unsigned den, unsigned iso,
+                     bool big_endian) {
   std::string t;
   auto u16 = [&](unsigned v) {
-    if (big_endian) t += {static_cast<char>(v >> 8), static_cast<char>(v & 0xff)};
-    else t += {static_cast<char>(v & 0xff), static_cast<char>(v >> 8)};
+    if (big_endian)
+      t += {static_cast<char>(v >> 8), static_cast<char>(v & 0xff)};
+    else
+      t += {static_cast<char>(v & 0xff), static_cast<char>(v >> 8)};
   };
   auto u32 = [&](unsigned v) {
-    for (int i = 0; i < 4; ++i) t += static_cast<char>((v >> (8 * (big_endian ? 3 - i : i))) & 0xff);
+    for (int i = 0; i < 4; ++i)
+      t += static_cast<char>((v >> (8 * (big_endian ? 3 - i : i))) & 0xff);
   };
   t += big_endian ? std::string("MM\0*", 4) : std::string("II*\0", 4);
-  u32(8);                                    // IFD0 at 8
-  u16(1);                                    // one entry: the Exif IFD pointer
-  u16(0x8769), u16(4), u32(1), u32(26);      // Exif IFD at 8 + 2 + 12 + 4 = 26
-  u32(0);                                    // no IFD1
-  u16(2);                                    // Exif IFD: two entries
-  u16(0x829A), u16(5), u32(1), u32(56);      // ExposureTime at 26 + 2 + 24 + 4 = 56
+  u32(8);                                // IFD0 at 8
+  u16(1);                                // one entry: the Exif IFD pointer
+  u16(0x8769), u16(4), u32(1), u32(26);  // Exif IFD at 8 + 2 + 12 + 4 = 26
+  u32(0);                                // no IFD1
+  u16(2);                                // Exif IFD: two entries
+  u16(0x829A), u16(5), u32(1), u32(56);  // ExposureTime at 26 + 2 + 24 + 4 = 56
   u16(0x8827), u16(3), u32(1), u16(iso), u16(0);
   u32(0);
   u32(num), u32(den);
@@ -98,14 +105,16 @@ std::string ExifJpeg(const cv::Mat& image, unsigned num, unsigned den, unsigned 
   const std::string body(jpeg.begin() + 2, jpeg.end());
   const std::string app1 = std::string("Exif\0\0", 6) + t;
   const size_t length = app1.size() + 2;
-  return std::string("\xff\xd8\xff\xe1", 4) + static_cast<char>(length >> 8) + static_cast<char>(length & 0xff) + app1 + body;
+  return std::string("\xff\xd8\xff\xe1", 4) + static_cast<char>(length >> 8) +
+         static_cast<char>(length & 0xff) + app1 + body;
 }
 
 TEST(InitCommand, LevelsComeFromTheExifExposureTimesIso) {
   const fs::path dir = Scratch("exif");
   const cv::Mat demo = cv::imread(kDemo + "/captures/level_1_1.png", cv::IMREAD_GRAYSCALE);
   ASSERT_FALSE(demo.empty());
-  // 1/100 s at ISO 200, 1/50 s at 200, 1/25 s at 400: exposures 2, 4, 16 (× 1/1000): levels 1/8, 1/4, 1.
+  // 1/100 s at ISO 200, 1/50 s at 200, 1/25 s at 400: exposures 2, 4, 16 (× 1/1000): levels 1/8,
+  // 1/4, 1.
   struct Shot {
     const char* name;
     unsigned num, den, iso;
@@ -123,20 +132,23 @@ TEST(InitCommand, LevelsComeFromTheExifExposureTimesIso) {
     EXPECT_EQ(*e.iso, s.iso);
   }
   const std::string manifest = (dir / "manifest.json").string();
-  const auto r = RunOrthocal("init " + dir.string() + " -t " + TargetFile(dir) + " --poses one -o " + manifest);
+  const auto r = RunOrthocal("init " + dir.string() + " -t " + TargetFile(dir) +
+                             " --poses one -o " + manifest);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_THAT(r.out, HasSubstr("levels: EXIF exposure time x ISO"));
   const orthocal::detect::CaptureManifest m = orthocal::detect::LoadManifest(manifest);
   ASSERT_EQ(m.captures.size(), 3u);
   for (const Shot& s : shots) {
-    const auto it = std::find_if(m.captures.begin(), m.captures.end(),
-                                 [&](const auto& c) { return fs::path(c.path).filename() == s.name; });
+    const auto it = std::find_if(m.captures.begin(), m.captures.end(), [&](const auto& c) {
+      return fs::path(c.path).filename() == s.name;
+    });
     ASSERT_NE(it, m.captures.end()) << s.name;
     EXPECT_DOUBLE_EQ(it->level, s.level) << s.name;
   }
   // A JPEG without EXIF, asked for its EXIF levels, is named.
   cv::imwrite((dir / "IMG_0004.jpg").string(), demo);
-  const auto bad = RunOrthocal("init " + dir.string() + " -t " + TargetFile(dir) + " --levels exif -o " + manifest);
+  const auto bad = RunOrthocal("init " + dir.string() + " -t " + TargetFile(dir) +
+                               " --levels exif -o " + manifest);
   EXPECT_EQ(bad.exit_code, 2);
   EXPECT_THAT(bad.err, HasSubstr("IMG_0004.jpg: no EXIF exposure time"));
   // Cut anywhere inside its EXIF segment (2 + 4 + 6 + 64 bytes), a file gives no values, and no
@@ -167,17 +179,22 @@ for name, num, den, iso in [("a.jpg", 1, 200, 100), ("b.jpg", 1, 100, 100), ("c.
     exif[0x8827] = iso
     image.save(sys.argv[2] + "/" + name, exif=exif.tobytes())
 )";
-  ASSERT_EQ(std::system(("/usr/bin/python3 " + script + " " + kDemo + "/captures/level_1_1.png " + dir.string()).c_str()), 0);
+  ASSERT_EQ(std::system(("/usr/bin/python3 " + script + " " + kDemo + "/captures/level_1_1.png " +
+                         dir.string())
+                            .c_str()),
+            0);
   const orthocal::io::ExifExposure e = orthocal::io::ReadExifExposure((dir / "b.jpg").string());
   ASSERT_TRUE(e.exposure_s && e.iso);
   EXPECT_DOUBLE_EQ(*e.exposure_s, 0.01);
   EXPECT_EQ(*e.iso, 100);
   const std::string manifest = (dir / "manifest.json").string();
-  const auto r = RunOrthocal("init " + dir.string() + " -t " + TargetFile(dir) + " --poses one -o " + manifest);
+  const auto r = RunOrthocal("init " + dir.string() + " -t " + TargetFile(dir) +
+                             " --poses one -o " + manifest);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   std::vector<double> levels;
   for (const auto& c : orthocal::detect::LoadManifest(manifest).captures) levels.push_back(c.level);
-  EXPECT_EQ(levels, (std::vector<double>{0.125, 0.25, 1.0}));  // 1/200 x 100, 1/100 x 100, 1/50 x 200
+  EXPECT_EQ(levels,
+            (std::vector<double>{0.125, 0.25, 1.0}));  // 1/200 x 100, 1/100 x 100, 1/50 x 200
 }
 
 TEST(InitCommand, PosesByDetectionPatternOrOnePerCapture) {
@@ -185,30 +202,34 @@ TEST(InitCommand, PosesByDetectionPatternOrOnePerCapture) {
   const cv::Mat demo = cv::imread(kDemo + "/captures/level_1_1.png", cv::IMREAD_GRAYSCALE);
   cv::Mat moved;
   const cv::Mat shift = (cv::Mat_<double>(2, 3) << 1, 0, 12, 0, 1, -7);
-  cv::warpAffine(demo, moved, shift, demo.size(), cv::INTER_LINEAR,
-                 cv::BORDER_REPLICATE);
+  cv::warpAffine(demo, moved, shift, demo.size(), cv::INTER_LINEAR, cv::BORDER_REPLICATE);
   cv::imwrite((dir / "a_view1.png").string(), demo);
-  cv::imwrite((dir / "b_view1.png").string(), cv::imread(kDemo + "/captures/level_1_2.png", cv::IMREAD_GRAYSCALE));
+  cv::imwrite((dir / "b_view1.png").string(),
+              cv::imread(kDemo + "/captures/level_1_2.png", cv::IMREAD_GRAYSCALE));
   cv::imwrite((dir / "c_view2.png").string(), moved);
   const std::string manifest = (dir / "manifest.json").string();
   const std::string target = TargetFile(dir);
   auto poses = [&](const std::string& args) {
-    const auto r = RunOrthocal("init " + dir.string() + " -t " + target + " " + args + " -o " + manifest);
+    const auto r =
+        RunOrthocal("init " + dir.string() + " -t " + target + " " + args + " -o " + manifest);
     EXPECT_EQ(r.exit_code, 0) << r.err;
     std::vector<std::string> ids;
     for (const auto& c : orthocal::detect::LoadManifest(manifest).captures) ids.push_back(c.pose);
     return ids;
   };
   EXPECT_EQ(poses("--poses detect"), (std::vector<std::string>{"0", "0", "1"}));
-  EXPECT_EQ(poses("--poses pattern --pose-regex 'view([0-9]+)'"), (std::vector<std::string>{"1", "1", "2"}));
+  EXPECT_EQ(poses("--poses pattern --pose-regex 'view([0-9]+)'"),
+            (std::vector<std::string>{"1", "1", "2"}));
   EXPECT_THAT(orthocal::testing::ReadWholeFile(manifest), ::testing::Not(HasSubstr("\"level\"")));
   poses("--poses multi");
   EXPECT_THAT(orthocal::testing::ReadWholeFile(manifest), HasSubstr("\"poses\": \"multi\""));
   // Inputs that name nothing, and a bad mode, get one line and exit code 2.
-  const auto none = RunOrthocal("init " + (dir / "absent").string() + " -t " + target + " -o " + manifest);
+  const auto none =
+      RunOrthocal("init " + (dir / "absent").string() + " -t " + target + " -o " + manifest);
   EXPECT_EQ(none.exit_code, 2);
   EXPECT_THAT(none.err, HasSubstr("no such folder or image"));
-  const auto mode = RunOrthocal("init " + dir.string() + " -t " + target + " --levels guess -o " + manifest);
+  const auto mode =
+      RunOrthocal("init " + dir.string() + " -t " + target + " --levels guess -o " + manifest);
   EXPECT_EQ(mode.exit_code, 2);
   EXPECT_THAT(mode.err, HasSubstr("give auto, pattern, exif or one"));
 }

@@ -29,8 +29,8 @@ TEST(PaperCommand, JsonCarriesEveryNumber) {
   EXPECT_EQ(j["seed"].get<int>(), 4);
   ASSERT_EQ(j["scenarios"].size(), 5u);
   for (const auto& s : j["scenarios"]) {
-    for (const char* key : {"forward_coefficient_error_max", "residual_coordinate_max",
-                            "residual_brightness_max"}) {
+    for (const char* key :
+         {"forward_coefficient_error_max", "residual_coordinate_max", "residual_brightness_max"}) {
       EXPECT_TRUE(s["single_seed"].contains(key)) << key;
       EXPECT_TRUE(s["monte_carlo"][key].contains("median")) << key;
       EXPECT_TRUE(s["monte_carlo"][key].contains("paper_bound")) << key;
@@ -62,8 +62,8 @@ TEST(PaperCommand, TableShowsOursBesideThePaper) {
 }
 
 TEST(PaperCommand, BadUsageIsOneLineAndExitTwo) {
-  for (const char* args : {"paper --seeds 0", "paper --seeds many", "paper --frobnicate", "",
-                           "no-such-command"}) {
+  for (const char* args :
+       {"paper --seeds 0", "paper --seeds many", "paper --frobnicate", "", "no-such-command"}) {
     const RunResult r = RunOrthocal(args);
     EXPECT_EQ(r.exit_code, 2) << args;
     EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << args << ": " << r.err;

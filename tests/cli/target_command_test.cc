@@ -45,7 +45,8 @@ TEST_F(TargetCommand, BadInputIsOneLineAndExitTwo) {
        {"target " + missing + " -o x.png", "target " + spec_ + " -o " + spec_,
         "target " + spec_ + " -o " + (dir_ / "b.bmp").string(),
         "target " + spec_ + " -o " + (dir_ / "d.png").string() + " --display big",
-        "target " + spec_ + " -o " + (dir_ / "a4.pdf").string() + " --paper B9", std::string("target")}) {
+        "target " + spec_ + " -o " + (dir_ / "a4.pdf").string() + " --paper B9",
+        std::string("target")}) {
     const auto r = RunOrthocal(args);
     EXPECT_EQ(r.exit_code, 2) << args;
     EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << args << ": " << r.err;

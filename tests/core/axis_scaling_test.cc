@@ -40,7 +40,8 @@ TEST(AxisScaling, RejectsBadInput) {
     AxisScaling::FromCenterAndHalfRange(Eigen::Vector2d(0, 0), Eigen::Vector2d(1, 0));
     FAIL();
   } catch (const InputError& e) {
-    EXPECT_THAT(e.what(), ::testing::HasSubstr("axis 2 needs a finite center and a finite, positive half_range"));
+    EXPECT_THAT(e.what(), ::testing::HasSubstr(
+                              "axis 2 needs a finite center and a finite, positive half_range"));
   }
 }
 

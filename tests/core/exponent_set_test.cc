@@ -79,8 +79,7 @@ TEST(ExponentSet, EveryTermComesAfterItsDivisors) {
 }
 
 TEST(ExponentSet, DownwardClosedSortsAndFinds) {
-  const ExponentSet s =
-      ExponentSet::DownwardClosed(2, {{0, 1}, {2, 0}, {0, 0}, {1, 0}, {1, 1}});
+  const ExponentSet s = ExponentSet::DownwardClosed(2, {{0, 1}, {2, 0}, {0, 0}, {1, 0}, {1, 1}});
   EXPECT_EQ(s.size(), 5);
   EXPECT_EQ(s.term(0), (MultiIndex{0, 0}));
   for (int i = 0; i < s.size(); ++i) EXPECT_EQ(s.Find(s.term(i)), i);
@@ -91,21 +90,31 @@ TEST(ExponentSet, DownwardClosedSortsAndFinds) {
 }
 
 TEST(ExponentSet, RejectionsNameTheProblem) {
-  EXPECT_THAT(ErrorOf([] { ExponentSet::Tensor({2, -1}); }),
+  EXPECT_THAT(ErrorOf([] {
+                ExponentSet::Tensor({2, -1});
+              }),
               HasSubstr("degree along axis 2 must be at least 0, got -1"));
   EXPECT_THAT(ErrorOf([] { ExponentSet::Tensor({}); }), HasSubstr("at least 1"));
-  EXPECT_THAT(ErrorOf([] { ExponentSet::DownwardClosed(2, {{0, 0}, {1, 1}}); }),
+  EXPECT_THAT(ErrorOf([] {
+                ExponentSet::DownwardClosed(2, {{0, 0}, {1, 1}});
+              }),
               HasSubstr("not downward-closed: (1,1) is present but (0,1) is not"));
-  EXPECT_THAT(ErrorOf([] { ExponentSet::DownwardClosed(2, {{0, 0}, {0, 0}}); }),
+  EXPECT_THAT(ErrorOf([] {
+                ExponentSet::DownwardClosed(2, {{0, 0}, {0, 0}});
+              }),
               HasSubstr("(0,0) is listed twice"));
-  EXPECT_THAT(ErrorOf([] { ExponentSet::DownwardClosed(2, {{0, 0, 0}}); }),
+  EXPECT_THAT(ErrorOf([] {
+                ExponentSet::DownwardClosed(2, {{0, 0, 0}});
+              }),
               HasSubstr("has 3 exponents, expected 2"));
   EXPECT_THAT(ErrorOf([] { ExponentSet::DownwardClosed(1, {{-1}}); }),
               HasSubstr("negative exponent"));
   EXPECT_THAT(ErrorOf([] { ExponentSet::DownwardClosed(1, {}); }), HasSubstr("no terms"));
   EXPECT_THAT(ErrorOf([] { ExponentSet::TensorFlatIndex({3}, {2}); }),
               HasSubstr("exponent 3 along axis 1 is outside 0..2"));
-  EXPECT_THAT(ErrorOf([] { ExponentSet::TensorMultiIndex(9, {2, 2}); }),
+  EXPECT_THAT(ErrorOf([] {
+                ExponentSet::TensorMultiIndex(9, {2, 2});
+              }),
               HasSubstr("index 9 is outside 0..8"));
   EXPECT_THAT(ErrorOf([] { ExponentSet::TotalDegree(2, -1); }),
               HasSubstr("total degree must be at least 0"));

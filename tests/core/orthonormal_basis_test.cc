@@ -20,8 +20,7 @@ using ::testing::HasSubstr;
 Eigen::MatrixXd Gram(const OrthonormalBasis& basis, const Eigen::MatrixXd& points,
                      const Eigen::VectorXd& weights) {
   const Eigen::MatrixXd u = basis.EvaluateRows(points);
-  const Eigen::VectorXd w =
-      weights.size() ? weights : Eigen::VectorXd::Ones(points.rows()).eval();
+  const Eigen::VectorXd w = weights.size() ? weights : Eigen::VectorXd::Ones(points.rows()).eval();
   return u.transpose() * w.asDiagonal() * u / w.sum();
 }
 
@@ -67,9 +66,8 @@ TEST(OrthonormalBasis, TensorIsOrthonormalOnRandomLattices) {
   std::mt19937_64 rng(21);
   for (int trial = 0; trial < 40; ++trial) {
     const RandomLattice l = MakeLattice(rng, 1 + trial % 3);
-    const OrthonormalBasis basis =
-        OrthonormalBasis::Tensor(ExponentSet::Tensor(l.degrees), l.axis_values,
-                                 AxisScaling::FromPoints(l.points));
+    const OrthonormalBasis basis = OrthonormalBasis::Tensor(
+        ExponentSet::Tensor(l.degrees), l.axis_values, AxisScaling::FromPoints(l.points));
     EXPECT_LT(MaxOffIdentity(Gram(basis, l.points, Eigen::VectorXd())), 1e-12) << "trial " << trial;
     EXPECT_EQ(basis.total_weight(), static_cast<double>(l.points.rows()));
   }
@@ -112,12 +110,11 @@ TEST(OrthonormalBasis, TensorEqualsGeneralOnCompleteLattices) {
   std::mt19937_64 rng(23);
   for (int trial = 0; trial < 40; ++trial) {
     const RandomLattice l = MakeLattice(rng, 2 + trial % 2);
-    const ExponentSet e = trial % 3 == 0 ? ExponentSet::Tensor(l.degrees)
-                          : trial % 3 == 1
-                              ? ExponentSet::TotalDegree(l.degrees, *std::max_element(
-                                                                        l.degrees.begin(),
-                                                                        l.degrees.end()))
-                              : RandomDownwardClosed(rng, l.degrees);
+    const ExponentSet e =
+        trial % 3 == 0   ? ExponentSet::Tensor(l.degrees)
+        : trial % 3 == 1 ? ExponentSet::TotalDegree(
+                               l.degrees, *std::max_element(l.degrees.begin(), l.degrees.end()))
+                         : RandomDownwardClosed(rng, l.degrees);
     const AxisScaling s = AxisScaling::FromPoints(l.points);
     const auto tensor = OrthonormalBasis::Tensor(e, l.axis_values, s);
     const auto general = OrthonormalBasis::OnPoints(e, l.points, Eigen::VectorXd(), s);
@@ -145,8 +142,8 @@ TEST(OrthonormalBasis, RejectsWhatCannotBeFitted) {
   Eigen::MatrixXd line(4, 2);
   line << 0, 0, 1, 1, 2, 2, 3, 3;
   EXPECT_THAT(ErrorOf([&] {
-                OrthonormalBasis::OnPoints(e, line, Eigen::VectorXd(), AxisScaling::FromPoints(line),
-                                           {"board_x", "board_y"});
+                OrthonormalBasis::OnPoints(e, line, Eigen::VectorXd(),
+                                           AxisScaling::FromPoints(line), {"board_x", "board_y"});
               }),
               HasSubstr("term board_y is linearly dependent on the lower terms on these 4 distinct "
                         "points, so the point set is singular"));
@@ -158,11 +155,12 @@ TEST(OrthonormalBasis, RejectsWhatCannotBeFitted) {
               HasSubstr("4 polynomial terms need at least 4 distinct points, got 3"));
   Eigen::MatrixXd flat(4, 2);
   flat << 0, 0, 1, 0, 2, 0, 3, 0;
-  EXPECT_THAT(ErrorOf([&] {
-                OrthonormalBasis::OnPoints(e, flat, Eigen::VectorXd(), AxisScaling::FromPoints(flat),
-                                           {"board_x", "level"});
-              }),
-              HasSubstr("degree 1 along axis level needs at least 2 distinct values, the points have 1"));
+  EXPECT_THAT(
+      ErrorOf([&] {
+        OrthonormalBasis::OnPoints(e, flat, Eigen::VectorXd(), AxisScaling::FromPoints(flat),
+                                   {"board_x", "level"});
+      }),
+      HasSubstr("degree 1 along axis level needs at least 2 distinct values, the points have 1"));
   Eigen::MatrixXd bad = line;
   bad(2, 1) = std::numeric_limits<double>::infinity();
   EXPECT_THAT(ErrorOf([&] {

@@ -80,13 +80,22 @@ TEST(OrthonormalPolynomials1D, MonomialFormAgreesWithRecurrence) {
 }
 
 TEST(OrthonormalPolynomials1D, RejectsDegreeNotBelowDistinctValues) {
-  EXPECT_THAT(ErrorOf([] { OrthonormalPolynomials1D::OnPoints({0.0, 0.5, 1.0, 0.5}, 3, {}, "level"); }),
-              HasSubstr("degree 3 along axis level needs at least 4 distinct values, the lattice has 3"));
-  EXPECT_THAT(ErrorOf([] { OrthonormalPolynomials1D::OnPoints({0.0, std::nan("")}, 1); }),
+  EXPECT_THAT(
+      ErrorOf([] {
+        OrthonormalPolynomials1D::OnPoints({0.0, 0.5, 1.0, 0.5}, 3, {}, "level");
+      }),
+      HasSubstr("degree 3 along axis level needs at least 4 distinct values, the lattice has 3"));
+  EXPECT_THAT(ErrorOf([] {
+                OrthonormalPolynomials1D::OnPoints({0.0, std::nan("")}, 1);
+              }),
               HasSubstr("point 1 is not finite"));
-  EXPECT_THAT(ErrorOf([] { OrthonormalPolynomials1D::OnPoints({0.0, 1.0}, 1, {1.0, -1.0}); }),
+  EXPECT_THAT(ErrorOf([] {
+                OrthonormalPolynomials1D::OnPoints({0.0, 1.0}, 1, {1.0, -1.0});
+              }),
               HasSubstr("weight 1 must be finite and positive"));
-  EXPECT_THAT(ErrorOf([] { OrthonormalPolynomials1D::OnPoints({0.0, 1.0}, -1); }),
+  EXPECT_THAT(ErrorOf([] {
+                OrthonormalPolynomials1D::OnPoints({0.0, 1.0}, -1);
+              }),
               HasSubstr("must be at least 0"));
 }
 

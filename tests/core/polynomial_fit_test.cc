@@ -73,10 +73,12 @@ TEST(PolynomialFit, CompleteLatticeTakesTheTensorPath) {
   // Two cycles are still a complete lattice; one extra repeat is not.
   Eigen::MatrixXd twice(180, 3);
   twice << x, x;
-  EXPECT_EQ(PolynomialFit::Fit(ExponentSet::Tensor({3, 3, 2}), twice, CameraLike(twice)).cycles(), 2);
+  EXPECT_EQ(PolynomialFit::Fit(ExponentSet::Tensor({3, 3, 2}), twice, CameraLike(twice)).cycles(),
+            2);
   Eigen::MatrixXd extra(91, 3);
   extra << x, x.row(7);
-  const PolynomialFit general = PolynomialFit::Fit(ExponentSet::Tensor({3, 3, 2}), extra, CameraLike(extra));
+  const PolynomialFit general =
+      PolynomialFit::Fit(ExponentSet::Tensor({3, 3, 2}), extra, CameraLike(extra));
   EXPECT_FALSE(general.basis().is_tensor());
 }
 
@@ -99,7 +101,8 @@ TEST(PolynomialFit, LeaveOneOutEqualsBruteForceRefits) {
       } else {
         // The same ridge problem (same basis, same q) without observation n, solved directly.
         const Eigen::MatrixXd un = DropRow(u, n), zn = DropRow(z, n);
-        const Eigen::MatrixXd lhs = un.transpose() * un + q * Eigen::MatrixXd::Identity(u.cols(), u.cols());
+        const Eigen::MatrixXd lhs =
+            un.transpose() * un + q * Eigen::MatrixXd::Identity(u.cols(), u.cols());
         const Eigen::MatrixXd c = lhs.ldlt().solve(un.transpose() * zn);
         predicted = u.row(n) * c;
       }
@@ -192,32 +195,46 @@ TEST(PolynomialFit, RejectionsNameTheProblem) {
   FitOptions named;
   named.input_names = {"board_x", "board_y", "level"};
   named.output_names = {"pixel_x", "pixel_y", "intensity"};
-  EXPECT_THAT(ErrorOf([&] { PolynomialFit::Fit(ExponentSet::Tensor({2, 2, 3}), x, z, named); }),
-              HasSubstr("degree 3 along axis level needs at least 4 distinct values, the lattice has 3"));
+  EXPECT_THAT(
+      ErrorOf([&] {
+        PolynomialFit::Fit(ExponentSet::Tensor({2, 2, 3}), x, z, named);
+      }),
+      HasSubstr("degree 3 along axis level needs at least 4 distinct values, the lattice has 3"));
   Eigen::MatrixXd bad = z;
   bad(3, 1) = std::nan("");
-  EXPECT_THAT(ErrorOf([&] { PolynomialFit::Fit(ExponentSet::Tensor({1, 1, 1}), x, bad, named); }),
+  EXPECT_THAT(ErrorOf([&] {
+                PolynomialFit::Fit(ExponentSet::Tensor({1, 1, 1}), x, bad, named);
+              }),
               HasSubstr("measurement 3 has a non-finite pixel_y"));
   Eigen::MatrixXd bad_x = x;
   bad_x(5, 2) = std::numeric_limits<double>::infinity();
-  EXPECT_THAT(ErrorOf([&] { PolynomialFit::Fit(ExponentSet::Tensor({1, 1, 1}), bad_x, z, named); }),
+  EXPECT_THAT(ErrorOf([&] {
+                PolynomialFit::Fit(ExponentSet::Tensor({1, 1, 1}), bad_x, z, named);
+              }),
               HasSubstr("point 5 has a non-finite level"));
   EXPECT_THAT(ErrorOf([&] {
                 PolynomialFit::Fit(ExponentSet::Tensor({3, 3, 2}), x.topRows(40), z.topRows(40));
               }),
               HasSubstr("48 polynomial terms need at least 48 points, got 40"));
-  EXPECT_THAT(ErrorOf([&] { PolynomialFit::Fit(ExponentSet::Tensor({1, 1}), x, z); }),
+  EXPECT_THAT(ErrorOf([&] {
+                PolynomialFit::Fit(ExponentSet::Tensor({1, 1}), x, z);
+              }),
               HasSubstr("the points have 3 coordinates, the exponent set has 2 axes"));
-  EXPECT_THAT(ErrorOf([&] { PolynomialFit::Fit(ExponentSet::Tensor({1, 1, 1}), x, z.topRows(5)); }),
+  EXPECT_THAT(ErrorOf([&] {
+                PolynomialFit::Fit(ExponentSet::Tensor({1, 1, 1}), x, z.topRows(5));
+              }),
               HasSubstr("48 points but 5 measurements"));
   FitOptions tensor = named;
   tensor.path = BasisPath::kTensor;
-  EXPECT_THAT(ErrorOf([&] {
-                PolynomialFit::Fit(ExponentSet::Tensor({1, 1, 1}), DropRow(x, 0), DropRow(z, 0), tensor);
-              }),
-              HasSubstr("the tensor basis needs a complete lattice"));
+  EXPECT_THAT(
+      ErrorOf([&] {
+        PolynomialFit::Fit(ExponentSet::Tensor({1, 1, 1}), DropRow(x, 0), DropRow(z, 0), tensor);
+      }),
+      HasSubstr("the tensor basis needs a complete lattice"));
   const PolynomialFit forward = PolynomialFit::Fit(ExponentSet::Tensor({1, 1, 1}), x, z);
-  EXPECT_THAT(ErrorOf([&] { FitInverse(forward, x, ExponentSet::Tensor({1, 1})); }),
+  EXPECT_THAT(ErrorOf([&] {
+                FitInverse(forward, x, ExponentSet::Tensor({1, 1}));
+              }),
               HasSubstr("the exponent set has 2 axes, the forward map 3 outputs"));
 }
 

@@ -39,11 +39,11 @@ struct EstimatorCase {
 EstimatorCase MakeCase(std::uint64_t seed) {
   std::mt19937_64 rng(seed);
   EstimatorCase s;
-  s.axis_values = {RandomAxisValues(rng, 6, 0.0, 0.3), RandomAxisValues(rng, 5, 0.0, 0.2),
-                   {0.25, 0.5, 1.0}};
+  s.axis_values = {
+      RandomAxisValues(rng, 6, 0.0, 0.3), RandomAxisValues(rng, 5, 0.0, 0.2), {0.25, 0.5, 1.0}};
   s.lattice = CartesianLattice(s.axis_values);
-  s.basis = OrthonormalBasis::Tensor(s.exponents, s.axis_values,
-                                     AxisScaling::FromPoints(s.lattice));
+  s.basis =
+      OrthonormalBasis::Tensor(s.exponents, s.axis_values, AxisScaling::FromPoints(s.lattice));
   return s;
 }
 
@@ -61,7 +61,8 @@ TEST(RecursiveEstimator, EqualsBatchRidgeWithTheSamePrior) {
         for (Eigen::Index n = 0; n < s.lattice.rows(); ++n) {
           const Eigen::Index row = r * s.lattice.rows() + n;
           x.row(row) = s.lattice.row(n);
-          for (int k = 0; k < 3; ++k) z(row, k) = std::sin(3.0 * k + x(row, 0) * 7.0) + noise.Normal();
+          for (int k = 0; k < 3; ++k)
+            z(row, k) = std::sin(3.0 * k + x(row, 0) * 7.0) + noise.Normal();
         }
       }
       RecursiveEstimator estimator(s.basis, 3, q, prior);
@@ -70,8 +71,8 @@ TEST(RecursiveEstimator, EqualsBatchRidgeWithTheSamePrior) {
         estimator.Add(xn.data(), zn.data());
       }
       const Eigen::MatrixXd a = s.basis.gamma().transpose() * estimator.Coefficients();
-      const Eigen::MatrixXd truth =
-          BatchRidge(MonomialMatrix(s.exponents, s.basis.scaling(), x), z, s.basis.gamma(), q, prior);
+      const Eigen::MatrixXd truth = BatchRidge(MonomialMatrix(s.exponents, s.basis.scaling(), x), z,
+                                               s.basis.gamma(), q, prior);
       // The normal equations square a condition number of ~10², so ~1e-11 relative.
       EXPECT_LT((a - truth).cwiseAbs().maxCoeff(), 1e-9 * (1.0 + truth.cwiseAbs().maxCoeff()))
           << "cycles " << cycles << " q " << q;

@@ -118,18 +118,24 @@ TEST(FitScattered, MonomialConstraintsRemoveTerms) {
 
 TEST(FitScattered, RefusesWhatThePointsCannotSupport) {
   const Data d = Scattered(8, 4);
-  EXPECT_THAT(ErrorOf([&] { FitScattered(ExponentSet::TotalDegree({4, 4, 2}, 4), d.x, d.z, d.scaling); }),
+  EXPECT_THAT(ErrorOf([&] {
+                FitScattered(ExponentSet::TotalDegree({4, 4, 2}, 4), d.x, d.z, d.scaling);
+              }),
               HasSubstr("need at least"));
   Eigen::MatrixXd bad = d.z;
   bad(2, 1) = NAN;
-  EXPECT_THAT(ErrorOf([&] { FitScattered(ExponentSet::TotalDegree({1, 1, 0}, 1), d.x, bad, d.scaling); }),
+  EXPECT_THAT(ErrorOf([&] {
+                FitScattered(ExponentSet::TotalDegree({1, 1, 0}, 1), d.x, bad, d.scaling);
+              }),
               HasSubstr("not finite"));
   // Points on a line cannot carry a second variable.
   Data line = Scattered(50, 5);
   line.x.col(1) = line.x.col(0);
   line.x.col(2).setZero();
   line.scaling = AxisScaling::FromPoints(line.x);
-  EXPECT_THAT(ErrorOf([&] { FitScattered(ExponentSet::TotalDegree({2, 2, 0}, 2), line.x, line.z, line.scaling); }),
+  EXPECT_THAT(ErrorOf([&] {
+                FitScattered(ExponentSet::TotalDegree({2, 2, 0}, 2), line.x, line.z, line.scaling);
+              }),
               HasSubstr("singular"));
 }
 

@@ -26,7 +26,8 @@ struct WideSet {
 const WideSet& Wide() {
   static const WideSet s = [] {
     WideSet w;
-    w.scene = sim::LoadScene(std::string(ORTHOCAL_SOURCE_DIR) + "/testdata/scenes/wide_brown_30.json");
+    w.scene =
+        sim::LoadScene(std::string(ORTHOCAL_SOURCE_DIR) + "/testdata/scenes/wide_brown_30.json");
     w.model = camera::CalibrateCamera(TruthDetections(w.scene, 0.03, 30)).model;
     return w;
   }();
@@ -38,7 +39,8 @@ const WideSet& Wide() {
 // a pinhole image w = K R q exactly (K the new matrix, R the calibration's small gauge rotation
 // from the truth's frame), a homography; any residual from the best homography bends straight
 // lines. Returns the RMS in output px over the covered grid points, and their fraction.
-std::pair<double, double> StraightnessAgainstTruth(const CameraUndistorter& u, const sim::CameraModel& truth, int step) {
+std::pair<double, double> StraightnessAgainstTruth(const CameraUndistorter& u,
+                                                   const sim::CameraModel& truth, int step) {
   std::vector<cv::Point2d> q, w;
   int grid = 0;
   for (int v = step / 2; v < u.output_size().height; v += step) {
@@ -65,7 +67,8 @@ TEST(CameraUndistort, TheWholeFrameComesOutAPinholeImageOfTheTrueCamera) {
   options.float_maps = true;
   const CameraUndistorter u(Wide().model, options);
   const auto [rms, fraction] = StraightnessAgainstTruth(u, Wide().scene.camera, 6);
-  std::printf("alpha 0: %.4f px RMS from a pinhole image over %.1f %% of the frame\n", rms, 100 * fraction);
+  std::printf("alpha 0: %.4f px RMS from a pinhole image over %.1f %% of the frame\n", rms,
+              100 * fraction);
   EXPECT_LT(rms, 0.05);
   EXPECT_GE(fraction, 0.90);
   // At alpha 0 every output pixel sees the frame (bar a rounding at the very corners).
@@ -82,12 +85,15 @@ TEST(CameraUndistort, AlphaOneKeepsEverySourcePixel) {
   double worst_inside = 1e9;  // the least distance inside the output's edge
   for (int t = 0; t <= 100; ++t) {
     const double a = t / 100.0;
-    for (const Eigen::Vector2d& p : {Eigen::Vector2d(a * (m.width - 1), 0), Eigen::Vector2d(a * (m.width - 1), m.height - 1),
-                                    Eigen::Vector2d(0, a * (m.height - 1)), Eigen::Vector2d(m.width - 1, a * (m.height - 1))}) {
+    for (const Eigen::Vector2d& p :
+         {Eigen::Vector2d(a * (m.width - 1), 0), Eigen::Vector2d(a * (m.width - 1), m.height - 1),
+          Eigen::Vector2d(0, a * (m.height - 1)),
+          Eigen::Vector2d(m.width - 1, a * (m.height - 1))}) {
       const auto ray = m.Unproject(p, m.DefaultLevel());
       ASSERT_TRUE(ray);
       const Eigen::Vector3d w = k * (*ray / ray->z());
-      worst_inside = std::min({worst_inside, w.x() + 0.5, w.y() + 0.5, m.width - 0.5 - w.x(), m.height - 0.5 - w.y()});
+      worst_inside = std::min(
+          {worst_inside, w.x() + 0.5, w.y() + 0.5, m.width - 0.5 - w.x(), m.height - 0.5 - w.y()});
     }
   }
   EXPECT_GT(worst_inside, -1e-6);
@@ -159,10 +165,13 @@ TEST(CameraModelRays, RaysOfTheCoveredFrameAreTheTruths) {
     }
   }
   EXPECT_LT(round_trip, 0.01);
-  const TruthError e = RotationAlignedError(pixels, rays, [&](const Eigen::Vector3d& r) { return truth.Project(r); });
+  const TruthError e = RotationAlignedError(
+      pixels, rays, [&](const Eigen::Vector3d& r) { return truth.Project(r); });
   const double rms = e.rms;
-  std::printf("%zu covered pixels: round trip %.2e px max; rays against the truth %.4f px RMS (frames %.4f deg apart)\n",
-              pixels.size(), round_trip, rms, e.rotation_deg);
+  std::printf(
+      "%zu covered pixels: round trip %.2e px max; rays against the truth %.4f px RMS (frames %.4f "
+      "deg apart)\n",
+      pixels.size(), round_trip, rms, e.rotation_deg);
   EXPECT_LT(rms, 0.02);
   EXPECT_GT(pixels.size(), 9000u);
 }
@@ -170,14 +179,18 @@ TEST(CameraModelRays, RaysOfTheCoveredFrameAreTheTruths) {
 TEST(CameraUndistort, BadOptionsAreRefused) {
   CameraUndistortOptions options;
   options.alpha = 1.5;
-  EXPECT_NE(testing::ErrorOf([&] { CameraUndistorter u(Wide().model, options); }).find("alpha"), std::string::npos);
+  EXPECT_NE(testing::ErrorOf([&] { CameraUndistorter u(Wide().model, options); }).find("alpha"),
+            std::string::npos);
   options.alpha = 0;
   options.level = 7.0;
-  EXPECT_NE(testing::ErrorOf([&] { CameraUndistorter u(Wide().model, options); }).find("outside the calibrated levels"),
+  EXPECT_NE(testing::ErrorOf([&] {
+              CameraUndistorter u(Wide().model, options);
+            }).find("outside the calibrated levels"),
             std::string::npos);
   const CameraUndistorter u(Wide().model, {});
   const cv::Mat small(10, 10, CV_8UC1);
-  EXPECT_NE(testing::ErrorOf([&] { u.Apply(small); }).find("the image is 10x10"), std::string::npos);
+  EXPECT_NE(testing::ErrorOf([&] { u.Apply(small); }).find("the image is 10x10"),
+            std::string::npos);
 }
 
 }  // namespace

@@ -1,7 +1,6 @@
 // Undistortion against the simulator's ground truth.
 #include "orthocal/correct/undistort.h"
 
-#include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <cmath>
@@ -10,6 +9,7 @@
 #include <memory>
 
 #include <Eigen/Dense>
+#include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
 
 #include "calib/strong_barrel_scene.h"
@@ -34,7 +34,8 @@ class Undistort : public ::testing::Test {
     const std::string manifest = CachedSimulation(StrongBarrelScene(true, true), "barrel");
     dir_ = new fs::path(fs::path(manifest).parent_path());
     truth_ = new sim::CameraTruth(*scene_);
-    const calib::Calibration cal = calib::Calibrate(detect::DetectManifest(detect::LoadManifest(manifest)));
+    const calib::Calibration cal =
+        calib::Calibrate(detect::DetectManifest(detect::LoadManifest(manifest)));
     model_ = new calib::CalibrationModel(calib::ModelOf(cal));
   }
   static void TearDownTestSuite() {
@@ -46,7 +47,9 @@ class Undistort : public ::testing::Test {
   static cv::Point2d Bilinear(const cv::Mat& mx, const cv::Mat& my, double x, double y) {
     const int x0 = static_cast<int>(std::floor(x)), y0 = static_cast<int>(std::floor(y));
     const double fx = x - x0, fy = y - y0;
-    auto at = [&](const cv::Mat& m, int yy, int xx) { return static_cast<double>(m.at<float>(yy, xx)); };
+    auto at = [&](const cv::Mat& m, int yy, int xx) {
+      return static_cast<double>(m.at<float>(yy, xx));
+    };
     auto lerp = [&](const cv::Mat& m) {
       return (1 - fy) * ((1 - fx) * at(m, y0, x0) + fx * at(m, y0, x0 + 1)) +
              fy * ((1 - fx) * at(m, y0 + 1, x0) + fx * at(m, y0 + 1, x0 + 1));
@@ -79,7 +82,8 @@ TEST_F(Undistort, CameraFrameSendsEveryBoardPointToItsHomographyImage) {
     for (int i = 0; i <= 20; ++i) {
       // Strictly inside the box, so that every pixel the bilinear sample reads is calibrated.
       const Eigen::Vector2d f = Eigen::Vector2d(0.01, 0.01) + 0.98 * Eigen::Vector2d(i, j) / 20.0;
-      const Eigen::Vector2d b = model_->board_min + (model_->board_max - model_->board_min).cwiseProduct(f);
+      const Eigen::Vector2d b =
+          model_->board_min + (model_->board_max - model_->board_min).cwiseProduct(f);
       const Eigen::Vector3d h = model_->board_to_pixel * Eigen::Vector3d(b.x(), b.y(), 1.0);
       const cv::Point2d src = Bilinear(u.map_x(), u.map_y(), h.x() / h.z(), h.y() / h.z());
       const Eigen::Vector2d z = *truth_->PixelOfBoard(b, 1.0);
@@ -88,7 +92,8 @@ TEST_F(Undistort, CameraFrameSendsEveryBoardPointToItsHomographyImage) {
     }
   }
   const double rms = std::sqrt(sum2 / n);
-  std::printf("camera frame: map at H*b against the true pixel of b: %.4f px RMS over %d points\n", rms, n);
+  std::printf("camera frame: map at H*b against the true pixel of b: %.4f px RMS over %d points\n",
+              rms, n);
   EXPECT_LE(rms, 0.06);
   EXPECT_GT(u.outside_domain(), 0);  // the frame beyond the board is not calibrated, and says so
 }
@@ -101,7 +106,8 @@ TEST_F(Undistort, InterpolatedMapsEqualPerPixelEvaluation) {
   for (int v = 0; v < dx.rows; ++v) {
     for (int i = 0; i < dx.cols; ++i) {
       if (!u.inside().at<uchar>(v, i)) continue;
-      worst = std::max<double>(worst, std::hypot(u.map_x().at<float>(v, i) - dx.at<float>(v, i), u.map_y().at<float>(v, i) - dy.at<float>(v, i)));
+      worst = std::max<double>(worst, std::hypot(u.map_x().at<float>(v, i) - dx.at<float>(v, i),
+                                                 u.map_y().at<float>(v, i) - dy.at<float>(v, i)));
     }
   }
   std::printf("grid-interpolated against per-pixel maps: worst %.2e px\n", worst);
@@ -117,14 +123,17 @@ TEST_F(Undistort, PlaneModeIsAnOrthophotoAtTheStatedScale) {
   int n = 0;
   for (int v = 0; v < u.output_size().height; v += 17) {
     for (int i = 0; i < u.output_size().width; i += 17) {
-      const Eigen::Vector2d b(model_->board_min.x() + i / 4000.0, model_->board_max.y() - v / 4000.0);
+      const Eigen::Vector2d b(model_->board_min.x() + i / 4000.0,
+                              model_->board_max.y() - v / 4000.0);
       const Eigen::Vector2d z = *truth_->PixelOfBoard(b, 1.0);
-      sum2 += (Eigen::Vector2d(u.map_x().at<float>(v, i), u.map_y().at<float>(v, i)) - z).squaredNorm();
+      sum2 +=
+          (Eigen::Vector2d(u.map_x().at<float>(v, i), u.map_y().at<float>(v, i)) - z).squaredNorm();
       ++n;
     }
   }
   const double rms = std::sqrt(sum2 / n);
-  std::printf("orthophoto %dx%d: map against the truth %.4f px RMS\n", u.output_size().width, u.output_size().height, rms);
+  std::printf("orthophoto %dx%d: map against the truth %.4f px RMS\n", u.output_size().width,
+              u.output_size().height, rms);
   EXPECT_LE(rms, 0.06);
   EXPECT_EQ(u.outside_domain(), 0);
 }
@@ -132,7 +141,8 @@ TEST_F(Undistort, PlaneModeIsAnOrthophotoAtTheStatedScale) {
 // A flat at a level between the calibrated ones: vignetting (42 % at the corners) and gamma 2.2
 // removed, the output is that level everywhere.
 TEST_F(Undistort, PhotometricCorrectionFlattensAFlatToItsLevel) {
-  const cv::Mat flat = cv::imread((*dir_ / "flats" / "flat_0.55.png").string(), cv::IMREAD_UNCHANGED);
+  const cv::Mat flat =
+      cv::imread((*dir_ / "flats" / "flat_0.55.png").string(), cv::IMREAD_UNCHANGED);
   ASSERT_FALSE(flat.empty());
   UndistortOptions o;
   o.geometry = Geometry::kNone;
@@ -172,8 +182,9 @@ TEST_F(Undistort, PhotometricCorrectionFlattensAFlatToItsLevel) {
     raw_lo = std::min(raw_lo, raw[q] / count[q]), raw_hi = std::max(raw_hi, raw[q] / count[q]);
     EXPECT_NEAR(mean, 0.55, 0.55 * 0.005) << "quadrant " << q;
   }
-  std::printf("flat at 0.55: quadrant means %.4f..%.4f (raw %.1f..%.1f DN); %d pixels outside the range\n", lo, hi, raw_lo,
-              raw_hi, report.outside_intensity);
+  std::printf(
+      "flat at 0.55: quadrant means %.4f..%.4f (raw %.1f..%.1f DN); %d pixels outside the range\n",
+      lo, hi, raw_lo, raw_hi, report.outside_intensity);
 }
 
 TEST_F(Undistort, ABadRequestIsRefusedWithTheReason) {

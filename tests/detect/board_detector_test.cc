@@ -28,19 +28,22 @@ namespace fs = std::filesystem;
 
 // A scene no test tunes against: strong barrel distortion, 8-bit, read noise 1.5 DN, blur 0.7.
 sim::Scene NoisyScene(int border_bits, std::uint64_t seed, double gamma = 2.2) {
-  const std::string grid = border_bits == 2
-      ? R"("border_bits": 2, "corner_squares": true)"
-      : R"("border_bits": 1, "corner_squares": false)";
+  const std::string grid = border_bits == 2 ? R"("border_bits": 2, "corner_squares": true)"
+                                            : R"("border_bits": 1, "corner_squares": false)";
   return sim::ParseScene(R"({
-    "target": {"type": "aprilgrid", "rows": 6, "cols": 6, "tag_size": 0.05, "tag_spacing": 0.3, )" + grid + R"(},
+    "target": {"type": "aprilgrid", "rows": 6, "cols": 6, "tag_size": 0.05, "tag_spacing": 0.3, )" +
+                             grid + R"(},
     "camera": {"width": 900, "height": 700, "fx": 520, "fy": 521, "cx": 452.3, "cy": 347.8,
                "model": "brown_conrady", "k1": -0.34, "k2": 0.11, "p1": 0.0006, "p2": -0.0004},
     "pose": {"distance": 0.48, "rotation_deg": [14, -18, 7]},
     "levels": [1.0],
     "vignetting": {"v2": -0.3},
-    "response": {"model": "gamma", "gamma": )" + std::to_string(gamma) + R"(, "gain": 225, "dark": 7},
-    "noise": {"read": 1.5, "electrons_per_dn": 6, "seed": )" + std::to_string(seed) + R"(},
-    "blur_sigma": 0.7, "supersample": 8})", "scene", ".");
+    "response": {"model": "gamma", "gamma": )" +
+                             std::to_string(gamma) + R"(, "gain": 225, "dark": 7},
+    "noise": {"read": 1.5, "electrons_per_dn": 6, "seed": )" +
+                             std::to_string(seed) + R"(},
+    "blur_sigma": 0.7, "supersample": 8})",
+                         "scene", ".");
 }
 
 struct Accuracy {
@@ -52,7 +55,8 @@ struct Accuracy {
 Accuracy Measure(const sim::Scene& scene) {
   const sim::CameraTruth truth(scene);
   const target::BoardGeometry board(scene.target);
-  const cv::Mat image = sim::ExposeImage(truth, sim::RenderReflectance(truth, board, 1.0, false), 1.0, scene.seed);
+  const cv::Mat image =
+      sim::ExposeImage(truth, sim::RenderReflectance(truth, board, 1.0, false), 1.0, scene.seed);
   const BoardDetector detector(board);
   const ImageDetection d = detector.Detect(image);
   Accuracy a;
@@ -78,8 +82,9 @@ TEST_P(SimulatedGrid, CornersAreAccurateAndUnbiased) {
   double worst_rms = 0, worst_bias = 0;
   for (std::uint64_t seed : {101, 202}) {
     const Accuracy a = Measure(NoisyScene(GetParam(), seed));
-    std::printf("border %d seed %llu: %d/%d tags, corner rms %.4f px, bias (%.4f, %.4f) px\n", GetParam(),
-                static_cast<unsigned long long>(seed), a.found, a.total, a.rms, a.bias_x, a.bias_y);
+    std::printf("border %d seed %llu: %d/%d tags, corner rms %.4f px, bias (%.4f, %.4f) px\n",
+                GetParam(), static_cast<unsigned long long>(seed), a.found, a.total, a.rms,
+                a.bias_x, a.bias_y);
     EXPECT_EQ(a.found, a.total);
     EXPECT_LE(a.max, GetParam() == 1 ? 0.3 : 0.1);
     EXPECT_EQ(a.dropped, 0);
@@ -99,8 +104,8 @@ TEST_P(SimulatedGrid, CornersAreAccurateAndUnbiased) {
 // refines them again; none may be far off, and none need be dropped here. (Gamma 2.2: above.)
 TEST_P(SimulatedGrid, NoCornerIsFarOffWithALinearResponse) {
   const Accuracy a = Measure(NoisyScene(GetParam(), 101, 1.0));
-  std::printf("border %d gamma 1: rms %.4f px, max %.4f px, bias (%.4f, %.4f) px, %d dropped\n", GetParam(), a.rms,
-              a.max, a.bias_x, a.bias_y, a.dropped);
+  std::printf("border %d gamma 1: rms %.4f px, max %.4f px, bias (%.4f, %.4f) px, %d dropped\n",
+              GetParam(), a.rms, a.max, a.bias_x, a.bias_y, a.dropped);
   EXPECT_EQ(a.found, a.total);
   EXPECT_LE(a.max, GetParam() == 1 ? 0.3 : 0.1);
   EXPECT_EQ(a.dropped, 0);
@@ -123,12 +128,13 @@ target::TargetSpec KalibrGrid(int rows, int cols) {
 // own), puts each of its corners; nullopt with fewer than four neighbours found. Written here,
 // independently of the detector's own neighbourhood map.
 std::optional<std::array<Eigen::Vector2d, 4>> FromNeighbours(const target::BoardGeometry& board,
-                                                            const ImageDetection& d, int id) {
+                                                             const ImageDetection& d, int id) {
   const target::TargetSpec& spec = board.spec();
   const int row = (id - spec.first_id) / spec.cols, col = (id - spec.first_id) % spec.cols;
   std::vector<Eigen::Vector2d> b, z;
   for (const DetectedCorner& c : d.corners) {
-    const int r = (c.tag_id - spec.first_id) / spec.cols, q = (c.tag_id - spec.first_id) % spec.cols;
+    const int r = (c.tag_id - spec.first_id) / spec.cols,
+              q = (c.tag_id - spec.first_id) % spec.cols;
     if (c.tag_id == id || std::abs(r - row) > 1 || std::abs(q - col) > 1) continue;
     b.emplace_back(c.board_x, c.board_y);
     z.emplace_back(c.pixel_x, c.pixel_y);
@@ -162,8 +168,10 @@ TEST(RealImages, FindsEveryTagTheirOwnDetectorFinds) {
       // The peer detector's counts are 36 on every 6 x 6 frame and 66 on iphone.png. top.png is
       // not there yet (33 now; 22 before issue 13's thinned search pass and smooth-map recovery;
       // libapriltag alone finds 19 at its best); its floor keeps what works.
-      {"EuRoC.png", {KalibrGrid(6, 6), 36}}, {"TUM_VI.png", {KalibrGrid(6, 6), 36}},
-      {"right.png", {KalibrGrid(6, 6), 36}}, {"top.png", {KalibrGrid(6, 6), 33}},
+      {"EuRoC.png", {KalibrGrid(6, 6), 36}},
+      {"TUM_VI.png", {KalibrGrid(6, 6), 36}},
+      {"right.png", {KalibrGrid(6, 6), 36}},
+      {"top.png", {KalibrGrid(6, 6), 33}},
       {"iphone.png", {KalibrGrid(6, 11), 66}}};
   for (const auto& [name, e] : expected) {
     const std::string path = std::string(RealData()) + "/aprilgrid-rs/" + name;
@@ -182,14 +190,19 @@ TEST(RealImages, FindsEveryTagTheirOwnDetectorFinds) {
       if (!predicted) continue;
       for (int k = 0; k < 4; ++k) {
         if (!corners[k]) continue;
-        worst = std::max(worst, ((*predicted)[k] - Eigen::Vector2d(corners[k]->pixel_x, corners[k]->pixel_y)).norm());
+        worst = std::max(
+            worst,
+            ((*predicted)[k] - Eigen::Vector2d(corners[k]->pixel_x, corners[k]->pixel_y)).norm());
         ++checked;
       }
     }
-    std::printf("%s: %d tags (%d recovered), %d rejected, %d corners (%d refined, %d repaired, %d dropped); "
-                "%d checked against their neighbours, worst %.3f px\n",
-                name.c_str(), d.tags_detected, d.tags_recovered, d.tags_rejected, static_cast<int>(d.corners.size()),
-                d.corners_refined, d.corners_repaired, d.corners_dropped, checked, worst);
+    std::printf(
+        "%s: %d tags (%d recovered), %d rejected, %d corners (%d refined, %d repaired, %d "
+        "dropped); "
+        "%d checked against their neighbours, worst %.3f px\n",
+        name.c_str(), d.tags_detected, d.tags_recovered, d.tags_rejected,
+        static_cast<int>(d.corners.size()), d.corners_refined, d.corners_repaired,
+        d.corners_dropped, checked, worst);
     if (e.second == 36 || e.second == 66) {
       EXPECT_EQ(d.tags_detected, e.second) << name;
     } else {
@@ -217,19 +230,22 @@ TEST(RealImages, FindsTheSameTagsInTheFramesTurned) {
       const cv::Point2f centre((upright.cols - 1) / 2.0f, (upright.rows - 1) / 2.0f);
       const cv::Mat rotation = cv::getRotationMatrix2D(centre, angle, 1.0);
       cv::Mat turned;
-      cv::warpAffine(upright, turned, rotation, upright.size(), cv::INTER_CUBIC, cv::BORDER_REPLICATE);
+      cv::warpAffine(upright, turned, rotation, upright.size(), cv::INTER_CUBIC,
+                     cv::BORDER_REPLICATE);
       const ImageDetection d = detector.Detect(turned);
       const cv::Matx23d m(rotation);
       int expected = 0, found = 0;
       double worst = 0;
       std::map<std::pair<int, int>, Eigen::Vector2d> ours;
-      for (const DetectedCorner& c : d.corners) ours[{c.tag_id, c.corner}] = Eigen::Vector2d(c.pixel_x, c.pixel_y);
+      for (const DetectedCorner& c : d.corners)
+        ours[{c.tag_id, c.corner}] = Eigen::Vector2d(c.pixel_x, c.pixel_y);
       std::map<int, int> in_view;
       for (const DetectedCorner& c : reference.corners) {
         const Eigen::Vector2d q(m(0, 0) * c.pixel_x + m(0, 1) * c.pixel_y + m(0, 2),
                                 m(1, 0) * c.pixel_x + m(1, 1) * c.pixel_y + m(1, 2));
         // 30 px inside: the replicated border must not touch the tag or its quiet zone.
-        if (q.x() > 30 && q.y() > 30 && q.x() < turned.cols - 31 && q.y() < turned.rows - 31) ++in_view[c.tag_id];
+        if (q.x() > 30 && q.y() > 30 && q.x() < turned.cols - 31 && q.y() < turned.rows - 31)
+          ++in_view[c.tag_id];
         const auto it = ours.find({c.tag_id, c.corner});
         if (it != ours.end()) worst = std::max(worst, (it->second - q).norm());
       }
@@ -239,9 +255,11 @@ TEST(RealImages, FindsTheSameTagsInTheFramesTurned) {
         ++expected;
         found += ids.count(id);
       }
-      std::printf("%s turned %.0f deg: %d tags (%d of the %d upright ones in view), worst corner %.3f px from the "
-                  "upright detection turned\n",
-                  name.c_str(), angle, d.tags_detected, found, expected, worst);
+      std::printf(
+          "%s turned %.0f deg: %d tags (%d of the %d upright ones in view), worst corner %.3f px "
+          "from the "
+          "upright detection turned\n",
+          name.c_str(), angle, d.tags_detected, found, expected, worst);
       if (name == std::string("right.png") && angle != 90.0) {
         // Not met yet: turned off the pixel grid, right.png's tags in the fisheye's corner are
         // lost (measured 29, 28 and 26 of the upright frame's 36, 36 and 31 at 45°, 135° and
@@ -287,19 +305,24 @@ TEST(RealImages, AgreesWithYacOnItsMocapImages) {
       ++theirs;
       const auto it = ours.find({std::stoi(f[10]), std::stoi(f[11])});
       if (it == ours.end()) continue;
-      // Board coordinates identical; yac's pixels are libapriltag's minus half a pixel, i.e. OpenCV's.
+      // Board coordinates identical; yac's pixels are libapriltag's minus half a pixel, i.e.
+      // OpenCV's.
       EXPECT_NEAR(it->second->board_x, std::stod(f[7]), 1e-6);
       EXPECT_NEAR(it->second->board_y, std::stod(f[8]), 1e-6);
-      distances.push_back(std::hypot(it->second->pixel_x - std::stod(f[5]), it->second->pixel_y - std::stod(f[6])));
+      distances.push_back(
+          std::hypot(it->second->pixel_x - std::stod(f[5]), it->second->pixel_y - std::stod(f[6])));
     }
     ++images;
   }
   ASSERT_GT(distances.size(), 500u);
   std::sort(distances.begin(), distances.end());
   const double median = distances[distances.size() / 2];
-  std::printf("yac mocap: %d images, %zu of yac's %d corners matched, median distance %.3f px, 99th percentile "
-              "%.3f px, max %.3f px\n",
-              images, distances.size(), theirs, median, distances[distances.size() * 99 / 100], distances.back());
+  std::printf(
+      "yac mocap: %d images, %zu of yac's %d corners matched, median distance %.3f px, 99th "
+      "percentile "
+      "%.3f px, max %.3f px\n",
+      images, distances.size(), theirs, median, distances[distances.size() * 99 / 100],
+      distances.back());
   // Targets (issue 13): median ≤ 0.15 px (measured 0.145) with ≥ 97 % of yac's corners matched
   // (3947 of 4008, 98.5 %; 3842 before the neighbour check's tolerance followed the fit's own
   // residual).
@@ -326,15 +349,16 @@ TEST(RealImages, MatchesAprilRoboticsExpectedOutput) {
     std::vector<RawTag> found = detector.DetectRaw(gray, 1.0, false);
     std::vector<std::array<double, 9>> ours, theirs;
     for (const RawTag& t : found) {
-      ours.push_back({double(t.id), t.corners[0][0], t.corners[0][1], t.corners[1][0], t.corners[1][1],
-                      t.corners[2][0], t.corners[2][1], t.corners[3][0], t.corners[3][1]});
+      ours.push_back({double(t.id), t.corners[0][0], t.corners[0][1], t.corners[1][0],
+                      t.corners[1][1], t.corners[2][0], t.corners[2][1], t.corners[3][0],
+                      t.corners[3][1]});
     }
     std::ifstream in(fs::path(entry.path()).replace_extension(".txt"));
     std::string line;
     while (std::getline(in, line)) {
       std::array<double, 9> v{};
-      if (std::sscanf(line.c_str(), "%lf, (%lf %lf), (%lf %lf), (%lf %lf), (%lf %lf)", &v[0], &v[1], &v[2], &v[3],
-                      &v[4], &v[5], &v[6], &v[7], &v[8]) == 9) {
+      if (std::sscanf(line.c_str(), "%lf, (%lf %lf), (%lf %lf), (%lf %lf), (%lf %lf)", &v[0], &v[1],
+                      &v[2], &v[3], &v[4], &v[5], &v[6], &v[7], &v[8]) == 9) {
         theirs.push_back(v);
       }
     }
@@ -352,8 +376,9 @@ TEST(RealImages, MatchesAprilRoboticsExpectedOutput) {
     }
     ++photos;
   }
-  std::printf("apriltag photos: %d, worst corner difference %.4f px, %d of %d coordinates within 0.1 px\n",
-              photos, worst, within, coordinates);
+  std::printf(
+      "apriltag photos: %d, worst corner difference %.4f px, %d of %d coordinates within 0.1 px\n",
+      photos, worst, within, coordinates);
   EXPECT_EQ(photos, 3);
   // The same tags and ids everywhere. Corners: all but a few within apriltag's own 0.1 px; the rest
   // differ because OpenCV's JPEG decoder (libjpeg-turbo) and apriltag's pjpeg decode a few pixel

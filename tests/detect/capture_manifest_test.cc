@@ -17,7 +17,8 @@ using ::orthocal::testing::ErrorOf;
 using ::testing::HasSubstr;
 
 TEST(CaptureManifest, ReadsTheDemoSet) {
-  const CaptureManifest m = LoadManifest(std::string(ORTHOCAL_SOURCE_DIR) + "/testdata/demo/manifest.json");
+  const CaptureManifest m =
+      LoadManifest(std::string(ORTHOCAL_SOURCE_DIR) + "/testdata/demo/manifest.json");
   ASSERT_EQ(m.captures.size(), 6u);
   EXPECT_EQ(m.captures[0].level, 0.25);
   EXPECT_TRUE(m.levels_given);
@@ -39,11 +40,14 @@ TEST(CaptureManifest, RejectionsNameTheProblem) {
     io::WriteFileAtomically(path, text);
     return ErrorOf([&] { LoadManifest(path); });
   };
-  const std::string target = R"("target": {"rows": 2, "cols": 2, "tag_size": 0.1, "tag_spacing": 0.3})";
-  EXPECT_THAT(error("{" + target + R"(, "captures": [{"image": "a.png", "level": 1}, {"image": "b.png"}]})"),
+  const std::string target =
+      R"("target": {"rows": 2, "cols": 2, "tag_size": 0.1, "tag_spacing": 0.3})";
+  EXPECT_THAT(error("{" + target +
+                    R"(, "captures": [{"image": "a.png", "level": 1}, {"image": "b.png"}]})"),
               HasSubstr("some captures have a level and some do not"));
   EXPECT_THAT(error("{" + target + R"(, "captures": []})"), HasSubstr("at least one image"));
-  EXPECT_THAT(error("{" + target + R"(, "captures": [{"level": 1}]})"), HasSubstr("captures[0] needs an \"image\""));
+  EXPECT_THAT(error("{" + target + R"(, "captures": [{"level": 1}]})"),
+              HasSubstr("captures[0] needs an \"image\""));
   EXPECT_THAT(error("{" + target + R"(, "captures": [{"image": "a.png", "level": -2}]})"),
               HasSubstr("captures[0].level must be a finite number >= 0"));
   EXPECT_THAT(error(R"({"captures": [{"image": "a.png"}]})"), HasSubstr("missing 'target'"));
@@ -54,20 +58,24 @@ TEST(CaptureManifest, RejectionsNameTheProblem) {
   const CaptureManifest m = LoadManifest(path);
   EXPECT_FALSE(m.levels_given);
   EXPECT_EQ(m.captures[0].level, 1.0);
-  EXPECT_THAT(ErrorOf([&] { io::ReadGrayImage((dir / "a.png").string()); }), HasSubstr("no such image"));
+  EXPECT_THAT(ErrorOf([&] { io::ReadGrayImage((dir / "a.png").string()); }),
+              HasSubstr("no such image"));
   io::WriteFileAtomically((dir / "bad.png").string(), "not a png");
-  EXPECT_THAT(ErrorOf([&] { io::ReadGrayImage((dir / "bad.png").string()); }), HasSubstr("not a PNG, JPEG, TIFF, BMP or PGM/PPM image"));
+  EXPECT_THAT(ErrorOf([&] { io::ReadGrayImage((dir / "bad.png").string()); }),
+              HasSubstr("not a PNG, JPEG, TIFF, BMP or PGM/PPM image"));
   // A PNG signature with a corrupt body: the header is read, and then the decoder refuses it.
   const char corrupt[] = "\x89PNG\r\n\x1a\n\0\0\0\x0dIHDR\0\0\0\x10\0\0\0\x10\x08\0\0\0\0junk";
   io::WriteFileAtomically((dir / "bad.png").string(), std::string(corrupt, sizeof corrupt - 1));
-  EXPECT_THAT(ErrorOf([&] { io::ReadGrayImage((dir / "bad.png").string()); }), HasSubstr("cannot be read as an image"));
+  EXPECT_THAT(ErrorOf([&] { io::ReadGrayImage((dir / "bad.png").string()); }),
+              HasSubstr("cannot be read as an image"));
 }
 
 TEST(CaptureManifest, PoseIdsGroupCapturesIntoViews) {
   const fs::path dir = fs::path(::testing::TempDir()) / "manifest_pose_test";
   fs::create_directories(dir);
   const std::string path = (dir / "m.json").string();
-  const std::string target = R"("target": {"rows": 2, "cols": 2, "tag_size": 0.1, "tag_spacing": 0.3})";
+  const std::string target =
+      R"("target": {"rows": 2, "cols": 2, "tag_size": 0.1, "tag_spacing": 0.3})";
   io::WriteFileAtomically(path, "{" + target + R"(, "captures": [
       {"image": "a1.png", "level": 0.5, "pose": "left"}, {"image": "a2.png", "level": 1, "pose": "left"},
       {"image": "b1.png", "level": 0.5, "pose": 7}, {"image": "b2.png", "level": 1, "pose": 7}],
@@ -82,12 +90,15 @@ TEST(CaptureManifest, PoseIdsGroupCapturesIntoViews) {
   EXPECT_EQ(fs::path(m.FlatAt(1.0, "left")->path).filename(), "f1.png");
   EXPECT_EQ(m.FlatAt(0.5, "left"), nullptr);
   // "poses": "multi": every capture its own pose, named after its image.
-  io::WriteFileAtomically(path, "{" + target + R"(, "poses": "multi", "captures": [{"image": "a.png"}, {"image": "b.png"}]})");
+  io::WriteFileAtomically(
+      path, "{" + target +
+                R"(, "poses": "multi", "captures": [{"image": "a.png"}, {"image": "b.png"}]})");
   const CaptureManifest multi = LoadManifest(path);
   EXPECT_TRUE(multi.multi_pose);
   EXPECT_EQ(multi.PoseIds().size(), 2u);
   // Without poses: one pose, as before.
-  io::WriteFileAtomically(path, "{" + target + R"(, "captures": [{"image": "a.png"}, {"image": "b.png"}]})");
+  io::WriteFileAtomically(
+      path, "{" + target + R"(, "captures": [{"image": "a.png"}, {"image": "b.png"}]})");
   const CaptureManifest single = LoadManifest(path);
   EXPECT_FALSE(single.multi_pose);
   EXPECT_EQ(single.PoseIds(), (std::vector<std::string>{""}));
@@ -96,12 +107,16 @@ TEST(CaptureManifest, PoseIdsGroupCapturesIntoViews) {
     io::WriteFileAtomically(path, text);
     return ErrorOf([&] { LoadManifest(path); });
   };
-  EXPECT_THAT(error("{" + target + R"(, "captures": [{"image": "a.png", "pose": 1}, {"image": "b.png"}]})"),
-              HasSubstr("some captures have a \"pose\" and some do not"));
-  EXPECT_THAT(error("{" + target + R"(, "poses": "multi", "captures": [{"image": "a.png", "pose": 1}]})"),
-              HasSubstr("\"poses\": \"multi\" gives every capture a pose of its own"));
-  EXPECT_THAT(error("{" + target + R"(, "captures": [{"image": "a.png", "pose": [1]}]})"), HasSubstr("captures[0].pose must be"));
-  EXPECT_THAT(error("{" + target + R"(, "poses": "many", "captures": [{"image": "a.png"}]})"), HasSubstr("'poses' must be"));
+  EXPECT_THAT(
+      error("{" + target + R"(, "captures": [{"image": "a.png", "pose": 1}, {"image": "b.png"}]})"),
+      HasSubstr("some captures have a \"pose\" and some do not"));
+  EXPECT_THAT(
+      error("{" + target + R"(, "poses": "multi", "captures": [{"image": "a.png", "pose": 1}]})"),
+      HasSubstr("\"poses\": \"multi\" gives every capture a pose of its own"));
+  EXPECT_THAT(error("{" + target + R"(, "captures": [{"image": "a.png", "pose": [1]}]})"),
+              HasSubstr("captures[0].pose must be"));
+  EXPECT_THAT(error("{" + target + R"(, "poses": "many", "captures": [{"image": "a.png"}]})"),
+              HasSubstr("'poses' must be"));
 }
 
 }  // namespace

@@ -52,17 +52,19 @@ TEST_F(CornerFiles, ACsvWithoutIdsGivesEachBoardPointAnIdOfItsOwn) {
   EXPECT_EQ(d.captures[0].detection.corners[0].pixel_x, 10.5);
   EXPECT_EQ(d.captures[0].detection.corners[0].pixel_y, 20.25);
   // The same board point has the same id in both images, a different point another.
-  const int a_second = d.captures[0].detection.corners[1].tag_id, b_first = d.captures[1].detection.corners[0].tag_id;
+  const int a_second = d.captures[0].detection.corners[1].tag_id,
+            b_first = d.captures[1].detection.corners[0].tag_id;
   EXPECT_EQ(a_second, b_first);
   EXPECT_NE(d.captures[1].detection.corners[1].tag_id, b_first);
 }
 
 TEST_F(CornerFiles, ACsvWithLevelsAndPosesGroupsCapturesIntoViews) {
-  const std::string path = Write("levels.csv",
-                                 "image,board_x,board_y,board_z,pixel_x,pixel_y,level,pose,tag_id,corner\n"
-                                 "v0_dim.png,0,0,0,10,20,0.5,v0,3,1\n"
-                                 "v0_bright.png,0,0,0,10,20,1,v0,3,1\n"
-                                 "v1_bright.png,0,0,0,50,60,1,v1,3,1\n");
+  const std::string path =
+      Write("levels.csv",
+            "image,board_x,board_y,board_z,pixel_x,pixel_y,level,pose,tag_id,corner\n"
+            "v0_dim.png,0,0,0,10,20,0.5,v0,3,1\n"
+            "v0_bright.png,0,0,0,10,20,1,v0,3,1\n"
+            "v1_bright.png,0,0,0,50,60,1,v1,3,1\n");
   const ManifestDetection d = LoadCornerFile(path, Size(100, 100));
   ASSERT_EQ(d.captures.size(), 3u);
   EXPECT_EQ(d.captures[0].pose, "v0");
@@ -73,12 +75,14 @@ TEST_F(CornerFiles, ACsvWithLevelsAndPosesGroupsCapturesIntoViews) {
 }
 
 TEST_F(CornerFiles, MrcalsVnlIsReadRowByRowOnTheGivenChessboard) {
-  const target::TargetSpec board = target::ParseTargetSpec(R"({"type": "chessboard", "cols": 3, "rows": 2, "square": 0.03})", "t");
+  const target::TargetSpec board = target::ParseTargetSpec(
+      R"({"type": "chessboard", "cols": 3, "rows": 2, "square": 0.03})", "t");
   // Image a: six corners, the fifth not found; image b: no board.
-  const std::string path = Write("corners.vnl",
-                                 "# filename x y level\n"
-                                 "a.jpg 1 2 0\na.jpg 3 4 0\na.jpg 5 6 1\na.jpg 7 8 0\na.jpg 9 10 -\na.jpg 11 12 0\n"
-                                 "b.jpg - - -\n");
+  const std::string path =
+      Write("corners.vnl",
+            "# filename x y level\n"
+            "a.jpg 1 2 0\na.jpg 3 4 0\na.jpg 5 6 1\na.jpg 7 8 0\na.jpg 9 10 -\na.jpg 11 12 0\n"
+            "b.jpg - - -\n");
   EXPECT_EQ(CornerFileKindOf(path), CornerFileKind::kMrcalVnl);
   CornerFileOptions o = Size(320, 240);
   o.target = board;
@@ -94,15 +98,18 @@ TEST_F(CornerFiles, MrcalsVnlIsReadRowByRowOnTheGivenChessboard) {
   EXPECT_DOUBLE_EQ(corners[4].board_x, 0.06);
   EXPECT_TRUE(d.captures[1].detection.corners.empty());
   // Without the chessboard, or with the wrong one, it says so.
-  EXPECT_THAT(ErrorOf([&] { LoadCornerFile(path, Size(320, 240)); }), HasSubstr("give the chessboard"));
-  o.target = target::ParseTargetSpec(R"({"type": "chessboard", "cols": 2, "rows": 2, "square": 0.03})", "t");
+  EXPECT_THAT(ErrorOf([&] { LoadCornerFile(path, Size(320, 240)); }),
+              HasSubstr("give the chessboard"));
+  o.target = target::ParseTargetSpec(
+      R"({"type": "chessboard", "cols": 2, "rows": 2, "square": 0.03})", "t");
   EXPECT_THAT(ErrorOf([&] { LoadCornerFile(path, o); }), HasSubstr("check --target"));
 }
 
 TEST_F(CornerFiles, OrthocalsOwnDetectionsReadBackAsTheyWereWritten) {
   ManifestDetection d;
   d.manifest = "m.json";
-  d.target = target::ParseTargetSpec(R"({"rows": 2, "cols": 2, "tag_size": 0.1, "tag_spacing": 0.3})", "t");
+  d.target = target::ParseTargetSpec(
+      R"({"rows": 2, "cols": 2, "tag_size": 0.1, "tag_spacing": 0.3})", "t");
   d.multi_pose = true;
   for (int v = 0; v < 2; ++v) {
     CaptureDetection c;
@@ -111,7 +118,8 @@ TEST_F(CornerFiles, OrthocalsOwnDetectionsReadBackAsTheyWereWritten) {
     c.level = 0.75;
     c.width = 64, c.height = 48;
     DetectedCorner k;
-    k.tag_id = 2, k.corner = 3, k.board_x = 0.13, k.board_y = 0.01, k.pixel_x = 12.125 + v, k.pixel_y = 7.0625;
+    k.tag_id = 2, k.corner = 3, k.board_x = 0.13, k.board_y = 0.01, k.pixel_x = 12.125 + v,
+    k.pixel_y = 7.0625;
     k.refined = true;
     c.detection.corners.push_back(k);
     d.captures.push_back(c);
@@ -134,18 +142,25 @@ TEST_F(CornerFiles, OrthocalsOwnDetectionsReadBackAsTheyWereWritten) {
 }
 
 TEST_F(CornerFiles, BadFilesAreRefusedNamingTheProblem) {
-  const std::string missing = Write("m.csv", "image,board_x,board_y,pixel_x,pixel_y\na.png,0,0,1,2\n");
-  EXPECT_THAT(ErrorOf([&] { LoadCornerFile(missing, Size(10, 10)); }), HasSubstr("the column 'board_z' is missing"));
-  const std::string nan = Write("n.csv", "image,board_x,board_y,board_z,pixel_x,pixel_y\na.png,0,0,0,nan,2\n");
+  const std::string missing =
+      Write("m.csv", "image,board_x,board_y,pixel_x,pixel_y\na.png,0,0,1,2\n");
+  EXPECT_THAT(ErrorOf([&] { LoadCornerFile(missing, Size(10, 10)); }),
+              HasSubstr("the column 'board_z' is missing"));
+  const std::string nan =
+      Write("n.csv", "image,board_x,board_y,board_z,pixel_x,pixel_y\na.png,0,0,0,nan,2\n");
   EXPECT_THAT(ErrorOf([&] { LoadCornerFile(nan, Size(10, 10)); }), HasSubstr("n.csv:2"));
   const std::string two = Write("t.csv",
-                                "image,board_x,board_y,board_z,pixel_x,pixel_y,level\na.png,0,0,0,1,2,1\na.png,1,0,0,1,2,0.5\n");
-  EXPECT_THAT(ErrorOf([&] { LoadCornerFile(two, Size(10, 10)); }), HasSubstr("different levels or poses"));
-  const std::string ok = Write("ok.csv", "image,board_x,board_y,board_z,pixel_x,pixel_y\na.png,0,0,0,1,2\n");
+                                "image,board_x,board_y,board_z,pixel_x,pixel_y,level\na.png,0,0,0,"
+                                "1,2,1\na.png,1,0,0,1,2,0.5\n");
+  EXPECT_THAT(ErrorOf([&] { LoadCornerFile(two, Size(10, 10)); }),
+              HasSubstr("different levels or poses"));
+  const std::string ok =
+      Write("ok.csv", "image,board_x,board_y,board_z,pixel_x,pixel_y\na.png,0,0,0,1,2\n");
   EXPECT_THAT(ErrorOf([&] { LoadCornerFile(ok); }), HasSubstr("--image-size"));
   const std::string json = Write("d.json", R"({"format": "orthocal-detections", "images": []})");
   EXPECT_THAT(ErrorOf([&] { LoadCornerFile(json); }), HasSubstr("'target' is missing"));
-  EXPECT_THAT(ErrorOf([&] { LoadCornerFile(Write("x.txt", "hello")); }), HasSubstr("not a corner file"));
+  EXPECT_THAT(ErrorOf([&] { LoadCornerFile(Write("x.txt", "hello")); }),
+              HasSubstr("not a corner file"));
 }
 
 }  // namespace

@@ -26,12 +26,14 @@ sim::Scene Scene(double k1 = -0.2) {
   return sim::ParseScene(R"({
     "target": {"type": "aprilgrid", "rows": 5, "cols": 6, "tag_size": 0.088, "tag_spacing": 0.3},
     "camera": {"width": 800, "height": 640, "fx": 600, "fy": 600.5, "cx": 401.3, "cy": 318.2,
-               "model": "brown_conrady", "k1": )" + std::to_string(k1) + R"(, "k2": 0.05},
+               "model": "brown_conrady", "k1": )" +
+                             std::to_string(k1) + R"(, "k2": 0.05},
     "pose": {"distance": 1.0, "rotation_deg": [12, -15, 35]},
     "levels": [1.0],
     "response": {"model": "gamma", "gamma": 2.2, "gain": 225, "dark": 7},
     "noise": {"read": 1.5, "electrons_per_dn": 6, "seed": 9},
-    "blur_sigma": 0.7, "supersample": 4})", "scene", ".");
+    "blur_sigma": 0.7, "supersample": 4})",
+                         "scene", ".");
 }
 
 struct Rendered {
@@ -65,8 +67,8 @@ TEST(TagSearch, FindsTagsWithTheirOwnIdsNearTheirCorners) {
   const AprilTagRunner apriltag(r.scene.target.family, r.scene.target.border_bits);
   std::vector<TagRejection> rejections;
   const TagSet tags = SearchTags(frame, apriltag, EightBitView(r.image), 1.0, &rejections);
-  std::printf("search: %zu of %d tags, worst corner %.3f px from the truth\n", tags.size(), r.scene.target.tag_count(),
-              r.WorstError(tags));
+  std::printf("search: %zu of %d tags, worst corner %.3f px from the truth\n", tags.size(),
+              r.scene.target.tag_count(), r.WorstError(tags));
   // libapriltag alone misses tags whose corner squares merge with them; most are found.
   EXPECT_GE(static_cast<int>(tags.size()), r.scene.target.tag_count() / 2);
   EXPECT_TRUE(rejections.empty());
@@ -102,7 +104,8 @@ TEST(TagSearch, EightBitViewStretchesSixteenBitImages) {
 // The truth's corners, every tag.
 TagSet TruthTags(const Rendered& r) {
   TagSet tags;
-  for (int id = r.scene.target.first_id; id < r.scene.target.first_id + r.scene.target.tag_count(); ++id) {
+  for (int id = r.scene.target.first_id; id < r.scene.target.first_id + r.scene.target.tag_count();
+       ++id) {
     FoundTag t;
     t.id = id;
     for (int k = 0; k < 4; ++k) t.corners[k] = r.Truth(id, k);
@@ -146,7 +149,8 @@ TEST(NeighbourCheck, RepairsACornerMovedOffTheGridAndKeepsTheRest) {
   CornerFlags refined;
   for (const auto& [id, t] : tags) refined[id] = {true, true, true, true};
   int repaired = 0;
-  const CornerFlags dropped = CheckCornersAgainstNeighbours(frame, refiner, &tags, &refined, &repaired);
+  const CornerFlags dropped =
+      CheckCornersAgainstNeighbours(frame, refiner, &tags, &refined, &repaired);
   int drops = 0;
   for (const auto& [id, flags] : dropped) drops += flags[0] + flags[1] + flags[2] + flags[3];
   EXPECT_EQ(drops, 0);
@@ -166,9 +170,10 @@ TEST(TagRecovery, RecoversTagsRemovedFromTheSearchResult) {
     if (rng() % 3 != 0) tags.erase(id);
   }
   const size_t kept = tags.size();
-  const int recovered = RecoverMissingTags(frame, apriltag, r.gray, r.image, 255.0, {}, &refiner, &tags);
-  std::printf("recovery: %zu kept, %d recovered, worst corner %.3f px from the truth\n", kept, recovered,
-              r.WorstError(tags));
+  const int recovered =
+      RecoverMissingTags(frame, apriltag, r.gray, r.image, 255.0, {}, &refiner, &tags);
+  std::printf("recovery: %zu kept, %d recovered, worst corner %.3f px from the truth\n", kept,
+              recovered, r.WorstError(tags));
   EXPECT_EQ(tags.size(), static_cast<size_t>(r.scene.target.tag_count()));
   EXPECT_EQ(recovered, r.scene.target.tag_count() - static_cast<int>(kept));
   for (const auto& [id, t] : tags) EXPECT_EQ(t.id, id);
@@ -195,14 +200,16 @@ TEST(TagRecovery, InventsNoTagBeyondTheFramesEdge) {
   int in_view = 0;
   for (const auto& [id, t] : all) {
     bool inside = true;
-    for (const Eigen::Vector2d& c : t.corners) inside = inside && c.x() >= 0 && c.x() <= scene.camera.width - 1;
+    for (const Eigen::Vector2d& c : t.corners)
+      inside = inside && c.x() >= 0 && c.x() <= scene.camera.width - 1;
     in_view += inside;
     if (inside && (id % 2 == 0)) tags[id] = t;
   }
   ASSERT_LT(in_view, scene.target.tag_count());
   RecoverMissingTags(frame, apriltag, r.gray, r.image, 255.0, {}, nullptr, &tags);
   for (const auto& [id, t] : tags) {
-    for (const Eigen::Vector2d& c : t.corners) EXPECT_GE(c.x(), 0.0) << "tag " << id << " is beyond the edge";
+    for (const Eigen::Vector2d& c : t.corners)
+      EXPECT_GE(c.x(), 0.0) << "tag " << id << " is beyond the edge";
   }
   EXPECT_LE(static_cast<int>(tags.size()), in_view);
 }
@@ -229,8 +236,9 @@ TEST(CornerRefinement, RefinesDisplacedCornersToTheTruth) {
       }
     }
     const double rms = std::sqrt(sum2 / n);
-    std::printf("refinement, k1 %.1f: %d of %d refined, rms %.4f px from the truth (started 0.99 px off)\n", k1, ok, n,
-                rms);
+    std::printf(
+        "refinement, k1 %.1f: %d of %d refined, rms %.4f px from the truth (started 0.99 px off)\n",
+        k1, ok, n, rms);
     EXPECT_EQ(ok, n);
     EXPECT_LT(rms, 0.05);
   }
@@ -260,7 +268,8 @@ TEST(BoardFrame, NeighbourhoodMapInterpolatesADistortedGrid) {
     map_worst = std::max(map_worst, ((*map)(Eigen::Vector2d(b.x, b.y)) - r.Truth(14, k)).norm());
     h_worst = std::max(h_worst, (Apply(*h, b.x, b.y) - r.Truth(14, k)).norm());
   }
-  std::printf("tag 14 from its neighbours: smooth map %.3f px, homography %.3f px\n", map_worst, h_worst);
+  std::printf("tag 14 from its neighbours: smooth map %.3f px, homography %.3f px\n", map_worst,
+              h_worst);
   EXPECT_LT(map_worst, 0.2);
   EXPECT_LT(map_worst, h_worst);
   EXPECT_EQ(frame.Neighbours(0).size(), 3u);

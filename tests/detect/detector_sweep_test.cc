@@ -20,19 +20,23 @@ namespace {
 sim::Scene BaseScene(bool fisheye, int border_bits) {
   const std::string grid = border_bits == 2 ? R"("border_bits": 2, "corner_squares": true)"
                                             : R"("border_bits": 1, "corner_squares": false)";
-  const std::string camera = fisheye
-      ? R"("width": 800, "height": 640, "fx": 285, "fy": 285.5, "cx": 401.3, "cy": 318.2,
+  const std::string camera =
+      fisheye
+          ? R"("width": 800, "height": 640, "fx": 285, "fy": 285.5, "cx": 401.3, "cy": 318.2,
            "model": "kannala_brandt", "k1": 0.02, "k2": -0.01, "k3": 0.004, "k4": -0.001)"
-      : R"("width": 800, "height": 640, "fx": 640, "fy": 640.5, "cx": 401.3, "cy": 318.2, "model": "pinhole")";
+          : R"("width": 800, "height": 640, "fx": 640, "fy": 640.5, "cx": 401.3, "cy": 318.2, "model": "pinhole")";
   return sim::ParseScene(R"({
-    "target": {"type": "aprilgrid", "rows": 6, "cols": 6, "tag_size": 0.088, "tag_spacing": 0.3, )" + grid + R"(},
+    "target": {"type": "aprilgrid", "rows": 6, "cols": 6, "tag_size": 0.088, "tag_spacing": 0.3, )" +
+                             grid + R"(},
     "camera": {)" + camera + R"(},
-    "pose": {"distance": )" + std::string(fisheye ? "0.55" : "1.05") + R"(},
+    "pose": {"distance": )" + std::string(fisheye ? "0.55" : "1.05") +
+                             R"(},
     "levels": [1.0],
     "vignetting": {"v2": -0.3},
     "response": {"model": "gamma", "gamma": 2.2, "gain": 225, "dark": 7},
     "noise": {"read": 1.5, "electrons_per_dn": 6, "seed": 5},
-    "blur_sigma": 0.7, "supersample": 4})", "scene", ".");
+    "blur_sigma": 0.7, "supersample": 4})",
+                         "scene", ".");
 }
 
 struct Outcome {
@@ -54,7 +58,8 @@ std::vector<int> InView(const sim::Scene& scene) {
   const sim::CameraTruth truth(scene);
   const target::BoardGeometry board(scene.target);
   std::vector<int> ids;
-  for (int id = scene.target.first_id; id < scene.target.first_id + scene.target.tag_count(); ++id) {
+  for (int id = scene.target.first_id; id < scene.target.first_id + scene.target.tag_count();
+       ++id) {
     bool all = true;
     for (int k = 0; k < 4; ++k) {
       const target::BoardCorner c = board.Corner(id, k);
@@ -71,7 +76,8 @@ int TagsInView(const sim::Scene& scene) { return static_cast<int>(InView(scene).
 Outcome DetectAndScore(const sim::Scene& scene) {
   const sim::CameraTruth truth(scene);
   const target::BoardGeometry board(scene.target);
-  const cv::Mat image = sim::ExposeImage(truth, sim::RenderReflectance(truth, board, 1.0, false), 1.0, scene.seed);
+  const cv::Mat image =
+      sim::ExposeImage(truth, sim::RenderReflectance(truth, board, 1.0, false), 1.0, scene.seed);
   const ImageDetection d = BoardDetector(board).Detect(image);
   Outcome o;
   const std::set<int> found(d.tag_ids.begin(), d.tag_ids.end());
@@ -100,8 +106,9 @@ Outcome DetectAndScore(const sim::Scene& scene) {
 }
 
 void Report(const char* what, const Outcome& o) {
-  std::printf("%s: %2d/%2d tags in view found, %d corners invented, %d far off, rms %.4f px, max %.3f px\n", what,
-              o.found_in_view, o.in_view, o.invented, o.far_off, o.rms, o.max);
+  std::printf(
+      "%s: %2d/%2d tags in view found, %d corners invented, %d far off, rms %.4f px, max %.3f px\n",
+      what, o.found_in_view, o.in_view, o.invented, o.far_off, o.rms, o.max);
 }
 
 class RotationSweep : public ::testing::TestWithParam<bool> {};
@@ -121,8 +128,8 @@ TEST_P(RotationSweep, FindsEveryTagInViewAtEveryAngle) {
     scene.rotation_deg = r;
     const Outcome o = DetectAndScore(scene);
     char what[96];
-    std::snprintf(what, sizeof what, "%s, rotation (%2.0f, %2.0f, %3.0f) deg", fisheye ? "fisheye" : "pinhole", r.x(),
-                  r.y(), r.z());
+    std::snprintf(what, sizeof what, "%s, rotation (%2.0f, %2.0f, %3.0f) deg",
+                  fisheye ? "fisheye" : "pinhole", r.x(), r.y(), r.z());
     Report(what, o);
     EXPECT_EQ(o.invented, 0) << what;
     EXPECT_LE(o.far_off, 1) << what;
@@ -162,7 +169,8 @@ TEST_P(PartialBoard, FindsEveryTagInViewAndInventsNone) {
     o = DetectAndScore(scene);
     const char* names[] = {"left", "right", "top", "bottom"};
     char what[64];
-    std::snprintf(what, sizeof what, "%s, cut on the %s", fisheye ? "fisheye" : "pinhole", names[side]);
+    std::snprintf(what, sizeof what, "%s, cut on the %s", fisheye ? "fisheye" : "pinhole",
+                  names[side]);
     Report(what, o);
     // Never a corner beyond the edge, nor one off its place.
     EXPECT_EQ(o.invented, 0) << what;

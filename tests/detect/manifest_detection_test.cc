@@ -28,7 +28,8 @@ TEST(ManifestDetection, DemoSetGivesACompleteLatticeWithTrueIntensities) {
   const auto truth = nlohmann::json::parse(io::ReadFile(kDemo + "/truth.json"));
   std::map<std::tuple<int, int, double>, double> expected;
   for (const auto& p : truth["points"]) {
-    expected[{p["tag_id"].get<int>(), p["corner"].get<int>(), p["level"].get<double>()}] = p["intensity"].get<double>();
+    expected[{p["tag_id"].get<int>(), p["corner"].get<int>(), p["level"].get<double>()}] =
+        p["intensity"].get<double>();
   }
   double sum2 = 0, sum = 0;
   int n = 0;
@@ -60,21 +61,25 @@ TEST(ManifestDetection, DemoSetGivesACompleteLatticeWithTrueIntensities) {
   for (const char* key : {"image", "level", "tags_detected", "tags_rejected", "corners"}) {
     EXPECT_TRUE(image.contains(key)) << key;
   }
-  for (const char* key : {"tag_id", "corner", "board_x", "board_y", "pixel_x", "pixel_y", "intensity"}) {
+  for (const char* key :
+       {"tag_id", "corner", "board_x", "board_y", "pixel_x", "pixel_y", "intensity"}) {
     EXPECT_TRUE(image["corners"][0].contains(key)) << key;
   }
 }
 
 TEST(ManifestDetection, WithoutFlatsTheWhiteGapsAreSampled) {
   const std::string dir = ::testing::TempDir() + "/noflats";
-  io::WriteFileAtomically(dir + "/m.json", R"({"target": )" + target::ToJson(LoadManifest(kDemo + "/manifest.json").target) +
-                                               R"(, "captures": [{"image": ")" + kDemo + R"(/captures/level_1_1.png"}]})");
+  io::WriteFileAtomically(
+      dir + "/m.json",
+      R"({"target": )" + target::ToJson(LoadManifest(kDemo + "/manifest.json").target) +
+          R"(, "captures": [{"image": ")" + kDemo + R"(/captures/level_1_1.png"}]})");
   const ManifestDetection d = DetectManifest(LoadManifest(dir + "/m.json"));
   ASSERT_EQ(d.captures.size(), 1u);
   EXPECT_EQ(d.captures[0].intensity_source, "white_gaps");
   EXPECT_GT(d.captures[0].white_samples.size(), 150u);  // 180 gap points on a 6 x 6 grid
   EXPECT_EQ(d.captures[0].level, 1.0);
-  for (const DetectedCorner& k : d.captures[0].detection.corners) EXPECT_FALSE(k.intensity.has_value());
+  for (const DetectedCorner& k : d.captures[0].detection.corners)
+    EXPECT_FALSE(k.intensity.has_value());
 }
 
 }  // namespace

@@ -50,7 +50,8 @@ TEST(AtomicFile, RefusesToOverwriteAnInput) {
   WriteFileAtomically(input, "{}");
   EXPECT_THAT(ErrorOf([&] { CheckNotAnInput(input, input); }), HasSubstr("this is an input"));
   EXPECT_NO_THROW(CheckNotAnInput((dir / "other.png").string(), input));
-  EXPECT_THAT(ErrorOf([&] { ReadFile((dir / "missing.json").string()); }), HasSubstr("cannot open"));
+  EXPECT_THAT(ErrorOf([&] { ReadFile((dir / "missing.json").string()); }),
+              HasSubstr("cannot open"));
 }
 
 // Every entry of a folder, by name.
@@ -114,11 +115,16 @@ TEST(AtomicFile, OutputPathsAreCheckedBeforeAnyWork) {
   fs::create_directories(dir / "folder");
   WriteFileAtomically((dir / "file").string(), "x");
   EXPECT_THAT(ErrorOf([&] { CheckOutputFile("", "-o"); }), HasSubstr("-o: the path is empty"));
-  EXPECT_THAT(ErrorOf([&] { CheckOutputFile((dir / "folder").string(), "-o"); }), HasSubstr("is a folder"));
-  EXPECT_THAT(ErrorOf([&] { CheckOutputFile((dir / "file" / "c.json").string(), "-o"); }), HasSubstr("is a file, not a folder"));
-  EXPECT_THAT(ErrorOf([&] { CheckOutputFile("/dev/null", "-o"); }), HasSubstr("not a regular file"));
-  EXPECT_THAT(ErrorOf([&] { CheckOutputFolder((dir / "file").string(), "--report"); }), HasSubstr("is a file, not a folder"));
-  EXPECT_THAT(ErrorOf([&] { CheckOutputFolder("/proc/orthocal_test", "--report"); }), HasSubstr("cannot write in '/proc'"));
+  EXPECT_THAT(ErrorOf([&] { CheckOutputFile((dir / "folder").string(), "-o"); }),
+              HasSubstr("is a folder"));
+  EXPECT_THAT(ErrorOf([&] { CheckOutputFile((dir / "file" / "c.json").string(), "-o"); }),
+              HasSubstr("is a file, not a folder"));
+  EXPECT_THAT(ErrorOf([&] { CheckOutputFile("/dev/null", "-o"); }),
+              HasSubstr("not a regular file"));
+  EXPECT_THAT(ErrorOf([&] { CheckOutputFolder((dir / "file").string(), "--report"); }),
+              HasSubstr("is a file, not a folder"));
+  EXPECT_THAT(ErrorOf([&] { CheckOutputFolder("/proc/orthocal_test", "--report"); }),
+              HasSubstr("cannot write in '/proc'"));
   EXPECT_NO_THROW(CheckOutputFile((dir / "new" / "deeper" / "c.json").string(), "-o"));
   EXPECT_NO_THROW(CheckOutputFolder((dir / "report").string(), "--report"));
   EXPECT_FALSE(fs::exists(dir / "new"));

@@ -8,11 +8,13 @@
 namespace orthocal::model {
 namespace {
 
-constexpr CoreProjection kCores[] = {CoreProjection::kPinhole, CoreProjection::kEquidistant, CoreProjection::kStereographic};
+constexpr CoreProjection kCores[] = {CoreProjection::kPinhole, CoreProjection::kEquidistant,
+                                     CoreProjection::kStereographic};
 
 // A camera-frame direction at `angle` from the axis (radians) and azimuth `phi`.
 Eigen::Vector3d Direction(double angle, double phi) {
-  return Eigen::Vector3d(std::sin(angle) * std::cos(phi), std::sin(angle) * std::sin(phi), std::cos(angle));
+  return Eigen::Vector3d(std::sin(angle) * std::cos(phi), std::sin(angle) * std::sin(phi),
+                         std::cos(angle));
 }
 
 TEST(CoreProjection, EachCoreMapsTheAngleFromTheAxisAsItsFormulaSays) {
@@ -20,7 +22,8 @@ TEST(CoreProjection, EachCoreMapsTheAngleFromTheAxisAsItsFormulaSays) {
     const Eigen::Vector3d p = 2.5 * Direction(angle, 0.4);
     EXPECT_NEAR(CoreFromPoint(CoreProjection::kPinhole, p).norm(), std::tan(angle), 1e-12);
     EXPECT_NEAR(CoreFromPoint(CoreProjection::kEquidistant, p).norm(), angle, 1e-12);
-    EXPECT_NEAR(CoreFromPoint(CoreProjection::kStereographic, p).norm(), 2 * std::tan(angle / 2), 1e-12);
+    EXPECT_NEAR(CoreFromPoint(CoreProjection::kStereographic, p).norm(), 2 * std::tan(angle / 2),
+                1e-12);
     // Every core keeps the azimuth.
     for (CoreProjection core : kCores) {
       const Eigen::Vector2d u = CoreFromPoint(core, p);
@@ -38,12 +41,14 @@ TEST(CoreProjection, TheRayOfUIsThePointsDirectionWithinEachCoresRange) {
         const Eigen::Vector3d d = Direction(deg * M_PI / 180, phi);
         const Eigen::Vector2d u = CoreFromPoint(core, 0.7 * d);
         ASSERT_TRUE(u.allFinite()) << CoreName(core) << " " << deg;
-        EXPECT_LT((CoreRay(core, u) - d).norm(), 1e-12) << CoreName(core) << " at " << deg << " deg";
+        EXPECT_LT((CoreRay(core, u) - d).norm(), 1e-12)
+            << CoreName(core) << " at " << deg << " deg";
       }
     }
   }
   // Beyond the pinhole's half space: not finite.
-  EXPECT_FALSE(CoreFromPoint(CoreProjection::kPinhole, Direction(100 * M_PI / 180, 0.3)).allFinite());
+  EXPECT_FALSE(
+      CoreFromPoint(CoreProjection::kPinhole, Direction(100 * M_PI / 180, 0.3)).allFinite());
   EXPECT_FALSE(CoreFromPoint(CoreProjection::kStereographic, Eigen::Vector3d::Zero()).allFinite());
 }
 
@@ -55,7 +60,8 @@ TEST(CoreProjection, TheJacobianIsTheFiniteDifferenceOfTheCore) {
     for (int k = 0; k < 3; ++k) {
       Eigen::Vector3d h = Eigen::Vector3d::Zero();
       h[k] = 1e-6;
-      const Eigen::Vector2d numeric = (CoreFromPoint(core, p + h) - CoreFromPoint(core, p - h)) / 2e-6;
+      const Eigen::Vector2d numeric =
+          (CoreFromPoint(core, p + h) - CoreFromPoint(core, p - h)) / 2e-6;
       EXPECT_LT((j.col(k) - numeric).norm(), 1e-8) << CoreName(core) << " column " << k;
     }
   }
@@ -83,7 +89,8 @@ TEST(ConvexHull, IsTheSmallestConvexPolygonAroundThePoints) {
   ASSERT_GE(hull.size(), 3u);
   // Counter-clockwise and convex: every turn is to the left.
   for (size_t i = 0; i < hull.size(); ++i) {
-    const Eigen::Vector2d a = hull[i], b = hull[(i + 1) % hull.size()], c = hull[(i + 2) % hull.size()];
+    const Eigen::Vector2d a = hull[i], b = hull[(i + 1) % hull.size()],
+                          c = hull[(i + 2) % hull.size()];
     const Eigen::Vector2d e1 = b - a, e2 = c - b;
     EXPECT_GT(e1.x() * e2.y() - e1.y() * e2.x(), 0);
   }

@@ -34,7 +34,8 @@ const std::string kDemo = std::string(ORTHOCAL_SOURCE_DIR) + "/testdata/demo";
 
 // A page beside the report that loads it in a frame and writes, once every image has loaded or
 // failed, how many there are and which did not decode.
-constexpr const char* kCheckPage = R"(<html><body><iframe id="f" src="index.html" style="width:1200px;height:900px"></iframe>
+constexpr const char* kCheckPage =
+    R"(<html><body><iframe id="f" src="index.html" style="width:1200px;height:900px"></iframe>
 <pre id="out">pending</pre>
 <script>
 document.getElementById('f').onload = function() {
@@ -56,19 +57,23 @@ struct PageCheck {
 PageCheck Load(const fs::path& report) {
   std::ofstream(report / "check.html") << kCheckPage;
   const std::string dom = (report / "check.dom").string(), log = (report / "page.log").string();
-  const std::string flags = " --headless --no-sandbox --disable-gpu --allow-file-access-from-files --virtual-time-budget=8000 ";
-  std::system(("timeout 120 " + std::string(kChromium) + flags + "--dump-dom file://" + (report / "check.html").string() +
-               " > " + dom + " 2>/dev/null")
+  const std::string flags =
+      " --headless --no-sandbox --disable-gpu --allow-file-access-from-files "
+      "--virtual-time-budget=8000 ";
+  std::system(("timeout 120 " + std::string(kChromium) + flags + "--dump-dom file://" +
+               (report / "check.html").string() + " > " + dom + " 2>/dev/null")
                   .c_str());
   // The report alone, with the console logged, and a screenshot of it.
-  std::system(("timeout 120 " + std::string(kChromium) + flags + "--enable-logging=stderr --v=0 --hide-scrollbars " +
-               "--window-size=1100,6000 --screenshot=" + (report / "screenshot.png").string() + " file://" +
-               (report / "index.html").string() + " > /dev/null 2> " + log)
+  std::system(("timeout 120 " + std::string(kChromium) + flags +
+               "--enable-logging=stderr --v=0 --hide-scrollbars " +
+               "--window-size=1100,6000 --screenshot=" + (report / "screenshot.png").string() +
+               " file://" + (report / "index.html").string() + " > /dev/null 2> " + log)
                   .c_str());
   PageCheck c;
   const std::string d = ReadWholeFile(dom);
   const size_t at = d.find("<pre id=\"out\">");
-  c.result = at == std::string::npos ? "no result" : d.substr(at + 14, d.find("</pre>", at) - at - 14);
+  c.result =
+      at == std::string::npos ? "no result" : d.substr(at + 14, d.find("</pre>", at) - at - 14);
   std::ifstream l(log);
   for (std::string line; std::getline(l, line);) {
     if (line.find("CONSOLE") != std::string::npos) c.console += line + "\n";
@@ -78,14 +83,16 @@ PageCheck Load(const fs::path& report) {
 
 int ImgTags(const std::string& html) {
   int n = 0;
-  for (size_t at = html.find("<img "); at != std::string::npos; at = html.find("<img ", at + 1)) ++n;
+  for (size_t at = html.find("<img "); at != std::string::npos; at = html.find("<img ", at + 1))
+    ++n;
   return n;
 }
 
 class ReportPages : public ::testing::Test {
  protected:
   void SetUp() override {
-    if (!fs::exists(kChromium)) GTEST_SKIP() << "chromium is not installed (apt install chromium): the pages were not loaded";
+    if (!fs::exists(kChromium))
+      GTEST_SKIP() << "chromium is not installed (apt install chromium): the pages were not loaded";
     dir_ = fs::path(::testing::TempDir()) / ("report_pages_" + std::to_string(getpid()));
     fs::create_directories(dir_);
   }
@@ -107,7 +114,8 @@ class ReportPages : public ::testing::Test {
 TEST_F(ReportPages, TheCheckSeesABrokenImageAndAScriptError) {
   const fs::path bad = dir_ / "bad";
   fs::create_directories(bad);
-  std::ofstream(bad / "index.html") << "<html><body><img src=\"missing.png\"><script>undefined_function()</script></body></html>";
+  std::ofstream(bad / "index.html")
+      << "<html><body><img src=\"missing.png\"><script>undefined_function()</script></body></html>";
   const PageCheck c = Load(bad);
   EXPECT_EQ(c.result, "images 1 broken [missing.png]");
   EXPECT_THAT(c.console, HasSubstr("undefined_function"));
@@ -115,8 +123,8 @@ TEST_F(ReportPages, TheCheckSeesABrokenImageAndAScriptError) {
 
 TEST_F(ReportPages, TheCalibrationReportLoadsWithEveryImageAndReadableUnits) {
   const fs::path report = dir_ / "calibrate";
-  const auto r = RunOrthocal("calibrate " + kDemo + "/manifest.json -o " + (dir_ / "calib.json").string() + " --report " +
-                             report.string());
+  const auto r = RunOrthocal("calibrate " + kDemo + "/manifest.json -o " +
+                             (dir_ / "calib.json").string() + " --report " + report.string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   Expect(report, 6 + 6);  // six figures and the six captures' overlays
   const std::string html = ReadWholeFile((report / "index.html").string());
@@ -131,16 +139,19 @@ TEST_F(ReportPages, TheCalibrationReportLoadsWithEveryImageAndReadableUnits) {
 
 TEST_F(ReportPages, TheCameraReportLoadsWithEveryImage) {
   const fs::path sim = dir_ / "wide";
-  ASSERT_EQ(RunOrthocal("simulate " + std::string(ORTHOCAL_SOURCE_DIR) + "/testdata/scenes/wide_brown_30.json -o " +
-                        sim.string() + " --corners 0.03 --no-images")
+  ASSERT_EQ(RunOrthocal("simulate " + std::string(ORTHOCAL_SOURCE_DIR) +
+                        "/testdata/scenes/wide_brown_30.json -o " + sim.string() +
+                        " --corners 0.03 --no-images")
                 .exit_code,
             0);
   const fs::path report = dir_ / "camera";
-  const auto r = RunOrthocal("calibrate " + (sim / "corners.csv").string() + " --image-size 960x720 -o " +
-                             (dir_ / "camera.json").string() + " --report " + report.string());
+  const auto r =
+      RunOrthocal("calibrate " + (sim / "corners.csv").string() + " --image-size 960x720 -o " +
+                  (dir_ / "camera.json").string() + " --report " + report.string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   Expect(report, 5);
-  EXPECT_THAT(ReadWholeFile((report / "index.html").string()), HasSubstr("Verdict: <span class=\"pass\">pass</span>"));
+  EXPECT_THAT(ReadWholeFile((report / "index.html").string()),
+              HasSubstr("Verdict: <span class=\"pass\">pass</span>"));
 }
 
 TEST_F(ReportPages, TheComparisonReportHasEveryColumnAndReadableNotes) {

@@ -81,7 +81,8 @@ TEST(CameraModel, ValidateNamesTheProblem) {
               ::testing::HasSubstr("scene.json: camera: camera fx and fy must be positive"));
   c = CameraModel();
   c.width = 2;
-  EXPECT_THAT(orthocal::testing::ErrorOf([&] { c.Validate("s"); }), ::testing::HasSubstr("width and height"));
+  EXPECT_THAT(orthocal::testing::ErrorOf([&] { c.Validate("s"); }),
+              ::testing::HasSubstr("width and height"));
 }
 
 }  // namespace

@@ -17,8 +17,10 @@ Scene Generated(double in_view, int seed) {
     "camera": {"width": 640, "height": 480, "fx": 420, "fy": 421, "cx": 321.5, "cy": 238.5,
                "model": "brown_conrady", "k1": -0.2, "k2": 0.04},
     "pose_generator": {"count": 25, "distance": [0.25, 0.45], "max_tilt_deg": 40, "max_roll_deg": 10,
-                       "margin_px": 6, "in_view": )" + std::to_string(in_view) + R"(, "seed": )" + std::to_string(seed) + R"(},
-    "levels": [1.0]})", "generated", ".");
+                       "margin_px": 6, "in_view": )" +
+                        std::to_string(in_view) + R"(, "seed": )" + std::to_string(seed) + R"(},
+    "levels": [1.0]})",
+                    "generated", ".");
 }
 
 TEST(PoseGenerator, KeepsItsPromisesAboutRangeTiltAndView) {
@@ -30,7 +32,11 @@ TEST(PoseGenerator, KeepsItsPromisesAboutRangeTiltAndView) {
     for (int v = 0; v < 25; ++v) {
       const CameraTruth truth(SceneForView(scene, v));
       // The board's centre: at a range within [min, max].
-      const Eigen::Vector3d centre = truth.rotation() * Eigen::Vector3d(0.5 * (board.x_values().front() + board.x_values().back()), 0.5 * (board.y_values().front() + board.y_values().back()), 0) + truth.translation();
+      const Eigen::Vector3d centre =
+          truth.rotation() *
+              Eigen::Vector3d(0.5 * (board.x_values().front() + board.x_values().back()),
+                              0.5 * (board.y_values().front() + board.y_values().back()), 0) +
+          truth.translation();
       EXPECT_GE(centre.norm(), 0.25 - 1e-9) << v;
       EXPECT_LE(centre.norm(), 0.45 + 1e-9) << v;
       // Seen no more than 70° from its normal.
@@ -38,12 +44,14 @@ TEST(PoseGenerator, KeepsItsPromisesAboutRangeTiltAndView) {
       EXPECT_LT(std::acos(std::abs(normal.dot(centre.normalized()))), 70.0 * M_PI / 180) << v;
       // The fraction of tag corners `margin_px` inside the frame.
       int inside = 0, all = 0;
-      for (int id = scene.target.first_id; id < scene.target.first_id + scene.target.tag_count(); ++id) {
+      for (int id = scene.target.first_id; id < scene.target.first_id + scene.target.tag_count();
+           ++id) {
         for (int k = 0; k < 4; ++k) {
           const target::BoardCorner b = board.Corner(id, k);
           const auto p = truth.PixelOfBoard({b.x, b.y}, 1.0);
           ++all;
-          if (p && p->x() >= 6 - 1e-6 && p->y() >= 6 - 1e-6 && p->x() <= 640 - 7 + 1e-6 && p->y() <= 480 - 7 + 1e-6) {
+          if (p && p->x() >= 6 - 1e-6 && p->y() >= 6 - 1e-6 && p->x() <= 640 - 7 + 1e-6 &&
+              p->y() <= 480 - 7 + 1e-6) {
             ++inside;
             left = std::min(left, p->x()), right = std::max(right, p->x());
             top = std::min(top, p->y()), bottom = std::max(bottom, p->y());
@@ -71,13 +79,25 @@ TEST(PoseGenerator, TheSeedDecides) {
 }
 
 TEST(PoseGenerator, RefusesWhatCannotBeGenerated) {
-  EXPECT_THROW(ParseScene(R"({"type": "camera", "target": {"rows": 2, "cols": 2, "tag_size": 0.05, "tag_spacing": 0.3},
-      "pose_generator": {"count": 4, "distance": [0.3, 0.2]}})", "s", "."), InputError);
-  EXPECT_THROW(ParseScene(R"({"type": "camera", "target": {"rows": 2, "cols": 2, "tag_size": 0.05, "tag_spacing": 0.3},
-      "pose_generator": {"count": 4, "distance": [0.2, 0.3], "in_view": 0}})", "s", "."), InputError);
+  EXPECT_THROW(
+      ParseScene(
+          R"({"type": "camera", "target": {"rows": 2, "cols": 2, "tag_size": 0.05, "tag_spacing": 0.3},
+      "pose_generator": {"count": 4, "distance": [0.3, 0.2]}})",
+          "s", "."),
+      InputError);
+  EXPECT_THROW(
+      ParseScene(
+          R"({"type": "camera", "target": {"rows": 2, "cols": 2, "tag_size": 0.05, "tag_spacing": 0.3},
+      "pose_generator": {"count": 4, "distance": [0.2, 0.3], "in_view": 0}})",
+          "s", "."),
+      InputError);
   // A board that cannot fit in the frame at that range.
-  EXPECT_THROW(ParseScene(R"({"type": "camera", "target": {"rows": 8, "cols": 8, "tag_size": 0.2, "tag_spacing": 0.3},
-      "pose_generator": {"count": 4, "distance": [0.2, 0.3]}})", "s", "."), InputError);
+  EXPECT_THROW(
+      ParseScene(
+          R"({"type": "camera", "target": {"rows": 8, "cols": 8, "tag_size": 0.2, "tag_spacing": 0.3},
+      "pose_generator": {"count": 4, "distance": [0.2, 0.3]}})",
+          "s", "."),
+      InputError);
 }
 
 }  // namespace

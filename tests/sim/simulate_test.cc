@@ -40,7 +40,9 @@ std::string SceneText(const std::string& extra = "") {
   return scene.dump();
 }
 
-Scene MakeScene(const std::string& extra = "") { return ParseScene(SceneText(extra), "scene.json", "."); }
+Scene MakeScene(const std::string& extra = "") {
+  return ParseScene(SceneText(extra), "scene.json", ".");
+}
 
 TEST(Simulate, RenderedCornersMatchTheTruth) {
   // Independent check of geometry and pixel convention: OpenCV's saddle-point refinement, started
@@ -88,14 +90,17 @@ TEST(Simulate, FrontalEdgesSitExactlyWhereTheTruthPutsThem) {
   const cv::Mat r = RenderReflectance(truth, board, 1.0, false);
   const double black = scene.black_reflectance;
   for (int id : {6, 7, 13}) {
-    const auto top = truth.PixelOfBoard(Eigen::Vector2d(board.Corner(id, 3).x, board.Corner(id, 3).y), 1.0);
-    const auto bottom = truth.PixelOfBoard(Eigen::Vector2d(board.Corner(id, 0).x, board.Corner(id, 0).y), 1.0);
+    const auto top =
+        truth.PixelOfBoard(Eigen::Vector2d(board.Corner(id, 3).x, board.Corner(id, 3).y), 1.0);
+    const auto bottom =
+        truth.PixelOfBoard(Eigen::Vector2d(board.Corner(id, 0).x, board.Corner(id, 0).y), 1.0);
     const double edge = top->x();
     ASSERT_NEAR(edge, bottom->x(), 1e-9);
     double sum = 0.0;
     int rows = 0;
     // Rows well inside the tag's 2-cell black border band, away from its corners.
-    for (int v = static_cast<int>(top->y()) + 3; v <= static_cast<int>(bottom->y()) - 3; ++v, ++rows) {
+    for (int v = static_cast<int>(top->y()) + 3; v <= static_cast<int>(bottom->y()) - 3;
+         ++v, ++rows) {
       const int last = static_cast<int>(std::floor(edge)) + 3;  // inside the black border
       double fraction = 0.0;
       for (int u = last - 6; u <= last; ++u) fraction += (1.0 - r.at<double>(v, u)) / (1.0 - black);
@@ -107,7 +112,8 @@ TEST(Simulate, FrontalEdgesSitExactlyWhereTheTruthPutsThem) {
 }
 
 TEST(Simulate, ForwardThenInverseIsTheIdentity) {
-  for (const std::string& extra : {std::string(""), std::string(R"(, "shift_per_level": [0.8, -0.3])")}) {
+  for (const std::string& extra :
+       {std::string(""), std::string(R"(, "shift_per_level": [0.8, -0.3])")}) {
     const Scene scene = MakeScene(extra);
     const CameraTruth truth(scene);
     double worst_x = 0, worst_z = 0;
@@ -141,8 +147,10 @@ TEST(Simulate, FlatsGiveTheDocumentedIntensity) {
   for (int v = 0; v < flat.rows; ++v) {
     for (int u = 0; u < flat.cols; ++u) {
       // DN = dark + gain · (level · V)^(1/gamma), V = 1 − 0.4ρ² + 0.05ρ⁴ about (210, 140).
-      const double rho2 = (std::pow(u - 210.0, 2) + std::pow(v - 140.0, 2)) / std::pow(0.5 * std::hypot(400, 300), 2);
-      const double expected = 6.0 + 230.0 * std::pow(0.5 * (1 - 0.4 * rho2 + 0.05 * rho2 * rho2), 1 / 2.2);
+      const double rho2 = (std::pow(u - 210.0, 2) + std::pow(v - 140.0, 2)) /
+                          std::pow(0.5 * std::hypot(400, 300), 2);
+      const double expected =
+          6.0 + 230.0 * std::pow(0.5 * (1 - 0.4 * rho2 + 0.05 * rho2 * rho2), 1 / 2.2);
       worst = std::max(worst, std::abs(flat.at<uchar>(v, u) - expected));
     }
   }
@@ -169,13 +177,15 @@ TEST(Simulate, NoiseHasTheStatedSpread) {
 std::map<std::string, std::string> ReadTree(const fs::path& dir) {
   std::map<std::string, std::string> files;
   for (const auto& e : fs::recursive_directory_iterator(dir)) {
-    if (e.is_regular_file()) files[fs::relative(e.path(), dir).string()] = io::ReadFile(e.path().string());
+    if (e.is_regular_file())
+      files[fs::relative(e.path(), dir).string()] = io::ReadFile(e.path().string());
   }
   return files;
 }
 
 TEST(Simulate, SameSeedSameBytes) {
-  Scene scene = MakeScene(R"(, "noise": {"read": 1.5, "electrons_per_dn": 4, "seed": 9}, "blur_sigma": 0.7, "repeats": 2)");
+  Scene scene = MakeScene(
+      R"(, "noise": {"read": 1.5, "electrons_per_dn": 4, "seed": 9}, "blur_sigma": 0.7, "repeats": 2)");
   scene.supersample = 2;
   const fs::path root = fs::path(::testing::TempDir()) / "simulate_determinism";
   fs::remove_all(root);
@@ -199,7 +209,8 @@ TEST(Simulate, SameSeedSameBytes) {
   EXPECT_EQ(manifest["flats"].back()["image"].get<std::string>(), "flats/dark.png");
   const auto truth = nlohmann::json::parse(fa.at("truth.json"));
   EXPECT_EQ(truth["points"].size(), 2u * 80u);
-  const cv::Mat image = cv::imread((root / "a/captures/level_1_1.png").string(), cv::IMREAD_UNCHANGED);
+  const cv::Mat image =
+      cv::imread((root / "a/captures/level_1_1.png").string(), cv::IMREAD_UNCHANGED);
   EXPECT_EQ(image.type(), CV_8UC1);
   EXPECT_EQ(image.cols, 400);
 }
@@ -218,33 +229,39 @@ TEST(Simulate, SixteenBitImages) {
 TEST(Simulate, RejectionsNameTheField) {
   auto error = [](const std::string& extra) { return ErrorOf([&] { MakeScene(extra); }); };
   EXPECT_THAT(error(R"(, "bit_depth": 12)"), HasSubstr("scene.json.bit_depth must be 8 or 16"));
-  EXPECT_THAT(error(R"(, "levels": [])"), HasSubstr("scene.json.levels must list at least one level"));
+  EXPECT_THAT(error(R"(, "levels": [])"),
+              HasSubstr("scene.json.levels must list at least one level"));
   EXPECT_THAT(error(R"(, "levels": [0.5, -1])"), HasSubstr("relative radiances"));
   EXPECT_THAT(error(R"(, "blur": 1)"), HasSubstr("unknown field 'blur'"));
   EXPECT_THAT(error(R"(, "response": {"model": "log"})"), HasSubstr("must be gamma or polynomial"));
-  EXPECT_THAT(error(R"(, "response": {"model": "polynomial"})"), HasSubstr("coefficients is required"));
+  EXPECT_THAT(error(R"(, "response": {"model": "polynomial"})"),
+              HasSubstr("coefficients is required"));
   EXPECT_THAT(error(R"(, "noise": {"read": -1})"), HasSubstr("scene.json.noise.read must be >= 0"));
   EXPECT_THAT(error(R"(, "repeats": 0)"), HasSubstr("repeats must be 1..100"));
   EXPECT_THAT(error(R"(, "shift_per_level": [1])"), HasSubstr("must be a list of 2 numbers"));
-  EXPECT_THAT(ErrorOf([] { ParseScene(R"({"type": "camera"})", "s.json", "."); }), HasSubstr("missing 'target'"));
+  EXPECT_THAT(ErrorOf([] { ParseScene(R"({"type": "camera"})", "s.json", "."); }),
+              HasSubstr("missing 'target'"));
   EXPECT_THAT(ErrorOf([] { ParseScene(R"({"type": "movie"})", "s.json", "."); }),
               HasSubstr("must be \"camera\" or \"paper_sensor\""));
   EXPECT_THAT(ErrorOf([] { ParseScene("{", "s.json", "."); }), HasSubstr("not valid JSON"));
   EXPECT_THAT(ErrorOf([] {
-                ParseScene(R"({"target": {"rows": 2, "cols": 2, "tag_size": 0.1, "tag_spacing": 0.3},
+                ParseScene(
+                    R"({"target": {"rows": 2, "cols": 2, "tag_size": 0.1, "tag_spacing": 0.3},
                                "camera": {"width": 100, "height": 100, "fx": 100, "model": "fisheye"}})",
-                           "s.json", ".");
+                    "s.json", ".");
               }),
               HasSubstr("must be pinhole, brown_conrady or kannala_brandt"));
   EXPECT_THAT(ErrorOf([] {
                 ParseScene(R"({"target": {"rows": 2, "cols": 2, "tag_size": 0.1, "tag_spacing": -1},
-                               "camera": {"width": 100, "height": 100, "fx": 100}})", "s.json", ".");
+                               "camera": {"width": 100, "height": 100, "fx": 100}})",
+                           "s.json", ".");
               }),
               HasSubstr("tag_spacing must be > 0"));
 }
 
 TEST(Simulate, PaperSensorSharesThePath) {
-  const Scene scene = ParseScene(R"({"type": "paper_sensor", "sigma": 0.04, "cycles": 2, "seed": 5})", "p.json", ".");
+  const Scene scene = ParseScene(
+      R"({"type": "paper_sensor", "sigma": 0.04, "cycles": 2, "seed": 5})", "p.json", ".");
   const fs::path dir = fs::path(::testing::TempDir()) / "simulate_paper";
   const SimulationOutput out = Simulate(scene, dir.string());
   EXPECT_EQ(out.points, 75);
@@ -268,7 +285,9 @@ TEST(Simulate, CommittedDemoDataIsWhatTheSceneRenders) {
   for (const std::string& file : o.files) {
     const fs::path relative = fs::relative(file, out);
     EXPECT_EQ(io::ReadFile(file), io::ReadFile((demo / relative).string()))
-        << relative << " differs: regenerate with ./build/orthocal simulate testdata/demo/scene.json -o testdata/demo";
+        << relative
+        << " differs: regenerate with ./build/orthocal simulate testdata/demo/scene.json -o "
+           "testdata/demo";
   }
 }
 

@@ -13,8 +13,10 @@ inline std::string BrownSceneJson(int views, int seed, double max_tilt_deg = 45)
     "camera": {"width": 800, "height": 600, "fx": 380.0, "fy": 381.5, "cx": 402.3, "cy": 297.1,
                "model": "brown_conrady", "k1": -0.28, "k2": 0.07, "p1": 0.0005, "p2": -0.0004},
     "pose_generator": {"count": )" +
-         std::to_string(views) + R"(, "distance": [0.22, 0.4], "max_tilt_deg": )" + std::to_string(max_tilt_deg) +
-         R"(, "max_roll_deg": 12, "margin_px": 8, "in_view": 0.8, "seed": )" + std::to_string(seed) + R"(},
+         std::to_string(views) + R"(, "distance": [0.22, 0.4], "max_tilt_deg": )" +
+         std::to_string(max_tilt_deg) +
+         R"(, "max_roll_deg": 12, "margin_px": 8, "in_view": 0.8, "seed": )" +
+         std::to_string(seed) + R"(},
     "levels": [1.0]})";
 }
 

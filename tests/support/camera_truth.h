@@ -27,10 +27,12 @@ struct TruthError {
 // on its three angles, from the identity): how far two camera frames' projections are apart once
 // their gauges are aligned. A failed projection counts as 1000 px.
 template <typename Project>
-TruthError RotationAlignedError(const std::vector<Eigen::Vector2d>& pixels, const std::vector<Eigen::Vector3d>& rays,
-                                const Project& project) {
+TruthError RotationAlignedError(const std::vector<Eigen::Vector2d>& pixels,
+                                const std::vector<Eigen::Vector3d>& rays, const Project& project) {
   auto residuals = [&](const Eigen::Vector3d& w) {
-    const Eigen::Matrix3d q = w.norm() > 0 ? Eigen::AngleAxisd(w.norm(), w.normalized()).toRotationMatrix() : Eigen::Matrix3d::Identity();
+    const Eigen::Matrix3d q = w.norm() > 0
+                                  ? Eigen::AngleAxisd(w.norm(), w.normalized()).toRotationMatrix()
+                                  : Eigen::Matrix3d::Identity();
     Eigen::VectorXd r(2 * static_cast<Eigen::Index>(pixels.size()));
     for (size_t i = 0; i < pixels.size(); ++i) {
       const std::optional<Eigen::Vector2d> p = project(Eigen::Vector3d(q * rays[i]));
@@ -56,7 +58,8 @@ TruthError RotationAlignedError(const std::vector<Eigen::Vector2d>& pixels, cons
   }
   const Eigen::VectorXd r = residuals(w);
   out.rms = std::sqrt(r.squaredNorm() / pixels.size());
-  for (size_t i = 0; i < pixels.size(); ++i) out.max = std::max(out.max, std::hypot(r[2 * i], r[2 * i + 1]));
+  for (size_t i = 0; i < pixels.size(); ++i)
+    out.max = std::max(out.max, std::hypot(r[2 * i], r[2 * i + 1]));
   out.rotation_deg = w.norm() * 180.0 / M_PI;
   return out;
 }
@@ -65,8 +68,8 @@ TruthError RotationAlignedError(const std::vector<Eigen::Vector2d>& pixels, cons
 // a pixel; Q by Gauss–Newton on its three angles. Any model can be measured this way (OpenCV's
 // with an identity pose).
 template <typename Project, typename Covered>
-TruthError ProjectionErrorAgainstTruth(const Project& project, const Covered& covered, const sim::CameraModel& truth,
-                                       double step = 8.0) {
+TruthError ProjectionErrorAgainstTruth(const Project& project, const Covered& covered,
+                                       const sim::CameraModel& truth, double step = 8.0) {
   std::vector<Eigen::Vector2d> pixels;
   std::vector<Eigen::Vector3d> rays;
   for (double y = 0.5 * step; y < truth.height; y += step) {
@@ -83,11 +86,13 @@ TruthError ProjectionErrorAgainstTruth(const Project& project, const Covered& co
 }
 
 // A camera model over the frame its views cover, at `level`.
-inline TruthError ProjectionErrorAgainstTruth(const model::CameraModel& m, const sim::CameraModel& truth, double level = 1.0,
+inline TruthError ProjectionErrorAgainstTruth(const model::CameraModel& m,
+                                              const sim::CameraModel& truth, double level = 1.0,
                                               double step = 8.0) {
   const model::CoverageIndex coverage = model::CoverageIndex::OfViews(m.views);
   return ProjectionErrorAgainstTruth([&](const Eigen::Vector3d& p) { return m.Project(p, level); },
-                                     [&](const Eigen::Vector2d& p) { return coverage.Inside(p); }, truth, step);
+                                     [&](const Eigen::Vector2d& p) { return coverage.Inside(p); },
+                                     truth, step);
 }
 
 }  // namespace orthocal

@@ -17,15 +17,21 @@ int main(int argc, char** argv) {
   try {
     const orthocal::model::CameraModel m = orthocal::model::LoadCameraCalibration(argv[1]);
     const orthocal::sim::Scene scene = orthocal::sim::LoadScene(argv[2]);
-    const orthocal::TruthError e = orthocal::ProjectionErrorAgainstTruth(m, scene.camera, m.DefaultLevel());
-    std::printf("covered %.1f %% of the frame (%d grid pixels 8 px apart); projection error against the truth: %.4f px RMS, "
-                "%.4f px max (after the frames' best rotation, %.4f deg; %.4f px RMS before it)\n",
-                100 * m.summary.coverage, e.points, e.rms, e.max, e.rotation_deg, e.same_frame_rms);
+    const orthocal::TruthError e =
+        orthocal::ProjectionErrorAgainstTruth(m, scene.camera, m.DefaultLevel());
+    std::printf(
+        "covered %.1f %% of the frame (%d grid pixels 8 px apart); projection error against the "
+        "truth: %.4f px RMS, "
+        "%.4f px max (after the frames' best rotation, %.4f deg; %.4f px RMS before it)\n",
+        100 * m.summary.coverage, e.points, e.rms, e.max, e.rotation_deg, e.same_frame_rms);
     if (m.photometry) {
       const orthocal::PhotometryTruthError p = orthocal::PhotometryErrorAgainstTruth(m, scene);
-      std::printf("photometry: the level from the true intensity at %d random covered pixels and levels in [%g, %g]: "
-                  "%.3f %% RMS, p99 %.3f %%, max %.3f %%\n",
-                  p.points, m.photometry->level_min, m.photometry->level_max, 100 * p.rms, 100 * p.p99, 100 * p.max);
+      std::printf(
+          "photometry: the level from the true intensity at %d random covered pixels and levels in "
+          "[%g, %g]: "
+          "%.3f %% RMS, p99 %.3f %%, max %.3f %%\n",
+          p.points, m.photometry->level_min, m.photometry->level_max, 100 * p.rms, 100 * p.p99,
+          100 * p.max);
     }
   } catch (const orthocal::InputError& e) {
     std::fprintf(stderr, "measure_camera_truth: %s\n", e.what());

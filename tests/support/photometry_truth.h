@@ -19,7 +19,8 @@ struct PhotometryTruthError {
   int points = 0;
 };
 
-inline PhotometryTruthError PhotometryErrorAgainstTruth(const model::CameraModel& m, const sim::Scene& scene, int points = 20000,
+inline PhotometryTruthError PhotometryErrorAgainstTruth(const model::CameraModel& m,
+                                                        const sim::Scene& scene, int points = 20000,
                                                         unsigned seed = 5) {
   const sim::CameraTruth truth(scene);
   const model::CoverageIndex coverage = model::CoverageIndex::OfViews(m.views);

@@ -20,7 +20,8 @@ struct Errors {
 // Against the truth over the whole board (a dense grid inside the corners' box), at the given
 // levels: the forward pixel error, the inverse round trip (true pixel → inverse → board → true
 // pixel), and the level recovered from the true intensity, relative to the level.
-inline Errors Measure(const CalibrationModel& m, const sim::CameraTruth& truth, const std::vector<double>& levels) {
+inline Errors Measure(const CalibrationModel& m, const sim::CameraTruth& truth,
+                      const std::vector<double>& levels) {
   Errors e;
   int n = 0, nb = 0;
   double f2 = 0, r2 = 0, b2 = 0;

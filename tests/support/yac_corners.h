@@ -26,7 +26,8 @@ inline std::string CornersCsvOfYac(const std::filesystem::path& dir, const std::
   for (const std::filesystem::path& f : files) {
     const io::TextTable t = io::ReadTextTable(f.string(), ',');
     std::vector<int> columns;
-    for (const char* c : {"p_x", "p_y", "p_z", "kp_x", "kp_y", "tag_id", "corner_idx"}) columns.push_back(t.Column(c));
+    for (const char* c : {"p_x", "p_y", "p_z", "kp_x", "kp_y", "tag_id", "corner_idx"})
+      columns.push_back(t.Column(c));
     for (const std::vector<std::string>& row : t.rows) {
       csv << f.stem().string();
       for (int c : columns) csv << ',' << row.at(static_cast<size_t>(c));

@@ -91,7 +91,8 @@ TEST(BoardGeometry, ReflectanceFollowsTheTagCells) {
           // Cell row 0 is the top of the upright tag, at the high-y edge of its square.
           const double x = col * p + (c + 0.5) * cell;
           const double y = row * p + spec.tag_size - (r + 0.5) * cell;
-          EXPECT_EQ(b.Reflectance(x, y), cells.at(r, c) == 1 ? 0.0 : 1.0) << id << " " << r << " " << c;
+          EXPECT_EQ(b.Reflectance(x, y), cells.at(r, c) == 1 ? 0.0 : 1.0)
+              << id << " " << r << " " << c;
         }
       }
     }
@@ -101,7 +102,8 @@ TEST(BoardGeometry, ReflectanceFollowsTheTagCells) {
     const double g = spec.gap();
     EXPECT_EQ(b.Reflectance(-0.5 * g, -0.5 * g), border_bits == 2 ? 0.0 : 1.0);
     EXPECT_EQ(b.Reflectance(p - 0.5 * g, 3 * p - 0.5 * g), border_bits == 2 ? 0.0 : 1.0);
-    EXPECT_EQ(b.Reflectance(p - 0.5 * g, 3 * p + 0.5 * spec.tag_size), 1.0);  // a gap, not a crossing
+    EXPECT_EQ(b.Reflectance(p - 0.5 * g, 3 * p + 0.5 * spec.tag_size),
+              1.0);  // a gap, not a crossing
     EXPECT_DOUBLE_EQ(b.quiet_zone(), std::max(g, 2 * cell));
   }
 }

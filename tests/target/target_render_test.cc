@@ -30,7 +30,8 @@ std::vector<Detection> Detect(const cv::Mat& gray, int border_bits) {
   apriltag_detector_add_family_bits(td, family.get(), 1);
   td->quad_decimate = 1.0;
   td->nthreads = 1;
-  image_u8_t im = {gray.cols, gray.rows, static_cast<int32_t>(gray.step), const_cast<uint8_t*>(gray.data)};
+  image_u8_t im = {gray.cols, gray.rows, static_cast<int32_t>(gray.step),
+                   const_cast<uint8_t*>(gray.data)};
   zarray_t* found = apriltag_detector_detect(td, &im);
   std::vector<Detection> out;
   for (int i = 0; i < zarray_size(found); ++i) {
@@ -81,7 +82,8 @@ TEST_P(RenderedBoard, DetectsEveryTagWithTheBoardsCornerOrder) {
       const double v = ((board.max_y() + margin) - c.y) * ppu - 0.5;
       // libapriltag's native corners are half a pixel from OpenCV's (MANIFEST.md, apriltag#121).
       worst = std::max(worst, std::hypot(d.corners[k][0] - (u + 0.5), d.corners[k][1] - (v + 0.5)));
-      mean_offset += Eigen::Vector2d(d.corners[k][0] - (u + 0.5), d.corners[k][1] - (v + 0.5)) / (4.0 * found.size());
+      mean_offset += Eigen::Vector2d(d.corners[k][0] - (u + 0.5), d.corners[k][1] - (v + 0.5)) /
+                     (4.0 * found.size());
     }
   }
   for (const auto& [id, n] : count) EXPECT_EQ(n, 1) << id;
@@ -127,12 +129,14 @@ TEST(TargetRender, VectorOutputIsTrueScale) {
   EXPECT_THAT(pdf, HasSubstr("%%EOF"));
   TargetSpec small;
   small.tag_size = 0.02;
-  EXPECT_THAT(RenderTargetPdf(BoardGeometry(small), "A4"), HasSubstr("/MediaBox [0 0 595.276 841.890]"));
+  EXPECT_THAT(RenderTargetPdf(BoardGeometry(small), "A4"),
+              HasSubstr("/MediaBox [0 0 595.276 841.890]"));
   EXPECT_THAT(ErrorOf([&] { RenderTargetPdf(board, "A4"); }), HasSubstr("does not fit A4"));
   EXPECT_THAT(ErrorOf([&] { RenderTargetSvg(board, "B5"); }), HasSubstr("paper size 'B5' unknown"));
   TargetSpec pixels;
   pixels.units = "px";
-  EXPECT_THAT(ErrorOf([&] { RenderTargetSvg(BoardGeometry(pixels)); }), HasSubstr("no physical size"));
+  EXPECT_THAT(ErrorOf([&] { RenderTargetSvg(BoardGeometry(pixels)); }),
+              HasSubstr("no physical size"));
 }
 
 TEST(TargetRender, DisplayImageUsesTheWhiteLevel) {

@@ -19,7 +19,8 @@ using ::testing::HasSubstr;
 TEST(TargetSpec, ParsesTheContractJson) {
   const TargetSpec s = ParseTargetSpec(R"({ "type": "aprilgrid", "family": "tag36h11", "rows": 6,
       "cols": 7, "tag_size": 0.088, "tag_spacing": 0.3, "border_bits": 2, "corner_squares": true,
-      "first_id": 5, "units": "m" })", "spec.json");
+      "first_id": 5, "units": "m" })",
+                                       "spec.json");
   EXPECT_EQ(s.rows, 6);
   EXPECT_EQ(s.cols, 7);
   EXPECT_DOUBLE_EQ(s.gap(), 0.0264);
@@ -33,14 +34,16 @@ TEST(TargetSpec, ParsesTheContractJson) {
 
 TEST(TargetSpec, ReadsKalibrYamlInBothSpellings) {
   const TargetSpec a = ParseTargetSpec(
-      "target_type: 'aprilgrid' # comment\ntagCols: 6\ntagRows: 5\ntagSize: 0.088\ntagSpacing: 0.3\n",
+      "target_type: 'aprilgrid' # comment\ntagCols: 6\ntagRows: 5\ntagSize: 0.088\ntagSpacing: "
+      "0.3\n",
       "april.yaml");
   EXPECT_EQ(a.rows, 5);
   EXPECT_EQ(a.cols, 6);
   EXPECT_EQ(a.border_bits, 2);
   EXPECT_TRUE(a.corner_squares);
   const TargetSpec b = ParseTargetSpec(
-      "target_type: \"aprilgrid\"\ntag_rows: 6\ntag_cols: 6\ntag_size: 0.02\ntag_spacing: 0.25\n", "b.yaml");
+      "target_type: \"aprilgrid\"\ntag_rows: 6\ntag_cols: 6\ntag_size: 0.02\ntag_spacing: 0.25\n",
+      "b.yaml");
   EXPECT_DOUBLE_EQ(b.tag_spacing, 0.25);
 }
 
@@ -87,31 +90,47 @@ TEST(TargetSpec, RejectionsNameTheField) {
     for (const auto& [key, value] : more.items()) j[key] = value;
     return ErrorOf([&] { ParseTargetSpec(j.dump(), "t.json"); });
   };
-  EXPECT_THAT(spec(", \"family\": \"tag99h1\""), HasSubstr("t.json: family: unknown tag family 'tag99h1'"));
+  EXPECT_THAT(spec(", \"family\": \"tag99h1\""),
+              HasSubstr("t.json: family: unknown tag family 'tag99h1'"));
   EXPECT_THAT(spec(", \"family\": \"tag99h1\""), HasSubstr("tag36h11"));
-  EXPECT_THAT(ErrorOf([] { ParseTargetSpec(R"({"rows": 6, "cols": 6, "tag_size": 0.088, "tag_spacing": 0})", "t.json"); }),
+  EXPECT_THAT(ErrorOf([] {
+                ParseTargetSpec(R"({"rows": 6, "cols": 6, "tag_size": 0.088, "tag_spacing": 0})",
+                                "t.json");
+              }),
               HasSubstr("tag_spacing must be > 0"));
-  EXPECT_THAT(ErrorOf([] { ParseTargetSpec(R"({"rows": 6, "cols": 6, "tag_size": -1, "tag_spacing": 0.3})", "t.json"); }),
+  EXPECT_THAT(ErrorOf([] {
+                ParseTargetSpec(R"({"rows": 6, "cols": 6, "tag_size": -1, "tag_spacing": 0.3})",
+                                "t.json");
+              }),
               HasSubstr("tag_size must be a positive length"));
   EXPECT_THAT(spec(", \"first_id\": 580"), HasSubstr("ids 580..615 go beyond tag36h11's 587 tags"));
   EXPECT_THAT(spec(", \"family\": \"tag16h5\""), HasSubstr("go beyond tag16h5's 30 tags"));
-  EXPECT_THAT(spec(", \"border_bits\": 3"), HasSubstr("border_bits must be 1 (AprilRobotics) or 2 (Kalibr)"));
+  EXPECT_THAT(spec(", \"border_bits\": 3"),
+              HasSubstr("border_bits must be 1 (AprilRobotics) or 2 (Kalibr)"));
   EXPECT_THAT(spec(", \"family\": \"tagStandard41h12\", \"border_bits\": 2"),
               HasSubstr("border_bits 2 needs a classic family"));
-  EXPECT_THAT(spec(", \"family\": \"tagStandard41h12\", \"border_bits\": 1, \"corner_squares\": true"),
-              HasSubstr("corner_squares need a classic family"));
+  EXPECT_THAT(
+      spec(", \"family\": \"tagStandard41h12\", \"border_bits\": 1, \"corner_squares\": true"),
+      HasSubstr("corner_squares need a classic family"));
   EXPECT_THAT(spec(", \"colour\": \"red\""), HasSubstr("unknown field 'colour'"));
   EXPECT_THAT(spec(", \"units\": \"furlong\""), HasSubstr("units 'furlong' unknown"));
-  EXPECT_THAT(spec(", \"rows\": 0"), HasSubstr("t.json.rows is 0; it must be an integer from 1 to 500"));
-  EXPECT_THAT(spec(", \"type\": \"checkerboard\""), HasSubstr("type 'checkerboard' is not supported"));
-  EXPECT_THAT(ErrorOf([] { ParseTargetSpec(R"({"rows": 6, "cols": 6, "tag_size": 0.088})", "t.json"); }),
-              HasSubstr("missing 'tag_spacing'"));
-  EXPECT_THAT(ErrorOf([] { ParseTargetSpec("{\"rows\": 6,", "t.json"); }), HasSubstr("not valid JSON"));
+  EXPECT_THAT(spec(", \"rows\": 0"),
+              HasSubstr("t.json.rows is 0; it must be an integer from 1 to 500"));
+  EXPECT_THAT(spec(", \"type\": \"checkerboard\""),
+              HasSubstr("type 'checkerboard' is not supported"));
+  EXPECT_THAT(
+      ErrorOf([] { ParseTargetSpec(R"({"rows": 6, "cols": 6, "tag_size": 0.088})", "t.json"); }),
+      HasSubstr("missing 'tag_spacing'"));
+  EXPECT_THAT(ErrorOf([] { ParseTargetSpec("{\"rows\": 6,", "t.json"); }),
+              HasSubstr("not valid JSON"));
   EXPECT_THAT(ErrorOf([] { ParseTargetSpec("target_type: 'checkerboard'\n", "k.yaml"); }),
               HasSubstr("target_type 'checkerboard' is not supported"));
-  EXPECT_THAT(ErrorOf([] { ParseTargetSpec("target_type: 'aprilgrid'\ntagRows: 6\ntagCols: six\n", "k.yaml"); }),
+  EXPECT_THAT(ErrorOf([] {
+                ParseTargetSpec("target_type: 'aprilgrid'\ntagRows: 6\ntagCols: six\n", "k.yaml");
+              }),
               HasSubstr("'tagCols' must be a finite decimal number, got 'six'"));
-  EXPECT_THAT(ErrorOf([] { ParseTargetSpec("hello", "x.txt"); }), HasSubstr("neither a JSON target spec"));
+  EXPECT_THAT(ErrorOf([] { ParseTargetSpec("hello", "x.txt"); }),
+              HasSubstr("neither a JSON target spec"));
 }
 
 }  // namespace
@@ -121,7 +140,8 @@ namespace orthocal::target {
 namespace {
 
 TEST(TargetSpec, ReadsAChessboardAndWritesItBack) {
-  const TargetSpec s = ParseTargetSpec(R"({"type": "chessboard", "cols": 9, "rows": 6, "square": 0.025, "units": "m"})", "cb.json");
+  const TargetSpec s = ParseTargetSpec(
+      R"({"type": "chessboard", "cols": 9, "rows": 6, "square": 0.025, "units": "m"})", "cb.json");
   EXPECT_TRUE(s.is_chessboard());
   EXPECT_EQ(s.cols, 9);
   EXPECT_EQ(s.rows, 6);
@@ -133,16 +153,25 @@ TEST(TargetSpec, ReadsAChessboardAndWritesItBack) {
 }
 
 TEST(TargetSpec, RejectsBadChessboards) {
-  EXPECT_THAT(orthocal::testing::ErrorOf([] { ParseTargetSpec(R"({"type": "chessboard", "cols": 9, "rows": 6})", "cb.json"); }),
+  EXPECT_THAT(orthocal::testing::ErrorOf([] {
+                ParseTargetSpec(R"({"type": "chessboard", "cols": 9, "rows": 6})", "cb.json");
+              }),
               ::testing::HasSubstr("square"));
-  EXPECT_THAT(orthocal::testing::ErrorOf([] { ParseTargetSpec(R"({"type": "chessboard", "cols": 1, "rows": 6, "square": 1})", "cb.json"); }),
+  EXPECT_THAT(orthocal::testing::ErrorOf([] {
+                ParseTargetSpec(R"({"type": "chessboard", "cols": 1, "rows": 6, "square": 1})",
+                                "cb.json");
+              }),
               ::testing::HasSubstr("cols is 1; it must be an integer from 2 to 500"));
   EXPECT_THAT(orthocal::testing::ErrorOf([] {
-                ParseTargetSpec(R"({"type": "chessboard", "cols": 9, "rows": 6, "square": 1, "detector": "x"})", "cb.json");
+                ParseTargetSpec(
+                    R"({"type": "chessboard", "cols": 9, "rows": 6, "square": 1, "detector": "x"})",
+                    "cb.json");
               }),
               ::testing::HasSubstr("classic"));
   EXPECT_THAT(orthocal::testing::ErrorOf([] {
-                ParseTargetSpec(R"({"type": "chessboard", "cols": 9, "rows": 6, "square": 1, "tag_size": 2})", "cb.json");
+                ParseTargetSpec(
+                    R"({"type": "chessboard", "cols": 9, "rows": 6, "square": 1, "tag_size": 2})",
+                    "cb.json");
               }),
               ::testing::HasSubstr("unknown field 'tag_size'"));
 }

@@ -10,10 +10,10 @@
 
 #include "cli_support.h"
 #include "orthocal/calib/calibration.h"
-#include "orthocal/camera/camera_calibration.h"
-#include "orthocal/camera/frame_photometry.h"
 #include "orthocal/calib/calibration_file.h"
 #include "orthocal/calib/quality_verdict.h"
+#include "orthocal/camera/camera_calibration.h"
+#include "orthocal/camera/frame_photometry.h"
 #include "orthocal/core/error.h"
 #include "orthocal/detect/manifest_detection.h"
 #include "orthocal/io/atomic_file.h"
@@ -47,15 +47,22 @@ Json Number(double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); }
 
 Json ComponentSummary(const calib::FittedComponent& c) {
   const ComponentDiagnostics& d = c.fit.diagnostics()[0];
-  return {{"name", c.name}, {"unit", c.unit}, {"degrees", c.degrees},
-          {"board_total_degree", c.board_total >= 0 ? Json(c.board_total) : Json(nullptr)}, {"terms", c.fit.map().exponents().size()},
-          {"observations", c.fit.observations()}, {"rms", Number(d.rms)}, {"max", Number(d.max_abs)},
-          {"loo_rms", Number(c.loo_rms)}, {"noise_sigma", d.noise_sigma ? Number(*d.noise_sigma) : Json(nullptr)},
+  return {{"name", c.name},
+          {"unit", c.unit},
+          {"degrees", c.degrees},
+          {"board_total_degree", c.board_total >= 0 ? Json(c.board_total) : Json(nullptr)},
+          {"terms", c.fit.map().exponents().size()},
+          {"observations", c.fit.observations()},
+          {"rms", Number(d.rms)},
+          {"max", Number(d.max_abs)},
+          {"loo_rms", Number(c.loo_rms)},
+          {"noise_sigma", d.noise_sigma ? Number(*d.noise_sigma) : Json(nullptr)},
           {"outliers", c.outliers}};
 }
 
 double Ms(std::chrono::steady_clock::time_point since) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - since).count();
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - since)
+      .count();
 }
 
 std::string Fixed(double v, int digits) {
@@ -67,8 +74,12 @@ std::string Fixed(double v, int digits) {
 Json VerdictJson(const calib::Verdict& v) {
   Json checks = Json::array();
   for (const calib::QualityCheck& c : v.checks) {
-    checks.push_back({{"name", c.name}, {"status", c.status}, {"value", Number(c.value)}, {"unit", c.unit},
-                      {"threshold", c.threshold}, {"detail", c.detail}});
+    checks.push_back({{"name", c.name},
+                      {"status", c.status},
+                      {"value", Number(c.value)},
+                      {"unit", c.unit},
+                      {"threshold", c.threshold},
+                      {"detail", c.detail}});
   }
   return {{"status", v.status}, {"checks", checks}};
 }
@@ -76,7 +87,8 @@ Json VerdictJson(const calib::Verdict& v) {
 void PrintVerdict(const calib::Verdict& v) {
   int applied = 0;
   for (const calib::QualityCheck& c : v.checks) applied += c.status != "n/a";
-  std::printf("  verdict    %s (the worst of %d checks; docs/calibration.md, \"The verdict\")\n", v.status.c_str(), applied);
+  std::printf("  verdict    %s (the worst of %d checks; docs/calibration.md, \"The verdict\")\n",
+              v.status.c_str(), applied);
   for (const calib::QualityCheck& c : v.checks) {
     if (c.status == "n/a") continue;
     std::printf("    %-4s %-10s %s\n", c.status.c_str(), c.name.c_str(), c.detail.c_str());
@@ -84,11 +96,13 @@ void PrintVerdict(const calib::Verdict& v) {
 }
 
 // Many views: the camera model (calib.json version 2).
-int RunCameraCalibration(const CalibrateArgs& a, const detect::ManifestDetection& d, const detect::CaptureManifest& manifest,
-                         double detect_ms) {
+int RunCameraCalibration(const CalibrateArgs& a, const detect::ManifestDetection& d,
+                         const detect::CaptureManifest& manifest, double detect_ms) {
   camera::CameraCalibrationOptions o;
   ParseCameraOptions(a.degrees, a.core, &o);
-  if (a.inverse_degrees != "auto") throw InputError("--inverse-degrees is for one pose; a camera model chooses its inverse's degree");
+  if (a.inverse_degrees != "auto")
+    throw InputError(
+        "--inverse-degrees is for one pose; a camera model chooses its inverse's degree");
   o.initialisation = camera::ParseInitialisation(a.init, "--init");
   o.q = a.q;
   o.outlier_sigma = a.outlier_sigma;
@@ -120,118 +134,161 @@ int RunCameraCalibration(const CalibrateArgs& a, const detect::ManifestDetection
   if (a.json) {
     Json views = Json::array();
     for (const model::CameraView& v : m.views) {
-      views.push_back({{"id", v.id}, {"corners", v.corners}, {"rms", Number(v.rms)}, {"excluded", v.excluded}, {"note", v.note}});
+      views.push_back({{"id", v.id},
+                       {"corners", v.corners},
+                       {"rms", Number(v.rms)},
+                       {"excluded", v.excluded},
+                       {"note", v.note}});
     }
     Json trials = Json::array();
     for (const camera::CameraDegreeTrial& t : c.trials) {
-      trials.push_back({{"core", model::CoreName(t.core)}, {"degree", t.degree}, {"radial_degree", t.radial},
+      trials.push_back({{"core", model::CoreName(t.core)},
+                        {"degree", t.degree},
+                        {"radial_degree", t.radial},
                         {"level_degree", t.level_degree},
-                        {"terms", t.terms}, {"view_cv_rms", Number(t.cv_rms)}});
+                        {"terms", t.terms},
+                        {"view_cv_rms", Number(t.cv_rms)}});
     }
     Json outliers = Json::array();
     for (const model::Outlier& x : m.outliers) {
-      outliers.push_back({{"component", x.component}, {"image", x.image}, {"tag_id", x.tag_id}, {"corner", x.corner},
+      outliers.push_back({{"component", x.component},
+                          {"image", x.image},
+                          {"tag_id", x.tag_id},
+                          {"corner", x.corner},
                           {"studentised_residual", x.loo_residual}});
     }
-    Json j = {{"calibration", a.output},
-              {"model", "camera"},
-              {"report", report_index.empty() ? Json(nullptr) : Json(report_index)},
-              {"views", used},
-              {"views_excluded", static_cast<int>(m.views.size()) - used},
-              {"observations", s.observations},
-              {"initialisation", s.initialisation},
-              {"initial_rms", Number(s.initial_rms)},
-              {"core", model::CoreName(m.core)},
-              {"degree", c.degree},
-              {"radial_degree", c.radial},
-              {"level_degree", c.level_degree},
-              {"inverse_degree", c.inverse_degree},
-              {"iterations", s.iterations},
-              {"rms", Number(s.rms)},
-              {"noise_sigma_px", s.noise_sigma ? Number(*s.noise_sigma) : Json(nullptr)},
-              {"view_cv_rms", Number(s.view_cv_rms)},
-              {"coverage", Number(s.coverage)},
-              {"principal_point", {m.principal_point.x(), m.principal_point.y()}},
-              {"pinhole_at_axis", {{"fx", jac(0, 0)}, {"fy", jac(1, 1)}, {"cx", axis.x()}, {"cy", axis.y()}}},
-              {"round_trip", {{"polynomial_rms", Number(s.round_trip_rms)}, {"polynomial_max", Number(s.round_trip_max)},
-                              {"newton_max", Number(s.newton_max)}}},
-              {"crosscheck", s.crosscheck_rms ? Json({{"rms", Number(*s.crosscheck_rms)}, {"max", Number(*s.crosscheck_max)}})
-                                              : Json(nullptr)},
-              {"projection_uncertainty",
-               s.uncertainty_center ? Json({{"center", Number(*s.uncertainty_center)},
-                                            {"corners", s.uncertainty_corners ? Number(*s.uncertainty_corners) : Json(nullptr)},
-                                            {"covered_median", s.uncertainty_covered_median ? Number(*s.uncertainty_covered_median) : Json(nullptr)},
-                                            {"covered_max", s.uncertainty_covered_max ? Number(*s.uncertainty_covered_max) : Json(nullptr)}})
-                                    : Json(nullptr)},
-              {"photometry", m.photometry ? Json({{"flats", m.photometry->flats},
-                                                  {"white_samples", m.photometry->white_samples},
-                                                  {"samples", m.photometry->samples},
-                                                  {"pixel_degree", m.photometry->level.degrees[0]},
-                                                  {"intensity_degree", m.photometry->level.degrees[2]},
-                                                  {"level_rms_relative", Number(m.photometry->level_rms)},
-                                                  {"level_cv_rms_relative", Number(m.photometry->level_cv_rms)}})
-                                          : Json(photometry_note)},
-              {"per_view", views},
-              {"degree_trials", trials},
-              {"outliers", outliers},
-              {"notes", c.notes},
-              {"verdict", VerdictJson(verdict)},
-              {"timings_ms", {{"detect", detect_ms}, {"fit", fit_ms}, {"crosscheck", c.crosscheck_ms}}}};
+    Json j = {
+        {"calibration", a.output},
+        {"model", "camera"},
+        {"report", report_index.empty() ? Json(nullptr) : Json(report_index)},
+        {"views", used},
+        {"views_excluded", static_cast<int>(m.views.size()) - used},
+        {"observations", s.observations},
+        {"initialisation", s.initialisation},
+        {"initial_rms", Number(s.initial_rms)},
+        {"core", model::CoreName(m.core)},
+        {"degree", c.degree},
+        {"radial_degree", c.radial},
+        {"level_degree", c.level_degree},
+        {"inverse_degree", c.inverse_degree},
+        {"iterations", s.iterations},
+        {"rms", Number(s.rms)},
+        {"noise_sigma_px", s.noise_sigma ? Number(*s.noise_sigma) : Json(nullptr)},
+        {"view_cv_rms", Number(s.view_cv_rms)},
+        {"coverage", Number(s.coverage)},
+        {"principal_point", {m.principal_point.x(), m.principal_point.y()}},
+        {"pinhole_at_axis",
+         {{"fx", jac(0, 0)}, {"fy", jac(1, 1)}, {"cx", axis.x()}, {"cy", axis.y()}}},
+        {"round_trip",
+         {{"polynomial_rms", Number(s.round_trip_rms)},
+          {"polynomial_max", Number(s.round_trip_max)},
+          {"newton_max", Number(s.newton_max)}}},
+        {"crosscheck", s.crosscheck_rms ? Json({{"rms", Number(*s.crosscheck_rms)},
+                                                {"max", Number(*s.crosscheck_max)}})
+                                        : Json(nullptr)},
+        {"projection_uncertainty",
+         s.uncertainty_center
+             ? Json({{"center", Number(*s.uncertainty_center)},
+                     {"corners",
+                      s.uncertainty_corners ? Number(*s.uncertainty_corners) : Json(nullptr)},
+                     {"covered_median", s.uncertainty_covered_median
+                                            ? Number(*s.uncertainty_covered_median)
+                                            : Json(nullptr)},
+                     {"covered_max", s.uncertainty_covered_max ? Number(*s.uncertainty_covered_max)
+                                                               : Json(nullptr)}})
+             : Json(nullptr)},
+        {"photometry", m.photometry
+                           ? Json({{"flats", m.photometry->flats},
+                                   {"white_samples", m.photometry->white_samples},
+                                   {"samples", m.photometry->samples},
+                                   {"pixel_degree", m.photometry->level.degrees[0]},
+                                   {"intensity_degree", m.photometry->level.degrees[2]},
+                                   {"level_rms_relative", Number(m.photometry->level_rms)},
+                                   {"level_cv_rms_relative", Number(m.photometry->level_cv_rms)}})
+                           : Json(photometry_note)},
+        {"per_view", views},
+        {"degree_trials", trials},
+        {"outliers", outliers},
+        {"notes", c.notes},
+        {"verdict", VerdictJson(verdict)},
+        {"timings_ms", {{"detect", detect_ms}, {"fit", fit_ms}, {"crosscheck", c.crosscheck_ms}}}};
     std::printf("%s\n", j.dump(2).c_str());
     return kExitOk;
   }
-  std::printf("orthocal calibrate: %d views (%zu captures), %d corner observations of %d corners, %zu outlier corners\n", used,
-              d.captures.size(), s.observations, s.corners, m.outliers.size());
-  std::printf("  start      %s, RMS %s px\n", s.initialisation.c_str(), Fixed(s.initial_rms, 4).c_str());
-  std::printf("  lens       %s core, total degree %d%s%s (%s)\n", model::CoreName(m.core).c_str(), c.degree,
-              c.radial > c.degree ? (" + radial terms to degree " + std::to_string(c.radial)).c_str() : "",
-              c.level_degree ? (", level degree " + std::to_string(c.level_degree)).c_str() : "",
-              a.degrees == "auto" || !o.core ? "chosen by cross-validation over views" : "as given");
-  std::printf("  fit        RMS %s px after %d alternations; held-out views %s px (cross-validation, split halves)\n",
-              Fixed(s.rms, 4).c_str(), s.iterations, Fixed(s.view_cv_rms, 4).c_str());
-  std::printf("  axis       principal point %s, %s (the gauge); pinhole there fx %s, fy %s\n", Fixed(axis.x(), 2).c_str(),
-              Fixed(axis.y(), 2).c_str(), Fixed(jac(0, 0), 2).c_str(), Fixed(jac(1, 1), 2).c_str());
-  std::printf("  covered    %.1f %% of the frame; unprojection round trip there: inverse polynomial %s px RMS (%s max), "
-              "with Newton %.1e px max\n",
-              100 * s.coverage, Fixed(s.round_trip_rms, 4).c_str(), Fixed(s.round_trip_max, 3).c_str(), s.newton_max);
+  std::printf(
+      "orthocal calibrate: %d views (%zu captures), %d corner observations of %d corners, %zu "
+      "outlier corners\n",
+      used, d.captures.size(), s.observations, s.corners, m.outliers.size());
+  std::printf("  start      %s, RMS %s px\n", s.initialisation.c_str(),
+              Fixed(s.initial_rms, 4).c_str());
+  std::printf(
+      "  lens       %s core, total degree %d%s%s (%s)\n", model::CoreName(m.core).c_str(), c.degree,
+      c.radial > c.degree ? (" + radial terms to degree " + std::to_string(c.radial)).c_str() : "",
+      c.level_degree ? (", level degree " + std::to_string(c.level_degree)).c_str() : "",
+      a.degrees == "auto" || !o.core ? "chosen by cross-validation over views" : "as given");
+  std::printf(
+      "  fit        RMS %s px after %d alternations; held-out views %s px (cross-validation, split "
+      "halves)\n",
+      Fixed(s.rms, 4).c_str(), s.iterations, Fixed(s.view_cv_rms, 4).c_str());
+  std::printf("  axis       principal point %s, %s (the gauge); pinhole there fx %s, fy %s\n",
+              Fixed(axis.x(), 2).c_str(), Fixed(axis.y(), 2).c_str(), Fixed(jac(0, 0), 2).c_str(),
+              Fixed(jac(1, 1), 2).c_str());
+  std::printf(
+      "  covered    %.1f %% of the frame; unprojection round trip there: inverse polynomial %s px "
+      "RMS (%s max), "
+      "with Newton %.1e px max\n",
+      100 * s.coverage, Fixed(s.round_trip_rms, 4).c_str(), Fixed(s.round_trip_max, 3).c_str(),
+      s.newton_max);
   if (s.uncertainty_center) {
     auto text = [](const std::optional<double>& v) { return v ? Fixed(*v, 4) : std::string("-"); };
-    std::printf("  uncertain  predicted projection error (1 sigma): centre %s px, covered frame median %s / max %s px, "
-                "frame corners up to %s px%s\n",
-                text(s.uncertainty_center).c_str(), text(s.uncertainty_covered_median).c_str(),
-                text(s.uncertainty_covered_max).c_str(), text(s.uncertainty_corners).c_str(),
-                s.uncertainty_corners && s.uncertainty_covered_median && *s.uncertainty_corners > 5 * *s.uncertainty_covered_median
-                    ? " (take views that reach the corners)"
-                    : "");
+    std::printf(
+        "  uncertain  predicted projection error (1 sigma): centre %s px, covered frame median %s "
+        "/ max %s px, "
+        "frame corners up to %s px%s\n",
+        text(s.uncertainty_center).c_str(), text(s.uncertainty_covered_median).c_str(),
+        text(s.uncertainty_covered_max).c_str(), text(s.uncertainty_corners).c_str(),
+        s.uncertainty_corners && s.uncertainty_covered_median &&
+                *s.uncertainty_corners > 5 * *s.uncertainty_covered_median
+            ? " (take views that reach the corners)"
+            : "");
   }
   if (m.photometry) {
     const model::FramePhotometry& p = *m.photometry;
-    const std::string from = p.white_samples == 0 ? std::to_string(p.flats) + " flats of every view"
-                             : p.flats == 0       ? "the white gaps of every view"
-                                                  : std::to_string(p.flats) + " flats and the white gaps of views without";
-    std::printf("  photometry level over (pixel, intensity) from %s (%d samples): degree %d in the pixel, "
-                "%d in intensity; level error %s %% RMS, held-out views %s %%\n",
-                from.c_str(), p.samples, p.level.degrees[0], p.level.degrees[2], Fixed(100 * p.level_rms, 3).c_str(),
-                Fixed(100 * p.level_cv_rms, 3).c_str());
+    const std::string from =
+        p.white_samples == 0 ? std::to_string(p.flats) + " flats of every view"
+        : p.flats == 0       ? "the white gaps of every view"
+                       : std::to_string(p.flats) + " flats and the white gaps of views without";
+    std::printf(
+        "  photometry level over (pixel, intensity) from %s (%d samples): degree %d in the pixel, "
+        "%d in intensity; level error %s %% RMS, held-out views %s %%\n",
+        from.c_str(), p.samples, p.level.degrees[0], p.level.degrees[2],
+        Fixed(100 * p.level_rms, 3).c_str(), Fixed(100 * p.level_cv_rms, 3).c_str());
   } else {
     std::printf("  photometry none: %s\n", photometry_note.c_str());
   }
   if (s.crosscheck_rms) {
-    std::printf("  crosscheck joint Ceres refinement from the same start: %.2e px RMS, %.2e max from the alternation over the "
-                "covered frame\n",
-                *s.crosscheck_rms, *s.crosscheck_max);
+    std::printf(
+        "  crosscheck joint Ceres refinement from the same start: %.2e px RMS, %.2e max from the "
+        "alternation over the "
+        "covered frame\n",
+        *s.crosscheck_rms, *s.crosscheck_max);
   }
   // The worst views.
   std::vector<const model::CameraView*> order;
   for (const model::CameraView& v : m.views) order.push_back(&v);
-  std::stable_sort(order.begin(), order.end(), [](const model::CameraView* x, const model::CameraView* y) { return x->rms > y->rms; });
+  std::stable_sort(
+      order.begin(), order.end(),
+      [](const model::CameraView* x, const model::CameraView* y) { return x->rms > y->rms; });
   std::printf("  views      worst RMS:");
-  for (size_t i = 0; i < order.size() && i < 5; ++i) std::printf(" %s %s px%s;", order[i]->id.c_str(), Fixed(order[i]->rms, 3).c_str(), order[i]->excluded ? " (excluded)" : "");
+  for (size_t i = 0; i < order.size() && i < 5; ++i)
+    std::printf(" %s %s px%s;", order[i]->id.c_str(), Fixed(order[i]->rms, 3).c_str(),
+                order[i]->excluded ? " (excluded)" : "");
   std::printf("\n");
   for (const std::string& n : c.notes) std::printf("  note       %s\n", n.c_str());
   PrintVerdict(verdict);
-  std::printf("  detection %.0f ms, calibration %.0f ms%s\n", detect_ms, fit_ms,
-              s.crosscheck_rms ? (" (cross-check " + Fixed(c.crosscheck_ms, 0) + " ms)").c_str() : "");
+  std::printf(
+      "  detection %.0f ms, calibration %.0f ms%s\n", detect_ms, fit_ms,
+      s.crosscheck_rms ? (" (cross-check " + Fixed(c.crosscheck_ms, 0) + " ms)").c_str() : "");
   std::printf("wrote %s\n", io::Shown(a.output).c_str());
   if (!report_index.empty()) std::printf("wrote the report %s\n", report_index.c_str());
   return kExitOk;
@@ -241,7 +298,8 @@ int RunCalibrate(const CalibrateArgs& a) {
   const auto t0 = std::chrono::steady_clock::now();
   auto ms = [](std::chrono::steady_clock::time_point since) { return Ms(since); };
   calib::CalibrationOptions options;
-  if (!(a.q >= 0) || !std::isfinite(a.q)) throw InputError("--q must be a finite number >= 0 (the prior's weight in observations)");
+  if (!(a.q >= 0) || !std::isfinite(a.q))
+    throw InputError("--q must be a finite number >= 0 (the prior's weight in observations)");
   if (!(a.outlier_sigma >= 0) || !std::isfinite(a.outlier_sigma)) {
     throw InputError("--outlier-sigma must be a finite number >= 0 (0 keeps every point)");
   }
@@ -273,7 +331,9 @@ int RunCalibrate(const CalibrateArgs& a) {
   Json per_image = Json::array();
   for (const detect::CaptureDetection& c : d.captures) {
     tags += c.detection.tags_detected;
-    per_image.push_back({{"image", c.image}, {"level", c.level}, {"tags", c.detection.tags_detected},
+    per_image.push_back({{"image", c.image},
+                         {"level", c.level},
+                         {"tags", c.detection.tags_detected},
                          {"corners", c.detection.corners.size()}});
   }
   if (a.json) {
@@ -281,11 +341,15 @@ int RunCalibrate(const CalibrateArgs& a) {
     for (const auto& c : cal.forward) forward.push_back(ComponentSummary(c));
     for (const auto& c : cal.inverse) inverse.push_back(ComponentSummary(c));
     for (const auto& o : cal.outliers) {
-      outliers.push_back({{"component", o.component}, {"image", o.image}, {"tag_id", o.tag_id}, {"corner", o.corner},
+      outliers.push_back({{"component", o.component},
+                          {"image", o.image},
+                          {"tag_id", o.tag_id},
+                          {"corner", o.corner},
                           {"loo_residual", o.loo_residual}});
     }
     Json excluded = Json::array();
-    for (const auto& x : cal.excluded_captures) excluded.push_back({{"image", x.image}, {"reason", x.reason}});
+    for (const auto& x : cal.excluded_captures)
+      excluded.push_back({{"image", x.image}, {"reason", x.reason}});
     const calib::FittedComponent& px = cal.forward[0];
     Json j = {{"calibration", a.output},
               {"report", report_index.empty() ? Json(nullptr) : Json(report_index)},
@@ -295,7 +359,9 @@ int RunCalibrate(const CalibrateArgs& a) {
               {"cycles", cal.cycles},
               {"complete_lattice", cal.complete},
               {"intensity_source", cal.intensity_source},
-              {"noise_sigma_px", px.fit.diagnostics()[0].noise_sigma ? Number(*px.fit.diagnostics()[0].noise_sigma) : Json(nullptr)},
+              {"noise_sigma_px", px.fit.diagnostics()[0].noise_sigma
+                                     ? Number(*px.fit.diagnostics()[0].noise_sigma)
+                                     : Json(nullptr)},
               {"forward", forward},
               {"inverse", inverse},
               {"tags_per_image", per_image},
@@ -307,32 +373,38 @@ int RunCalibrate(const CalibrateArgs& a) {
     std::printf("%s\n", j.dump(2).c_str());
     return kExitOk;
   }
-  std::printf("orthocal calibrate: %zu captures, %d tags found in all, %d corner points, %d observations\n",
-              d.captures.size(), tags, cal.corner_points, cal.observations);
+  std::printf(
+      "orthocal calibrate: %zu captures, %d tags found in all, %d corner points, %d observations\n",
+      d.captures.size(), tags, cal.corner_points, cal.observations);
   std::string levels;
-  for (double l : cal.levels) levels += (levels.empty() ? "" : ", ") + std::to_string(l).substr(0, 6);
-  std::printf("  levels %s, %d cycle(s), %s lattice, intensity from %s%s\n", levels.c_str(), cal.cycles,
-              cal.complete ? "complete" : "incomplete", cal.intensity_source.c_str(),
+  for (double l : cal.levels)
+    levels += (levels.empty() ? "" : ", ") + std::to_string(l).substr(0, 6);
+  std::printf("  levels %s, %d cycle(s), %s lattice, intensity from %s%s\n", levels.c_str(),
+              cal.cycles, cal.complete ? "complete" : "incomplete", cal.intensity_source.c_str(),
               cal.dark_used ? " (+ dark frame as level 0)" : "");
   auto table = [](const char* title, const std::vector<calib::FittedComponent>& comps) {
-    std::printf("  %s\n    %-10s %-8s %6s %10s %10s %10s %6s  %s\n", title, "component", "degrees", "terms", "RMS",
-                "max", "LOO RMS", "outl.", "unit");
+    std::printf("  %s\n    %-10s %-8s %6s %10s %10s %10s %6s  %s\n", title, "component", "degrees",
+                "terms", "RMS", "max", "LOO RMS", "outl.", "unit");
     for (const calib::FittedComponent& c : comps) {
       const ComponentDiagnostics& dg = c.fit.diagnostics()[0];
       const std::string deg = calib::DegreesLabel(c.degrees, c.board_total);
       std::printf("    %-10s %-8s %6d %10.4g %10.4g %10.4g %6d  %s\n", c.name.c_str(), deg.c_str(),
-                  c.fit.map().exponents().size(), dg.rms, dg.max_abs, c.loo_rms, c.outliers, c.unit.c_str());
+                  c.fit.map().exponents().size(), dg.rms, dg.max_abs, c.loo_rms, c.outliers,
+                  c.unit.c_str());
     }
   };
   table("forward (board_x, board_y, level) ->", cal.forward);
-  table(cal.inverse_inputs.size() == 3 ? "inverse (pixel_x, pixel_y, intensity) ->" : "inverse (pixel_x, pixel_y) ->",
+  table(cal.inverse_inputs.size() == 3 ? "inverse (pixel_x, pixel_y, intensity) ->"
+                                       : "inverse (pixel_x, pixel_y) ->",
         cal.inverse);
   if (!cal.Inverse("level")) {
     std::printf("  no level inverse: it needs an intensity and two levels (or a dark frame)\n");
   }
   for (const calib::Outlier& o : cal.outliers) {
-    std::printf("  outlier excluded: %s, %s tag %d corner %d, leave-one-out residual %.3g (robust sigma %.3g)\n",
-                o.component.c_str(), o.image.c_str(), o.tag_id, o.corner, o.loo_residual, o.sigma);
+    std::printf(
+        "  outlier excluded: %s, %s tag %d corner %d, leave-one-out residual %.3g (robust sigma "
+        "%.3g)\n",
+        o.component.c_str(), o.image.c_str(), o.tag_id, o.corner, o.loo_residual, o.sigma);
   }
   for (const calib::ExcludedCapture& x : cal.excluded_captures) {
     std::printf("  capture excluded: %s: %s\n", x.image.c_str(), x.reason.c_str());
@@ -349,48 +421,62 @@ int RunCalibrate(const CalibrateArgs& a) {
 
 Command AddCalibrateCommand(CLI::App& app) {
   auto a = std::make_shared<CalibrateArgs>();
-  CLI::App* sub = app.add_subcommand(
-      "calibrate",
-      "Calibrate from a capture manifest: detect every tag, fit the forward map (board, level -> pixel, "
-      "intensity) and the inverse map (pixel, intensity -> board, level) with the orthonormal recursive "
-      "estimator, and write calib.json.");
+  CLI::App* sub = app.add_subcommand("calibrate",
+                                     "Calibrate from a capture manifest: detect every tag, fit the "
+                                     "forward map (board, level -> pixel, "
+                                     "intensity) and the inverse map (pixel, intensity -> board, "
+                                     "level) with the orthonormal recursive "
+                                     "estimator, and write calib.json.");
   sub->add_option("manifest", a->manifest,
-                  "Capture manifest (.json), or a corner file: orthocal detections (.json), a corners CSV (.csv) or mrcal's "
-                  "corners.vnl. One pose gives the plane model; several poses (\"pose\" ids) give the camera model")
+                  "Capture manifest (.json), or a corner file: orthocal detections (.json), a "
+                  "corners CSV (.csv) or mrcal's "
+                  "corners.vnl. One pose gives the plane model; several poses (\"pose\" ids) give "
+                  "the camera model")
       ->required();
   sub->add_option("-o,--output", a->output, "Write the calibration here (calib.json)")->required();
   sub->add_option("--degrees", a->degrees,
-                  "One pose: forward degrees S1,S2,S3 (board x, board y, level) for every component. Many views: the lens's "
-                  "total degree D, or D,L with its degree in level. 'auto': chosen by cross-validation (leave one tag out; "
+                  "One pose: forward degrees S1,S2,S3 (board x, board y, level) for every "
+                  "component. Many views: the lens's "
+                  "total degree D, or D,L with its degree in level. 'auto': chosen by "
+                  "cross-validation (leave one tag out; "
                   "for many views, leave one view out)")
       ->capture_default_str();
   sub->add_option("--inverse-degrees", a->inverse_degrees,
                   "Inverse degrees S1,S2,S3 (pixel x, pixel y, intensity), or 'auto'")
       ->capture_default_str();
-  sub->add_option("--q", a->q, "Prior weight q of the estimator, in observations (0: least squares)")->capture_default_str()->check(NumberIn(0, 1e12));
+  sub->add_option("--q", a->q,
+                  "Prior weight q of the estimator, in observations (0: least squares)")
+      ->capture_default_str()
+      ->check(NumberIn(0, 1e12));
   sub->add_option("--outlier-sigma", a->outlier_sigma,
-                  "Exclude observations whose leave-one-out residual exceeds this many robust sigmas (0: keep all)")
+                  "Exclude observations whose leave-one-out residual exceeds this many robust "
+                  "sigmas (0: keep all)")
       ->capture_default_str()
       ->check(NumberIn(0, 1e6));
-  sub->add_flag("--no-dark", a->no_dark, "Do not use the dark frame (a flat at level 0) as the intensity's level 0");
+  sub->add_flag("--no-dark", a->no_dark,
+                "Do not use the dark frame (a flat at level 0) as the intensity's level 0");
   sub->add_option("--report", a->report, "Write figures and index.html into this folder");
   sub->add_option("--core", a->core,
-                  "Many views: the core projection of the lens model (pinhole, equidistant, stereographic), or 'auto' "
+                  "Many views: the core projection of the lens model (pinhole, equidistant, "
+                  "stereographic), or 'auto' "
                   "(chosen with the degree by cross-validation over views)")
       ->capture_default_str();
   sub->add_option("--init", a->init,
-                  "Many views: OpenCV's start, 'rational' (calibrateCamera), 'fisheye' (cv::fisheye) or 'auto' (fisheye too "
+                  "Many views: OpenCV's start, 'rational' (calibrateCamera), 'fisheye' "
+                  "(cv::fisheye) or 'auto' (fisheye too "
                   "when the rational fit is poor or the views reach 60 degrees from the axis)")
       ->capture_default_str();
   sub->add_flag("--crosscheck", a->crosscheck,
-                "Many views: also refine every pose and coefficient jointly with Ceres from the same start, and report how far "
+                "Many views: also refine every pose and coefficient jointly with Ceres from the "
+                "same start, and report how far "
                 "that projection is from the alternation's");
   AddInputOptions(sub, &a->input);
   sub->add_flag("--json", a->json, "Print a JSON summary on stdout");
   sub->footer(
       "Examples:\n"
       "  orthocal calibrate testdata/demo/manifest.json -o calib.json --report report/\n"
-      "  orthocal calibrate corners.csv --image-size 960x720 -o calib.json   # many views, corners from elsewhere");
+      "  orthocal calibrate corners.csv --image-size 960x720 -o calib.json   # many views, corners "
+      "from elsewhere");
   return {sub, [a]() { return RunCalibrate(*a); }};
 }
 

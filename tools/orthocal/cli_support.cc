@@ -4,10 +4,10 @@
 
 #include <algorithm>
 #include <cctype>
-#include <cmath>
-#include <cstdlib>
 #include <cerrno>
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <exception>
 #include <iostream>
@@ -15,13 +15,13 @@
 #include <opencv2/core/utils/logger.hpp>
 
 #include "orthocal/core/error.h"
-#include "orthocal/core/text_file.h"
 #include "orthocal/core/json_input.h"
+#include "orthocal/core/text_file.h"
+#include "orthocal/detect/capture_manifest.h"
+#include "orthocal/detect/corner_files.h"
 #include "orthocal/io/atomic_file.h"
 #include "orthocal/model/camera_model.h"
 #include "orthocal/report/calibration_report.h"
-#include "orthocal/detect/capture_manifest.h"
-#include "orthocal/detect/corner_files.h"
 #include "orthocal/target/target_spec.h"
 
 namespace orthocal::cli {
@@ -30,8 +30,10 @@ namespace orthocal::cli {
 // up to degree R beyond it, and the degree L in level.
 void ParseCameraDegrees(const std::string& text, camera::CameraCalibrationOptions* o) {
   if (text == "auto") return;
-  const std::string usage = "--degrees '" + text + "': for many views give the lens's total degree D, optionally +rR (radial "
-                            "terms up to degree R) and ,L (its degree in level), e.g. 5, 3+r7 or 5,1; or 'auto'";
+  const std::string usage =
+      "--degrees '" + text +
+      "': for many views give the lens's total degree D, optionally +rR (radial "
+      "terms up to degree R) and ,L (its degree in level), e.g. 5, 3+r7 or 5,1; or 'auto'";
   int d = 0, r = -1, l = -1;
   size_t at = 0;
   auto number = [&](int* out) {
@@ -53,17 +55,20 @@ void ParseCameraDegrees(const std::string& text, camera::CameraCalibrationOption
     number(&l);
   }
   if (at != text.size()) throw InputError(usage);
-  if (d < 1 || d > 20 || (r >= 0 && (r < d || r > 21)) || l > 4) throw InputError(usage + " (D 1..20, R from D to 21, L 0..4)");
+  if (d < 1 || d > 20 || (r >= 0 && (r < d || r > 21)) || l > 4)
+    throw InputError(usage + " (D 1..20, R from D to 21, L 0..4)");
   o->degree = d;
   if (r >= 0) o->radial_degree = r;
   if (l >= 0) o->level_degree = l;
 }
 
-void ParseCameraOptions(const std::string& degrees, const std::string& core, camera::CameraCalibrationOptions* o) {
+void ParseCameraOptions(const std::string& degrees, const std::string& core,
+                        camera::CameraCalibrationOptions* o) {
   ParseCameraDegrees(degrees, o);
   if (core != "auto") {
     const auto c = model::CoreFromName(core);
-    if (!c) throw InputError("--core '" + core + "': give auto, pinhole, equidistant or stereographic");
+    if (!c)
+      throw InputError("--core '" + core + "': give auto, pinhole, equidistant or stereographic");
     o->core = *c;
   }
 }
@@ -84,7 +89,8 @@ CLI::Validator NumberIn(double lo, double hi) {
         const std::optional<double> parsed = ParseDecimal(text);
         if (!parsed) return "'" + text + "' is not a finite decimal number";
         const double v = *parsed;
-        if (v < lo || v > hi) return "'" + text + "' is outside [" + Bound(lo) + ", " + Bound(hi) + "]";
+        if (v < lo || v > hi)
+          return "'" + text + "' is outside [" + Bound(lo) + ", " + Bound(hi) + "]";
         return "";
       },
       "in [" + Bound(lo) + ", " + Bound(hi) + "]", "NUMBER");
@@ -99,7 +105,8 @@ CLI::Validator IntegerIn(long long lo, long long hi) {
         if (text.empty() || end != text.c_str() + text.size() || errno == ERANGE) {
           return "'" + text + "' is not a whole number";
         }
-        if (v < lo || v > hi) return "'" + text + "' is outside " + std::to_string(lo) + ".." + std::to_string(hi);
+        if (v < lo || v > hi)
+          return "'" + text + "' is outside " + std::to_string(lo) + ".." + std::to_string(hi);
         return "";
       },
       std::to_string(lo) + ".." + std::to_string(hi), "INTEGER");
@@ -107,21 +114,25 @@ CLI::Validator IntegerIn(long long lo, long long hi) {
 
 void AddInputOptions(CLI::App* app, InputOptions* options) {
   app->add_option("--image-size", options->image_size,
-                  "For a corner file: the images' size WxH (default: read from the images it names, beside it)");
+                  "For a corner file: the images' size WxH (default: read from the images it "
+                  "names, beside it)");
   app->add_option("--target", options->target,
-                  "For a corner file: the target spec (required for mrcal's corners.vnl, a chessboard; recorded otherwise)");
+                  "For a corner file: the target spec (required for mrcal's corners.vnl, a "
+                  "chessboard; recorded otherwise)");
 }
 
-detect::ManifestDetection ReadDetections(const std::string& input, const InputOptions& options, const std::string& command,
+detect::ManifestDetection ReadDetections(const std::string& input, const InputOptions& options,
+                                         const std::string& command,
                                          detect::CaptureManifest* manifest) {
   if (detect::CornerFileKindOf(input) != detect::CornerFileKind::kNone) {
     detect::CornerFileOptions o;
     if (!options.image_size.empty()) {
       int w = 0, h = 0;
       char x = 0, extra = 0;
-      if (std::sscanf(options.image_size.c_str(), "%d%c%d%c", &w, &x, &h, &extra) != 3 || (x != 'x' && x != 'X') || w < 1 ||
-          h < 1 || w > 100000 || h > 100000) {
-        throw InputError("--image-size '" + options.image_size + "': give the width and height in pixels as WxH, e.g. 752x480");
+      if (std::sscanf(options.image_size.c_str(), "%d%c%d%c", &w, &x, &h, &extra) != 3 ||
+          (x != 'x' && x != 'X') || w < 1 || h < 1 || w > 100000 || h > 100000) {
+        throw InputError("--image-size '" + options.image_size +
+                         "': give the width and height in pixels as WxH, e.g. 752x480");
       }
       o.width = w;
       o.height = h;
@@ -131,12 +142,16 @@ detect::ManifestDetection ReadDetections(const std::string& input, const InputOp
     return detect::LoadCornerFile(input, o);
   }
   if (!options.image_size.empty() || !options.target.empty()) {
-    throw InputError(input + ": --image-size and --target are for corner files; a manifest names its images and its target");
+    throw InputError(input +
+                     ": --image-size and --target are for corner files; a manifest names its "
+                     "images and its target");
   }
   const detect::CaptureManifest m = detect::LoadManifest(input);
   const bool tty = isatty(fileno(stderr));
   detect::ManifestDetection d = detect::DetectManifest(m, {}, [&](int done, int total) {
-    if (tty) std::fprintf(stderr, "\rorthocal %s: detecting, image %d of %d", command.c_str(), done, total);
+    if (tty)
+      std::fprintf(stderr, "\rorthocal %s: detecting, image %d of %d", command.c_str(), done,
+                   total);
   });
   if (tty) std::fprintf(stderr, "\n");
   if (manifest) *manifest = m;
@@ -202,7 +217,8 @@ int RunMain(int argc, char** argv) {
       std::string list;
       for (const std::string& n : names) list += (list.empty() ? "" : ", ") + n;
       std::cerr << "orthocal: unknown command '" << OneLine(name) << "'"
-                << (near.empty() ? "" : "; did you mean '" + near + "'?") << " (commands: " << list << "); run 'orthocal --help' for usage\n";
+                << (near.empty() ? "" : "; did you mean '" + near + "'?") << " (commands: " << list
+                << "); run 'orthocal --help' for usage\n";
       return kExitBadInput;
     }
   }
@@ -219,8 +235,10 @@ int RunMain(int argc, char** argv) {
   // says about it to standard error, so that a pipe gets the data alone.
   for (int i = 2; i < argc; ++i) {
     const std::string arg = argv[i], previous = argv[i - 1];
-    const bool dash_value = (arg == "-" && previous.size() > 1 && previous[0] == '-' && previous.find('=') == std::string::npos) ||
-                            (arg.size() > 2 && arg.compare(0, 2, "--") == 0 && arg.size() >= 2 && arg.compare(arg.size() - 2, 2, "=-") == 0);
+    const bool dash_value = (arg == "-" && previous.size() > 1 && previous[0] == '-' &&
+                             previous.find('=') == std::string::npos) ||
+                            (arg.size() > 2 && arg.compare(0, 2, "--") == 0 && arg.size() >= 2 &&
+                             arg.compare(arg.size() - 2, 2, "=-") == 0);
     if (dash_value) {
       std::fflush(stdout);
       const int data = dup(STDOUT_FILENO);
@@ -253,7 +271,8 @@ int RunMain(int argc, char** argv) {
       // What was printed must have reached its reader (a full disk behind > file) before the
       // outputs go in place.
       if (std::fflush(stdout) != 0 || std::ferror(stdout)) {
-        std::cerr << where << "cannot write to standard output (" << std::strerror(errno) << "); nothing was written\n";
+        std::cerr << where << "cannot write to standard output (" << std::strerror(errno)
+                  << "); nothing was written\n";
         return kExitFailure;
       }
       if (code == kExitOk) outputs.Commit();

@@ -1,7 +1,7 @@
 #pragma once
 // Shared plumbing of the orthocal command-line tool: subcommand registration and exit codes.
 //
-// Exit codes (design.md): 0 ok, 1 runtime failure, 2 bad usage or bad input.
+// Exit codes (README.md, "Commands"): 0 ok, 1 runtime failure, 2 bad usage or bad input.
 
 #include <functional>
 #include <string>
@@ -45,11 +45,13 @@ struct InputOptions {
   std::string image_size;
   std::string target;
 };
-detect::ManifestDetection ReadDetections(const std::string& input, const InputOptions& options, const std::string& command,
+detect::ManifestDetection ReadDetections(const std::string& input, const InputOptions& options,
+                                         const std::string& command,
                                          detect::CaptureManifest* manifest = nullptr);
 // --degrees and --core for a camera model: "auto", or "D[+rR][,L]" (the total degree D over u,
 // radial terms up to degree R beyond it, the degree L in level); a core name or "auto".
-void ParseCameraOptions(const std::string& degrees, const std::string& core, camera::CameraCalibrationOptions* o);
+void ParseCameraOptions(const std::string& degrees, const std::string& core,
+                        camera::CameraCalibrationOptions* o);
 
 // A flag's value check: a finite number in [lo, hi] ("nan", "inf" and out-of-range values are
 // refused with the flag named, instead of silently becoming a default).

@@ -54,16 +54,18 @@ void WriteOverlay(const std::string& dir, const detect::ManifestDetection& all, 
       centre += p;
       ++n;
       if (const detect::DetectedCorner* e = corners[(k + 1) % 4]) {
-        cv::line(view, p, cv::Point2d(e->pixel_x, e->pixel_y), cv::Scalar(255, 160, 0), 1, cv::LINE_AA);
+        cv::line(view, p, cv::Point2d(e->pixel_x, e->pixel_y), cv::Scalar(255, 160, 0), 1,
+                 cv::LINE_AA);
       }
-      cv::circle(view, p, 3 * scale, d->refined ? cv::Scalar(0, 220, 0) : cv::Scalar(0, 220, 255), 1, cv::LINE_AA);
+      cv::circle(view, p, 3 * scale, d->refined ? cv::Scalar(0, 220, 0) : cv::Scalar(0, 220, 255),
+                 1, cv::LINE_AA);
     }
     centre /= n;
-    cv::putText(view, std::to_string(id), centre - cv::Point2d(6 * scale, -4 * scale), cv::FONT_HERSHEY_SIMPLEX,
-                0.4 * scale, cv::Scalar(0, 0, 255), scale, cv::LINE_AA);
+    cv::putText(view, std::to_string(id), centre - cv::Point2d(6 * scale, -4 * scale),
+                cv::FONT_HERSHEY_SIMPLEX, 0.4 * scale, cv::Scalar(0, 0, 255), scale, cv::LINE_AA);
   }
-  // Mirror the manifest's relative layout inside DIR; an absolute or upward path keeps its name only,
-  // so that nothing is ever written outside DIR.
+  // Mirror the manifest's relative layout inside DIR; an absolute or upward path keeps its name
+  // only, so that nothing is ever written outside DIR.
   const fs::path image(c.image);
   fs::path sub = image.parent_path();
   if (image.is_absolute() || image.lexically_normal().string().rfind("..", 0) == 0) sub.clear();
@@ -80,14 +82,16 @@ int RunDetect(const DetectArgs& a) {
   options.refine = !a.no_refine;
   options.second_pass = !a.no_second_pass;
   const bool tty = isatty(fileno(stderr));
-  const detect::ManifestDetection d = detect::DetectManifest(manifest, options, [&](int done, int total) {
-    if (tty) std::fprintf(stderr, "\rorthocal detect: image %d of %d", done, total);
-  });
+  const detect::ManifestDetection d =
+      detect::DetectManifest(manifest, options, [&](int done, int total) {
+        if (tty) std::fprintf(stderr, "\rorthocal detect: image %d of %d", done, total);
+      });
   if (tty) std::fprintf(stderr, "\n");
   const std::string json = detect::ToJson(d);
   if (!a.output.empty()) io::WriteFileAtomically(a.output, json);
   if (!a.overlay.empty()) {
-    for (size_t i = 0; i < d.captures.size(); ++i) WriteOverlay(a.overlay, d, i, manifest.captures[i].path);
+    for (size_t i = 0; i < d.captures.size(); ++i)
+      WriteOverlay(a.overlay, d, i, manifest.captures[i].path);
   }
   if (a.json) {
     std::fputs(json.c_str(), stdout);
@@ -96,25 +100,29 @@ int RunDetect(const DetectArgs& a) {
   const int tags = manifest.target.tag_count();
   std::printf("orthocal detect: %zu captures of a %d x %d %s grid (%d tags)\n", d.captures.size(),
               manifest.target.rows, manifest.target.cols, manifest.target.family.c_str(), tags);
-  std::printf("  %-36s %7s %7s %9s %8s %8s %8s %7s  %s\n", "image", "level", "tags", "recovered", "rejected",
-              "corners", "refined", "dropped", "intensity");
-  int all_tags = 0, all_recovered = 0, all_rejected = 0, all_corners = 0, all_refined = 0, all_repaired = 0,
-      all_dropped = 0, weak = 0;
+  std::printf("  %-36s %7s %7s %9s %8s %8s %8s %7s  %s\n", "image", "level", "tags", "recovered",
+              "rejected", "corners", "refined", "dropped", "intensity");
+  int all_tags = 0, all_recovered = 0, all_rejected = 0, all_corners = 0, all_refined = 0,
+      all_repaired = 0, all_dropped = 0, weak = 0;
   for (const detect::CaptureDetection& c : d.captures) {
     const detect::ImageDetection& e = c.detection;
     std::string intensity = c.intensity_source == "flat" ? "flat" : "white gaps";
-    if (c.intensity_excluded) intensity += " (" + std::to_string(c.intensity_excluded) + " clipped px left out)";
-    std::printf("  %-36s %7.4g %3d/%-3d %9d %8d %8zu %8d %7d  %s\n", c.image.c_str(), c.level, e.tags_detected, tags,
-                e.tags_recovered, e.tags_rejected, e.corners.size(), e.corners_refined, e.corners_dropped,
-                intensity.c_str());
+    if (c.intensity_excluded)
+      intensity += " (" + std::to_string(c.intensity_excluded) + " clipped px left out)";
+    std::printf("  %-36s %7.4g %3d/%-3d %9d %8d %8zu %8d %7d  %s\n", c.image.c_str(), c.level,
+                e.tags_detected, tags, e.tags_recovered, e.tags_rejected, e.corners.size(),
+                e.corners_refined, e.corners_dropped, intensity.c_str());
     if (e.tags_detected == 0) {
-      std::printf("    no target found in %s: check that the whole board is in view and the spec matches it\n",
-                  c.image.c_str());
+      std::printf(
+          "    no target found in %s: check that the whole board is in view and the spec matches "
+          "it\n",
+          c.image.c_str());
     } else if (!e.pose_warning.empty()) {
       std::printf("    warning: %s: %s\n", c.image.c_str(), e.pose_warning.c_str());
     }
     if (e.corners_repaired) {
-      std::printf("    %d corners refined again from where their neighbours put them\n", e.corners_repaired);
+      std::printf("    %d corners refined again from where their neighbours put them\n",
+                  e.corners_repaired);
     }
     all_tags += e.tags_detected;
     all_recovered += e.tags_recovered;
@@ -125,16 +133,18 @@ int RunDetect(const DetectArgs& a) {
     all_dropped += e.corners_dropped;
     weak += !e.pose_warning.empty();
   }
-  std::printf("set: %d tags in %zu images (%d recovered from their neighbours, %d rejected); %d corners, %d refined "
-              "(%d of them again from their neighbours), %d dropped off their neighbours' grid",
-              all_tags, d.captures.size(), all_recovered, all_rejected, all_corners, all_refined, all_repaired,
-              all_dropped);
+  std::printf(
+      "set: %d tags in %zu images (%d recovered from their neighbours, %d rejected); %d corners, "
+      "%d refined "
+      "(%d of them again from their neighbours), %d dropped off their neighbours' grid",
+      all_tags, d.captures.size(), all_recovered, all_rejected, all_corners, all_refined,
+      all_repaired, all_dropped);
   if (weak) std::printf("; %d images too weak for a pose", weak);
   std::printf("\n");
   try {
     const calib::LatticeObservations lattice = calib::AssembleLattice(d, false);
-    std::printf("lattice: %ld observations at %zu levels, %s\n", static_cast<long>(lattice.x.rows()),
-                lattice.levels.size(),
+    std::printf("lattice: %ld observations at %zu levels, %s\n",
+                static_cast<long>(lattice.x.rows()), lattice.levels.size(),
                 lattice.complete ? "complete (tensor basis)" : "incomplete (general basis)");
     for (const calib::LevelCompleteness& l : lattice.levels) {
       if (l.missing_tags.empty()) continue;
@@ -160,10 +170,12 @@ Command AddDetectCommand(CLI::App& app) {
       "every corner (from flats) or of the white gaps, and the lattice's completeness.");
   sub->add_option("manifest", a->manifest, "Capture manifest (.json)")->required();
   sub->add_option("-o,--output", a->output, "Write the detections (contract JSON) here");
-  sub->add_option("--overlay", a->overlay, "Write each capture with its corners and ids drawn into this folder");
+  sub->add_option("--overlay", a->overlay,
+                  "Write each capture with its corners and ids drawn into this folder");
   sub->add_flag("--json", a->json, "Print the detections JSON on stdout instead of the table");
   sub->add_flag("--no-refine", a->no_refine, "Keep libapriltag's corners (no subpixel refinement)");
-  sub->add_flag("--no-second-pass", a->no_second_pass, "Do not recover tags predicted from their neighbours");
+  sub->add_flag("--no-second-pass", a->no_second_pass,
+                "Do not recover tags predicted from their neighbours");
   sub->footer(
       "Example:\n"
       "  orthocal detect testdata/demo/manifest.json -o detections.json --overlay overlays/");

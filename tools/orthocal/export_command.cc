@@ -36,7 +36,8 @@ std::vector<ClassicalModel> Candidates(const std::string& format) {
   return {ClassicalModel::kBrown5, ClassicalModel::kFisheye4, ClassicalModel::kRational8};
 }
 
-std::string Text(const std::string& format, const interop::ClassicalFit& f, const std::string& source) {
+std::string Text(const std::string& format, const interop::ClassicalFit& f,
+                 const std::string& source) {
   if (format == "opencv") return interop::OpenCvYaml(f, source);
   if (format == "kalibr") return interop::KalibrCamchain(f, source);
   if (format == "mrcal") return interop::MrcalCameraModel(f, source);
@@ -50,7 +51,8 @@ bool EndsWith(const std::string& s, const std::string& tail) {
 double CheckedLevel(const ExportArgs& a, const std::vector<double>& levels, double fallback) {
   if (std::isnan(a.level)) return fallback;
   if (levels.empty() || a.level < levels.front() - 1e-9 || a.level > levels.back() + 1e-9) {
-    throw InputError("--level " + std::to_string(a.level) + " is outside the calibrated levels of " + a.calibration);
+    throw InputError("--level " + std::to_string(a.level) +
+                     " is outside the calibrated levels of " + a.calibration);
   }
   return a.level;
 }
@@ -58,7 +60,8 @@ double CheckedLevel(const ExportArgs& a, const std::vector<double>& levels, doub
 int ExportMaps(const ExportArgs& a, const model::CalibrationFile& file) {
   const bool npy = EndsWith(a.output, ".npy");
   if (!npy && !EndsWith(a.output, ".yml") && !EndsWith(a.output, ".yaml")) {
-    throw InputError("-o " + a.output + ": --format maps writes .npy (one float32 array H×W×2, cv2.remap's map1) or "
+    throw InputError("-o " + a.output +
+                     ": --format maps writes .npy (one float32 array H×W×2, cv2.remap's map1) or "
                      ".yml (OpenCV FileStorage mapx, mapy); name the output so");
   }
   interop::RemapMaps maps;
@@ -67,19 +70,25 @@ int ExportMaps(const ExportArgs& a, const model::CalibrationFile& file) {
     maps = interop::CameraRemapMaps(m, a.alpha, CheckedLevel(a, m.levels, m.DefaultLevel()));
   } else {
     const model::PlaneModel& m = file.plane;
-    maps = interop::PlaneRemapMaps(m, CheckedLevel(a, m.levels, m.levels.empty() ? 1.0 : m.levels.back()));
+    maps = interop::PlaneRemapMaps(
+        m, CheckedLevel(a, m.levels, m.levels.empty() ? 1.0 : m.levels.back()));
   }
-  io::WriteFileAtomically(a.output, npy ? interop::NpyMaps(maps) : interop::OpenCvMapsYaml(maps, a.calibration));
-  std::printf("orthocal export: remap maps %dx%d, orthocal's projection at every pixel (%.2g px at most from "
-              "evaluating it exactly); wrote %s\n",
-              maps.map_x.cols, maps.map_x.rows, maps.interpolation_max, io::Shown(a.output).c_str());
+  io::WriteFileAtomically(
+      a.output, npy ? interop::NpyMaps(maps) : interop::OpenCvMapsYaml(maps, a.calibration));
+  std::printf(
+      "orthocal export: remap maps %dx%d, orthocal's projection at every pixel (%.2g px at most "
+      "from "
+      "evaluating it exactly); wrote %s\n",
+      maps.map_x.cols, maps.map_x.rows, maps.interpolation_max, io::Shown(a.output).c_str());
   if (maps.has_camera_matrix) {
-    std::printf("  output camera matrix: fx %.4f fy %.4f cx %.4f cy %.4f (alpha %g), no distortion\n",
-                maps.camera_matrix(0, 0), maps.camera_matrix(1, 1), maps.camera_matrix(0, 2),
-                maps.camera_matrix(1, 2), a.alpha);
+    std::printf(
+        "  output camera matrix: fx %.4f fy %.4f cx %.4f cy %.4f (alpha %g), no distortion\n",
+        maps.camera_matrix(0, 0), maps.camera_matrix(1, 1), maps.camera_matrix(0, 2),
+        maps.camera_matrix(1, 2), a.alpha);
   }
-  std::printf("  use: %s\n", npy ? "m = numpy.load(path); out = cv2.remap(image, m, None, cv2.INTER_LINEAR)"
-                                 : "cv::FileStorage(path, READ)[\"mapx\"], [\"mapy\"] into cv::remap");
+  std::printf("  use: %s\n",
+              npy ? "m = numpy.load(path); out = cv2.remap(image, m, None, cv2.INTER_LINEAR)"
+                  : "cv::FileStorage(path, READ)[\"mapx\"], [\"mapy\"] into cv::remap");
   return kExitOk;
 }
 
@@ -93,9 +102,10 @@ int RunExport(const ExportArgs& a) {
   const model::CalibrationFile file = model::LoadCalibration(a.calibration);
   if (a.format == "maps") return ExportMaps(a, file);
   if (file.kind != model::ModelKind::kCamera) {
-    throw InputError(a.calibration + " is the plane model of one board pose; --format " + a.format +
-                     " needs a camera model calibrated from many views (a manifest with \"poses\": \"multi\"); "
-                     "--format maps writes this one's remap maps");
+    throw InputError(
+        a.calibration + " is the plane model of one board pose; --format " + a.format +
+        " needs a camera model calibrated from many views (a manifest with \"poses\": \"multi\"); "
+        "--format maps writes this one's remap maps");
   }
   const model::CameraModel& m = file.camera;
   const double level = CheckedLevel(a, m.levels, m.DefaultLevel());
@@ -103,7 +113,9 @@ int RunExport(const ExportArgs& a) {
   if (a.model != "auto") {
     const auto chosen = interop::ClassicalModelFromName(a.model);
     if (!chosen) {
-      throw InputError("--model '" + a.model + "': give auto, opencv-radtan-4, opencv-5, opencv-rational-8 or opencv-fisheye-4");
+      throw InputError(
+          "--model '" + a.model +
+          "': give auto, opencv-radtan-4, opencv-5, opencv-rational-8 or opencv-fisheye-4");
     }
     candidates = {*chosen};
   }
@@ -122,31 +134,40 @@ int RunExport(const ExportArgs& a) {
     }
   }
   const interop::ClassicalFit& f = fits[pick];
-  const std::string text = Text(a.format, f, a.calibration);  // refuses a model the format cannot hold
+  const std::string text =
+      Text(a.format, f, a.calibration);  // refuses a model the format cannot hold
   for (size_t i = 0; i < fits.size() && fits.size() > 1; ++i) {
     std::printf("  %s %-18s %.4f px RMS, %.4f px max\n", i == pick ? "chose" : "tried",
                 interop::ClassicalModelName(fits[i].model).c_str(), fits[i].rms, fits[i].max);
   }
   if (f.unrepresentable > 0) {
-    std::printf("  warning: %d covered grid pixels see rays at or past 90 degrees from the axis, which %s cannot hold; "
-                "they are not in the figures\n",
-                f.unrepresentable, interop::ClassicalModelName(f.model).c_str());
+    std::printf(
+        "  warning: %d covered grid pixels see rays at or past 90 degrees from the axis, which %s "
+        "cannot hold; "
+        "they are not in the figures\n",
+        f.unrepresentable, interop::ClassicalModelName(f.model).c_str());
   }
   if (!(f.rms <= a.max_rms) && !a.force) {
     char buf[512];
     std::snprintf(buf, sizeof buf,
-                  "%s is %.4f px RMS (%.4f px max) from orthocal's projection over the covered frame, beyond --max-rms "
-                  "%g px; nothing was written. Give --force to write it anyway, or --format maps for the exact maps",
+                  "%s is %.4f px RMS (%.4f px max) from orthocal's projection over the covered "
+                  "frame, beyond --max-rms "
+                  "%g px; nothing was written. Give --force to write it anyway, or --format maps "
+                  "for the exact maps",
                   interop::ClassicalModelName(f.model).c_str(), f.rms, f.max, a.max_rms);
     throw InputError(buf);
   }
   io::WriteFileAtomically(a.output, text);
-  std::printf("orthocal export: %s fitted to orthocal's projection at level %g over %d pixels of the covered frame "
-              "(%.0f %% of the frame): %.4f px RMS, %.4f px max%s; wrote %s\n",
-              interop::ClassicalModelName(f.model).c_str(), level, f.points, 100 * f.covered_fraction, f.rms, f.max,
-              f.rms > a.max_rms ? " (beyond --max-rms, written because of --force)" : "", io::Shown(a.output).c_str());
-  std::printf("  fx %.4f fy %.4f cx %.4f cy %.4f; its camera frame is orthocal's rotated by %.4f deg\n", f.fx, f.fy, f.cx,
-              f.cy, f.rotation.norm() * 180 / M_PI);
+  std::printf(
+      "orthocal export: %s fitted to orthocal's projection at level %g over %d pixels of the "
+      "covered frame "
+      "(%.0f %% of the frame): %.4f px RMS, %.4f px max%s; wrote %s\n",
+      interop::ClassicalModelName(f.model).c_str(), level, f.points, 100 * f.covered_fraction,
+      f.rms, f.max, f.rms > a.max_rms ? " (beyond --max-rms, written because of --force)" : "",
+      io::Shown(a.output).c_str());
+  std::printf(
+      "  fx %.4f fy %.4f cx %.4f cy %.4f; its camera frame is orthocal's rotated by %.4f deg\n",
+      f.fx, f.fy, f.cx, f.cy, f.rotation.norm() * 180 / M_PI);
   return kExitOk;
 }
 
@@ -156,33 +177,44 @@ Command AddExportCommand(CLI::App& app) {
   auto a = std::make_shared<ExportArgs>();
   CLI::App* sub = app.add_subcommand(
       "export",
-      "Write a calibration in another tool's format. opencv, kalibr, mrcal and ros hold a pinhole model with "
-      "distortion coefficients, fitted to orthocal's projection over the covered frame; how far it is from "
-      "orthocal's map (RMS and max px) is printed and written into the file, and beyond --max-rms nothing is "
+      "Write a calibration in another tool's format. opencv, kalibr, mrcal and ros hold a pinhole "
+      "model with "
+      "distortion coefficients, fitted to orthocal's projection over the covered frame; how far it "
+      "is from "
+      "orthocal's map (RMS and max px) is printed and written into the file, and beyond --max-rms "
+      "nothing is "
       "written unless --force. maps writes orthocal's projection itself, for cv2.remap.");
   sub->add_option("calibration", a->calibration, "calib.json from orthocal calibrate")->required();
   sub->add_option("--format", a->format,
-                  "opencv (FileStorage yml), kalibr (camchain yaml), mrcal (.cameramodel), ros (camera_info yaml), "
+                  "opencv (FileStorage yml), kalibr (camchain yaml), mrcal (.cameramodel), ros "
+                  "(camera_info yaml), "
                   "maps (.npy or .yml remap maps)")
       ->required();
-  sub->add_option("-o,--output", a->output, "The file to write ('-' for standard output)")->required();
+  sub->add_option("-o,--output", a->output, "The file to write ('-' for standard output)")
+      ->required();
   sub->add_option("--model", a->model,
-                  "auto (the simplest within 10 % of the best), opencv-radtan-4, opencv-5, opencv-rational-8 or "
+                  "auto (the simplest within 10 % of the best), opencv-radtan-4, opencv-5, "
+                  "opencv-rational-8 or "
                   "opencv-fisheye-4")
       ->capture_default_str();
-  sub->add_option("--max-rms", a->max_rms, "Refuse a classical model farther than this from orthocal's map, px RMS")
+  sub->add_option("--max-rms", a->max_rms,
+                  "Refuse a classical model farther than this from orthocal's map, px RMS")
       ->capture_default_str()
       ->check(NumberIn(0, 1e6));
   sub->add_flag("--force", a->force, "Write the classical model even beyond --max-rms");
-  sub->add_option("--level", a->level, "The level of the geometry (default: the top level)")->check(NumberIn(-1e12, 1e12));
-  sub->add_option("--alpha", a->alpha, "maps of a camera model: 0 every output pixel sees the frame, 1 every source pixel is kept")
+  sub->add_option("--level", a->level, "The level of the geometry (default: the top level)")
+      ->check(NumberIn(-1e12, 1e12));
+  sub->add_option("--alpha", a->alpha,
+                  "maps of a camera model: 0 every output pixel sees the frame, 1 every source "
+                  "pixel is kept")
       ->capture_default_str()
       ->check(NumberIn(0, 1));
   sub->footer(
       "Examples:\n"
       "  orthocal export calib.json --format opencv -o camera.yml\n"
       "  orthocal export calib.json --format kalibr --model opencv-fisheye-4 -o camchain.yaml\n"
-      "  orthocal export calib.json --format maps -o maps.npy   # then cv2.remap(img, numpy.load('maps.npy'), None, "
+      "  orthocal export calib.json --format maps -o maps.npy   # then cv2.remap(img, "
+      "numpy.load('maps.npy'), None, "
       "cv2.INTER_LINEAR)");
   return {sub, [a]() { return RunExport(*a); }};
 }

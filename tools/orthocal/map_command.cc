@@ -1,7 +1,7 @@
 // orthocal map: maps points through a calibration, forward or inverse, CSV in and out.
 #include <cmath>
-#include <limits>
 #include <cstdio>
+#include <limits>
 #include <memory>
 #include <string>
 
@@ -26,7 +26,8 @@ struct MapArgs {
 };
 
 // The index of a named column; -1 when it is absent and not required.
-int Column(const io::CsvTable& in, const std::string& path, const std::string& name, bool required) {
+int Column(const io::CsvTable& in, const std::string& path, const std::string& name,
+           bool required) {
   const int c = in.Column(name);
   if (c < 0 && required) {
     std::string have;
@@ -42,16 +43,19 @@ int Column(const io::CsvTable& in, const std::string& path, const std::string& n
 void RequireFinite(const std::vector<double>& values, const std::string& input, size_t row) {
   for (double v : values) {
     if (!std::isfinite(v)) {
-      throw InputError(input + ":" + std::to_string(row + 2) +
-                       ": the point is so far outside the calibrated domain that its map overflows; remove it");
+      throw InputError(
+          input + ":" + std::to_string(row + 2) +
+          ": the point is so far outside the calibrated domain that its map overflows; remove it");
     }
   }
 }
 
 int RunCameraMap(const MapArgs& a, const model::CameraModel& m) {
   if (a.forward || a.inverse) {
-    throw InputError(a.calibration + " is a camera model (many views): use --project (x,y,z -> pixel) or --unproject "
-                     "(pixel -> ray); --forward and --inverse are for the plane model of one board pose");
+    throw InputError(
+        a.calibration +
+        " is a camera model (many views): use --project (x,y,z -> pixel) or --unproject "
+        "(pixel -> ray); --forward and --inverse are for the plane model of one board pose");
   }
   if (a.project == a.unproject) throw InputError("give exactly one of --project and --unproject");
   const io::CsvTable in = io::ReadCsv(a.input);
@@ -62,17 +66,21 @@ int RunCameraMap(const MapArgs& a, const model::CameraModel& m) {
   int failed = 0, uncovered = 0;
   auto level_of = [&](const std::vector<double>& row) {
     const double level = lv >= 0 ? row[static_cast<size_t>(lv)] : m.DefaultLevel();
-    if (!std::isfinite(level) || level < m.levels.front() - 1e-9 || level > m.levels.back() + 1e-9) {
-      throw InputError(a.input + ": level " + std::to_string(level) + " is outside the calibrated levels [" +
-                       std::to_string(m.levels.front()) + ", " + std::to_string(m.levels.back()) + "]");
+    if (!std::isfinite(level) || level < m.levels.front() - 1e-9 ||
+        level > m.levels.back() + 1e-9) {
+      throw InputError(a.input + ": level " + std::to_string(level) +
+                       " is outside the calibrated levels [" + std::to_string(m.levels.front()) +
+                       ", " + std::to_string(m.levels.back()) + "]");
     }
     return level;
   };
   if (a.project) {
-    const int x = Column(in, a.input, "x", true), y = Column(in, a.input, "y", true), z = Column(in, a.input, "z", true);
+    const int x = Column(in, a.input, "x", true), y = Column(in, a.input, "y", true),
+              z = Column(in, a.input, "z", true);
     out.header = {"pixel_x", "pixel_y", "covered"};
     for (const auto& row : in.rows) {
-      const Eigen::Vector3d p(row[static_cast<size_t>(x)], row[static_cast<size_t>(y)], row[static_cast<size_t>(z)]);
+      const Eigen::Vector3d p(row[static_cast<size_t>(x)], row[static_cast<size_t>(y)],
+                              row[static_cast<size_t>(z)]);
       const auto pixel = m.Project(p, level_of(row));
       if (!pixel || !pixel->allFinite()) {
         ++failed;
@@ -101,14 +109,18 @@ int RunCameraMap(const MapArgs& a, const model::CameraModel& m) {
   }
   io::WriteFileAtomically(a.output, io::CsvText(out));
   std::printf("orthocal map: %zu points %s; wrote %s\n", out.rows.size(),
-              a.project ? "camera frame -> pixel" : "pixel -> unit ray (camera frame)", io::Shown(a.output).c_str());
+              a.project ? "camera frame -> pixel" : "pixel -> unit ray (camera frame)",
+              io::Shown(a.output).c_str());
   if (uncovered > 0) {
-    std::printf("  warning: %d points lie beyond the views' corners (covered = 0), where the lens model extrapolates\n",
-                uncovered);
+    std::printf(
+        "  warning: %d points lie beyond the views' corners (covered = 0), where the lens model "
+        "extrapolates\n",
+        uncovered);
   }
   if (failed > 0) {
     std::printf("  warning: %d points could not be mapped (%s): their fields are empty\n", failed,
-                a.project ? "at the camera centre, or beyond the core's largest angle" : "no ray leads to that pixel");
+                a.project ? "at the camera centre, or beyond the core's largest angle"
+                          : "no ray leads to that pixel");
   }
   return kExitOk;
 }
@@ -120,13 +132,16 @@ int RunMap(const MapArgs& a) {
   const model::CalibrationFile file = model::LoadCalibration(a.calibration);
   if (file.kind == model::ModelKind::kCamera) return RunCameraMap(a, file.camera);
   if (a.project || a.unproject) {
-    throw InputError("--project and --unproject need a camera model (many views); " + a.calibration +
+    throw InputError("--project and --unproject need a camera model (many views); " +
+                     a.calibration +
                      " is the plane model of one board pose: use --forward or --inverse");
   }
   if (a.forward == a.inverse) throw InputError("give exactly one of --forward and --inverse");
   const model::PlaneModel& m = file.plane;
   const io::CsvTable in = io::ReadCsv(a.input);
-  auto column = [&](const std::string& name, bool required) { return Column(in, a.input, name, required); };
+  auto column = [&](const std::string& name, bool required) {
+    return Column(in, a.input, name, required);
+  };
   io::CsvTable out;
   int outside = 0;
   if (a.forward) {
@@ -137,7 +152,8 @@ int RunMap(const MapArgs& a) {
     for (const auto& row : in.rows) {
       const double level = lv >= 0 ? row[lv] : m.levels.back();
       const Eigen::Vector3d z = m.Forward(Eigen::Vector3d(row[bx], row[by], level));
-      outside += !m.InBoardDomain(row[bx], row[by]) || level < m.level_min - 1e-12 || level > m.level_max + 1e-12;
+      outside += !m.InBoardDomain(row[bx], row[by]) || level < m.level_min - 1e-12 ||
+                 level > m.level_max + 1e-12;
       std::vector<double> r = {z.x(), z.y()};
       if (m.has_intensity()) r.push_back(z.z());
       RequireFinite(r, a.input, out.rows.size());
@@ -156,9 +172,10 @@ int RunMap(const MapArgs& a) {
       // forward map does not lead back to the pixel (the inverse extrapolated and folded back).
       const double level = m.has_level_inverse() ? x.z() : m.levels.back();
       const Eigen::Vector3d back = m.Forward(Eigen::Vector3d(x.x(), x.y(), level));
-      outside += !m.InBoardDomain(x.x(), x.y()) ||
-                 (needs_intensity && (intensity < m.intensity_min || intensity > m.intensity_max)) ||
-                 std::hypot(back.x() - row[px], back.y() - row[py]) > 1.0;
+      outside +=
+          !m.InBoardDomain(x.x(), x.y()) ||
+          (needs_intensity && (intensity < m.intensity_min || intensity > m.intensity_max)) ||
+          std::hypot(back.x() - row[px], back.y() - row[py]) > 1.0;
       std::vector<double> r = {x.x(), x.y()};
       if (m.has_level_inverse()) r.push_back(x.z());
       RequireFinite(r, a.input, out.rows.size());
@@ -169,10 +186,13 @@ int RunMap(const MapArgs& a) {
   std::printf("orthocal map: %zu points %s; wrote %s\n", out.rows.size(),
               a.forward ? "board -> pixel" : "pixel -> board", io::Shown(a.output).c_str());
   if (a.inverse && !m.has_level_inverse()) {
-    std::printf("  no level column: this calibration has no level inverse (one level, no dark frame)\n");
+    std::printf(
+        "  no level column: this calibration has no level inverse (one level, no dark frame)\n");
   }
   if (outside > 0) {
-    std::printf("  warning: %d points lie outside the calibrated domain; their values are extrapolated\n", outside);
+    std::printf(
+        "  warning: %d points lie outside the calibrated domain; their values are extrapolated\n",
+        outside);
   }
   return kExitOk;
 }
@@ -184,22 +204,28 @@ Command AddMapCommand(CLI::App& app) {
   CLI::App* sub = app.add_subcommand(
       "map",
       "Map points through a calibration. --inverse reads pixel_x,pixel_y,intensity and writes "
-      "board_x,board_y,level; --forward reads board_x,board_y,level and writes pixel_x,pixel_y,intensity "
-      "(intensity in the images' native DN). A camera model (many views) takes --project or --unproject instead. "
+      "board_x,board_y,level; --forward reads board_x,board_y,level and writes "
+      "pixel_x,pixel_y,intensity "
+      "(intensity in the images' native DN). A camera model (many views) takes --project or "
+      "--unproject instead. "
       "Columns are found by their header names.");
   sub->add_option("calibration", a->calibration, "calib.json from orthocal calibrate")->required();
   sub->add_flag("--forward", a->forward, "board -> pixel");
   sub->add_flag("--inverse", a->inverse, "pixel -> board");
-  sub->add_flag("--project", a->project,
-                "Camera model (many views): camera-frame x,y,z (optional level) -> pixel_x,pixel_y,covered");
+  sub->add_flag(
+      "--project", a->project,
+      "Camera model (many views): camera-frame x,y,z (optional level) -> pixel_x,pixel_y,covered");
   sub->add_flag("--unproject", a->unproject,
-                "Camera model (many views): pixel_x,pixel_y (optional level) -> unit ray ray_x,ray_y,ray_z,covered");
+                "Camera model (many views): pixel_x,pixel_y (optional level) -> unit ray "
+                "ray_x,ray_y,ray_z,covered");
   sub->add_option("input", a->input, "CSV with a header row")->required();
   sub->add_option("-o,--output", a->output, "Output CSV")->required();
   sub->footer(
       "Examples:\n"
-      "  orthocal map calib.json --inverse pixels.csv -o board.csv       # pixel_x,pixel_y,intensity -> board, level\n"
-      "  orthocal map calib.json --project points.csv -o -              # camera model: x,y,z -> pixels on stdout");
+      "  orthocal map calib.json --inverse pixels.csv -o board.csv       # "
+      "pixel_x,pixel_y,intensity -> board, level\n"
+      "  orthocal map calib.json --project points.csv -o -              # camera model: x,y,z -> "
+      "pixels on stdout");
   return {sub, [a]() { return RunMap(*a); }};
 }
 

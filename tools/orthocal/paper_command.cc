@@ -1,4 +1,5 @@
-// orthocal paper: reproduces the worked example of V. P. Sizov's paper (docs/paper-reproduction.md).
+// orthocal paper: reproduces the worked example of V. P. Sizov's paper
+// (docs/paper-reproduction.md).
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -49,13 +50,14 @@ Json TrialJson(const paper::TrialErrors& e) {
 
 Json ReproductionJson(const paper::Reproduction& r, int seeds) {
   Json j;
-  j["source"] = "V. P. Sizov, calibration of multidimensional sensors with orthonormal polynomials (1986)";
-  j["lattice"] = {{"points", 75},
-                  {"axis_values", {{-1.0, -0.5, 0.0, 0.5, 1.0}, {-1.0, -0.5, 0.0, 0.5, 1.0},
-                                   {0.0, 0.5, 1.0}}},
-                  {"degrees", {2, 2, 1}},
-                  {"terms", 18},
-                  {"cycles", 1}};
+  j["source"] =
+      "V. P. Sizov, calibration of multidimensional sensors with orthonormal polynomials (1986)";
+  j["lattice"] = {
+      {"points", 75},
+      {"axis_values", {{-1.0, -0.5, 0.0, 0.5, 1.0}, {-1.0, -0.5, 0.0, 0.5, 1.0}, {0.0, 0.5, 1.0}}},
+      {"degrees", {2, 2, 1}},
+      {"terms", 18},
+      {"cycles", 1}};
   Json v = Json::object();
   const char* names[3] = {"x1", "x2", "x3"};
   for (int axis = 0; axis < 3; ++axis) {
@@ -77,16 +79,17 @@ Json ReproductionJson(const paper::Reproduction& r, int seeds) {
                    {"paper_gamma_16_0", 0.0},
                    {"paper_gamma_16_1", PaperValues::kGamma16_1},
                    {"row", ToVector(r.gamma_16)}};
-  j["inverse_gamma_16"] = {
-      {"on_true_y", {{"gamma_16_0", r.inverse_gamma_16_true_y[0]},
-                     {"gamma_16_1", r.inverse_gamma_16_true_y[1]},
-                     {"row", ToVector(r.inverse_gamma_16_true_y)}}},
-      {"on_estimated_y_seed", {{"seed", r.seed},
-                               {"gamma_16_0", r.inverse_gamma_16_estimated_y[0]},
-                               {"gamma_16_1", r.inverse_gamma_16_estimated_y[1]},
-                               {"row", ToVector(r.inverse_gamma_16_estimated_y)}}},
-      {"paper_gamma_16_0", 0.0},
-      {"paper_gamma_16_1", PaperValues::kInverseGamma16_1}};
+  j["inverse_gamma_16"] = {{"on_true_y",
+                            {{"gamma_16_0", r.inverse_gamma_16_true_y[0]},
+                             {"gamma_16_1", r.inverse_gamma_16_true_y[1]},
+                             {"row", ToVector(r.inverse_gamma_16_true_y)}}},
+                           {"on_estimated_y_seed",
+                            {{"seed", r.seed},
+                             {"gamma_16_0", r.inverse_gamma_16_estimated_y[0]},
+                             {"gamma_16_1", r.inverse_gamma_16_estimated_y[1]},
+                             {"row", ToVector(r.inverse_gamma_16_estimated_y)}}},
+                           {"paper_gamma_16_0", 0.0},
+                           {"paper_gamma_16_1", PaperValues::kInverseGamma16_1}};
   j["original_distortion"] = {{"coordinate_max", r.original_coordinate_max},
                               {"brightness_max", r.original_brightness_max},
                               {"paper_coordinate_max", PaperValues::kOriginalCoordinate},
@@ -147,8 +150,9 @@ void PrintRow(const std::string& label, const std::string& ours, const std::stri
 
 void PrintTable(const paper::Reproduction& r, int seeds) {
   std::printf("orthocal paper: the worked example of V. P. Sizov (1986), sensor (18)\n");
-  std::printf("lattice 5 x 5 x 3 = 75 points, degrees (2, 2, 1) = 18 terms, one cycle (r = 1), "
-              "zero prior\n\n");
+  std::printf(
+      "lattice 5 x 5 x 3 = 75 points, degrees (2, 2, 1) = 18 terms, one cycle (r = 1), "
+      "zero prior\n\n");
   std::printf("Exact quantities of the lattice\n");
   PrintRow("", "orthocal", "paper");
   PrintRow("v1(x1)", paper::FormatPolynomial1D(r.v[0].row(1).transpose(), "x1"), "1.414*x1");
@@ -171,9 +175,10 @@ void PrintTable(const paper::Reproduction& r, int seeds) {
   PrintRow("original max distortion, coordinates", Fixed(r.original_coordinate_max, 3), "0.496");
   PrintRow("original max distortion, brightness", Fixed(r.original_brightness_max, 3), "0.360");
 
-  std::printf("\nNoise experiment: seed %llu, and a Monte Carlo over %d seeds "
-              "(median [5%%, 95%%], share of seeds within the paper's bound)\n",
-              static_cast<unsigned long long>(r.seed), seeds);
+  std::printf(
+      "\nNoise experiment: seed %llu, and a Monte Carlo over %d seeds "
+      "(median [5%%, 95%%], share of seeds within the paper's bound)\n",
+      static_cast<unsigned long long>(r.seed), seeds);
   for (size_t i = 0; i < r.monte_carlo.size(); ++i) {
     const paper::MonteCarlo& mc = r.monte_carlo[i];
     const paper::TrialErrors& one = r.single[i];
@@ -207,9 +212,10 @@ void PrintTable(const paper::Reproduction& r, int seeds) {
   std::snprintf(q0, sizeof(q0), "%.2e", r.ceres_difference_q0);
   std::snprintf(q1, sizeof(q1), "%.2e", r.ceres_difference_q1);
   std::snprintf(scale, sizeof(scale), "%.3f", r.coefficient_scale);
-  std::printf("\nCeres cross-check (dense QR), paper noise, seed %llu, scaled monomial "
-              "coefficients (largest %s)\n",
-              static_cast<unsigned long long>(r.seed), scale);
+  std::printf(
+      "\nCeres cross-check (dense QR), paper noise, seed %llu, scaled monomial "
+      "coefficients (largest %s)\n",
+      static_cast<unsigned long long>(r.seed), scale);
   PrintRow("max |a_orthonormal - a_ceres|, q = 0", q0, "");
   PrintRow("max |a_orthonormal - a_ceres|, q = 1 prior", q1,
            r.ceres_converged ? "" : "(Ceres did not converge)");
@@ -235,7 +241,8 @@ Command AddPaperCommand(CLI::App& app) {
   Command command;
   sub->footer(
       "Examples:\n"
-      "  orthocal paper                 # the paper's worked example: fits, tables and the Ceres cross-check\n"
+      "  orthocal paper                 # the paper's worked example: fits, tables and the Ceres "
+      "cross-check\n"
       "  orthocal paper --seeds 200 --json");
   command.app = sub;
   command.run = [args]() {

@@ -45,13 +45,15 @@ int RunTarget(const TargetArgs& a) {
     }
     if (ext != ".png") throw InputError("-o " + a.output + ": --display writes a .png");
     if (w < 16 || h < 16 || w > 16384 || h > 16384) {
-      throw InputError("--display '" + a.display + "': the display size must be between 16x16 and 16384x16384 pixels");
+      throw InputError("--display '" + a.display +
+                       "': the display size must be between 16x16 and 16384x16384 pixels");
     }
     const cv::Mat image = target::RenderDisplayImage(board, w, h, a.level);
     io::WriteImageAtomically(a.output, image);
-    std::printf("orthocal target: wrote %s (%d x %d px, 8-bit gray, white = code value %d, "
-                "black = 0) for full-screen display\n",
-                a.output.c_str(), w, h, a.level);
+    std::printf(
+        "orthocal target: wrote %s (%d x %d px, 8-bit gray, white = code value %d, "
+        "black = 0) for full-screen display\n",
+        a.output.c_str(), w, h, a.level);
     return kExitOk;
   }
   if (ext == ".svg" || ext == ".pdf") {
@@ -59,9 +61,10 @@ int RunTarget(const TargetArgs& a) {
                                            : target::RenderTargetPdf(board, a.paper);
     io::WriteFileAtomically(a.output, text);
     const double mm = target::MillimetresPerUnit(spec.units);
-    std::printf("orthocal target: wrote %s at true scale (%s paper): tag %.2f mm, gap %.2f mm; "
-                "print at 100 %% and check the scale bar\n",
-                a.output.c_str(), a.paper.c_str(), spec.tag_size * mm, spec.gap() * mm);
+    std::printf(
+        "orthocal target: wrote %s at true scale (%s paper): tag %.2f mm, gap %.2f mm; "
+        "print at 100 %% and check the scale bar\n",
+        a.output.c_str(), a.paper.c_str(), spec.tag_size * mm, spec.gap() * mm);
     return kExitOk;
   }
   if (ext != ".png") {
@@ -73,9 +76,9 @@ int RunTarget(const TargetArgs& a) {
   if (ppu <= 0) ppu = 10.0 / board.cell_size();  // ten pixels per tag cell
   const cv::Mat image = target::RenderTargetImage(board, ppu, a.margin);
   io::WriteImageAtomically(a.output, image);
-  std::printf("orthocal target: wrote %s (%d x %d px, 8-bit gray; %.4g px per %s, %.2f px per cell)\n",
-              a.output.c_str(), image.cols, image.rows, ppu, spec.units.c_str(),
-              ppu * board.cell_size());
+  std::printf(
+      "orthocal target: wrote %s (%d x %d px, 8-bit gray; %.4g px per %s, %.2f px per cell)\n",
+      a.output.c_str(), image.cols, image.rows, ppu, spec.units.c_str(), ppu * board.cell_size());
   return kExitOk;
 }
 
@@ -90,21 +93,25 @@ Command AddTargetCommand(CLI::App& app) {
       "image. The format follows the extension of -o.");
   sub->add_option("spec", a->spec, "Target spec: .json, or Kalibr .yaml")->required();
   sub->add_option("-o,--output", a->output, "Output file: .png, .svg or .pdf")->required();
-  sub->add_option("--px-per-unit", a->px_per_unit, "PNG: pixels per board unit (default: 10 per tag cell)")
+  sub->add_option("--px-per-unit", a->px_per_unit,
+                  "PNG: pixels per board unit (default: 10 per tag cell)")
       ->check(NumberIn(1e-9, 1e9));
   sub->add_option("--dpi", a->dpi, "PNG: dots per inch at true scale")->check(NumberIn(1, 100000));
   sub->add_option("--paper", a->paper, "SVG/PDF: none (board plus margins), A4, A3 or letter")
       ->capture_default_str();
-  sub->add_option("--margin", a->margin, "PNG: white margin in board units (default: the quiet zone)")
+  sub->add_option("--margin", a->margin,
+                  "PNG: white margin in board units (default: the quiet zone)")
       ->check(NumberIn(0, 1e9));
-  sub->add_option("--display", a->display, "Full-screen monitor image WIDTHxHEIGHT, e.g. 1920x1080");
+  sub->add_option("--display", a->display,
+                  "Full-screen monitor image WIDTHxHEIGHT, e.g. 1920x1080");
   sub->add_option("--level", a->level, "With --display: 8-bit code value of the target's white")
       ->capture_default_str()
       ->check(IntegerIn(1, 255));
   sub->footer(
       "Examples:\n"
       "  orthocal target target.json --paper A4 -o board.pdf          # print at true scale\n"
-      "  orthocal target target.json --display 1920x1080 --level 128 -o level_128.png   # a monitor at one level");
+      "  orthocal target target.json --display 1920x1080 --level 128 -o level_128.png   # a "
+      "monitor at one level");
   return {sub, [a]() { return RunTarget(*a); }};
 }
 

@@ -14,9 +14,9 @@
 #include "orthocal/core/error.h"
 #include "orthocal/correct/camera_undistort.h"
 #include "orthocal/correct/undistort.h"
-#include "orthocal/model/calibration_file.h"
 #include "orthocal/io/atomic_file.h"
 #include "orthocal/io/image_io.h"
+#include "orthocal/model/calibration_file.h"
 
 namespace orthocal::cli {
 namespace {
@@ -49,22 +49,30 @@ bool HasImageExtension(const fs::path& p) {
 std::vector<std::string> OutputPaths(const UndistortArgs& a, bool* single) {
   *single = a.inputs.size() == 1 && HasImageExtension(a.output);
   if (a.inputs.size() > 1 && HasImageExtension(a.output)) {
-    throw InputError("-o " + a.output + ": with several inputs, -o names a folder, not an image file");
+    throw InputError("-o " + a.output +
+                     ": with several inputs, -o names a folder, not an image file");
   }
   if (*single && a.photometric && fs::path(a.output).extension() == ".jpg") {
-    throw InputError("-o " + a.output + ": photometric output is 16-bit PNG or 32-bit float TIFF, not JPEG");
+    throw InputError("-o " + a.output +
+                     ": photometric output is 16-bit PNG or 32-bit float TIFF, not JPEG");
   }
   std::error_code ec;
   if (!*single && fs::path(a.output).has_extension() && !fs::is_directory(a.output, ec)) {
-    throw InputError("-o " + a.output + ": '" + fs::path(a.output).extension().string() +
-                     "' is not an image format orthocal writes; give a .png, .tif or .jpg file, or a folder");
+    throw InputError(
+        "-o " + a.output + ": '" + fs::path(a.output).extension().string() +
+        "' is not an image format orthocal writes; give a .png, .tif or .jpg file, or a folder");
   }
   if (!*single) io::CheckOutputFolder(a.output, "-o");
   std::vector<std::string> outputs;
-  std::map<std::string, std::string> source_of;  // output → input, to refuse two inputs writing one output
+  std::map<std::string, std::string>
+      source_of;  // output → input, to refuse two inputs writing one output
   for (const std::string& in : a.inputs) {
-    const std::string ext = a.photometric ? (a.float_output ? ".tif" : ".png") : fs::path(in).extension().string();
-    outputs.push_back(*single ? a.output : (fs::path(a.output) / (fs::path(in).stem().string() + "_undistorted" + ext)).string());
+    const std::string ext =
+        a.photometric ? (a.float_output ? ".tif" : ".png") : fs::path(in).extension().string();
+    outputs.push_back(
+        *single ? a.output
+                : (fs::path(a.output) / (fs::path(in).stem().string() + "_undistorted" + ext))
+                      .string());
     io::CheckOutputFile(outputs.back(), "-o");
     io::CheckNotAnInput(outputs.back(), in);
     io::CheckNotAnInput(outputs.back(), a.calibration);
@@ -75,7 +83,9 @@ std::vector<std::string> OutputPaths(const UndistortArgs& a, bool* single) {
     }
   }
   for (const std::string& in : a.inputs) {
-    if (source_of.count(in)) throw InputError(in + ": this input would be overwritten by another's output; choose another -o");
+    if (source_of.count(in))
+      throw InputError(in +
+                       ": this input would be overwritten by another's output; choose another -o");
   }
   return outputs;
 }
@@ -88,19 +98,21 @@ void WritePhotometric(const UndistortArgs& a, const std::string& output, double 
   if (ext == ".png") {
     out->convertTo(*out, CV_16U, 65535.0 / top);
   } else if (ext != ".tif" && ext != ".tiff") {
-    throw InputError("-o " + output + ": photometric output is .png (16-bit) or .tif (32-bit float)");
+    throw InputError("-o " + output +
+                     ": photometric output is .png (16-bit) or .tif (32-bit float)");
   }
 }
 
 // Reads, corrects and writes every input (progress on a terminal), with either undistorter.
 // Returns the number of images written.
 template <class Undistorter>
-int CorrectEach(const UndistortArgs& a, const std::vector<std::string>& outputs, double top, const Undistorter& undistorter,
-                double intensity_min, double intensity_max) {
+int CorrectEach(const UndistortArgs& a, const std::vector<std::string>& outputs, double top,
+                const Undistorter& undistorter, double intensity_min, double intensity_max) {
   const bool tty = isatty(fileno(stderr));
   int written = 0;
   for (size_t i = 0; i < a.inputs.size(); ++i) {
-    if (tty && a.inputs.size() > 1) std::fprintf(stderr, "\rorthocal undistort: image %zu of %zu", i + 1, a.inputs.size());
+    if (tty && a.inputs.size() > 1)
+      std::fprintf(stderr, "\rorthocal undistort: image %zu of %zu", i + 1, a.inputs.size());
     const cv::Mat image = io::ReadImage(a.inputs[i]);
     correct::ApplyReport report;
     cv::Mat out;
@@ -112,10 +124,13 @@ int CorrectEach(const UndistortArgs& a, const std::vector<std::string>& outputs,
     WritePhotometric(a, outputs[i], top, &out);
     io::WriteImageAtomically(outputs[i], out);
     ++written;
-    if (!tty || a.inputs.size() == 1) std::printf("wrote %s (%dx%d)\n", outputs[i].c_str(), out.cols, out.rows);
+    if (!tty || a.inputs.size() == 1)
+      std::printf("wrote %s (%dx%d)\n", outputs[i].c_str(), out.cols, out.rows);
     if (report.outside_intensity > 0) {
-      std::printf("  %d pixels had an intensity outside the calibrated range [%.1f, %.1f] DN (+-5 %%): set to %g\n",
-                  report.outside_intensity, intensity_min, intensity_max, a.fill);
+      std::printf(
+          "  %d pixels had an intensity outside the calibrated range [%.1f, %.1f] DN (+-5 %%): set "
+          "to %g\n",
+          report.outside_intensity, intensity_min, intensity_max, a.fill);
     }
   }
   if (tty && a.inputs.size() > 1) std::fprintf(stderr, "\n");
@@ -125,12 +140,17 @@ int CorrectEach(const UndistortArgs& a, const std::vector<std::string>& outputs,
 // A camera model (many views): a pinhole image over the whole frame.
 int RunCameraUndistort(const UndistortArgs& a, const model::CameraModel& model) {
   if (a.geometry != "camera") {
-    throw InputError("--geometry " + a.geometry + ": a camera model (many views) undistorts to a pinhole image; "
+    throw InputError("--geometry " + a.geometry +
+                     ": a camera model (many views) undistorts to a pinhole image; "
                      "plane and none need the plane model of one board pose");
   }
-  if (a.margin != 0) throw InputError("--margin is for a plane model; a camera model's domain is its views' hulls (see --fill-uncovered)");
+  if (a.margin != 0)
+    throw InputError(
+        "--margin is for a plane model; a camera model's domain is its views' hulls (see "
+        "--fill-uncovered)");
   correct::CameraUndistortOptions options;
-  if (!(a.alpha >= 0 && a.alpha <= 1)) throw InputError("--alpha " + std::to_string(a.alpha) + ": choose a value between 0 and 1");
+  if (!(a.alpha >= 0 && a.alpha <= 1))
+    throw InputError("--alpha " + std::to_string(a.alpha) + ": choose a value between 0 and 1");
   options.alpha = a.alpha;
   if (a.level >= 0) options.level = a.level;
   options.fill = a.fill;
@@ -139,8 +159,10 @@ int RunCameraUndistort(const UndistortArgs& a, const model::CameraModel& model) 
   if (!a.size.empty()) {
     int w = 0, h = 0;
     char x = 0, extra = 0;
-    if (std::sscanf(a.size.c_str(), "%d%c%d%c", &w, &x, &h, &extra) != 3 || (x != 'x' && x != 'X') || w < 4 || h < 4) {
-      throw InputError("--size '" + a.size + "': write the output size as WIDTHxHEIGHT, e.g. 1920x1080");
+    if (std::sscanf(a.size.c_str(), "%d%c%d%c", &w, &x, &h, &extra) != 3 ||
+        (x != 'x' && x != 'X') || w < 4 || h < 4) {
+      throw InputError("--size '" + a.size +
+                       "': write the output size as WIDTHxHEIGHT, e.g. 1920x1080");
     }
     options.size = cv::Size(w, h);
   }
@@ -153,28 +175,39 @@ int RunCameraUndistort(const UndistortArgs& a, const model::CameraModel& model) 
   }
   const auto t0 = std::chrono::steady_clock::now();
   const correct::CameraUndistorter undistorter(model, options);
-  const double build_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  const double build_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   CorrectEach(a, outputs, model.levels.back(), undistorter,
-              model.photometry ? model.photometry->intensity_min : 0.0, model.photometry ? model.photometry->intensity_max : 0.0);
+              model.photometry ? model.photometry->intensity_min : 0.0,
+              model.photometry ? model.photometry->intensity_max : 0.0);
   if (!a.mask.empty()) {
     io::WriteImageAtomically(a.mask, undistorter.covered());
-    std::printf("wrote %s (255 where the views cover the ray, 0 where the lens model extrapolates or the frame ends)\n",
-                a.mask.c_str());
+    std::printf(
+        "wrote %s (255 where the views cover the ray, 0 where the lens model extrapolates or the "
+        "frame ends)\n",
+        a.mask.c_str());
   }
   const Eigen::Matrix3d& k = undistorter.camera_matrix();
   const int total = undistorter.output_size().area();
-  std::printf("orthocal undistort: %zu image(s) to a pinhole camera %dx%d, alpha %g%s; maps built once in %.0f ms\n",
-              a.inputs.size(), undistorter.output_size().width, undistorter.output_size().height, a.alpha,
-              a.photometric ? " + photometric (level units, over the frame)" : "", build_ms);
-  std::printf("  new camera matrix: fx %.4f fy %.4f cx %.4f cy %.4f\n", k(0, 0), k(1, 1), k(0, 2), k(1, 2));
+  std::printf(
+      "orthocal undistort: %zu image(s) to a pinhole camera %dx%d, alpha %g%s; maps built once in "
+      "%.0f ms\n",
+      a.inputs.size(), undistorter.output_size().width, undistorter.output_size().height, a.alpha,
+      a.photometric ? " + photometric (level units, over the frame)" : "", build_ms);
+  std::printf("  new camera matrix: fx %.4f fy %.4f cx %.4f cy %.4f\n", k(0, 0), k(1, 1), k(0, 2),
+              k(1, 2));
   if (undistorter.outside_frame() > 0) {
-    std::printf("  %d of %d output pixels (%.1f %%) see past the source frame: set to %g\n", undistorter.outside_frame(),
-                total, 100.0 * undistorter.outside_frame() / total, a.fill);
+    std::printf("  %d of %d output pixels (%.1f %%) see past the source frame: set to %g\n",
+                undistorter.outside_frame(), total, 100.0 * undistorter.outside_frame() / total,
+                a.fill);
   }
   if (undistorter.uncovered() > 0) {
-    std::printf("  %d of %d output pixels (%.1f %%) lie beyond the views' corners, where the lens model extrapolates: %s\n",
-                undistorter.uncovered(), total, 100.0 * undistorter.uncovered() / total,
-                a.fill_uncovered ? "set to the fill" : "kept (--fill-uncovered blanks them, --mask writes where they are)");
+    std::printf(
+        "  %d of %d output pixels (%.1f %%) lie beyond the views' corners, where the lens model "
+        "extrapolates: %s\n",
+        undistorter.uncovered(), total, 100.0 * undistorter.uncovered() / total,
+        a.fill_uncovered ? "set to the fill"
+                         : "kept (--fill-uncovered blanks them, --mask writes where they are)");
   }
   if (!single) std::printf("wrote into %s\n", a.output.c_str());
   return kExitOk;
@@ -184,16 +217,22 @@ int RunUndistort(const UndistortArgs& a) {
   const model::CalibrationFile file = model::LoadCalibration(a.calibration);
   if (file.kind == model::ModelKind::kCamera) return RunCameraUndistort(a, file.camera);
   if (a.alpha != 0 || !a.size.empty() || a.fill_uncovered || !a.mask.empty()) {
-    throw InputError("--alpha, --size, --fill-uncovered and --mask are for a camera model (many views); " + a.calibration +
-                     " is the plane model of one board pose");
+    throw InputError(
+        "--alpha, --size, --fill-uncovered and --mask are for a camera model (many views); " +
+        a.calibration + " is the plane model of one board pose");
   }
   correct::UndistortOptions options;
-  if (a.geometry == "camera") options.geometry = correct::Geometry::kCamera;
-  else if (a.geometry == "plane") options.geometry = correct::Geometry::kPlane;
-  else if (a.geometry == "none") options.geometry = correct::Geometry::kNone;
-  else throw InputError("--geometry '" + a.geometry + "': choose camera, plane or none");
+  if (a.geometry == "camera")
+    options.geometry = correct::Geometry::kCamera;
+  else if (a.geometry == "plane")
+    options.geometry = correct::Geometry::kPlane;
+  else if (a.geometry == "none")
+    options.geometry = correct::Geometry::kNone;
+  else
+    throw InputError("--geometry '" + a.geometry + "': choose camera, plane or none");
   if (options.geometry == correct::Geometry::kNone && !a.photometric) {
-    throw InputError("--geometry none without --photometric would change nothing; add --photometric");
+    throw InputError(
+        "--geometry none without --photometric would change nothing; add --photometric");
   }
   options.photometric = a.photometric;
   if (a.level >= 0) options.level = a.level;
@@ -201,8 +240,10 @@ int RunUndistort(const UndistortArgs& a) {
   options.margin = a.margin;
   options.fill = a.fill;
   if (!std::isfinite(a.fill)) throw InputError("--fill must be a finite number");
-  if (!(a.margin >= 0 && a.margin <= 1)) throw InputError("--margin must be between 0 and 1 (a fraction of the corners' box)");
-  if (!(a.scale >= 0) || !std::isfinite(a.scale)) throw InputError("--scale must be a positive number of px per board unit");
+  if (!(a.margin >= 0 && a.margin <= 1))
+    throw InputError("--margin must be between 0 and 1 (a fraction of the corners' box)");
+  if (!(a.scale >= 0) || !std::isfinite(a.scale))
+    throw InputError("--scale must be a positive number of px per board unit");
   if (!std::isfinite(a.level)) throw InputError("--level must be a finite level");
   const model::PlaneModel& model = file.plane;
   // One output file, or a folder for many.
@@ -210,22 +251,29 @@ int RunUndistort(const UndistortArgs& a) {
   const std::vector<std::string> outputs = OutputPaths(a, &single);
   const auto t0 = std::chrono::steady_clock::now();
   const correct::Undistorter undistorter(model, options);
-  const double build_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-  const int written = CorrectEach(a, outputs, model.levels.back(), undistorter, model.intensity_min, model.intensity_max);
+  const double build_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  const int written = CorrectEach(a, outputs, model.levels.back(), undistorter, model.intensity_min,
+                                  model.intensity_max);
   const int total = undistorter.output_size().area();
-  std::printf("orthocal undistort: %d image(s), %s geometry%s; maps built once in %.0f ms\n", written,
-              a.geometry.c_str(), a.photometric ? " + photometric (level units)" : "", build_ms);
+  std::printf("orthocal undistort: %d image(s), %s geometry%s; maps built once in %.0f ms\n",
+              written, a.geometry.c_str(), a.photometric ? " + photometric (level units)" : "",
+              build_ms);
   if (options.geometry == correct::Geometry::kPlane) {
     std::printf("  orthophoto %dx%d at %.6g px per %s\n", undistorter.output_size().width,
-                undistorter.output_size().height, undistorter.plane_scale(), model.board_units.c_str());
+                undistorter.output_size().height, undistorter.plane_scale(),
+                model.board_units.c_str());
   }
   if (undistorter.outside_domain() > 0) {
-    std::printf("  %d of %d output pixels (%.1f %%) lie outside the calibrated board area: set to %g (--margin widens it)\n",
-                undistorter.outside_domain(), total, 100.0 * undistorter.outside_domain() / total, a.fill);
+    std::printf(
+        "  %d of %d output pixels (%.1f %%) lie outside the calibrated board area: set to %g "
+        "(--margin widens it)\n",
+        undistorter.outside_domain(), total, 100.0 * undistorter.outside_domain() / total, a.fill);
   }
   if (a.photometric) {
-    std::printf("  photometric scale: %s\n",
-                a.float_output ? "32-bit float TIFF, the value is the level" : "16-bit PNG, 65535 = the top calibrated level");
+    std::printf("  photometric scale: %s\n", a.float_output
+                                                 ? "32-bit float TIFF, the value is the level"
+                                                 : "16-bit PNG, 65535 = the top calibrated level");
   }
   if (!single) std::printf("wrote into %s\n", a.output.c_str());
   return kExitOk;
@@ -237,33 +285,47 @@ Command AddUndistortCommand(CLI::App& app) {
   auto a = std::make_shared<UndistortArgs>();
   CLI::App* sub = app.add_subcommand(
       "undistort",
-      "Correct images with a calibration: geometry into the camera frame (straight lines straight), an "
-      "orthophoto of the board plane, or none; and optionally photometry (intensity -> true relative radiance). "
+      "Correct images with a calibration: geometry into the camera frame (straight lines "
+      "straight), an "
+      "orthophoto of the board plane, or none; and optionally photometry (intensity -> true "
+      "relative radiance). "
       "A camera model (many views) gives a pinhole image over the whole frame (--alpha).");
   sub->add_option("calibration", a->calibration, "calib.json from orthocal calibrate")->required();
   sub->add_option("inputs", a->inputs, "Images to correct (8/16-bit, gray or colour)")->required();
   sub->add_option("-o,--output", a->output, "Output image (one input) or folder")->required();
   sub->add_option("--geometry", a->geometry, "camera, plane or none")->capture_default_str();
   sub->add_flag("--photometric", a->photometric,
-                "Also convert intensities to true relative radiance (level units) through the inverse's level component");
-  sub->add_option("--level", a->level, "Level at which to evaluate the geometry (default: the top calibrated level)")
+                "Also convert intensities to true relative radiance (level units) through the "
+                "inverse's level component");
+  sub->add_option("--level", a->level,
+                  "Level at which to evaluate the geometry (default: the top calibrated level)")
       ->check(NumberIn(0, 1e6));
-  sub->add_option("--scale", a->scale, "Orthophoto scale for --geometry plane, px per board unit (default: about the image's)")
+  sub->add_option(
+         "--scale", a->scale,
+         "Orthophoto scale for --geometry plane, px per board unit (default: about the image's)")
       ->check(NumberIn(0, 1e9));
   sub->add_option("--margin", a->margin,
-                  "Treat this fraction of the corners' box beyond it as calibrated (default 0: no extrapolation)")
+                  "Treat this fraction of the corners' box beyond it as calibrated (default 0: no "
+                  "extrapolation)")
       ->capture_default_str()
       ->check(NumberIn(0, 1));
-  sub->add_option("--fill", a->fill, "Value of pixels outside the calibrated domain")->capture_default_str()->check(NumberIn(-1e30, 1e30));
-  sub->add_flag("--float", a->float_output, "Photometric output as 32-bit float TIFF (default: 16-bit PNG)");
+  sub->add_option("--fill", a->fill, "Value of pixels outside the calibrated domain")
+      ->capture_default_str()
+      ->check(NumberIn(-1e30, 1e30));
+  sub->add_flag("--float", a->float_output,
+                "Photometric output as 32-bit float TIFF (default: 16-bit PNG)");
   sub->add_option("--alpha", a->alpha,
-                  "Camera model: 0 keeps only pixels that see the frame (no black border), 1 keeps every source pixel; "
+                  "Camera model: 0 keeps only pixels that see the frame (no black border), 1 keeps "
+                  "every source pixel; "
                   "as OpenCV's getOptimalNewCameraMatrix")
       ->capture_default_str();
-  sub->add_option("--size", a->size, "Camera model: the output size WxH (default: the calibration's)");
+  sub->add_option("--size", a->size,
+                  "Camera model: the output size WxH (default: the calibration's)");
   sub->add_flag("--fill-uncovered", a->fill_uncovered,
-                "Camera model: also set pixels beyond the views' corners (where the lens model extrapolates) to --fill");
-  sub->add_option("--mask", a->mask, "Camera model: write the coverage mask here (PNG, 255 = covered)");
+                "Camera model: also set pixels beyond the views' corners (where the lens model "
+                "extrapolates) to --fill");
+  sub->add_option("--mask", a->mask,
+                  "Camera model: write the coverage mask here (PNG, 255 = covered)");
   sub->footer(
       "Examples:\n"
       "  orthocal undistort calib.json frame.png -o frame_undistorted.png\n"

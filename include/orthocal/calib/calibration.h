@@ -59,7 +59,7 @@ struct CalibrationOptions {
 struct DegreeTrial {
   std::vector<int> degrees;
   int terms = 0;
-  double loo_rms = 0;  // leave-one-tag-out
+  double loo_rms = 0;    // leave-one-tag-out
   int board_total = -1;  // see FittedComponent
 };
 
@@ -72,27 +72,27 @@ struct FittedComponent {
   // board_total). Written "t6,0".
   int board_total = -1;
   PolynomialFit fit;
-  double loo_rms = 0;   // leave-one-tag-out
+  double loo_rms = 0;  // leave-one-tag-out
   double loo_max = 0;
   std::vector<DegreeTrial> trials;  // empty with explicit degrees
   int outliers = 0;
 };
 
 // An observation excluded from a fit (model::Outlier, as calib.json lists it).
-using model::Outlier;
 using model::FindByName;
+using model::Outlier;
 
 struct Calibration {
   std::string manifest;
   target::TargetSpec target;
   int width = 0, height = 0, bit_depth = 8;
-  std::vector<double> levels;   // capture levels, ascending
+  std::vector<double> levels;    // capture levels, ascending
   std::string intensity_source;  // "flat", "white_gaps" or "none"
   bool dark_used = false;
-  int cycles = 0;              // captures per level (the minimum over levels)
-  int corner_points = 0;       // distinct board corners observed
-  int observations = 0;        // corner observations, all captures
-  bool complete = false;       // the geometric lattice is complete (tensor basis)
+  int cycles = 0;                        // captures per level (the minimum over levels)
+  int corner_points = 0;                 // distinct board corners observed
+  int observations = 0;                  // corner observations, all captures
+  bool complete = false;                 // the geometric lattice is complete (tensor basis)
   std::vector<FittedComponent> forward;  // pixel_x, pixel_y[, intensity]
   std::vector<FittedComponent> inverse;  // board_x, board_y[, level]
   std::vector<std::string> inverse_inputs;
@@ -101,13 +101,18 @@ struct Calibration {
   std::vector<ExcludedCapture> excluded_captures;  // by the screening, with the reasons
   std::vector<std::string> notes;                  // the screening's other findings
   double q = 0;
-  const FittedComponent* Forward(const std::string& name) const { return FindByName(forward, name); }
-  const FittedComponent* Inverse(const std::string& name) const { return FindByName(inverse, name); }
+  const FittedComponent* Forward(const std::string& name) const {
+    return FindByName(forward, name);
+  }
+  const FittedComponent* Inverse(const std::string& name) const {
+    return FindByName(inverse, name);
+  }
 };
 
 // Throws InputError for explicit degrees the lattice cannot support, or data that cannot be
 // calibrated (no corners, too few to fit even degree 1). `progress(message)` may be empty.
-Calibration Calibrate(const detect::ManifestDetection& detections, const CalibrationOptions& options = {},
+Calibration Calibrate(const detect::ManifestDetection& detections,
+                      const CalibrationOptions& options = {},
                       const std::function<void(const std::string&)>& progress = {});
 
 // The exponent set of a component (FittedComponent::board_total), and its label: "4,6,0" for a

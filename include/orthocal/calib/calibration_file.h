@@ -23,6 +23,8 @@ CalibrationModel ModelOf(const Calibration& calibration);
 // calib.json version 1 of a calibration: model::ToJson(ModelOf(calibration)).
 std::string ToJson(const Calibration& calibration);
 // A plane calibration file (model::LoadPlaneCalibration).
-inline CalibrationModel LoadCalibration(const std::string& path) { return model::LoadPlaneCalibration(path); }
+inline CalibrationModel LoadCalibration(const std::string& path) {
+  return model::LoadPlaneCalibration(path);
+}
 
 }  // namespace orthocal::calib

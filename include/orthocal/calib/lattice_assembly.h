@@ -31,6 +31,7 @@ struct LatticeObservations {
 
 // with_intensity: keep only corners whose intensity was sampled (from flats), and give z its
 // third column. Throws InputError when nothing is left.
-LatticeObservations AssembleLattice(const detect::ManifestDetection& detections, bool with_intensity);
+LatticeObservations AssembleLattice(const detect::ManifestDetection& detections,
+                                    bool with_intensity);
 
 }  // namespace orthocal::calib

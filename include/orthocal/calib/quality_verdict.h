@@ -11,7 +11,8 @@
 //  tilt             widest angle between two views' board normals   ≥ 20°     ≥ 10°      < 10°
 //  outliers         fraction of observations excluded               ≤ 1 %     ≤ 5 %      > 5 %
 //  levels           one pose: the captures' white against their      ≤ 5 %     —          > 5 %, or
-//                   levels, the largest relative spread at one level                     a capture or
+//                   levels, the largest relative spread at one level                     a capture
+//                   or
 //                                                                                       set refused
 //                   camera: the photometry's held-out level error    ≤ 5 %     ≤ 10 %     > 10 %
 //  saturation       fraction of intensity samples clipped           ≤ 0.5 %   ≤ 2 %      > 2 %

@@ -106,7 +106,8 @@ struct ProjectionUncertainty {
   Eigen::Matrix2d AtU(const Eigen::Vector2d& u, double level) const;
   // At a pixel of `model`, through its ray: sqrt(trace / 2), the RMS per component (px); nullopt
   // where no ray reaches the pixel.
-  std::optional<double> SigmaAt(const model::CameraModel& model, const Eigen::Vector2d& pixel, double level) const;
+  std::optional<double> SigmaAt(const model::CameraModel& model, const Eigen::Vector2d& pixel,
+                                double level) const;
 };
 
 // The predicted uncertainty over the frame: sqrt(trace / 2) of the pixel covariance at the centres
@@ -115,7 +116,9 @@ struct UncertaintyGrid {
   int step = 16, cols = 0, rows = 0;
   std::vector<double> sigma;
   double At(int col, int row) const { return sigma[static_cast<size_t>(row * cols + col)]; }
-  Eigen::Vector2d Pixel(int col, int row) const { return {(col + 0.5) * step - 0.5, (row + 0.5) * step - 0.5}; }
+  Eigen::Vector2d Pixel(int col, int row) const {
+    return {(col + 0.5) * step - 0.5, (row + 0.5) * step - 0.5};
+  }
 };
 
 // A used corner's residual at the final model: observed − P(u), px.
@@ -131,12 +134,12 @@ struct CameraCalibration {
   std::vector<CameraDegreeTrial> trials;  // empty with explicit degrees
   // Absent when the corners leave no degrees of freedom for σ̂.
   std::optional<ProjectionUncertainty> uncertainty;
-  UncertaintyGrid uncertainty_grid;  // empty without the uncertainty
+  UncertaintyGrid uncertainty_grid;              // empty without the uncertainty
   int degree = 0, radial = 0, level_degree = 0;  // the chosen P (its core is model.core)
   int terms = 0;                                 // its free terms per component, before the gauge
   int inverse_degree = 0;
-  std::vector<double> rms_history;        // after each alternation of the final fit
-  std::vector<std::string> notes;         // what was excluded and why, the initialisation's choice
+  std::vector<double> rms_history;  // after each alternation of the final fit
+  std::vector<std::string> notes;   // what was excluded and why, the initialisation's choice
   // With the cross-check: the joint Ceres solution as a camera model (its forward map and poses;
   // the inverse is the alternation's, a start for Newton on the joint forward map).
   std::optional<model::CameraModel> joint;
@@ -157,6 +160,7 @@ CameraCalibration CalibrateCamera(const detect::ManifestDetection& detections,
 // from a PnP on the unprojected rays, refined on the pixels by Ceres. Throws InputError for
 // fewer than 4 corners or when no start can be found.
 model::ViewPose FitPose(const model::CameraModel& model, const std::vector<Eigen::Vector3d>& board,
-                        const std::vector<Eigen::Vector2d>& pixel, const std::vector<double>& level);
+                        const std::vector<Eigen::Vector2d>& pixel,
+                        const std::vector<double>& level);
 
 }  // namespace orthocal::camera

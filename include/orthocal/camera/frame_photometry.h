@@ -24,8 +24,8 @@
 namespace orthocal::camera {
 
 struct FramePhotometryOptions {
-  int step = 16;              // px between samples in a flat
-  int max_samples = 60000;    // the step grows until the samples are at most this many
+  int step = 16;            // px between samples in a flat
+  int max_samples = 60000;  // the step grows until the samples are at most this many
   std::optional<int> pixel_degree, intensity_degree;  // nullopt: by cross-validation
 };
 
@@ -35,10 +35,9 @@ struct FramePhotometryOptions {
 // nullopt, with the reason in `why`, when neither flats nor white gaps of the model's views reach
 // two positive levels. Throws InputError for a flat that cannot be read or whose size differs
 // from the model's.
-std::optional<model::FramePhotometry> FitFramePhotometry(const detect::CaptureManifest& manifest,
-                                                         const model::CameraModel& model,
-                                                         const FramePhotometryOptions& options = {},
-                                                         std::string* why = nullptr,
-                                                         const detect::ManifestDetection* detections = nullptr);
+std::optional<model::FramePhotometry> FitFramePhotometry(
+    const detect::CaptureManifest& manifest, const model::CameraModel& model,
+    const FramePhotometryOptions& options = {}, std::string* why = nullptr,
+    const detect::ManifestDetection* detections = nullptr);
 
 }  // namespace orthocal::camera

@@ -55,14 +55,15 @@ struct CameraFit {
   std::string flags;  // the flags used, for reports
 };
 
-// How OpenCV is run. The defaults are those above; compare's multi-view protocol (docs/comparison.md)
-// runs CALIB_USE_LU, up to 1000 iterations, and starts the rational and thin-prism models from the
-// 5-coefficient fit.
+// How OpenCV is run. The defaults are those above; compare's multi-view protocol
+// (docs/comparison.md) runs CALIB_USE_LU, up to 1000 iterations, and starts the rational and
+// thin-prism models from the 5-coefficient fit.
 struct FitCameraOptions {
   int max_iterations = 100;
-  bool use_lu = false;             // CALIB_USE_LU (faster; the default SVD is more robust to rank loss)
-  bool start_from_brown5 = false;  // rational and thin prism: CALIB_USE_INTRINSIC_GUESS from opencv-5
-  bool fix_aspect_ratio = true;    // several views: CALIB_FIX_ASPECT_RATIO, as OpenCV's sample does
+  bool use_lu = false;  // CALIB_USE_LU (faster; the default SVD is more robust to rank loss)
+  bool start_from_brown5 =
+      false;                     // rational and thin prism: CALIB_USE_INTRINSIC_GUESS from opencv-5
+  bool fix_aspect_ratio = true;  // several views: CALIB_FIX_ASPECT_RATIO, as OpenCV's sample does
 };
 
 // Throws InputError when a view has fewer than 4 points or the solver fails (naming the model
@@ -71,12 +72,15 @@ CameraFit FitCamera(CameraModelKind model, const std::vector<View>& views, int w
                     const FitCameraOptions& options = {});
 
 // The pixels of board points (z = 0) seen in view `view` of the fit.
-std::vector<Eigen::Vector2d> Project(const CameraFit& fit, int view, const std::vector<Eigen::Vector2d>& board);
+std::vector<Eigen::Vector2d> Project(const CameraFit& fit, int view,
+                                     const std::vector<Eigen::Vector2d>& board);
 // The same under a pose of one's own (Rodrigues rotation, translation).
-std::vector<Eigen::Vector2d> ProjectWithPose(const CameraFit& fit, const std::array<double, 6>& pose,
+std::vector<Eigen::Vector2d> ProjectWithPose(const CameraFit& fit,
+                                             const std::array<double, 6>& pose,
                                              const std::vector<Eigen::Vector3d>& board);
 // The normalised pinhole coordinates (x/z, y/z) of pixels under the fit's intrinsics (OpenCV's
 // undistortPoints, or its fisheye form).
-std::vector<Eigen::Vector2d> Normalise(const CameraFit& fit, const std::vector<Eigen::Vector2d>& pixel);
+std::vector<Eigen::Vector2d> Normalise(const CameraFit& fit,
+                                       const std::vector<Eigen::Vector2d>& pixel);
 
 }  // namespace orthocal::camera

@@ -55,7 +55,8 @@ struct CompareOptions {
   int folds = 5;
   // orthocal's forward degrees in every fold (nullopt: auto per fold).
   std::optional<std::vector<int>> degrees;
-  // Multi-view sets: how orthocal calibrates in every fold (its degrees, core, … ; auto by default).
+  // Multi-view sets: how orthocal calibrates in every fold (its degrees, core, … ; auto by
+  // default).
   camera::CameraCalibrationOptions camera;
   double outlier_sigma = 6.0;  // orthocal-rejecting's
   // Geometry, photometry, or both.
@@ -96,8 +97,9 @@ struct Comparison {
 };
 
 // Throws InputError for --folds outside [2, tags], or detections without corners.
-Comparison Compare(const detect::CaptureManifest& manifest, const detect::ManifestDetection& detections,
-                   const CompareOptions& options = {}, const std::function<void(const std::string&)>& progress = {});
+Comparison Compare(const detect::CaptureManifest& manifest,
+                   const detect::ManifestDetection& detections, const CompareOptions& options = {},
+                   const std::function<void(const std::string&)>& progress = {});
 
 // {"format": "orthocal-comparison", "version": 1, …, "rows": [{method, kind, params, fit_rms,
 // heldout_rms, heldout_max, fit_ms, …}]}; failed methods have null figures and an "error".

@@ -29,6 +29,7 @@ struct ResponseCurve {
 // per image. Debevec runs with OpenCV's defaults (70 samples on a grid, λ = 10, not random);
 // Robertson with its defaults (30 iterations, threshold 0.01). Throws InputError for fewer than
 // two images, a non-positive time, or a failing solver.
-ResponseCurve FitResponse(ResponseMethod method, const std::vector<cv::Mat>& images, const std::vector<double>& times);
+ResponseCurve FitResponse(ResponseMethod method, const std::vector<cv::Mat>& images,
+                          const std::vector<double>& times);
 
 }  // namespace orthocal::classical

@@ -19,7 +19,8 @@ using Projection = std::function<std::optional<Eigen::Vector2d>(const Eigen::Vec
 // (Rodrigues rotation, translation), camera_from_board. `normalised` holds each corner's (x/z, y/z)
 // under the method (nullopt where it cannot say: those corners are left out of the start only).
 // Throws InputError for fewer than 4 corners with a start, or when PnP fails.
-std::array<double, 6> FitViewPose(const Projection& project, const std::vector<Eigen::Vector3d>& board,
+std::array<double, 6> FitViewPose(const Projection& project,
+                                  const std::vector<Eigen::Vector3d>& board,
                                   const std::vector<std::optional<Eigen::Vector2d>>& normalised,
                                   const std::vector<Eigen::Vector2d>& pixel);
 

@@ -18,13 +18,13 @@ int MonomialScratchSize(const ExponentSet& exponents);
 
 // e_i(t) into e[0..size) and ∂e_i/∂t_j into gradient[j·size + i]. `powers` is scratch of at least
 // 2·MonomialScratchSize(exponents) doubles.
-void EvaluateMonomialsWithGradient(const ExponentSet& exponents, const double* t, double* powers, double* e,
-                                   double* gradient);
+void EvaluateMonomialsWithGradient(const ExponentSet& exponents, const double* t, double* powers,
+                                   double* e, double* gradient);
 
 // ∂^α e_i(t) = Π_j i_j!/(i_j − α_j)! · t_j^(i_j − α_j) (0 where i_j < α_j), for one multi-index
 // α of derivative orders, into out[0..size). For constraints and checks, not hot paths.
-void EvaluateMonomialDerivative(const ExponentSet& exponents, const double* t, const MultiIndex& alpha,
-                                double* out);
+void EvaluateMonomialDerivative(const ExponentSet& exponents, const double* t,
+                                const MultiIndex& alpha, double* out);
 
 // e(t(x_n))ᵀ for every row x_n of `points` (original units): the n × size() monomial matrix.
 Eigen::MatrixXd MonomialMatrix(const ExponentSet& exponents, const AxisScaling& scaling,

@@ -65,10 +65,12 @@ class OrthonormalBasis {
   // `start` (optional) receives v at the points (n × size()) and `factor` the lower-triangular F
   // with u = F⁻¹ v, so that Σ_n u(x_n) z_nᵀ = F⁻¹ (Vᵀ Z) and U = V F⁻ᵀ. Throws InputError as
   // OnPoints does.
-  static OrthonormalBasis OnScatteredPoints(const ExponentSet& exponents, const Eigen::MatrixXd& points,
+  static OrthonormalBasis OnScatteredPoints(const ExponentSet& exponents,
+                                            const Eigen::MatrixXd& points,
                                             const AxisScaling& scaling,
                                             const std::vector<std::string>& axis_names = {},
-                                            Eigen::MatrixXd* start = nullptr, Eigen::MatrixXd* factor = nullptr);
+                                            Eigen::MatrixXd* start = nullptr,
+                                            Eigen::MatrixXd* factor = nullptr);
 
   // ∂^α u(x) for a multi-index α of derivative orders (in original units), into u[0..size()).
   Eigen::VectorXd EvaluateDerivative(const Eigen::VectorXd& x, const MultiIndex& alpha) const;

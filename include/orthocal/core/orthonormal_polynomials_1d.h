@@ -42,9 +42,9 @@ class OrthonormalPolynomials1D {
   const Eigen::MatrixXd& monomial_coefficients() const { return epsilon_; }
 
  private:
-  std::vector<double> a_;   // a_k, k = 0..degree (a_degree unused by Evaluate)
-  std::vector<double> b_;   // b_k, with b_0 = 0
-  std::vector<double> c_;   // c_k, the normalisers, with c_0 = 1 / v_0
+  std::vector<double> a_;  // a_k, k = 0..degree (a_degree unused by Evaluate)
+  std::vector<double> b_;  // b_k, with b_0 = 0
+  std::vector<double> c_;  // c_k, the normalisers, with c_0 = 1 / v_0
   Eigen::MatrixXd epsilon_;
 };
 

@@ -34,7 +34,7 @@ struct PointConstraint {
 };
 
 struct ScatteredFitOptions {
-  double q = 0;  // M(0) = qI, the prior's weight in observations
+  double q = 0;           // M(0) = qI, the prior's weight in observations
   Eigen::MatrixXd prior;  // ĉ(0), terms × components; empty: zero
   // Per output component (empty: none).
   std::vector<std::vector<PointConstraint>> constraints;
@@ -59,7 +59,8 @@ struct ScatteredFit {
 
 // Throws InputError for mismatched sizes, non-finite values, anything OnScatteredPoints
 // refuses, and constraints that are linearly dependent on these terms.
-ScatteredFit FitScattered(const ExponentSet& exponents, const Eigen::MatrixXd& x, const Eigen::MatrixXd& z,
-                          const AxisScaling& scaling, const ScatteredFitOptions& options = {});
+ScatteredFit FitScattered(const ExponentSet& exponents, const Eigen::MatrixXd& x,
+                          const Eigen::MatrixXd& z, const AxisScaling& scaling,
+                          const ScatteredFitOptions& options = {});
 
 }  // namespace orthocal

@@ -30,19 +30,20 @@
 namespace orthocal::correct {
 
 struct CameraUndistortOptions {
-  double alpha = 0;               // 0..1, as getOptimalNewCameraMatrix's
-  std::optional<double> level;    // the level of the geometry (default: the top level)
-  std::optional<cv::Size> size;   // the output's size (default: the model's)
-  double fill = 0;                // value of output pixels outside the source frame
-  bool fill_uncovered = false;    // also set pixels beyond the covered rays to `fill`
-  bool photometric = false;       // intensity → level (needs the model's photometry)
-  bool float_maps = false;        // keep the float maps too
-  bool coverage = true;           // compute covered() and the counts (off: the maps alone)
+  double alpha = 0;              // 0..1, as getOptimalNewCameraMatrix's
+  std::optional<double> level;   // the level of the geometry (default: the top level)
+  std::optional<cv::Size> size;  // the output's size (default: the model's)
+  double fill = 0;               // value of output pixels outside the source frame
+  bool fill_uncovered = false;   // also set pixels beyond the covered rays to `fill`
+  bool photometric = false;      // intensity → level (needs the model's photometry)
+  bool float_maps = false;       // keep the float maps too
+  bool coverage = true;          // compute covered() and the counts (off: the maps alone)
 };
 
 // The new camera matrix for `size` (see above). Throws InputError when too little of the border
 // unprojects to rays within 80° of the axis to bound a rectangle.
-Eigen::Matrix3d OptimalNewCameraMatrix(const model::CameraModel& model, double alpha, cv::Size size, double level);
+Eigen::Matrix3d OptimalNewCameraMatrix(const model::CameraModel& model, double alpha, cv::Size size,
+                                       double level);
 
 class CameraUndistorter {
  public:
@@ -60,8 +61,10 @@ class CameraUndistorter {
   // 255 where the source pixel is inside the frame and inside some used view's hull (empty
   // without the coverage option; the counts are then 0).
   const cv::Mat& covered() const { return covered_; }
-  int outside_frame() const { return outside_frame_; }  // output pixels whose source is off the frame
-  int uncovered() const { return uncovered_; }          // inside the frame, beyond the covered rays
+  int outside_frame() const {
+    return outside_frame_;
+  }                                             // output pixels whose source is off the frame
+  int uncovered() const { return uncovered_; }  // inside the frame, beyond the covered rays
 
   // Geometry only: the input's type. Photometric: CV_32F per channel, in level units. Throws
   // InputError for an image of the wrong size (or, photometric, bit depth).
@@ -75,13 +78,13 @@ class CameraUndistorter {
   cv::Size size_;
   cv::Mat map_x_, map_y_, in_frame_, covered_, fixed_xy_, fixed_frac_;
   int outside_frame_ = 0, uncovered_ = 0;
-  LevelMaps level_maps_;     // photometric
+  LevelMaps level_maps_;      // photometric
   cv::Mat photometric_mask_;  // the pixels the photometric pass evaluates
 };
 
 // The source pixel of every output pixel by per-pixel evaluation (no interpolation), for tests
 // and benchmarks of the node form. CV_32FC1 maps of `size`.
-void CameraModelMapsDirect(const model::CameraModel& model, const Eigen::Matrix3d& k, double level, cv::Size size,
-                           cv::Mat* map_x, cv::Mat* map_y);
+void CameraModelMapsDirect(const model::CameraModel& model, const Eigen::Matrix3d& k, double level,
+                           cv::Size size, cv::Mat* map_x, cv::Mat* map_y);
 
 }  // namespace orthocal::correct

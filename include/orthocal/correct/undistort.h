@@ -40,10 +40,10 @@ struct UndistortOptions {
   Geometry geometry = Geometry::kCamera;
   bool photometric = false;
   std::optional<double> level;  // the level the geometry is evaluated at (default: the top level)
-  double plane_scale = 0;       // px per board unit for kPlane (0: about the image's own resolution)
-  double margin = 0;            // fraction of the corners' box beyond it still treated as calibrated
-  double fill = 0;              // value of pixels outside the calibrated domain
-  bool float_maps = false;      // keep the float maps (map_x, map_y) of the camera geometry too
+  double plane_scale = 0;   // px per board unit for kPlane (0: about the image's own resolution)
+  double margin = 0;        // fraction of the corners' box beyond it still treated as calibrated
+  double fill = 0;          // value of pixels outside the calibrated domain
+  bool float_maps = false;  // keep the float maps (map_x, map_y) of the camera geometry too
 };
 
 // Photometric correction's per-pixel form: level = Σ_k coefficients[k] · t^k at each output
@@ -97,8 +97,8 @@ class Undistorter {
   cv::Mat map_x_, map_y_, inside_;
   cv::Mat fixed_xy_, fixed_frac_;  // remap's fixed-point form of the maps
   int outside_ = 0;
-  bool iterate_level_ = false;     // the geometry depends on the level: solve per pixel
-  LevelMaps level_maps_;           // photometric
+  bool iterate_level_ = false;  // the geometry depends on the level: solve per pixel
+  LevelMaps level_maps_;        // photometric
 };
 
 // Builds the camera-frame maps for `size` the straightforward way (per-pixel evaluation of the

@@ -37,10 +37,10 @@
 namespace orthocal::detect {
 
 struct DetectorOptions {
-  double quad_decimate = 1.0;  // libapriltag's; 1 keeps small tags
-  bool refine = true;          // subpixel refinement and the corner check (stages 4 and 5)
-  bool second_pass = true;     // recovery of missing tags (stage 3)
-  int max_code_mismatches = 8; // cells of a predicted tag allowed to disagree with its code
+  double quad_decimate = 1.0;   // libapriltag's; 1 keeps small tags
+  bool refine = true;           // subpixel refinement and the corner check (stages 4 and 5)
+  bool second_pass = true;      // recovery of missing tags (stage 3)
+  int max_code_mismatches = 8;  // cells of a predicted tag allowed to disagree with its code
 };
 
 struct DetectedCorner {
@@ -51,7 +51,8 @@ struct DetectedCorner {
   double pixel_x = 0, pixel_y = 0;  // OpenCV convention
   bool refined = false;
   std::optional<double> intensity;  // DN, where sampled
-  std::optional<double> dark_intensity;  // DN in the dark frame (a flat at level 0), where there is one
+  std::optional<double>
+      dark_intensity;  // DN in the dark frame (a flat at level 0), where there is one
 };
 
 struct TagRejection {
@@ -96,7 +97,8 @@ class BoardDetector {
   ImageDetection Detect(const cv::Mat& image) const;
 
   // libapriltag alone on an 8-bit image, with its own options.
-  std::vector<RawTag> DetectRaw(const cv::Mat& gray8, double quad_decimate, bool refine_edges) const;
+  std::vector<RawTag> DetectRaw(const cv::Mat& gray8, double quad_decimate,
+                                bool refine_edges) const;
 
   const target::BoardGeometry& board() const { return board_; }
 
@@ -109,6 +111,7 @@ class BoardDetector {
 
 // The intensity at a pixel of a flat: the median of the 5 × 5 pixels around it, leaving out
 // saturated and clipped pixels (at 0 or full scale); nullopt when more than half are.
-std::optional<double> SampleFlat(const cv::Mat& flat, double pixel_x, double pixel_y, int* excluded);
+std::optional<double> SampleFlat(const cv::Mat& flat, double pixel_x, double pixel_y,
+                                 int* excluded);
 
 }  // namespace orthocal::detect

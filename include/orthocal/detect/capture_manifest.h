@@ -1,9 +1,10 @@
 #pragma once
-// The capture manifest (design.md, contract):
+// The capture manifest (docs/formats.md, "Capture manifest", contract):
 //
 //   { "target": "target.json",
 //     "captures": [ {"image": "l025/0001.png", "level": 0.25}, … ],
-//     "flats":    [ {"image": "flat_025.png", "level": 0.25}, {"image": "dark.png", "level": 0.0} ] }
+//     "flats":    [ {"image": "flat_025.png", "level": 0.25}, {"image": "dark.png", "level": 0.0} ]
+//     }
 //
 // Paths are relative to the manifest's folder; `target` is a file or an inline spec. `level` may
 // be omitted when every capture omits it (a single-level set); it is then 1.

@@ -27,12 +27,12 @@ struct WhiteSample {
 struct CaptureDetection {
   std::string image;  // as named in the manifest
   double level = 1.0;
-  std::string pose;   // the manifest's pose id ("" without poses)
+  std::string pose;  // the manifest's pose id ("" without poses)
   int width = 0, height = 0, bit_depth = 8;
   ImageDetection detection;
   std::vector<int> missing_tags;
   std::string intensity_source;  // "flat", "white_gaps" or "none"
-  int intensity_excluded = 0;     // saturated or clipped pixels left out
+  int intensity_excluded = 0;    // saturated or clipped pixels left out
   std::vector<WhiteSample> white_samples;
   // The median of the capture's own white-gap samples (DN), with or without flats: what the
   // level check of calibrate compares (calib/capture_screening.h). None for chessboards.
@@ -52,8 +52,10 @@ constexpr int kMinCaptureSide = 32;
 
 // Reads and detects every capture. Throws InputError naming the image for a missing or corrupt
 // file, a capture smaller than kMinCaptureSide, captures of different sizes or bit depths, or a
-// flat or dark frame whose size or bit depth differs from its capture. `progress(done, total)` may be empty.
-ManifestDetection DetectManifest(const CaptureManifest& manifest, const DetectorOptions& options = {},
+// flat or dark frame whose size or bit depth differs from its capture. `progress(done, total)` may
+// be empty.
+ManifestDetection DetectManifest(const CaptureManifest& manifest,
+                                 const DetectorOptions& options = {},
                                  const std::function<void(int, int)>& progress = {});
 
 // The contract JSON (docs/formats.md): {"images": [{image, level, tags_detected, tags_rejected,

@@ -3,7 +3,8 @@
 // flats and dark frames, their levels and their poses, each decision said in words so that the
 // user can check it before calibrating.
 //
-//  * Files: the images (png, jpg, jpeg, tif, tiff, bmp, pgm, ppm, pnm) in and below the folders given, and
+//  * Files: the images (png, jpg, jpeg, tif, tiff, bmp, pgm, ppm, pnm) in and below the folders
+//  given, and
 //    the files given, sorted by name. A name matching the dark pattern is a dark frame (a flat at
 //    level 0); one matching the flat pattern is a flat; the rest are captures. Patterns are shell
 //    globs on the file name (default *dark*, *flat*).
@@ -50,6 +51,7 @@ struct InitResult {
 // unknown mode, a regex that does not parse, levels the pattern or EXIF cannot give every file,
 // or a target spec that cannot be read.
 InitResult InitManifest(const std::vector<std::string>& inputs, const std::string& manifest_path,
-                        const InitOptions& options, const std::function<void(int, int)>& progress = {});
+                        const InitOptions& options,
+                        const std::function<void(int, int)>& progress = {});
 
 }  // namespace orthocal::detect

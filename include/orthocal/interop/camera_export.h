@@ -19,8 +19,8 @@
 // The maps are orthocal's projection itself, sampled at every pixel: the only export that is exact
 // (up to float32 and the undistorter's interpolation between nodes, also reported).
 //
-//   interop::ClassicalFit f = interop::FitClassical(model, interop::ClassicalModel::kBrown5, level);
-//   std::string yml = interop::OpenCvYaml(f);
+//   interop::ClassicalFit f = interop::FitClassical(model, interop::ClassicalModel::kBrown5,
+//   level); std::string yml = interop::OpenCvYaml(f);
 
 #include <optional>
 #include <string>
@@ -56,13 +56,14 @@ struct ClassicalFit {
   // (angle-axis, radians). A camera frame is a gauge: orthocal fixes its own by the principal
   // point and the pixel rows (model/camera_model.h), a pinhole K by its optical axis, and where the
   // lens's distortion centre is not orthocal's axis the two differ by a small rotation. The fit
-  // finds it; intrinsics are used in their own frame, and poses of orthocal's frame are rotated by it.
+  // finds it; intrinsics are used in their own frame, and poses of orthocal's frame are rotated by
+  // it.
   Eigen::Vector3d rotation = Eigen::Vector3d::Zero();
   Eigen::Matrix3d RotationMatrix() const;
   // Over the evaluation grid of the covered frame: |classical(ray) − pixel|, px.
   int points = 0;
   double rms = 0, max = 0;
-  int unrepresentable = 0;  // covered grid pixels whose ray is at or past 90° (not in rms/max)
+  int unrepresentable = 0;      // covered grid pixels whose ray is at or past 90° (not in rms/max)
   double covered_fraction = 0;  // of the frame, by the grid
 };
 
@@ -91,7 +92,8 @@ ClassicalFit FitClassical(const model::CameraModel& model, ClassicalModel kind, 
 
 // The pixel of a point of orthocal's camera frame under the fit (rotated into the fit's own frame);
 // nullopt behind the camera.
-std::optional<Eigen::Vector2d> ProjectClassical(const ClassicalFit& fit, const Eigen::Vector3d& point);
+std::optional<Eigen::Vector2d> ProjectClassical(const ClassicalFit& fit,
+                                                const Eigen::Vector3d& point);
 
 // The texts of the classical formats (docs/formats.md). `source` (the calib.json path) is noted
 // in each.

@@ -20,7 +20,9 @@ inline constexpr const char* kStandardOutput = "-";
 // standard output and sends its own messages to standard error when an output is "-".
 void SetStandardOutput(int fd);
 // How to name an output in messages: "standard output" for "-", else the path.
-inline std::string Shown(const std::string& path) { return path == kStandardOutput ? "standard output" : path; }
+inline std::string Shown(const std::string& path) {
+  return path == kStandardOutput ? "standard output" : path;
+}
 
 // Writes `contents` to `path` (creating missing parent folders), or, inside an OutputBatch, stages
 // it for the batch's Commit. Throws InputError naming the path when it cannot be written, and when

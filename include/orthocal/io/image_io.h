@@ -33,8 +33,8 @@ struct ImageHeader {
 ImageHeader ReadImageHeader(const unsigned char* bytes, size_t size, const std::string& path);
 
 // Throws InputError naming the file when it is missing, not a regular file, beyond the limits
-// above (by its header, before decoding), not a decodable image, or of a depth other than 8 or 16 bits. The decoders' own messages
-// are kept off stderr.
+// above (by its header, before decoding), not a decodable image, or of a depth other than 8 or 16
+// bits. The decoders' own messages are kept off stderr.
 cv::Mat ReadGrayImage(const std::string& path);
 // The same checks, keeping the channels: gray, or colour as BGR (alpha dropped).
 cv::Mat ReadImage(const std::string& path);

@@ -56,7 +56,8 @@ Eigen::Vector2d CoreFromPoint(CoreProjection core, const Eigen::Vector3d& p,
 Eigen::Vector3d CoreRay(CoreProjection core, const Eigen::Vector2d& u);
 
 // The stereographic core: u = 2 (x, y) / (|p| + z), ray (u1, u2, 1 − |u|²/4) / (1 + |u|²/4).
-Eigen::Vector2d Stereographic(const Eigen::Vector3d& p, Eigen::Matrix<double, 2, 3>* jacobian = nullptr);
+Eigen::Vector2d Stereographic(const Eigen::Vector3d& p,
+                              Eigen::Matrix<double, 2, 3>* jacobian = nullptr);
 Eigen::Vector3d StereographicRay(const Eigen::Vector2d& u);
 
 // p_camera = R(rotation) · p_board + translation (camera_from_board); rotation is an
@@ -65,30 +66,32 @@ struct ViewPose {
   Eigen::Vector3d rotation = Eigen::Vector3d::Zero();
   Eigen::Vector3d translation = Eigen::Vector3d::Zero();
   Eigen::Matrix3d RotationMatrix() const;
-  Eigen::Vector3d Apply(const Eigen::Vector3d& board) const { return RotationMatrix() * board + translation; }
+  Eigen::Vector3d Apply(const Eigen::Vector3d& board) const {
+    return RotationMatrix() * board + translation;
+  }
 };
 
 struct CameraView {
   std::string id;                   // the pose id of the manifest (or corners file)
   std::vector<std::string> images;  // its captures
   ViewPose camera_from_board;
-  int corners = 0;       // corner observations used in the fit
-  double rms = 0;        // their residual RMS, px (for an excluded view: at the final model)
+  int corners = 0;  // corner observations used in the fit
+  double rms = 0;   // their residual RMS, px (for an excluded view: at the final model)
   bool excluded = false;
-  std::string note;      // why it was excluded
+  std::string note;                   // why it was excluded
   std::vector<Eigen::Vector2d> hull;  // the convex hull of its corners, px, counter-clockwise
 };
 
 struct CameraSummary {
-  std::string initialisation;   // the OpenCV model the poses started from
-  double initial_rms = 0;       // its RMS, px
-  int iterations = 0;           // alternations of poses given P and P given the poses
-  double rms = 0;               // all used corners, px (Euclidean)
+  std::string initialisation;         // the OpenCV model the poses started from
+  double initial_rms = 0;             // its RMS, px
+  int iterations = 0;                 // alternations of poses given P and P given the poses
+  double rms = 0;                     // all used corners, px (Euclidean)
   std::optional<double> noise_sigma;  // per component, px
-  double view_cv_rms = 0;       // cross-validation by view: held-out views, px
-  int corners = 0;              // distinct (view, tag, corner) points used
-  int observations = 0;         // corner observations used
-  double coverage = 0;          // fraction of the frame's pixels inside some view's hull
+  double view_cv_rms = 0;             // cross-validation by view: held-out views, px
+  int corners = 0;                    // distinct (view, tag, corner) points used
+  int observations = 0;               // corner observations used
+  double coverage = 0;                // fraction of the frame's pixels inside some view's hull
   // Q alone, and Q + Newton, over a grid of the covered frame: |P(Q(pixel)) − pixel|, px.
   double round_trip_rms = 0, round_trip_max = 0, newton_max = 0;
   // The joint Ceres refinement against the alternation, over the covered frame, px.
@@ -96,7 +99,8 @@ struct CameraSummary {
   // The predicted projection uncertainty (camera/camera_calibration.h), px per component: at the
   // frame's centre, the worst of its four corners (24 px in from each), and the median and the
   // largest over the covered frame.
-  std::optional<double> uncertainty_center, uncertainty_corners, uncertainty_covered_median, uncertainty_covered_max;
+  std::optional<double> uncertainty_center, uncertainty_corners, uncertainty_covered_median,
+      uncertainty_covered_max;
 };
 
 // The camera's photometry over the whole frame, from the flats of every view (or the white gaps
@@ -109,8 +113,8 @@ struct CameraSummary {
 //  * `intensity` over (pixel_x, pixel_y, level) is fitted to the same samples; it is the start of
 //    Newton on `level`, which Intensity() refines to the exact inverse.
 struct FramePhotometry {
-  ModelComponent level;      // inputs pixel_x, pixel_y, intensity (DN)
-  ModelComponent intensity;  // inputs pixel_x, pixel_y, level
+  ModelComponent level;                         // inputs pixel_x, pixel_y, intensity (DN)
+  ModelComponent intensity;                     // inputs pixel_x, pixel_y, level
   double intensity_min = 0, intensity_max = 0;  // DN, of the samples
   double level_min = 0, level_max = 0;
   int samples = 0, flats = 0;
@@ -139,7 +143,7 @@ struct CameraModel {
   std::vector<ModelComponent> forward;  // pixel_x, pixel_y over (u1, u2, level)
   std::vector<ModelComponent> inverse;  // u1, u2 over (pixel_x, pixel_y, level)
   std::vector<CameraView> views;
-  std::vector<Outlier> outliers;        // corners excluded (component "pixel")
+  std::vector<Outlier> outliers;  // corners excluded (component "pixel")
   CameraSummary summary;
   std::optional<FramePhotometry> photometry;  // with flats at two levels or more
 
@@ -152,7 +156,8 @@ struct CameraModel {
   // The level the geometry is evaluated at by default: the top level.
   double DefaultLevel() const { return levels.empty() ? 1.0 : levels.back(); }
   // P(u, level), and ∂pixel/∂u when asked.
-  Eigen::Vector2d Forward(const Eigen::Vector2d& u, double level, Eigen::Matrix2d* jacobian = nullptr) const;
+  Eigen::Vector2d Forward(const Eigen::Vector2d& u, double level,
+                          Eigen::Matrix2d* jacobian = nullptr) const;
   // Q(pixel, level): the inverse polynomial alone.
   Eigen::Vector2d InverseApprox(const Eigen::Vector2d& pixel, double level) const;
   // The pixel of a camera-frame point; nullopt for p = 0 or beyond the core's largest angle.

@@ -70,8 +70,8 @@ struct PlaneModel {
   double q = 0;
   int cycles = 0, corner_points = 0, observations = 0;
   bool complete = false;
-  std::vector<ModelComponent> forward;  // pixel_x, pixel_y[, intensity]
-  std::vector<ModelComponent> inverse;  // board_x, board_y[, level]
+  std::vector<ModelComponent> forward;      // pixel_x, pixel_y[, intensity]
+  std::vector<ModelComponent> inverse;      // board_x, board_y[, level]
   std::vector<std::string> inverse_inputs;  // pixel_x, pixel_y[, intensity]
   Eigen::Matrix3d board_to_pixel = Eigen::Matrix3d::Identity();
   // The calibrated domain: the corners' board box and level range, and the range of the
@@ -84,8 +84,12 @@ struct PlaneModel {
 
   bool has_intensity() const { return forward.size() > 2; }
   bool has_level_inverse() const { return inverse.size() > 2; }
-  const ModelComponent* FindForward(const std::string& name) const { return FindByName(forward, name); }
-  const ModelComponent* FindInverse(const std::string& name) const { return FindByName(inverse, name); }
+  const ModelComponent* FindForward(const std::string& name) const {
+    return FindByName(forward, name);
+  }
+  const ModelComponent* FindInverse(const std::string& name) const {
+    return FindByName(inverse, name);
+  }
   // (pixel_x, pixel_y, intensity) at (board_x, board_y, level); intensity 0 without one.
   Eigen::Vector3d Forward(const Eigen::Vector3d& x) const;
   // (board_x, board_y, level) at (pixel_x, pixel_y, intensity); level NaN without a level

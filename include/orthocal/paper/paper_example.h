@@ -32,9 +32,9 @@ struct TrialErrors {
   double orthonormal_coefficient_max = 0.0;  // max |ĉ − c| in the orthonormal basis (4)
   double coordinate_max = 0.0;               // max |x̂1,2 − x1,2| after correction with (20)
   double coordinate_rms = 0.0;
-  double brightness_max = 0.0;               // max |x̂3 − x3|
+  double brightness_max = 0.0;  // max |x̂3 − x3|
   double brightness_rms = 0.0;
-  double inverse_gamma_16_1 = 0.0;           // γ̄16,1 of the basis built on the estimated ŷ(n)
+  double inverse_gamma_16_1 = 0.0;  // γ̄16,1 of the basis built on the estimated ŷ(n)
 };
 
 // One noise realisation (or none when sigma = 0), drawn from `seed`.

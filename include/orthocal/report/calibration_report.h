@@ -23,6 +23,7 @@ void SetCommandLine(const std::string& command_line);
 // Writes into `dir` (created if missing), every file through a temporary file and a rename, with
 // the calibration's verdict (calib::PlaneVerdict). Returns the path of index.html.
 std::string WriteCalibrationReport(const std::string& dir, const calib::Calibration& calibration,
-                                   const detect::ManifestDetection& detections, const calib::Verdict& verdict);
+                                   const detect::ManifestDetection& detections,
+                                   const calib::Verdict& verdict);
 
 }  // namespace orthocal::report

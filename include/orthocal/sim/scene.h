@@ -57,8 +57,8 @@ struct Scene {
   PoseGenerator generator;  // as parsed (views holds what it drew)
 
   std::vector<double> levels = {0.25, 0.5, 1.0};  // relative radiance of the target's white
-  int repeats = 1;                                  // captures per level
-  double black_reflectance = 0.05;                  // of the black ink, relative to white
+  int repeats = 1;                                // captures per level
+  double black_reflectance = 0.05;                // of the black ink, relative to white
 
   // Vignetting V = 1 + v2·ρ² + v4·ρ⁴ + v6·ρ⁶ (clamped to >= 0), ρ = distance from the centre over
   // the half-diagonal of the image. The centre defaults to the image centre.

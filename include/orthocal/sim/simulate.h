@@ -29,8 +29,8 @@ namespace orthocal::sim {
 // The board's mean reflectance over each pixel (1 white, black_reflectance black; 0 where the
 // pixel sees past the board plane or the lens model), as CV_64F; `flat` renders a uniform white
 // field instead of the target.
-cv::Mat RenderReflectance(const CameraTruth& truth, const target::BoardGeometry& board, double level,
-                          bool flat);
+cv::Mat RenderReflectance(const CameraTruth& truth, const target::BoardGeometry& board,
+                          double level, bool flat);
 // Steps 2–6 on a reflectance image at `level`: the 8- or 16-bit image.
 cv::Mat ExposeImage(const CameraTruth& truth, const cv::Mat& reflectance, double level,
                     std::uint64_t noise_seed);

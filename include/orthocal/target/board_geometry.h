@@ -1,5 +1,5 @@
 #pragma once
-// The geometry of an aprilgrid target in its board frame (design.md, Kalibr convention):
+// The geometry of an aprilgrid target in its board frame (docs/targets.md, Kalibr convention):
 //
 //  * tag id = first_id + row·cols + col;
 //  * tag (row, col) has corner 0 at (col, row)·(1 + spacing)·size;

@@ -1,5 +1,6 @@
 #pragma once
-// The target spec (design.md, contract): what grid of AprilTags is on the board.
+// The target spec (docs/formats.md, "Target spec", contract): what grid of AprilTags is on the
+// board.
 //
 //   { "type": "aprilgrid", "family": "tag36h11", "rows": 6, "cols": 6,
 //     "tag_size": 0.088, "tag_spacing": 0.3, "border_bits": 2, "corner_squares": true,
@@ -39,7 +40,7 @@ struct TargetSpec {
   bool corner_squares = true;
   int first_id = 0;
   std::string units = "m";
-  double square = 0.0;  // chessboard only: the side of one square
+  double square = 0.0;          // chessboard only: the side of one square
   std::string detector = "sb";  // chessboard only: "sb" or "classic"
 
   bool is_chessboard() const { return type == "chessboard"; }
