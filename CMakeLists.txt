@@ -67,6 +67,8 @@ function(orthocal_add_module name)
   target_include_directories(orthocal_${name} PUBLIC
     $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
     $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+  # Private headers shared between modules (crosscheck/solver_options.h) as "module/header.h".
+  target_include_directories(orthocal_${name} PRIVATE ${PROJECT_SOURCE_DIR}/src)
   target_link_libraries(orthocal_${name} PUBLIC ${ARG_PUBLIC} PRIVATE ${ARG_PRIVATE}
     $<BUILD_INTERFACE:orthocal_warnings>)
   install(TARGETS orthocal_${name} EXPORT orthocalTargets
@@ -89,6 +91,7 @@ orthocal_add_module(core
     src/core/text_file.cc
     src/core/scattered_fit.cc
     src/core/json_input.cc
+    src/core/robust_statistics.cc
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json)
 
 # The calibration models and calib.json: what evaluating a calibration needs, and nothing of the
@@ -141,14 +144,27 @@ orthocal_add_module(detect
 target_include_directories(orthocal_detect SYSTEM PRIVATE ${APRILTAG_INCLUDE_DIR})
 
 orthocal_add_module(calib
-  SOURCES src/calib/observations.cc src/calib/capture_screening.cc src/calib/lattice_assembly.cc src/calib/calibration.cc src/calib/calibration_file.cc src/calib/quality_verdict.cc
+  SOURCES src/calib/observations.cc src/calib/capture_screening.cc src/calib/lattice_assembly.cc
+    src/calib/plane_component.cc src/calib/calibration.cc src/calib/calibration_file.cc
+    src/calib/quality_verdict.cc
   PUBLIC orthocal::core orthocal::detect orthocal::model
   PRIVATE nlohmann_json::nlohmann_json)
 
 # Camera calibration from many views: the camera model estimated with the orthonormal estimator,
 # the poses by Ceres, started from OpenCV.
 orthocal_add_module(camera
-  SOURCES src/camera/camera_calibration.cc src/camera/lens_residuals.cc src/camera/opencv_initialisation.cc
+  SOURCES
+    src/camera/camera_calibration.cc
+    src/camera/lens_problem.cc
+    src/camera/lens_residuals.cc
+    src/camera/camera_start.cc
+    src/camera/opencv_initialisation.cc
+    src/camera/alternation.cc
+    src/camera/shape_search.cc
+    src/camera/lens_outliers.cc
+    src/camera/lens_inverse.cc
+    src/camera/lens_uncertainty.cc
+    src/camera/joint_crosscheck.cc
     src/camera/opencv_camera.cc
     src/camera/frame_photometry.cc
   PUBLIC orthocal::model orthocal::detect
@@ -209,6 +225,9 @@ add_executable(orthocal
 target_link_libraries(orthocal PRIVATE orthocal::classical orthocal::paper orthocal::target orthocal::calib orthocal::camera orthocal::report orthocal::correct orthocal::interop opencv_imgproc CLI11::CLI11 nlohmann_json::nlohmann_json
   orthocal_warnings)
 set_target_properties(orthocal PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+# What tools/demo runs, and so all it builds: the CLI, and the Python module (below).
+add_custom_target(demo)
+add_dependencies(demo orthocal)
 install(TARGETS orthocal RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 # Package config, so that other projects can find_package(orthocal) and link orthocal::<module>.
@@ -237,6 +256,7 @@ if(ORTHOCAL_PYTHON)
     set_target_properties(orthocal_python PROPERTIES OUTPUT_NAME orthocal
       LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/python)
     target_link_libraries(orthocal_python PRIVATE orthocal::model orthocal::correct orthocal_warnings)
+    add_dependencies(demo orthocal_python)
   else()
     message(STATUS "orthocal: pybind11 not found (apt install pybind11-dev python3-dev); no Python module")
     set(ORTHOCAL_PYTHON OFF)

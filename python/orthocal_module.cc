@@ -23,6 +23,7 @@
 #include <pybind11/stl.h>
 
 #include "orthocal/core/error.h"
+#include "orthocal/core/parallel_for.h"
 #include "orthocal/correct/camera_undistort.h"
 #include "orthocal/correct/undistort.h"
 #include "orthocal/model/calibration_file.h"
@@ -35,19 +36,8 @@ namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 using Doubles = py::array_t<double, py::array::c_style | py::array::forcecast>;
 
-// Runs body(begin, end) over [0, n) on up to two threads (the machines orthocal targets have two
-// cores; more would not pay for tens of thousands of points).
-template <class Body>
-void ParallelFor(size_t n, const Body& body) {
-  if (n < 20000) {
-    body(size_t{0}, n);
-    return;
-  }
-  const size_t half = n / 2;
-  std::thread other([&] { body(half, n); });
-  body(size_t{0}, half);
-  other.join();
-}
+// Below this many points one thread does the work: a second would not pay for itself.
+constexpr size_t kMinPointsToSplit = 20000;
 
 // Rows of an N×k array (a single point of k values is one row).
 size_t Rows(const Doubles& a, const std::vector<int>& widths, const char* what) {
@@ -75,7 +65,7 @@ Doubles MapRows(const Doubles& in, size_t n, int in_width, int out_width, const 
   const double* i = in.data();
   double* o = out.mutable_data();
   py::gil_scoped_release release;
-  ParallelFor(n, [&](size_t begin, size_t end) {
+  ParallelForRange(n, kMinPointsToSplit, [&](size_t begin, size_t end) {
     for (size_t k = begin; k < end; ++k) f(i + in_width * k, o + out_width * k);
   });
   return out;
@@ -280,6 +270,7 @@ PYBIND11_MODULE(orthocal, m) {
   using orthocal::python::Calibration;
   m.doc() = "orthocal: a calibration (calib.json) evaluated on numpy arrays. See docs/python.md.";
   py::register_exception<orthocal::InputError>(m, "InputError", PyExc_ValueError);
+  py::register_exception<orthocal::NumericalFailure>(m, "NumericalFailure", PyExc_RuntimeError);
   py::class_<Calibration>(m, "Calibration")
       .def(py::init<const std::string&>(), py::arg("path"))
       .def_property_readonly("kind", &Calibration::kind,

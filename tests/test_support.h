@@ -12,12 +12,12 @@
 
 namespace orthocal::testing {
 
-// The message of the InputError that f throws, or "(no error)".
+// The message of the error (InputError or NumericalFailure) that f throws, or "(no error)".
 template <typename F>
 std::string ErrorOf(F&& f) {
   try {
     f();
-  } catch (const InputError& e) {
+  } catch (const Error& e) {  // InputError or NumericalFailure
     return e.what();
   }
   return "(no error)";

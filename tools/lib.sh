@@ -42,20 +42,23 @@ orthocal_install_deps() {
 }
 
 # orthocal_build <build-dir> [extra cmake args...]
+# Builds everything, or only the ninja targets in ORTHOCAL_BUILD_TARGETS (an array) when set:
+# tools/demo builds `demo` (the CLI and the Python module), tools/test the rest too.
 orthocal_build() {
   local dir="$1"
   shift
   local jobs
   jobs="$(nproc 2>/dev/null || echo 2)"
+  local targets=("${ORTHOCAL_BUILD_TARGETS[@]+"${ORTHOCAL_BUILD_TARGETS[@]}"}")
   if [ ! -f "$dir/build.ninja" ]; then
     cmake -S "$ORTHOCAL_ROOT" -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=Release \
       -DORTHOCAL_WERROR=ON "$@" >/dev/null
   fi
   # ninja re-runs cmake by itself when a CMakeLists.txt changed.
-  if ! ninja -C "$dir" -n 2>/dev/null | grep -q '^ninja: no work to do'; then
+  if ! ninja -C "$dir" -n "${targets[@]}" 2>/dev/null | grep -q '^ninja: no work to do'; then
     echo "orthocal: building in ${dir#"$ORTHOCAL_ROOT"/}/ (a first build takes a few minutes)" >&2
   fi
-  if ! ninja -C "$dir" -j "$jobs" >"$dir/ninja.log" 2>&1; then
+  if ! ninja -C "$dir" -j "$jobs" "${targets[@]}" >"$dir/ninja.log" 2>&1; then
     cat "$dir/ninja.log" >&2
     return 1
   fi

@@ -3,13 +3,18 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
+#include <optional>
 #include <set>
+#include <string>
+#include <utility>
 #include <vector>
 
 #include <opencv2/core.hpp>
 
-#include "orthocal/calib/calibration.h"
 #include "orthocal/core/error.h"
+#include "orthocal/core/model_selection.h"
+#include "orthocal/core/robust_statistics.h"
 #include "orthocal/core/scattered_fit.h"
 #include "orthocal/detect/board_detector.h"
 #include "orthocal/io/image_io.h"
@@ -55,7 +60,7 @@ Fit FitSamples(const std::vector<Sample>& samples, const std::vector<bool>& use,
   ScatteredFitOptions options;
   options.input_names = {"pixel_x", "pixel_y", forward ? "level" : "intensity"};
   options.output_names = {forward ? "intensity" : "level"};
-  const ScatteredFit fit = FitScattered(calib::ComponentExponents({d, d, k}, d), x, z,
+  const ScatteredFit fit = FitScattered(ExponentSet::TensorWithPlaneTotal({d, d, k}, d), x, z,
                                         AxisScaling::FromPoints(x), options);
   Fit out;
   model::ModelComponent& c = out.component;
@@ -97,52 +102,46 @@ double RelativeError(const model::ModelComponent& c, const std::vector<Sample>& 
   return std::sqrt(sum / std::max(1, n));
 }
 
-}  // namespace
-
-std::optional<model::FramePhotometry> FitFramePhotometry(
-    const detect::CaptureManifest& manifest, const model::CameraModel& m,
-    const FramePhotometryOptions& options, std::string* why,
-    const detect::ManifestDetection* detections) {
-  auto fail = [&](const std::string& reason) {
-    if (why) *why = reason;
-    return std::nullopt;
-  };
-  // The flats of the used views, at positive levels; for a view without any, the white gaps of
-  // its captures.
-  struct Flat {
-    int view;
-    const detect::ManifestImage* image;
-  };
+// The flats of the used views at positive levels and, for a view without any, the white gaps of
+// its captures; with the levels they are at.
+struct Flat {
+  int view;
+  const detect::ManifestImage* image;
+};
+struct Sources {
   std::vector<Flat> flats;
   std::vector<Sample> white;
   std::set<double> levels;
+};
+
+Sources FindSources(const detect::CaptureManifest& manifest, const model::CameraModel& m,
+                    const detect::ManifestDetection* detections) {
+  Sources out;
   for (size_t v = 0; v < m.views.size(); ++v) {
     const model::CameraView& view = m.views[v];
     if (view.excluded || view.hull.size() < 3) continue;
-    const size_t before = flats.size();
+    const size_t before = out.flats.size();
     for (const detect::ManifestImage& f : manifest.flats) {
       if (f.pose == view.id && f.level > 0) {
-        flats.push_back({static_cast<int>(v), &f});
-        levels.insert(f.level);
+        out.flats.push_back({static_cast<int>(v), &f});
+        out.levels.insert(f.level);
       }
     }
-    if (flats.size() > before || !detections) continue;
+    if (out.flats.size() > before || !detections) continue;
     for (const detect::CaptureDetection& c : detections->captures) {
       if (c.pose != view.id || !(c.level > 0) || c.white_samples.empty()) continue;
       for (const detect::WhiteSample& w : c.white_samples)
-        white.push_back({static_cast<int>(v), w.pixel_x, w.pixel_y, w.intensity, c.level});
-      levels.insert(c.level);
+        out.white.push_back({static_cast<int>(v), w.pixel_x, w.pixel_y, w.intensity, c.level});
+      out.levels.insert(c.level);
     }
   }
-  if (flats.empty() && white.empty()) {
-    return fail(
-        "no flats tied to the views (a flat needs the \"pose\" of its view) and no white gaps "
-        "sampled");
-  }
-  if (levels.size() < 2)
-    return fail(
-        "flats or white gaps at one level only; the level inverse needs two levels or more");
-  // The samples' step: as fine as `step`, coarse enough for `max_samples`.
+  return out;
+}
+
+// The samples' step: as fine as options.step, coarse enough for options.max_samples over the
+// flats' hulls.
+double SampleStep(const std::vector<Flat>& flats, const model::CameraModel& m,
+                  const FramePhotometryOptions& options) {
   double area = 0;
   for (const Flat& f : flats) {
     const auto& h = m.views[static_cast<size_t>(f.view)].hull;
@@ -154,6 +153,13 @@ std::optional<model::FramePhotometry> FitFramePhotometry(
   }
   double step = options.step;
   while (std::abs(area) / (step * step) > options.max_samples) step *= 1.25;
+  return step;
+}
+
+// Every flat sampled on a grid `step` px apart within its view's hull (shrunk by 3 %), the flats
+// in parallel. Throws InputError for a flat that cannot be read or has another size.
+std::vector<Sample> SampleFlats(const std::vector<Flat>& flats, const model::CameraModel& m,
+                                double step) {
   std::vector<std::vector<Sample>> per_flat(flats.size());
   std::vector<std::string> errors(flats.size());
   cv::parallel_for_(cv::Range(0, static_cast<int>(flats.size())), [&](const cv::Range& range) {
@@ -183,6 +189,7 @@ std::optional<model::FramePhotometry> FitFramePhotometry(
           }
         }
       } catch (const InputError& e) {
+        // the image cannot be read: reported below, after the other threads
         errors[static_cast<size_t>(i)] = e.what();
       }
     }
@@ -192,44 +199,56 @@ std::optional<model::FramePhotometry> FitFramePhotometry(
   }
   std::vector<Sample> samples;
   for (const auto& s : per_flat) samples.insert(samples.end(), s.begin(), s.end());
-  samples.insert(samples.end(), white.begin(), white.end());
-  if (samples.size() < 200)
-    return fail("too few unsaturated samples (" + std::to_string(samples.size()) + ")");
-  // Gross outliers first (a white-gap sample that caught some ink, a flat pixel at the board's
-  // edge): relative residuals beyond 6 robust sigmas of a mid-degree fit, twice.
-  int excluded = 0;
-  for (int round = 0; round < 2; ++round) {
-    const std::vector<bool> every(samples.size(), true);
-    const int k0 = std::max(1, std::min(2, static_cast<int>(levels.size()) - 2));
+  return samples;
+}
+
+// Gross outliers first (a white-gap sample that caught some ink, a flat pixel at the board's
+// edge): relative residuals beyond 6 robust sigmas of a mid-degree fit, in two rounds; a round
+// that would drop half the samples is taken back. Returns how many were excluded.
+int ExcludeGrossOutliers(std::vector<Sample>* samples, int level_count) {
+  auto mark = [&](std::vector<Sample>* s) {
+    const std::vector<bool> every(s->size(), true);
+    const int k0 = std::max(1, std::min(2, level_count - 2));
     Fit probe;
     try {
-      probe = FitSamples(samples, every, 4, k0, false);
-    } catch (const InputError&) {
-      break;
+      probe = FitSamples(*s, every, 4, k0, false);
+    } catch (const NumericalFailure&) {
+      return 0;  // too few samples for the probe: none can be judged
     }
-    std::vector<double> relative(samples.size()), absolute;
+    std::vector<double> relative(s->size());
     std::vector<double> scratch(static_cast<size_t>(probe.component.map.scratch_size()));
-    for (size_t i = 0; i < samples.size(); ++i) {
-      const double x[3] = {samples[i].x, samples[i].y, samples[i].intensity};
+    for (size_t i = 0; i < s->size(); ++i) {
+      const double x[3] = {(*s)[i].x, (*s)[i].y, (*s)[i].intensity};
       double level = 0;
       probe.component.map.Evaluate(x, &level, scratch.data());
-      relative[i] = (level - samples[i].level) / samples[i].level;
-      absolute.push_back(std::abs(relative[i]));
+      relative[i] = (level - (*s)[i].level) / (*s)[i].level;
     }
-    std::nth_element(absolute.begin(), absolute.begin() + absolute.size() / 2, absolute.end());
-    const double sigma = 1.4826 * absolute[absolute.size() / 2];
+    const double sigma = MadSigma(relative);
     std::vector<Sample> kept;
-    for (size_t i = 0; i < samples.size(); ++i) {
-      if (std::abs(relative[i]) <= 6 * sigma) kept.push_back(samples[i]);
+    for (size_t i = 0; i < s->size(); ++i) {
+      if (std::abs(relative[i]) <= 6 * sigma) kept.push_back((*s)[i]);
     }
-    if (kept.size() == samples.size() || kept.size() < samples.size() / 2) break;
-    excluded += static_cast<int>(samples.size() - kept.size());
-    samples = std::move(kept);
-  }
-  // Two folds by view: even views against odd ones.
-  std::vector<bool> all(samples.size(), true), even(samples.size()), odd(samples.size());
+    const int found = static_cast<int>(s->size() - kept.size());
+    *s = std::move(kept);
+    return found;
+  };
+  auto keep = [&](int, const std::vector<Sample>& before) {
+    return !(samples->size() < before.size() / 2);
+  };
+  auto refit = [](std::vector<Sample>*, int) { return true; };  // the next round fits again
+  return RunOutlierRounds(samples, 2, mark, keep, refit).excluded;
+}
+
+// The degrees in pixel (d) and in intensity (k) of the level polynomial by two folds over views
+// (even views against odd ones), chosen by StepwiseChoice with kPhotometryDegreeMargin
+// (model_selection.h); the lowest held-out error goes to *best_error. nullopt when no degrees
+// can be fitted.
+std::optional<std::pair<int, int>> ChooseDegrees(const std::vector<Sample>& samples,
+                                                 int level_count,
+                                                 const FramePhotometryOptions& options,
+                                                 double* best_error) {
+  std::vector<bool> even(samples.size()), odd(samples.size());
   for (size_t i = 0; i < samples.size(); ++i) even[i] = samples[i].view % 2 == 0, odd[i] = !even[i];
-  const int level_count = static_cast<int>(levels.size());
   std::vector<int> ds =
       options.pixel_degree ? std::vector<int>{*options.pixel_degree} : std::vector<int>{2, 4, 6, 8};
   // At a fixed pixel the samples sit at the captured levels only: a degree in intensity of
@@ -240,32 +259,66 @@ std::optional<model::FramePhotometry> FitFramePhotometry(
     ks = {*options.intensity_degree};
   else
     for (int k = 1; k <= std::max(1, std::min(3, level_count - 2)); ++k) ks.push_back(k);
-  double best = std::numeric_limits<double>::infinity(), best_terms = 0;
-  int best_d = ds.front(), best_k = ks.front();
+  auto terms_of = [](const std::pair<int, int>& dk) {
+    return (dk.first + 1) * (dk.first + 2) / 2 * (dk.second + 1);
+  };
+  std::vector<std::pair<std::pair<int, int>, double>> scores;  // in order of d, then k
   for (int d : ds) {
     for (int k : ks) {
-      const double terms = (d + 1) * (d + 2) / 2.0 * (k + 1);
-      if (terms * 4 > samples.size()) continue;
-      double cv = 0;
+      if (terms_of({d, k}) * 4 > static_cast<int>(samples.size())) continue;
       try {
         const Fit a = FitSamples(samples, even, d, k, false),
                   b = FitSamples(samples, odd, d, k, false);
-        cv = std::hypot(RelativeError(a.component, samples, odd),
-                        RelativeError(b.component, samples, even)) /
-             std::sqrt(2.0);
-      } catch (const InputError&) {
+        scores.push_back({{d, k},
+                          std::hypot(RelativeError(a.component, samples, odd),
+                                     RelativeError(b.component, samples, even)) /
+                              std::sqrt(2.0)});
+      } catch (const NumericalFailure&) {
         continue;  // a fold cannot support these degrees
-      }
-      // The fewest terms within 2 % of the best error.
-      if (cv < best * 0.98 || (cv < best * 1.02 && terms < best_terms)) {
-        if (cv < best) best = cv;
-        best_d = d, best_k = k, best_terms = terms;
       }
     }
   }
-  if (!std::isfinite(best))
+  if (scores.empty()) return std::nullopt;
+  const auto [choice, error] = StepwiseChoice(scores, kPhotometryDegreeMargin, terms_of);
+  if (!std::isfinite(error)) return std::nullopt;
+  *best_error = error;
+  return choice;
+}
+
+}  // namespace
+
+std::optional<model::FramePhotometry> FitFramePhotometry(
+    const detect::CaptureManifest& manifest, const model::CameraModel& m,
+    const FramePhotometryOptions& options, std::string* why,
+    const detect::ManifestDetection* detections) {
+  auto fail = [&](const std::string& reason) {
+    if (why) *why = reason;
+    return std::nullopt;
+  };
+  const Sources sources = FindSources(manifest, m, detections);
+  const std::vector<Flat>& flats = sources.flats;
+  const std::vector<Sample>& white = sources.white;
+  if (flats.empty() && white.empty()) {
+    return fail(
+        "no flats tied to the views (a flat needs the \"pose\" of its view) and no white gaps "
+        "sampled");
+  }
+  if (sources.levels.size() < 2)
+    return fail(
+        "flats or white gaps at one level only; the level inverse needs two levels or more");
+  std::vector<Sample> samples = SampleFlats(flats, m, SampleStep(flats, m, options));
+  samples.insert(samples.end(), white.begin(), white.end());
+  if (samples.size() < 200)
+    return fail("too few unsaturated samples (" + std::to_string(samples.size()) + ")");
+  const int level_count = static_cast<int>(sources.levels.size());
+  const int excluded = ExcludeGrossOutliers(&samples, level_count);
+  double best = 0;
+  const auto degrees = ChooseDegrees(samples, level_count, options, &best);
+  if (!degrees)
     return fail("the flat samples cannot support a level polynomial of the lowest degrees");
+  const auto [best_d, best_k] = *degrees;
   model::FramePhotometry out;
+  const std::vector<bool> all(samples.size(), true);
   const Fit level = FitSamples(samples, all, best_d, best_k, false);
   out.level = level.component;
   out.level.loo_rms = best;

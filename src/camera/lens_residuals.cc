@@ -7,6 +7,7 @@
 #include <ceres/ceres.h>
 #include <ceres/rotation.h>
 
+#include "crosscheck/solver_options.h"
 #include "orthocal/core/monomials.h"
 
 namespace orthocal::camera {
@@ -139,6 +140,8 @@ class AffineSubspace final : public ceres::Manifold {
   Eigen::MatrixXd null_;
 };
 
+}  // namespace
+
 void PoseArray(const model::ViewPose& p, double* out) {
   for (int k = 0; k < 3; ++k) {
     out[k] = p.rotation[k];
@@ -152,8 +155,6 @@ model::ViewPose PoseOf(const double* in) {
   p.translation = Eigen::Vector3d(in[3], in[4], in[5]);
   return p;
 }
-
-}  // namespace
 
 int Lens::scratch_size() const {
   return 2 * MonomialScratchSize(*exponents) + 4 * exponents->size() + 3;
@@ -225,14 +226,7 @@ model::ViewPose SolvePose(const Lens& lens, const ViewCorners& view, const model
   problem_options.cost_function_ownership = ceres::TAKE_OWNERSHIP;
   ceres::Problem problem(problem_options);
   problem.AddResidualBlock(new ViewCost(lens, view), nullptr, pose);
-  ceres::Solver::Options options;
-  options.linear_solver_type = ceres::DENSE_QR;
-  options.max_num_iterations = 100;
-  options.function_tolerance = 1e-16;
-  options.gradient_tolerance = 1e-16;
-  options.parameter_tolerance = 1e-14;
-  options.num_threads = 1;
-  options.logging_type = ceres::SILENT;
+  const ceres::Solver::Options options = QuietSolverOptions(ceres::DENSE_QR, 100, 1e-16, 1e-14);
   ceres::Solver::Summary summary;
   ceres::Solve(options, &problem, &summary);
   return PoseOf(pose);
@@ -247,41 +241,35 @@ JointRefinement RefineJointly(model::CoreProjection core, const PolynomialMap& s
   const int m = start_lens.exponents().size();
   std::vector<double> poses(6 * views.size());
   for (size_t v = 0; v < views.size(); ++v) PoseArray(start_poses[v], &poses[6 * v]);
-  Eigen::VectorXd ax = start_lens.coefficients().col(0), ay = start_lens.coefficients().col(1);
+  // P's two components in one buffer, pixel_x's first: Ceres orders the parameter blocks of an
+  // elimination group by their addresses, so two separate allocations would make the solve's
+  // order of operations, and its last bits, depend on where the heap put them.
+  Eigen::MatrixXd coefficients = start_lens.coefficients();  // terms × 2, column-major
+  double* ax = coefficients.col(0).data();
+  double* ay = coefficients.col(1).data();
   ceres::Problem::Options problem_options;
   problem_options.cost_function_ownership = ceres::TAKE_OWNERSHIP;
   problem_options.manifold_ownership = ceres::TAKE_OWNERSHIP;
   ceres::Problem problem(problem_options);
   for (size_t v = 0; v < views.size(); ++v) {
-    problem.AddResidualBlock(new JointCost(core, start_lens, views[v]), nullptr, &poses[6 * v],
-                             ax.data(), ay.data());
+    problem.AddResidualBlock(new JointCost(core, start_lens, views[v]), nullptr, &poses[6 * v], ax,
+                             ay);
   }
-  problem.SetManifold(
-      ax.data(),
-      new AffineSubspace(constraint_rows.size() > 0 ? constraint_rows[0] : Eigen::MatrixXd(0, m)));
-  problem.SetManifold(
-      ay.data(),
-      new AffineSubspace(constraint_rows.size() > 1 ? constraint_rows[1] : Eigen::MatrixXd(0, m)));
+  problem.SetManifold(ax, new AffineSubspace(constraint_rows.size() > 0 ? constraint_rows[0]
+                                                                        : Eigen::MatrixXd(0, m)));
+  problem.SetManifold(ay, new AffineSubspace(constraint_rows.size() > 1 ? constraint_rows[1]
+                                                                        : Eigen::MatrixXd(0, m)));
   auto* ordering = new ceres::ParameterBlockOrdering;
   for (size_t v = 0; v < views.size(); ++v) ordering->AddElementToGroup(&poses[6 * v], 0);
-  ordering->AddElementToGroup(ax.data(), 1);
-  ordering->AddElementToGroup(ay.data(), 1);
-  ceres::Solver::Options options;
-  options.linear_solver_type = ceres::DENSE_SCHUR;
+  ordering->AddElementToGroup(ax, 1);
+  ordering->AddElementToGroup(ay, 1);
+  ceres::Solver::Options options = QuietSolverOptions(ceres::DENSE_SCHUR, 500, 1e-16, 1e-14);
   options.linear_solver_ordering.reset(ordering);
-  options.max_num_iterations = 500;
-  options.function_tolerance = 1e-16;
-  options.gradient_tolerance = 1e-16;
-  options.parameter_tolerance = 1e-14;
-  options.num_threads = 1;  // byte-identical results: no thread-order-dependent sums
-  options.logging_type = ceres::SILENT;
   ceres::Solver::Summary summary;
   ceres::Solve(options, &problem, &summary);
   JointRefinement out;
   for (size_t v = 0; v < views.size(); ++v) out.poses.push_back(PoseOf(&poses[6 * v]));
-  out.coefficients.resize(m, 2);
-  out.coefficients.col(0) = ax;
-  out.coefficients.col(1) = ay;
+  out.coefficients = coefficients;
   out.iterations = static_cast<int>(summary.iterations.size());
   out.converged = summary.termination_type == ceres::CONVERGENCE;
   return out;

@@ -41,6 +41,10 @@ struct Lens {
                 double* scratch) const;
 };
 
+// A pose as the 6 parameters the solvers use, (angle-axis, translation), and back.
+void PoseArray(const model::ViewPose& p, double* out);
+model::ViewPose PoseOf(const double* in);
+
 // r_i = P(core(R b_i + t), L_i) − z_i, two rows per corner, for pose = (angle-axis, translation);
 // with `jacobian` (2N × 6, row-major) ∂r/∂pose; with `monomials` (N × m, row-major) e(t(u_i)).
 void ViewResiduals(const Lens& lens, const ViewCorners& view, const double* pose, double* residuals,

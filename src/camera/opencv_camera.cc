@@ -183,7 +183,7 @@ CameraFit FitCamera(CameraModelKind model, const std::vector<View>& views, int w
       fit.params = (single ? 1 : 3) + coefficients;
     }
   } catch (const cv::Exception& e) {
-    throw InputError(name + ": OpenCV's solver failed (" + e.err + ")");
+    throw NumericalFailure(name + ": OpenCV's solver failed (" + e.err + ")");
   }
   fit.fx = k(0, 0), fit.fy = k(1, 1), fit.cx = k(0, 2), fit.cy = k(1, 2);
   for (size_t i = 0; i < rvecs.size(); ++i) {
@@ -193,7 +193,7 @@ CameraFit FitCamera(CameraModelKind model, const std::vector<View>& views, int w
   fit.params += 6 * static_cast<int>(views.size());
   bool finite = std::isfinite(fit.rms) && std::isfinite(fit.fx) && std::isfinite(fit.fy);
   for (double v : fit.dist) finite = finite && std::isfinite(v);
-  if (!finite) throw InputError(name + ": OpenCV's solver returned non-finite parameters");
+  if (!finite) throw NumericalFailure(name + ": OpenCV's solver returned non-finite parameters");
   return fit;
 }
 

@@ -80,7 +80,7 @@ OpenCvStart Fit(CameraModelKind model, const std::vector<View>& views, int width
   o.fix_aspect_ratio = false;
   try {
     return StartOf(FitCamera(model, views, width, height, o));
-  } catch (const InputError&) {
+  } catch (const NumericalFailure&) {
     if (model != CameraModelKind::kRational8) throw;
     return StartOf(FitCamera(CameraModelKind::kBrown5, views, width, height, o));
   }
@@ -111,7 +111,7 @@ OpenCvStart StartFromOpenCv(const std::vector<ViewCorners>& views, int width, in
       if (Usable(start)) return start;
       *error = (fisheye ? "cv::fisheye::calibrate" : "cv::calibrateCamera") +
                std::string(" returned unusable parameters");
-    } catch (const InputError& e) {
+    } catch (const Error& e) {
       *error = e.what();
     }
     return std::nullopt;

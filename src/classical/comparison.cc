@@ -16,6 +16,7 @@
 #include "orthocal/camera/opencv_camera.h"
 #include "orthocal/classical/response_curve.h"
 #include "orthocal/core/error.h"
+#include "orthocal/core/robust_statistics.h"
 #include "orthocal/crosscheck/ceres_polynomial_fit.h"
 #include "orthocal/io/image_io.h"
 #include "scoring.h"
@@ -126,12 +127,11 @@ std::set<const Obs*> OutsideHull(const std::vector<const Obs*>& train,
   return out;
 }
 
+// The Cauchy loss's scale: MAD σ of the residuals, 1 without any, never 0.
 double RobustSigma(const Eigen::VectorXd& residuals) {
-  std::vector<double> a(residuals.data(), residuals.data() + residuals.size());
-  for (double& v : a) v = std::abs(v);
-  if (a.empty()) return 1.0;
-  std::nth_element(a.begin(), a.begin() + static_cast<long>(a.size() / 2), a.end());
-  const double s = 1.4826 * a[a.size() / 2];
+  if (residuals.size() == 0) return 1.0;
+  const double s =
+      MadSigma(std::vector<double>(residuals.data(), residuals.data() + residuals.size()));
   return s > 0 ? s : 1e-6;
 }
 
@@ -219,7 +219,7 @@ void CompareGeometry(const detect::ManifestDetection& detections, const CompareO
             }
           }
           if (!rejecting) plain = std::move(cal);
-        } catch (const InputError& e) {
+        } catch (const Error& e) {  // the method failed on this fold: a row, not the end
           a.Fail(e.what());
         }
       }
@@ -260,7 +260,7 @@ void CompareGeometry(const detect::ManifestDetection& detections, const CompareO
             a.row.note = "orthocal's exponents and scaling";
             if (robust) a.row.note += ", Cauchy loss scale " + scales + " px";
           }
-        } catch (const InputError& e) {
+        } catch (const Error& e) {  // the method failed on this fold: a row, not the end
           a.Fail(e.what());
         }
       }
@@ -316,7 +316,7 @@ void CompareGeometry(const detect::ManifestDetection& detections, const CompareO
           a.row.note = fit.flags + "; OpenCV's RMS " + Fixed(fit.rms, 4) + " px over " +
                        std::to_string(usable.size()) + " view(s)";
         }
-      } catch (const InputError& e) {
+      } catch (const Error& e) {  // the method failed on this fold: a row, not the end
         a.Fail(e.what());
       }
     }
@@ -454,7 +454,7 @@ void ComparePhotometry(const detect::CaptureManifest& manifest,
             ", level inverse " + calib::DegreesLabel(level->degrees, level->board_total) +
             (cal.dark_used ? ", dark frame used" : "") + " (fit_ms: the whole calibration)";
       }
-    } catch (const InputError& e) {
+    } catch (const Error& e) {  // the method failed on this fold: a row, not the end
       orthocal.Fail(e.what());
     }
 
@@ -475,7 +475,7 @@ void ComparePhotometry(const detect::CaptureManifest& manifest,
         const auto t1 = Clock::now();
         curves[m] = FitResponse(m, images, times);
         curve_ms[m] = MsSince(t1);
-      } catch (const InputError& e) {
+      } catch (const Error& e) {  // the method failed on this fold: a row, not the end
         a.Fail(e.what());
       }
     }

@@ -9,6 +9,7 @@
 
 #include "orthocal/camera/opencv_camera.h"
 #include "orthocal/classical/comparison.h"
+#include "orthocal/core/fixed_text.h"
 
 namespace orthocal::classical {
 
@@ -27,13 +28,6 @@ using Clock = std::chrono::steady_clock;
 
 inline double MsSince(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-}
-
-// v with `digits` decimals.
-inline std::string Fixed(double v, int digits) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.*f", digits, v);
-  return buf;
 }
 
 // Errors of one method, pooled.

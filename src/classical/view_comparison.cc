@@ -288,7 +288,7 @@ void CompareViews(const detect::ManifestDetection& detections, const CompareOpti
         for (int v : held_views) ScoreView(method, HeldOut(obs, v), &a.held);
       }
       (void)ms;
-    } catch (const InputError& e) {
+    } catch (const Error& e) {  // the method failed on this fold: a row, not the end
       acc["orthocal"].Fail(e.what());
       acc["ceres-joint"].Fail(e.what());
     }
@@ -332,7 +332,7 @@ void CompareViews(const detect::ManifestDetection& detections, const CompareOpti
         }
         const Method method = OfOpenCv(fit);
         for (int v : held_views) ScoreView(method, HeldOut(obs, v), &a.held);
-      } catch (const InputError& e) {
+      } catch (const Error& e) {  // the method failed on this fold: a row, not the end
         a.Fail(e.what());
       }
     }

@@ -228,4 +228,16 @@ std::string ExponentSet::TermName(int t, const std::vector<std::string>& axis_na
   return name.empty() ? "1" : name;
 }
 
+ExponentSet ExponentSet::TensorWithPlaneTotal(const std::vector<int>& max_degrees,
+                                              int board_total) {
+  if (board_total < 0) return Tensor(max_degrees);
+  const ExponentSet tensor = Tensor(max_degrees);
+  std::vector<MultiIndex> terms;
+  for (int i = 0; i < tensor.size(); ++i) {
+    MultiIndex e = tensor.term(i);
+    if (e[0] + e[1] <= board_total) terms.push_back(std::move(e));
+  }
+  return DownwardClosed(static_cast<int>(max_degrees.size()), terms);
+}
+
 }  // namespace orthocal

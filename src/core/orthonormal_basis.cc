@@ -34,10 +34,10 @@ void CheckDegreesAgainstValues(const ExponentSet& exponents,
     const int degree = exponents.max_degrees()[j];
     const int distinct = static_cast<int>(axis_values[j].size());
     if (degree >= distinct) {
-      throw InputError("degree " + std::to_string(degree) + " along axis " +
-                       AxisName(axis_names, j) + " needs at least " + std::to_string(degree + 1) +
-                       " distinct values, " + holder + " " + std::to_string(distinct) +
-                       "; lower the degree or add values along that axis");
+      throw NumericalFailure(
+          "degree " + std::to_string(degree) + " along axis " + AxisName(axis_names, j) +
+          " needs at least " + std::to_string(degree + 1) + " distinct values, " + holder + " " +
+          std::to_string(distinct) + "; lower the degree or add values along that axis");
     }
   }
 }
@@ -152,9 +152,9 @@ OrthonormalBasis OrthonormalBasis::OnPoints(const ExponentSet& exponents,
   CheckDegreesAgainstValues(exponents, lattice.axis_values, axis_names, "the points have");
   const Eigen::Index distinct = lattice.nodes.rows();
   if (distinct < m) {
-    throw InputError(std::to_string(m) + " polynomial terms need at least " + std::to_string(m) +
-                     " distinct points, got " + std::to_string(distinct) +
-                     "; lower the degrees or add points");
+    throw NumericalFailure(std::to_string(m) + " polynomial terms need at least " +
+                           std::to_string(m) + " distinct points, got " + std::to_string(distinct) +
+                           "; lower the degrees or add points");
   }
   Eigen::VectorXd node_weight = Eigen::VectorXd::Zero(distinct);
   for (Eigen::Index n = 0; n < points.rows(); ++n) {
@@ -198,7 +198,7 @@ OrthonormalBasis OrthonormalBasis::OnPoints(const ExponentSet& exponents,
       for (int i = 0; i < m; ++i) {
         const double column_norm = a.col(i).norm();
         if (!(std::abs(r(i, i)) > kSingularPivot * column_norm)) {
-          throw InputError(
+          throw NumericalFailure(
               "term " + exponents.TermName(i, axis_names) +
               " is linearly dependent on the lower terms on these " + std::to_string(distinct) +
               " distinct points, so the point set is singular for this exponent set; " +
@@ -248,8 +248,9 @@ OrthonormalBasis OrthonormalBasis::OnScatteredPoints(
   if (n == 0) throw InputError("orthonormal basis: no points");
   CheckFinitePoints(points, axis_names);
   if (n < m) {
-    throw InputError(std::to_string(m) + " polynomial terms need at least " + std::to_string(m) +
-                     " points, got " + std::to_string(n) + "; lower the degrees or add points");
+    throw NumericalFailure(std::to_string(m) + " polynomial terms need at least " +
+                           std::to_string(m) + " points, got " + std::to_string(n) +
+                           "; lower the degrees or add points");
   }
   // 1. (17) on the marginals: 1-D polynomials orthonormal on each axis's n coordinates.
   std::vector<OrthonormalPolynomials1D> marginals;
@@ -311,11 +312,11 @@ OrthonormalBasis OrthonormalBasis::OnScatteredPoints(
       const Eigen::MatrixXd r = qr.matrixQR().topRows(m).triangularView<Eigen::Upper>();
       for (int i = 0; i < m; ++i) {
         if (!(std::abs(r(i, i)) > kSingularPivot * std::sqrt(g(i, i)))) {
-          throw InputError("term " + exponents.TermName(i, axis_names) +
-                           " is linearly dependent on the lower terms on these " +
-                           std::to_string(n) +
-                           " points, so the point set is singular for this exponent set; " +
-                           "lower the degrees or add points that vary along every axis");
+          throw NumericalFailure("term " + exponents.TermName(i, axis_names) +
+                                 " is linearly dependent on the lower terms on these " +
+                                 std::to_string(n) +
+                                 " points, so the point set is singular for this exponent set; " +
+                                 "lower the degrees or add points that vary along every axis");
         }
       }
       f = r.transpose();
@@ -329,9 +330,9 @@ OrthonormalBasis OrthonormalBasis::OnScatteredPoints(
     f.transpose().triangularView<Eigen::Upper>().solveInPlace<Eigen::OnTheRight>(u1);
     const Eigen::LLT<Eigen::MatrixXd> llt2(gram_of(u1));
     if (llt2.info() != Eigen::Success) {
-      throw InputError("the point set is too close to singular for this exponent set (" +
-                       std::to_string(m) + " terms on " + std::to_string(n) +
-                       " points); lower the degrees or add points");
+      throw NumericalFailure("the point set is too close to singular for this exponent set (" +
+                             std::to_string(m) + " terms on " + std::to_string(n) +
+                             " points); lower the degrees or add points");
     }
     f = (f.triangularView<Eigen::Lower>() * Eigen::MatrixXd(llt2.matrixL())).eval();
   }

@@ -33,9 +33,9 @@ PolynomialFit PolynomialFit::Fit(const ExponentSet& exponents, const Eigen::Matr
   }
   if (z.cols() < 1) throw InputError("fit: the measurements have no components");
   if (x.rows() < exponents.size()) {
-    throw InputError(std::to_string(exponents.size()) + " polynomial terms need at least " +
-                     std::to_string(exponents.size()) + " points, got " + std::to_string(x.rows()) +
-                     "; lower the degrees or add points");
+    throw NumericalFailure(std::to_string(exponents.size()) + " polynomial terms need at least " +
+                           std::to_string(exponents.size()) + " points, got " +
+                           std::to_string(x.rows()) + "; lower the degrees or add points");
   }
   for (Eigen::Index n = 0; n < x.rows(); ++n) {
     for (Eigen::Index j = 0; j < x.cols(); ++j) {

@@ -77,7 +77,7 @@ ScatteredFit FitScattered(const ExponentSet& exponents, const Eigen::MatrixXd& x
     }
     const Eigen::LLT<Eigen::MatrixXd> aat(a * a.transpose());
     if (aat.info() != Eigen::Success || aat.rcond() < 1e-14) {
-      throw InputError(
+      throw NumericalFailure(
           "fit: the constraints on " +
           (k < static_cast<int>(options.output_names.size()) ? options.output_names[k]
                                                              : "a component") +
@@ -97,6 +97,21 @@ ScatteredFit FitScattered(const ExponentSet& exponents, const Eigen::MatrixXd& x
     f.transpose().triangularView<Eigen::Upper>().solveInPlace<Eigen::OnTheRight>(fit.values);
   }
   return fit;
+}
+
+Eigen::MatrixXd StudentisedResiduals(const ScatteredFit& fit) {
+  const double denominator = fit.q + static_cast<double>(fit.residuals.rows());
+  Eigen::MatrixXd student(fit.residuals.rows(), fit.residuals.cols());
+  for (Eigen::Index c = 0; c < fit.residuals.cols(); ++c) {
+    const Eigen::MatrixXd& a = fit.constraint_rows[static_cast<size_t>(c)];
+    const Eigen::MatrixXd ua = fit.values * a.transpose();
+    const Eigen::MatrixXd w = (a * a.transpose()).ldlt().solve(ua.transpose());
+    for (Eigen::Index i = 0; i < student.rows(); ++i) {
+      const double h = (fit.values.row(i).squaredNorm() - ua.row(i).dot(w.col(i))) / denominator;
+      student(i, c) = h < 1 - 1e-12 ? fit.residuals(i, c) / std::sqrt(1 - h) : 0.0;
+    }
+  }
+  return student;
 }
 
 }  // namespace orthocal

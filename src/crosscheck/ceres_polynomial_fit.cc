@@ -6,6 +6,7 @@
 
 #include <ceres/ceres.h>
 
+#include "crosscheck/solver_options.h"
 #include "orthocal/core/error.h"
 #include "orthocal/core/monomials.h"
 
@@ -123,17 +124,11 @@ CeresFitResult FitWithCeres(const OrthonormalBasis& basis, const Eigen::MatrixXd
           options.prior.size() ? Eigen::VectorXd(options.prior.col(c)) : Eigen::VectorXd::Zero(m);
       problem.AddResidualBlock(new PriorResidual(root_q * g, root_q * c0), nullptr, a);
     }
-    ceres::Solver::Options solver;
-    solver.linear_solver_type = ceres::DENSE_QR;
-    solver.max_num_iterations = options.max_iterations;
-    solver.function_tolerance = 1e-16;
-    solver.gradient_tolerance = 1e-16;
-    solver.parameter_tolerance = 1e-16;
+    ceres::Solver::Options solver =
+        QuietSolverOptions(ceres::DENSE_QR, options.max_iterations, 1e-16, 1e-16);
     // The problem is linear (or nearly, with a robust loss): start with almost no damping.
     solver.initial_trust_region_radius = 1e16;
     solver.max_trust_region_radius = 1e32;
-    solver.num_threads = 1;
-    solver.logging_type = ceres::SILENT;
     ceres::Solver::Summary summary;
     ceres::Solve(solver, &problem, &summary);
     result.iterations += static_cast<int>(summary.iterations.size());

@@ -7,6 +7,7 @@
 #include "corner_refinement.h"
 #include "neighbour_check.h"
 #include "orthocal/core/error.h"
+#include "orthocal/core/robust_statistics.h"
 #include "tag_recovery.h"
 #include "tag_search.h"
 
@@ -126,12 +127,7 @@ std::optional<double> SampleFlat(const cv::Mat& flat, double pixel_x, double pix
   }
   if (excluded) *excluded += clipped;
   if (total == 0 || 2 * static_cast<int>(values.size()) <= total) return std::nullopt;
-  std::nth_element(values.begin(), values.begin() + values.size() / 2, values.end());
-  double median = values[values.size() / 2];
-  if (values.size() % 2 == 0) {
-    median = 0.5 * (median + *std::max_element(values.begin(), values.begin() + values.size() / 2));
-  }
-  return median;
+  return Median(values);
 }
 
 }  // namespace orthocal::detect

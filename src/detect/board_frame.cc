@@ -6,6 +6,8 @@
 #include <Eigen/QR>
 #include <opencv2/calib3d.hpp>
 
+#include "orthocal/core/robust_statistics.h"
+
 namespace orthocal::detect::internal {
 
 Eigen::Vector2d Apply(const cv::Matx33d& h, double x, double y) {
@@ -52,9 +54,8 @@ std::optional<LocalMap> LocalMap::Fit(const std::vector<cv::Point2d>& board,
       break;
     }
     const Eigen::VectorXd r = (a * map.coef_ - b).rowwise().norm();
-    std::vector<double> sorted(r.data(), r.data() + r.size());
-    std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
-    const double limit = std::max(0.2, 4.0 * sorted[sorted.size() / 2]);
+    const double limit =
+        std::max(0.2, 4.0 * UpperMedian(std::vector<double>(r.data(), r.data() + r.size())));
     std::vector<int> keep;
     for (size_t i = 0; i < use.size(); ++i) {
       if (r[i] <= limit) keep.push_back(use[i]);

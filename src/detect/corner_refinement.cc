@@ -5,6 +5,7 @@
 
 #include <Eigen/Dense>
 
+#include "orthocal/core/robust_statistics.h"
 #include "orthocal/target/tag_family.h"
 
 namespace orthocal::detect::internal {
@@ -318,9 +319,7 @@ std::optional<Eigen::Vector2d> CornerRefiner::Refine(const FoundTag& t, const cv
         r[i] = std::abs((points[i] - start).dot(curve.normal) - offset[i] - edge -
                         polarity[i] * probit[i] / fit.beta);
       }
-      std::vector<double> sorted = r;
-      std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
-      const double limit = std::max(0.1, 3.0 * 1.4826 * sorted[sorted.size() / 2]);
+      const double limit = std::max(0.1, 3.0 * kMadToSigma * UpperMedian(r));
       std::vector<int> keep;
       bool kept_positive = false, kept_negative = false;
       for (size_t i = 0; i < rows.size(); ++i) {
@@ -409,14 +408,11 @@ CornerFlags RefineAllCorners(const BoardFrame& frame, const CornerRefiner& refin
       t.corners = next;
       if (!deltas.empty()) {
         all_deltas.insert(all_deltas.end(), deltas.begin(), deltas.end());
-        std::nth_element(deltas.begin(), deltas.begin() + deltas.size() / 2, deltas.end());
-        tag_delta[id] = deltas[deltas.size() / 2];
+        tag_delta[id] = UpperMedian(deltas);
       }
     }
     if (!all_deltas.empty()) {
-      std::nth_element(all_deltas.begin(), all_deltas.begin() + all_deltas.size() / 2,
-                       all_deltas.end());
-      image_delta = all_deltas[all_deltas.size() / 2];
+      image_delta = UpperMedian(all_deltas);
     }
   }
   return refined;

@@ -12,6 +12,7 @@
 #include <opencv2/core.hpp>
 
 #include "orthocal/core/error.h"
+#include "orthocal/core/robust_statistics.h"
 #include "orthocal/detect/chessboard_detector.h"
 #include "orthocal/io/image_io.h"
 
@@ -164,11 +165,7 @@ ManifestDetection DetectManifest(const CaptureManifest& manifest, const Detector
                       : SampleWhiteGaps(image, *board, c.detection, &ignored);
               std::vector<double> v;
               for (const WhiteSample& w : own) v.push_back(w.intensity);
-              if (!v.empty()) {
-                std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2),
-                                 v.end());
-                c.white_level = v[v.size() / 2];
-              }
+              if (!v.empty()) c.white_level = UpperMedian(v);
             }
           } catch (const std::exception& e) {
             std::lock_guard<std::mutex> lock(error_mutex);

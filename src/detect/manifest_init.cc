@@ -20,6 +20,7 @@
 #include <nlohmann/json.hpp>
 
 #include "orthocal/core/error.h"
+#include "orthocal/core/robust_statistics.h"
 #include "orthocal/detect/board_detector.h"
 #include "orthocal/io/exif.h"
 #include "orthocal/io/image_io.h"
@@ -117,9 +118,7 @@ std::optional<double> MedianShift(const ImageDetection& a, const ImageDetection&
       shifts.push_back(std::hypot(c.pixel_x - it->second.first, c.pixel_y - it->second.second));
   }
   if (shifts.size() < 4) return std::nullopt;
-  std::nth_element(shifts.begin(), shifts.begin() + static_cast<long>(shifts.size() / 2),
-                   shifts.end());
-  return shifts[shifts.size() / 2];
+  return UpperMedian(shifts);
 }
 
 }  // namespace

@@ -9,6 +9,7 @@
 #include <ceres/rotation.h>
 #include <opencv2/core.hpp>
 
+#include "crosscheck/solver_options.h"
 #include "orthocal/core/error.h"
 
 namespace orthocal::interop {
@@ -130,14 +131,7 @@ void Solve(const std::vector<Sample>& samples, ClassicalModel model, double* k, 
                                  new PixelResidual<N>{model, s.ray, s.pixel}),
                              nullptr, k, d, w);
   }
-  ceres::Solver::Options options;
-  options.linear_solver_type = ceres::DENSE_QR;
-  options.max_num_iterations = 300;
-  options.function_tolerance = 1e-15;
-  options.gradient_tolerance = 1e-15;
-  options.parameter_tolerance = 1e-15;
-  options.num_threads = 1;
-  options.logging_type = ceres::SILENT;
+  const ceres::Solver::Options options = QuietSolverOptions(ceres::DENSE_QR, 300, 1e-15, 1e-15);
   ceres::Solver::Summary summary;
   ceres::Solve(options, &problem, &summary);
 }

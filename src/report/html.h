@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "orthocal/calib/quality_verdict.h"
+#include "orthocal/core/fixed_text.h"
 #include "orthocal/model/plane_model.h"
 
 namespace orthocal::report {
@@ -77,13 +78,6 @@ inline void WriteVerdictTable(std::ostringstream& h, const calib::Verdict& v) {
       << "</td><td style=\"text-align:left\">" << Html(c.detail) << "</td></tr>\n";
   }
   h << "</table>\n";
-}
-
-// v with `digits` decimals.
-inline std::string Fixed(double v, int digits) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.*f", digits, v);
-  return buf;
 }
 
 // The table of excluded observations, under `heading`; `residual` names the residual's column.

@@ -15,6 +15,7 @@
 #include "orthocal/camera/camera_calibration.h"
 #include "orthocal/camera/frame_photometry.h"
 #include "orthocal/core/error.h"
+#include "orthocal/core/fixed_text.h"
 #include "orthocal/detect/manifest_detection.h"
 #include "orthocal/io/atomic_file.h"
 #include "orthocal/model/calibration_file.h"
@@ -63,12 +64,6 @@ Json ComponentSummary(const calib::FittedComponent& c) {
 double Ms(std::chrono::steady_clock::time_point since) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - since)
       .count();
-}
-
-std::string Fixed(double v, int digits) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.*f", digits, v);
-  return buf;
 }
 
 Json VerdictJson(const calib::Verdict& v) {

@@ -279,6 +279,10 @@ int RunMain(int argc, char** argv) {
     } catch (const InputError& e) {
       std::cerr << where << OneLine(e.what()) << "\n";
       return kExitBadInput;
+    } catch (const NumericalFailure& e) {
+      // An estimate the library could not turn into advice: a runtime failure, not bad input.
+      std::cerr << where << "numerical failure: " << OneLine(e.what()) << "\n";
+      return kExitFailure;
     } catch (const std::bad_alloc&) {
       std::cerr << where << "out of memory; use smaller or fewer images\n";
       return kExitFailure;

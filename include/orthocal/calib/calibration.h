@@ -115,9 +115,9 @@ Calibration Calibrate(const detect::ManifestDetection& detections,
                       const CalibrationOptions& options = {},
                       const std::function<void(const std::string&)>& progress = {});
 
-// The exponent set of a component (FittedComponent::board_total), and its label: "4,6,0" for a
-// tensor set, "t6,0" for board total degree 6 and level degree 0.
-ExponentSet ComponentExponents(const std::vector<int>& degrees, int board_total);
+// The label of a component's exponent set (ExponentSet::TensorWithPlaneTotal with
+// FittedComponent::board_total): "4,6,0" for a tensor set, "t6,0" for board total degree 6 and
+// level degree 0.
 std::string DegreesLabel(const std::vector<int>& degrees, int board_total);
 
 // "S1,S2,S3" → {S1, S2, S3}; "auto" → nullopt. Throws InputError naming `flag`.

@@ -4,36 +4,44 @@
 //
 //   p = R_v b + t_v  (view v's pose)  →  u = core(p)  →  pixel = P(u, level)
 //
-// Estimation:
-//  1. Initialisation from OpenCV: calibrateCamera with the rational model or, for wide lenses,
-//     cv::fisheye (automatic: the fisheye model is tried as well when the rational fit is poor
-//     or the views reach 60° from the axis, and the lower RMS wins; or forced). Only its poses
-//     and principal point are used.
-//  2. Alternation until the RMS changes by less than `tolerance_px`:
+// Estimation, CalibrateCamera's stages in order (each in its own file of src/camera, with the
+// problem's types in lens_problem.h, and tested alone in tests/camera/camera_stages_test.cc):
+//  1. The start (camera_start.cc): the views screened for a pose each, then OpenCV's
+//     calibrateCamera with the rational model or, for wide lenses, cv::fisheye (automatic: the
+//     fisheye model is tried as well when the rational fit is poor or the views reach 60° from
+//     the axis, and the lower RMS wins; or forced; opencv_initialisation.cc). Only its poses and
+//     principal point are used.
+//  2. The alternation (alternation.cc), until the RMS changes by less than `tolerance_px`:
 //      * P given the poses: closed form, in the basis orthonormal on the observed u points
 //        (FitScattered: (17) on the marginals, one Cholesky step, (13)/(14) in batch), with the
-//        gauge constraints as an orthogonal projection of the estimate;
-//      * the poses given P: one small Ceres problem per view (6 parameters), views in parallel;
+//        gauge constraints as an orthogonal projection of the estimate (lens_problem.cc);
+//      * the poses given P: one small Ceres problem per view (6 parameters), views in parallel
+//        (lens_residuals.cc);
 //      * then a coupled correction of all poses together, which plain alternation is slow to
 //        find (the views' poses all trade against P's low terms): a Gauss–Newton step on the
 //        poses with P eliminated in closed form. Its normal-equation block for P is (q + n)·I in
 //        the orthonormal basis, so the elimination is one product with the basis values and a
 //        6V × 6V solve; the step is kept only when it lowers the RMS (Levenberg–Marquardt
 //        damping otherwise). It takes the alternation from linear to quadratic convergence.
-//  3. Core and degrees by cross-validation by view: for each candidate (core projection, total
-//     degree over u, degree in level), every view is left out in closed form ((I − H_GG)⁻¹ e_G,
-//     the constrained hat matrix of its corners), its pose refitted to the left-out prediction
-//     from half of its corners (linearised) and scored on the other half, and the other way
-//     round; the poses are those of the converged fit (they are physical, not the model's). The
-//     fewest terms within 0.25 % of the best error win, and the fit is re-converged at that choice
-//     (twice at most). The pinhole core is a candidate while every ray is within 75° of the
-//     axis.
-//  4. Outliers: views whose RMS is beyond 3× the median and 10 robust spreads, and single
-//     corners whose studentised residual exceeds `outlier_sigma` robust sigmas, are reported and
-//     excluded, and the fit re-converged (three rounds at most).
-//  5. The inverse Q: (pixel, level) → u on the forward estimates at the observed points and a
-//     grid over the views' hulls (conclusion 3), the lowest degree whose round trip is within
-//     0.01 px, or the best up to 12.
+//  3. Core and degrees by cross-validation by view (shape_search.cc): for each candidate (core
+//     projection, total degree over u, radial degree, degree in level), every view is left out
+//     in closed form ((I − H_GG)⁻¹ e_G, the constrained hat matrix of its corners), its pose
+//     refitted to the left-out prediction from half of its corners (linearised) and scored on
+//     the other half, and the other way round; the poses are those of the converged fit (they are
+//     physical, not the model's). The fewest terms within 0.25 % of the best error win
+//     (core/model_selection.h), and the fit is re-converged at that choice; a second search
+//     around it, at its own poses, follows the outliers. The pinhole core is a candidate while
+//     every ray is within 75° of the axis.
+//  4. Outliers (lens_outliers.cc): views whose RMS is beyond 3× the median and 10 robust
+//     spreads, and single corners whose studentised residual exceeds `outlier_sigma` robust
+//     sigmas, are reported and excluded, and the fit re-converged (three rounds at most, two
+//     after the second search); a round that would exclude over 5 % of the corners is taken
+//     back.
+//  5. The inverse Q (lens_inverse.cc): (pixel, level) → u on the forward estimates at the
+//     observed points and a grid over the views' hulls (conclusion 3), the lowest degree whose
+//     round trip is within 0.01 px, or the best up to 12.
+//  6. The projection uncertainty (lens_uncertainty.cc), and the summary over the frame.
+//  7. The cross-check, when asked (joint_crosscheck.cc).
 //
 // Gauge (model/camera_model.h): P(0, gauge_level) = the principal point, and ∂pixel_y/∂u1 = 0
 // there. These three linear constraints fix the rotation of the camera frame that the poses
@@ -149,7 +157,8 @@ struct CameraCalibration {
 // The views (pose ids) of a set of detections, in order of first appearance.
 std::vector<std::string> CameraViews(const detect::ManifestDetection& detections);
 
-// Throws InputError for fewer than 2 usable views (6 corners or more, not on one line), a
+// Throws InputError for fewer than 2 usable views (6 corners or more, not on one line), views
+// the lens cannot be fitted to at all (the estimate's NumericalFailure, with what to change), a
 // non-planar board (board_z ≠ 0), explicit degrees the points cannot support, or an
 // initialisation that fails. `progress(message)` may be empty.
 CameraCalibration CalibrateCamera(const detect::ManifestDetection& detections,

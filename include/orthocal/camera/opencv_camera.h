@@ -66,8 +66,9 @@ struct FitCameraOptions {
   bool fix_aspect_ratio = true;  // several views: CALIB_FIX_ASPECT_RATIO, as OpenCV's sample does
 };
 
-// Throws InputError when a view has fewer than 4 points or the solver fails (naming the model
-// and OpenCV's message).
+// Throws InputError when there are no views or a view has fewer than 4 points, and
+// NumericalFailure when the solver fails or returns non-finite parameters (naming the model and
+// OpenCV's message).
 CameraFit FitCamera(CameraModelKind model, const std::vector<View>& views, int width, int height,
                     const FitCameraOptions& options = {});
 

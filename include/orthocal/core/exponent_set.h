@@ -38,6 +38,11 @@ class ExponentSet {
   // missing.
   static ExponentSet DownwardClosed(int dims, std::vector<MultiIndex> terms);
 
+  // The tensor set of max_degrees, and with board_total ≥ 0 only its terms whose first two
+  // exponents sum to at most board_total (a total degree over the board or image axes, a tensor
+  // degree along the others): the sets of the plane's and the camera's components.
+  static ExponentSet TensorWithPlaneTotal(const std::vector<int>& max_degrees, int board_total);
+
   // Rule (3) for the tensor set with maximum degrees s, and its inverse.
   static int TensorFlatIndex(const MultiIndex& exponents, const std::vector<int>& max_degrees);
   static MultiIndex TensorMultiIndex(int flat_index, const std::vector<int>& max_degrees);

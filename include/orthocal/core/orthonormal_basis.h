@@ -36,16 +36,17 @@ class OrthonormalBasis {
   OrthonormalBasis() = default;
 
   // (17) on the complete lattice axis_values[0] × … × axis_values[k−1] (original units, distinct
-  // values). Throws InputError when a degree is not below the number of values on its axis.
+  // values). Throws NumericalFailure when a degree is not below the number of values on its axis.
   static OrthonormalBasis Tensor(const ExponentSet& exponents,
                                  const std::vector<std::vector<double>>& axis_values,
                                  const AxisScaling& scaling,
                                  const std::vector<std::string>& axis_names = {});
 
   // Orthonormal on the points (one per row, original units) with positive weights (all 1 when
-  // empty). Throws InputError for a dimension mismatch, non-finite input, fewer distinct points
-  // than terms, a degree not below the number of distinct values along its axis, or a point set
-  // on which the monomials are linearly dependent (naming the first dependent term).
+  // empty). Throws InputError for a dimension mismatch or non-finite input, and NumericalFailure
+  // for fewer distinct points than terms, a degree not below the number of distinct values along
+  // its axis, or a point set on which the monomials are linearly dependent (naming the first
+  // dependent term).
   static OrthonormalBasis OnPoints(const ExponentSet& exponents, const Eigen::MatrixXd& points,
                                    const Eigen::VectorXd& weights, const AxisScaling& scaling,
                                    const std::vector<std::string>& axis_names = {});
@@ -63,8 +64,8 @@ class OrthonormalBasis {
   // monomial start and its second pass, and hands back what (13) needs in batch form.
   //
   // `start` (optional) receives v at the points (n × size()) and `factor` the lower-triangular F
-  // with u = F⁻¹ v, so that Σ_n u(x_n) z_nᵀ = F⁻¹ (Vᵀ Z) and U = V F⁻ᵀ. Throws InputError as
-  // OnPoints does.
+  // with u = F⁻¹ v, so that Σ_n u(x_n) z_nᵀ = F⁻¹ (Vᵀ Z) and U = V F⁻ᵀ. Throws as OnPoints
+  // does.
   static OrthonormalBasis OnScatteredPoints(const ExponentSet& exponents,
                                             const Eigen::MatrixXd& points,
                                             const AxisScaling& scaling,

@@ -66,8 +66,9 @@ struct ComponentDiagnostics {
 class PolynomialFit {
  public:
   // Fits every column of z (n × p, one observation per row) over x (n × k). Throws InputError
-  // for mismatched sizes, non-finite values (naming the observation and component), and for
-  // anything the basis cannot be built on (see OrthonormalBasis).
+  // for mismatched sizes and non-finite values (naming the observation and component), and
+  // NumericalFailure for fewer points than terms and anything the basis cannot be built on (see
+  // OrthonormalBasis).
   static PolynomialFit Fit(const ExponentSet& exponents, const Eigen::MatrixXd& x,
                            const Eigen::MatrixXd& z, const FitOptions& options = {});
 

@@ -57,10 +57,18 @@ struct ScatteredFit {
   double q = 0;
 };
 
-// Throws InputError for mismatched sizes, non-finite values, anything OnScatteredPoints
-// refuses, and constraints that are linearly dependent on these terms.
+// Throws InputError for mismatched sizes and non-finite values, and NumericalFailure for a point
+// set that OnScatteredPoints cannot make a basis on and for constraints that are linearly
+// dependent on these terms.
 ScatteredFit FitScattered(const ExponentSet& exponents, const Eigen::MatrixXd& x,
                           const Eigen::MatrixXd& z, const AxisScaling& scaling,
                           const ScatteredFitOptions& options = {});
+
+// The studentised residuals of a fit made with options.values: each residual over its own
+// spread under the constraints, e_nk / sqrt(1 − h_nk), with the leverage
+// h_nk = (|u_n|² − u_n Aₖᵀ(AₖAₖᵀ)⁻¹Aₖ u_nᵀ) / (q + n); 0 where h_nk reaches 1 (a point that alone
+// determines a term). n × components, as fit.residuals. The outlier tests divide them by their
+// MAD σ (robust_statistics.h).
+Eigen::MatrixXd StudentisedResiduals(const ScatteredFit& fit);
 
 }  // namespace orthocal

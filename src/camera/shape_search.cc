@@ -1,0 +1,321 @@
+#include "shape_search.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+#include <string>
+#include <utility>
+
+#include <Eigen/Cholesky>
+#include <Eigen/QR>
+
+#include "alternation.h"
+#include "orthocal/core/error.h"
+#include "orthocal/core/model_selection.h"
+#include "orthocal/core/parallel_for.h"
+
+namespace orthocal::camera {
+namespace {
+
+using model::CoreProjection;
+
+constexpr double kInfinity = std::numeric_limits<double>::infinity();
+// The highest radial degree the search extends a shape to.
+constexpr int kMaxRadial = 11;
+
+// An orthonormal basis of the null space of A (m × (m − rank)): the coefficient directions the
+// gauge leaves free. With none, the identity.
+Eigen::MatrixXd NullSpace(const Eigen::MatrixXd& a, int m) {
+  if (a.rows() == 0) return Eigen::MatrixXd::Identity(m, m);
+  Eigen::HouseholderQR<Eigen::MatrixXd> qr(a.transpose());
+  const Eigen::MatrixXd q = qr.householderQ() * Eigen::MatrixXd::Identity(m, m);
+  return q.rightCols(m - a.rows());
+}
+
+}  // namespace
+
+double ViewCrossValidation(const std::vector<View>& views, const LensFit& f, double q) {
+  const double denominator = q + static_cast<double>(f.rows.size());
+  const std::vector<double> jac = PoseJacobians(views, f);
+  double sum2 = 0;
+  int count = 0;
+  // Per component, B = U N: the basis at the points within the gauge's free directions. The
+  // constrained hat matrix is H = B Bᵀ / (q + n), and by Woodbury
+  // (I − H_GG)⁻¹ e_G = e_G + B_G ((q + n) I − B_Gᵀ B_G)⁻¹ B_Gᵀ e_G: a solve of the size of P, not
+  // of the view.
+  const int m = static_cast<int>(f.fit.values.cols());
+  const std::array<Eigen::MatrixXd, 2> b = {f.fit.values * NullSpace(f.fit.constraint_rows[0], m),
+                                            f.fit.values * NullSpace(f.fit.constraint_rows[1], m)};
+  for (const auto& [vi, rows] : RowsByView(f)) {
+    const int k = static_cast<int>(rows.size());
+    Eigen::MatrixXd r(k, 2);  // left-out residuals z − P̃
+    for (int c = 0; c < 2; ++c) {
+      const Eigen::Index mc = b[static_cast<size_t>(c)].cols();
+      Eigen::MatrixXd bg(k, mc);
+      Eigen::VectorXd e(k);
+      for (int i = 0; i < k; ++i) {
+        bg.row(i) = b[static_cast<size_t>(c)].row(rows[static_cast<size_t>(i)]);
+        e[i] = f.fit.residuals(rows[static_cast<size_t>(i)], c);
+      }
+      Eigen::MatrixXd inner = -bg.transpose() * bg;
+      inner.diagonal().array() += denominator;
+      const Eigen::LLT<Eigen::MatrixXd> llt(inner);
+      if (llt.info() != Eigen::Success || llt.rcond() < 1e-12)
+        return std::numeric_limits<double>::infinity();
+      r.col(c) = e + bg * llt.solve(bg.transpose() * e);
+    }
+    const Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, 6, Eigen::RowMajor>> j(
+        &jac[12 * rows.front()], 2 * k, 6);
+    // Halves by physical corner: the same corner at several levels stays in one half.
+    const View& v = views[static_cast<size_t>(vi)];
+    std::vector<int> keys;
+    for (int row : rows)
+      keys.push_back(v.obs[static_cast<size_t>(f.rows[static_cast<size_t>(row)].second)].key);
+    std::vector<int> sorted = keys;
+    std::sort(sorted.begin(), sorted.end());
+    sorted.erase(std::unique(sorted.begin(), sorted.end()), sorted.end());
+    std::vector<int> half(static_cast<size_t>(k));
+    for (int i = 0; i < k; ++i) {
+      half[static_cast<size_t>(i)] =
+          static_cast<int>(
+              std::lower_bound(sorted.begin(), sorted.end(), keys[static_cast<size_t>(i)]) -
+              sorted.begin()) %
+          2;
+    }
+    for (int fit_half = 0; fit_half < 2; ++fit_half) {
+      std::vector<int> fit_rows, score_rows;
+      for (int i = 0; i < k; ++i)
+        (half[static_cast<size_t>(i)] == fit_half ? fit_rows : score_rows).push_back(i);
+      if (fit_rows.size() < 3 || score_rows.empty()) continue;
+      Eigen::MatrixXd jf(2 * fit_rows.size(), 6);
+      Eigen::VectorXd rf(2 * fit_rows.size());
+      for (size_t i = 0; i < fit_rows.size(); ++i) {
+        for (int c = 0; c < 2; ++c) {
+          jf.row(static_cast<Eigen::Index>(2 * i + c)) = j.row(2 * fit_rows[i] + c);
+          rf[static_cast<Eigen::Index>(2 * i + c)] = r(fit_rows[i], c);
+        }
+      }
+      // r = z − P̃, and P̃ moves by J δ with the pose: δ minimises |r − J δ| on the fit half.
+      const Eigen::VectorXd delta = jf.colPivHouseholderQr().solve(rf);
+      for (int i : score_rows) {
+        const double dx = r(i, 0) - j.row(2 * i).dot(delta);
+        const double dy = r(i, 1) - j.row(2 * i + 1).dot(delta);
+        sum2 += dx * dx + dy * dy;
+        ++count;
+      }
+    }
+  }
+  return count ? std::sqrt(sum2 / count) : std::numeric_limits<double>::infinity();
+}
+
+ShapeSearch::ShapeSearch(const std::vector<View>& views, const Gauge& gauge,
+                         const CameraCalibrationOptions& options, int max_level_degree,
+                         std::vector<CameraDegreeTrial>* trials)
+    : views_(views),
+      gauge_(gauge),
+      options_(options),
+      max_level_degree_(max_level_degree),
+      points_(UsedPoints(views)),
+      trials_(trials) {}
+
+LensShape ShapeSearch::Full(const LensShape& start) { return Run(start, std::nullopt); }
+
+LensShape ShapeSearch::Around(const LensShape& around) { return Run(around, around); }
+
+ShapeSearch::Key ShapeSearch::KeyOf(const LensShape& s) {
+  return std::make_tuple(static_cast<int>(s.core), s.degree, s.radial, s.level_degree);
+}
+
+LensShape ShapeSearch::ShapeOf(const Key& k) {
+  return {static_cast<CoreProjection>(std::get<0>(k)), std::get<1>(k), std::get<2>(k),
+          std::get<3>(k)};
+}
+
+bool ShapeSearch::Allowed(const LensShape& s) const {
+  if (options_.degree && s.degree != *options_.degree) return false;
+  if (options_.radial_degree && s.radial != std::max(s.degree, *options_.radial_degree))
+    return false;
+  return s.degree >= 1 && s.degree <= std::max(options_.max_degree, options_.degree.value_or(0)) &&
+         s.radial >= s.degree && s.radial <= std::max(kMaxRadial, s.degree);
+}
+
+double ShapeSearch::Evaluate(const LensShape& s) const {
+  if (LensTerms(s) * 4 > points_) return kInfinity;
+  try {
+    return ViewCrossValidation(views_, FitLens(views_, s, gauge_, options_.q, true), options_.q);
+  } catch (const NumericalFailure&) {
+    return kInfinity;  // the views at these poses cannot support this shape
+  }
+}
+
+void ShapeSearch::Prefetch(const std::vector<LensShape>& shapes) {
+  std::vector<LensShape> todo;
+  for (const LensShape& s : shapes) {
+    if (Allowed(s) && !tried_.count(KeyOf(s)) && !ahead_.count(KeyOf(s))) {
+      todo.push_back(s);
+      ahead_[KeyOf(s)] = kInfinity;
+    }
+  }
+  std::vector<double> scores(todo.size());
+  ParallelFor(static_cast<int>(todo.size()), [&](int i) {
+    scores[static_cast<size_t>(i)] = Evaluate(todo[static_cast<size_t>(i)]);
+  });
+  for (size_t i = 0; i < todo.size(); ++i) ahead_[KeyOf(todo[i])] = scores[i];
+}
+
+double ShapeSearch::Consider(const LensShape& s) {
+  if (!Allowed(s)) return kInfinity;
+  const Key key = KeyOf(s);
+  if (!tried_.count(key)) {
+    const auto found = ahead_.find(key);
+    const double score = found != ahead_.end() ? found->second : Evaluate(s);
+    tried_[key] = score;
+    if (std::isfinite(score))
+      trials_->push_back({s.core, s.degree, s.radial, s.level_degree, LensTerms(s), score});
+  }
+  const double score = tried_[key];
+  if (score < best_score_) best_score_ = score, best_ = s;
+  return score;
+}
+
+// Every core at a few shapes first; the cores within 3 % of the best go on to the full scan (the
+// core matters by whole factors where it matters at all).
+std::vector<CoreProjection> ShapeSearch::SampleCores(const std::vector<CoreProjection>& cores,
+                                                     int k) {
+  if (cores.size() <= 1) return cores;
+  std::map<CoreProjection, double> sampled;
+  const std::vector<std::pair<int, int>> samples = {{3, 3}, {5, 5}, {7, 7}, {3, 7}, {1, 9}};
+  std::vector<LensShape> sample_shapes;
+  for (CoreProjection core : cores) {
+    for (const auto& [d, r] : samples) sample_shapes.push_back({core, d, r, k});
+  }
+  Prefetch(sample_shapes);
+  for (CoreProjection core : cores) {
+    sampled[core] = kInfinity;
+    for (const auto& [d, r] : samples) {
+      sampled[core] = std::min(sampled[core], Consider({core, d, r, k}));
+    }
+  }
+  std::vector<CoreProjection> kept;
+  for (CoreProjection core : cores) {
+    if (sampled[core] <= 1.03 * best_score_) kept.push_back(core);
+  }
+  return kept;
+}
+
+// Every total degree of each kept core, up to 7 always and beyond while within 4 of its best.
+void ShapeSearch::ScanDegrees(const std::vector<CoreProjection>& kept, int k) {
+  core_best_.clear();
+  core_best_degree_.clear();
+  std::vector<LensShape> scan;  // degrees up to 7 are always scanned
+  for (CoreProjection core : kept) {
+    for (int d = 1; d <= std::min(7, options_.max_degree); ++d) scan.push_back({core, d, d, k});
+  }
+  Prefetch(scan);
+  for (CoreProjection core : kept) {
+    core_best_[core] = kInfinity;
+    for (int d = 1; d <= options_.max_degree; ++d) {
+      if (d > 7 && d - core_best_degree_[core] > 4) break;
+      const double score = Consider({core, d, d, k});
+      if (score < core_best_[core]) core_best_[core] = score, core_best_degree_[core] = d;
+    }
+  }
+}
+
+// Radial extensions of the low total degrees of the cores within 3× the best, until two in a row
+// bring nothing.
+void ShapeSearch::ScanRadial(const std::vector<CoreProjection>& kept, int k) {
+  std::vector<LensShape> extensions;  // the first two radial degrees of each line are always tried
+  for (CoreProjection core : kept) {
+    if (!(core_best_[core] <= 3 * best_score_)) continue;
+    for (int d = 1; d <= std::min(5, core_best_degree_[core]); ++d) {
+      const int r0 = d + 1 + (d % 2 == 0 ? 0 : 1);
+      extensions.push_back({core, d, r0, k});
+      extensions.push_back({core, d, r0 + 2, k});
+    }
+  }
+  Prefetch(extensions);
+  for (CoreProjection core : kept) {
+    if (!(core_best_[core] <= 3 * best_score_)) continue;
+    for (int d = 1; d <= std::min(5, core_best_degree_[core]); ++d) {
+      const Key line = {static_cast<int>(core), d, d, k};
+      double line_best = tried_.count(line) ? tried_[line] : kInfinity;
+      int misses = 0;
+      for (int r = d + 1 + (d % 2 == 0 ? 0 : 1); r <= kMaxRadial && misses < 2; r += 2) {
+        const double score = Consider({core, d, r, k});
+        if (score < line_best)
+          line_best = score, misses = 0;
+        else
+          ++misses;
+      }
+    }
+  }
+}
+
+LensShape ShapeSearch::Run(const LensShape& start, const std::optional<LensShape>& around) {
+  std::vector<CoreProjection> cores;
+  if (options_.core) {
+    cores = {*options_.core};
+  } else if (around) {
+    cores = {around->core};
+  } else {
+    if (WidestRay(views_) < kPinholeMaxAngle) cores.push_back(CoreProjection::kPinhole);
+    cores.push_back(CoreProjection::kEquidistant);
+    cores.push_back(CoreProjection::kStereographic);
+  }
+  std::vector<int> levels;
+  for (int k = 0; k <= max_level_degree_; ++k) {
+    if (!options_.level_degree || k == *options_.level_degree) levels.push_back(k);
+  }
+  tried_.clear();
+  ahead_.clear();
+  best_ = start;
+  if (std::find(levels.begin(), levels.end(), best_.level_degree) == levels.end())
+    best_.level_degree = levels.front();
+  best_score_ = kInfinity;
+  // Explicit degrees are candidates of their own.
+  const int fixed_degree = options_.degree.value_or(0);
+  const int fixed_radial =
+      options_.radial_degree ? std::max(fixed_degree, *options_.radial_degree) : fixed_degree;
+  for (int round = 0; round < 2; ++round) {
+    const int k = best_.level_degree;
+    if (around) {
+      std::vector<LensShape> near;
+      for (int d = around->degree - 1; d <= around->degree + 1; ++d) {
+        for (int r = around->radial - 2; r <= around->radial + 2; r += 2)
+          near.push_back({around->core, d, std::max(d, r), k});
+      }
+      Prefetch(near);
+      for (const LensShape& s : near) Consider(s);
+    } else if (fixed_degree > 0) {
+      std::vector<LensShape> fixed;
+      for (CoreProjection core : cores) fixed.push_back({core, fixed_degree, fixed_radial, k});
+      Prefetch(fixed);
+      for (const LensShape& s : fixed) Consider(s);
+    } else {
+      const std::vector<CoreProjection> kept = SampleCores(cores, k);
+      ScanDegrees(kept, k);
+      ScanRadial(kept, k);
+    }
+    std::vector<LensShape> level_shapes;
+    for (int level : levels)
+      level_shapes.push_back({best_.core, best_.degree, best_.radial, level});
+    Prefetch(level_shapes);
+    for (const LensShape& s : level_shapes) Consider(s);
+    if (best_.level_degree == k) break;
+  }
+  if (!std::isfinite(best_score_)) {
+    if (options_.degree) {
+      throw InputError("degree " + std::to_string(*options_.degree) +
+                       " cannot be fitted to these views: with any one of them left out, " +
+                       "the others do not determine its terms; lower it or add views");
+    }
+    throw InputError("too few corners to fit the lens (" + std::to_string(points_) +
+                     " observations); add views or lower the degree");
+  }
+  return ShapeOf(FewestTermsWithin(tried_, KeyOf(best_), best_score_, kLensShapeTolerance,
+                                   [](const Key& k) { return LensTerms(ShapeOf(k)); }));
+}
+
+}  // namespace orthocal::camera
