@@ -90,16 +90,20 @@ orthocal_add_module(core
     src/core/polynomial_fit.cc
     src/core/text_file.cc
     src/core/scattered_fit.cc
-    src/core/json_input.cc
     src/core/robust_statistics.cc
-  PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json)
+  PUBLIC Eigen3::Eigen)
+
+# JSON input read strictly (orthocal::json::Parse, json::Object): every JSON file orthocal reads.
+orthocal_add_module(json
+  SOURCES src/json/json_input.cc
+  PUBLIC orthocal::core nlohmann_json::nlohmann_json)
 
 # The calibration models and calib.json: what evaluating a calibration needs, and nothing of the
 # detector, Ceres or OpenCV.
 orthocal_add_module(model
   SOURCES src/model/plane_model.cc src/model/camera_model.cc src/model/calibration_file.cc
   PUBLIC orthocal::core
-  PRIVATE nlohmann_json::nlohmann_json)
+  PRIVATE orthocal::json)
 
 orthocal_add_module(crosscheck
   SOURCES src/crosscheck/ceres_polynomial_fit.cc
@@ -108,7 +112,7 @@ orthocal_add_module(crosscheck
 
 orthocal_add_module(io
   SOURCES src/io/atomic_file.cc src/io/image_io.cc src/io/image_header.cc src/io/csv.cc src/io/exif.cc
-  PUBLIC orthocal::core opencv_core
+  PUBLIC orthocal::core orthocal::json opencv_core
   PRIVATE opencv_imgcodecs opencv_imgproc)
 
 orthocal_add_module(target
@@ -138,17 +142,22 @@ orthocal_add_module(detect
     src/detect/board_frame.cc src/detect/apriltag_runner.cc src/detect/tag_search.cc
     src/detect/neighbour_check.cc src/detect/tag_recovery.cc src/detect/corner_refinement.cc
     src/detect/corner_files.cc src/detect/manifest_init.cc
-    src/detect/chessboard_detector.cc
+    src/detect/chessboard_detector.cc src/detect/corner_observations.cc
   PUBLIC orthocal::target orthocal::io opencv_core
   PRIVATE opencv_imgproc opencv_imgcodecs opencv_calib3d nlohmann_json::nlohmann_json ${APRILTAG_LIBRARY} ${APRILTAG_UTILS_LIBRARY})
 target_include_directories(orthocal_detect SYSTEM PRIVATE ${APRILTAG_INCLUDE_DIR})
 
-orthocal_add_module(calib
-  SOURCES src/calib/observations.cc src/calib/capture_screening.cc src/calib/lattice_assembly.cc
-    src/calib/plane_component.cc src/calib/calibration.cc src/calib/calibration_file.cc
-    src/calib/quality_verdict.cc
+# The plane calibration: one fixed pose, the forward and inverse maps over the board and levels.
+orthocal_add_module(plane
+  SOURCES src/plane/capture_screening.cc src/plane/lattice_assembly.cc src/plane/plane_component.cc
+    src/plane/calibration.cc src/plane/plane_file.cc
   PUBLIC orthocal::core orthocal::detect orthocal::model
   PRIVATE nlohmann_json::nlohmann_json)
+
+# The quality verdicts of a plane and a camera calibration.
+orthocal_add_module(verdict
+  SOURCES src/verdict/quality_verdict.cc
+  PUBLIC orthocal::plane orthocal::model)
 
 # Camera calibration from many views: the camera model estimated with the orthonormal estimator,
 # the poses by Ceres, started from OpenCV.
@@ -167,8 +176,9 @@ orthocal_add_module(camera
     src/camera/joint_crosscheck.cc
     src/camera/opencv_camera.cc
     src/camera/frame_photometry.cc
+    src/camera/camera_summary.cc
   PUBLIC orthocal::model orthocal::detect
-  PRIVATE orthocal::calib Ceres::ceres opencv_calib3d)
+  PRIVATE Ceres::ceres opencv_calib3d)
 
 orthocal_add_module(correct
   SOURCES src/correct/undistort.cc src/correct/camera_undistort.cc
@@ -185,7 +195,7 @@ file(WRITE ${PROJECT_BINARY_DIR}/generated/mrcal_baseline_script.h
 orthocal_add_module(classical
   SOURCES src/classical/response_curve.cc src/classical/comparison.cc
     src/classical/view_pose.cc src/classical/view_comparison.cc
-  PUBLIC orthocal::calib orthocal::camera opencv_core
+  PUBLIC orthocal::plane orthocal::camera opencv_core
   PRIVATE orthocal::crosscheck orthocal::io opencv_imgproc opencv_calib3d opencv_photo nlohmann_json::nlohmann_json)
 
 target_include_directories(orthocal_classical PRIVATE ${PROJECT_BINARY_DIR}/generated)
@@ -193,7 +203,7 @@ target_include_directories(orthocal_classical PRIVATE ${PROJECT_BINARY_DIR}/gene
 orthocal_add_module(report
   SOURCES src/report/calibration_report.cc src/report/comparison_report.cc src/report/camera_report.cc
     src/report/provenance.cc src/report/thumbnail.cc
-  PUBLIC orthocal::calib orthocal::classical orthocal::camera
+  PUBLIC orthocal::plane orthocal::classical orthocal::camera orthocal::verdict
   PRIVATE opencv_imgproc orthocal::io)
 target_compile_definitions(orthocal_report PRIVATE ORTHOCAL_VERSION="${PROJECT_VERSION}")
 
@@ -222,7 +232,7 @@ add_executable(orthocal
   tools/orthocal/compare_command.cc
   tools/orthocal/export_command.cc
   tools/orthocal/init_command.cc)
-target_link_libraries(orthocal PRIVATE orthocal::classical orthocal::paper orthocal::target orthocal::calib orthocal::camera orthocal::report orthocal::correct orthocal::interop opencv_imgproc CLI11::CLI11 nlohmann_json::nlohmann_json
+target_link_libraries(orthocal PRIVATE orthocal::classical orthocal::paper orthocal::target orthocal::plane orthocal::camera orthocal::verdict orthocal::report orthocal::correct orthocal::interop opencv_imgproc CLI11::CLI11 nlohmann_json::nlohmann_json
   orthocal_warnings)
 set_target_properties(orthocal PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 # What tools/demo runs, and so all it builds: the CLI, and the Python module (below).
@@ -255,7 +265,8 @@ if(ORTHOCAL_PYTHON)
     pybind11_add_module(orthocal_python MODULE NO_EXTRAS python/orthocal_module.cc)
     set_target_properties(orthocal_python PROPERTIES OUTPUT_NAME orthocal
       LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/python)
-    target_link_libraries(orthocal_python PRIVATE orthocal::model orthocal::correct orthocal_warnings)
+    target_link_libraries(orthocal_python PRIVATE orthocal::model orthocal::correct orthocal::interop
+      orthocal_warnings)
     add_dependencies(demo orthocal_python)
   else()
     message(STATUS "orthocal: pybind11 not found (apt install pybind11-dev python3-dev); no Python module")

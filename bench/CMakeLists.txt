@@ -12,7 +12,7 @@ add_executable(detect_bench detect_bench.cc)
 target_link_libraries(detect_bench PRIVATE orthocal::detect orthocal::sim orthocal_bench_support orthocal_warnings)
 
 add_executable(undistort_bench undistort_bench.cc)
-target_link_libraries(undistort_bench PRIVATE orthocal::correct orthocal::camera orthocal::calib orthocal::sim opencv_calib3d opencv_imgproc
+target_link_libraries(undistort_bench PRIVATE orthocal::correct orthocal::camera orthocal::plane orthocal::sim opencv_calib3d opencv_imgproc
   orthocal_bench_support orthocal_warnings)
 
 add_executable(camera_bench camera_bench.cc)

@@ -14,11 +14,11 @@
 #include <opencv2/imgproc.hpp>
 
 #include "bench_ratios.h"
-#include "orthocal/calib/calibration.h"
-#include "orthocal/calib/calibration_file.h"
 #include "orthocal/camera/camera_calibration.h"
 #include "orthocal/correct/camera_undistort.h"
 #include "orthocal/correct/undistort.h"
+#include "orthocal/plane/calibration.h"
+#include "orthocal/plane/plane_file.h"
 #include "orthocal/sim/ground_truth.h"
 #include "orthocal/sim/scene.h"
 #include "orthocal/target/board_geometry.h"
@@ -39,9 +39,8 @@ const sim::Scene& TheScene() {
   return s;
 }
 
-const calib::CalibrationModel& Model() {
-  static const calib::CalibrationModel m =
-      calib::ModelOf(calib::Calibrate(TruthDetections(TheScene())));
+const model::PlaneModel& Model() {
+  static const model::PlaneModel m = plane::ModelOf(plane::Calibrate(TruthDetections(TheScene())));
   return m;
 }
 
@@ -177,7 +176,7 @@ int main(int argc, char** argv) {
   // fresh memory (glibc's choice, by the order of allocations) measures the page faults.
   mallopt(M_MMAP_THRESHOLD, 256 << 20);
   mallopt(M_TRIM_THRESHOLD, 512 << 20);
-  const orthocal::calib::CalibrationModel& m = orthocal::Model();
+  const orthocal::model::PlaneModel& m = orthocal::Model();
   const orthocal::correct::Undistorter u(m, {});
   orthocal::correct::UndistortOptions wide;
   wide.margin = 1.0;

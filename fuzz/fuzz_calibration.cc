@@ -6,8 +6,8 @@
 namespace {
 
 std::string ToJson(const orthocal::model::CalibrationFile& f) {
-  return f.kind == orthocal::model::ModelKind::kPlane ? orthocal::model::ToJson(f.plane)
-                                                      : orthocal::model::ToJson(f.camera);
+  return f.kind() == orthocal::model::ModelKind::kPlane ? orthocal::model::ToJson(f.plane())
+                                                        : orthocal::model::ToJson(f.camera());
 }
 
 }  // namespace

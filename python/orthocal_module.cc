@@ -26,6 +26,7 @@
 #include "orthocal/core/parallel_for.h"
 #include "orthocal/correct/camera_undistort.h"
 #include "orthocal/correct/undistort.h"
+#include "orthocal/interop/camera_export.h"
 #include "orthocal/model/calibration_file.h"
 
 namespace py = pybind11;
@@ -117,9 +118,11 @@ class Calibration {
       : path_(path), file_(model::LoadCalibration(path)) {}
 
   std::string kind() const { return camera() ? "camera" : "plane"; }
-  int width() const { return camera() ? file_.camera.width : file_.plane.width; }
-  int height() const { return camera() ? file_.camera.height : file_.plane.height; }
-  std::vector<double> levels() const { return camera() ? file_.camera.levels : file_.plane.levels; }
+  int width() const { return camera() ? file_.camera().width : file_.plane().width; }
+  int height() const { return camera() ? file_.camera().height : file_.plane().height; }
+  std::vector<double> levels() const {
+    return camera() ? file_.camera().levels : file_.plane().levels;
+  }
   std::string path() const { return path_; }
 
   Doubles Project(const Doubles& points, std::optional<double> level) const {
@@ -187,11 +190,11 @@ class Calibration {
   py::tuple UndistortMaps(double alpha, std::optional<double> level) const {
     cv::Mat x, y;
     if (camera()) {
-      const correct::CameraUndistorter u(file_.camera, CameraOptions(alpha, level, false));
+      const correct::CameraUndistorter u(file_.camera(), CameraOptions(alpha, level, false));
       x = u.map_x();
       y = u.map_y();
     } else {
-      const correct::Undistorter u(file_.plane, PlaneOptions(level, false));
+      const correct::Undistorter u(file_.plane(), PlaneOptions(level, false));
       x = u.map_x();
       y = u.map_y();
     }
@@ -204,32 +207,70 @@ class Calibration {
     const cv::Mat in = MatOf(image, "correct(image)");
     cv::Mat out;
     if (camera()) {
-      const correct::CameraUndistorter u(file_.camera, CameraOptions(alpha, level, photometric));
+      const correct::CameraUndistorter u(file_.camera(), CameraOptions(alpha, level, photometric));
       py::gil_scoped_release release;
       out = u.Apply(in);
     } else {
-      const correct::Undistorter u(file_.plane, PlaneOptions(level, photometric));
+      const correct::Undistorter u(file_.plane(), PlaneOptions(level, photometric));
       py::gil_scoped_release release;
       out = u.Apply(in);
     }
     return ArrayOf(out);
   }
 
+  // The classical model an export would write (orthocal export's choice, interop::ChooseClassical):
+  // its name, distance from orthocal's projection, intrinsics and coefficients, every model tried,
+  // and the file's text.
+  py::dict Export(const std::string& format, const std::string& model_name,
+                  std::optional<double> level) const {
+    const model::CameraModel& m = Camera("export");
+    std::vector<interop::ClassicalModel> candidates = interop::ExportCandidates(format, "format");
+    if (model_name != "auto") {
+      const auto chosen = interop::ClassicalModelFromName(model_name);
+      if (!chosen) {
+        throw InputError("model '" + model_name +
+                         "': give auto, opencv-radtan-4, opencv-5, opencv-rational-8 or "
+                         "opencv-fisheye-4");
+      }
+      candidates = {*chosen};
+    }
+    interop::ClassicalChoice choice;
+    std::string text;
+    {
+      py::gil_scoped_release release;
+      choice = interop::ChooseClassical(m, Level(level), candidates);
+      text = interop::ExportText(format, choice.fit(), path_);
+    }
+    const interop::ClassicalFit& f = choice.fit();
+    py::dict tried;
+    for (const interop::ClassicalFit& t : choice.fits)
+      tried[py::str(interop::ClassicalModelName(t.model))] = py::make_tuple(t.rms, t.max);
+    py::dict out;
+    out["model"] = interop::ClassicalModelName(f.model);
+    out["rms"] = f.rms;
+    out["max"] = f.max;
+    out["fx"] = f.fx, out["fy"] = f.fy, out["cx"] = f.cx, out["cy"] = f.cy;
+    out["dist"] = f.dist;
+    out["tried"] = tried;
+    out["text"] = text;
+    return out;
+  }
+
  private:
-  bool camera() const { return file_.kind == model::ModelKind::kCamera; }
+  bool camera() const { return file_.kind() == model::ModelKind::kCamera; }
   const model::CameraModel& Camera(const char* what) const {
     if (!camera()) {
       throw InputError(std::string(what) + "() needs a camera model (many views); " + path_ +
                        " is the plane model of one board pose: use forward() and inverse()");
     }
-    return file_.camera;
+    return file_.camera();
   }
   const model::PlaneModel& Plane(const char* what) const {
     if (camera()) {
       throw InputError(std::string(what) + "() is for the plane model of one board pose; " + path_ +
                        " is a camera model: use project() and unproject()");
     }
-    return file_.plane;
+    return file_.plane();
   }
   double Level(std::optional<double> level) const {
     const std::vector<double> l = levels();
@@ -293,6 +334,12 @@ PYBIND11_MODULE(orthocal, m) {
       .def("undistort_maps", &Calibration::UndistortMaps, py::arg("alpha") = 0.0,
            py::arg("level") = py::none(),
            "(mapx, mapy), float32 H×W: cv2.remap(image, mapx, mapy, cv2.INTER_LINEAR) undistorts")
+      .def("export", &Calibration::Export, py::arg("format") = "opencv", py::arg("model") = "auto",
+           py::arg("level") = py::none(),
+           "Camera model: the classical model orthocal export would write for format 'opencv', "
+           "'kalibr', 'mrcal' or 'ros' (model 'auto': the simplest within 10 % of the best), "
+           "as a dict: model, rms, max (px from orthocal's projection), fx, fy, cx, cy, dist, "
+           "tried, text")
       .def("correct", &Calibration::Correct, py::arg("image"), py::arg("photometric") = false,
            py::arg("alpha") = 0.0, py::arg("level") = py::none(),
            "The image undistorted; photometric=True also maps intensities to levels (float32)");

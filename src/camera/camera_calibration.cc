@@ -22,8 +22,8 @@
 #include "lens_problem.h"
 #include "lens_residuals.h"
 #include "lens_uncertainty.h"
-#include "orthocal/calib/observations.h"
 #include "orthocal/core/error.h"
+#include "orthocal/detect/corner_observations.h"
 #include "orthocal/target/target_spec.h"
 #include "shape_search.h"
 
@@ -248,7 +248,7 @@ Initialisation ParseInitialisation(const std::string& text, const std::string& f
 }
 
 std::vector<std::string> CameraViews(const detect::ManifestDetection& detections) {
-  return calib::ViewIds(detections);
+  return detect::ViewIds(detections);
 }
 
 CameraCalibration CalibrateCamera(const detect::ManifestDetection& detections,

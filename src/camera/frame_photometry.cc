@@ -341,4 +341,16 @@ std::optional<model::FramePhotometry> FitFramePhotometry(
   return out;
 }
 
+void AddFramePhotometry(const detect::CaptureManifest& manifest,
+                        const detect::ManifestDetection& detections, CameraCalibration* c,
+                        const std::function<void(const std::string&)>& progress) {
+  if (manifest.path.empty()) {
+    c->photometry_note = "a corners file has no intensities";
+    return;
+  }
+  if (progress) progress("fitting the photometry over the frame");
+  c->model.photometry =
+      FitFramePhotometry(manifest, c->model, {}, &c->photometry_note, &detections);
+}
+
 }  // namespace orthocal::camera

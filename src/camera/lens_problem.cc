@@ -9,8 +9,8 @@
 #include <Eigen/Geometry>
 #include <Eigen/QR>
 
-#include "orthocal/calib/observations.h"
 #include "orthocal/core/error.h"
+#include "orthocal/detect/corner_observations.h"
 
 namespace orthocal::camera {
 namespace {
@@ -42,14 +42,14 @@ int UsedViews(const std::vector<View>& views) {
 }
 
 std::vector<View> ViewsOf(const detect::ManifestDetection& detections) {
-  const std::vector<std::string> ids = calib::ViewIds(detections);
+  const std::vector<std::string> ids = detect::ViewIds(detections);
   std::vector<View> views(ids.size());
   for (size_t v = 0; v < ids.size(); ++v) views[v].id = ids[v];
   for (const detect::CaptureDetection& c : detections.captures) {
     View& v = views[static_cast<size_t>(std::find(ids.begin(), ids.end(), c.pose) - ids.begin())];
     v.images.push_back(c.image);
   }
-  for (const calib::CornerObservation& k : calib::CornerObservations(detections)) {
+  for (const detect::CornerObservation& k : detect::CornerObservations(detections)) {
     Observation o;
     o.capture = k.capture;
     o.tag = k.tag;

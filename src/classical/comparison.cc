@@ -12,12 +12,12 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "orthocal/calib/observations.h"
 #include "orthocal/camera/opencv_camera.h"
 #include "orthocal/classical/response_curve.h"
 #include "orthocal/core/error.h"
 #include "orthocal/core/robust_statistics.h"
 #include "orthocal/crosscheck/ceres_polynomial_fit.h"
+#include "orthocal/detect/corner_observations.h"
 #include "orthocal/io/image_io.h"
 #include "scoring.h"
 #include "view_comparison.h"
@@ -26,7 +26,7 @@ namespace orthocal::classical {
 namespace {
 
 // One corner observation.
-using Obs = calib::CornerObservation;
+using Obs = detect::CornerObservation;
 
 // The detections without the corners of `drop` tags, or without the captures at `drop_level`.
 detect::ManifestDetection WithoutTags(const detect::ManifestDetection& d,
@@ -51,7 +51,7 @@ detect::ManifestDetection WithoutLevel(const detect::ManifestDetection& d, doubl
   return out;
 }
 
-int Terms(const calib::FittedComponent& c) {
+int Terms(const plane::FittedComponent& c) {
   return static_cast<int>(c.fit.orthonormal_coefficients().rows());
 }
 
@@ -176,16 +176,16 @@ void CompareGeometry(const detect::ManifestDetection& detections, const CompareO
       const detect::ManifestDetection training = WithoutTags(detections, held_tags);
       const Eigen::MatrixXd x = Inputs(train);
       const Eigen::MatrixXd zx = Outputs(train, 0), zy = Outputs(train, 1);
-      std::optional<calib::Calibration> plain;
+      std::optional<plane::Calibration> plain;
       for (const bool rejecting : {false, true}) {
         Accumulator& a = row(rejecting ? "orthocal-rejecting" : "orthocal");
-        calib::CalibrationOptions o;
+        plane::CalibrationOptions o;
         o.geometry_only = true;
         o.forward_degrees = options.degrees;
         o.outlier_sigma = rejecting ? options.outlier_sigma : 0.0;
         try {
           const auto t0 = Clock::now();
-          calib::Calibration cal = calib::Calibrate(training, o);
+          plane::Calibration cal = plane::Calibrate(training, o);
           const double search = MsSince(t0);
           const PolynomialMap& mx = cal.forward[0].fit.map();
           const PolynomialMap& my = cal.forward[1].fit.map();
@@ -199,9 +199,9 @@ void CompareGeometry(const detect::ManifestDetection& detections, const CompareO
           if (full) {
             a.row.params = Terms(cal.forward[0]) + Terms(cal.forward[1]);
             a.row.note = "degrees " +
-                         calib::DegreesLabel(cal.forward[0].degrees, cal.forward[0].board_total) +
+                         plane::DegreesLabel(cal.forward[0].degrees, cal.forward[0].board_total) +
                          " / " +
-                         calib::DegreesLabel(cal.forward[1].degrees, cal.forward[1].board_total);
+                         plane::DegreesLabel(cal.forward[1].degrees, cal.forward[1].board_total);
             if (rejecting) {
               a.row.fit_ms = search;
               a.row.note += ", " + std::to_string(cal.outliers.size()) +
@@ -433,13 +433,13 @@ void ComparePhotometry(const detect::CaptureManifest& manifest,
     // orthocal: calibrate on the remaining levels, then the level inverse.
     try {
       const auto t0 = Clock::now();
-      calib::CalibrationOptions o;
+      plane::CalibrationOptions o;
       o.forward_degrees = options.degrees;
-      const calib::Calibration cal =
-          calib::Calibrate(full ? detections : WithoutLevel(detections, held_level), o);
+      const plane::Calibration cal =
+          plane::Calibrate(full ? detections : WithoutLevel(detections, held_level), o);
       const double ms = MsSince(t0);
-      const calib::FittedComponent* level = cal.Inverse("level");
-      const calib::FittedComponent* intensity = cal.Forward("intensity");
+      const plane::FittedComponent* level = cal.Inverse("level");
+      const plane::FittedComponent* intensity = cal.Forward("intensity");
       if (!level || !intensity)
         throw InputError("the calibration has no level inverse with these levels");
       const PolynomialMap& map = level->fit.map();
@@ -450,8 +450,8 @@ void ComparePhotometry(const detect::CaptureManifest& manifest,
         orthocal.row.fit_ms = ms;
         orthocal.row.params = Terms(*intensity) + Terms(*level);
         orthocal.row.note =
-            "intensity " + calib::DegreesLabel(intensity->degrees, intensity->board_total) +
-            ", level inverse " + calib::DegreesLabel(level->degrees, level->board_total) +
+            "intensity " + plane::DegreesLabel(intensity->degrees, intensity->board_total) +
+            ", level inverse " + plane::DegreesLabel(level->degrees, level->board_total) +
             (cal.dark_used ? ", dark frame used" : "") + " (fit_ms: the whole calibration)";
       }
     } catch (const Error& e) {  // the method failed on this fold: a row, not the end
@@ -544,7 +544,7 @@ Comparison Compare(const detect::CaptureManifest& manifest,
     out.height = detections.captures.front().height;
   }
   GeometryData data;
-  data.obs = calib::CornerObservations(detections);
+  data.obs = detect::CornerObservations(detections);
   if (data.obs.empty()) {
     throw InputError(
         detections.manifest +

@@ -15,11 +15,11 @@
 #include <nlohmann/json.hpp>
 
 #include "mrcal_baseline_script.h"
-#include "orthocal/calib/observations.h"
 #include "orthocal/camera/camera_calibration.h"
 #include "orthocal/camera/opencv_camera.h"
 #include "orthocal/classical/view_pose.h"
 #include "orthocal/core/error.h"
+#include "orthocal/detect/corner_observations.h"
 #include "orthocal/io/atomic_file.h"
 #include "scoring.h"
 
@@ -35,10 +35,10 @@ struct HeldView {
   std::vector<int> half;
 };
 
-HeldView HeldOut(const std::vector<calib::CornerObservation>& obs, int view) {
+HeldView HeldOut(const std::vector<detect::CornerObservation>& obs, int view) {
   HeldView h;
   std::vector<int> keys;
-  for (const calib::CornerObservation& o : obs) {
+  for (const detect::CornerObservation& o : obs) {
     if (o.view != view) continue;
     h.board.emplace_back(o.board_x, o.board_y, o.board_z);
     h.pixel.emplace_back(o.pixel_x, o.pixel_y);
@@ -196,8 +196,8 @@ nlohmann::json RunMrcal(const std::string& python, const std::vector<View>& trai
 
 void CompareViews(const detect::ManifestDetection& detections, const CompareOptions& options,
                   Comparison* out, const std::function<void(const std::string&)>& say) {
-  const std::vector<std::string> ids = calib::ViewIds(detections);
-  const std::vector<calib::CornerObservation> obs = calib::CornerObservations(detections);
+  const std::vector<std::string> ids = detect::ViewIds(detections);
+  const std::vector<detect::CornerObservation> obs = detect::CornerObservations(detections);
   const int k = options.folds;
   if (k < 2 || k > static_cast<int>(ids.size())) {
     throw InputError("folds " + std::to_string(k) + ": give 2 to " + std::to_string(ids.size()) +
@@ -295,7 +295,7 @@ void CompareViews(const detect::ManifestDetection& detections, const CompareOpti
     // OpenCV's models: one view per pose.
     std::map<std::string, View> by_pose;
     std::vector<std::string> pose_order;
-    for (const calib::CornerObservation& o : obs) {
+    for (const detect::CornerObservation& o : obs) {
       const std::string& id = ids[static_cast<size_t>(o.view)];
       if (held.count(id)) continue;
       if (!by_pose.count(id)) pose_order.push_back(id);

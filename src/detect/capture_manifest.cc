@@ -7,8 +7,8 @@
 #include <nlohmann/json.hpp>
 
 #include "orthocal/core/error.h"
-#include "orthocal/core/json_input.h"
 #include "orthocal/io/atomic_file.h"
+#include "orthocal/json/json_input.h"
 
 namespace orthocal::detect {
 namespace {

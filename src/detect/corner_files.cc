@@ -10,9 +10,9 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "orthocal/core/error.h"
-#include "orthocal/core/json_input.h"
 #include "orthocal/io/atomic_file.h"
 #include "orthocal/io/csv.h"
+#include "orthocal/json/json_input.h"
 
 namespace orthocal::detect {
 namespace {

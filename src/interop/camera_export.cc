@@ -425,4 +425,40 @@ std::string OpenCvMapsYaml(const RemapMaps& maps, const std::string& source) {
   return fs.releaseAndGetString();
 }
 
+std::vector<ClassicalModel> ExportCandidates(const std::string& format, const std::string& flag) {
+  if (format == "kalibr") return {ClassicalModel::kRadtan4, ClassicalModel::kFisheye4};
+  if (format == "mrcal") return {ClassicalModel::kRational8};
+  if (format == "opencv" || format == "ros")
+    return {ClassicalModel::kBrown5, ClassicalModel::kFisheye4, ClassicalModel::kRational8};
+  throw InputError(flag + " '" + format + "': give opencv, kalibr, mrcal or ros");
+}
+
+ClassicalChoice ChooseClassical(const model::CameraModel& model, double level,
+                                const std::vector<ClassicalModel>& candidates) {
+  const ClassicalGrid grid = SampleClassicalGrid(model, level);
+  ClassicalChoice out;
+  for (ClassicalModel c : candidates) out.fits.push_back(FitClassical(grid, c));
+  size_t best = 0;
+  for (size_t i = 1; i < out.fits.size(); ++i) {
+    if (out.fits[i].rms < out.fits[best].rms) best = i;
+  }
+  out.chosen = best;
+  for (size_t i = 0; i < out.fits.size(); ++i) {
+    if (out.fits[i].rms <= std::max(1.1 * out.fits[best].rms, out.fits[best].rms + 0.005)) {
+      out.chosen = i;
+      break;
+    }
+  }
+  return out;
+}
+
+std::string ExportText(const std::string& format, const ClassicalFit& fit,
+                       const std::string& source) {
+  if (format == "opencv") return OpenCvYaml(fit, source);
+  if (format == "kalibr") return KalibrCamchain(fit, source);
+  if (format == "mrcal") return MrcalCameraModel(fit, source);
+  if (format == "ros") return RosCameraInfo(fit, source);
+  throw InputError("format '" + format + "': give opencv, kalibr, mrcal or ros");
+}
+
 }  // namespace orthocal::interop

@@ -3,13 +3,15 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <utility>
+#include <variant>
 
 #include <Eigen/LU>
 #include <nlohmann/json.hpp>
 
 #include "orthocal/core/error.h"
-#include "orthocal/core/json_input.h"
 #include "orthocal/core/text_file.h"
+#include "orthocal/json/json_input.h"
 
 namespace orthocal::model {
 namespace {
@@ -623,11 +625,9 @@ CalibrationFile LoadCalibration(const std::string& path) {
                                   ? j["model"].get<std::string>()
                                   : "";
     if (model == "plane") {
-      f.kind = ModelKind::kPlane;
-      f.plane = ReadPlane(r, j);
+      f.model = ReadPlane(r, j);
     } else if (model == "camera") {
-      f.kind = ModelKind::kCamera;
-      f.camera = ReadCamera(r, j);
+      f.model = ReadCamera(r, j);
     } else {
       throw InputError(path +
                        ": \"model\" must be \"plane\" or \"camera\" in a version 2 calibration");
@@ -640,24 +640,24 @@ CalibrationFile LoadCalibration(const std::string& path) {
 
 PlaneModel LoadPlaneCalibration(const std::string& path) {
   CalibrationFile f = LoadCalibration(path);
-  if (f.kind != ModelKind::kPlane) {
+  if (f.kind() != ModelKind::kPlane) {
     throw InputError(path +
                      ": this is a camera model (many views); this command needs the plane model of "
                      "one board pose "
                      "(calibrate a single-pose manifest)");
   }
-  return f.plane;
+  return std::get<PlaneModel>(std::move(f.model));
 }
 
 CameraModel LoadCameraCalibration(const std::string& path) {
   CalibrationFile f = LoadCalibration(path);
-  if (f.kind != ModelKind::kCamera) {
+  if (f.kind() != ModelKind::kCamera) {
     throw InputError(path +
                      ": this is a plane model of one board pose; this needs a camera model "
                      "(calibrate a manifest "
                      "with several poses)");
   }
-  return f.camera;
+  return std::get<CameraModel>(std::move(f.model));
 }
 
 }  // namespace orthocal::model

@@ -11,9 +11,9 @@
 
 #include "drawing.h"
 #include "html.h"
-#include "orthocal/calib/quality_verdict.h"
 #include "orthocal/io/atomic_file.h"
 #include "orthocal/io/image_io.h"
+#include "orthocal/verdict/quality_verdict.h"
 
 namespace orthocal::report {
 namespace {
@@ -27,7 +27,7 @@ struct CornerVectors {
 
 // Per distinct corner at the top level: the mean measured pixel against the homography and
 // against the forward fit.
-CornerVectors Vectors(const calib::Calibration& cal, const detect::ManifestDetection& d) {
+CornerVectors Vectors(const plane::Calibration& cal, const detect::ManifestDetection& d) {
   std::map<int, std::pair<cv::Point2d, int>> sum;
   std::map<int, cv::Point2d> board;
   const double top = cal.levels.back();
@@ -75,7 +75,7 @@ void DrawArrows(cv::Mat& panel, const CornerVectors& v, const std::vector<cv::Po
   cv::vconcat(band, panel, panel);
 }
 
-cv::Mat Frame(const calib::Calibration& cal, double zoom) {
+cv::Mat Frame(const plane::Calibration& cal, double zoom) {
   cv::Mat m(static_cast<int>(std::ceil(cal.height * zoom)),
             static_cast<int>(std::ceil(cal.width * zoom)), CV_8UC3, cv::Scalar(255, 255, 255));
   cv::rectangle(m, {0, 0}, {m.cols - 1, m.rows - 1}, kGrid, 1);
@@ -114,9 +114,9 @@ cv::Mat Histogram(const Eigen::VectorXd& r, const std::string& title) {
 }
 
 // The forward intensity at the top level, drawn where the board is in the image.
-cv::Mat Vignetting(const calib::Calibration& cal, double zoom, double* lo, double* hi) {
+cv::Mat Vignetting(const plane::Calibration& cal, double zoom, double* lo, double* hi) {
   cv::Mat m = Frame(cal, zoom);
-  const calib::FittedComponent* in = cal.Forward("intensity");
+  const plane::FittedComponent* in = cal.Forward("intensity");
   if (!in) return m;
   const AxisScaling& s = cal.forward[0].fit.map().scaling();
   const Eigen::Vector2d b0 = (s.center() - s.half_range()).head(2),
@@ -168,7 +168,7 @@ cv::Mat Vignetting(const calib::Calibration& cal, double zoom, double* lo, doubl
   return m;
 }
 
-cv::Mat DegreePlot(const calib::FittedComponent& c) {
+cv::Mat DegreePlot(const plane::FittedComponent& c) {
   cv::Mat m(240, 420, CV_8UC3, cv::Scalar(255, 255, 255));
   cv::putText(m, c.name + ": leave-one-tag-out RMS by terms", {12, 22}, cv::FONT_HERSHEY_SIMPLEX,
               0.5, kInk, 1, cv::LINE_AA);
@@ -201,9 +201,9 @@ cv::Mat DegreePlot(const calib::FittedComponent& c) {
 // The response at three corners of the board (nearest the frame's centre, and the two nearest its
 // corners): the flats' samples (dots; the dark frame at level 0) and the forward intensity
 // polynomial through them (lines), intensity in DN against the level.
-cv::Mat ResponseCurves(const calib::Calibration& cal, const detect::ManifestDetection& d) {
+cv::Mat ResponseCurves(const plane::Calibration& cal, const detect::ManifestDetection& d) {
   cv::Mat m(300, 780, CV_8UC3, cv::Scalar(255, 255, 255));
-  const calib::FittedComponent* in = cal.Forward("intensity");
+  const plane::FittedComponent* in = cal.Forward("intensity");
   if (!in) return m;
   struct Corner {
     int key = -1;
@@ -274,7 +274,7 @@ cv::Mat ResponseCurves(const calib::Calibration& cal, const detect::ManifestDete
 }
 
 // The frame with the hull of every corner seen shaded and the corners dotted.
-cv::Mat CoverageMap(const calib::Calibration& cal, const detect::ManifestDetection& d, double zoom,
+cv::Mat CoverageMap(const plane::Calibration& cal, const detect::ManifestDetection& d, double zoom,
                     double fraction) {
   cv::Mat m = Frame(cal, zoom);
   std::vector<Eigen::Vector2d> points;
@@ -298,9 +298,9 @@ cv::Mat CoverageMap(const calib::Calibration& cal, const detect::ManifestDetecti
 
 }  // namespace
 
-std::string WriteCalibrationReport(const std::string& dir, const calib::Calibration& cal,
+std::string WriteCalibrationReport(const std::string& dir, const plane::Calibration& cal,
                                    const detect::ManifestDetection& d,
-                                   const calib::Verdict& verdict) {
+                                   const verdict::Verdict& verdict) {
   const double zoom = std::min(1.0, 900.0 / std::max(1, cal.width));
   const CornerVectors v = Vectors(cal, d);
   cv::Mat a = Frame(cal, zoom), b = Frame(cal, zoom);
@@ -314,7 +314,7 @@ std::string WriteCalibrationReport(const std::string& dir, const calib::Calibrat
   io::WriteImageAtomically((fs::path(dir) / "distortion.png").string(), both);
 
   std::vector<cv::Mat> hists;
-  for (const calib::FittedComponent& c : cal.forward) {
+  for (const plane::FittedComponent& c : cal.forward) {
     hists.push_back(Histogram(c.fit.residuals().col(0), c.name + " residual (" + c.unit + ")"));
   }
   cv::Mat hist;
@@ -328,7 +328,7 @@ std::string WriteCalibrationReport(const std::string& dir, const calib::Calibrat
                              Vignetting(cal, zoom, &lo, &hi));
 
   double coverage = 0;
-  for (const calib::QualityCheck& c : verdict.checks)
+  for (const verdict::QualityCheck& c : verdict.checks)
     coverage = c.name == "coverage" ? c.value : coverage;
   io::WriteImageAtomically((fs::path(dir) / "coverage.png").string(),
                            CoverageMap(cal, d, zoom, coverage));
@@ -349,8 +349,8 @@ std::string WriteCalibrationReport(const std::string& dir, const calib::Calibrat
   }
 
   std::vector<cv::Mat> plots;
-  for (const calib::FittedComponent& c : cal.forward) plots.push_back(DegreePlot(c));
-  for (const calib::FittedComponent& c : cal.inverse) plots.push_back(DegreePlot(c));
+  for (const plane::FittedComponent& c : cal.forward) plots.push_back(DegreePlot(c));
+  for (const plane::FittedComponent& c : cal.inverse) plots.push_back(DegreePlot(c));
   cv::Mat row1, row2, grid;
   const size_t half = (plots.size() + 1) / 2;
   std::vector<cv::Mat> r1(plots.begin(), plots.begin() + half),
@@ -376,14 +376,14 @@ std::string WriteCalibrationReport(const std::string& dir, const calib::Calibrat
     << (cal.dark_used ? " with the dark frame as level 0" : "") << ".</p>\n"
     << ProvenanceHtml(dir, cal.manifest);
   WriteVerdictTable(h, verdict);
-  auto table = [&](const char* title, const std::vector<calib::FittedComponent>& comps) {
+  auto table = [&](const char* title, const std::vector<plane::FittedComponent>& comps) {
     h << "<h2>" << title
       << "</h2>\n<table><tr><th>component</th><th>degrees</th><th>terms</th><th>observations</th>"
       << "<th>RMS</th><th>max</th><th>LOO RMS</th><th>noise "
          "&sigma;&#770;</th><th>outliers</th><th>unit</th></tr>\n";
-    for (const calib::FittedComponent& c : comps) {
+    for (const plane::FittedComponent& c : comps) {
       const ComponentDiagnostics& dg = c.fit.diagnostics()[0];
-      const std::string deg = calib::DegreesLabel(c.degrees, c.board_total);
+      const std::string deg = plane::DegreesLabel(c.degrees, c.board_total);
       // Board units small enough to print as 0.00000 are shown in µm (or mm).
       double f = 1;
       const std::string unit = ReadableUnit(c.unit, std::max({dg.rms, dg.max_abs, c.loo_rms}), &f);

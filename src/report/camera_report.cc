@@ -12,6 +12,7 @@
 
 #include "drawing.h"
 #include "html.h"
+#include "orthocal/camera/camera_summary.h"
 #include "orthocal/io/atomic_file.h"
 
 namespace orthocal::report {
@@ -477,7 +478,7 @@ cv::Mat Vignetting(const model::CameraModel& m, double zoom) {
 }  // namespace
 
 std::string WriteCameraReport(const std::string& dir, const camera::CameraCalibration& c,
-                              const calib::Verdict& verdict) {
+                              const verdict::Verdict& verdict) {
   const model::CameraModel& m = c.model;
   const double zoom = std::min(1.0, 900.0 / std::max(1, m.width));
   io::WriteImageAtomically((fs::path(dir) / "distortion.png").string(),
@@ -512,10 +513,9 @@ std::string WriteCameraReport(const std::string& dir, const camera::CameraCalibr
                                   std::to_string(corners.size()) + " corner observations");
   }
   const model::CameraSummary& s = m.summary;
-  Eigen::Matrix2d j;
-  const Eigen::Vector2d axis = m.Forward(Eigen::Vector2d::Zero(), m.gauge_level, &j);
-  int used = 0;
-  for (const model::CameraView& v : m.views) used += v.excluded ? 0 : 1;
+  const camera::CameraFigures f = camera::FiguresOf(c);
+  const Eigen::Vector2d& axis = f.axis;
+  const int used = f.views_used;
   std::ostringstream h;
   h << "<!doctype html>\n<html><head><meta charset=\"utf-8\"><title>orthocal camera calibration "
        "report</title>\n"
@@ -535,8 +535,8 @@ std::string WriteCameraReport(const std::string& dir, const camera::CameraCalibr
     << "<tr><td>held-out views</td><td>" << Fixed(s.view_cv_rms, 4)
     << " px (cross-validation by view, split halves)</td></tr>\n"
     << "<tr><td>principal point (gauge)</td><td>" << Fixed(axis.x(), 2) << ", "
-    << Fixed(axis.y(), 2) << "; pinhole at the axis fx " << Fixed(j(0, 0), 2) << ", fy "
-    << Fixed(j(1, 1), 2) << "</td></tr>\n"
+    << Fixed(axis.y(), 2) << "; pinhole at the axis fx " << Fixed(f.fx(), 2) << ", fy "
+    << Fixed(f.fy(), 2) << "</td></tr>\n"
     << "<tr><td>covered</td><td>" << Fixed(100 * s.coverage, 1) << " % of the frame</td></tr>\n"
     << "<tr><td>unprojection round trip</td><td>inverse polynomial " << Fixed(s.round_trip_rms, 4)
     << " px RMS (" << Fixed(s.round_trip_max, 3) << " max); with Newton "

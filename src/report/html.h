@@ -6,9 +6,9 @@
 #include <string>
 #include <vector>
 
-#include "orthocal/calib/quality_verdict.h"
 #include "orthocal/core/fixed_text.h"
 #include "orthocal/model/plane_model.h"
+#include "orthocal/verdict/quality_verdict.h"
 
 namespace orthocal::report {
 
@@ -62,14 +62,14 @@ inline std::string& CommandLine() {
 std::string ProvenanceHtml(const std::string& report_dir, const std::string& manifest);
 
 // The verdict's checks as a table (docs/calibration.md, "The verdict").
-inline void WriteVerdictTable(std::ostringstream& h, const calib::Verdict& v) {
+inline void WriteVerdictTable(std::ostringstream& h, const verdict::Verdict& v) {
   h << "<h2>Verdict: <span class=\"" << v.status << "\">" << v.status << "</span></h2>\n"
     << "<p>Each check against its threshold; the verdict is the worst (docs/calibration.md, \"The "
        "verdict\").</p>\n"
     << "<table><tr><th>check</th><th>status</th><th>figure</th><th "
        "style=\"text-align:left\">threshold</th><th style=\"text-align:left\">what it found"
     << "</th></tr>\n";
-  for (const calib::QualityCheck& c : v.checks) {
+  for (const verdict::QualityCheck& c : v.checks) {
     if (c.status == "n/a") continue;
     const std::string figure = c.unit == "fraction" ? Significant(100 * c.value) + " %"
                                                     : Significant(c.value) + " " + Html(c.unit);

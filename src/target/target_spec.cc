@@ -8,9 +8,9 @@
 #include <nlohmann/json.hpp>
 
 #include "orthocal/core/error.h"
-#include "orthocal/core/json_input.h"
 #include "orthocal/core/text_file.h"
 #include "orthocal/io/atomic_file.h"
+#include "orthocal/json/json_input.h"
 #include "orthocal/target/tag_family.h"
 
 namespace orthocal::target {

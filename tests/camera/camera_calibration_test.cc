@@ -284,9 +284,9 @@ TEST(CameraCalibration, CalibJsonVersionTwoHoldsTheModelExactly) {
     out << text;
   }
   const model::CalibrationFile file = model::LoadCalibration(path);
-  EXPECT_EQ(file.kind, model::ModelKind::kCamera);
+  EXPECT_EQ(file.kind(), model::ModelKind::kCamera);
   EXPECT_EQ(file.version, 2);
-  const model::CameraModel& m = file.camera;
+  const model::CameraModel& m = file.camera();
   EXPECT_EQ(m.core, model::CoreProjection::kStereographic);
   ASSERT_EQ(m.views.size(), c.model.views.size());
   for (double angle : {0.0, 0.4, 0.9, 1.2}) {

@@ -78,7 +78,7 @@ TEST(FramePhotometry, RecoversTheLevelOverTheFrameAtLevelsBetweenTheCapturedOnes
   const fs::path report =
       fs::path(::testing::TempDir()) / ("frame_photometry_report_" + std::to_string(getpid()));
   const std::string index =
-      report::WriteCameraReport(report.string(), with_photometry, calib::CameraVerdict(m));
+      report::WriteCameraReport(report.string(), with_photometry, verdict::CameraVerdict(m));
   for (const char* figure : {"photometry.png", "response.png"}) {
     EXPECT_FALSE(cv::imread((report / figure).string()).empty()) << figure;
   }

@@ -389,6 +389,10 @@ TEST_F(ExportCommand, ThePythonModuleComputesWhatOrthocalMapDoes) {
         EXPECT_NEAR(py[i][k], cli[i][k], 1e-9) << c.python << " row " << i;
     }
   }
+  // The export the module offers is the one the command writes, byte for byte.
+  const auto e = RunOrthocal("export " + Calib() + " --format opencv -o " + At("cli_export.yml"));
+  ASSERT_EQ(e.exit_code, 0) << e.err;
+  EXPECT_EQ(ReadWholeFile(At("py_export.yml")), ReadWholeFile(At("cli_export.yml")));
   // The inverse of the forward map's pixels and intensities gives the board points back.
   const auto board = rows(At("board.csv"), true), back = rows(At("py_inverse.csv"), false);
   ASSERT_EQ(back.size(), board.size());

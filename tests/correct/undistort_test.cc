@@ -12,15 +12,15 @@
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
 
-#include "calib/strong_barrel_scene.h"
-#include "orthocal/calib/calibration.h"
-#include "orthocal/calib/calibration_file.h"
 #include "orthocal/core/error.h"
 #include "orthocal/detect/capture_manifest.h"
 #include "orthocal/detect/manifest_detection.h"
+#include "orthocal/plane/calibration.h"
+#include "orthocal/plane/plane_file.h"
 #include "orthocal/sim/ground_truth.h"
 #include "orthocal/sim/scene.h"
 #include "orthocal/sim/simulate.h"
+#include "plane/strong_barrel_scene.h"
 
 namespace orthocal::correct {
 namespace {
@@ -34,9 +34,9 @@ class Undistort : public ::testing::Test {
     const std::string manifest = CachedSimulation(StrongBarrelScene(true, true), "barrel");
     dir_ = new fs::path(fs::path(manifest).parent_path());
     truth_ = new sim::CameraTruth(*scene_);
-    const calib::Calibration cal =
-        calib::Calibrate(detect::DetectManifest(detect::LoadManifest(manifest)));
-    model_ = new calib::CalibrationModel(calib::ModelOf(cal));
+    const plane::Calibration cal =
+        plane::Calibrate(detect::DetectManifest(detect::LoadManifest(manifest)));
+    model_ = new model::PlaneModel(plane::ModelOf(cal));
   }
   static void TearDownTestSuite() {
     delete model_;
@@ -59,12 +59,12 @@ class Undistort : public ::testing::Test {
   static sim::Scene* scene_;
   static fs::path* dir_;
   static sim::CameraTruth* truth_;
-  static calib::CalibrationModel* model_;
+  static model::PlaneModel* model_;
 };
 sim::Scene* Undistort::scene_ = nullptr;
 fs::path* Undistort::dir_ = nullptr;
 sim::CameraTruth* Undistort::truth_ = nullptr;
-calib::CalibrationModel* Undistort::model_ = nullptr;
+model::PlaneModel* Undistort::model_ = nullptr;
 
 // Camera frame: board point b appears at H·b in the output, so straight board lines are straight.
 // The map at H·b must point at b's true pixel.
@@ -193,7 +193,7 @@ TEST_F(Undistort, ABadRequestIsRefusedWithTheReason) {
   EXPECT_THROW(Undistorter(*model_, o), InputError);
   const Undistorter u(*model_, {});
   EXPECT_THROW(u.Apply(cv::Mat(10, 10, CV_8UC1, cv::Scalar(0))), InputError);
-  calib::CalibrationModel single = *model_;
+  model::PlaneModel single = *model_;
   single.inverse.resize(2);  // no level inverse
   UndistortOptions p;
   p.photometric = true;

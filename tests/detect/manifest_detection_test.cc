@@ -6,9 +6,9 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "orthocal/calib/lattice_assembly.h"
 #include "orthocal/core/lattice.h"
 #include "orthocal/io/atomic_file.h"
+#include "orthocal/plane/lattice_assembly.h"
 
 namespace orthocal::detect {
 namespace {
@@ -46,9 +46,9 @@ TEST(ManifestDetection, DemoSetGivesACompleteLatticeWithTrueIntensities) {
   EXPECT_LT(std::sqrt(sum2 / n), 2.0);
   EXPECT_LT(std::abs(sum / n), 0.3);  // no bias: the median of a symmetric noise
   // The lattice: 36 tags × 4 corners × 6 captures, complete, two cycles per level.
-  const calib::LatticeObservations lattice = calib::AssembleLattice(d, true);
+  const plane::LatticeObservations lattice = plane::AssembleLattice(d, true);
   EXPECT_EQ(lattice.x.rows() + lattice.dropped_without_intensity, 864);
-  const calib::LatticeObservations geometry = calib::AssembleLattice(d, false);
+  const plane::LatticeObservations geometry = plane::AssembleLattice(d, false);
   EXPECT_EQ(geometry.x.rows(), 864);
   EXPECT_TRUE(geometry.complete);
   EXPECT_EQ(AnalyzeLattice(geometry.x).cycles, 2);

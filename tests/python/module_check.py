@@ -42,6 +42,13 @@ assert out.shape == (600, 800) and out.dtype == np.uint8
 colour = camera.correct(np.dstack([image, image, image]))
 assert colour.shape == (600, 800, 3)
 
+# The export orthocal export would write, in the library's choice (the test compares the text).
+exported = camera.export("opencv")
+assert exported["model"] in exported["tried"] and exported["rms"] < 0.1, exported["tried"]
+assert len(exported["dist"]) in (4, 5, 8), exported["dist"]
+with open(os.path.join(d, "py_export.yml"), "w") as f:
+    f.write(exported["text"])
+
 board = load("board.csv")
 forward = plane.forward(board)
 save("py_forward.csv", forward)
@@ -52,6 +59,8 @@ for call, text in [(lambda: camera.forward(board), "camera model"),
                    (lambda: camera.project(np.zeros((4, 2))), "N×3"),
                    (lambda: camera.project(load("points.csv"), level=7.0), "outside the calibrated levels"),
                    (lambda: camera.correct(np.zeros((10, 10), np.uint8)), "10x10"),
+                   (lambda: camera.export("yaml"), "give opencv, kalibr, mrcal or ros"),
+                   (lambda: plane.export("opencv"), "camera model"),
                    (lambda: orthocal.load(os.path.join(d, "absent.json")), "absent.json")]:
     try:
         call()

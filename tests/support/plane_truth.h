@@ -8,10 +8,10 @@
 
 #include <Eigen/Core>
 
-#include "orthocal/calib/calibration_file.h"
+#include "orthocal/plane/plane_file.h"
 #include "orthocal/sim/ground_truth.h"
 
-namespace orthocal::calib {
+namespace orthocal::plane {
 
 struct Errors {
   double forward_rms = 0, round_trip_rms = 0, brightness_rms = 0, brightness_max = 0;
@@ -20,7 +20,7 @@ struct Errors {
 // Against the truth over the whole board (a dense grid inside the corners' box), at the given
 // levels: the forward pixel error, the inverse round trip (true pixel → inverse → board → true
 // pixel), and the level recovered from the true intensity, relative to the level.
-inline Errors Measure(const CalibrationModel& m, const sim::CameraTruth& truth,
+inline Errors Measure(const model::PlaneModel& m, const sim::CameraTruth& truth,
                       const std::vector<double>& levels) {
   Errors e;
   int n = 0, nb = 0;
@@ -53,4 +53,4 @@ inline Errors Measure(const CalibrationModel& m, const sim::CameraTruth& truth,
   return e;
 }
 
-}  // namespace orthocal::calib
+}  // namespace orthocal::plane

@@ -9,18 +9,19 @@
 #include <nlohmann/json.hpp>
 
 #include "cli_support.h"
-#include "orthocal/calib/calibration.h"
-#include "orthocal/calib/calibration_file.h"
-#include "orthocal/calib/quality_verdict.h"
 #include "orthocal/camera/camera_calibration.h"
+#include "orthocal/camera/camera_summary.h"
 #include "orthocal/camera/frame_photometry.h"
 #include "orthocal/core/error.h"
 #include "orthocal/core/fixed_text.h"
 #include "orthocal/detect/manifest_detection.h"
 #include "orthocal/io/atomic_file.h"
 #include "orthocal/model/calibration_file.h"
+#include "orthocal/plane/calibration.h"
+#include "orthocal/plane/plane_file.h"
 #include "orthocal/report/calibration_report.h"
 #include "orthocal/report/camera_report.h"
+#include "orthocal/verdict/quality_verdict.h"
 
 namespace orthocal::cli {
 namespace {
@@ -46,7 +47,7 @@ using Json = nlohmann::ordered_json;
 
 Json Number(double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); }
 
-Json ComponentSummary(const calib::FittedComponent& c) {
+Json ComponentSummary(const plane::FittedComponent& c) {
   const ComponentDiagnostics& d = c.fit.diagnostics()[0];
   return {{"name", c.name},
           {"unit", c.unit},
@@ -66,9 +67,9 @@ double Ms(std::chrono::steady_clock::time_point since) {
       .count();
 }
 
-Json VerdictJson(const calib::Verdict& v) {
+Json VerdictJson(const verdict::Verdict& v) {
   Json checks = Json::array();
-  for (const calib::QualityCheck& c : v.checks) {
+  for (const verdict::QualityCheck& c : v.checks) {
     checks.push_back({{"name", c.name},
                       {"status", c.status},
                       {"value", Number(c.value)},
@@ -79,155 +80,135 @@ Json VerdictJson(const calib::Verdict& v) {
   return {{"status", v.status}, {"checks", checks}};
 }
 
-void PrintVerdict(const calib::Verdict& v) {
+void PrintVerdict(const verdict::Verdict& v) {
   int applied = 0;
-  for (const calib::QualityCheck& c : v.checks) applied += c.status != "n/a";
+  for (const verdict::QualityCheck& c : v.checks) applied += c.status != "n/a";
   std::printf("  verdict    %s (the worst of %d checks; docs/calibration.md, \"The verdict\")\n",
               v.status.c_str(), applied);
-  for (const calib::QualityCheck& c : v.checks) {
+  for (const verdict::QualityCheck& c : v.checks) {
     if (c.status == "n/a") continue;
     std::printf("    %-4s %-10s %s\n", c.status.c_str(), c.name.c_str(), c.detail.c_str());
   }
 }
 
-// Many views: the camera model (calib.json version 2).
-int RunCameraCalibration(const CalibrateArgs& a, const detect::ManifestDetection& d,
-                         const detect::CaptureManifest& manifest, double detect_ms) {
-  camera::CameraCalibrationOptions o;
-  ParseCameraOptions(a.degrees, a.core, &o);
-  if (a.inverse_degrees != "auto")
-    throw InputError(
-        "--inverse-degrees is for one pose; a camera model chooses its inverse's degree");
-  o.initialisation = camera::ParseInitialisation(a.init, "--init");
-  o.q = a.q;
-  o.outlier_sigma = a.outlier_sigma;
-  o.crosscheck = a.crosscheck;
-  const bool tty = isatty(fileno(stderr));
-  const auto t1 = std::chrono::steady_clock::now();
-  camera::CameraCalibration c = camera::CalibrateCamera(d, o, [&](const std::string& m) {
-    if (tty) std::fprintf(stderr, "orthocal calibrate: %s\n", m.c_str());
-  });
-  // The photometry over the frame, from every view's flats.
-  std::string photometry_note;
-  if (!manifest.path.empty()) {
-    if (tty) std::fprintf(stderr, "orthocal calibrate: fitting the photometry over the frame\n");
-    c.model.photometry = camera::FitFramePhotometry(manifest, c.model, {}, &photometry_note, &d);
-  } else {
-    photometry_note = "a corners file has no intensities";
-  }
-  const double fit_ms = Ms(t1);
+// What the printers of a camera calibration need.
+struct CameraRun {
+  const CalibrateArgs& a;
+  const camera::CameraCalibration& c;
+  const camera::CameraFigures& f;
+  const verdict::Verdict& verdict;
+  const std::string& report_index;
+  size_t captures = 0;
+  double detect_ms = 0, fit_ms = 0;
+  bool chosen = true;  // the core and degrees by cross-validation, not as given
+};
+
+void PrintCameraJson(const CameraRun& r) {
+  const camera::CameraCalibration& c = r.c;
   const model::CameraModel& m = c.model;
-  io::WriteFileAtomically(a.output, model::ToJson(m));
-  const calib::Verdict verdict = calib::CameraVerdict(m);
-  std::string report_index;
-  if (!a.report.empty()) report_index = report::WriteCameraReport(a.report, c, verdict);
-  int used = 0;
-  for (const model::CameraView& v : m.views) used += v.excluded ? 0 : 1;
-  Eigen::Matrix2d jac;
-  const Eigen::Vector2d axis = m.Forward(Eigen::Vector2d::Zero(), m.gauge_level, &jac);
   const model::CameraSummary& s = m.summary;
-  if (a.json) {
-    Json views = Json::array();
-    for (const model::CameraView& v : m.views) {
-      views.push_back({{"id", v.id},
-                       {"corners", v.corners},
-                       {"rms", Number(v.rms)},
-                       {"excluded", v.excluded},
-                       {"note", v.note}});
-    }
-    Json trials = Json::array();
-    for (const camera::CameraDegreeTrial& t : c.trials) {
-      trials.push_back({{"core", model::CoreName(t.core)},
-                        {"degree", t.degree},
-                        {"radial_degree", t.radial},
-                        {"level_degree", t.level_degree},
-                        {"terms", t.terms},
-                        {"view_cv_rms", Number(t.cv_rms)}});
-    }
-    Json outliers = Json::array();
-    for (const model::Outlier& x : m.outliers) {
-      outliers.push_back({{"component", x.component},
-                          {"image", x.image},
-                          {"tag_id", x.tag_id},
-                          {"corner", x.corner},
-                          {"studentised_residual", x.loo_residual}});
-    }
-    Json j = {
-        {"calibration", a.output},
-        {"model", "camera"},
-        {"report", report_index.empty() ? Json(nullptr) : Json(report_index)},
-        {"views", used},
-        {"views_excluded", static_cast<int>(m.views.size()) - used},
-        {"observations", s.observations},
-        {"initialisation", s.initialisation},
-        {"initial_rms", Number(s.initial_rms)},
-        {"core", model::CoreName(m.core)},
-        {"degree", c.degree},
-        {"radial_degree", c.radial},
-        {"level_degree", c.level_degree},
-        {"inverse_degree", c.inverse_degree},
-        {"iterations", s.iterations},
-        {"rms", Number(s.rms)},
-        {"noise_sigma_px", s.noise_sigma ? Number(*s.noise_sigma) : Json(nullptr)},
-        {"view_cv_rms", Number(s.view_cv_rms)},
-        {"coverage", Number(s.coverage)},
-        {"principal_point", {m.principal_point.x(), m.principal_point.y()}},
-        {"pinhole_at_axis",
-         {{"fx", jac(0, 0)}, {"fy", jac(1, 1)}, {"cx", axis.x()}, {"cy", axis.y()}}},
-        {"round_trip",
-         {{"polynomial_rms", Number(s.round_trip_rms)},
-          {"polynomial_max", Number(s.round_trip_max)},
-          {"newton_max", Number(s.newton_max)}}},
-        {"crosscheck", s.crosscheck_rms ? Json({{"rms", Number(*s.crosscheck_rms)},
-                                                {"max", Number(*s.crosscheck_max)}})
-                                        : Json(nullptr)},
-        {"projection_uncertainty",
-         s.uncertainty_center
-             ? Json({{"center", Number(*s.uncertainty_center)},
-                     {"corners",
-                      s.uncertainty_corners ? Number(*s.uncertainty_corners) : Json(nullptr)},
-                     {"covered_median", s.uncertainty_covered_median
-                                            ? Number(*s.uncertainty_covered_median)
-                                            : Json(nullptr)},
-                     {"covered_max", s.uncertainty_covered_max ? Number(*s.uncertainty_covered_max)
-                                                               : Json(nullptr)}})
-             : Json(nullptr)},
-        {"photometry", m.photometry
-                           ? Json({{"flats", m.photometry->flats},
-                                   {"white_samples", m.photometry->white_samples},
-                                   {"samples", m.photometry->samples},
-                                   {"pixel_degree", m.photometry->level.degrees[0]},
-                                   {"intensity_degree", m.photometry->level.degrees[2]},
-                                   {"level_rms_relative", Number(m.photometry->level_rms)},
-                                   {"level_cv_rms_relative", Number(m.photometry->level_cv_rms)}})
-                           : Json(photometry_note)},
-        {"per_view", views},
-        {"degree_trials", trials},
-        {"outliers", outliers},
-        {"notes", c.notes},
-        {"verdict", VerdictJson(verdict)},
-        {"timings_ms", {{"detect", detect_ms}, {"fit", fit_ms}, {"crosscheck", c.crosscheck_ms}}}};
-    std::printf("%s\n", j.dump(2).c_str());
-    return kExitOk;
+  Json views = Json::array();
+  for (const model::CameraView& v : m.views) {
+    views.push_back({{"id", v.id},
+                     {"corners", v.corners},
+                     {"rms", Number(v.rms)},
+                     {"excluded", v.excluded},
+                     {"note", v.note}});
   }
+  Json trials = Json::array();
+  for (const camera::CameraDegreeTrial& t : c.trials) {
+    trials.push_back({{"core", model::CoreName(t.core)},
+                      {"degree", t.degree},
+                      {"radial_degree", t.radial},
+                      {"level_degree", t.level_degree},
+                      {"terms", t.terms},
+                      {"view_cv_rms", Number(t.cv_rms)}});
+  }
+  Json outliers = Json::array();
+  for (const model::Outlier& x : m.outliers) {
+    outliers.push_back({{"component", x.component},
+                        {"image", x.image},
+                        {"tag_id", x.tag_id},
+                        {"corner", x.corner},
+                        {"studentised_residual", x.loo_residual}});
+  }
+  auto optional = [](const std::optional<double>& v) { return v ? Number(*v) : Json(nullptr); };
+  Json j = {
+      {"calibration", r.a.output},
+      {"model", "camera"},
+      {"report", r.report_index.empty() ? Json(nullptr) : Json(r.report_index)},
+      {"views", r.f.views_used},
+      {"views_excluded", r.f.views_excluded},
+      {"observations", s.observations},
+      {"initialisation", s.initialisation},
+      {"initial_rms", Number(s.initial_rms)},
+      {"core", model::CoreName(m.core)},
+      {"degree", c.degree},
+      {"radial_degree", c.radial},
+      {"level_degree", c.level_degree},
+      {"inverse_degree", c.inverse_degree},
+      {"iterations", s.iterations},
+      {"rms", Number(s.rms)},
+      {"noise_sigma_px", optional(s.noise_sigma)},
+      {"view_cv_rms", Number(s.view_cv_rms)},
+      {"coverage", Number(s.coverage)},
+      {"principal_point", {m.principal_point.x(), m.principal_point.y()}},
+      {"pinhole_at_axis",
+       {{"fx", r.f.fx()}, {"fy", r.f.fy()}, {"cx", r.f.axis.x()}, {"cy", r.f.axis.y()}}},
+      {"round_trip",
+       {{"polynomial_rms", Number(s.round_trip_rms)},
+        {"polynomial_max", Number(s.round_trip_max)},
+        {"newton_max", Number(s.newton_max)}}},
+      {"crosscheck", s.crosscheck_rms ? Json({{"rms", Number(*s.crosscheck_rms)},
+                                              {"max", Number(*s.crosscheck_max)}})
+                                      : Json(nullptr)},
+      {"projection_uncertainty",
+       s.uncertainty_center ? Json({{"center", Number(*s.uncertainty_center)},
+                                    {"corners", optional(s.uncertainty_corners)},
+                                    {"covered_median", optional(s.uncertainty_covered_median)},
+                                    {"covered_max", optional(s.uncertainty_covered_max)}})
+                            : Json(nullptr)},
+      {"photometry", m.photometry
+                         ? Json({{"flats", m.photometry->flats},
+                                 {"white_samples", m.photometry->white_samples},
+                                 {"samples", m.photometry->samples},
+                                 {"pixel_degree", m.photometry->level.degrees[0]},
+                                 {"intensity_degree", m.photometry->level.degrees[2]},
+                                 {"level_rms_relative", Number(m.photometry->level_rms)},
+                                 {"level_cv_rms_relative", Number(m.photometry->level_cv_rms)}})
+                         : Json(c.photometry_note)},
+      {"per_view", views},
+      {"degree_trials", trials},
+      {"outliers", outliers},
+      {"notes", c.notes},
+      {"verdict", VerdictJson(r.verdict)},
+      {"timings_ms",
+       {{"detect", r.detect_ms}, {"fit", r.fit_ms}, {"crosscheck", c.crosscheck_ms}}}};
+  std::printf("%s\n", j.dump(2).c_str());
+}
+
+void PrintCameraText(const CameraRun& r) {
+  const camera::CameraCalibration& c = r.c;
+  const model::CameraModel& m = c.model;
+  const model::CameraSummary& s = m.summary;
   std::printf(
       "orthocal calibrate: %d views (%zu captures), %d corner observations of %d corners, %zu "
       "outlier corners\n",
-      used, d.captures.size(), s.observations, s.corners, m.outliers.size());
+      r.f.views_used, r.captures, s.observations, s.corners, m.outliers.size());
   std::printf("  start      %s, RMS %s px\n", s.initialisation.c_str(),
               Fixed(s.initial_rms, 4).c_str());
   std::printf(
       "  lens       %s core, total degree %d%s%s (%s)\n", model::CoreName(m.core).c_str(), c.degree,
       c.radial > c.degree ? (" + radial terms to degree " + std::to_string(c.radial)).c_str() : "",
       c.level_degree ? (", level degree " + std::to_string(c.level_degree)).c_str() : "",
-      a.degrees == "auto" || !o.core ? "chosen by cross-validation over views" : "as given");
+      r.chosen ? "chosen by cross-validation over views" : "as given");
   std::printf(
       "  fit        RMS %s px after %d alternations; held-out views %s px (cross-validation, split "
       "halves)\n",
       Fixed(s.rms, 4).c_str(), s.iterations, Fixed(s.view_cv_rms, 4).c_str());
   std::printf("  axis       principal point %s, %s (the gauge); pinhole there fx %s, fy %s\n",
-              Fixed(axis.x(), 2).c_str(), Fixed(axis.y(), 2).c_str(), Fixed(jac(0, 0), 2).c_str(),
-              Fixed(jac(1, 1), 2).c_str());
+              Fixed(r.f.axis.x(), 2).c_str(), Fixed(r.f.axis.y(), 2).c_str(),
+              Fixed(r.f.fx(), 2).c_str(), Fixed(r.f.fy(), 2).c_str());
   std::printf(
       "  covered    %.1f %% of the frame; unprojection round trip there: inverse polynomial %s px "
       "RMS (%s max), "
@@ -249,17 +230,13 @@ int RunCameraCalibration(const CalibrateArgs& a, const detect::ManifestDetection
   }
   if (m.photometry) {
     const model::FramePhotometry& p = *m.photometry;
-    const std::string from =
-        p.white_samples == 0 ? std::to_string(p.flats) + " flats of every view"
-        : p.flats == 0       ? "the white gaps of every view"
-                       : std::to_string(p.flats) + " flats and the white gaps of views without";
     std::printf(
         "  photometry level over (pixel, intensity) from %s (%d samples): degree %d in the pixel, "
         "%d in intensity; level error %s %% RMS, held-out views %s %%\n",
-        from.c_str(), p.samples, p.level.degrees[0], p.level.degrees[2],
+        r.f.photometry_source.c_str(), p.samples, p.level.degrees[0], p.level.degrees[2],
         Fixed(100 * p.level_rms, 3).c_str(), Fixed(100 * p.level_cv_rms, 3).c_str());
   } else {
-    std::printf("  photometry none: %s\n", photometry_note.c_str());
+    std::printf("  photometry none: %s\n", c.photometry_note.c_str());
   }
   if (s.crosscheck_rms) {
     std::printf(
@@ -268,31 +245,172 @@ int RunCameraCalibration(const CalibrateArgs& a, const detect::ManifestDetection
         "covered frame\n",
         *s.crosscheck_rms, *s.crosscheck_max);
   }
-  // The worst views.
-  std::vector<const model::CameraView*> order;
-  for (const model::CameraView& v : m.views) order.push_back(&v);
-  std::stable_sort(
-      order.begin(), order.end(),
-      [](const model::CameraView* x, const model::CameraView* y) { return x->rms > y->rms; });
   std::printf("  views      worst RMS:");
-  for (size_t i = 0; i < order.size() && i < 5; ++i)
-    std::printf(" %s %s px%s;", order[i]->id.c_str(), Fixed(order[i]->rms, 3).c_str(),
-                order[i]->excluded ? " (excluded)" : "");
+  for (int i : r.f.worst_views) {
+    const model::CameraView& v = m.views[static_cast<size_t>(i)];
+    std::printf(" %s %s px%s;", v.id.c_str(), Fixed(v.rms, 3).c_str(),
+                v.excluded ? " (excluded)" : "");
+  }
   std::printf("\n");
   for (const std::string& n : c.notes) std::printf("  note       %s\n", n.c_str());
-  PrintVerdict(verdict);
+  PrintVerdict(r.verdict);
   std::printf(
-      "  detection %.0f ms, calibration %.0f ms%s\n", detect_ms, fit_ms,
+      "  detection %.0f ms, calibration %.0f ms%s\n", r.detect_ms, r.fit_ms,
       s.crosscheck_rms ? (" (cross-check " + Fixed(c.crosscheck_ms, 0) + " ms)").c_str() : "");
-  std::printf("wrote %s\n", io::Shown(a.output).c_str());
-  if (!report_index.empty()) std::printf("wrote the report %s\n", report_index.c_str());
+  std::printf("wrote %s\n", io::Shown(r.a.output).c_str());
+  if (!r.report_index.empty()) std::printf("wrote the report %s\n", r.report_index.c_str());
+}
+
+// Many views: the camera model (calib.json version 2).
+int RunCameraCalibration(const CalibrateArgs& a, const detect::ManifestDetection& d,
+                         const detect::CaptureManifest& manifest, double detect_ms) {
+  camera::CameraCalibrationOptions o;
+  ParseCameraOptions(a.degrees, a.core, &o);
+  if (a.inverse_degrees != "auto")
+    throw InputError(
+        "--inverse-degrees is for one pose; a camera model chooses its inverse's degree");
+  o.initialisation = camera::ParseInitialisation(a.init, "--init");
+  o.q = a.q;
+  o.outlier_sigma = a.outlier_sigma;
+  o.crosscheck = a.crosscheck;
+  const bool tty = isatty(fileno(stderr));
+  const auto say = [&](const std::string& m) {
+    if (tty) std::fprintf(stderr, "orthocal calibrate: %s\n", m.c_str());
+  };
+  const auto t1 = std::chrono::steady_clock::now();
+  camera::CameraCalibration c = camera::CalibrateCamera(d, o, say);
+  camera::AddFramePhotometry(manifest, d, &c, say);  // the photometry over the frame
+  const double fit_ms = Ms(t1);
+  io::WriteFileAtomically(a.output, model::ToJson(c.model));
+  const verdict::Verdict verdict = verdict::CameraVerdict(c.model);
+  std::string report_index;
+  if (!a.report.empty()) report_index = report::WriteCameraReport(a.report, c, verdict);
+  const camera::CameraFigures figures = camera::FiguresOf(c);
+  const CameraRun run{a,
+                      c,
+                      figures,
+                      verdict,
+                      report_index,
+                      d.captures.size(),
+                      detect_ms,
+                      fit_ms,
+                      a.degrees == "auto" || !o.core};
+  if (a.json) {
+    PrintCameraJson(run);
+  } else {
+    PrintCameraText(run);
+  }
   return kExitOk;
+}
+
+// What the printers of a plane calibration need.
+struct PlaneRun {
+  const CalibrateArgs& a;
+  const plane::Calibration& cal;
+  const detect::ManifestDetection& d;
+  const verdict::Verdict& verdict;
+  const std::string& report_index;
+  double detect_ms = 0, fit_ms = 0, total_ms = 0;
+};
+
+void PrintPlaneJson(const PlaneRun& r) {
+  const plane::Calibration& cal = r.cal;
+  const CalibrateArgs& a = r.a;
+  Json per_image = Json::array();
+  for (const detect::CaptureDetection& c : r.d.captures) {
+    per_image.push_back({{"image", c.image},
+                         {"level", c.level},
+                         {"tags", c.detection.tags_detected},
+                         {"corners", c.detection.corners.size()}});
+  }
+  Json forward = Json::array(), inverse = Json::array(), outliers = Json::array();
+  for (const auto& c : cal.forward) forward.push_back(ComponentSummary(c));
+  for (const auto& c : cal.inverse) inverse.push_back(ComponentSummary(c));
+  for (const auto& o : cal.outliers) {
+    outliers.push_back({{"component", o.component},
+                        {"image", o.image},
+                        {"tag_id", o.tag_id},
+                        {"corner", o.corner},
+                        {"loo_residual", o.loo_residual}});
+  }
+  Json excluded = Json::array();
+  for (const auto& x : cal.excluded_captures)
+    excluded.push_back({{"image", x.image}, {"reason", x.reason}});
+  const plane::FittedComponent& px = cal.forward[0];
+  Json j = {{"calibration", a.output},
+            {"report", r.report_index.empty() ? Json(nullptr) : Json(r.report_index)},
+            {"points", cal.corner_points},
+            {"observations", cal.observations},
+            {"levels", cal.levels},
+            {"cycles", cal.cycles},
+            {"complete_lattice", cal.complete},
+            {"intensity_source", cal.intensity_source},
+            {"noise_sigma_px", px.fit.diagnostics()[0].noise_sigma
+                                   ? Number(*px.fit.diagnostics()[0].noise_sigma)
+                                   : Json(nullptr)},
+            {"forward", forward},
+            {"inverse", inverse},
+            {"tags_per_image", per_image},
+            {"outliers", outliers},
+            {"excluded_captures", excluded},
+            {"notes", cal.notes},
+            {"verdict", VerdictJson(r.verdict)},
+            {"timings_ms", {{"detect", r.detect_ms}, {"fit", r.fit_ms}, {"total", r.total_ms}}}};
+  std::printf("%s\n", j.dump(2).c_str());
+}
+
+void PrintPlaneText(const PlaneRun& r) {
+  const plane::Calibration& cal = r.cal;
+  const CalibrateArgs& a = r.a;
+  int tags = 0;
+  for (const detect::CaptureDetection& c : r.d.captures) tags += c.detection.tags_detected;
+  std::printf(
+      "orthocal calibrate: %zu captures, %d tags found in all, %d corner points, %d observations\n",
+      r.d.captures.size(), tags, cal.corner_points, cal.observations);
+  std::string levels;
+  for (double l : cal.levels)
+    levels += (levels.empty() ? "" : ", ") + std::to_string(l).substr(0, 6);
+  std::printf("  levels %s, %d cycle(s), %s lattice, intensity from %s%s\n", levels.c_str(),
+              cal.cycles, cal.complete ? "complete" : "incomplete", cal.intensity_source.c_str(),
+              cal.dark_used ? " (+ dark frame as level 0)" : "");
+  auto table = [](const char* title, const std::vector<plane::FittedComponent>& comps) {
+    std::printf("  %s\n    %-10s %-8s %6s %10s %10s %10s %6s  %s\n", title, "component", "degrees",
+                "terms", "RMS", "max", "LOO RMS", "outl.", "unit");
+    for (const plane::FittedComponent& c : comps) {
+      const ComponentDiagnostics& dg = c.fit.diagnostics()[0];
+      const std::string deg = plane::DegreesLabel(c.degrees, c.board_total);
+      std::printf("    %-10s %-8s %6d %10.4g %10.4g %10.4g %6d  %s\n", c.name.c_str(), deg.c_str(),
+                  c.fit.map().exponents().size(), dg.rms, dg.max_abs, c.loo_rms, c.outliers,
+                  c.unit.c_str());
+    }
+  };
+  table("forward (board_x, board_y, level) ->", cal.forward);
+  table(cal.inverse_inputs.size() == 3 ? "inverse (pixel_x, pixel_y, intensity) ->"
+                                       : "inverse (pixel_x, pixel_y) ->",
+        cal.inverse);
+  if (!cal.Inverse("level")) {
+    std::printf("  no level inverse: it needs an intensity and two levels (or a dark frame)\n");
+  }
+  for (const plane::Outlier& o : cal.outliers) {
+    std::printf(
+        "  outlier excluded: %s, %s tag %d corner %d, leave-one-out residual %.3g (robust sigma "
+        "%.3g)\n",
+        o.component.c_str(), o.image.c_str(), o.tag_id, o.corner, o.loo_residual, o.sigma);
+  }
+  for (const plane::ExcludedCapture& x : cal.excluded_captures) {
+    std::printf("  capture excluded: %s: %s\n", x.image.c_str(), x.reason.c_str());
+  }
+  for (const std::string& n : cal.notes) std::printf("  note: %s\n", n.c_str());
+  PrintVerdict(r.verdict);
+  std::printf("  detection %.0f ms, fits %.0f ms\n", r.detect_ms, r.fit_ms);
+  std::printf("wrote %s\n", io::Shown(a.output).c_str());
+  if (!r.report_index.empty()) std::printf("wrote the report %s\n", r.report_index.c_str());
 }
 
 int RunCalibrate(const CalibrateArgs& a) {
   const auto t0 = std::chrono::steady_clock::now();
   auto ms = [](std::chrono::steady_clock::time_point since) { return Ms(since); };
-  calib::CalibrationOptions options;
+  plane::CalibrationOptions options;
   if (!(a.q >= 0) || !std::isfinite(a.q))
     throw InputError("--q must be a finite number >= 0 (the prior's weight in observations)");
   if (!(a.outlier_sigma >= 0) || !std::isfinite(a.outlier_sigma)) {
@@ -309,106 +427,25 @@ int RunCalibrate(const CalibrateArgs& a) {
   for (const detect::ManifestImage& m : manifest.captures) io::CheckNotAnInput(a.output, m.path);
   const double detect_ms = ms(t0);
   if (d.multi_pose) return RunCameraCalibration(a, d, manifest, detect_ms);
-  options.forward_degrees = calib::ParseDegrees(a.degrees, "--degrees");
-  options.inverse_degrees = calib::ParseDegrees(a.inverse_degrees, "--inverse-degrees");
+  options.forward_degrees = plane::ParseDegrees(a.degrees, "--degrees");
+  options.inverse_degrees = plane::ParseDegrees(a.inverse_degrees, "--inverse-degrees");
   const bool tty = isatty(fileno(stderr));
   const auto t1 = std::chrono::steady_clock::now();
-  const calib::Calibration cal = calib::Calibrate(d, options, [&](const std::string& m) {
+  const plane::Calibration cal = plane::Calibrate(d, options, [&](const std::string& m) {
     if (tty) std::fprintf(stderr, "orthocal calibrate: %s\n", m.c_str());
   });
   const double fit_ms = ms(t1);
-  io::WriteFileAtomically(a.output, calib::ToJson(cal));
-  const calib::Verdict verdict = calib::PlaneVerdict(cal, d);
+  io::WriteFileAtomically(a.output, plane::ToJson(cal));
+  const verdict::Verdict verdict = verdict::PlaneVerdict(cal, d);
   std::string report_index;
   if (!a.report.empty()) report_index = report::WriteCalibrationReport(a.report, cal, d, verdict);
 
-  int tags = 0;
-  Json per_image = Json::array();
-  for (const detect::CaptureDetection& c : d.captures) {
-    tags += c.detection.tags_detected;
-    per_image.push_back({{"image", c.image},
-                         {"level", c.level},
-                         {"tags", c.detection.tags_detected},
-                         {"corners", c.detection.corners.size()}});
-  }
+  const PlaneRun run{a, cal, d, verdict, report_index, detect_ms, fit_ms, ms(t0)};
   if (a.json) {
-    Json forward = Json::array(), inverse = Json::array(), outliers = Json::array();
-    for (const auto& c : cal.forward) forward.push_back(ComponentSummary(c));
-    for (const auto& c : cal.inverse) inverse.push_back(ComponentSummary(c));
-    for (const auto& o : cal.outliers) {
-      outliers.push_back({{"component", o.component},
-                          {"image", o.image},
-                          {"tag_id", o.tag_id},
-                          {"corner", o.corner},
-                          {"loo_residual", o.loo_residual}});
-    }
-    Json excluded = Json::array();
-    for (const auto& x : cal.excluded_captures)
-      excluded.push_back({{"image", x.image}, {"reason", x.reason}});
-    const calib::FittedComponent& px = cal.forward[0];
-    Json j = {{"calibration", a.output},
-              {"report", report_index.empty() ? Json(nullptr) : Json(report_index)},
-              {"points", cal.corner_points},
-              {"observations", cal.observations},
-              {"levels", cal.levels},
-              {"cycles", cal.cycles},
-              {"complete_lattice", cal.complete},
-              {"intensity_source", cal.intensity_source},
-              {"noise_sigma_px", px.fit.diagnostics()[0].noise_sigma
-                                     ? Number(*px.fit.diagnostics()[0].noise_sigma)
-                                     : Json(nullptr)},
-              {"forward", forward},
-              {"inverse", inverse},
-              {"tags_per_image", per_image},
-              {"outliers", outliers},
-              {"excluded_captures", excluded},
-              {"notes", cal.notes},
-              {"verdict", VerdictJson(verdict)},
-              {"timings_ms", {{"detect", detect_ms}, {"fit", fit_ms}, {"total", ms(t0)}}}};
-    std::printf("%s\n", j.dump(2).c_str());
-    return kExitOk;
+    PrintPlaneJson(run);
+  } else {
+    PrintPlaneText(run);
   }
-  std::printf(
-      "orthocal calibrate: %zu captures, %d tags found in all, %d corner points, %d observations\n",
-      d.captures.size(), tags, cal.corner_points, cal.observations);
-  std::string levels;
-  for (double l : cal.levels)
-    levels += (levels.empty() ? "" : ", ") + std::to_string(l).substr(0, 6);
-  std::printf("  levels %s, %d cycle(s), %s lattice, intensity from %s%s\n", levels.c_str(),
-              cal.cycles, cal.complete ? "complete" : "incomplete", cal.intensity_source.c_str(),
-              cal.dark_used ? " (+ dark frame as level 0)" : "");
-  auto table = [](const char* title, const std::vector<calib::FittedComponent>& comps) {
-    std::printf("  %s\n    %-10s %-8s %6s %10s %10s %10s %6s  %s\n", title, "component", "degrees",
-                "terms", "RMS", "max", "LOO RMS", "outl.", "unit");
-    for (const calib::FittedComponent& c : comps) {
-      const ComponentDiagnostics& dg = c.fit.diagnostics()[0];
-      const std::string deg = calib::DegreesLabel(c.degrees, c.board_total);
-      std::printf("    %-10s %-8s %6d %10.4g %10.4g %10.4g %6d  %s\n", c.name.c_str(), deg.c_str(),
-                  c.fit.map().exponents().size(), dg.rms, dg.max_abs, c.loo_rms, c.outliers,
-                  c.unit.c_str());
-    }
-  };
-  table("forward (board_x, board_y, level) ->", cal.forward);
-  table(cal.inverse_inputs.size() == 3 ? "inverse (pixel_x, pixel_y, intensity) ->"
-                                       : "inverse (pixel_x, pixel_y) ->",
-        cal.inverse);
-  if (!cal.Inverse("level")) {
-    std::printf("  no level inverse: it needs an intensity and two levels (or a dark frame)\n");
-  }
-  for (const calib::Outlier& o : cal.outliers) {
-    std::printf(
-        "  outlier excluded: %s, %s tag %d corner %d, leave-one-out residual %.3g (robust sigma "
-        "%.3g)\n",
-        o.component.c_str(), o.image.c_str(), o.tag_id, o.corner, o.loo_residual, o.sigma);
-  }
-  for (const calib::ExcludedCapture& x : cal.excluded_captures) {
-    std::printf("  capture excluded: %s: %s\n", x.image.c_str(), x.reason.c_str());
-  }
-  for (const std::string& n : cal.notes) std::printf("  note: %s\n", n.c_str());
-  PrintVerdict(verdict);
-  std::printf("  detection %.0f ms, fits %.0f ms\n", detect_ms, fit_ms);
-  std::printf("wrote %s\n", io::Shown(a.output).c_str());
-  if (!report_index.empty()) std::printf("wrote the report %s\n", report_index.c_str());
   return kExitOk;
 }
 

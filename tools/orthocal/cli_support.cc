@@ -15,11 +15,11 @@
 #include <opencv2/core/utils/logger.hpp>
 
 #include "orthocal/core/error.h"
-#include "orthocal/core/json_input.h"
 #include "orthocal/core/text_file.h"
 #include "orthocal/detect/capture_manifest.h"
 #include "orthocal/detect/corner_files.h"
 #include "orthocal/io/atomic_file.h"
+#include "orthocal/json/json_input.h"
 #include "orthocal/model/camera_model.h"
 #include "orthocal/report/calibration_report.h"
 #include "orthocal/target/target_spec.h"

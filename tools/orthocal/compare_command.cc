@@ -6,11 +6,11 @@
 #include <string>
 
 #include "cli_support.h"
-#include "orthocal/calib/calibration.h"
 #include "orthocal/classical/comparison.h"
 #include "orthocal/core/error.h"
 #include "orthocal/detect/manifest_detection.h"
 #include "orthocal/io/atomic_file.h"
+#include "orthocal/plane/calibration.h"
 #include "orthocal/report/comparison_report.h"
 
 namespace orthocal::cli {
@@ -52,7 +52,7 @@ int RunCompare(const CompareArgs& a) {
   } else {
     if (a.core != "auto")
       throw InputError("--core is for a set of many views; one pose is fitted on the board plane");
-    options.degrees = calib::ParseDegrees(a.degrees, "--degrees");
+    options.degrees = plane::ParseDegrees(a.degrees, "--degrees");
   }
   const classical::Comparison c =
       classical::Compare(manifest, d, options, [&](const std::string& m) {

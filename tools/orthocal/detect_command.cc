@@ -11,11 +11,11 @@
 #include <opencv2/imgproc.hpp>
 
 #include "cli_support.h"
-#include "orthocal/calib/lattice_assembly.h"
 #include "orthocal/core/error.h"
 #include "orthocal/detect/manifest_detection.h"
 #include "orthocal/io/atomic_file.h"
 #include "orthocal/io/image_io.h"
+#include "orthocal/plane/lattice_assembly.h"
 
 namespace orthocal::cli {
 namespace {
@@ -142,11 +142,11 @@ int RunDetect(const DetectArgs& a) {
   if (weak) std::printf("; %d images too weak for a pose", weak);
   std::printf("\n");
   try {
-    const calib::LatticeObservations lattice = calib::AssembleLattice(d, false);
+    const plane::LatticeObservations lattice = plane::AssembleLattice(d, false);
     std::printf("lattice: %ld observations at %zu levels, %s\n",
                 static_cast<long>(lattice.x.rows()), lattice.levels.size(),
                 lattice.complete ? "complete (tensor basis)" : "incomplete (general basis)");
-    for (const calib::LevelCompleteness& l : lattice.levels) {
+    for (const plane::LevelCompleteness& l : lattice.levels) {
       if (l.missing_tags.empty()) continue;
       std::string ids;
       for (int id : l.missing_tags) ids += (ids.empty() ? "" : " ") + std::to_string(id);

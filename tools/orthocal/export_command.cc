@@ -28,22 +28,6 @@ struct ExportArgs {
 
 using interop::ClassicalModel;
 
-// The models a format can hold, simplest first: auto takes the first whose RMS is within 10 %
-// (or 0.005 px) of the best.
-std::vector<ClassicalModel> Candidates(const std::string& format) {
-  if (format == "kalibr") return {ClassicalModel::kRadtan4, ClassicalModel::kFisheye4};
-  if (format == "mrcal") return {ClassicalModel::kRational8};
-  return {ClassicalModel::kBrown5, ClassicalModel::kFisheye4, ClassicalModel::kRational8};
-}
-
-std::string Text(const std::string& format, const interop::ClassicalFit& f,
-                 const std::string& source) {
-  if (format == "opencv") return interop::OpenCvYaml(f, source);
-  if (format == "kalibr") return interop::KalibrCamchain(f, source);
-  if (format == "mrcal") return interop::MrcalCameraModel(f, source);
-  return interop::RosCameraInfo(f, source);
-}
-
 bool EndsWith(const std::string& s, const std::string& tail) {
   return s.size() >= tail.size() && s.compare(s.size() - tail.size(), tail.size(), tail) == 0;
 }
@@ -65,11 +49,11 @@ int ExportMaps(const ExportArgs& a, const model::CalibrationFile& file) {
                      ".yml (OpenCV FileStorage mapx, mapy); name the output so");
   }
   interop::RemapMaps maps;
-  if (file.kind == model::ModelKind::kCamera) {
-    const model::CameraModel& m = file.camera;
+  if (file.kind() == model::ModelKind::kCamera) {
+    const model::CameraModel& m = file.camera();
     maps = interop::CameraRemapMaps(m, a.alpha, CheckedLevel(a, m.levels, m.DefaultLevel()));
   } else {
-    const model::PlaneModel& m = file.plane;
+    const model::PlaneModel& m = file.plane();
     maps = interop::PlaneRemapMaps(
         m, CheckedLevel(a, m.levels, m.levels.empty() ? 1.0 : m.levels.back()));
   }
@@ -101,15 +85,15 @@ int RunExport(const ExportArgs& a) {
   io::CheckNotAnInput(a.output, a.calibration);
   const model::CalibrationFile file = model::LoadCalibration(a.calibration);
   if (a.format == "maps") return ExportMaps(a, file);
-  if (file.kind != model::ModelKind::kCamera) {
+  if (file.kind() != model::ModelKind::kCamera) {
     throw InputError(
         a.calibration + " is the plane model of one board pose; --format " + a.format +
         " needs a camera model calibrated from many views (a manifest with \"poses\": \"multi\"); "
         "--format maps writes this one's remap maps");
   }
-  const model::CameraModel& m = file.camera;
+  const model::CameraModel& m = file.camera();
   const double level = CheckedLevel(a, m.levels, m.DefaultLevel());
-  std::vector<ClassicalModel> candidates = Candidates(a.format);
+  std::vector<ClassicalModel> candidates = interop::ExportCandidates(a.format, "--format");
   if (a.model != "auto") {
     const auto chosen = interop::ClassicalModelFromName(a.model);
     if (!chosen) {
@@ -119,23 +103,12 @@ int RunExport(const ExportArgs& a) {
     }
     candidates = {*chosen};
   }
-  const interop::ClassicalGrid grid = interop::SampleClassicalGrid(m, level);
-  std::vector<interop::ClassicalFit> fits;
-  for (ClassicalModel c : candidates) fits.push_back(interop::FitClassical(grid, c));
-  size_t best = 0;
-  for (size_t i = 1; i < fits.size(); ++i) {
-    if (fits[i].rms < fits[best].rms) best = i;
-  }
-  size_t pick = best;
-  for (size_t i = 0; i < fits.size(); ++i) {
-    if (fits[i].rms <= std::max(1.1 * fits[best].rms, fits[best].rms + 0.005)) {
-      pick = i;
-      break;
-    }
-  }
-  const interop::ClassicalFit& f = fits[pick];
-  const std::string text =
-      Text(a.format, f, a.calibration);  // refuses a model the format cannot hold
+  const interop::ClassicalChoice choice = interop::ChooseClassical(m, level, candidates);
+  const std::vector<interop::ClassicalFit>& fits = choice.fits;
+  const size_t pick = choice.chosen;
+  const interop::ClassicalFit& f = choice.fit();
+  // ExportText refuses a model the format cannot hold.
+  const std::string text = interop::ExportText(a.format, f, a.calibration);
   for (size_t i = 0; i < fits.size() && fits.size() > 1; ++i) {
     std::printf("  %s %-18s %.4f px RMS, %.4f px max\n", i == pick ? "chose" : "tried",
                 interop::ClassicalModelName(fits[i].model).c_str(), fits[i].rms, fits[i].max);

@@ -6,11 +6,11 @@
 #include <string>
 
 #include "cli_support.h"
-#include "orthocal/calib/calibration_file.h"
 #include "orthocal/core/error.h"
 #include "orthocal/io/atomic_file.h"
 #include "orthocal/io/csv.h"
 #include "orthocal/model/calibration_file.h"
+#include "orthocal/plane/plane_file.h"
 
 namespace orthocal::cli {
 namespace {
@@ -130,14 +130,14 @@ int RunMap(const MapArgs& a) {
   io::CheckNotAnInput(a.output, a.input);
   io::CheckNotAnInput(a.output, a.calibration);
   const model::CalibrationFile file = model::LoadCalibration(a.calibration);
-  if (file.kind == model::ModelKind::kCamera) return RunCameraMap(a, file.camera);
+  if (file.kind() == model::ModelKind::kCamera) return RunCameraMap(a, file.camera());
   if (a.project || a.unproject) {
     throw InputError("--project and --unproject need a camera model (many views); " +
                      a.calibration +
                      " is the plane model of one board pose: use --forward or --inverse");
   }
   if (a.forward == a.inverse) throw InputError("give exactly one of --forward and --inverse");
-  const model::PlaneModel& m = file.plane;
+  const model::PlaneModel& m = file.plane();
   const io::CsvTable in = io::ReadCsv(a.input);
   auto column = [&](const std::string& name, bool required) {
     return Column(in, a.input, name, required);

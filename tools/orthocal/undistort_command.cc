@@ -10,13 +10,13 @@
 #include <vector>
 
 #include "cli_support.h"
-#include "orthocal/calib/calibration_file.h"
 #include "orthocal/core/error.h"
 #include "orthocal/correct/camera_undistort.h"
 #include "orthocal/correct/undistort.h"
 #include "orthocal/io/atomic_file.h"
 #include "orthocal/io/image_io.h"
 #include "orthocal/model/calibration_file.h"
+#include "orthocal/plane/plane_file.h"
 
 namespace orthocal::cli {
 namespace {
@@ -215,7 +215,7 @@ int RunCameraUndistort(const UndistortArgs& a, const model::CameraModel& model) 
 
 int RunUndistort(const UndistortArgs& a) {
   const model::CalibrationFile file = model::LoadCalibration(a.calibration);
-  if (file.kind == model::ModelKind::kCamera) return RunCameraUndistort(a, file.camera);
+  if (file.kind() == model::ModelKind::kCamera) return RunCameraUndistort(a, file.camera());
   if (a.alpha != 0 || !a.size.empty() || a.fill_uncovered || !a.mask.empty()) {
     throw InputError(
         "--alpha, --size, --fill-uncovered and --mask are for a camera model (many views); " +
@@ -245,7 +245,7 @@ int RunUndistort(const UndistortArgs& a) {
   if (!(a.scale >= 0) || !std::isfinite(a.scale))
     throw InputError("--scale must be a positive number of px per board unit");
   if (!std::isfinite(a.level)) throw InputError("--level must be a finite level");
-  const model::PlaneModel& model = file.plane;
+  const model::PlaneModel& model = file.plane();
   // One output file, or a folder for many.
   bool single = false;
   const std::vector<std::string> outputs = OutputPaths(a, &single);

@@ -148,6 +148,8 @@ struct CameraCalibration {
   int inverse_degree = 0;
   std::vector<double> rms_history;  // after each alternation of the final fit
   std::vector<std::string> notes;   // what was excluded and why, the initialisation's choice
+  // Why model.photometry is absent, when it is (AddFramePhotometry, camera/frame_photometry.h).
+  std::string photometry_note;
   // With the cross-check: the joint Ceres solution as a camera model (its forward map and poses;
   // the inverse is the alternation's, a start for Newton on the joint forward map).
   std::optional<model::CameraModel> joint;

@@ -14,9 +14,11 @@
 // intensity polynomial (pixel_x, pixel_y, level) → intensity is fitted to the same samples, as
 // the start of Newton on the level polynomial.
 
+#include <functional>
 #include <optional>
 #include <string>
 
+#include "orthocal/camera/camera_calibration.h"
 #include "orthocal/detect/capture_manifest.h"
 #include "orthocal/detect/manifest_detection.h"
 #include "orthocal/model/camera_model.h"
@@ -39,5 +41,13 @@ std::optional<model::FramePhotometry> FitFramePhotometry(
     const detect::CaptureManifest& manifest, const model::CameraModel& model,
     const FramePhotometryOptions& options = {}, std::string* why = nullptr,
     const detect::ManifestDetection* detections = nullptr);
+
+// The photometry step of the camera calibration, after CalibrateCamera: FitFramePhotometry on
+// the manifest's flats, or the views' white gaps, into c->model.photometry, and into
+// c->photometry_note why there is none. A manifest without a path (a corners file) has no
+// intensities. Throws as FitFramePhotometry does.
+void AddFramePhotometry(const detect::CaptureManifest& manifest,
+                        const detect::ManifestDetection& detections, CameraCalibration* c,
+                        const std::function<void(const std::string&)>& progress = {});
 
 }  // namespace orthocal::camera

@@ -44,10 +44,10 @@
 #include <string>
 #include <vector>
 
-#include "orthocal/calib/calibration.h"
 #include "orthocal/camera/camera_calibration.h"
 #include "orthocal/detect/capture_manifest.h"
 #include "orthocal/detect/manifest_detection.h"
+#include "orthocal/plane/calibration.h"
 
 namespace orthocal::classical {
 

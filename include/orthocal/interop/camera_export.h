@@ -90,6 +90,27 @@ ClassicalFit FitClassical(const ClassicalGrid& grid, ClassicalModel kind);
 // The same, sampling the grid at `level` first.
 ClassicalFit FitClassical(const model::CameraModel& model, ClassicalModel kind, double level);
 
+// The export formats of a classical model: "opencv", "kalibr", "mrcal", "ros". The models each
+// can hold, simplest first: Kalibr's radtan-4 and equidistant fisheye, mrcal's rational-8 (its
+// LENSMODEL_OPENCV8), and OpenCV's and ROS's Brown–Conrady 5, fisheye and rational-8. Throws
+// InputError for another format, naming `flag`.
+std::vector<ClassicalModel> ExportCandidates(const std::string& format, const std::string& flag);
+
+// The export's choice among `candidates`, each fitted to the camera model's projection at `level`
+// (one grid for all): the first, simplest, whose RMS is within 10 % (or 0.005 px) of the best.
+struct ClassicalChoice {
+  std::vector<ClassicalFit> fits;  // in the candidates' order
+  size_t chosen = 0;
+  const ClassicalFit& fit() const { return fits[chosen]; }
+};
+ClassicalChoice ChooseClassical(const model::CameraModel& model, double level,
+                                const std::vector<ClassicalModel>& candidates);
+
+// The file of a fit in an export format (OpenCvYaml, KalibrCamchain, MrcalCameraModel,
+// RosCameraInfo); throws InputError for a model the format cannot hold.
+std::string ExportText(const std::string& format, const ClassicalFit& fit,
+                       const std::string& source);
+
 // The pixel of a point of orthocal's camera frame under the fit (rotated into the fit's own frame);
 // nullopt behind the camera.
 std::optional<Eigen::Vector2d> ProjectClassical(const ClassicalFit& fit,

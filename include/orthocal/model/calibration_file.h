@@ -11,6 +11,7 @@
 //   if (f.kind == model::ModelKind::kCamera) f.camera.Project(p, f.camera.DefaultLevel());
 
 #include <string>
+#include <variant>
 
 #include "orthocal/model/camera_model.h"
 #include "orthocal/model/plane_model.h"
@@ -19,11 +20,15 @@ namespace orthocal::model {
 
 enum class ModelKind { kPlane, kCamera };
 
+// What a calib.json holds: a plane model (version 1, or 2 with "model": "plane") or a camera
+// model (version 2).
 struct CalibrationFile {
-  ModelKind kind = ModelKind::kPlane;
   int version = 1;
-  PlaneModel plane;    // kind == kPlane
-  CameraModel camera;  // kind == kCamera
+  std::variant<PlaneModel, CameraModel> model;
+  ModelKind kind() const { return model.index() == 0 ? ModelKind::kPlane : ModelKind::kCamera; }
+  // The model held; each asserts the kind (check kind() first).
+  const PlaneModel& plane() const { return std::get<PlaneModel>(model); }
+  const CameraModel& camera() const { return std::get<CameraModel>(model); }
 };
 
 // The file's text: version 1 for a plane model, version 2 for a camera model. Numbers carry full

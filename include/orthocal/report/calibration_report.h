@@ -10,9 +10,9 @@
 
 #include <string>
 
-#include "orthocal/calib/calibration.h"
-#include "orthocal/calib/quality_verdict.h"
 #include "orthocal/detect/manifest_detection.h"
+#include "orthocal/plane/calibration.h"
+#include "orthocal/verdict/quality_verdict.h"
 
 namespace orthocal::report {
 
@@ -21,9 +21,9 @@ namespace orthocal::report {
 void SetCommandLine(const std::string& command_line);
 
 // Writes into `dir` (created if missing), every file through a temporary file and a rename, with
-// the calibration's verdict (calib::PlaneVerdict). Returns the path of index.html.
-std::string WriteCalibrationReport(const std::string& dir, const calib::Calibration& calibration,
+// the calibration's verdict (verdict::PlaneVerdict). Returns the path of index.html.
+std::string WriteCalibrationReport(const std::string& dir, const plane::Calibration& calibration,
                                    const detect::ManifestDetection& detections,
-                                   const calib::Verdict& verdict);
+                                   const verdict::Verdict& verdict);
 
 }  // namespace orthocal::report

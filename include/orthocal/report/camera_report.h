@@ -14,14 +14,14 @@
 
 #include <string>
 
-#include "orthocal/calib/quality_verdict.h"
 #include "orthocal/camera/camera_calibration.h"
+#include "orthocal/verdict/quality_verdict.h"
 
 namespace orthocal::report {
 
 // Writes into `dir` (created if missing), every file through a temporary file and a rename, with
-// the model's verdict (calib::CameraVerdict). Returns the path of index.html.
+// the model's verdict (verdict::CameraVerdict). Returns the path of index.html.
 std::string WriteCameraReport(const std::string& dir, const camera::CameraCalibration& calibration,
-                              const calib::Verdict& verdict);
+                              const verdict::Verdict& verdict);
 
 }  // namespace orthocal::report

@@ -8,10 +8,10 @@
 #include <string>
 #include <vector>
 
-#include "orthocal/calib/calibration.h"
 #include "orthocal/detect/manifest_detection.h"
+#include "orthocal/plane/calibration.h"
 
-namespace orthocal::calib {
+namespace orthocal::plane {
 
 // Observations of one component: inputs, measured values, the leave-out group of each row (a
 // board corner), and where each row came from, for outlier reports.
@@ -51,4 +51,4 @@ FittedComponent FitComponent(const ComponentSpec& spec, const Observations& o,
                              const detect::ManifestDetection& detections,
                              std::vector<Outlier>* outliers);
 
-}  // namespace orthocal::calib
+}  // namespace orthocal::plane

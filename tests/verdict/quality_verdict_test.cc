@@ -1,7 +1,7 @@
 // The quality verdict on sets whose faults are known by construction: a board filling 30 % of the
 // frame, two captures of different brightness entered at one level, views of one tilt only, and
 // sets without those faults.
-#include "orthocal/calib/quality_verdict.h"
+#include "orthocal/verdict/quality_verdict.h"
 
 #include <cstdio>
 #include <string>
@@ -14,8 +14,11 @@
 #include "support/brown_scene.h"
 #include "support/truth_detections.h"
 
-namespace orthocal::calib {
+namespace orthocal::verdict {
 namespace {
+
+using plane::Calibrate;
+using plane::CalibrationOptions;
 
 const QualityCheck& Check(const Verdict& v, const std::string& name) {
   for (const QualityCheck& c : v.checks) {
@@ -118,4 +121,4 @@ TEST(QualityVerdict, ViewsOfOneTiltAreFlaggedAndTiltedOnesPass) {
 }
 
 }  // namespace
-}  // namespace orthocal::calib
+}  // namespace orthocal::verdict

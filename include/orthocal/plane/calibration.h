@@ -30,12 +30,12 @@
 
 #include <Eigen/Core>
 
-#include "orthocal/calib/capture_screening.h"
 #include "orthocal/core/polynomial_fit.h"
 #include "orthocal/detect/manifest_detection.h"
 #include "orthocal/model/plane_model.h"
+#include "orthocal/plane/capture_screening.h"
 
-namespace orthocal::calib {
+namespace orthocal::plane {
 
 struct CalibrationOptions {
   // S1,S2,S3 for every forward component (nullopt: auto).
@@ -123,4 +123,4 @@ std::string DegreesLabel(const std::vector<int>& degrees, int board_total);
 // "S1,S2,S3" → {S1, S2, S3}; "auto" → nullopt. Throws InputError naming `flag`.
 std::optional<std::vector<int>> ParseDegrees(const std::string& text, const std::string& flag);
 
-}  // namespace orthocal::calib
+}  // namespace orthocal::plane

@@ -23,11 +23,11 @@
 #include <string>
 #include <vector>
 
-#include "orthocal/calib/calibration.h"
 #include "orthocal/detect/manifest_detection.h"
 #include "orthocal/model/camera_model.h"
+#include "orthocal/plane/calibration.h"
 
-namespace orthocal::calib {
+namespace orthocal::verdict {
 
 struct QualityCheck {
   std::string name;       // coverage, residual, held_out, views, tilt, outliers, levels, saturation
@@ -45,8 +45,9 @@ struct Verdict {
 
 // The plane model of one pose, from its calibration and the detections it was fitted to (the
 // screened-out captures count against the levels check).
-Verdict PlaneVerdict(const Calibration& calibration, const detect::ManifestDetection& detections);
+Verdict PlaneVerdict(const plane::Calibration& calibration,
+                     const detect::ManifestDetection& detections);
 // A camera model of many views.
 Verdict CameraVerdict(const model::CameraModel& model);
 
-}  // namespace orthocal::calib
+}  // namespace orthocal::verdict

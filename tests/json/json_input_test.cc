@@ -1,7 +1,7 @@
 // The one reader policy for JSON inputs: duplicate keys, overflowing numbers, deep nesting,
 // unknown fields with a suggestion, strict integers and ranges.
 
-#include "orthocal/core/json_input.h"
+#include "orthocal/json/json_input.h"
 
 #include <string>
 

@@ -1,4 +1,4 @@
-#include "orthocal/calib/quality_verdict.h"
+#include "orthocal/verdict/quality_verdict.h"
 
 #include <algorithm>
 #include <cmath>
@@ -10,7 +10,7 @@
 
 #include <Eigen/Geometry>
 
-namespace orthocal::calib {
+namespace orthocal::verdict {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
@@ -92,10 +92,10 @@ QualityCheck Outliers(int excluded, int observations) {
 
 }  // namespace
 
-Verdict PlaneVerdict(const Calibration& cal, const detect::ManifestDetection& detections) {
+Verdict PlaneVerdict(const plane::Calibration& cal, const detect::ManifestDetection& detections) {
   Verdict v;
   std::set<std::string> excluded;
-  for (const ExcludedCapture& e : cal.excluded_captures) excluded.insert(e.image);
+  for (const plane::ExcludedCapture& e : cal.excluded_captures) excluded.insert(e.image);
   std::vector<const detect::CaptureDetection*> kept;
   for (const detect::CaptureDetection& c : detections.captures) {
     if (!excluded.count(c.image)) kept.push_back(&c);
@@ -112,8 +112,8 @@ Verdict PlaneVerdict(const Calibration& cal, const detect::ManifestDetection& de
 
   // Residual against the noise of repeated captures: the pure error of the corners observed more
   // than once at one level.
-  const FittedComponent* px = cal.Forward("pixel_x");
-  const FittedComponent* py = cal.Forward("pixel_y");
+  const plane::FittedComponent* px = cal.Forward("pixel_x");
+  const plane::FittedComponent* py = cal.Forward("pixel_y");
   if (px && py) {
     std::map<std::tuple<int, int, double>, std::vector<Eigen::Vector2d>> repeats;
     for (const auto* c : kept) {
@@ -165,7 +165,8 @@ Verdict PlaneVerdict(const Calibration& cal, const detect::ManifestDetection& de
   v.checks.push_back(NotApplicable("views", "one board pose (a plane model): views do not apply"));
   v.checks.push_back(NotApplicable("tilt", "one board pose (a plane model): tilts do not apply"));
   int excluded_obs = 0;
-  for (const FittedComponent& c : cal.forward) excluded_obs = std::max(excluded_obs, c.outliers);
+  for (const plane::FittedComponent& c : cal.forward)
+    excluded_obs = std::max(excluded_obs, c.outliers);
   v.checks.push_back(Outliers(excluded_obs, cal.observations));
 
   // Levels: each capture's white against the other captures at its level, and the order of the
@@ -175,7 +176,7 @@ Verdict PlaneVerdict(const Calibration& cal, const detect::ManifestDetection& de
     if (c->white_level) white[c->level].push_back(*c->white_level);
   }
   int level_exclusions = 0;
-  for (const ExcludedCapture& e : cal.excluded_captures)
+  for (const plane::ExcludedCapture& e : cal.excluded_captures)
     level_exclusions += e.reason.find("level") != std::string::npos;
   if (white.empty()) {
     v.checks.push_back(
@@ -312,4 +313,4 @@ Verdict CameraVerdict(const model::CameraModel& m) {
   return v;
 }
 
-}  // namespace orthocal::calib
+}  // namespace orthocal::verdict

@@ -1,15 +1,15 @@
-#include "orthocal/calib/lattice_assembly.h"
+#include "orthocal/plane/lattice_assembly.h"
 
 #include <algorithm>
 #include <array>
 #include <map>
 #include <set>
 
-#include "orthocal/calib/observations.h"
 #include "orthocal/core/error.h"
 #include "orthocal/core/lattice.h"
+#include "orthocal/detect/corner_observations.h"
 
-namespace orthocal::calib {
+namespace orthocal::plane {
 
 LatticeObservations AssembleLattice(const detect::ManifestDetection& detections,
                                     bool with_intensity) {
@@ -25,7 +25,7 @@ LatticeObservations AssembleLattice(const detect::ManifestDetection& detections,
     missing.insert(c.missing_tags.begin(), c.missing_tags.end());
     level.missing_tags.assign(missing.begin(), missing.end());
   }
-  for (const CornerObservation& k : CornerObservations(detections)) {
+  for (const detect::CornerObservation& k : detect::CornerObservations(detections)) {
     if (with_intensity && !k.intensity) {
       ++out.dropped_without_intensity;
       continue;
@@ -52,4 +52,4 @@ LatticeObservations AssembleLattice(const detect::ManifestDetection& detections,
   return out;
 }
 
-}  // namespace orthocal::calib
+}  // namespace orthocal::plane

@@ -1,4 +1,4 @@
-#include "orthocal/calib/capture_screening.h"
+#include "orthocal/plane/capture_screening.h"
 
 #include <algorithm>
 #include <cmath>
@@ -11,7 +11,7 @@
 #include "orthocal/core/fixed_text.h"
 #include "orthocal/core/robust_statistics.h"
 
-namespace orthocal::calib {
+namespace orthocal::plane {
 namespace {
 
 std::string Level(double v) {
@@ -287,4 +287,4 @@ Screening ScreenCaptures(const detect::ManifestDetection& detections) {
   return s;
 }
 
-}  // namespace orthocal::calib
+}  // namespace orthocal::plane

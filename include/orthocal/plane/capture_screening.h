@@ -23,7 +23,7 @@
 
 #include "orthocal/detect/manifest_detection.h"
 
-namespace orthocal::calib {
+namespace orthocal::plane {
 
 struct ExcludedCapture {
   std::string image;
@@ -45,4 +45,4 @@ constexpr double kPoseShiftOverMedian = 6.0;
 constexpr double kLevelBrightnessTolerance = 0.05;
 constexpr double kMaxFlatClippedFraction = 0.05;
 
-}  // namespace orthocal::calib
+}  // namespace orthocal::plane

@@ -1,5 +1,5 @@
 // The main job against the simulator's ground truth, on scenes no other test tunes against.
-#include "orthocal/calib/calibration.h"
+#include "orthocal/plane/calibration.h"
 
 #include <unistd.h>
 
@@ -11,18 +11,18 @@
 
 #include <gtest/gtest.h>
 
-#include "calib/strong_barrel_scene.h"
-#include "orthocal/calib/calibration_file.h"
 #include "orthocal/core/error.h"
 #include "orthocal/detect/capture_manifest.h"
 #include "orthocal/detect/manifest_detection.h"
 #include "orthocal/model/calibration_file.h"
+#include "orthocal/plane/plane_file.h"
 #include "orthocal/sim/ground_truth.h"
 #include "orthocal/sim/scene.h"
 #include "orthocal/sim/simulate.h"
+#include "plane/strong_barrel_scene.h"
 #include "support/plane_truth.h"
 
-namespace orthocal::calib {
+namespace orthocal::plane {
 namespace {
 
 namespace fs = std::filesystem;
@@ -56,7 +56,7 @@ Simulated* StrongBarrel::data_ = nullptr;
 
 TEST_F(StrongBarrel, GeometryAndBrightnessMeetTheTargets) {
   const Calibration cal = Calibrate(data_->detections);
-  const CalibrationModel m = ModelOf(cal);
+  const model::PlaneModel m = ModelOf(cal);
   ASSERT_TRUE(m.has_level_inverse());
   const Errors at_levels = Measure(m, *data_->truth, cal.levels);
   const Errors between = Measure(m, *data_->truth, {0.35, 0.45, 0.65, 0.9});
@@ -90,10 +90,10 @@ TEST_F(StrongBarrel, TheFileEvaluatesExactlyAsTheFits) {
     std::fwrite(text.data(), 1, text.size(), f);
     std::fclose(f);
   }
-  const CalibrationModel loaded = LoadCalibration(path.string());
+  const model::PlaneModel loaded = model::LoadPlaneCalibration(path.string());
   // Version 1 still, and the general reader says it is a plane model; a camera reader refuses it.
   const model::CalibrationFile any = model::LoadCalibration(path.string());
-  EXPECT_EQ(any.kind, model::ModelKind::kPlane);
+  EXPECT_EQ(any.kind(), model::ModelKind::kPlane);
   EXPECT_EQ(any.version, 1);
   EXPECT_THROW(model::LoadCameraCalibration(path.string()), InputError);
   fs::remove(path);
@@ -177,7 +177,7 @@ TEST(Calibration, WithoutFlatsTheWhiteGapsGiveTheBrightness) {
   const Simulated s = SimulateAndDetect(StrongBarrelScene(false, true), "noflats");
   const Calibration cal = Calibrate(s.detections);
   EXPECT_EQ(cal.intensity_source, "white_gaps");
-  const CalibrationModel m = ModelOf(cal);
+  const model::PlaneModel m = ModelOf(cal);
   ASSERT_TRUE(m.has_level_inverse());
   const Errors e = Measure(m, *s.truth, cal.levels);
   std::printf("without flats: forward %.4f px, brightness %.3f %% RMS (max %.3f %%)\n",
@@ -257,4 +257,4 @@ TEST(RealImages, EuRoCCalibratesToTheTarget) {
 }
 
 }  // namespace
-}  // namespace orthocal::calib
+}  // namespace orthocal::plane

@@ -14,7 +14,7 @@
 #include "orthocal/core/model_selection.h"
 #include "orthocal/core/robust_statistics.h"
 
-namespace orthocal::calib {
+namespace orthocal::plane {
 namespace {
 
 Eigen::MatrixXd InputMatrix(const Observations& o, const std::vector<int>& rows, int dims) {
@@ -404,4 +404,4 @@ FittedComponent FitComponent(const ComponentSpec& spec, const Observations& o,
   return out;
 }
 
-}  // namespace orthocal::calib
+}  // namespace orthocal::plane

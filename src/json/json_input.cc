@@ -1,4 +1,4 @@
-#include "orthocal/core/json_input.h"
+#include "orthocal/json/json_input.h"
 
 #include <algorithm>
 #include <cmath>

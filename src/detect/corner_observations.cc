@@ -1,9 +1,9 @@
-#include "orthocal/calib/observations.h"
+#include "orthocal/detect/corner_observations.h"
 
 #include <algorithm>
 #include <map>
 
-namespace orthocal::calib {
+namespace orthocal::detect {
 
 std::vector<std::string> ViewIds(const detect::ManifestDetection& detections) {
   std::vector<std::string> ids;
@@ -41,4 +41,4 @@ std::vector<CornerObservation> CornerObservations(const detect::ManifestDetectio
   return out;
 }
 
-}  // namespace orthocal::calib
+}  // namespace orthocal::detect

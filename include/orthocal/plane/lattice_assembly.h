@@ -11,7 +11,7 @@
 
 #include "orthocal/detect/manifest_detection.h"
 
-namespace orthocal::calib {
+namespace orthocal::plane {
 
 struct LevelCompleteness {
   double level = 0;
@@ -34,4 +34,4 @@ struct LatticeObservations {
 LatticeObservations AssembleLattice(const detect::ManifestDetection& detections,
                                     bool with_intensity);
 
-}  // namespace orthocal::calib
+}  // namespace orthocal::plane

@@ -28,18 +28,18 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "calib/strong_barrel_scene.h"
-#include "orthocal/calib/calibration.h"
 #include "orthocal/core/error.h"
 #include "orthocal/core/text_file.h"
 #include "orthocal/detect/capture_manifest.h"
 #include "orthocal/detect/manifest_detection.h"
 #include "orthocal/io/image_io.h"
+#include "orthocal/plane/calibration.h"
 #include "orthocal/sim/scene.h"
 #include "orthocal/sim/simulate.h"
+#include "plane/strong_barrel_scene.h"
 #include "support/plane_truth.h"
 
-namespace orthocal::calib {
+namespace orthocal::plane {
 namespace {
 
 namespace fs = std::filesystem;
@@ -194,7 +194,7 @@ TEST_P(Degraded, OccludedTagsAreNamedAndTheRestCalibrates) {
   // into the gaps and shifts the corners beside it by 0.05–0.25 px (some are excluded as
   // outliers), and the holes are interpolated: the 1.2 × is missed here (about 3 ×, at
   // 0.04 px), and this test holds the figure to 4 × and 0.06 px.
-  const CalibrationModel model = ModelOf(cal), clean_model = ModelOf(Calibrate(s.clean));
+  const model::PlaneModel model = ModelOf(cal), clean_model = ModelOf(Calibrate(s.clean));
   for (const bool in_hole : {false, true}) {
     double e2 = 0, c2 = 0;
     int n = 0;
@@ -325,4 +325,4 @@ INSTANTIATE_TEST_SUITE_P(Sets, Degraded, ::testing::Values("demo", "barrel"),
                          });
 
 }  // namespace
-}  // namespace orthocal::calib
+}  // namespace orthocal::plane

@@ -1,8 +1,8 @@
-#include "orthocal/calib/calibration_file.h"
+#include "orthocal/plane/plane_file.h"
 
 #include "orthocal/model/calibration_file.h"
 
-namespace orthocal::calib {
+namespace orthocal::plane {
 namespace {
 
 model::ModelComponent ComponentOf(const FittedComponent& c) {
@@ -29,8 +29,8 @@ model::ModelComponent ComponentOf(const FittedComponent& c) {
 
 std::string ToJson(const Calibration& cal) { return model::ToJson(ModelOf(cal)); }
 
-CalibrationModel ModelOf(const Calibration& cal) {
-  CalibrationModel m;
+model::PlaneModel ModelOf(const Calibration& cal) {
+  model::PlaneModel m;
   m.source = cal.manifest;
   m.manifest = cal.manifest;
   m.width = cal.width, m.height = cal.height, m.bit_depth = cal.bit_depth;
@@ -66,4 +66,4 @@ CalibrationModel ModelOf(const Calibration& cal) {
   return m;
 }
 
-}  // namespace orthocal::calib
+}  // namespace orthocal::plane

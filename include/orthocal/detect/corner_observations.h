@@ -9,7 +9,7 @@
 
 #include "orthocal/detect/manifest_detection.h"
 
-namespace orthocal::calib {
+namespace orthocal::detect {
 
 struct CornerObservation {
   int capture = 0;  // index into ManifestDetection::captures
@@ -28,4 +28,4 @@ std::vector<std::string> ViewIds(const detect::ManifestDetection& detections);
 // Every corner, captures in order and each capture's corners in its order.
 std::vector<CornerObservation> CornerObservations(const detect::ManifestDetection& detections);
 
-}  // namespace orthocal::calib
+}  // namespace orthocal::detect

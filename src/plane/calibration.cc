@@ -1,4 +1,4 @@
-#include "orthocal/calib/calibration.h"
+#include "orthocal/plane/calibration.h"
 
 #include <algorithm>
 #include <array>
@@ -15,12 +15,12 @@
 
 #include <Eigen/Dense>
 
-#include "orthocal/calib/observations.h"
 #include "orthocal/core/error.h"
 #include "orthocal/core/lattice.h"
+#include "orthocal/detect/corner_observations.h"
 #include "plane_component.h"
 
-namespace orthocal::calib {
+namespace orthocal::plane {
 namespace {
 
 using Progress = std::function<void(const std::string&)>;
@@ -123,7 +123,7 @@ PlaneObservations GatherObservations(const detect::ManifestDetection& detections
   }
   const double lowest = cal.levels.front();
   std::map<std::pair<double, double>, int> white_ids;
-  for (const CornerObservation& k : CornerObservations(detections)) {
+  for (const detect::CornerObservation& k : detect::CornerObservations(detections)) {
     // Leave-out groups are tags: a tag's four corners share its refinement (homography, edge
     // shift), so their errors are correlated, and leaving out one corner alone would let a
     // high degree follow the other three.
@@ -396,4 +396,4 @@ Calibration Calibrate(const detect::ManifestDetection& detections,
   return cal;
 }
 
-}  // namespace orthocal::calib
+}  // namespace orthocal::plane
