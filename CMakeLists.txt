@@ -102,6 +102,7 @@ orthocal_add_module(json
 # detector, Ceres or OpenCV.
 orthocal_add_module(model
   SOURCES src/model/plane_model.cc src/model/camera_model.cc src/model/calibration_file.cc
+    src/model/classical_model.cc
   PUBLIC orthocal::core
   PRIVATE orthocal::json)
 

@@ -226,7 +226,7 @@ class Calibration {
     const model::CameraModel& m = Camera("export");
     std::vector<interop::ClassicalModel> candidates = interop::ExportCandidates(format, "format");
     if (model_name != "auto") {
-      const auto chosen = interop::ClassicalModelFromName(model_name);
+      const auto chosen = interop::ExportModelFromName(model_name);
       if (!chosen) {
         throw InputError("model '" + model_name +
                          "': give auto, opencv-radtan-4, opencv-5, opencv-rational-8 or "
@@ -244,9 +244,9 @@ class Calibration {
     const interop::ClassicalFit& f = choice.fit();
     py::dict tried;
     for (const interop::ClassicalFit& t : choice.fits)
-      tried[py::str(interop::ClassicalModelName(t.model))] = py::make_tuple(t.rms, t.max);
+      tried[py::str(model::ClassicalModelName(t.model))] = py::make_tuple(t.rms, t.max);
     py::dict out;
-    out["model"] = interop::ClassicalModelName(f.model);
+    out["model"] = model::ClassicalModelName(f.model);
     out["rms"] = f.rms;
     out["max"] = f.max;
     out["fx"] = f.fx, out["fy"] = f.fy, out["cx"] = f.cx, out["cy"] = f.cy;

@@ -23,7 +23,7 @@ CameraFigures FiguresOf(const CameraCalibration& c) {
     out.photometry_source =
         p.white_samples == 0 ? std::to_string(p.flats) + " flats of every view"
         : p.flats == 0       ? "the white gaps of every view"
-                             : std::to_string(p.flats) + " flats and the white gaps of views without";
+                       : std::to_string(p.flats) + " flats and the white gaps of views without";
   }
   return out;
 }

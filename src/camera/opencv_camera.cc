@@ -46,28 +46,14 @@ double FocalGuess(const View& view, double cx, double cy, int width, int height)
 
 }  // namespace
 
-std::string ModelName(CameraModelKind model) {
-  switch (model) {
-    case CameraModelKind::kBrown5:
-      return "opencv-5";
-    case CameraModelKind::kRational8:
-      return "opencv-rational-8";
-    case CameraModelKind::kThinPrism12:
-      return "opencv-thinprism-12";
-    case CameraModelKind::kFisheye4:
-      return "opencv-fisheye-4";
-  }
-  return "opencv";
+std::vector<model::ClassicalModel> AllCameraModels() {
+  return {model::ClassicalModel::kBrown5, model::ClassicalModel::kRational8,
+          model::ClassicalModel::kThinPrism12, model::ClassicalModel::kFisheye4};
 }
 
-std::vector<CameraModelKind> AllCameraModels() {
-  return {CameraModelKind::kBrown5, CameraModelKind::kRational8, CameraModelKind::kThinPrism12,
-          CameraModelKind::kFisheye4};
-}
-
-CameraFit FitCamera(CameraModelKind model, const std::vector<View>& views, int width, int height,
-                    const FitCameraOptions& options) {
-  const std::string name = ModelName(model);
+CameraFit FitCamera(model::ClassicalModel model, const std::vector<View>& views, int width,
+                    int height, const FitCameraOptions& options) {
+  const std::string name = model::ClassicalModelName(model);
   if (views.empty()) throw InputError(name + ": no views to calibrate");
   std::vector<std::vector<cv::Point3d>> object;
   std::vector<std::vector<cv::Point2d>> image;
@@ -88,7 +74,7 @@ CameraFit FitCamera(CameraModelKind model, const std::vector<View>& views, int w
   cv::Matx33d k(1, 0, cx, 0, 1, cy, 0, 0, 1);
   std::vector<cv::Mat> rvecs, tvecs;
   try {
-    if (model == CameraModelKind::kFisheye4) {
+    if (model == model::ClassicalModel::kFisheye4) {
       int flags = cv::fisheye::CALIB_RECOMPUTE_EXTRINSIC | cv::fisheye::CALIB_FIX_SKEW;
       fit.flags = "fisheye::CALIB_RECOMPUTE_EXTRINSIC | CALIB_FIX_SKEW";
       // fisheye::calibrate starts from its own guess unless told otherwise; give it ours always.
@@ -142,11 +128,11 @@ CameraFit FitCamera(CameraModelKind model, const std::vector<View>& views, int w
         fit.flags += std::string(fit.flags.empty() ? "" : " | ") + "CALIB_USE_LU";
       }
       int coefficients = 5;
-      if (model == CameraModelKind::kRational8) {
+      if (model == model::ClassicalModel::kRational8) {
         flags |= cv::CALIB_RATIONAL_MODEL;
         fit.flags += " | CALIB_RATIONAL_MODEL";
         coefficients = 8;
-      } else if (model == CameraModelKind::kThinPrism12) {
+      } else if (model == model::ClassicalModel::kThinPrism12) {
         flags |= cv::CALIB_RATIONAL_MODEL | cv::CALIB_THIN_PRISM_MODEL;
         fit.flags += " | CALIB_RATIONAL_MODEL | CALIB_THIN_PRISM_MODEL";
         coefficients = 12;
@@ -168,7 +154,7 @@ CameraFit FitCamera(CameraModelKind model, const std::vector<View>& views, int w
       cv::Mat d = cv::Mat::zeros(coefficients, 1, CV_64F);
       if (options.start_from_brown5 && coefficients > 5 && !single) {
         // The 5-coefficient fit first; its intrinsics and coefficients start the richer model.
-        const CameraFit five = FitCamera(CameraModelKind::kBrown5, views, width, height,
+        const CameraFit five = FitCamera(model::ClassicalModel::kBrown5, views, width, height,
                                          FitCameraOptions{options.max_iterations, options.use_lu,
                                                           false, options.fix_aspect_ratio});
         km = (cv::Mat_<double>(3, 3) << five.fx, 0, five.cx, 0, five.fy, five.cy, 0, 0, 1);
@@ -215,7 +201,7 @@ std::vector<Eigen::Vector2d> ProjectWithPose(const CameraFit& fit,
   std::vector<cv::Point3d> object;
   for (const Eigen::Vector3d& b : board) object.emplace_back(b.x(), b.y(), b.z());
   std::vector<cv::Point2d> p;
-  if (fit.model == CameraModelKind::kFisheye4) {
+  if (fit.model == model::ClassicalModel::kFisheye4) {
     cv::fisheye::projectPoints(object, p, r, t, k, d);
   } else {
     cv::projectPoints(object, r, t, k, d, p);
@@ -232,7 +218,7 @@ std::vector<Eigen::Vector2d> Normalise(const CameraFit& fit,
   const cv::Mat d(fit.dist, true);
   std::vector<cv::Point2d> in, n;
   for (const Eigen::Vector2d& p : pixel) in.emplace_back(p.x(), p.y());
-  if (fit.model == CameraModelKind::kFisheye4) {
+  if (fit.model == model::ClassicalModel::kFisheye4) {
     cv::fisheye::undistortPoints(in, n, k, d);
   } else {
     cv::undistortPoints(in, n, k, d);

@@ -47,7 +47,7 @@ std::vector<View> Thin(const std::vector<ViewCorners>& views) {
 
 OpenCvStart StartOf(const CameraFit& fit) {
   OpenCvStart out;
-  out.model = ModelName(fit.model);
+  out.model = model::ClassicalModelName(fit.model);
   out.rms = fit.rms;
   out.fx = fit.fx;
   out.fy = fit.fy;
@@ -72,7 +72,8 @@ bool Usable(const OpenCvStart& s) {
 // A start from OpenCV's model, quickly: few iterations on the thinned corners, the aspect ratio
 // free, and the rational model started from the 5-coefficient fit (a rational model started
 // cold often stalls in a poor minimum); the 5-coefficient fit when the rational one fails.
-OpenCvStart Fit(CameraModelKind model, const std::vector<View>& views, int width, int height) {
+OpenCvStart Fit(model::ClassicalModel model, const std::vector<View>& views, int width,
+                int height) {
   FitCameraOptions o;
   o.max_iterations = 40;
   o.use_lu = true;
@@ -81,8 +82,8 @@ OpenCvStart Fit(CameraModelKind model, const std::vector<View>& views, int width
   try {
     return StartOf(FitCamera(model, views, width, height, o));
   } catch (const NumericalFailure&) {
-    if (model != CameraModelKind::kRational8) throw;
-    return StartOf(FitCamera(CameraModelKind::kBrown5, views, width, height, o));
+    if (model != model::ClassicalModel::kRational8) throw;
+    return StartOf(FitCamera(model::ClassicalModel::kBrown5, views, width, height, o));
   }
 }
 
@@ -106,8 +107,9 @@ OpenCvStart StartFromOpenCv(const std::vector<ViewCorners>& views, int width, in
   const std::vector<View> thin = Thin(views);
   auto attempt = [&](bool fisheye, std::string* error) -> std::optional<OpenCvStart> {
     try {
-      OpenCvStart start = Fit(fisheye ? CameraModelKind::kFisheye4 : CameraModelKind::kRational8,
-                              thin, width, height);
+      OpenCvStart start =
+          Fit(fisheye ? model::ClassicalModel::kFisheye4 : model::ClassicalModel::kRational8, thin,
+              width, height);
       if (Usable(start)) return start;
       *error = (fisheye ? "cv::fisheye::calibrate" : "cv::calibrateCamera") +
                std::string(" returned unusable parameters");

@@ -153,7 +153,7 @@ void CompareGeometry(const detect::ManifestDetection& detections, const CompareO
   const bool single = !detections.multi_pose;
   std::vector<std::string> methods;
   if (single) methods = {"orthocal", "orthocal-rejecting", "ceres", "ceres-cauchy"};
-  for (CameraModelKind m : AllCameraModels()) methods.push_back(ModelName(m));
+  for (model::ClassicalModel m : AllCameraModels()) methods.push_back(model::ClassicalModelName(m));
   for (const std::string& m : methods) row(m);
 
   for (int fold = -1; fold < k; ++fold) {
@@ -288,10 +288,11 @@ void CompareGeometry(const detect::ManifestDetection& detections, const CompareO
         usable.push_back(views[static_cast<size_t>(index)]);
       }
     }
-    for (CameraModelKind m : AllCameraModels()) {
-      Accumulator& a = row(ModelName(m));
+    for (model::ClassicalModel m : AllCameraModels()) {
+      Accumulator& a = row(model::ClassicalModelName(m));
       try {
-        if (usable.empty()) throw InputError(ModelName(m) + ": no view with enough corners");
+        if (usable.empty())
+          throw InputError(model::ClassicalModelName(m) + ": no view with enough corners");
         const auto t0 = Clock::now();
         const CameraFit fit = FitCamera(m, usable, out->width, out->height);
         const double ms = MsSince(t0);

@@ -15,14 +15,13 @@ namespace orthocal::classical {
 
 using camera::AllCameraModels;
 using camera::CameraFit;
-using camera::CameraModelKind;
 using camera::FitCamera;
 using camera::FitCameraOptions;
-using camera::ModelName;
 using camera::Normalise;
 using camera::Project;
 using camera::ProjectWithPose;
 using camera::View;
+using model::ClassicalModel;
 
 using Clock = std::chrono::steady_clock;
 

@@ -206,7 +206,7 @@ void CompareViews(const detect::ManifestDetection& detections, const CompareOpti
   out->views = static_cast<int>(ids.size());
   std::map<std::string, Accumulator> acc;
   std::vector<std::string> order = {"orthocal", "ceres-joint"};
-  for (CameraModelKind m : AllCameraModels()) order.push_back(ModelName(m));
+  for (model::ClassicalModel m : AllCameraModels()) order.push_back(model::ClassicalModelName(m));
   const std::string python = MrcalPython();
   if (!python.empty()) {
     order.push_back("mrcal-opencv8");
@@ -252,7 +252,7 @@ void CompareViews(const detect::ManifestDetection& detections, const CompareOpti
         const Eigen::Vector2d axis =
             c.model.Forward(Eigen::Vector2d::Zero(), c.model.gauge_level, &j);
         CameraFit f;
-        f.model = CameraModelKind::kBrown5;
+        f.model = model::ClassicalModel::kBrown5;
         f.fx = j(0, 0), f.fy = j(1, 1), f.cx = axis.x(), f.cy = axis.y();
         f.dist.assign(5, 0.0);
         f.rms = c.model.summary.rms;
@@ -307,14 +307,15 @@ void CompareViews(const detect::ManifestDetection& detections, const CompareOpti
       if (by_pose[id].board.size() >= 6) views.push_back(by_pose[id]);
     }
     std::optional<CameraFit> seed;  // mrcal's: OpenCV's best fit of 5 to 12 coefficients
-    for (CameraModelKind kind : AllCameraModels()) {
-      Accumulator& a = acc[ModelName(kind)];
+    for (model::ClassicalModel kind : AllCameraModels()) {
+      Accumulator& a = acc[model::ClassicalModelName(kind)];
       try {
         if (views.size() < 2)
-          throw InputError(ModelName(kind) + ": fewer than 2 training views with 6 corners");
+          throw InputError(model::ClassicalModelName(kind) +
+                           ": fewer than 2 training views with 6 corners");
         const auto t0 = Clock::now();
         const CameraFit fit = FitCamera(kind, views, out->width, out->height, cv_options);
-        if (kind != CameraModelKind::kFisheye4 && std::isfinite(fit.rms) &&
+        if (kind != model::ClassicalModel::kFisheye4 && std::isfinite(fit.rms) &&
             (!seed || fit.rms < seed->rms))
           seed = fit;
         const double ms = MsSince(t0);
@@ -366,11 +367,11 @@ void CompareViews(const detect::ManifestDetection& detections, const CompareOpti
             a.row.fit_rms = m.at("fit_rms").get<double>();
             a.row.fit_points = static_cast<int>(obs.size());
             a.row.fit_ms = m.at("ms").get<double>();
-            a.row.note =
-                std::string(model) == "splined"
-                    ? "mrcal " + m.value("lensmodel", std::string()) +
-                          ", from the OPENCV8 fit; regularised, no outlier rejection"
-                    : "mrcal LENSMODEL_OPENCV8, from " + ModelName(seed->model) + "; regularised";
+            a.row.note = std::string(model) == "splined"
+                             ? "mrcal " + m.value("lensmodel", std::string()) +
+                                   ", from the OPENCV8 fit; regularised, no outlier rejection"
+                             : "mrcal LENSMODEL_OPENCV8, from " +
+                                   model::ClassicalModelName(seed->model) + "; regularised";
             continue;
           }
           for (double e : m.at("errors")) a.held.Add(e);

@@ -15,7 +15,7 @@
 namespace orthocal::interop {
 namespace {
 
-constexpr int kCoefficients[] = {4, 5, 8, 4};  // by ClassicalModel
+constexpr int kCoefficients[] = {4, 5, 8, 12, 4};  // by ClassicalModel, in its order
 
 int CoefficientCount(ClassicalModel m) { return kCoefficients[static_cast<int>(m)]; }
 
@@ -161,9 +161,9 @@ std::string Provenance(const ClassicalFit& f, const std::string& source, const c
                 "%s Its camera frame is orthocal's rotated by %.4f deg (Rodrigues %.9g %.9g %.9g): "
                 "rotate poses "
                 "from orthocal's calib.json by it.\n",
-                comment, source.c_str(), ClassicalModelName(f.model).c_str(), f.level, comment,
-                f.points, 100 * f.covered_fraction, f.rms, f.max, comment, w.norm() * 180 / M_PI,
-                w.x(), w.y(), w.z());
+                comment, source.c_str(), model::ClassicalModelName(f.model).c_str(), f.level,
+                comment, f.points, 100 * f.covered_fraction, f.rms, f.max, comment,
+                w.norm() * 180 / M_PI, w.x(), w.y(), w.z());
   return buf;
 }
 
@@ -177,33 +177,18 @@ void Require(const ClassicalFit& f, std::initializer_list<ClassicalModel> allowe
     if (f.model == m) return;
   }
   std::string names;
-  for (ClassicalModel m : allowed) names += (names.empty() ? "" : ", ") + ClassicalModelName(m);
-  throw InputError(std::string("--model ") + ClassicalModelName(f.model) +
+  for (ClassicalModel m : allowed)
+    names += (names.empty() ? "" : ", ") + model::ClassicalModelName(m);
+  throw InputError(std::string("--model ") + model::ClassicalModelName(f.model) +
                    " cannot be written as " + format + ": give one of " + names);
 }
 
 }  // namespace
 
-std::string ClassicalModelName(ClassicalModel model) {
-  switch (model) {
-    case ClassicalModel::kRadtan4:
-      return "opencv-radtan-4";
-    case ClassicalModel::kBrown5:
-      return "opencv-5";
-    case ClassicalModel::kRational8:
-      return "opencv-rational-8";
-    case ClassicalModel::kFisheye4:
-      return "opencv-fisheye-4";
-  }
-  return "?";
-}
-
-std::optional<ClassicalModel> ClassicalModelFromName(const std::string& name) {
-  for (ClassicalModel m : {ClassicalModel::kRadtan4, ClassicalModel::kBrown5,
-                           ClassicalModel::kRational8, ClassicalModel::kFisheye4}) {
-    if (ClassicalModelName(m) == name) return m;
-  }
-  return std::nullopt;
+std::optional<ClassicalModel> ExportModelFromName(const std::string& name) {
+  const std::optional<ClassicalModel> m = model::ClassicalModelFromName(name);
+  if (m == ClassicalModel::kThinPrism12) return std::nullopt;
+  return m;
 }
 
 ClassicalGrid SampleClassicalGrid(const model::CameraModel& m, double level) {
@@ -237,7 +222,7 @@ ClassicalFit FitClassical(const ClassicalGrid& g, ClassicalModel kind) {
     throw InputError(
         g.source + ": only " + std::to_string(g.fit.size()) +
         " grid pixels of the covered frame have rays in front of the camera, too few to fit " +
-        ClassicalModelName(kind) + "; export --format maps instead");
+        model::ClassicalModelName(kind) + "; export --format maps instead");
   }
   ClassicalFit f;
   f.model = kind;
@@ -261,6 +246,10 @@ ClassicalFit FitClassical(const ClassicalGrid& g, ClassicalModel kind) {
       Solve<5>(g.fit, ClassicalModel::kBrown5, k, d.data(), w);
       Solve<8>(g.fit, kind, k, d.data(), w);
       break;
+    case ClassicalModel::kThinPrism12:
+      throw InputError(
+          "opencv-thinprism-12 is not an export model: give opencv-radtan-4, "
+          "opencv-5, opencv-rational-8 or opencv-fisheye-4");
   }
   f.rotation = Eigen::Vector3d(w[0], w[1], w[2]);
   f.fx = k[0];
@@ -307,7 +296,7 @@ std::string OpenCvYaml(const ClassicalFit& f, const std::string& source) {
   cv::FileStorage fs(".yml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY);
   fs.writeComment(Provenance(f, source, "").substr(1));
   fs << "calibration_source" << source;
-  fs << "distortion_model" << ClassicalModelName(f.model);
+  fs << "distortion_model" << model::ClassicalModelName(f.model);
   fs << "image_width" << f.width << "image_height" << f.height;
   const cv::Mat k = (cv::Mat_<double>(3, 3) << f.fx, 0, f.cx, 0, f.fy, f.cy, 0, 0, 1);
   fs << "camera_matrix" << k;

@@ -107,7 +107,7 @@ TEST(CameraCalibration, AKannalaBrandtFisheyeIsExactInTheEquidistantCore) {
 // OpenCV's fit of the simulator's own model family to the same corners, measured against the
 // truth over the frame that `calibration` covers: the error the view geometry and the noise
 // leave to any estimator of the right model.
-TruthError OpenCvTruthError(CameraModelKind kind, const detect::ManifestDetection& d,
+TruthError OpenCvTruthError(model::ClassicalModel kind, const detect::ManifestDetection& d,
                             const sim::Scene& scene, const model::CameraModel& calibration) {
   std::vector<View> views;
   for (const detect::CaptureDetection& capture : d.captures) {
@@ -145,7 +145,7 @@ TEST(CameraCalibration, TheSearchPicksThePinholeCoreAndTheTruthForABrownConradyL
   EXPECT_NEAR(*c.model.summary.noise_sigma, sigma, 0.1 * sigma);
   // Against the truth: as close as OpenCV's fit of Brown–Conrady itself, the lens's own model.
   const TruthError e = ProjectionErrorAgainstTruth(c.model, scene.camera);
-  const TruthError own = OpenCvTruthError(CameraModelKind::kBrown5, d, scene, c.model);
+  const TruthError own = OpenCvTruthError(model::ClassicalModel::kBrown5, d, scene, c.model);
   EXPECT_LT(e.rms, 1.25 * own.rms) << "max " << e.max << ", OpenCV's Brown-Conrady " << own.rms;
   EXPECT_TRUE(c.model.outliers.empty());
   for (const model::CameraView& v : c.model.views) EXPECT_FALSE(v.excluded) << v.id;
@@ -160,7 +160,7 @@ TEST(CameraCalibration, TheSearchKeepsAFisheyeOutOfThePinholeCore) {
   const TruthError e = ProjectionErrorAgainstTruth(c.model, scene.camera);
   // cv::fisheye is the simulator's own model with 8 parameters; the search may take a few more
   // terms than that, which costs some of the noise's propagation.
-  const TruthError own = OpenCvTruthError(CameraModelKind::kFisheye4, d, scene, c.model);
+  const TruthError own = OpenCvTruthError(model::ClassicalModel::kFisheye4, d, scene, c.model);
   EXPECT_LT(e.rms, 1.5 * own.rms) << "max " << e.max << ", cv::fisheye " << own.rms;
 }
 

@@ -50,8 +50,8 @@ sim::CameraModel Brown() {
 
 TEST(OpenCvCamera, SeveralViewsRecoverTheSimulatorsBrownConradyCamera) {
   const sim::CameraModel truth = Brown();
-  const CameraFit fit =
-      FitCamera(CameraModelKind::kBrown5, SimulatedViews(truth, 10), truth.width, truth.height);
+  const CameraFit fit = FitCamera(model::ClassicalModel::kBrown5, SimulatedViews(truth, 10),
+                                  truth.width, truth.height);
   EXPECT_LT(fit.rms, 1e-3);
   EXPECT_NEAR(fit.fx, truth.fx, 0.05);
   EXPECT_NEAR(fit.fy, truth.fy, 0.05);
@@ -67,16 +67,17 @@ TEST(OpenCvCamera, SeveralViewsRecoverTheSimulatorsBrownConradyCamera) {
 TEST(OpenCvCamera, EveryModelFitsAndProjectsLikeTheSimulator) {
   const sim::CameraModel truth = Brown();
   const std::vector<View> views = SimulatedViews(truth, 8);
-  for (CameraModelKind m : AllCameraModels()) {
+  for (model::ClassicalModel m : AllCameraModels()) {
     const CameraFit fit = FitCamera(m, views, truth.width, truth.height);
     const std::vector<Eigen::Vector2d> p = Project(fit, 3, views[3].board);
     double worst = 0;
     for (size_t i = 0; i < p.size(); ++i)
       worst = std::max(worst, (p[i] - views[3].pixel[i]).norm());
     // The fisheye model is not the simulator's: it only approximates.
-    EXPECT_LT(worst, m == CameraModelKind::kFisheye4 ? 1.0 : 0.01) << ModelName(m);
-    EXPECT_EQ(fit.rms <= (m == CameraModelKind::kFisheye4 ? 1.0 : 0.005), true)
-        << ModelName(m) << " " << fit.rms;
+    EXPECT_LT(worst, m == model::ClassicalModel::kFisheye4 ? 1.0 : 0.01)
+        << model::ClassicalModelName(m);
+    EXPECT_EQ(fit.rms <= (m == model::ClassicalModel::kFisheye4 ? 1.0 : 0.005), true)
+        << model::ClassicalModelName(m) << " " << fit.rms;
   }
 }
 
@@ -90,7 +91,8 @@ TEST(OpenCvCamera, OneViewPredictsBoardPointsItWasNotFittedTo) {
     v.board.push_back(all.board[i]);
     v.pixel.push_back(all.pixel[i]);
   }
-  const CameraFit fit = FitCamera(CameraModelKind::kBrown5, {train}, truth.width, truth.height);
+  const CameraFit fit =
+      FitCamera(model::ClassicalModel::kBrown5, {train}, truth.width, truth.height);
   EXPECT_EQ(fit.params, 1 + 5 + 6);
   const std::vector<Eigen::Vector2d> p = Project(fit, 0, held.board);
   for (size_t i = 0; i < p.size(); ++i) EXPECT_LT((p[i] - held.pixel[i]).norm(), 0.02);
@@ -100,7 +102,7 @@ TEST(OpenCvCamera, TooFewCornersIsAnInputError) {
   View v;
   v.board = {{0, 0}, {1, 0}, {0, 1}};
   v.pixel = {{1, 1}, {2, 1}, {1, 2}};
-  EXPECT_THROW(FitCamera(CameraModelKind::kBrown5, {v}, 640, 480), InputError);
+  EXPECT_THROW(FitCamera(model::ClassicalModel::kBrown5, {v}, 640, 480), InputError);
 }
 
 }  // namespace

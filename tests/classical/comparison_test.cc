@@ -200,7 +200,7 @@ TEST(Comparison, ReproducesOpenCvsCalibrationOfItsLeftImages) {
       if (v.board.size() >= 6) views.push_back(v);
     }
     const camera::CameraFit fit =
-        camera::FitCamera(camera::CameraModelKind::kBrown5, views, 640, 480);
+        camera::FitCamera(model::ClassicalModel::kBrown5, views, 640, 480);
     std::printf("%s corners: %d observations; fx %.3f fy %.3f cx %.3f cy %.3f, RMS %.4f px\n",
                 detector.c_str(), observations, fit.fx, fit.fy, fit.cx, fit.cy, fit.rms);
     const std::array<double, 4> k = {fit.fx, fit.fy, fit.cx, fit.cy};

@@ -95,7 +95,7 @@ int RunExport(const ExportArgs& a) {
   const double level = CheckedLevel(a, m.levels, m.DefaultLevel());
   std::vector<ClassicalModel> candidates = interop::ExportCandidates(a.format, "--format");
   if (a.model != "auto") {
-    const auto chosen = interop::ClassicalModelFromName(a.model);
+    const auto chosen = interop::ExportModelFromName(a.model);
     if (!chosen) {
       throw InputError(
           "--model '" + a.model +
@@ -111,14 +111,14 @@ int RunExport(const ExportArgs& a) {
   const std::string text = interop::ExportText(a.format, f, a.calibration);
   for (size_t i = 0; i < fits.size() && fits.size() > 1; ++i) {
     std::printf("  %s %-18s %.4f px RMS, %.4f px max\n", i == pick ? "chose" : "tried",
-                interop::ClassicalModelName(fits[i].model).c_str(), fits[i].rms, fits[i].max);
+                model::ClassicalModelName(fits[i].model).c_str(), fits[i].rms, fits[i].max);
   }
   if (f.unrepresentable > 0) {
     std::printf(
         "  warning: %d covered grid pixels see rays at or past 90 degrees from the axis, which %s "
         "cannot hold; "
         "they are not in the figures\n",
-        f.unrepresentable, interop::ClassicalModelName(f.model).c_str());
+        f.unrepresentable, model::ClassicalModelName(f.model).c_str());
   }
   if (!(f.rms <= a.max_rms) && !a.force) {
     char buf[512];
@@ -127,7 +127,7 @@ int RunExport(const ExportArgs& a) {
                   "frame, beyond --max-rms "
                   "%g px; nothing was written. Give --force to write it anyway, or --format maps "
                   "for the exact maps",
-                  interop::ClassicalModelName(f.model).c_str(), f.rms, f.max, a.max_rms);
+                  model::ClassicalModelName(f.model).c_str(), f.rms, f.max, a.max_rms);
     throw InputError(buf);
   }
   io::WriteFileAtomically(a.output, text);
@@ -135,8 +135,8 @@ int RunExport(const ExportArgs& a) {
       "orthocal export: %s fitted to orthocal's projection at level %g over %d pixels of the "
       "covered frame "
       "(%.0f %% of the frame): %.4f px RMS, %.4f px max%s; wrote %s\n",
-      interop::ClassicalModelName(f.model).c_str(), level, f.points, 100 * f.covered_fraction,
-      f.rms, f.max, f.rms > a.max_rms ? " (beyond --max-rms, written because of --force)" : "",
+      model::ClassicalModelName(f.model).c_str(), level, f.points, 100 * f.covered_fraction, f.rms,
+      f.max, f.rms > a.max_rms ? " (beyond --max-rms, written because of --force)" : "",
       io::Shown(a.output).c_str());
   std::printf(
       "  fx %.4f fy %.4f cx %.4f cy %.4f; its camera frame is orthocal's rotated by %.4f deg\n",

@@ -29,14 +29,13 @@
 
 #include <Eigen/Core>
 
+#include "orthocal/model/classical_model.h"
+
 namespace orthocal::camera {
 
-enum class CameraModelKind { kBrown5, kRational8, kThinPrism12, kFisheye4 };
-
-// "opencv-5", "opencv-rational-8", "opencv-thinprism-12", "opencv-fisheye-4".
-std::string ModelName(CameraModelKind model);
-// The four, in that order.
-std::vector<CameraModelKind> AllCameraModels();
+// The models OpenCV's calibrateCamera fits (model/classical_model.h), in compare's order:
+// opencv-5, opencv-rational-8, opencv-thinprism-12, opencv-fisheye-4.
+std::vector<model::ClassicalModel> AllCameraModels();
 
 // One view: board points (z = 0) and their pixels, OpenCV's pixel convention.
 struct View {
@@ -46,7 +45,7 @@ struct View {
 
 struct CameraFit {
   using Pose = std::array<double, 6>;  // Rodrigues rotation, translation (camera_from_board)
-  CameraModelKind model = CameraModelKind::kBrown5;
+  model::ClassicalModel model = model::ClassicalModel::kBrown5;
   double fx = 0, fy = 0, cx = 0, cy = 0;
   std::vector<double> dist;
   std::vector<std::array<double, 6>> poses;  // per view: Rodrigues rotation, translation
@@ -69,8 +68,8 @@ struct FitCameraOptions {
 // Throws InputError when there are no views or a view has fewer than 4 points, and
 // NumericalFailure when the solver fails or returns non-finite parameters (naming the model and
 // OpenCV's message).
-CameraFit FitCamera(CameraModelKind model, const std::vector<View>& views, int width, int height,
-                    const FitCameraOptions& options = {});
+CameraFit FitCamera(model::ClassicalModel model, const std::vector<View>& views, int width,
+                    int height, const FitCameraOptions& options = {});
 
 // The pixels of board points (z = 0) seen in view `view` of the fit.
 std::vector<Eigen::Vector2d> Project(const CameraFit& fit, int view,

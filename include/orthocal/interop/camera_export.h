@@ -30,21 +30,15 @@
 #include <opencv2/core/mat.hpp>
 
 #include "orthocal/model/camera_model.h"
+#include "orthocal/model/classical_model.h"
 #include "orthocal/model/plane_model.h"
 
 namespace orthocal::interop {
 
-// OpenCV's distortion models, with the coefficients in OpenCV's order:
-//  kRadtan4   k1 k2 p1 p2            (Kalibr's pinhole-radtan)
-//  kBrown5    k1 k2 p1 p2 k3         (OpenCV's default, ROS's plumb_bob, mrcal's LENSMODEL_OPENCV5)
-//  kRational8 k1 k2 p1 p2 k3 k4 k5 k6 (CALIB_RATIONAL_MODEL, mrcal's LENSMODEL_OPENCV8)
-//  kFisheye4  k1 k2 k3 k4 of cv::fisheye (Kannala–Brandt; Kalibr's pinhole-equi)
-enum class ClassicalModel { kRadtan4, kBrown5, kRational8, kFisheye4 };
-
-// "opencv-radtan-4", "opencv-5", "opencv-rational-8", "opencv-fisheye-4".
-std::string ClassicalModelName(ClassicalModel model);
-// The inverse of ClassicalModelName; nullopt for another name.
-std::optional<ClassicalModel> ClassicalModelFromName(const std::string& name);
+// The models an export fits (model/classical_model.h): every one but thin prism.
+using model::ClassicalModel;
+// ClassicalModelFromName for the models an export can fit; nullopt for another name.
+std::optional<ClassicalModel> ExportModelFromName(const std::string& name);
 
 struct ClassicalFit {
   ClassicalModel model = ClassicalModel::kBrown5;
