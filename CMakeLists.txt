@@ -102,6 +102,7 @@ orthocal_add_module(json
 # detector, Ceres or OpenCV.
 orthocal_add_module(model
   SOURCES src/model/plane_model.cc src/model/camera_model.cc src/model/calibration_file.cc
+    src/model/calibration_file_write.cc
     src/model/classical_model.cc
   PUBLIC orthocal::core
   PRIVATE orthocal::json)
@@ -181,8 +182,18 @@ orthocal_add_module(camera
   PUBLIC orthocal::model orthocal::detect
   PRIVATE Ceres::ceres opencv_calib3d)
 
+# The camera calibration's stages are one problem over the same Eigen types: compiled as one
+# unit, Eigen's templates are instantiated once instead of in each stage's file (a unity build
+# of these files only; their anonymous namespaces share no name).
+set_target_properties(orthocal_camera PROPERTIES UNITY_BUILD ON UNITY_BUILD_MODE GROUP)
+set_source_files_properties(
+  src/camera/camera_calibration.cc src/camera/lens_problem.cc src/camera/camera_start.cc
+  src/camera/alternation.cc src/camera/shape_search.cc src/camera/lens_outliers.cc
+  src/camera/lens_inverse.cc src/camera/lens_uncertainty.cc src/camera/joint_crosscheck.cc
+  TARGET_DIRECTORY orthocal_camera PROPERTIES UNITY_GROUP stages)
+
 orthocal_add_module(correct
-  SOURCES src/correct/undistort.cc src/correct/camera_undistort.cc
+  SOURCES src/correct/undistort.cc src/correct/camera_undistort.cc src/correct/smooth_maps.cc
   PUBLIC orthocal::model opencv_core
   PRIVATE opencv_imgproc)
 
@@ -203,6 +214,7 @@ target_include_directories(orthocal_classical PRIVATE ${PROJECT_BINARY_DIR}/gene
 
 orthocal_add_module(report
   SOURCES src/report/calibration_report.cc src/report/comparison_report.cc src/report/camera_report.cc
+    src/report/camera_figures.cc
     src/report/provenance.cc src/report/thumbnail.cc
   PUBLIC orthocal::plane orthocal::classical orthocal::camera orthocal::verdict
   PRIVATE opencv_imgproc orthocal::io)
@@ -236,6 +248,8 @@ add_executable(orthocal
 target_link_libraries(orthocal PRIVATE orthocal::classical orthocal::paper orthocal::target orthocal::plane orthocal::camera orthocal::verdict orthocal::report orthocal::correct orthocal::interop opencv_imgproc CLI11::CLI11 nlohmann_json::nlohmann_json
   orthocal_warnings)
 set_target_properties(orthocal PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+# Every command parses CLI11 and nlohmann-json: once, as a precompiled header.
+target_precompile_headers(orthocal PRIVATE <CLI/CLI.hpp> <nlohmann/json.hpp>)
 # What tools/demo runs, and so all it builds: the CLI, and the Python module (below).
 add_custom_target(demo)
 add_dependencies(demo orthocal)

@@ -11,21 +11,21 @@
 
 namespace orthocal::camera {
 
-void SolvePoses(std::vector<View>* views, const LensFit& f) {
+void SolvePoses(std::vector<BoardView>* views, const LensFit& f) {
   const Lens lens = f.lens();
   ForEachUsedView(*views, [&](int v) {
-    View& view = (*views)[static_cast<size_t>(v)];
+    BoardView& view = (*views)[static_cast<size_t>(v)];
     view.pose = SolvePose(lens, view.Used(), view.pose);
   });
 }
 
-std::vector<double> PoseJacobians(const std::vector<View>& views, const LensFit& f) {
+std::vector<double> PoseJacobians(const std::vector<BoardView>& views, const LensFit& f) {
   std::vector<double> out(12 * f.rows.size());
   std::map<int, size_t> first_row;
   for (size_t r = 0; r < f.rows.size(); ++r) first_row.emplace(f.rows[r].first, r);
   const Lens lens = f.lens();
   ForEachUsedView(views, [&](int v) {
-    const View& view = views[static_cast<size_t>(v)];
+    const BoardView& view = views[static_cast<size_t>(v)];
     const ViewCorners corners = view.Used();
     double pose[6];
     PoseArray(view.pose, pose);
@@ -48,7 +48,7 @@ std::vector<double> PoseJacobians(const std::vector<View>& views, const LensFit&
 // uses), so its columns are U w_k, their cross terms with the poses B_kᵀ w_k (Π_k w_k = w_k)
 // and their diagonal n |w_k|². Without them a start whose principal point is a pixel off leaves
 // the camera frame turned from the axis, which the radial terms cannot follow.
-CoupledSystem BuildCoupledSystem(const std::vector<View>& views, const LensFit& with_values,
+CoupledSystem BuildCoupledSystem(const std::vector<BoardView>& views, const LensFit& with_values,
                                  const Gauge& gauge, double q) {
   CoupledSystem out;
   for (const auto& [v, k] : with_values.rows) {
@@ -108,7 +108,7 @@ CoupledSystem BuildCoupledSystem(const std::vector<View>& views, const LensFit& 
   return out;
 }
 
-bool CoupledStep(std::vector<View>* views, LensFit* f, Gauge* gauge, double q) {
+bool CoupledStep(std::vector<BoardView>* views, LensFit* f, Gauge* gauge, double q) {
   const LensFit with_values = FitLens(*views, f->shape, *gauge, q, true);
   const CoupledSystem system = BuildCoupledSystem(*views, with_values, *gauge, q);
   const std::vector<int>& order = system.order;
@@ -116,7 +116,7 @@ bool CoupledStep(std::vector<View>* views, LensFit* f, Gauge* gauge, double q) {
   const bool free_axis = system.free_axis;
   const Eigen::MatrixXd& s = system.s;
   const Eigen::VectorXd& g = system.g;
-  const std::vector<View> before = *views;
+  const std::vector<BoardView> before = *views;
   const Gauge gauge_before = *gauge;
   const Eigen::VectorXd diagonal = s.diagonal();
   for (double lambda : {0.0, 1e-6, 1e-3, 1e-1}) {
@@ -127,7 +127,7 @@ bool CoupledStep(std::vector<View>* views, LensFit* f, Gauge* gauge, double q) {
     const Eigen::VectorXd delta = -ldlt.solve(g);
     if (!delta.allFinite()) continue;
     for (int v : order) {
-      View& view = (*views)[static_cast<size_t>(v)];
+      BoardView& view = (*views)[static_cast<size_t>(v)];
       view.pose.rotation += delta.segment<3>(offset.at(v));
       view.pose.translation += delta.segment<3>(offset.at(v) + 3);
     }
@@ -147,7 +147,7 @@ bool CoupledStep(std::vector<View>* views, LensFit* f, Gauge* gauge, double q) {
   return false;
 }
 
-LensFit Converge(std::vector<View>* views, const LensShape& shape, Gauge* gauge,
+LensFit Converge(std::vector<BoardView>* views, const LensShape& shape, Gauge* gauge,
                  const CameraCalibrationOptions& options, std::vector<double>* history) {
   LensFit fit = FitLens(*views, shape, *gauge, options.q, false);
   history->clear();

@@ -16,11 +16,11 @@
 namespace orthocal::camera {
 
 // Poses given P, per view (Ceres), on both cores.
-void SolvePoses(std::vector<View>* views, const LensFit& f);
+void SolvePoses(std::vector<BoardView>* views, const LensFit& f);
 
 // ∂P/∂pose of every used corner of every used view, in the rows of f: 2 rows per corner, 6
 // columns (the corner's own view), row-major.
-std::vector<double> PoseJacobians(const std::vector<View>& views, const LensFit& f);
+std::vector<double> PoseJacobians(const std::vector<BoardView>& views, const LensFit& f);
 
 // The linearised joint problem at a fit (with values), P eliminated: the reduced normal matrix S
 // over the poses (and the lens's axis, with radial terms), the reduced gradient g, and per
@@ -38,25 +38,25 @@ struct CoupledSystem {
   std::vector<Eigen::MatrixXd> m;
 };
 
-CoupledSystem BuildCoupledSystem(const std::vector<View>& views, const LensFit& with_values,
+CoupledSystem BuildCoupledSystem(const std::vector<BoardView>& views, const LensFit& with_values,
                                  const Gauge& gauge, double q);
 
 // One coupled correction of every pose (and the axis): taken, with Levenberg–Marquardt damping
 // where needed, only when it lowers the RMS. Returns whether it did; *views, *f and *gauge are
 // unchanged otherwise.
-bool CoupledStep(std::vector<View>* views, LensFit* f, Gauge* gauge, double q);
+bool CoupledStep(std::vector<BoardView>* views, LensFit* f, Gauge* gauge, double q);
 
 // Alternation at a fixed shape until the RMS changes by less than options.tolerance_px and no
 // corner's fitted pixel moves by more than 100 times it (at most options.max_iterations). The
 // views' poses are the start and receive the result; *history gets the RMS after each turn.
-LensFit Converge(std::vector<View>* views, const LensShape& shape, Gauge* gauge,
+LensFit Converge(std::vector<BoardView>* views, const LensShape& shape, Gauge* gauge,
                  const CameraCalibrationOptions& options, std::vector<double>* history);
 
 // The estimate in progress, which the stages after the start take and hand on: the views (their
 // poses and used corners), the gauge, P's shape and its fit at the poses, the RMS after each turn
 // of the last alternation, the outliers excluded and the notes on what was excluded and why.
 struct LensEstimate {
-  std::vector<View> views;
+  std::vector<BoardView> views;
   Gauge gauge;
   LensShape shape;
   LensFit fit;

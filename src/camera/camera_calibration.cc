@@ -149,11 +149,11 @@ void StoreMaps(const LensFit& fit, const ScatteredFit& inverse, int inverse_degr
 
 // The views into the model: poses, residuals and hulls; an excluded view's pose is solved at the
 // final model (into *views too), for its RMS.
-void StoreViews(std::vector<View>* views, const LensFit& fit, model::CameraModel* m) {
+void StoreViews(std::vector<BoardView>* views, const LensFit& fit, model::CameraModel* m) {
   const std::map<int, double> view_rms = ViewRms(fit);
   const Lens lens = fit.lens();
   for (size_t vi = 0; vi < views->size(); ++vi) {
-    View& v = (*views)[vi];
+    BoardView& v = (*views)[vi];
     model::CameraView cv_out;
     cv_out.id = v.id;
     cv_out.images = v.images;
@@ -161,7 +161,7 @@ void StoreViews(std::vector<View>* views, const LensFit& fit, model::CameraModel
     cv_out.note = v.note;
     if (v.excluded && static_cast<int>(v.obs.size()) >= kMinViewCorners && SpansThePlane(v) &&
         !(v.pose.translation.z() == 0)) {
-      View all = v;
+      BoardView all = v;
       for (Observation& o : all.obs) o.used = true;
       const ViewCorners corners = all.Used();
       v.pose = SolvePose(lens, corners, v.pose);

@@ -11,9 +11,9 @@
 
 namespace orthocal::camera {
 
-std::vector<int> ScreenViews(std::vector<View>* views, const std::string& manifest,
+std::vector<int> ScreenViews(std::vector<BoardView>* views, const std::string& manifest,
                              std::vector<std::string>* notes) {
-  for (View& v : *views) {
+  for (BoardView& v : *views) {
     for (const Observation& o : v.obs) {
       if (o.board.z() != 0.0) {
         throw InputError(manifest + ": view " + v.id + " has a board point with board_z " +
@@ -44,7 +44,7 @@ std::vector<int> ScreenViews(std::vector<View>* views, const std::string& manife
   return usable;
 }
 
-CameraStart StartCamera(std::vector<View>* views, const std::vector<int>& usable, int width,
+CameraStart StartCamera(std::vector<BoardView>* views, const std::vector<int>& usable, int width,
                         int height, const std::vector<double>& levels,
                         const CameraCalibrationOptions& options, const Progress& say) {
   using model::CoreProjection;

@@ -16,7 +16,7 @@ namespace orthocal::camera {
 // Marks the views that cannot give a pose (fewer than kMinViewCorners corners, or all on one
 // line) excluded, with a note each in *notes, and returns the indices of the others. Throws
 // InputError for a board point off the plane (board_z ≠ 0) and for fewer than 2 usable views.
-std::vector<int> ScreenViews(std::vector<View>* views, const std::string& manifest,
+std::vector<int> ScreenViews(std::vector<BoardView>* views, const std::string& manifest,
                              std::vector<std::string>* notes);
 
 struct CameraStart {
@@ -36,7 +36,7 @@ struct CameraStart {
 // kPinholeStartAngle, unless options.core says. Throws InputError when OpenCV fails, for start
 // poses of the wrong count, for a level degree the levels cannot support, and for explicit
 // degrees with more terms than a quarter of the corners.
-CameraStart StartCamera(std::vector<View>* views, const std::vector<int>& usable, int width,
+CameraStart StartCamera(std::vector<BoardView>* views, const std::vector<int>& usable, int width,
                         int height, const std::vector<double>& levels,
                         const CameraCalibrationOptions& options, const Progress& say);
 

@@ -31,11 +31,11 @@ std::pair<double, double> ProjectionDifference(const model::CameraModel& a, cons
 
 }  // namespace
 
-JointCrossCheck CrossCheckJointly(const std::vector<View>& views,
+JointCrossCheck CrossCheckJointly(const std::vector<BoardView>& views,
                                   const std::vector<model::ViewPose>& start, const LensShape& shape,
                                   const Gauge& gauge, double q,
                                   const model::CameraModel& alternated) {
-  std::vector<View> joint_views = views;
+  std::vector<BoardView> joint_views = views;
   for (size_t v = 0; v < views.size(); ++v) joint_views[v].pose = start[v];
   const LensFit first = FitLens(joint_views, shape, gauge, q, false);
   // The gauge in the first fit's monomials: e(t0)ᵀa = value, ∂e/∂u1(t0)ᵀa = 0.
@@ -63,7 +63,7 @@ JointCrossCheck CrossCheckJointly(const std::vector<View>& views,
       Eigen::Vector2d(gauge.principal_point.y(), 0.0)};
   std::vector<ViewCorners> corners_used;
   std::vector<model::ViewPose> poses_used;
-  for (const View& v : joint_views) {
+  for (const BoardView& v : joint_views) {
     if (v.excluded) continue;
     corners_used.push_back(v.Used());
     poses_used.push_back(v.pose);

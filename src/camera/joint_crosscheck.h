@@ -20,7 +20,7 @@ struct JointCrossCheck {
 // fitted at them, keeping the gauge (P(0, level) = the principal point, ∂pixel_y/∂u1 = 0 there)
 // and the radial rows as an affine-subspace manifold; compared with the alternation's model
 // `alternated` over a grid of its covered frame. The views give the used corners.
-JointCrossCheck CrossCheckJointly(const std::vector<View>& views,
+JointCrossCheck CrossCheckJointly(const std::vector<BoardView>& views,
                                   const std::vector<model::ViewPose>& start, const LensShape& shape,
                                   const Gauge& gauge, double q,
                                   const model::CameraModel& alternated);

@@ -14,7 +14,7 @@
 
 namespace orthocal::camera {
 
-int MarkOutliers(std::vector<View>* views, const detect::ManifestDetection& detections,
+int MarkOutliers(std::vector<BoardView>* views, const detect::ManifestDetection& detections,
                  const LensFit& f, const CameraCalibrationOptions& options,
                  std::vector<model::Outlier>* outliers, std::vector<std::string>* notes) {
   int found = 0;
@@ -25,7 +25,7 @@ int MarkOutliers(std::vector<View>* views, const detect::ManifestDetection& dete
   const double median = UpperMedian(all);
   const double spread = MadSpread(all, median);
   for (const auto& [vi, r] : rms) {
-    View& v = (*views)[static_cast<size_t>(vi)];
+    BoardView& v = (*views)[static_cast<size_t>(vi)];
     if (all.size() >= 4 && r > 3 * median && r > median + 10 * spread) {
       v.excluded = true;
       v.note = "excluded: RMS " + Fixed(r, 3) + " px, beyond 3x the median view's " +
@@ -46,7 +46,7 @@ int MarkOutliers(std::vector<View>* views, const detect::ManifestDetection& dete
     for (size_t r = 0; r < f.rows.size(); ++r) {
       const Eigen::Index i = static_cast<Eigen::Index>(r);
       if (std::abs(student(i, c)) <= options.outlier_sigma * sigma) continue;
-      View& v = (*views)[static_cast<size_t>(f.rows[r].first)];
+      BoardView& v = (*views)[static_cast<size_t>(f.rows[r].first)];
       Observation& o = v.obs[static_cast<size_t>(f.rows[r].second)];
       if (!o.used) continue;
       o.used = false;
@@ -65,7 +65,7 @@ int MarkOutliers(std::vector<View>* views, const detect::ManifestDetection& dete
     }
   }
   // A view left with too few corners goes too.
-  for (View& v : *views) {
+  for (BoardView& v : *views) {
     if (!v.excluded && v.used_count() < kMinViewCorners) {
       v.excluded = true;
       v.note = "excluded: fewer than " + std::to_string(kMinViewCorners) +

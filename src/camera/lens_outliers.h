@@ -22,7 +22,7 @@ constexpr double kMaxOutlierFraction = 0.05;
 // views or more); views go first, and single corners are judged only when no view was excluded.
 // A view left with fewer than kMinViewCorners corners goes too. Marks them (in *views, with a
 // note in *notes and, for corners, an entry in *outliers) and returns how many were found.
-int MarkOutliers(std::vector<View>* views, const detect::ManifestDetection& detections,
+int MarkOutliers(std::vector<BoardView>* views, const detect::ManifestDetection& detections,
                  const LensFit& f, const CameraCalibrationOptions& options,
                  std::vector<model::Outlier>* outliers, std::vector<std::string>* notes);
 

@@ -29,24 +29,25 @@ AxisScaling LensScaling(const Eigen::MatrixXd& x) {
 
 }  // namespace
 
-int UsedPoints(const std::vector<View>& views) {
+int UsedPoints(const std::vector<BoardView>& views) {
   int n = 0;
-  for (const View& v : views) n += v.excluded ? 0 : v.used_count();
+  for (const BoardView& v : views) n += v.excluded ? 0 : v.used_count();
   return n;
 }
 
-int UsedViews(const std::vector<View>& views) {
+int UsedViews(const std::vector<BoardView>& views) {
   int n = 0;
-  for (const View& v : views) n += v.excluded ? 0 : 1;
+  for (const BoardView& v : views) n += v.excluded ? 0 : 1;
   return n;
 }
 
-std::vector<View> ViewsOf(const detect::ManifestDetection& detections) {
+std::vector<BoardView> ViewsOf(const detect::ManifestDetection& detections) {
   const std::vector<std::string> ids = detect::ViewIds(detections);
-  std::vector<View> views(ids.size());
+  std::vector<BoardView> views(ids.size());
   for (size_t v = 0; v < ids.size(); ++v) views[v].id = ids[v];
   for (const detect::CaptureDetection& c : detections.captures) {
-    View& v = views[static_cast<size_t>(std::find(ids.begin(), ids.end(), c.pose) - ids.begin())];
+    BoardView& v =
+        views[static_cast<size_t>(std::find(ids.begin(), ids.end(), c.pose) - ids.begin())];
     v.images.push_back(c.image);
   }
   for (const detect::CornerObservation& k : detect::CornerObservations(detections)) {
@@ -63,7 +64,7 @@ std::vector<View> ViewsOf(const detect::ManifestDetection& detections) {
   return views;
 }
 
-bool SpansThePlane(const View& v) {
+bool SpansThePlane(const BoardView& v) {
   if (v.obs.size() < 3) return false;
   const Eigen::Vector3d a = v.obs.front().board;
   double extent = 0;
@@ -79,9 +80,9 @@ bool SpansThePlane(const View& v) {
   return false;
 }
 
-double WidestRay(const std::vector<View>& views) {
+double WidestRay(const std::vector<BoardView>& views) {
   double widest = 0;
-  for (const View& v : views) {
+  for (const BoardView& v : views) {
     if (v.excluded) continue;
     const Eigen::Matrix3d r = v.pose.RotationMatrix();
     for (const Observation& o : v.obs) {
@@ -163,7 +164,7 @@ Eigen::MatrixXd RadialConstraints(const ExponentSet& e, const LensShape& s, int 
   return out;
 }
 
-LensFit FitLens(const std::vector<View>& views, const LensShape& shape, const Gauge& gauge,
+LensFit FitLens(const std::vector<BoardView>& views, const LensShape& shape, const Gauge& gauge,
                 double q, bool values) {
   LensFit out;
   out.shape = shape;
@@ -171,7 +172,7 @@ LensFit FitLens(const std::vector<View>& views, const LensShape& shape, const Ga
   Eigen::MatrixXd x(n, 3), z(n, 2);
   int row = 0;
   for (size_t vi = 0; vi < views.size(); ++vi) {
-    const View& v = views[vi];
+    const BoardView& v = views[vi];
     if (v.excluded) continue;
     const Eigen::Matrix3d r = v.pose.RotationMatrix();
     for (size_t k = 0; k < v.obs.size(); ++k) {

@@ -40,8 +40,9 @@ struct Observation {
   bool used = true;  // false once it is an outlier
 };
 
-// One pose of the board: its corners at every level, and its pose once estimated.
-struct View {
+// One pose of the board: its corners at every level, and its pose once estimated. (BoardView:
+// camera::View is the view of OpenCV's models, camera/opencv_camera.h.)
+struct BoardView {
   std::string id;
   std::vector<std::string> images;
   std::vector<Observation> obs;
@@ -67,18 +68,18 @@ struct View {
 };
 
 // The used corners of the used views.
-int UsedPoints(const std::vector<View>& views);
+int UsedPoints(const std::vector<BoardView>& views);
 // The views that are not excluded.
-int UsedViews(const std::vector<View>& views);
+int UsedViews(const std::vector<BoardView>& views);
 
 // The views of a set of detections: one per pose id, in order of first appearance.
-std::vector<View> ViewsOf(const detect::ManifestDetection& detections);
+std::vector<BoardView> ViewsOf(const detect::ManifestDetection& detections);
 
 // True when the view's board points do not all lie on one line.
-bool SpansThePlane(const View& v);
+bool SpansThePlane(const BoardView& v);
 
 // The largest angle of a used corner's ray from the axis, at the views' poses.
-double WidestRay(const std::vector<View>& views);
+double WidestRay(const std::vector<BoardView>& views);
 
 // The gauge: P(0, 0, level) = principal point, ∂pixel_y/∂u1 = 0 there.
 struct Gauge {
@@ -137,7 +138,7 @@ struct LensFit {
 // the basis values at the points (what cross-validation and the coupled step need). Throws
 // NumericalFailure when a corner lies outside the core at its pose, or when the points cannot
 // support the shape.
-LensFit FitLens(const std::vector<View>& views, const LensShape& shape, const Gauge& gauge,
+LensFit FitLens(const std::vector<BoardView>& views, const LensShape& shape, const Gauge& gauge,
                 double q, bool values);
 
 // Row indices of a fit, per view.
@@ -148,7 +149,7 @@ std::map<int, double> ViewRms(const LensFit& f);
 
 // Runs work(v) for every used view, on both cores.
 template <class Work>
-void ForEachUsedView(const std::vector<View>& views, const Work& work) {
+void ForEachUsedView(const std::vector<BoardView>& views, const Work& work) {
   std::vector<int> todo;
   for (size_t v = 0; v < views.size(); ++v) {
     if (!views[v].excluded) todo.push_back(static_cast<int>(v));

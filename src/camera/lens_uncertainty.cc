@@ -19,7 +19,7 @@ namespace orthocal::camera {
 //   Cov(c_k, c_l) = σ² n / (q + n)² (I − Π_k) δ_kl + M_k σ² S⁻¹ M_lᵀ,
 // the first term P's own noise at fixed poses, the second what the poses' noise moves it by (the
 // two are uncorrelated: the reduced gradient is orthogonal to P's fit).
-std::optional<ProjectionUncertainty> UncertaintyOf(const std::vector<View>& views,
+std::optional<ProjectionUncertainty> UncertaintyOf(const std::vector<BoardView>& views,
                                                    const LensFit& fit, const Gauge& gauge, double q,
                                                    double sigma) {
   const CoupledSystem system = BuildCoupledSystem(views, fit, gauge, q);

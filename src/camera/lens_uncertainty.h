@@ -13,7 +13,7 @@ namespace orthocal::camera {
 // The projection uncertainty at a converged fit (with values), for noise σ per component, from
 // the coupled step's reduced system (lens_uncertainty.cc gives the covariance); nullopt when
 // that system is singular.
-std::optional<ProjectionUncertainty> UncertaintyOf(const std::vector<View>& views,
+std::optional<ProjectionUncertainty> UncertaintyOf(const std::vector<BoardView>& views,
                                                    const LensFit& fit, const Gauge& gauge, double q,
                                                    double sigma);
 

@@ -35,7 +35,7 @@ Eigen::MatrixXd NullSpace(const Eigen::MatrixXd& a, int m) {
 
 }  // namespace
 
-double ViewCrossValidation(const std::vector<View>& views, const LensFit& f, double q) {
+double ViewCrossValidation(const std::vector<BoardView>& views, const LensFit& f, double q) {
   const double denominator = q + static_cast<double>(f.rows.size());
   const std::vector<double> jac = PoseJacobians(views, f);
   double sum2 = 0;
@@ -68,7 +68,7 @@ double ViewCrossValidation(const std::vector<View>& views, const LensFit& f, dou
     const Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, 6, Eigen::RowMajor>> j(
         &jac[12 * rows.front()], 2 * k, 6);
     // Halves by physical corner: the same corner at several levels stays in one half.
-    const View& v = views[static_cast<size_t>(vi)];
+    const BoardView& v = views[static_cast<size_t>(vi)];
     std::vector<int> keys;
     for (int row : rows)
       keys.push_back(v.obs[static_cast<size_t>(f.rows[static_cast<size_t>(row)].second)].key);
@@ -109,7 +109,7 @@ double ViewCrossValidation(const std::vector<View>& views, const LensFit& f, dou
   return count ? std::sqrt(sum2 / count) : std::numeric_limits<double>::infinity();
 }
 
-ShapeSearch::ShapeSearch(const std::vector<View>& views, const Gauge& gauge,
+ShapeSearch::ShapeSearch(const std::vector<BoardView>& views, const Gauge& gauge,
                          const CameraCalibrationOptions& options, int max_level_degree,
                          std::vector<CameraDegreeTrial>* trials)
     : views_(views),

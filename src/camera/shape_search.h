@@ -23,7 +23,7 @@ constexpr double kPinholeStartAngle = 55.0 * M_PI / 180.0;
 // on half of its corners and scored on the other half, and the other way round. Returns the RMS
 // per observation (Euclidean); +inf when a view alone determines part of P. The fit must have
 // its basis values.
-double ViewCrossValidation(const std::vector<View>& views, const LensFit& f, double q);
+double ViewCrossValidation(const std::vector<BoardView>& views, const LensFit& f, double q);
 
 // One search over lens shapes at the views' current poses. Every shape it scores is appended to
 // *trials (finite scores only), and the choice is the fewest terms within kLensShapeTolerance of
@@ -32,7 +32,7 @@ double ViewCrossValidation(const std::vector<View>& views, const LensFit& f, dou
 // not depend on the threads.
 class ShapeSearch {
  public:
-  ShapeSearch(const std::vector<View>& views, const Gauge& gauge,
+  ShapeSearch(const std::vector<BoardView>& views, const Gauge& gauge,
               const CameraCalibrationOptions& options, int max_level_degree,
               std::vector<CameraDegreeTrial>* trials);
 
@@ -62,7 +62,7 @@ class ShapeSearch {
   void ScanDegrees(const std::vector<model::CoreProjection>& kept, int k);
   void ScanRadial(const std::vector<model::CoreProjection>& kept, int k);
 
-  const std::vector<View>& views_;
+  const std::vector<BoardView>& views_;
   const Gauge& gauge_;
   const CameraCalibrationOptions& options_;
   const int max_level_degree_;

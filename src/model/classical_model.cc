@@ -19,9 +19,9 @@ std::string ClassicalModelName(ClassicalModel model) {
 }
 
 std::optional<ClassicalModel> ClassicalModelFromName(const std::string& name) {
-  for (ClassicalModel m : {ClassicalModel::kRadtan4, ClassicalModel::kBrown5,
-                           ClassicalModel::kRational8, ClassicalModel::kThinPrism12,
-                           ClassicalModel::kFisheye4}) {
+  for (ClassicalModel m :
+       {ClassicalModel::kRadtan4, ClassicalModel::kBrown5, ClassicalModel::kRational8,
+        ClassicalModel::kThinPrism12, ClassicalModel::kFisheye4}) {
     if (ClassicalModelName(m) == name) return m;
   }
   return std::nullopt;

@@ -86,7 +86,7 @@ double ExpectedRms(const LensEstimate& e) {
 }
 
 TEST_F(CameraStages, ScreeningExcludesViewsThatCannotGiveAPose) {
-  std::vector<View> views = ViewsOf(*detections_);
+  std::vector<BoardView> views = ViewsOf(*detections_);
   views[0].obs.resize(5);                                 // too few corners
   for (Observation& o : views[1].obs) o.board.y() = 0.0;  // all on one line
   std::vector<std::string> notes;
@@ -112,7 +112,7 @@ TEST_F(CameraStages, StartFindsThePrincipalPointAndPosesInFront) {
 }
 
 TEST_F(CameraStages, ExplicitDegreesBeyondTheCornersAreRefused) {
-  std::vector<View> views = ViewsOf(*detections_);
+  std::vector<BoardView> views = ViewsOf(*detections_);
   for (size_t v = 2; v < views.size(); ++v) views[v].obs.clear();  // two views' corners only
   std::vector<std::string> notes;
   const std::vector<int> usable = ScreenViews(&views, "m", &notes);
@@ -151,11 +151,11 @@ TEST_F(CameraStages, AlternationReachesTheNoiseAndKeepsTheGauge) {
 TEST_F(CameraStages, CoupledStepNeverRaisesTheRms) {
   LensEstimate e = *estimate_;
   // From poses a little off the converged ones, each step lowers the RMS or changes nothing.
-  for (View& v : e.views) v.pose.translation.x() += 2e-4;
+  for (BoardView& v : e.views) v.pose.translation.x() += 2e-4;
   e.fit = FitLens(e.views, e.shape, e.gauge, 0, false);
   for (int step = 0; step < 4; ++step) {
     const double before = e.fit.rms;
-    const std::vector<View> views_before = e.views;
+    const std::vector<BoardView> views_before = e.views;
     const bool taken = CoupledStep(&e.views, &e.fit, &e.gauge, 0);
     if (taken) {
       EXPECT_LT(e.fit.rms, before);
@@ -174,11 +174,11 @@ double BruteForceViewCv(const LensEstimate& e) {
   int count = 0;
   for (size_t v = 0; v < e.views.size(); ++v) {
     if (e.views[v].excluded) continue;
-    std::vector<View> others = e.views;
+    std::vector<BoardView> others = e.views;
     others[v].excluded = true;
     const LensFit without = FitLens(others, e.shape, e.gauge, 0, false);
     const Lens lens = without.lens();
-    const View& held = e.views[v];
+    const BoardView& held = e.views[v];
     std::vector<int> keys;
     for (const Observation& o : held.obs) keys.push_back(o.key);
     std::sort(keys.begin(), keys.end());
@@ -288,7 +288,7 @@ model::CameraModel ModelOf(const LensEstimate& e, const ScatteredFit& q, int deg
   m.inverse = {
       Component(q.map, 0, "u1", "1", {"pixel_x", "pixel_y", "level"}, {degree, degree, 0}, degree),
       Component(q.map, 1, "u2", "1", {"pixel_x", "pixel_y", "level"}, {degree, degree, 0}, degree)};
-  for (const View& v : e.views) {
+  for (const BoardView& v : e.views) {
     model::CameraView cv;
     cv.id = v.id;
     cv.camera_from_board = v.pose;
