@@ -1,5 +1,3 @@
-#include "orthocal/model/calibration_file.h"
-
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -13,6 +11,7 @@
 #include "orthocal/core/error.h"
 #include "orthocal/core/text_file.h"
 #include "orthocal/json/json_input.h"
+#include "orthocal/model/calibration_file.h"
 
 namespace orthocal::model {
 namespace {
