@@ -205,7 +205,7 @@ file(WRITE ${PROJECT_BINARY_DIR}/generated/mrcal_baseline_script.h
   "#pragma once\n// Generated from src/classical/mrcal_baseline.py by CMake.\nconstexpr const char* kMrcalBaselineScript = R\"PY(${ORTHOCAL_MRCAL_SCRIPT})PY\";\n")
 
 orthocal_add_module(classical
-  SOURCES src/classical/response_curve.cc src/classical/comparison.cc
+  SOURCES src/classical/response_curve.cc src/classical/comparison.cc src/classical/comparison_text.cc src/classical/photometry_comparison.cc
     src/classical/view_pose.cc src/classical/view_comparison.cc
   PUBLIC orthocal::plane orthocal::camera opencv_core
   PRIVATE orthocal::crosscheck orthocal::io opencv_imgproc opencv_calib3d opencv_photo nlohmann_json::nlohmann_json)
@@ -215,7 +215,7 @@ target_include_directories(orthocal_classical PRIVATE ${PROJECT_BINARY_DIR}/gene
 orthocal_add_module(report
   SOURCES src/report/calibration_report.cc src/report/comparison_report.cc src/report/camera_report.cc
     src/report/camera_figures.cc
-    src/report/provenance.cc src/report/thumbnail.cc
+    src/report/provenance.cc src/report/thumbnail.cc src/report/drawing.cc
   PUBLIC orthocal::plane orthocal::classical orthocal::camera orthocal::verdict
   PRIVATE opencv_imgproc orthocal::io)
 target_compile_definitions(orthocal_report PRIVATE ORTHOCAL_VERSION="${PROJECT_VERSION}")
@@ -248,8 +248,22 @@ add_executable(orthocal
 target_link_libraries(orthocal PRIVATE orthocal::classical orthocal::paper orthocal::target orthocal::plane orthocal::camera orthocal::verdict orthocal::report orthocal::correct orthocal::interop opencv_imgproc CLI11::CLI11 nlohmann_json::nlohmann_json
   orthocal_warnings)
 set_target_properties(orthocal PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
-# Every command parses CLI11 and nlohmann-json: once, as a precompiled header.
+# Every command parses CLI11 and nlohmann-json: once, as a precompiled header. The commands are
+# compiled as two units (a unity build in two groups, one for each core): each command's own code
+# is small beside the headers it parses and the templates it instantiates. Their anonymous
+# namespaces share no name.
 target_precompile_headers(orthocal PRIVATE <CLI/CLI.hpp> <nlohmann/json.hpp>)
+set_target_properties(orthocal PROPERTIES UNITY_BUILD ON UNITY_BUILD_MODE GROUP)
+set_source_files_properties(
+  tools/orthocal/main.cc tools/orthocal/calibrate_command.cc tools/orthocal/paper_command.cc
+  tools/orthocal/target_command.cc tools/orthocal/init_command.cc
+  tools/orthocal/simulate_command.cc
+  TARGET_DIRECTORY orthocal PROPERTIES UNITY_GROUP commands_a)
+set_source_files_properties(
+  tools/orthocal/cli_support.cc tools/orthocal/undistort_command.cc
+  tools/orthocal/detect_command.cc tools/orthocal/map_command.cc
+  tools/orthocal/export_command.cc tools/orthocal/compare_command.cc
+  TARGET_DIRECTORY orthocal PROPERTIES UNITY_GROUP commands_b)
 # What tools/demo runs, and so all it builds: the CLI, and the Python module (below).
 add_custom_target(demo)
 add_dependencies(demo orthocal)

@@ -192,6 +192,171 @@ nlohmann::json RunMrcal(const std::string& python, const std::vector<View>& trai
   return out;
 }
 
+// One fold of the multi-view comparison: the held-out views (none at the full fit, fold −1).
+struct ViewFold {
+  int fold = -1;
+  bool full = true;
+  std::set<std::string> held;
+  std::vector<int> held_views;
+};
+
+// orthocal's pinhole at the axis and its poses: mrcal's start where OpenCV's fails. None when a
+// view has no pose.
+std::optional<CameraFit> OrthocalSeed(const camera::CameraCalibration& c) {
+  Eigen::Matrix2d j;
+  const Eigen::Vector2d axis = c.model.Forward(Eigen::Vector2d::Zero(), c.model.gauge_level, &j);
+  CameraFit f;
+  f.model = model::ClassicalModel::kBrown5;
+  f.fx = j(0, 0), f.fy = j(1, 1), f.cx = axis.x(), f.cy = axis.y();
+  f.dist.assign(5, 0.0);
+  f.rms = c.model.summary.rms;
+  for (const model::CameraView& v : c.model.views) {
+    if (v.excluded || v.corners == 0) continue;
+    const model::ViewPose& p = v.camera_from_board;
+    f.poses.push_back({p.rotation.x(), p.rotation.y(), p.rotation.z(), p.translation.x(),
+                       p.translation.y(), p.translation.z()});
+  }
+  if (f.poses.size() != c.model.views.size()) return std::nullopt;
+  return f;
+}
+
+// orthocal, and the joint Ceres refinement of the same model from the same start. Returns
+// orthocal's seed for mrcal.
+std::optional<CameraFit> ScoreOrthocalViews(const detect::ManifestDetection& training,
+                                            const CompareOptions& options, const ViewFold& f,
+                                            const std::vector<detect::CornerObservation>& obs,
+                                            std::map<std::string, Accumulator>& acc) {
+  std::optional<CameraFit> seed;
+  try {
+    camera::CameraCalibrationOptions o = options.camera;
+    o.crosscheck = true;
+    const camera::CameraCalibration c = camera::CalibrateCamera(training, o);
+    seed = OrthocalSeed(c);
+    int used = 0;
+    for (const model::CameraView& v : c.model.views) used += v.excluded ? 0 : 1;
+    const int params = 2 * c.terms - 3 + 6 * used;
+    for (const bool joint : {false, true}) {
+      Accumulator& a = acc[joint ? "ceres-joint" : "orthocal"];
+      const model::CameraModel& m = joint ? *c.joint : c.model;
+      if (f.full) {
+        a.row.params = params;
+        a.row.fit_rms = m.summary.rms;
+        a.row.fit_points = m.summary.observations;
+        a.row.fit_ms = joint ? c.crosscheck_ms : c.fit_ms;
+        a.row.note = model::CoreName(c.model.core) + " core, degree " + std::to_string(c.degree) +
+                     (c.radial > c.degree ? " + radial to " + std::to_string(c.radial) : "") +
+                     (joint ? ", solved jointly by Ceres from the alternation's start" : "") +
+                     (c.model.outliers.empty() ? ""
+                                               : ", " + std::to_string(c.model.outliers.size()) +
+                                                     " outlier corners excluded");
+        continue;
+      }
+      const Method method = OfCameraModel(m);
+      for (int v : f.held_views) ScoreView(method, HeldOut(obs, v), &a.held);
+    }
+  } catch (const Error& e) {  // the method failed on this fold: a row, not the end
+    acc["orthocal"].Fail(e.what());
+    acc["ceres-joint"].Fail(e.what());
+  }
+  return seed;
+}
+
+// The training views as OpenCV takes them: one per pose with at least 6 corners.
+std::vector<View> TrainingViews(const std::vector<detect::CornerObservation>& obs,
+                                const std::vector<std::string>& ids, const ViewFold& f) {
+  std::map<std::string, View> by_pose;
+  std::vector<std::string> pose_order;
+  for (const detect::CornerObservation& o : obs) {
+    const std::string& id = ids[static_cast<size_t>(o.view)];
+    if (f.held.count(id)) continue;
+    if (!by_pose.count(id)) pose_order.push_back(id);
+    by_pose[id].board.emplace_back(o.board_x, o.board_y);
+    by_pose[id].pixel.emplace_back(o.pixel_x, o.pixel_y);
+  }
+  std::vector<View> views;
+  for (const std::string& id : pose_order) {
+    if (by_pose[id].board.size() >= 6) views.push_back(by_pose[id]);
+  }
+  return views;
+}
+
+// OpenCV's models, one view per pose. Returns mrcal's seed: OpenCV's best fit of 5 to 12
+// coefficients.
+std::optional<CameraFit> ScoreOpenCvViews(const std::vector<View>& views, const ViewFold& f,
+                                          const std::vector<detect::CornerObservation>& obs,
+                                          const Comparison& out,
+                                          std::map<std::string, Accumulator>& acc) {
+  FitCameraOptions cv_options;  // the multi-view protocol
+  cv_options.max_iterations = 1000;
+  cv_options.use_lu = true;
+  cv_options.start_from_brown5 = true;
+  cv_options.fix_aspect_ratio = false;
+  std::optional<CameraFit> seed;
+  for (model::ClassicalModel kind : AllCameraModels()) {
+    Accumulator& a = acc[model::ClassicalModelName(kind)];
+    try {
+      if (views.size() < 2)
+        throw InputError(model::ClassicalModelName(kind) +
+                         ": fewer than 2 training views with 6 corners");
+      const auto t0 = Clock::now();
+      const CameraFit fit = FitCamera(kind, views, out.width, out.height, cv_options);
+      if (kind != model::ClassicalModel::kFisheye4 && std::isfinite(fit.rms) &&
+          (!seed || fit.rms < seed->rms))
+        seed = fit;
+      const double ms = MsSince(t0);
+      if (f.full) {
+        a.row.params = fit.params;
+        a.row.fit_rms = fit.rms;
+        a.row.fit_points = static_cast<int>(obs.size());
+        a.row.fit_ms = ms;
+        a.row.intrinsics = std::array<double, 4>{fit.fx, fit.fy, fit.cx, fit.cy};
+        a.row.dist = fit.dist;
+        a.row.note = fit.flags + "; OpenCV's RMS " + Fixed(fit.rms, 4) + " px over " +
+                     std::to_string(views.size()) + " views";
+        continue;
+      }
+      const Method method = OfOpenCv(fit);
+      for (int v : f.held_views) ScoreView(method, HeldOut(obs, v), &a.held);
+    } catch (const Error& e) {  // the method failed on this fold: a row, not the end
+      a.Fail(e.what());
+    }
+  }
+  return seed;
+}
+
+// mrcal's OPENCV8 and splined models from `seed`.
+void ScoreMrcal(const std::string& python, const std::vector<View>& views, const CameraFit& seed,
+                const ViewFold& f, const std::vector<detect::CornerObservation>& obs,
+                const Comparison& out, std::map<std::string, Accumulator>& acc) {
+  std::vector<HeldView> held_out;
+  if (!f.full) {
+    for (int v : f.held_views) held_out.push_back(HeldOut(obs, v));
+  }
+  const nlohmann::json r =
+      RunMrcal(python, views, seed.poses, seed, held_out, out.width, out.height);
+  for (const char* model : {"opencv8", "splined"}) {
+    Accumulator& a = acc[std::string("mrcal-") + model];
+    if (r.contains("error")) {
+      a.Fail("mrcal: " + r["error"].get<std::string>());
+      continue;
+    }
+    const nlohmann::json& m = r.at(model);
+    if (f.full) {
+      a.row.params = m.at("params").get<int>();
+      a.row.fit_rms = m.at("fit_rms").get<double>();
+      a.row.fit_points = static_cast<int>(obs.size());
+      a.row.fit_ms = m.at("ms").get<double>();
+      a.row.note = std::string(model) == "splined"
+                       ? "mrcal " + m.value("lensmodel", std::string()) +
+                             ", from the OPENCV8 fit; regularised, no outlier rejection"
+                       : "mrcal LENSMODEL_OPENCV8, from " + model::ClassicalModelName(seed.model) +
+                             "; regularised";
+      continue;
+    }
+    for (double e : m.at("errors")) a.held.Add(e);
+  }
+}
+
 }  // namespace
 
 void CompareViews(const detect::ManifestDetection& detections, const CompareOptions& options,
@@ -221,163 +386,37 @@ void CompareViews(const detect::ManifestDetection& detections, const CompareOpti
     acc[m].row.kind = "geometry";
     acc[m].row.unit = "px";
   }
-  FitCameraOptions cv_options;  // the multi-view protocol
-  cv_options.max_iterations = 1000;
-  cv_options.use_lu = true;
-  cv_options.start_from_brown5 = true;
-  cv_options.fix_aspect_ratio = false;
   for (int fold = -1; fold < k; ++fold) {
-    const bool full = fold < 0;
-    say(full ? "geometry: fitting every method to every view"
-             : "geometry: fold " + std::to_string(fold + 1) + " of " + std::to_string(k));
-    std::set<std::string> held;
-    std::vector<int> held_views;
+    ViewFold f;
+    f.fold = fold;
+    f.full = fold < 0;
+    say(f.full ? "geometry: fitting every method to every view"
+               : "geometry: fold " + std::to_string(fold + 1) + " of " + std::to_string(k));
     for (size_t v = 0; v < ids.size(); ++v) {
       if (static_cast<int>(v) % k == fold) {
-        held.insert(ids[v]);
-        held_views.push_back(static_cast<int>(v));
+        f.held.insert(ids[v]);
+        f.held_views.push_back(static_cast<int>(v));
       }
     }
-    const detect::ManifestDetection training = full ? detections : Training(detections, held);
-    std::optional<CameraFit> orthocal_seed;  // orthocal's poses and pinhole at the axis: mrcal's
-                                             // start where OpenCV's fails
-    // orthocal, and the joint Ceres refinement of the same model from the same start.
-    try {
-      camera::CameraCalibrationOptions o = options.camera;
-      o.crosscheck = true;
-      const auto t0 = Clock::now();
-      const camera::CameraCalibration c = camera::CalibrateCamera(training, o);
-      {
-        Eigen::Matrix2d j;
-        const Eigen::Vector2d axis =
-            c.model.Forward(Eigen::Vector2d::Zero(), c.model.gauge_level, &j);
-        CameraFit f;
-        f.model = model::ClassicalModel::kBrown5;
-        f.fx = j(0, 0), f.fy = j(1, 1), f.cx = axis.x(), f.cy = axis.y();
-        f.dist.assign(5, 0.0);
-        f.rms = c.model.summary.rms;
-        for (const model::CameraView& v : c.model.views) {
-          if (v.excluded || v.corners == 0) continue;
-          const model::ViewPose& p = v.camera_from_board;
-          f.poses.push_back({p.rotation.x(), p.rotation.y(), p.rotation.z(), p.translation.x(),
-                             p.translation.y(), p.translation.z()});
-        }
-        if (f.poses.size() == c.model.views.size()) orthocal_seed = f;
-      }
-      const double ms = MsSince(t0);
-      int used = 0;
-      for (const model::CameraView& v : c.model.views) used += v.excluded ? 0 : 1;
-      const int params = 2 * c.terms - 3 + 6 * used;
-      for (const bool joint : {false, true}) {
-        Accumulator& a = acc[joint ? "ceres-joint" : "orthocal"];
-        const model::CameraModel& m = joint ? *c.joint : c.model;
-        if (full) {
-          a.row.params = params;
-          a.row.fit_rms = m.summary.rms;
-          a.row.fit_points = m.summary.observations;
-          a.row.fit_ms = joint ? c.crosscheck_ms : c.fit_ms;
-          a.row.note = model::CoreName(c.model.core) + " core, degree " + std::to_string(c.degree) +
-                       (c.radial > c.degree ? " + radial to " + std::to_string(c.radial) : "") +
-                       (joint ? ", solved jointly by Ceres from the alternation's start" : "") +
-                       (c.model.outliers.empty() ? ""
-                                                 : ", " + std::to_string(c.model.outliers.size()) +
-                                                       " outlier corners excluded");
-          continue;
-        }
-        const Method method = OfCameraModel(m);
-        for (int v : held_views) ScoreView(method, HeldOut(obs, v), &a.held);
-      }
-      (void)ms;
-    } catch (const Error& e) {  // the method failed on this fold: a row, not the end
-      acc["orthocal"].Fail(e.what());
-      acc["ceres-joint"].Fail(e.what());
-    }
-    // OpenCV's models: one view per pose.
-    std::map<std::string, View> by_pose;
-    std::vector<std::string> pose_order;
-    for (const detect::CornerObservation& o : obs) {
-      const std::string& id = ids[static_cast<size_t>(o.view)];
-      if (held.count(id)) continue;
-      if (!by_pose.count(id)) pose_order.push_back(id);
-      by_pose[id].board.emplace_back(o.board_x, o.board_y);
-      by_pose[id].pixel.emplace_back(o.pixel_x, o.pixel_y);
-    }
-    std::vector<View> views;
-    for (const std::string& id : pose_order) {
-      if (by_pose[id].board.size() >= 6) views.push_back(by_pose[id]);
-    }
-    std::optional<CameraFit> seed;  // mrcal's: OpenCV's best fit of 5 to 12 coefficients
-    for (model::ClassicalModel kind : AllCameraModels()) {
-      Accumulator& a = acc[model::ClassicalModelName(kind)];
-      try {
-        if (views.size() < 2)
-          throw InputError(model::ClassicalModelName(kind) +
-                           ": fewer than 2 training views with 6 corners");
-        const auto t0 = Clock::now();
-        const CameraFit fit = FitCamera(kind, views, out->width, out->height, cv_options);
-        if (kind != model::ClassicalModel::kFisheye4 && std::isfinite(fit.rms) &&
-            (!seed || fit.rms < seed->rms))
-          seed = fit;
-        const double ms = MsSince(t0);
-        if (full) {
-          a.row.params = fit.params;
-          a.row.fit_rms = fit.rms;
-          a.row.fit_points = static_cast<int>(obs.size());
-          a.row.fit_ms = ms;
-          a.row.intrinsics = std::array<double, 4>{fit.fx, fit.fy, fit.cx, fit.cy};
-          a.row.dist = fit.dist;
-          a.row.note = fit.flags + "; OpenCV's RMS " + Fixed(fit.rms, 4) + " px over " +
-                       std::to_string(views.size()) + " views";
-
-          continue;
-        }
-        const Method method = OfOpenCv(fit);
-        for (int v : held_views) ScoreView(method, HeldOut(obs, v), &a.held);
-      } catch (const Error& e) {  // the method failed on this fold: a row, not the end
-        a.Fail(e.what());
-      }
-    }
+    const detect::ManifestDetection training = f.full ? detections : Training(detections, f.held);
+    const std::optional<CameraFit> orthocal_seed =
+        ScoreOrthocalViews(training, options, f, obs, acc);
+    const std::vector<View> views = TrainingViews(obs, ids, f);
+    std::optional<CameraFit> seed = ScoreOpenCvViews(views, f, obs, *out, acc);
+    if (python.empty()) continue;
     // mrcal, seeded with OpenCV's best fit of the pinhole family, or (where that is off by more
     // than a pixel) with orthocal's poses and its pinhole at the axis.
-    if (!python.empty()) {
-      if ((!seed || !(seed->rms < 1.0)) && orthocal_seed &&
-          orthocal_seed->poses.size() == views.size())
-        seed = orthocal_seed;
-      if (!seed) {
-        acc["mrcal-opencv8"].Fail("no OpenCV fit to seed mrcal from");
-        acc["mrcal-splined"].Fail("no OpenCV fit to seed mrcal from");
-      } else {
-        say(full ? "geometry: mrcal on every view"
-                 : "geometry: mrcal, fold " + std::to_string(fold + 1));
-        std::vector<HeldView> held_out;
-        if (!full) {
-          for (int v : held_views) held_out.push_back(HeldOut(obs, v));
-        }
-        const nlohmann::json r =
-            RunMrcal(python, views, seed->poses, *seed, held_out, out->width, out->height);
-        for (const char* model : {"opencv8", "splined"}) {
-          Accumulator& a = acc[std::string("mrcal-") + model];
-          if (r.contains("error")) {
-            a.Fail("mrcal: " + r["error"].get<std::string>());
-            continue;
-          }
-          const nlohmann::json& m = r.at(model);
-          if (full) {
-            a.row.params = m.at("params").get<int>();
-            a.row.fit_rms = m.at("fit_rms").get<double>();
-            a.row.fit_points = static_cast<int>(obs.size());
-            a.row.fit_ms = m.at("ms").get<double>();
-            a.row.note = std::string(model) == "splined"
-                             ? "mrcal " + m.value("lensmodel", std::string()) +
-                                   ", from the OPENCV8 fit; regularised, no outlier rejection"
-                             : "mrcal LENSMODEL_OPENCV8, from " +
-                                   model::ClassicalModelName(seed->model) + "; regularised";
-            continue;
-          }
-          for (double e : m.at("errors")) a.held.Add(e);
-        }
-      }
+    if ((!seed || !(seed->rms < 1.0)) && orthocal_seed &&
+        orthocal_seed->poses.size() == views.size())
+      seed = orthocal_seed;
+    if (!seed) {
+      acc["mrcal-opencv8"].Fail("no OpenCV fit to seed mrcal from");
+      acc["mrcal-splined"].Fail("no OpenCV fit to seed mrcal from");
+      continue;
     }
+    say(f.full ? "geometry: mrcal on every view"
+               : "geometry: mrcal, fold " + std::to_string(fold + 1));
+    ScoreMrcal(python, views, *seed, f, obs, *out, acc);
   }
   for (const std::string& m : order) {
     Accumulator& a = acc[m];

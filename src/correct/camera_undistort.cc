@@ -147,13 +147,7 @@ CameraUndistorter::CameraUndistorter(const model::CameraModel& model,
 }
 
 cv::Mat CameraUndistorter::Apply(const cv::Mat& image, ApplyReport* report) const {
-  if (image.cols != model_.width || image.rows != model_.height) {
-    throw InputError("the image is " + std::to_string(image.cols) + "x" +
-                     std::to_string(image.rows) + " but the calibration is for " +
-                     std::to_string(model_.width) + "x" + std::to_string(model_.height));
-  }
-  if (image.depth() != CV_8U && image.depth() != CV_16U)
-    throw InputError("undistort reads 8- or 16-bit images");
+  CheckImage(image, model_.width, model_.height);
   if (options_.photometric) {
     const int bits = image.depth() == CV_16U ? 16 : 8;
     if (bits != model_.bit_depth) {

@@ -54,6 +54,20 @@ std::vector<int> Nodes(int size, int step) {
   return n;
 }
 
+// remap's fixed-point form of a row of source coordinates (as cv::convertMaps writes CV_16SC2
+// maps): 1/32 px steps, rounded half up (the offset keeps the truncation a floor for x > −1024).
+void ToFixedPoint(const float* sx, const float* sy, int width, short* xy, ushort* frac) {
+  for (int i = 0; i < width; ++i) {
+    const float cx = sx[i], cy = sy[i];
+    const int ix = static_cast<int>(cx * cv::INTER_TAB_SIZE + 32768.5f) - 32768;
+    const int iy = static_cast<int>(cy * cv::INTER_TAB_SIZE + 32768.5f) - 32768;
+    xy[2 * i] = static_cast<short>(ix >> cv::INTER_BITS);
+    xy[2 * i + 1] = static_cast<short>(iy >> cv::INTER_BITS);
+    frac[i] = static_cast<ushort>((iy & (cv::INTER_TAB_SIZE - 1)) * cv::INTER_TAB_SIZE +
+                                  (ix & (cv::INTER_TAB_SIZE - 1)));
+  }
+}
+
 }  // namespace
 
 MaskCounts BuildSmoothMaps(cv::Size size, const std::function<Eigen::Vector2d(int, int)>& exact,
@@ -164,22 +178,22 @@ MaskCounts BuildSmoothMaps(cv::Size size, const std::function<Eigen::Vector2d(in
         std::copy(sxs.begin(), sxs.end(), map_x->ptr<float>(v));
         std::copy(sys.begin(), sys.end(), map_y->ptr<float>(v));
       }
-      // remap's fixed-point form (as cv::convertMaps writes CV_16SC2 maps): 1/32 px steps,
-      // rounded half up (the offset keeps the truncation a floor for x > −1024).
-      for (int i = 0; i < width; ++i) {
-        const float cx = sxs[i], cy = sys[i];
-        const int ix = static_cast<int>(cx * cv::INTER_TAB_SIZE + 32768.5f) - 32768;
-        const int iy = static_cast<int>(cy * cv::INTER_TAB_SIZE + 32768.5f) - 32768;
-        xy[2 * i] = static_cast<short>(ix >> cv::INTER_BITS);
-        xy[2 * i + 1] = static_cast<short>(iy >> cv::INTER_BITS);
-        frac[i] = static_cast<ushort>((iy & (cv::INTER_TAB_SIZE - 1)) * cv::INTER_TAB_SIZE +
-                                      (ix & (cv::INTER_TAB_SIZE - 1)));
-      }
+      ToFixedPoint(sxs.data(), sys.data(), width, xy, frac);
     }
     off_frame += off;
     masked += out_of_mask;
   });
   return {off_frame, masked};
+}
+
+void CheckImage(const cv::Mat& image, int width, int height) {
+  if (image.cols != width || image.rows != height) {
+    throw InputError("the image is " + std::to_string(image.cols) + "x" +
+                     std::to_string(image.rows) + " but the calibration is for " +
+                     std::to_string(width) + "x" + std::to_string(height));
+  }
+  if (image.depth() != CV_8U && image.depth() != CV_16U)
+    throw InputError("undistort reads 8- or 16-bit images");
 }
 
 }  // namespace orthocal::correct

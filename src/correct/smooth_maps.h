@@ -1,5 +1,6 @@
 #pragma once
-// The map builder both undistorters share (module-private).
+// What both undistorters share (module-private): the map builder, the photometric maps and the
+// check of an image against the calibration.
 
 #include <functional>
 #include <utility>
@@ -54,5 +55,8 @@ LevelMaps BuildLevelMaps(const PolynomialMap& level_map, const cv::Mat& fixed_xy
 cv::Mat ApplyLevelMaps(const cv::Mat& image, const cv::Mat& fixed_xy, const cv::Mat& fixed_frac,
                        const cv::Mat& inside, const LevelMaps& maps, double intensity_min,
                        double intensity_max, double fill, int* outside_intensity);
+
+// Throws InputError unless `image` is width × height and 8- or 16-bit.
+void CheckImage(const cv::Mat& image, int width, int height);
 
 }  // namespace orthocal::correct

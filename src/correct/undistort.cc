@@ -373,13 +373,7 @@ void Undistorter::BuildPhotometricMaps() {
 }
 
 cv::Mat Undistorter::Apply(const cv::Mat& image, ApplyReport* report) const {
-  if (image.cols != model_.width || image.rows != model_.height) {
-    throw InputError("the image is " + std::to_string(image.cols) + "x" +
-                     std::to_string(image.rows) + " but the calibration is for " +
-                     std::to_string(model_.width) + "x" + std::to_string(model_.height));
-  }
-  if (image.depth() != CV_8U && image.depth() != CV_16U)
-    throw InputError("undistort reads 8- or 16-bit images");
+  CheckImage(image, model_.width, model_.height);
   ApplyReport r;
   r.outside_domain = outside_;
   if (!options_.photometric) {

@@ -27,6 +27,15 @@ double MapDistanceMax(const cv::Mat& ax, const cv::Mat& ay, const cv::Mat& bx, c
   return worst;
 }
 
+// An undistorter's float maps, copied out of it.
+template <class Undistorter>
+RemapMaps MapsOf(const Undistorter& u) {
+  RemapMaps maps;
+  maps.map_x = u.map_x().clone();
+  maps.map_y = u.map_y().clone();
+  return maps;
+}
+
 }  // namespace
 
 RemapMaps CameraRemapMaps(const model::CameraModel& model, double alpha, double level) {
@@ -36,9 +45,7 @@ RemapMaps CameraRemapMaps(const model::CameraModel& model, double alpha, double 
   o.float_maps = true;
   o.coverage = false;
   const correct::CameraUndistorter u(model, o);
-  RemapMaps maps;
-  maps.map_x = u.map_x().clone();
-  maps.map_y = u.map_y().clone();
+  RemapMaps maps = MapsOf(u);
   maps.camera_matrix = u.camera_matrix();
   maps.has_camera_matrix = true;
   cv::Mat dx, dy;
@@ -53,9 +60,7 @@ RemapMaps PlaneRemapMaps(const model::PlaneModel& model, double level) {
   o.level = level;
   o.float_maps = true;
   const correct::Undistorter u(model, o);
-  RemapMaps maps;
-  maps.map_x = u.map_x().clone();
-  maps.map_y = u.map_y().clone();
+  RemapMaps maps = MapsOf(u);
   cv::Mat dx, dy;
   correct::CameraMapsDirect(model, u.level(), &dx, &dy);
   maps.interpolation_max = MapDistanceMax(maps.map_x, maps.map_y, dx, dy, u.inside());

@@ -227,6 +227,97 @@ PlaneModel ReadPlane(const Reader& r, const Json& j) {
   return m;
 }
 
+// The camera file's "summary" into `o` (the fields the estimator section left alone).
+void ReadCameraSummary(const Json& s, CameraSummary& o) {
+  o.rms = s.value("rms", 0.0);
+  if (s.contains("noise_sigma") && s["noise_sigma"].is_number())
+    o.noise_sigma = s["noise_sigma"].get<double>();
+  o.view_cv_rms = s.value("view_cv_rms", 0.0);
+  o.corners = s.value("corners", 0);
+  o.observations = s.value("observations", 0);
+  o.coverage = s.value("coverage", 0.0);
+  if (s.contains("round_trip") && s["round_trip"].is_object()) {
+    o.round_trip_rms = s["round_trip"].value("polynomial_rms", 0.0);
+    o.round_trip_max = s["round_trip"].value("polynomial_max", 0.0);
+    o.newton_max = s["round_trip"].value("newton_max", 0.0);
+  }
+  if (s.contains("crosscheck") && s["crosscheck"].is_object()) {
+    o.crosscheck_rms = s["crosscheck"].value("rms", 0.0);
+    o.crosscheck_max = s["crosscheck"].value("max", 0.0);
+  }
+  if (s.contains("projection_uncertainty") && s["projection_uncertainty"].is_object()) {
+    const Json& u = s["projection_uncertainty"];
+    auto read = [&](const char* key, std::optional<double>* out) {
+      if (u.contains(key) && u[key].is_number()) *out = u[key].get<double>();
+    };
+    read("center", &o.uncertainty_center);
+    read("corners", &o.uncertainty_corners);
+    read("covered_median", &o.uncertainty_covered_median);
+    read("covered_max", &o.uncertainty_covered_max);
+  }
+}
+
+// The camera file's "photometry": the level and intensity maps over the frame.
+FramePhotometry ReadFramePhotometry(const Reader& r, const Json& p) {
+  FramePhotometry f;
+  const std::vector<ModelComponent> level = r.Components(
+      r.At(p, "level", "photometry."), "photometry.level.", {"pixel_x", "pixel_y", "intensity"});
+  const std::vector<ModelComponent> intensity =
+      r.Components(r.At(p, "intensity", "photometry."), "photometry.intensity.",
+                   {"pixel_x", "pixel_y", "level"});
+  if (level.size() != 1 || intensity.size() != 1) {
+    throw InputError(r.path +
+                     ": photometry.level and photometry.intensity each have one component");
+  }
+  f.level = level[0];
+  f.intensity = intensity[0];
+  const std::vector<double> ir =
+      r.At(p, "intensity_range", "photometry.").get<std::vector<double>>();
+  const std::vector<double> lr = r.At(p, "level_range", "photometry.").get<std::vector<double>>();
+  if (ir.size() != 2 || lr.size() != 2)
+    throw InputError(r.path + ": photometry's ranges are [low, high]");
+  f.intensity_min = ir[0], f.intensity_max = ir[1], f.level_min = lr[0], f.level_max = lr[1];
+  f.samples = p.value("samples", 0);
+  f.flats = p.value("flats", 0);
+  f.white_samples = p.value("white_samples", 0);
+  f.excluded = p.value("excluded", 0);
+  if (p.contains("level_rms_relative") && p["level_rms_relative"].is_number())
+    f.level_rms = p["level_rms_relative"].get<double>();
+  if (p.contains("level_cv_rms_relative") && p["level_cv_rms_relative"].is_number()) {
+    f.level_cv_rms = p["level_cv_rms_relative"].get<double>();
+  }
+  return f;
+}
+
+// The camera file's "views": each view's pose, corners and hull.
+std::vector<CameraView> ReadCameraViews(const Reader& r, const Json& j) {
+  std::vector<CameraView> out;
+  const Json& views = r.At(j, "views", "");
+  if (!views.is_array()) throw InputError(r.path + ": views must be an array");
+  for (size_t i = 0; i < views.size(); ++i) {
+    const Json& v = views[i];
+    const std::string w = "views[" + std::to_string(i) + "].";
+    CameraView view;
+    view.id = r.At(v, "id", w).get<std::string>();
+    if (v.contains("images") && v["images"].is_array())
+      view.images = v["images"].get<std::vector<std::string>>();
+    view.camera_from_board.rotation = r.Vector(r.At(v, "rotation", w), w + "rotation", 3);
+    view.camera_from_board.translation = r.Vector(r.At(v, "translation", w), w + "translation", 3);
+    view.corners = v.value("corners", 0);
+    view.rms = v.value("rms", 0.0);
+    view.excluded = v.value("excluded", false);
+    view.note = v.value("note", "");
+    if (v.contains("hull") && v["hull"].is_array()) {
+      for (size_t k = 0; k < v["hull"].size(); ++k) {
+        const Eigen::VectorXd p = r.Vector(v["hull"][k], w + "hull[" + std::to_string(k) + "]", 2);
+        view.hull.emplace_back(p[0], p[1]);
+      }
+    }
+    out.push_back(view);
+  }
+  return out;
+}
+
 CameraModel ReadCamera(const Reader& r, const Json& j) {
   CameraModel m;
   m.source = r.path;
@@ -283,90 +374,10 @@ CameraModel ReadCamera(const Reader& r, const Json& j) {
   if (m.inverse.size() != 2 || m.inverse[0].name != "u1" || m.inverse[1].name != "u2") {
     throw InputError(r.path + ": a camera model's inverse map has the components u1 and u2");
   }
-  if (j.contains("summary") && j["summary"].is_object()) {
-    const Json& s = j["summary"];
-    CameraSummary& o = m.summary;
-    o.rms = s.value("rms", 0.0);
-    if (s.contains("noise_sigma") && s["noise_sigma"].is_number())
-      o.noise_sigma = s["noise_sigma"].get<double>();
-    o.view_cv_rms = s.value("view_cv_rms", 0.0);
-    o.corners = s.value("corners", 0);
-    o.observations = s.value("observations", 0);
-    o.coverage = s.value("coverage", 0.0);
-    if (s.contains("round_trip") && s["round_trip"].is_object()) {
-      o.round_trip_rms = s["round_trip"].value("polynomial_rms", 0.0);
-      o.round_trip_max = s["round_trip"].value("polynomial_max", 0.0);
-      o.newton_max = s["round_trip"].value("newton_max", 0.0);
-    }
-    if (s.contains("crosscheck") && s["crosscheck"].is_object()) {
-      o.crosscheck_rms = s["crosscheck"].value("rms", 0.0);
-      o.crosscheck_max = s["crosscheck"].value("max", 0.0);
-    }
-    if (s.contains("projection_uncertainty") && s["projection_uncertainty"].is_object()) {
-      const Json& u = s["projection_uncertainty"];
-      auto read = [&](const char* key, std::optional<double>* out) {
-        if (u.contains(key) && u[key].is_number()) *out = u[key].get<double>();
-      };
-      read("center", &o.uncertainty_center);
-      read("corners", &o.uncertainty_corners);
-      read("covered_median", &o.uncertainty_covered_median);
-      read("covered_max", &o.uncertainty_covered_max);
-    }
-  }
-  if (j.contains("photometry") && j["photometry"].is_object()) {
-    const Json& p = j["photometry"];
-    FramePhotometry f;
-    const std::vector<ModelComponent> level = r.Components(
-        r.At(p, "level", "photometry."), "photometry.level.", {"pixel_x", "pixel_y", "intensity"});
-    const std::vector<ModelComponent> intensity =
-        r.Components(r.At(p, "intensity", "photometry."), "photometry.intensity.",
-                     {"pixel_x", "pixel_y", "level"});
-    if (level.size() != 1 || intensity.size() != 1) {
-      throw InputError(r.path +
-                       ": photometry.level and photometry.intensity each have one component");
-    }
-    f.level = level[0];
-    f.intensity = intensity[0];
-    const std::vector<double> ir =
-        r.At(p, "intensity_range", "photometry.").get<std::vector<double>>();
-    const std::vector<double> lr = r.At(p, "level_range", "photometry.").get<std::vector<double>>();
-    if (ir.size() != 2 || lr.size() != 2)
-      throw InputError(r.path + ": photometry's ranges are [low, high]");
-    f.intensity_min = ir[0], f.intensity_max = ir[1], f.level_min = lr[0], f.level_max = lr[1];
-    f.samples = p.value("samples", 0);
-    f.flats = p.value("flats", 0);
-    f.white_samples = p.value("white_samples", 0);
-    f.excluded = p.value("excluded", 0);
-    if (p.contains("level_rms_relative") && p["level_rms_relative"].is_number())
-      f.level_rms = p["level_rms_relative"].get<double>();
-    if (p.contains("level_cv_rms_relative") && p["level_cv_rms_relative"].is_number()) {
-      f.level_cv_rms = p["level_cv_rms_relative"].get<double>();
-    }
-    m.photometry = f;
-  }
-  const Json& views = r.At(j, "views", "");
-  if (!views.is_array()) throw InputError(r.path + ": views must be an array");
-  for (size_t i = 0; i < views.size(); ++i) {
-    const Json& v = views[i];
-    const std::string w = "views[" + std::to_string(i) + "].";
-    CameraView view;
-    view.id = r.At(v, "id", w).get<std::string>();
-    if (v.contains("images") && v["images"].is_array())
-      view.images = v["images"].get<std::vector<std::string>>();
-    view.camera_from_board.rotation = r.Vector(r.At(v, "rotation", w), w + "rotation", 3);
-    view.camera_from_board.translation = r.Vector(r.At(v, "translation", w), w + "translation", 3);
-    view.corners = v.value("corners", 0);
-    view.rms = v.value("rms", 0.0);
-    view.excluded = v.value("excluded", false);
-    view.note = v.value("note", "");
-    if (v.contains("hull") && v["hull"].is_array()) {
-      for (size_t k = 0; k < v["hull"].size(); ++k) {
-        const Eigen::VectorXd p = r.Vector(v["hull"][k], w + "hull[" + std::to_string(k) + "]", 2);
-        view.hull.emplace_back(p[0], p[1]);
-      }
-    }
-    m.views.push_back(view);
-  }
+  if (j.contains("summary") && j["summary"].is_object()) ReadCameraSummary(j["summary"], m.summary);
+  if (j.contains("photometry") && j["photometry"].is_object())
+    m.photometry = ReadFramePhotometry(r, j["photometry"]);
+  m.views = ReadCameraViews(r, j);
   m.outliers = r.Outliers(j);
   return m;
 }

@@ -173,28 +173,18 @@ cv::Mat DegreePlot(const plane::FittedComponent& c) {
   cv::putText(m, c.name + ": leave-one-tag-out RMS by terms", {12, 22}, cv::FONT_HERSHEY_SIMPLEX,
               0.5, kInk, 1, cv::LINE_AA);
   if (c.trials.empty()) return m;
-  double lo = 1e300, hi = -1e300;
-  int tmax = 1;
+  LogPlot plot;
+  plot.x0 = 50, plot.y0 = 200, plot.w = 350, plot.h = 160;
+  for (const auto& t : c.trials) plot.Take(t.loo_rms, t.terms);
+  plot.DrawAxes(m);
   for (const auto& t : c.trials) {
-    lo = std::min(lo, std::log10(t.loo_rms)), hi = std::max(hi, std::log10(t.loo_rms));
-    tmax = std::max(tmax, t.terms);
-  }
-  if (hi - lo < 1e-6) hi = lo + 1;
-  const int x0 = 50, y0 = 200, w = 350, h = 160;
-  cv::line(m, {x0, y0}, {x0 + w, y0}, kInk, 1);
-  cv::line(m, {x0, y0}, {x0, y0 - h}, kInk, 1);
-  for (const auto& t : c.trials) {
-    const cv::Point p(x0 + t.terms * w / tmax,
-                      y0 - static_cast<int>((std::log10(t.loo_rms) - lo) / (hi - lo) * h));
     const bool chosen = t.degrees == c.degrees && t.board_total == c.board_total;
-    cv::circle(m, p, chosen ? 5 : 2, chosen ? kRed : kBlue, chosen ? 2 : cv::FILLED, cv::LINE_AA);
+    cv::circle(m, plot.At(t.terms, t.loo_rms), chosen ? 5 : 2, chosen ? kRed : kBlue,
+               chosen ? 2 : cv::FILLED, cv::LINE_AA);
   }
-  cv::putText(m, Fixed(std::pow(10, hi), 4), {2, y0 - h + 4}, cv::FONT_HERSHEY_SIMPLEX, 0.35, kInk,
-              1, cv::LINE_AA);
-  cv::putText(m, Fixed(std::pow(10, lo), 4), {2, y0}, cv::FONT_HERSHEY_SIMPLEX, 0.35, kInk, 1,
-              cv::LINE_AA);
-  cv::putText(m, "terms (max " + std::to_string(tmax) + "); red: chosen", {x0, y0 + 22},
-              cv::FONT_HERSHEY_SIMPLEX, 0.4, kInk, 1, cv::LINE_AA);
+  plot.DrawEnds(m);
+  cv::putText(m, "terms (max " + std::to_string(plot.count_max) + "); red: chosen",
+              {plot.x0, plot.y0 + 22}, cv::FONT_HERSHEY_SIMPLEX, 0.4, kInk, 1, cv::LINE_AA);
   return m;
 }
 
@@ -296,6 +286,64 @@ cv::Mat CoverageMap(const plane::Calibration& cal, const detect::ManifestDetecti
   return m;
 }
 
+// Up to 12 captures with their corners drawn, as overlay_N.png.
+std::vector<Figure> WriteOverlays(const std::string& dir, const detect::ManifestDetection& d) {
+  std::vector<Figure> overlays;
+  for (size_t i = 0; i < d.captures.size() && overlays.size() < 12; ++i) {
+    std::vector<cv::Point2d> corners;
+    for (const detect::DetectedCorner& k : d.captures[i].detection.corners)
+      corners.emplace_back(k.pixel_x, k.pixel_y);
+    const cv::Mat o = Thumbnail(ImagePath(d.captures[i].image, d.manifest), corners);
+    if (o.empty()) continue;
+    const std::string name = "overlay_" + std::to_string(i) + ".png";
+    io::WriteImageAtomically((fs::path(dir) / name).string(), o);
+    overlays.push_back({name, d.captures[i].image + ", level " + Significant(d.captures[i].level) +
+                                  ", " + std::to_string(d.captures[i].detection.corners.size()) +
+                                  " corners"});
+  }
+  return overlays;
+}
+
+// Every component's degree search, as degrees.png: the forward components in the first row,
+// the inverse ones in the second.
+void WriteDegreeGrid(const std::string& dir, const plane::Calibration& cal) {
+  std::vector<cv::Mat> plots;
+  for (const plane::FittedComponent& c : cal.forward) plots.push_back(DegreePlot(c));
+  for (const plane::FittedComponent& c : cal.inverse) plots.push_back(DegreePlot(c));
+  cv::Mat row1, row2, grid;
+  const size_t half = (plots.size() + 1) / 2;
+  std::vector<cv::Mat> r1(plots.begin(), plots.begin() + half),
+      r2(plots.begin() + half, plots.end());
+  while (r2.size() < r1.size())
+    r2.push_back(cv::Mat(r1[0].size(), r1[0].type(), cv::Scalar(255, 255, 255)));
+  cv::hconcat(r1, row1);
+  cv::hconcat(r2, row2);
+  cv::vconcat(row1, row2, grid);
+  io::WriteImageAtomically((fs::path(dir) / "degrees.png").string(), grid);
+}
+
+// A table of fitted components: degrees, terms, RMS, leave-one-out RMS, noise, outliers.
+void WriteComponentTable(std::ostringstream& h, const char* title,
+                         const std::vector<plane::FittedComponent>& comps) {
+  h << "<h2>" << title
+    << "</h2>\n<table><tr><th>component</th><th>degrees</th><th>terms</th><th>observations</th>"
+    << "<th>RMS</th><th>max</th><th>LOO RMS</th><th>noise "
+       "&sigma;&#770;</th><th>outliers</th><th>unit</th></tr>\n";
+  for (const plane::FittedComponent& c : comps) {
+    const ComponentDiagnostics& dg = c.fit.diagnostics()[0];
+    const std::string deg = plane::DegreesLabel(c.degrees, c.board_total);
+    // Board units small enough to print as 0.00000 are shown in µm (or mm).
+    double f = 1;
+    const std::string unit = ReadableUnit(c.unit, std::max({dg.rms, dg.max_abs, c.loo_rms}), &f);
+    h << "<tr><td>" << c.name << "</td><td>" << deg << "</td><td>" << c.fit.map().exponents().size()
+      << "</td><td>" << c.fit.observations() << "</td><td>" << Significant(f * dg.rms)
+      << "</td><td>" << Significant(f * dg.max_abs) << "</td><td>" << Significant(f * c.loo_rms)
+      << "</td><td>" << (dg.noise_sigma ? Significant(f * *dg.noise_sigma) : "n/a") << "</td><td>"
+      << c.outliers << "</td><td>" << (unit == c.unit ? Html(unit) : unit) << "</td></tr>\n";
+  }
+  h << "</table>\n";
+}
+
 }  // namespace
 
 std::string WriteCalibrationReport(const std::string& dir, const plane::Calibration& cal,
@@ -334,33 +382,8 @@ std::string WriteCalibrationReport(const std::string& dir, const plane::Calibrat
                            CoverageMap(cal, d, zoom, coverage));
   if (with_intensity)
     io::WriteImageAtomically((fs::path(dir) / "response.png").string(), ResponseCurves(cal, d));
-  std::vector<std::string> overlays;
-  for (size_t i = 0; i < d.captures.size() && overlays.size() < 12; ++i) {
-    std::vector<cv::Point2d> corners;
-    for (const detect::DetectedCorner& k : d.captures[i].detection.corners)
-      corners.emplace_back(k.pixel_x, k.pixel_y);
-    const cv::Mat o = Thumbnail(ImagePath(d.captures[i].image, d.manifest), corners);
-    if (o.empty()) continue;
-    const std::string name = "overlay_" + std::to_string(i) + ".png";
-    io::WriteImageAtomically((fs::path(dir) / name).string(), o);
-    overlays.push_back(name + "\n" + d.captures[i].image + ", level " +
-                       Significant(d.captures[i].level) + ", " +
-                       std::to_string(d.captures[i].detection.corners.size()) + " corners");
-  }
-
-  std::vector<cv::Mat> plots;
-  for (const plane::FittedComponent& c : cal.forward) plots.push_back(DegreePlot(c));
-  for (const plane::FittedComponent& c : cal.inverse) plots.push_back(DegreePlot(c));
-  cv::Mat row1, row2, grid;
-  const size_t half = (plots.size() + 1) / 2;
-  std::vector<cv::Mat> r1(plots.begin(), plots.begin() + half),
-      r2(plots.begin() + half, plots.end());
-  while (r2.size() < r1.size())
-    r2.push_back(cv::Mat(r1[0].size(), r1[0].type(), cv::Scalar(255, 255, 255)));
-  cv::hconcat(r1, row1);
-  cv::hconcat(r2, row2);
-  cv::vconcat(row1, row2, grid);
-  io::WriteImageAtomically((fs::path(dir) / "degrees.png").string(), grid);
+  const std::vector<Figure> overlays = WriteOverlays(dir, d);
+  WriteDegreeGrid(dir, cal);
 
   std::ostringstream h;
   h << "<!doctype html>\n<html><head><meta charset=\"utf-8\"><title>orthocal calibration "
@@ -376,28 +399,9 @@ std::string WriteCalibrationReport(const std::string& dir, const plane::Calibrat
     << (cal.dark_used ? " with the dark frame as level 0" : "") << ".</p>\n"
     << ProvenanceHtml(dir, cal.manifest);
   WriteVerdictTable(h, verdict);
-  auto table = [&](const char* title, const std::vector<plane::FittedComponent>& comps) {
-    h << "<h2>" << title
-      << "</h2>\n<table><tr><th>component</th><th>degrees</th><th>terms</th><th>observations</th>"
-      << "<th>RMS</th><th>max</th><th>LOO RMS</th><th>noise "
-         "&sigma;&#770;</th><th>outliers</th><th>unit</th></tr>\n";
-    for (const plane::FittedComponent& c : comps) {
-      const ComponentDiagnostics& dg = c.fit.diagnostics()[0];
-      const std::string deg = plane::DegreesLabel(c.degrees, c.board_total);
-      // Board units small enough to print as 0.00000 are shown in µm (or mm).
-      double f = 1;
-      const std::string unit = ReadableUnit(c.unit, std::max({dg.rms, dg.max_abs, c.loo_rms}), &f);
-      h << "<tr><td>" << c.name << "</td><td>" << deg << "</td><td>"
-        << c.fit.map().exponents().size() << "</td><td>" << c.fit.observations() << "</td><td>"
-        << Significant(f * dg.rms) << "</td><td>" << Significant(f * dg.max_abs) << "</td><td>"
-        << Significant(f * c.loo_rms) << "</td><td>"
-        << (dg.noise_sigma ? Significant(f * *dg.noise_sigma) : "n/a") << "</td><td>" << c.outliers
-        << "</td><td>" << (unit == c.unit ? Html(unit) : unit) << "</td></tr>\n";
-    }
-    h << "</table>\n";
-  };
-  table("Forward map: (board_x, board_y, level) &rarr; component", cal.forward);
-  table("Inverse map: (pixel_x, pixel_y, intensity) &rarr; component", cal.inverse);
+  WriteComponentTable(h, "Forward map: (board_x, board_y, level) &rarr; component", cal.forward);
+  WriteComponentTable(h, "Inverse map: (pixel_x, pixel_y, intensity) &rarr; component",
+                      cal.inverse);
   h << "<h2>Coverage</h2>\n<p>Where the board's corners are in the frame: the maps are fitted "
        "inside the shaded "
     << "hull and extrapolate outside it.</p>\n<img src=\"coverage.png\" alt=\"coverage of the "
@@ -426,17 +430,7 @@ std::string WriteCalibrationReport(const std::string& dir, const plane::Calibrat
       << "the camera's response; the spread between the corners is the vignetting.</p>\n"
       << "<img src=\"response.png\" alt=\"response curves\">\n";
   }
-  if (!overlays.empty()) {
-    h << "<h2>Detections</h2>\n<p>Each capture with the corners found (orange).</p>\n<div "
-         "class=\"thumbs\">\n";
-    for (const std::string& o : overlays) {
-      const size_t nl = o.find('\n');
-      h << "<figure style=\"display:inline-block;margin:4px\"><img src=\"" << o.substr(0, nl)
-        << "\" alt=\"detections\">"
-        << "<figcaption>" << Html(o.substr(nl + 1)) << "</figcaption></figure>\n";
-    }
-    h << "</div>\n";
-  }
+  WriteDetections(h, "Each capture with the corners found (orange).", overlays);
   h << "<h2>Degree choice</h2>\n<p>Every degree the search tried, by its number of terms and its "
     << "leave-one-tag-out RMS (log scale). The chosen one is red.</p>\n<img src=\"degrees.png\" "
        "alt=\"degree search\">\n";

@@ -137,21 +137,14 @@ cv::Mat DegreePlot(const camera::CameraCalibration& c) {
   cv::putText(f, "held-out views RMS by total degree (log scale)", {12, 22},
               cv::FONT_HERSHEY_SIMPLEX, 0.5, kInk, 1, cv::LINE_AA);
   if (c.trials.empty()) return f;
-  double lo = 1e300, hi = -1e300;
-  int dmax = 1;
-  for (const camera::CameraDegreeTrial& t : c.trials) {
-    lo = std::min(lo, std::log10(t.cv_rms)), hi = std::max(hi, std::log10(t.cv_rms));
-    dmax = std::max(dmax, t.degree);
-  }
-  if (hi - lo < 1e-6) hi = lo + 1;
-  const int x0 = 60, y0 = 210, w = 300, h = 160;
-  cv::line(f, {x0, y0}, {x0 + w, y0}, kInk, 1);
-  cv::line(f, {x0, y0}, {x0, y0 - h}, kInk, 1);
+  LogPlot plot;
+  plot.x0 = 60, plot.y0 = 210, plot.w = 300, plot.h = 160;
+  for (const camera::CameraDegreeTrial& t : c.trials) plot.Take(t.cv_rms, t.degree);
+  plot.DrawAxes(f);
   const cv::Scalar colour[3] = {kBlue, kGreen, cv::Scalar(20, 140, 220)};
   std::map<std::pair<int, int>, std::vector<cv::Point>> lines;
   for (const camera::CameraDegreeTrial& t : c.trials) {
-    const cv::Point p(x0 + t.degree * w / dmax,
-                      y0 - static_cast<int>((std::log10(t.cv_rms) - lo) / (hi - lo) * h));
+    const cv::Point p = plot.At(t.degree, t.cv_rms);
     if (t.radial == t.degree) lines[{static_cast<int>(t.core), t.level_degree}].push_back(p);
     const bool chosen = t.core == c.model.core && t.degree == c.degree && t.radial == c.radial &&
                         t.level_degree == c.level_degree;
@@ -162,17 +155,14 @@ cv::Mat DegreePlot(const camera::CameraCalibration& c) {
     cv::polylines(f, points, false, colour[key.first], 1, cv::LINE_AA);
   const char* names[3] = {"pinhole", "equidistant", "stereographic"};
   for (int k = 0; k < 3; ++k) {
-    cv::putText(f, names[k], {x0 + w + 10, 60 + 18 * k}, cv::FONT_HERSHEY_SIMPLEX, 0.4, colour[k],
-                1, cv::LINE_AA);
+    cv::putText(f, names[k], {plot.x0 + plot.w + 10, 60 + 18 * k}, cv::FONT_HERSHEY_SIMPLEX, 0.4,
+                colour[k], 1, cv::LINE_AA);
   }
-  cv::putText(f, Fixed(std::pow(10, hi), 4), {2, y0 - h + 4}, cv::FONT_HERSHEY_SIMPLEX, 0.35, kInk,
-              1, cv::LINE_AA);
-  cv::putText(f, Fixed(std::pow(10, lo), 4), {2, y0}, cv::FONT_HERSHEY_SIMPLEX, 0.35, kInk, 1,
-              cv::LINE_AA);
+  plot.DrawEnds(f);
   cv::putText(f,
-              "total degree (max " + std::to_string(dmax) +
+              "total degree (max " + std::to_string(plot.count_max) +
                   "); dots off the lines: + radial terms; red: chosen",
-              {x0, y0 + 22}, cv::FONT_HERSHEY_SIMPLEX, 0.4, kInk, 1, cv::LINE_AA);
+              {plot.x0, plot.y0 + 22}, cv::FONT_HERSHEY_SIMPLEX, 0.4, kInk, 1, cv::LINE_AA);
   return f;
 }
 
@@ -340,27 +330,12 @@ cv::Mat WorstViews(const camera::CameraCalibration& c, double zoom, std::vector<
   return out;
 }
 
-}  // namespace
-
-std::string WriteCameraReport(const std::string& dir, const camera::CameraCalibration& c,
-                              const verdict::Verdict& verdict) {
+// Up to 12 views, evenly spread, each its first image with its corners (a corner file has none),
+// as view_N.png.
+std::vector<Figure> WriteViewThumbnails(const std::string& dir,
+                                        const camera::CameraCalibration& c) {
   const model::CameraModel& m = c.model;
-  const double zoom = std::min(1.0, 900.0 / std::max(1, m.width));
-  io::WriteImageAtomically((fs::path(dir) / "distortion.png").string(),
-                           DistortionAndResiduals(c, zoom));
-  io::WriteImageAtomically((fs::path(dir) / "views.png").string(), ViewBars(m));
-  io::WriteImageAtomically((fs::path(dir) / "degrees.png").string(), DegreePlot(c));
-  io::WriteImageAtomically((fs::path(dir) / "coverage.png").string(),
-                           CoverageAndUncertainty(c, zoom));
-  if (m.photometry) {
-    io::WriteImageAtomically((fs::path(dir) / "photometry.png").string(), Vignetting(m, zoom));
-    io::WriteImageAtomically((fs::path(dir) / "response.png").string(), ResponseCurves(m));
-  }
-  std::vector<int> worst_views;
-  io::WriteImageAtomically((fs::path(dir) / "worst_views.png").string(),
-                           WorstViews(c, zoom, &worst_views));
-  // Up to 12 views, evenly spread, each its first image with its corners (a corner file has none).
-  std::vector<std::pair<std::string, std::string>> thumbs;  // file, caption
+  std::vector<Figure> thumbs;
   const size_t n_views = m.views.size(), shown = std::min<size_t>(12, n_views);
   for (size_t t = 0; t < shown; ++t) {
     const size_t i = shown > 1 ? t * (n_views - 1) / (shown - 1) : 0;
@@ -374,21 +349,19 @@ std::string WriteCameraReport(const std::string& dir, const camera::CameraCalibr
     if (o.empty()) continue;
     const std::string name = "view_" + std::to_string(i) + ".png";
     io::WriteImageAtomically((fs::path(dir) / name).string(), o);
-    thumbs.emplace_back(name, "view " + v.id + ": " + v.images.front() + ", " +
-                                  std::to_string(corners.size()) + " corner observations");
+    thumbs.push_back({name, "view " + v.id + ": " + v.images.front() + ", " +
+                                std::to_string(corners.size()) + " corner observations"});
   }
+  return thumbs;
+}
+
+// The summary table: the start, the lens, the fit, the held-out figure, the gauge, the coverage,
+// the round trip, the cross-check and the predicted uncertainty.
+void WriteSummaryTable(std::ostringstream& h, const camera::CameraCalibration& c,
+                       const camera::CameraFigures& f) {
+  const model::CameraModel& m = c.model;
   const model::CameraSummary& s = m.summary;
-  const camera::CameraFigures f = camera::FiguresOf(c);
   const Eigen::Vector2d& axis = f.axis;
-  const int used = f.views_used;
-  std::ostringstream h;
-  h << "<!doctype html>\n<html><head><meta charset=\"utf-8\"><title>orthocal camera calibration "
-       "report</title>\n"
-    << kStyle << "</head><body>\n<h1>orthocal camera calibration report</h1>\n<p><code>"
-    << Html(m.manifest) << "</code>: " << used << " of " << m.views.size() << " views used, "
-    << s.observations << " corner observations, " << m.width << "&times;" << m.height << ".</p>\n"
-    << ProvenanceHtml(dir, m.manifest);
-  WriteVerdictTable(h, verdict);
   h << "<h2>Summary</h2>\n<table>\n"
     << "<tr><td>start</td><td>" << Html(s.initialisation) << ", RMS " << Fixed(s.initial_rms, 4)
     << " px</td></tr>\n"
@@ -419,7 +392,58 @@ std::string WriteCameraReport(const std::string& dir, const camera::CameraCalibr
       << (s.uncertainty_corners ? Fixed(*s.uncertainty_corners, 4) : "-")
       << " px (1 sigma per component)</td></tr>\n";
   }
-  h << "</table>\n<h2>Coverage and uncertainty</h2>\n<p>(a) How many views' corners surround each "
+  h << "</table>\n";
+}
+
+// The photometry over the frame: the level map and the response.
+void WritePhotometrySection(std::ostringstream& h, const model::FramePhotometry& p) {
+  h << "<h2>Photometry over the frame</h2>\n<p>The level (true relative radiance) over (pixel, "
+       "intensity), degree "
+    << p.level.degrees[0] << " in the pixel and " << p.level.degrees[2] << " in intensity, from "
+    << p.samples << " samples (" << p.flats << " flats, " << p.white_samples
+    << " white-gap samples, " << p.excluded << " left out as gross outliers); level error "
+    << Fixed(100 * p.level_rms, 3) << " % RMS, held out by view " << Fixed(100 * p.level_cv_rms, 3)
+    << " %. The map is the vignetting and any uneven response together.</p>\n"
+    << "<img src=\"photometry.png\" alt=\"photometry over the frame\">\n"
+    << "<p>The response: the intensity the fit gives against the level at the frame's centre and "
+       "towards two of its "
+       "corners (calib.json keeps the fit, not the flats' samples).</p>\n<img "
+       "src=\"response.png\" alt=\"response curves\">\n";
+}
+
+}  // namespace
+
+std::string WriteCameraReport(const std::string& dir, const camera::CameraCalibration& c,
+                              const verdict::Verdict& verdict) {
+  const model::CameraModel& m = c.model;
+  const double zoom = std::min(1.0, 900.0 / std::max(1, m.width));
+  io::WriteImageAtomically((fs::path(dir) / "distortion.png").string(),
+                           DistortionAndResiduals(c, zoom));
+  io::WriteImageAtomically((fs::path(dir) / "views.png").string(), ViewBars(m));
+  io::WriteImageAtomically((fs::path(dir) / "degrees.png").string(), DegreePlot(c));
+  io::WriteImageAtomically((fs::path(dir) / "coverage.png").string(),
+                           CoverageAndUncertainty(c, zoom));
+  if (m.photometry) {
+    io::WriteImageAtomically((fs::path(dir) / "photometry.png").string(), Vignetting(m, zoom));
+    io::WriteImageAtomically((fs::path(dir) / "response.png").string(), ResponseCurves(m));
+  }
+  std::vector<int> worst_views;
+  io::WriteImageAtomically((fs::path(dir) / "worst_views.png").string(),
+                           WorstViews(c, zoom, &worst_views));
+  const std::vector<Figure> thumbs = WriteViewThumbnails(dir, c);
+  const model::CameraSummary& s = m.summary;
+  const camera::CameraFigures f = camera::FiguresOf(c);
+  const int used = f.views_used;
+  std::ostringstream h;
+  h << "<!doctype html>\n<html><head><meta charset=\"utf-8\"><title>orthocal camera calibration "
+       "report</title>\n"
+    << kStyle << "</head><body>\n<h1>orthocal camera calibration report</h1>\n<p><code>"
+    << Html(m.manifest) << "</code>: " << used << " of " << m.views.size() << " views used, "
+    << s.observations << " corner observations, " << m.width << "&times;" << m.height << ".</p>\n"
+    << ProvenanceHtml(dir, m.manifest);
+  WriteVerdictTable(h, verdict);
+  WriteSummaryTable(h, c, f);
+  h << "<h2>Coverage and uncertainty</h2>\n<p>(a) How many views' corners surround each "
        "pixel. (b) The "
        "predicted projection uncertainty: how far, 1 sigma per component, the model may put a "
        "fixed ray's pixel, from the "
@@ -445,32 +469,11 @@ std::string WriteCameraReport(const std::string& dir, const camera::CameraCalibr
        "gradient across the "
        "board) rather than noise points at a wrong pose or a board that is not flat.</p>\n"
        "<img src=\"worst_views.png\" alt=\"residuals of the worst views\">\n";
-  if (m.photometry) {
-    const model::FramePhotometry& p = *m.photometry;
-    h << "<h2>Photometry over the frame</h2>\n<p>The level (true relative radiance) over (pixel, "
-         "intensity), degree "
-      << p.level.degrees[0] << " in the pixel and " << p.level.degrees[2] << " in intensity, from "
-      << p.samples << " samples (" << p.flats << " flats, " << p.white_samples
-      << " white-gap samples, " << p.excluded << " left out as gross outliers); level error "
-      << Fixed(100 * p.level_rms, 3) << " % RMS, held out by view "
-      << Fixed(100 * p.level_cv_rms, 3)
-      << " %. The map is the vignetting and any uneven response together.</p>\n"
-      << "<img src=\"photometry.png\" alt=\"photometry over the frame\">\n"
-      << "<p>The response: the intensity the fit gives against the level at the frame's centre and "
-         "towards two of its "
-         "corners (calib.json keeps the fit, not the flats' samples).</p>\n<img "
-         "src=\"response.png\" alt=\"response curves\">\n";
-  }
-  if (!thumbs.empty()) {
-    h << "<h2>Detections</h2>\n<p>Views spread over the set, each its first capture with the "
-         "corners used (orange).</p>\n"
-      << "<div class=\"thumbs\">\n";
-    for (const auto& [file, caption] : thumbs) {
-      h << "<figure style=\"display:inline-block;margin:4px\"><img src=\"" << file
-        << "\" alt=\"detections\"><figcaption>" << Html(caption) << "</figcaption></figure>\n";
-    }
-    h << "</div>\n";
-  }
+  if (m.photometry) WritePhotometrySection(h, *m.photometry);
+  WriteDetections(h,
+                  "Views spread over the set, each its first capture with the corners used "
+                  "(orange).",
+                  thumbs);
   h << "<h2>Core and degree</h2>\n<p>Every candidate the search tried, by its cross-validation "
        "over views.</p>\n"
     << "<img src=\"degrees.png\" alt=\"degree search\">\n";

@@ -1,6 +1,8 @@
 #pragma once
-// What the reports' figures share: colours and the arrow scale. Private to the report module.
+// What the reports' figures share: colours, the arrow scale, the log-scaled plot and the
+// thumbnails. Private to the report module.
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 #include <vector>
@@ -22,6 +24,29 @@ inline double ArrowScale(double longest, double target) {
   }
   return decade;
 }
+
+// A plot of positive values on a log scale against a count from 0 to `count_max`: its axes from
+// (x0, y0), w px to the right and h up.
+struct LogPlot {
+  int x0 = 0, y0 = 0, w = 0, h = 0;
+  int count_max = 1;
+  double lo = 1e300, hi = -1e300;  // the range of log10 of the values
+
+  // Widens the range to take `value` and `count`.
+  void Take(double value, int count) {
+    lo = std::min(lo, std::log10(value)), hi = std::max(hi, std::log10(value));
+    count_max = std::max(count_max, count);
+  }
+  // After every Take: a range under 1e-6 decades is widened to one; draws the two axes.
+  void DrawAxes(cv::Mat& m);
+  // Where (count, value) is drawn.
+  cv::Point At(int count, double value) const {
+    return cv::Point(x0 + count * w / count_max,
+                     y0 - static_cast<int>((std::log10(value) - lo) / (hi - lo) * h));
+  }
+  // The range's ends, printed left of the axis.
+  void DrawEnds(cv::Mat& m) const;
+};
 
 // An image named in a manifest (or a corner file), resolved against the manifest's folder.
 std::string ImagePath(const std::string& image, const std::string& manifest);

@@ -97,6 +97,24 @@ inline void WriteOutlierTable(std::ostringstream& h, const std::string& heading,
   h << "</table>\n";
 }
 
+// An image written beside the report, and its caption.
+struct Figure {
+  std::string file, caption;
+};
+
+// The detections' thumbnails under "Detections", after the paragraph `intro`. Nothing when there
+// are none.
+inline void WriteDetections(std::ostringstream& h, const std::string& intro,
+                            const std::vector<Figure>& thumbs) {
+  if (thumbs.empty()) return;
+  h << "<h2>Detections</h2>\n<p>" << intro << "</p>\n<div class=\"thumbs\">\n";
+  for (const Figure& t : thumbs) {
+    h << "<figure style=\"display:inline-block;margin:4px\"><img src=\"" << t.file
+      << "\" alt=\"detections\"><figcaption>" << Html(t.caption) << "</figcaption></figure>\n";
+  }
+  h << "</div>\n";
+}
+
 constexpr const char* kStyle =
     "<style>body{font-family:sans-serif;max-width:1200px;margin:2em auto;color:#222}"
     "table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:3px 8px;text-align:right}"

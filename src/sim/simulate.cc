@@ -166,12 +166,80 @@ Json CameraJson(const CameraModel& c) {
           {"p2", c.p2}};
 }
 
+// Every board corner the camera sees at `level`, with its exact pixel and expected intensity,
+// appended to `points` (truth.json's rows); returns how many.
+int AddTruthPoints(const CameraTruth& truth, const target::BoardGeometry& board, double level,
+                   Json* points) {
+  const CameraModel& c = truth.scene().camera;
+  int added = 0;
+  for (const target::BoardCorner& corner : board.corners()) {
+    const auto z = truth.Forward(Eigen::Vector3d(corner.x, corner.y, level));
+    if (!z) continue;
+    const bool inside =
+        z->x() >= -0.5 && z->y() >= -0.5 && z->x() <= c.width - 0.5 && z->y() <= c.height - 0.5;
+    points->push_back({{"tag_id", corner.tag_id},
+                       {"corner", corner.corner},
+                       {"board_x", corner.x},
+                       {"board_y", corner.y},
+                       {"level", level},
+                       {"pixel_x", z->x()},
+                       {"pixel_y", z->y()},
+                       {"intensity", z->z()},
+                       {"in_image", inside}});
+    ++added;
+  }
+  return added;
+}
+
 Json PoseJson(const CameraTruth& truth) {
   const Eigen::Matrix3d& R = truth.rotation();
   const Eigen::Vector3d& t = truth.translation();
   return {{"rotation",
            {{R(0, 0), R(0, 1), R(0, 2)}, {R(1, 0), R(1, 1), R(1, 2)}, {R(2, 0), R(2, 1), R(2, 2)}}},
           {"translation", {t.x(), t.y(), t.z()}}};
+}
+
+// Writes the simulated images under a folder, listing each in the output's files and reporting
+// the progress.
+class ImageWriter {
+ public:
+  ImageWriter(const std::string& directory, int total,
+              const std::function<void(int, int)>& progress, SimulationOutput* out)
+      : directory_(directory), total_(total), progress_(progress), out_(out) {}
+  void operator()(const std::string& relative, const cv::Mat& image) {
+    const std::string path = (std::filesystem::path(directory_) / relative).string();
+    io::WriteImageAtomically(path, image);
+    out_->files.push_back(path);
+    ++count_;
+    if (progress_) progress_(count_, total_);
+  }
+  // How many images were written (each image's noise seed).
+  int count() const { return count_; }
+
+ private:
+  std::string directory_;
+  int total_ = 0, count_ = 0;
+  const std::function<void(int, int)>& progress_;
+  SimulationOutput* out_;
+};
+
+// The dark frame (when the scene has one, from `truth`'s view), then manifest.json listing the
+// captures and flats.
+void WriteDarkAndManifest(const Scene& scene, const CameraTruth& truth,
+                          const std::string& directory, const Json& captures, Json& flats,
+                          ImageWriter& write, SimulationOutput* out) {
+  if (scene.dark_frame) {
+    const cv::Mat black = cv::Mat::zeros(scene.camera.height, scene.camera.width, CV_64F);
+    write("flats/dark.png", ExposeImage(truth, black, 0.0, ImageSeed(scene.seed, write.count())));
+    flats.push_back({{"image", "flats/dark.png"}, {"level", 0.0}});
+  }
+  out->captures = static_cast<int>(captures.size());
+  out->flats = static_cast<int>(flats.size());
+  Json manifest = {{"target", Json::parse(target::ToJson(scene.target))}, {"captures", captures}};
+  if (!flats.empty()) manifest["flats"] = flats;
+  out->manifest = (std::filesystem::path(directory) / "manifest.json").string();
+  io::WriteFileAtomically(out->manifest, manifest.dump(2) + "\n");
+  out->files.push_back(out->manifest);
 }
 
 // Many views: every level (and repeat) captured from each view, flats per view and level, one
@@ -185,14 +253,7 @@ SimulationOutput SimulateViews(const Scene& scene, const std::string& directory,
   const int per_view =
       static_cast<int>(scene.levels.size()) * (scene.repeats + (scene.flats ? 1 : 0));
   const int total = static_cast<int>(scene.views.size()) * per_view + (scene.dark_frame ? 1 : 0);
-  int index = 0;
-  auto write = [&](const std::string& relative, const cv::Mat& image) {
-    const std::string path = (fs::path(directory) / relative).string();
-    io::WriteImageAtomically(path, image);
-    out.files.push_back(path);
-    ++index;
-    if (progress) progress(index, total);
-  };
+  ImageWriter write(directory, total, progress, &out);
   const bool shifts = scene.shift_per_level.squaredNorm() > 0;
   const CameraModel& c = scene.camera;
   for (size_t v = 0; v < scene.views.size(); ++v) {
@@ -210,7 +271,7 @@ SimulationOutput SimulateViews(const Scene& scene, const std::string& directory,
       for (int r = 0; r < scene.repeats; ++r) {
         const std::string name = std::string("captures/") + prefix + "_level_" + LevelName(level) +
                                  "_" + std::to_string(r + 1) + ".png";
-        write(name, ExposeImage(truth, target, level, ImageSeed(scene.seed, index)));
+        write(name, ExposeImage(truth, target, level, ImageSeed(scene.seed, write.count())));
         captures.push_back({{"image", name}, {"level", level}, {"pose", static_cast<int>(v)}});
       }
       if (scene.flats) {
@@ -219,25 +280,10 @@ SimulationOutput SimulateViews(const Scene& scene, const std::string& directory,
         if (!shifts) shared_flat = flat;
         const std::string name =
             std::string("flats/") + prefix + "_flat_" + LevelName(level) + ".png";
-        write(name, ExposeImage(truth, flat, level, ImageSeed(scene.seed, index)));
+        write(name, ExposeImage(truth, flat, level, ImageSeed(scene.seed, write.count())));
         flats.push_back({{"image", name}, {"level", level}, {"pose", static_cast<int>(v)}});
       }
-      for (const target::BoardCorner& corner : board.corners()) {
-        const auto z = truth.Forward(Eigen::Vector3d(corner.x, corner.y, level));
-        if (!z) continue;
-        const bool inside =
-            z->x() >= -0.5 && z->y() >= -0.5 && z->x() <= c.width - 0.5 && z->y() <= c.height - 0.5;
-        points.push_back({{"tag_id", corner.tag_id},
-                          {"corner", corner.corner},
-                          {"board_x", corner.x},
-                          {"board_y", corner.y},
-                          {"level", level},
-                          {"pixel_x", z->x()},
-                          {"pixel_y", z->y()},
-                          {"intensity", z->z()},
-                          {"in_image", inside}});
-        ++out.points;
-      }
+      out.points += AddTruthPoints(truth, board, level, &points);
     }
     const ScenePose& p = scene.views[v];
     views.push_back({{"pose", static_cast<int>(v)},
@@ -247,19 +293,8 @@ SimulationOutput SimulateViews(const Scene& scene, const std::string& directory,
                      {"camera_from_board", PoseJson(truth)},
                      {"points", points}});
   }
-  if (scene.dark_frame) {
-    const CameraTruth truth(SceneForView(scene, 0));
-    const cv::Mat black = cv::Mat::zeros(c.height, c.width, CV_64F);
-    write("flats/dark.png", ExposeImage(truth, black, 0.0, ImageSeed(scene.seed, index)));
-    flats.push_back({{"image", "flats/dark.png"}, {"level", 0.0}});
-  }
-  out.captures = static_cast<int>(captures.size());
-  out.flats = static_cast<int>(flats.size());
-  Json manifest = {{"target", Json::parse(target::ToJson(scene.target))}, {"captures", captures}};
-  if (!flats.empty()) manifest["flats"] = flats;
-  out.manifest = (fs::path(directory) / "manifest.json").string();
-  io::WriteFileAtomically(out.manifest, manifest.dump(2) + "\n");
-  out.files.push_back(out.manifest);
+  WriteDarkAndManifest(scene, CameraTruth(SceneForView(scene, 0)), directory, captures, flats,
+                       write, &out);
   Json truth_json = {
       {"format", "orthocal-truth"},
       {"version", 1},
@@ -339,14 +374,7 @@ SimulationOutput Simulate(const Scene& scene, const std::string& directory,
   const int total =
       static_cast<int>(scene.levels.size()) * (scene.repeats + (scene.flats ? 1 : 0)) +
       (scene.dark_frame ? 1 : 0);
-  int index = 0;
-  auto write = [&](const std::string& relative, const cv::Mat& image) {
-    const std::string path = (fs::path(directory) / relative).string();
-    io::WriteImageAtomically(path, image);
-    out.files.push_back(path);
-    ++index;
-    if (progress) progress(index, total);
-  };
+  ImageWriter write(directory, total, progress, &out);
   const bool shifts = scene.shift_per_level.squaredNorm() > 0;
   cv::Mat shared_target, shared_flat;
   for (double level : scene.levels) {
@@ -357,7 +385,7 @@ SimulationOutput Simulate(const Scene& scene, const std::string& directory,
     for (int r = 0; r < scene.repeats; ++r) {
       const std::string name =
           "captures/level_" + LevelName(level) + "_" + std::to_string(r + 1) + ".png";
-      write(name, ExposeImage(truth, target, level, ImageSeed(scene.seed, index)));
+      write(name, ExposeImage(truth, target, level, ImageSeed(scene.seed, write.count())));
       captures.push_back({{"image", name}, {"level", level}});
     }
     if (scene.flats) {
@@ -365,51 +393,22 @@ SimulationOutput Simulate(const Scene& scene, const std::string& directory,
                                                    : shared_flat;
       if (!shifts) shared_flat = flat;
       const std::string name = "flats/flat_" + LevelName(level) + ".png";
-      write(name, ExposeImage(truth, flat, level, ImageSeed(scene.seed, index)));
+      write(name, ExposeImage(truth, flat, level, ImageSeed(scene.seed, write.count())));
       flats.push_back({{"image", name}, {"level", level}});
     }
   }
-  if (scene.dark_frame) {
-    const cv::Mat black = cv::Mat::zeros(scene.camera.height, scene.camera.width, CV_64F);
-    write("flats/dark.png", ExposeImage(truth, black, 0.0, ImageSeed(scene.seed, index)));
-    flats.push_back({{"image", "flats/dark.png"}, {"level", 0.0}});
-  }
-  out.captures = static_cast<int>(captures.size());
-  out.flats = static_cast<int>(flats.size());
-
-  Json manifest = {{"target", Json::parse(target::ToJson(scene.target))}, {"captures", captures}};
-  if (!flats.empty()) manifest["flats"] = flats;
-  out.manifest = (fs::path(directory) / "manifest.json").string();
-  io::WriteFileAtomically(out.manifest, manifest.dump(2) + "\n");
-  out.files.push_back(out.manifest);
+  WriteDarkAndManifest(scene, truth, directory, captures, flats, write, &out);
 
   // Truth: every corner at every level, with its exact pixel and expected intensity.
   Json points = Json::array();
-  const CameraModel& c = scene.camera;
-  for (double level : scene.levels) {
-    for (const target::BoardCorner& corner : board.corners()) {
-      const auto z = truth.Forward(Eigen::Vector3d(corner.x, corner.y, level));
-      if (!z) continue;
-      const bool inside =
-          z->x() >= -0.5 && z->y() >= -0.5 && z->x() <= c.width - 0.5 && z->y() <= c.height - 0.5;
-      points.push_back({{"tag_id", corner.tag_id},
-                        {"corner", corner.corner},
-                        {"board_x", corner.x},
-                        {"board_y", corner.y},
-                        {"level", level},
-                        {"pixel_x", z->x()},
-                        {"pixel_y", z->y()},
-                        {"intensity", z->z()},
-                        {"in_image", inside}});
-    }
-  }
+  for (double level : scene.levels) AddTruthPoints(truth, board, level, &points);
   out.points = static_cast<int>(points.size());
   Json truth_json = {
       {"format", "orthocal-truth"},
       {"version", 1},
       {"type", "camera"},
       {"pixel_convention", "OpenCV: (0,0) is the centre of the top-left pixel"},
-      {"camera", CameraJson(c)},
+      {"camera", CameraJson(scene.camera)},
       {"camera_from_board", PoseJson(truth)},
       {"intensity",
        "expected DN of a white board point: dark + gain * f(level * V(pixel)), before "

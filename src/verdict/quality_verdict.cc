@@ -90,28 +90,11 @@ QualityCheck Outliers(int excluded, int observations) {
   return c;
 }
 
-}  // namespace
+using Kept = std::vector<const detect::CaptureDetection*>;
 
-Verdict PlaneVerdict(const plane::Calibration& cal, const detect::ManifestDetection& detections) {
-  Verdict v;
-  std::set<std::string> excluded;
-  for (const plane::ExcludedCapture& e : cal.excluded_captures) excluded.insert(e.image);
-  std::vector<const detect::CaptureDetection*> kept;
-  for (const detect::CaptureDetection& c : detections.captures) {
-    if (!excluded.count(c.image)) kept.push_back(&c);
-  }
-
-  // Coverage: the hull of every corner seen.
-  std::vector<Eigen::Vector2d> pixels;
-  for (const auto* c : kept) {
-    for (const auto& k : c->detection.corners) pixels.emplace_back(k.pixel_x, k.pixel_y);
-  }
-  const double frame = static_cast<double>(cal.width) * cal.height;
-  v.checks.push_back(
-      Coverage(frame > 0 ? Area(model::ConvexHull(pixels)) / frame : 0.0, "the board's corners"));
-
-  // Residual against the noise of repeated captures: the pure error of the corners observed more
-  // than once at one level.
+// Residual against the noise of repeated captures (the pure error of the corners observed more
+// than once at one level), and the leave-one-tag-out figure against the fit.
+void AddResidualChecks(const plane::Calibration& cal, const Kept& kept, Verdict* v) {
   const plane::FittedComponent* px = cal.Forward("pixel_x");
   const plane::FittedComponent* py = cal.Forward("pixel_y");
   if (px && py) {
@@ -146,7 +129,7 @@ Verdict PlaneVerdict(const plane::Calibration& cal, const detect::ManifestDetect
                  " px";
       if (c.status != "pass")
         c.detail += ": the polynomial misses a real distortion; let the degrees search go higher";
-      v.checks.push_back(c);
+      v->checks.push_back(c);
     } else {
       QualityCheck c{"residual",
                      AtMost(rms, 0.3, 1.0),
@@ -157,11 +140,98 @@ Verdict PlaneVerdict(const plane::Calibration& cal, const detect::ManifestDetect
       c.detail = "geometric residual " + Format("%.4f", rms) +
                  " px per component (no repeated captures to measure the noise against: take two "
                  "per level)";
-      v.checks.push_back(c);
+      v->checks.push_back(c);
     }
     const double loo = std::hypot(px->loo_rms, py->loo_rms) / std::sqrt(2.0);
-    v.checks.push_back(HeldOut(loo, rms, "tag (leave one tag out)"));
+    v->checks.push_back(HeldOut(loo, rms, "tag (leave one tag out)"));
   }
+}
+
+// Each capture's white against the other captures at its level, and the order of the levels.
+QualityCheck LevelsCheck(const plane::Calibration& cal, const Kept& kept) {
+  std::map<double, std::vector<double>> white;
+  for (const auto* c : kept) {
+    if (c->white_level) white[c->level].push_back(*c->white_level);
+  }
+  int level_exclusions = 0;
+  for (const plane::ExcludedCapture& e : cal.excluded_captures)
+    level_exclusions += e.reason.find("level") != std::string::npos;
+  if (white.empty())
+    return NotApplicable("levels", "no white-gap intensities (a chessboard, or no gaps sampled)");
+  double spread = 0;
+  std::string where;
+  double previous = -1;
+  bool ordered = true;
+  for (auto& [level, w] : white) {
+    std::sort(w.begin(), w.end());
+    const double median = w[w.size() / 2];
+    if (median > 0 && w.size() > 1) {
+      const double s = (w.back() - w.front()) / median;
+      if (s > spread) {
+        spread = s;
+        where = Format("level %g", level);
+      }
+    }
+    ordered &= median > previous;
+    previous = median;
+  }
+  QualityCheck c{
+      "levels",
+      spread <= 0.05 && ordered && level_exclusions == 0 ? "pass" : "fail",
+      spread,
+      "fraction",
+      "pass when captures at one level agree within 5 % and brighter levels read brighter",
+      ""};
+  c.detail = "the captures' white agree within " + Format("%.1f %%", 100 * spread) +
+             " at each level" + (where.empty() ? "" : " (widest at " + where + ")");
+  if (!ordered) c.detail += "; a higher level reads darker than a lower one";
+  if (level_exclusions > 0)
+    c.detail += "; " + std::to_string(level_exclusions) + " capture(s) left out for their level";
+  if (c.status == "fail")
+    c.detail +=
+        ": check each capture's level in the manifest, and that exposure and gain were locked";
+  return c;
+}
+
+// The intensity samples left out clipped, against all.
+QualityCheck SaturationCheck(const Kept& kept) {
+  int clipped = 0, sampled = 0;
+  for (const auto* c : kept) {
+    clipped += c->intensity_excluded;
+    for (const auto& k : c->detection.corners) sampled += k.intensity ? 25 : 0;
+  }
+  if (sampled == 0) return NotApplicable("saturation", "no intensities sampled");
+  const double f = static_cast<double>(clipped) / (sampled + clipped);
+  QualityCheck c{"saturation", AtMost(f, 0.005, 0.02),       f,
+                 "fraction",   "pass <= 0.5 %, warn <= 2 %", ""};
+  c.detail = Format("%.2f %% of the intensity samples were clipped (0 or full scale)", 100 * f);
+  if (c.status != "pass")
+    c.detail +=
+        ": lower the exposure or the brightest level until the white stays below full scale";
+  return c;
+}
+
+}  // namespace
+
+Verdict PlaneVerdict(const plane::Calibration& cal, const detect::ManifestDetection& detections) {
+  Verdict v;
+  std::set<std::string> excluded;
+  for (const plane::ExcludedCapture& e : cal.excluded_captures) excluded.insert(e.image);
+  std::vector<const detect::CaptureDetection*> kept;
+  for (const detect::CaptureDetection& c : detections.captures) {
+    if (!excluded.count(c.image)) kept.push_back(&c);
+  }
+
+  // Coverage: the hull of every corner seen.
+  std::vector<Eigen::Vector2d> pixels;
+  for (const auto* c : kept) {
+    for (const auto& k : c->detection.corners) pixels.emplace_back(k.pixel_x, k.pixel_y);
+  }
+  const double frame = static_cast<double>(cal.width) * cal.height;
+  v.checks.push_back(
+      Coverage(frame > 0 ? Area(model::ConvexHull(pixels)) / frame : 0.0, "the board's corners"));
+
+  AddResidualChecks(cal, kept, &v);
   v.checks.push_back(NotApplicable("views", "one board pose (a plane model): views do not apply"));
   v.checks.push_back(NotApplicable("tilt", "one board pose (a plane model): tilts do not apply"));
   int excluded_obs = 0;
@@ -171,70 +241,10 @@ Verdict PlaneVerdict(const plane::Calibration& cal, const detect::ManifestDetect
 
   // Levels: each capture's white against the other captures at its level, and the order of the
   // levels; captures the screening left out for their level count as a fail of the set as given.
-  std::map<double, std::vector<double>> white;
-  for (const auto* c : kept) {
-    if (c->white_level) white[c->level].push_back(*c->white_level);
-  }
-  int level_exclusions = 0;
-  for (const plane::ExcludedCapture& e : cal.excluded_captures)
-    level_exclusions += e.reason.find("level") != std::string::npos;
-  if (white.empty()) {
-    v.checks.push_back(
-        NotApplicable("levels", "no white-gap intensities (a chessboard, or no gaps sampled)"));
-  } else {
-    double spread = 0;
-    std::string where;
-    double previous = -1;
-    bool ordered = true;
-    for (auto& [level, w] : white) {
-      std::sort(w.begin(), w.end());
-      const double median = w[w.size() / 2];
-      if (median > 0 && w.size() > 1) {
-        const double s = (w.back() - w.front()) / median;
-        if (s > spread) {
-          spread = s;
-          where = Format("level %g", level);
-        }
-      }
-      ordered &= median > previous;
-      previous = median;
-    }
-    QualityCheck c{
-        "levels",
-        spread <= 0.05 && ordered && level_exclusions == 0 ? "pass" : "fail",
-        spread,
-        "fraction",
-        "pass when captures at one level agree within 5 % and brighter levels read brighter",
-        ""};
-    c.detail = "the captures' white agree within " + Format("%.1f %%", 100 * spread) +
-               " at each level" + (where.empty() ? "" : " (widest at " + where + ")");
-    if (!ordered) c.detail += "; a higher level reads darker than a lower one";
-    if (level_exclusions > 0)
-      c.detail += "; " + std::to_string(level_exclusions) + " capture(s) left out for their level";
-    if (c.status == "fail")
-      c.detail +=
-          ": check each capture's level in the manifest, and that exposure and gain were locked";
-    v.checks.push_back(c);
-  }
+  v.checks.push_back(LevelsCheck(cal, kept));
 
   // Saturation: the intensity samples (5 × 5 pixels a corner in the flats) left out clipped.
-  int clipped = 0, sampled = 0;
-  for (const auto* c : kept) {
-    clipped += c->intensity_excluded;
-    for (const auto& k : c->detection.corners) sampled += k.intensity ? 25 : 0;
-  }
-  if (sampled == 0) {
-    v.checks.push_back(NotApplicable("saturation", "no intensities sampled"));
-  } else {
-    const double f = static_cast<double>(clipped) / (sampled + clipped);
-    QualityCheck c{"saturation", AtMost(f, 0.005, 0.02),       f,
-                   "fraction",   "pass <= 0.5 %, warn <= 2 %", ""};
-    c.detail = Format("%.2f %% of the intensity samples were clipped (0 or full scale)", 100 * f);
-    if (c.status != "pass")
-      c.detail +=
-          ": lower the exposure or the brightest level until the white stays below full scale";
-    v.checks.push_back(c);
-  }
+  v.checks.push_back(SaturationCheck(kept));
   Finish(&v);
   return v;
 }

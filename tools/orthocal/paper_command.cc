@@ -138,7 +138,7 @@ Json ReproductionJson(const paper::Reproduction& r, int seeds) {
   return j;
 }
 
-std::string Fixed(double v, int decimals = 4) {
+std::string FixedOrZero(double v, int decimals = 4) {
   char buffer[64];
   std::snprintf(buffer, sizeof(buffer), "%.*f", decimals, std::abs(v) < 0.5e-12 ? 0.0 : v);
   return buffer;
@@ -164,16 +164,19 @@ void PrintTable(const paper::Reproduction& r, int seeds) {
   PrintRow("v1(x3)", paper::FormatPolynomial1D(r.v[2].row(1).transpose(), "x3"),
            "-1.225 + 2.450*x3");
   PrintRow("gamma 16,0 ; gamma 16,1 (tensor basis, 17)",
-           Fixed(r.gamma_16[0], 3) + " ; " + Fixed(r.gamma_16[1], 3), "0 ; 2.070");
+           FixedOrZero(r.gamma_16[0], 3) + " ; " + FixedOrZero(r.gamma_16[1], 3), "0 ; 2.070");
   PrintRow("gamma-bar 16,0 ; 16,1 on noise-free y(n)",
-           Fixed(r.inverse_gamma_16_true_y[0], 3) + " ; " + Fixed(r.inverse_gamma_16_true_y[1], 3),
+           FixedOrZero(r.inverse_gamma_16_true_y[0], 3) + " ; " +
+               FixedOrZero(r.inverse_gamma_16_true_y[1], 3),
            "0 ; 2.009");
   PrintRow("gamma-bar 16,0 ; 16,1 on estimated y(n), seed " + std::to_string(r.seed).substr(0, 6),
-           Fixed(r.inverse_gamma_16_estimated_y[0], 3) + " ; " +
-               Fixed(r.inverse_gamma_16_estimated_y[1], 3),
+           FixedOrZero(r.inverse_gamma_16_estimated_y[0], 3) + " ; " +
+               FixedOrZero(r.inverse_gamma_16_estimated_y[1], 3),
            "");
-  PrintRow("original max distortion, coordinates", Fixed(r.original_coordinate_max, 3), "0.496");
-  PrintRow("original max distortion, brightness", Fixed(r.original_brightness_max, 3), "0.360");
+  PrintRow("original max distortion, coordinates", FixedOrZero(r.original_coordinate_max, 3),
+           "0.496");
+  PrintRow("original max distortion, brightness", FixedOrZero(r.original_brightness_max, 3),
+           "0.360");
 
   std::printf(
       "\nNoise experiment: seed %llu, and a Monte Carlo over %d seeds "
@@ -187,12 +190,14 @@ void PrintTable(const paper::Reproduction& r, int seeds) {
     std::printf("  %-40s %8s  %-26s %8s %7s\n", "", "seed", "Monte Carlo", "within", "paper");
     auto line = [&](const char* label, double single, const paper::Statistic& s, double bound) {
       const std::string mc_text =
-          mc.trials == 1 ? "" : Fixed(s.median) + " [" + Fixed(s.p05) + ", " + Fixed(s.p95) + "]";
+          mc.trials == 1
+              ? ""
+              : FixedOrZero(s.median) + " [" + FixedOrZero(s.p05) + ", " + FixedOrZero(s.p95) + "]";
       const std::string within =
-          bound > 0.0 ? Fixed(100.0 * s.fraction_within_paper, 1) + "%" : std::string();
-      const std::string paper_text = bound > 0.0 ? Fixed(bound, 3) : std::string();
-      std::printf("  %-40s %8s  %-26s %8s %7s\n", label, Fixed(single).c_str(), mc_text.c_str(),
-                  within.c_str(), paper_text.c_str());
+          bound > 0.0 ? FixedOrZero(100.0 * s.fraction_within_paper, 1) + "%" : std::string();
+      const std::string paper_text = bound > 0.0 ? FixedOrZero(bound, 3) : std::string();
+      std::printf("  %-40s %8s  %-26s %8s %7s\n", label, FixedOrZero(single).c_str(),
+                  mc_text.c_str(), within.c_str(), paper_text.c_str());
     };
     line("max forward coefficient error", one.coefficient_max, mc.coefficient_max,
          PaperValues::kCoefficientError);
