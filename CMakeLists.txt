@@ -161,6 +161,13 @@ orthocal_add_module(verdict
   SOURCES src/verdict/quality_verdict.cc
   PUBLIC orthocal::plane orthocal::model)
 
+# OpenCV's classical models (calibrateCamera with 5, 8 or 12 coefficients, cv::fisheye) and
+# response curves (Debevec, Robertson): the camera start uses the first, compare both.
+orthocal_add_module(classical
+  SOURCES src/classical/opencv_camera.cc src/classical/response_curve.cc
+  PUBLIC orthocal::model opencv_core
+  PRIVATE orthocal::core opencv_calib3d opencv_photo)
+
 # Camera calibration from many views: the camera model estimated with the orthonormal estimator,
 # the poses by Ceres, started from OpenCV.
 orthocal_add_module(camera
@@ -176,11 +183,10 @@ orthocal_add_module(camera
     src/camera/lens_inverse.cc
     src/camera/lens_uncertainty.cc
     src/camera/joint_crosscheck.cc
-    src/camera/opencv_camera.cc
     src/camera/frame_photometry.cc
     src/camera/camera_summary.cc
   PUBLIC orthocal::model orthocal::detect
-  PRIVATE Ceres::ceres opencv_calib3d)
+  PRIVATE orthocal::classical Ceres::ceres opencv_calib3d)
 
 # The camera calibration's stages are one problem over the same Eigen types: compiled as one
 # unit, Eigen's templates are instantiated once instead of in each stage's file (a unity build
@@ -198,25 +204,27 @@ orthocal_add_module(correct
   PRIVATE opencv_imgproc)
 
 # compare's mrcal baseline is a Python script run with Debian's python3 where it has mrcal; the
-# binary carries its text (src/classical/mrcal_baseline.py).
-set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/classical/mrcal_baseline.py)
-file(READ ${PROJECT_SOURCE_DIR}/src/classical/mrcal_baseline.py ORTHOCAL_MRCAL_SCRIPT)
+# binary carries its text (src/compare/mrcal_baseline.py).
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/compare/mrcal_baseline.py)
+file(READ ${PROJECT_SOURCE_DIR}/src/compare/mrcal_baseline.py ORTHOCAL_MRCAL_SCRIPT)
 file(WRITE ${PROJECT_BINARY_DIR}/generated/mrcal_baseline_script.h
-  "#pragma once\n// Generated from src/classical/mrcal_baseline.py by CMake.\nconstexpr const char* kMrcalBaselineScript = R\"PY(${ORTHOCAL_MRCAL_SCRIPT})PY\";\n")
+  "#pragma once\n// Generated from src/compare/mrcal_baseline.py by CMake.\nconstexpr const char* kMrcalBaselineScript = R\"PY(${ORTHOCAL_MRCAL_SCRIPT})PY\";\n")
 
-orthocal_add_module(classical
-  SOURCES src/classical/response_curve.cc src/classical/comparison.cc src/classical/comparison_text.cc src/classical/photometry_comparison.cc
-    src/classical/view_pose.cc src/classical/view_comparison.cc
-  PUBLIC orthocal::plane orthocal::camera opencv_core
-  PRIVATE orthocal::crosscheck orthocal::io opencv_imgproc opencv_calib3d opencv_photo nlohmann_json::nlohmann_json)
+# orthocal compare: orthocal against Ceres and the classical solvers on held-out tags, views and
+# levels.
+orthocal_add_module(compare
+  SOURCES src/compare/comparison.cc src/compare/comparison_text.cc
+    src/compare/photometry_comparison.cc src/compare/view_pose.cc src/compare/view_comparison.cc
+  PUBLIC orthocal::plane orthocal::camera orthocal::classical opencv_core
+  PRIVATE orthocal::crosscheck orthocal::io opencv_imgproc opencv_calib3d nlohmann_json::nlohmann_json)
 
-target_include_directories(orthocal_classical PRIVATE ${PROJECT_BINARY_DIR}/generated)
+target_include_directories(orthocal_compare PRIVATE ${PROJECT_BINARY_DIR}/generated)
 
 orthocal_add_module(report
   SOURCES src/report/calibration_report.cc src/report/comparison_report.cc src/report/camera_report.cc
     src/report/camera_figures.cc
     src/report/provenance.cc src/report/thumbnail.cc src/report/drawing.cc
-  PUBLIC orthocal::plane orthocal::classical orthocal::camera orthocal::verdict
+  PUBLIC orthocal::plane orthocal::compare orthocal::camera orthocal::verdict
   PRIVATE opencv_imgproc orthocal::io)
 target_compile_definitions(orthocal_report PRIVATE ORTHOCAL_VERSION="${PROJECT_VERSION}")
 
@@ -245,7 +253,7 @@ add_executable(orthocal
   tools/orthocal/compare_command.cc
   tools/orthocal/export_command.cc
   tools/orthocal/init_command.cc)
-target_link_libraries(orthocal PRIVATE orthocal::classical orthocal::paper orthocal::target orthocal::plane orthocal::camera orthocal::verdict orthocal::report orthocal::correct orthocal::interop opencv_imgproc CLI11::CLI11 nlohmann_json::nlohmann_json
+target_link_libraries(orthocal PRIVATE orthocal::compare orthocal::paper orthocal::target orthocal::plane orthocal::camera orthocal::verdict orthocal::report orthocal::correct orthocal::interop opencv_imgproc CLI11::CLI11 nlohmann_json::nlohmann_json
   orthocal_warnings)
 set_target_properties(orthocal PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 # Every command parses CLI11 and nlohmann-json: once, as a precompiled header. The commands are

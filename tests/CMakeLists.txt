@@ -70,9 +70,9 @@ orthocal_add_test(correct camera_undistort LIBS orthocal::correct orthocal::came
 orthocal_add_test(cli calibrate_command LIBS orthocal::io nlohmann_json::nlohmann_json opencv_imgcodecs)
 add_dependencies(cli_calibrate_command_test orthocal)
 
-orthocal_add_test(camera opencv_camera LIBS orthocal::camera orthocal::sim)
+orthocal_add_test(classical opencv_camera LIBS orthocal::classical orthocal::sim)
 orthocal_add_test(model camera_model LIBS orthocal::model)
-orthocal_add_test(camera camera_calibration LIBS orthocal::camera orthocal::sim)
+orthocal_add_test(camera camera_calibration LIBS orthocal::camera orthocal::classical orthocal::sim)
 orthocal_add_test(camera camera_stages LIBS orthocal::camera orthocal::sim)
 # The stages are internal: their headers are in src/camera.
 target_include_directories(camera_camera_stages_test PRIVATE ${PROJECT_SOURCE_DIR}/src/camera
@@ -80,7 +80,7 @@ target_include_directories(camera_camera_stages_test PRIVATE ${PROJECT_SOURCE_DI
 orthocal_add_test(camera real_camera LIBS orthocal::camera)
 orthocal_add_test(camera projection_uncertainty LIBS orthocal::camera orthocal::sim)
 orthocal_add_test(camera frame_photometry LIBS orthocal::camera orthocal::sim orthocal::report opencv_imgcodecs)
-orthocal_add_test(classical comparison LIBS orthocal::classical orthocal::sim)
+orthocal_add_test(compare comparison LIBS orthocal::compare orthocal::sim)
 orthocal_add_test(cli compare_command LIBS orthocal::io nlohmann_json::nlohmann_json)
 orthocal_add_test(cli export_command LIBS orthocal::interop orthocal::sim orthocal::io opencv_calib3d opencv_imgcodecs opencv_imgproc)
 add_dependencies(cli_export_command_test orthocal)

@@ -41,7 +41,7 @@ struct Observation {
 };
 
 // One pose of the board: its corners at every level, and its pose once estimated. (BoardView:
-// camera::View is the view of OpenCV's models, camera/opencv_camera.h.)
+// classical::View is the view of OpenCV's models, classical/opencv_camera.h.)
 struct BoardView {
   std::string id;
   std::vector<std::string> images;

@@ -9,11 +9,16 @@
 #include <set>
 #include <string>
 
-#include "orthocal/camera/opencv_camera.h"
+#include "orthocal/classical/opencv_camera.h"
 #include "orthocal/core/error.h"
 
 namespace orthocal::camera {
 namespace {
+
+using classical::CameraFit;
+using classical::FitCamera;
+using classical::FitCameraOptions;
+using classical::View;
 
 // Corners per view given to OpenCV: enough for the poses and a rough lens, few enough to be
 // quick (the alternation refines everything on all corners).

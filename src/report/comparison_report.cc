@@ -54,11 +54,11 @@ std::string ReadableNote(const std::string& note) {
   return out;
 }
 
-void Table(std::ostringstream& h, const classical::Comparison& c, const std::string& kind,
+void Table(std::ostringstream& h, const compare::Comparison& c, const std::string& kind,
            const std::string& title) {
-  std::vector<const classical::ComparisonRow*> rows;
+  std::vector<const compare::ComparisonRow*> rows;
   double worst = 0, best = INFINITY;
-  for (const classical::ComparisonRow& r : c.rows) {
+  for (const compare::ComparisonRow& r : c.rows) {
     if (r.kind != kind) continue;
     rows.push_back(&r);
     if (r.error.empty() && r.heldout_points > 0) {
@@ -75,7 +75,7 @@ void Table(std::ostringstream& h, const classical::Comparison& c, const std::str
     << (outside ? "<th>outside RMS (" + unit + ")</th>" : std::string()) << "<th>fit ms</th>"
     << "<th style=\"text-align:left\">held-out RMS (bar: 200 px = " << Fixed(worst, digits) << " "
     << unit << ")</th><th style=\"text-align:left\">notes</th></tr>\n";
-  for (const classical::ComparisonRow* r : rows) {
+  for (const compare::ComparisonRow* r : rows) {
     h << "<tr><td>" << Html(r->method) << "</td>";
     if (!r->error.empty()) {
       h << "<td colspan=\"" << (outside ? 7 : 6)
@@ -108,7 +108,7 @@ void Table(std::ostringstream& h, const classical::Comparison& c, const std::str
 
 }  // namespace
 
-std::string WriteComparisonReport(const std::string& dir, const classical::Comparison& c) {
+std::string WriteComparisonReport(const std::string& dir, const compare::Comparison& c) {
   std::ostringstream h;
   h << "<!doctype html>\n<html><head><meta charset=\"utf-8\"><title>orthocal comparison</title>\n"
     << kStyle << "</head><body>\n<h1>orthocal comparison</h1>\n<p>Manifest <code>"

@@ -8,7 +8,7 @@
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
-#include "orthocal/camera/opencv_camera.h"
+#include "orthocal/classical/opencv_camera.h"
 #include "orthocal/core/error.h"
 #include "orthocal/model/calibration_file.h"
 #include "orthocal/sim/scene.h"
@@ -109,6 +109,8 @@ TEST(CameraCalibration, AKannalaBrandtFisheyeIsExactInTheEquidistantCore) {
 // leave to any estimator of the right model.
 TruthError OpenCvTruthError(model::ClassicalModel kind, const detect::ManifestDetection& d,
                             const sim::Scene& scene, const model::CameraModel& calibration) {
+  using classical::CameraFit;
+  using classical::View;
   std::vector<View> views;
   for (const detect::CaptureDetection& capture : d.captures) {
     View v;
@@ -118,14 +120,15 @@ TruthError OpenCvTruthError(model::ClassicalModel kind, const detect::ManifestDe
     }
     views.push_back(v);
   }
-  FitCameraOptions options;
+  classical::FitCameraOptions options;
   options.fix_aspect_ratio = false;
   options.max_iterations = 1000;
-  const CameraFit fit = FitCamera(kind, views, scene.camera.width, scene.camera.height, options);
+  const CameraFit fit =
+      classical::FitCamera(kind, views, scene.camera.width, scene.camera.height, options);
   const model::CoverageIndex coverage = model::CoverageIndex::OfViews(calibration.views);
   return ProjectionErrorAgainstTruth(
       [&](const Eigen::Vector3d& p) -> std::optional<Eigen::Vector2d> {
-        return ProjectWithPose(fit, {0, 0, 0, 0, 0, 0}, {p})[0];
+        return classical::ProjectWithPose(fit, {0, 0, 0, 0, 0, 0}, {p})[0];
       },
       [&](const Eigen::Vector2d& p) { return coverage.Inside(p); }, scene.camera);
 }

@@ -6,7 +6,7 @@
 #include <string>
 
 #include "cli_support.h"
-#include "orthocal/classical/comparison.h"
+#include "orthocal/compare/comparison.h"
 #include "orthocal/core/error.h"
 #include "orthocal/detect/manifest_detection.h"
 #include "orthocal/io/atomic_file.h"
@@ -30,7 +30,7 @@ struct CompareArgs {
 
 int RunCompare(const CompareArgs& a) {
   if (!a.report.empty()) io::CheckOutputFolder(a.report, "--report");
-  classical::CompareOptions options;
+  compare::CompareOptions options;
   options.folds = a.folds;
   options.outlier_sigma = a.outlier_sigma;
   if (!(a.outlier_sigma > 0) || !std::isfinite(a.outlier_sigma)) {
@@ -54,17 +54,16 @@ int RunCompare(const CompareArgs& a) {
       throw InputError("--core is for a set of many views; one pose is fitted on the board plane");
     options.degrees = plane::ParseDegrees(a.degrees, "--degrees");
   }
-  const classical::Comparison c =
-      classical::Compare(manifest, d, options, [&](const std::string& m) {
-        if (tty) std::fprintf(stderr, "orthocal compare: %s\n", m.c_str());
-      });
+  const compare::Comparison c = compare::Compare(manifest, d, options, [&](const std::string& m) {
+    if (tty) std::fprintf(stderr, "orthocal compare: %s\n", m.c_str());
+  });
   std::string index;
   if (!a.report.empty()) index = report::WriteComparisonReport(a.report, c);
   if (a.json) {
-    std::printf("%s", classical::ToJson(c).c_str());
+    std::printf("%s", compare::ToJson(c).c_str());
     return kExitOk;
   }
-  std::printf("%s", classical::ToText(c).c_str());
+  std::printf("%s", compare::ToText(c).c_str());
   if (!index.empty()) std::printf("wrote the report %s\n", index.c_str());
   return kExitOk;
 }

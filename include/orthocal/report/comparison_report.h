@@ -4,12 +4,12 @@
 
 #include <string>
 
-#include "orthocal/classical/comparison.h"
+#include "orthocal/compare/comparison.h"
 
 namespace orthocal::report {
 
 // Writes `dir`/index.html (the folder is created if missing) through a temporary file and a
 // rename, and returns its path.
-std::string WriteComparisonReport(const std::string& dir, const classical::Comparison& comparison);
+std::string WriteComparisonReport(const std::string& dir, const compare::Comparison& comparison);
 
 }  // namespace orthocal::report

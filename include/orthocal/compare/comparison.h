@@ -49,7 +49,7 @@
 #include "orthocal/detect/manifest_detection.h"
 #include "orthocal/plane/calibration.h"
 
-namespace orthocal::classical {
+namespace orthocal::compare {
 
 struct CompareOptions {
   int folds = 5;
@@ -107,4 +107,4 @@ std::string ToJson(const Comparison& comparison);
 // The table for a terminal.
 std::string ToText(const Comparison& comparison);
 
-}  // namespace orthocal::classical
+}  // namespace orthocal::compare

@@ -31,7 +31,7 @@
 
 #include "orthocal/model/classical_model.h"
 
-namespace orthocal::camera {
+namespace orthocal::classical {
 
 // The models OpenCV's calibrateCamera fits (model/classical_model.h), in compare's order:
 // opencv-5, opencv-rational-8, opencv-thinprism-12, opencv-fisheye-4.
@@ -83,4 +83,4 @@ std::vector<Eigen::Vector2d> ProjectWithPose(const CameraFit& fit,
 std::vector<Eigen::Vector2d> Normalise(const CameraFit& fit,
                                        const std::vector<Eigen::Vector2d>& pixel);
 
-}  // namespace orthocal::camera
+}  // namespace orthocal::classical

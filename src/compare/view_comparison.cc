@@ -16,14 +16,14 @@
 
 #include "mrcal_baseline_script.h"
 #include "orthocal/camera/camera_calibration.h"
-#include "orthocal/camera/opencv_camera.h"
-#include "orthocal/classical/view_pose.h"
+#include "orthocal/classical/opencv_camera.h"
+#include "orthocal/compare/view_pose.h"
 #include "orthocal/core/error.h"
 #include "orthocal/detect/corner_observations.h"
 #include "orthocal/io/atomic_file.h"
 #include "scoring.h"
 
-namespace orthocal::classical {
+namespace orthocal::compare {
 namespace {
 
 // One view's corners, and the halves they are split into: by the physical corner's rank among
@@ -139,7 +139,7 @@ std::string MrcalPython() {
   return python;
 }
 
-// mrcal's OPENCV8 and splined stereographic models on one fold (src/classical/mrcal_baseline.py):
+// mrcal's OPENCV8 and splined stereographic models on one fold (src/compare/mrcal_baseline.py):
 // the training views seeded with OpenCV's rational fit, the held-out views scored by the same
 // protocol. Returns its JSON output, or {"error": …}.
 nlohmann::json RunMrcal(const std::string& python, const std::vector<View>& train,
@@ -429,4 +429,4 @@ void CompareViews(const detect::ManifestDetection& detections, const CompareOpti
   }
 }
 
-}  // namespace orthocal::classical
+}  // namespace orthocal::compare

@@ -1,4 +1,4 @@
-#include "orthocal/classical/view_pose.h"
+#include "orthocal/compare/view_pose.h"
 
 #include <cmath>
 
@@ -8,7 +8,7 @@
 
 #include "orthocal/core/error.h"
 
-namespace orthocal::classical {
+namespace orthocal::compare {
 namespace {
 
 // Residuals of all corners (2 per corner); a corner the method cannot project counts 1e3 px.
@@ -95,4 +95,4 @@ std::array<double, 6> FitViewPose(const Projection& project,
   return pose;
 }
 
-}  // namespace orthocal::classical
+}  // namespace orthocal::compare

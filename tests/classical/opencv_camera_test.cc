@@ -1,4 +1,4 @@
-#include "orthocal/camera/opencv_camera.h"
+#include "orthocal/classical/opencv_camera.h"
 
 #include <cmath>
 
@@ -8,7 +8,7 @@
 #include "orthocal/core/error.h"
 #include "orthocal/sim/camera_model.h"
 
-namespace orthocal::camera {
+namespace orthocal::classical {
 namespace {
 
 // Views of a 9 × 6 board (25 mm) through the simulator's own camera model: the truth comes from
@@ -106,4 +106,4 @@ TEST(OpenCvCamera, TooFewCornersIsAnInputError) {
 }
 
 }  // namespace
-}  // namespace orthocal::camera
+}  // namespace orthocal::classical

@@ -7,13 +7,13 @@
 #include <string>
 #include <vector>
 
-#include "orthocal/classical/comparison.h"
+#include "orthocal/compare/comparison.h"
 #include "orthocal/detect/capture_manifest.h"
 #include "orthocal/detect/corner_observations.h"
 #include "orthocal/detect/manifest_detection.h"
 #include "orthocal/plane/calibration.h"
 
-namespace orthocal::classical {
+namespace orthocal::compare {
 
 // The number of terms of a fitted component's polynomial.
 inline int Terms(const plane::FittedComponent& c) {
@@ -27,4 +27,4 @@ void ComparePhotometry(const detect::CaptureManifest& manifest,
                        const std::vector<detect::CornerObservation>& obs, Comparison* out,
                        const std::function<void(const std::string&)>& say);
 
-}  // namespace orthocal::classical
+}  // namespace orthocal::compare

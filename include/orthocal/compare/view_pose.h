@@ -11,7 +11,7 @@
 
 #include <Eigen/Core>
 
-namespace orthocal::classical {
+namespace orthocal::compare {
 
 // A method's projection of a camera-frame point; nullopt where it has none.
 using Projection = std::function<std::optional<Eigen::Vector2d>(const Eigen::Vector3d&)>;
@@ -27,4 +27,4 @@ std::array<double, 6> FitViewPose(const Projection& project,
 // p_camera = R(pose) b + t.
 Eigen::Vector3d ApplyPose(const std::array<double, 6>& pose, const Eigen::Vector3d& board);
 
-}  // namespace orthocal::classical
+}  // namespace orthocal::compare

@@ -1,4 +1,4 @@
-#include "orthocal/classical/comparison.h"
+#include "orthocal/compare/comparison.h"
 
 #include <cmath>
 #include <cstdio>
@@ -10,12 +10,12 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "orthocal/camera/opencv_camera.h"
+#include "orthocal/classical/opencv_camera.h"
 #include "orthocal/core/error.h"
 #include "orthocal/sim/scene.h"
 #include "support/truth_detections.h"
 
-namespace orthocal::classical {
+namespace orthocal::compare {
 namespace {
 
 namespace fs = std::filesystem;
@@ -188,10 +188,10 @@ TEST(Comparison, ReproducesOpenCvsCalibrationOfItsLeftImages) {
     const detect::ManifestDetection d = detect::DetectManifest(m);
     // OpenCV's sample calibration (flags = CALIB_FIX_ASPECT_RATIO, its default criteria) on these
     // corners reproduces left_intrinsics.yml.
-    std::vector<camera::View> views;
+    std::vector<classical::View> views;
     int observations = 0;
     for (const detect::CaptureDetection& cap : d.captures) {
-      camera::View v;
+      classical::View v;
       for (const detect::DetectedCorner& k : cap.detection.corners) {
         v.board.emplace_back(k.board_x, k.board_y);
         v.pixel.emplace_back(k.pixel_x, k.pixel_y);
@@ -199,8 +199,8 @@ TEST(Comparison, ReproducesOpenCvsCalibrationOfItsLeftImages) {
       observations += static_cast<int>(v.board.size());
       if (v.board.size() >= 6) views.push_back(v);
     }
-    const camera::CameraFit fit =
-        camera::FitCamera(model::ClassicalModel::kBrown5, views, 640, 480);
+    const classical::CameraFit fit =
+        classical::FitCamera(model::ClassicalModel::kBrown5, views, 640, 480);
     std::printf("%s corners: %d observations; fx %.3f fy %.3f cx %.3f cy %.3f, RMS %.4f px\n",
                 detector.c_str(), observations, fit.fx, fit.fy, fit.cx, fit.cy, fit.rms);
     const std::array<double, 4> k = {fit.fx, fit.fy, fit.cx, fit.cy};
@@ -240,4 +240,4 @@ TEST(Comparison, ReproducesOpenCvsCalibrationOfItsLeftImages) {
 }
 
 }  // namespace
-}  // namespace orthocal::classical
+}  // namespace orthocal::compare

@@ -6,14 +6,14 @@
 #include <functional>
 #include <string>
 
-#include "orthocal/classical/comparison.h"
+#include "orthocal/compare/comparison.h"
 #include "orthocal/detect/manifest_detection.h"
 
-namespace orthocal::classical {
+namespace orthocal::compare {
 
 // Adds the geometry rows of orthocal, ceres-joint and OpenCV's four models to `out`. Throws
 // InputError for folds outside [2, views].
 void CompareViews(const detect::ManifestDetection& detections, const CompareOptions& options,
                   Comparison* out, const std::function<void(const std::string&)>& say);
 
-}  // namespace orthocal::classical
+}  // namespace orthocal::compare

@@ -13,7 +13,7 @@
 #include "orthocal/io/image_io.h"
 #include "scoring.h"
 
-namespace orthocal::classical {
+namespace orthocal::compare {
 namespace {
 
 using Obs = detect::CornerObservation;
@@ -255,4 +255,4 @@ void ComparePhotometry(const detect::CaptureManifest& manifest,
   }
 }
 
-}  // namespace orthocal::classical
+}  // namespace orthocal::compare

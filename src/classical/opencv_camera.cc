@@ -1,4 +1,4 @@
-#include "orthocal/camera/opencv_camera.h"
+#include "orthocal/classical/opencv_camera.h"
 
 #include <cfloat>
 #include <cmath>
@@ -8,7 +8,7 @@
 
 #include "orthocal/core/error.h"
 
-namespace orthocal::camera {
+namespace orthocal::classical {
 namespace {
 
 std::vector<cv::Point3d> Board3d(const std::vector<Eigen::Vector2d>& board) {
@@ -263,4 +263,4 @@ std::vector<Eigen::Vector2d> Normalise(const CameraFit& fit,
   return out;
 }
 
-}  // namespace orthocal::camera
+}  // namespace orthocal::classical

@@ -1,4 +1,4 @@
-#include "orthocal/classical/comparison.h"
+#include "orthocal/compare/comparison.h"
 
 #include <algorithm>
 #include <chrono>
@@ -11,7 +11,7 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "orthocal/camera/opencv_camera.h"
+#include "orthocal/classical/opencv_camera.h"
 #include "orthocal/classical/response_curve.h"
 #include "orthocal/core/error.h"
 #include "orthocal/core/robust_statistics.h"
@@ -22,7 +22,7 @@
 #include "scoring.h"
 #include "view_comparison.h"
 
-namespace orthocal::classical {
+namespace orthocal::compare {
 namespace {
 
 // One corner observation.
@@ -409,4 +409,4 @@ Comparison Compare(const detect::CaptureManifest& manifest,
   return out;
 }
 
-}  // namespace orthocal::classical
+}  // namespace orthocal::compare

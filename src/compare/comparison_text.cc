@@ -4,10 +4,10 @@
 
 #include <nlohmann/json.hpp>
 
-#include "orthocal/classical/comparison.h"
+#include "orthocal/compare/comparison.h"
 #include "orthocal/core/fixed_text.h"
 
-namespace orthocal::classical {
+namespace orthocal::compare {
 namespace {
 
 std::string Pad(const std::string& s, size_t width) {
@@ -138,4 +138,4 @@ std::string ToText(const Comparison& c) {
   return s;
 }
 
-}  // namespace orthocal::classical
+}  // namespace orthocal::compare

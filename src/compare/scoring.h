@@ -7,20 +7,25 @@
 #include <cstdio>
 #include <string>
 
-#include "orthocal/camera/opencv_camera.h"
-#include "orthocal/classical/comparison.h"
+#include "orthocal/classical/opencv_camera.h"
+#include "orthocal/classical/response_curve.h"
+#include "orthocal/compare/comparison.h"
 #include "orthocal/core/fixed_text.h"
 
-namespace orthocal::classical {
+namespace orthocal::compare {
 
-using camera::AllCameraModels;
-using camera::CameraFit;
-using camera::FitCamera;
-using camera::FitCameraOptions;
-using camera::Normalise;
-using camera::Project;
-using camera::ProjectWithPose;
-using camera::View;
+using classical::AllCameraModels;
+using classical::CameraFit;
+using classical::FitCamera;
+using classical::FitCameraOptions;
+using classical::FitResponse;
+using classical::Normalise;
+using classical::Project;
+using classical::ProjectWithPose;
+using classical::ResponseCurve;
+using classical::ResponseMethod;
+using classical::ResponseName;
+using classical::View;
 using model::ClassicalModel;
 
 using Clock = std::chrono::steady_clock;
@@ -60,4 +65,4 @@ struct Accumulator {
   }
 };
 
-}  // namespace orthocal::classical
+}  // namespace orthocal::compare
