@@ -57,6 +57,16 @@ if(ORTHOCAL_SANITIZE)
   add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
 endif()
 
+# The headers nearly every translation unit parses, Eigen's above all (about 1.9 s of a
+# translation unit's compile): precompiled once here and reused by every module (REUSE_FROM; the
+# compile flags are the same everywhere). A build mechanism only: the sources still include what
+# they use.
+add_library(orthocal_pch OBJECT src/core/precompiled.cc)
+set_target_properties(orthocal_pch PROPERTIES POSITION_INDEPENDENT_CODE ON)
+target_link_libraries(orthocal_pch PRIVATE Eigen3::Eigen opencv_core orthocal_warnings)
+target_precompile_headers(orthocal_pch PRIVATE <Eigen/Dense> <opencv2/core.hpp> <functional>
+  <map> <optional> <string> <vector>)
+
 # orthocal_add_module(NAME SOURCES ... [PUBLIC ...] [PRIVATE ...])
 # One library per module: orthocal_<name>, aliased orthocal::<name>, headers in include/orthocal/<name>/.
 function(orthocal_add_module name)
@@ -71,6 +81,10 @@ function(orthocal_add_module name)
   target_include_directories(orthocal_${name} PRIVATE ${PROJECT_SOURCE_DIR}/src)
   target_link_libraries(orthocal_${name} PUBLIC ${ARG_PUBLIC} PRIVATE ${ARG_PRIVATE}
     $<BUILD_INTERFACE:orthocal_warnings>)
+  target_precompile_headers(orthocal_${name} REUSE_FROM orthocal_pch)
+  # Where the precompiled header cannot be used (a warning, an error with -Werror), its headers
+  # are parsed: every module can find them.
+  target_include_directories(orthocal_${name} SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
   install(TARGETS orthocal_${name} EXPORT orthocalTargets
     ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
     LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
