@@ -183,7 +183,7 @@ orthocal_add_module(classical
   PRIVATE orthocal::core opencv_calib3d opencv_photo)
 
 # Camera calibration from many views: the camera model estimated with the orthonormal estimator,
-# the poses by Ceres, started from OpenCV.
+# the poses by Ceres, from orthocal's own radial start (or OpenCV's).
 orthocal_add_module(camera
   SOURCES
     src/camera/camera_calibration.cc
@@ -191,6 +191,7 @@ orthocal_add_module(camera
     src/camera/lens_residuals.cc
     src/camera/camera_start.cc
     src/camera/opencv_initialisation.cc
+    src/camera/radial_start.cc
     src/camera/alternation.cc
     src/camera/shape_search.cc
     src/camera/lens_outliers.cc

@@ -77,6 +77,9 @@ orthocal_add_test(camera camera_stages LIBS orthocal::camera orthocal::sim)
 # The stages are internal: their headers are in src/camera.
 target_include_directories(camera_camera_stages_test PRIVATE ${PROJECT_SOURCE_DIR}/src/camera
   ${PROJECT_SOURCE_DIR}/src)
+orthocal_add_test(camera every_lens LIBS orthocal::camera orthocal::sim)
+target_include_directories(camera_every_lens_test PRIVATE ${PROJECT_SOURCE_DIR}/src/camera
+  ${PROJECT_SOURCE_DIR}/src)
 orthocal_add_test(camera real_camera LIBS orthocal::camera)
 orthocal_add_test(camera projection_uncertainty LIBS orthocal::camera orthocal::sim)
 orthocal_add_test(camera frame_photometry LIBS orthocal::camera orthocal::sim orthocal::report opencv_imgcodecs)

@@ -8,6 +8,7 @@
 #include <Eigen/Cholesky>
 
 #include "orthocal/core/error.h"
+#include "orthocal/core/fixed_text.h"
 
 namespace orthocal::camera {
 
@@ -148,7 +149,9 @@ bool CoupledStep(std::vector<BoardView>* views, LensFit* f, Gauge* gauge, double
 }
 
 LensFit Converge(std::vector<BoardView>* views, const LensShape& shape, Gauge* gauge,
-                 const CameraCalibrationOptions& options, std::vector<double>* history) {
+                 const CameraCalibrationOptions& options, std::vector<double>* history,
+                 bool* capped) {
+  if (capped) *capped = true;
   LensFit fit = FitLens(*views, shape, *gauge, options.q, false);
   history->clear();
   history->push_back(fit.rms);
@@ -165,14 +168,27 @@ LensFit Converge(std::vector<BoardView>* views, const LensShape& shape, Gauge* g
     const bool settled =
         residuals_before.rows() == fit.fit.residuals.rows() &&
         (residuals_before - fit.fit.residuals).cwiseAbs().maxCoeff() < 100 * options.tolerance_px;
-    if (std::abs(before - fit.rms) < options.tolerance_px && settled) break;
+    if (std::abs(before - fit.rms) < options.tolerance_px && settled) {
+      if (capped) *capped = false;
+      break;
+    }
   }
   return fit;
 }
 
 void Converge(LensEstimate* e, const CameraCalibrationOptions& options, const Progress& say) {
   say("alternating: " + ShapeLabel(e->shape));
-  e->fit = Converge(&e->views, e->shape, &e->gauge, options, &e->history);
+  bool capped = false;
+  e->fit = Converge(&e->views, e->shape, &e->gauge, options, &e->history, &capped);
+  if (capped) {
+    const size_t n = e->history.size();
+    const double change = n >= 2 ? std::abs(e->history[n - 1] - e->history[n - 2]) : 0.0;
+    e->notes.push_back("the alternation at " + ShapeLabel(e->shape) + " stopped at its cap of " +
+                       std::to_string(options.max_iterations) + " turns, the RMS still moving by " +
+                       Fixed(change, 6) +
+                       " px a turn: the poses are poorly determined (add views at other tilts) "
+                       "or the start was far off");
+  }
 }
 
 }  // namespace orthocal::camera

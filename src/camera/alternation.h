@@ -47,10 +47,12 @@ CoupledSystem BuildCoupledSystem(const std::vector<BoardView>& views, const Lens
 bool CoupledStep(std::vector<BoardView>* views, LensFit* f, Gauge* gauge, double q);
 
 // Alternation at a fixed shape until the RMS changes by less than options.tolerance_px and no
-// corner's fitted pixel moves by more than 100 times it (at most options.max_iterations). The
-// views' poses are the start and receive the result; *history gets the RMS after each turn.
+// corner's fitted pixel moves by more than 100 times it (at most options.max_iterations; *capped,
+// when given, says whether that cap stopped it). The views' poses are the start and receive the
+// result; *history gets the RMS after each turn.
 LensFit Converge(std::vector<BoardView>* views, const LensShape& shape, Gauge* gauge,
-                 const CameraCalibrationOptions& options, std::vector<double>* history);
+                 const CameraCalibrationOptions& options, std::vector<double>* history,
+                 bool* capped = nullptr);
 
 // The estimate in progress, which the stages after the start take and hand on: the views (their
 // poses and used corners), the gauge, P's shape and its fit at the poses, the RMS after each turn
@@ -67,7 +69,8 @@ struct LensEstimate {
 
 using Progress = std::function<void(const std::string&)>;
 
-// Converge above on the estimate's views, gauge and shape, into its fit and history.
+// Converge above on the estimate's views, gauge and shape, into its fit and history; a note
+// when the cap stopped it.
 void Converge(LensEstimate* e, const CameraCalibrationOptions& options, const Progress& say);
 
 }  // namespace orthocal::camera

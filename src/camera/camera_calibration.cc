@@ -241,10 +241,12 @@ void SummariseFit(const LensEstimate& e, double view_cv, double dof, model::Came
 }  // namespace
 
 Initialisation ParseInitialisation(const std::string& text, const std::string& field) {
-  if (text == "auto") return Initialisation::kAuto;
+  if (text == "auto" || text == "radial") return Initialisation::kAuto;
+  if (text == "opencv") return Initialisation::kOpenCv;
   if (text == "rational") return Initialisation::kRational;
   if (text == "fisheye") return Initialisation::kFisheye;
-  throw InputError(field + " '" + text + "': give auto, rational or fisheye");
+  throw InputError(field + " '" + text +
+                   "': give auto (orthocal's own start), opencv, rational or fisheye");
 }
 
 std::vector<std::string> CameraViews(const detect::ManifestDetection& detections) {
@@ -323,7 +325,7 @@ CameraCalibration CalibrateCamera(const detect::ManifestDetection& detections,
   }
   SummariseFit(e, view_cv, dof, &m);
   SummariseFrame(&m);
-  if (out.uncertainty) SummariseUncertainty(*out.uncertainty, &m, &out.uncertainty_grid);
+  if (out.uncertainty) SummariseUncertainty(&*out.uncertainty, &m, &out.uncertainty_grid);
   out.fit_ms = MsSince(t_start);
 
   // 7. The cross-check: every pose and coefficient at once, from the start.

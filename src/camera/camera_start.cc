@@ -7,9 +7,64 @@
 
 #include "opencv_initialisation.h"
 #include "orthocal/core/error.h"
+#include "radial_start.h"
 #include "shape_search.h"
 
 namespace orthocal::camera {
+namespace {
+
+double ElapsedMs(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// The views' poses set from the start's; its core, degrees and level degree.
+CameraStart FinishStart(std::vector<BoardView>* views, const std::vector<double>& levels,
+                        const CameraCalibrationOptions& options, CameraStart out) {
+  using model::CoreProjection;
+  for (size_t v = 0; v < views->size(); ++v) (*views)[v].pose = out.poses[v];
+  LensShape& shape = out.shape;
+  if (!options.core && shape.core == CoreProjection::kPinhole &&
+      WidestRay(*views) >= kPinholeStartAngle) {
+    shape.core = CoreProjection::kEquidistant;
+  }
+  if (options.core) shape.core = *options.core;
+  out.max_level_degree = std::min<int>(2, static_cast<int>(levels.size()) - 1);
+  if (options.level_degree && *options.level_degree > out.max_level_degree) {
+    throw InputError("level degree " + std::to_string(*options.level_degree) + " needs " +
+                     std::to_string(*options.level_degree + 1) + " levels, the views have " +
+                     std::to_string(levels.size()));
+  }
+  shape.degree = options.degree.value_or(shape.core == CoreProjection::kPinhole ? 5 : 7);
+  shape.radial = std::max(shape.degree, options.radial_degree.value_or(shape.degree));
+  shape.level_degree = std::min(options.level_degree.value_or(0), out.max_level_degree);
+  if (options.degree && LensTerms(shape) * 4 > UsedPoints(*views)) {
+    throw InputError(
+        "degree " + ShapeDegrees(shape) + " has " + std::to_string(LensTerms(shape)) +
+        " terms per component; the " + std::to_string(UsedPoints(*views)) +
+        " corner observations support at most a quarter as many; lower it or add views");
+  }
+  return out;
+}
+
+// orthocal's own start (radial_start.h) into *out; false, with the reason, when it fails.
+bool StartRadially(const std::vector<ViewCorners>& corners, const std::vector<int>& usable,
+                   int width, int height, CameraStart* out, std::string* failure) {
+  try {
+    const RadialStart s = StartFromRadialModel(corners, width, height);
+    for (size_t i = 0; i < usable.size(); ++i)
+      out->poses[static_cast<size_t>(usable[i])] = s.poses[i];
+    out->gauge.principal_point = s.centre;
+    out->initialisation = "orthocal-radial";
+    out->initial_rms = s.rms;
+    out->note = s.note;
+    return true;
+  } catch (const Error& e) {
+    *failure = e.what();
+    return false;
+  }
+}
+
+}  // namespace
 
 std::vector<int> ScreenViews(std::vector<BoardView>* views, const std::string& manifest,
                              std::vector<std::string>* notes) {
@@ -59,43 +114,31 @@ CameraStart StartCamera(std::vector<BoardView>* views, const std::vector<int>& u
     out.gauge.principal_point = options.start_principal_point.value_or(
         Eigen::Vector2d(0.5 * (width - 1), 0.5 * (height - 1)));
     out.initialisation = "given";
-  } else {
-    say("initialising from OpenCV on " + std::to_string(usable.size()) + " views");
-    std::vector<ViewCorners> corners;
-    for (int v : usable) corners.push_back((*views)[static_cast<size_t>(v)].Used());
-    const OpenCvStart s = StartFromOpenCv(corners, width, height, options.initialisation);
-    for (size_t i = 0; i < usable.size(); ++i)
-      out.poses[static_cast<size_t>(usable[i])] = s.poses[i];
-    out.gauge.principal_point = s.principal_point;
-    out.initialisation = s.model;
-    out.initial_rms = s.rms;
-    out.note = s.note;
-    if (s.model == "opencv-fisheye-4") out.shape.core = CoreProjection::kEquidistant;
+    return FinishStart(views, levels, options, out);
   }
-  out.ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-  for (size_t v = 0; v < views->size(); ++v) (*views)[v].pose = out.poses[v];
-  LensShape& shape = out.shape;
-  if (!options.core && shape.core == CoreProjection::kPinhole &&
-      WidestRay(*views) >= kPinholeStartAngle) {
-    shape.core = CoreProjection::kEquidistant;
+  std::vector<ViewCorners> corners;
+  for (int v : usable) corners.push_back((*views)[static_cast<size_t>(v)].Used());
+  std::string radial_failure;
+  if (options.initialisation == Initialisation::kAuto) {
+    say("starting from orthocal's radial model on " + std::to_string(usable.size()) + " views");
+    if (StartRadially(corners, usable, width, height, &out, &radial_failure)) {
+      out.ms = ElapsedMs(t0);
+      return FinishStart(views, levels, options, out);
+    }
+    say("orthocal's radial start failed (" + radial_failure + "); trying OpenCV's");
   }
-  if (options.core) shape.core = *options.core;
-  out.max_level_degree = std::min<int>(2, static_cast<int>(levels.size()) - 1);
-  if (options.level_degree && *options.level_degree > out.max_level_degree) {
-    throw InputError("level degree " + std::to_string(*options.level_degree) + " needs " +
-                     std::to_string(*options.level_degree + 1) + " levels, the views have " +
-                     std::to_string(levels.size()));
-  }
-  shape.degree = options.degree.value_or(shape.core == CoreProjection::kPinhole ? 5 : 7);
-  shape.radial = std::max(shape.degree, options.radial_degree.value_or(shape.degree));
-  shape.level_degree = std::min(options.level_degree.value_or(0), out.max_level_degree);
-  if (options.degree && LensTerms(shape) * 4 > UsedPoints(*views)) {
-    throw InputError(
-        "degree " + ShapeDegrees(shape) + " has " + std::to_string(LensTerms(shape)) +
-        " terms per component; the " + std::to_string(UsedPoints(*views)) +
-        " corner observations support at most a quarter as many; lower it or add views");
-  }
-  return out;
+  say("initialising from OpenCV on " + std::to_string(usable.size()) + " views");
+  const OpenCvStart s = StartFromOpenCv(corners, width, height, options.initialisation);
+  for (size_t i = 0; i < usable.size(); ++i) out.poses[static_cast<size_t>(usable[i])] = s.poses[i];
+  out.gauge.principal_point = s.principal_point;
+  out.initialisation = s.model;
+  out.initial_rms = s.rms;
+  out.note = s.note;
+  if (!radial_failure.empty())
+    out.note = "orthocal's radial start failed (" + radial_failure + "); " + out.note;
+  if (s.model == "opencv-fisheye-4") out.shape.core = CoreProjection::kEquidistant;
+  out.ms = ElapsedMs(t0);
+  return FinishStart(views, levels, options, out);
 }
 
 }  // namespace orthocal::camera

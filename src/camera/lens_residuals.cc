@@ -1,7 +1,11 @@
 #include "lens_residuals.h"
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <memory>
+#include <set>
+#include <vector>
 
 #include <Eigen/QR>
 #include <ceres/ceres.h>
@@ -11,6 +15,21 @@
 #include "orthocal/core/monomials.h"
 
 namespace orthocal::camera {
+
+std::vector<int> ThinnedRows(const ViewCorners& view, int most) {
+  std::vector<int> rows;
+  std::set<std::array<double, 3>> seen;
+  for (int i = 0; i < view.size(); ++i) {
+    const Eigen::Vector3d& b = view.board[static_cast<size_t>(i)];
+    if (seen.insert({b.x(), b.y(), b.z()}).second) rows.push_back(i);
+  }
+  const double step = std::max(1.0, static_cast<double>(rows.size()) / most);
+  std::vector<int> out;
+  for (double k = 0; k < static_cast<double>(rows.size()); k += step)
+    out.push_back(rows[static_cast<size_t>(k)]);
+  return out;
+}
+
 namespace {
 
 using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;

@@ -22,6 +22,10 @@ struct ViewCorners {
   int size() const { return static_cast<int>(pixel.size()); }
 };
 
+// The rows of a view's distinct board points (the first observation of each), evenly thinned
+// to at most `most`: what the starts work on.
+std::vector<int> ThinnedRows(const ViewCorners& view, int most);
+
 // P as raw coefficients: pixel_x = Σ ax_i e_i(t), pixel_y = Σ ay_i e_i(t), t = scaling(u1, u2,
 // level).
 struct Lens {

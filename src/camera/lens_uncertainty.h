@@ -17,9 +17,11 @@ std::optional<ProjectionUncertainty> UncertaintyOf(const std::vector<BoardView>&
                                                    const LensFit& fit, const Gauge& gauge, double q,
                                                    double sigma);
 
-// The uncertainty over the frame (a grid 16 px apart, for the report) into *grid, and its
-// summary figures (centre, frame corners, median and max over the covered frame) into m->summary.
-void SummariseUncertainty(const ProjectionUncertainty& u, model::CameraModel* m,
-                          UncertaintyGrid* grid);
+// The camera frame's best rotation over the covered frame into u->rotation (a grid 8 px apart,
+// the same as tests/support/camera_truth.h aligns a model with the truth); then the uncertainty
+// over the frame (a grid 16 px apart, for the report) into *grid, and its summary figures
+// (centre, frame corners, median and max over the covered frame, the frame's orientation) into
+// m->summary.
+void SummariseUncertainty(ProjectionUncertainty* u, model::CameraModel* m, UncertaintyGrid* grid);
 
 }  // namespace orthocal::camera

@@ -6,7 +6,6 @@
 #include <cmath>
 #include <limits>
 #include <optional>
-#include <set>
 #include <string>
 
 #include "orthocal/classical/opencv_camera.h"
@@ -32,16 +31,8 @@ constexpr double kWideAngle = 60.0 * M_PI / 180.0;
 std::vector<View> Thin(const std::vector<ViewCorners>& views) {
   std::vector<View> out;
   for (const ViewCorners& v : views) {
-    std::vector<int> rows;
-    std::set<std::array<double, 3>> seen;
-    for (int i = 0; i < v.size(); ++i) {
-      const Eigen::Vector3d& b = v.board[static_cast<size_t>(i)];
-      if (seen.insert({b.x(), b.y(), b.z()}).second) rows.push_back(i);
-    }
-    const double step = std::max(1.0, static_cast<double>(rows.size()) / kCornersPerView);
     View thin;
-    for (double k = 0; k < static_cast<double>(rows.size()); k += step) {
-      const int i = rows[static_cast<size_t>(k)];
+    for (const int i : ThinnedRows(v, kCornersPerView)) {
       thin.board.push_back(v.board[static_cast<size_t>(i)].head<2>());
       thin.pixel.push_back(v.pixel[static_cast<size_t>(i)]);
     }
@@ -128,7 +119,7 @@ OpenCvStart StartFromOpenCv(const std::vector<ViewCorners>& views, int width, in
   if (choice != Initialisation::kFisheye) rational = attempt(false, &rational_error);
   bool try_fisheye = choice == Initialisation::kFisheye;
   std::string why;
-  if (choice == Initialisation::kAuto) {
+  if (choice == Initialisation::kOpenCv || choice == Initialisation::kAuto) {
     if (!rational) {
       try_fisheye = true, why = "the rational model failed";
     } else if (rational->rms > kPoorRms) {

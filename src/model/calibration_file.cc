@@ -254,6 +254,7 @@ void ReadCameraSummary(const Json& s, CameraSummary& o) {
     read("corners", &o.uncertainty_corners);
     read("covered_median", &o.uncertainty_covered_median);
     read("covered_max", &o.uncertainty_covered_max);
+    read("rotation_deg", &o.uncertainty_rotation_deg);
   }
 }
 

@@ -200,7 +200,8 @@ std::string ToJson(const CameraModel& m) {
                    {"center", Optional(s.uncertainty_center)},
                    {"corners", Optional(s.uncertainty_corners)},
                    {"covered_median", Optional(s.uncertainty_covered_median)},
-                   {"covered_max", Optional(s.uncertainty_covered_max)}};
+                   {"covered_max", Optional(s.uncertainty_covered_max)},
+                   {"rotation_deg", Optional(s.uncertainty_rotation_deg)}};
   }
   Json j = {
       {"format", kCalibrationFormat},

@@ -9,9 +9,6 @@
 namespace orthocal::sim {
 namespace {
 
-// Fisheye rays up to just short of 90° from the axis.
-constexpr double kMaxTheta = M_PI / 2 - 1e-6;
-
 // Brown–Conrady on normalised coordinates.
 Eigen::Vector2d Distort(const CameraModel& c, const Eigen::Vector2d& n) {
   const double x = n.x(), y = n.y(), r2 = x * x + y * y;
@@ -42,15 +39,32 @@ double KannalaBrandtDerivative(const CameraModel& c, double theta) {
   return 1 + t2 * (3 * c.k1 + t2 * (5 * c.k2 + t2 * (7 * c.k3 + t2 * 9 * c.k4)));
 }
 
+// A fisheye's image radius over f at angle θ from the axis: θ_d(θ) for Kannala–Brandt,
+// 2 tan(θ/2) (1 + k1 θ² + k2 θ⁴ + k3 θ⁶ + k4 θ⁸) for the stereographic lens; and its derivative.
+double FisheyeRadius(const CameraModel& c, double theta) {
+  if (c.distortion == CameraModel::Distortion::kKannalaBrandt) return KannalaBrandtTheta(c, theta);
+  return 2 * std::tan(theta / 2) * KannalaBrandtTheta(c, theta) / theta;
+}
+
+double FisheyeDerivative(const CameraModel& c, double theta) {
+  if (c.distortion == CameraModel::Distortion::kKannalaBrandt)
+    return KannalaBrandtDerivative(c, theta);
+  const double t2 = theta * theta, s = std::tan(theta / 2);
+  const double poly = 1 + t2 * (c.k1 + t2 * (c.k2 + t2 * (c.k3 + t2 * c.k4)));
+  const double dpoly = theta * (2 * c.k1 + t2 * (4 * c.k2 + t2 * (6 * c.k3 + t2 * 8 * c.k4)));
+  return (1 + s * s) * poly + 2 * s * dpoly;
+}
+
 }  // namespace
 
 std::optional<Eigen::Vector2d> CameraModel::Project(const Eigen::Vector3d& p) const {
-  if (distortion == Distortion::kKannalaBrandt) {
+  if (fisheye()) {
     const double r = std::hypot(p.x(), p.y());
     const double theta = std::atan2(r, p.z());
-    if (theta >= kMaxTheta) return std::nullopt;
-    const double td = KannalaBrandtTheta(*this, theta);
-    const double scale = r > 0 ? td / r : 1.0 / p.z();
+    if (theta >= max_angle) return std::nullopt;
+    if (r == 0) return Eigen::Vector2d(cx, cy);
+    const double td = FisheyeRadius(*this, theta);
+    const double scale = td / r;
     return Eigen::Vector2d(fx * p.x() * scale + cx, fy * p.y() * scale + cy);
   }
   if (p.z() <= 0) return std::nullopt;
@@ -62,20 +76,19 @@ std::optional<Eigen::Vector2d> CameraModel::Project(const Eigen::Vector3d& p) co
 std::optional<Eigen::Vector3d> CameraModel::Unproject(const Eigen::Vector2d& pixel) const {
   const Eigen::Vector2d d((pixel.x() - cx) / fx, (pixel.y() - cy) / fy);
   if (distortion == Distortion::kNone) return Eigen::Vector3d(d.x(), d.y(), 1.0);
-  if (distortion == Distortion::kKannalaBrandt) {
+  if (fisheye()) {
     const double td = d.norm();
     if (td == 0) return Eigen::Vector3d(0, 0, 1);
-    double theta = td;
+    double theta = distortion == Distortion::kKannalaBrandt ? td : 2 * std::atan(td / 2);
     for (int i = 0; i < 50; ++i) {
-      const double f = KannalaBrandtTheta(*this, theta) - td,
-                   df = KannalaBrandtDerivative(*this, theta);
+      const double f = FisheyeRadius(*this, theta) - td, df = FisheyeDerivative(*this, theta);
       if (df <= 0) return std::nullopt;  // past the fold of the model
       const double step = f / df;
       theta -= step;
-      if (theta < 0 || theta >= kMaxTheta) return std::nullopt;
+      if (theta < 0 || theta >= max_angle) return std::nullopt;
       if (std::abs(step) < 1e-15) break;
     }
-    if (std::abs(KannalaBrandtTheta(*this, theta) - td) > 1e-12) return std::nullopt;
+    if (std::abs(FisheyeRadius(*this, theta) - td) > 1e-12) return std::nullopt;
     const double s = std::sin(theta) / td;
     return Eigen::Vector3d(d.x() * s, d.y() * s, std::cos(theta));
   }
@@ -107,6 +120,9 @@ void CameraModel::Validate(const std::string& source) const {
   }
   for (double v : {cx, cy, k1, k2, k3, k4, p1, p2}) {
     if (!std::isfinite(v)) throw InputError(source + ": camera parameters must be finite numbers");
+  }
+  if (!(max_angle > 0 && max_angle <= 120 * M_PI / 180)) {
+    throw InputError(source + ": camera max_angle_deg must be in (0, 120]");
   }
 }
 

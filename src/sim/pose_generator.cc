@@ -1,6 +1,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include <Eigen/Geometry>
+
 #include "orthocal/core/error.h"
 #include "orthocal/sim/gaussian_noise.h"
 #include "orthocal/sim/ground_truth.h"
@@ -8,6 +10,24 @@
 #include "orthocal/target/board_geometry.h"
 
 namespace orthocal::sim {
+namespace {
+
+// The tilt (about x, then y, then z, degrees) from a frontal view that makes the board face the
+// camera along `ray` and then tilts it by `tilt` from there.
+Eigen::Vector3d TiltFacing(const Eigen::Vector3d& ray, const Eigen::Vector3d& tilt_deg) {
+  const double deg = M_PI / 180.0;
+  const Eigen::Matrix3d tilt = (Eigen::AngleAxisd(tilt_deg.z() * deg, Eigen::Vector3d::UnitZ()) *
+                                Eigen::AngleAxisd(tilt_deg.y() * deg, Eigen::Vector3d::UnitY()) *
+                                Eigen::AngleAxisd(tilt_deg.x() * deg, Eigen::Vector3d::UnitX()))
+                                   .toRotationMatrix();
+  const Eigen::Matrix3d m =
+      Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), ray).toRotationMatrix() * tilt;
+  // m = Rz(c) Ry(b) Rx(a).
+  const double b = std::asin(std::clamp(-m(2, 0), -1.0, 1.0));
+  return Eigen::Vector3d(std::atan2(m(2, 1), m(2, 2)), b, std::atan2(m(1, 0), m(0, 0))) / deg;
+}
+
+}  // namespace
 
 std::vector<ScenePose> GeneratePoses(const Scene& scene, const std::string& where) {
   const PoseGenerator& g = scene.generator;
@@ -46,6 +66,7 @@ std::vector<ScenePose> GeneratePoses(const Scene& scene, const std::string& wher
       p.distance = centre.z();
       p.offset = centre.head<2>();
       p.rotation_deg = Eigen::Vector3d(tilt * std::cos(phi), tilt * std::sin(phi), roll);
+      if (g.face_line_of_sight) p.rotation_deg = TiltFacing(ray->normalized(), p.rotation_deg);
       Scene view = scene;
       view.views.clear();
       view.generator = PoseGenerator();

@@ -26,9 +26,9 @@ void Require(bool ok, const std::string& message) {
 
 // The scene's "camera": the simulated lens and sensor.
 CameraModel ParseCamera(const Fields& top) {
-  const Fields cam(
-      top.Raw("camera"), top.Name("camera"),
-      {"width", "height", "fx", "fy", "cx", "cy", "model", "k1", "k2", "k3", "k4", "p1", "p2"});
+  const Fields cam(top.Raw("camera"), top.Name("camera"),
+                   {"width", "height", "fx", "fy", "cx", "cy", "model", "k1", "k2", "k3", "k4",
+                    "p1", "p2", "max_angle_deg"});
   CameraModel c;
   c.width = cam.Integer("width", c.width, 8, kMaxSimulatedSide);
   c.height = cam.Integer("height", c.height, 8, kMaxSimulatedSide);
@@ -43,9 +43,12 @@ CameraModel ParseCamera(const Fields& top) {
     c.distortion = CameraModel::Distortion::kBrownConrady;
   } else if (model == "kannala_brandt") {
     c.distortion = CameraModel::Distortion::kKannalaBrandt;
+  } else if (model == "stereographic") {
+    c.distortion = CameraModel::Distortion::kStereographic;
   } else {
     throw InputError(cam.Name("model") +
-                     " must be pinhole, brown_conrady or kannala_brandt, got '" + model + "'");
+                     " must be pinhole, brown_conrady, kannala_brandt or stereographic, got '" +
+                     model + "'");
   }
   c.k1 = cam.Number("k1", 0);
   c.k2 = cam.Number("k2", 0);
@@ -53,11 +56,20 @@ CameraModel ParseCamera(const Fields& top) {
   c.k4 = cam.Number("k4", 0);
   c.p1 = cam.Number("p1", 0);
   c.p2 = cam.Number("p2", 0);
-  Require(
-      c.distortion == CameraModel::Distortion::kKannalaBrandt || c.k4 == 0,
-      cam.Name("k4") + " is a Kannala-Brandt coefficient; brown_conrady uses k1, k2, k3, p1, p2");
-  Require(c.distortion != CameraModel::Distortion::kKannalaBrandt || (c.p1 == 0 && c.p2 == 0),
-          cam.Name("p1") + "/p2 are Brown-Conrady coefficients; kannala_brandt uses k1..k4");
+  Require(c.fisheye() || c.k4 == 0,
+          cam.Name("k4") +
+              " is a fisheye coefficient (kannala_brandt, stereographic); brown_conrady uses k1, "
+              "k2, k3, p1, p2");
+  Require(!c.fisheye() || (c.p1 == 0 && c.p2 == 0),
+          cam.Name("p1") + "/p2 are Brown-Conrady coefficients; the fisheyes use k1..k4");
+  if (cam.Has("max_angle_deg")) {
+    Require(c.fisheye(), cam.Name("max_angle_deg") +
+                             " is for the fisheyes (kannala_brandt, stereographic); a pinhole "
+                             "lens takes rays short of 90 degrees");
+    const double deg = cam.Number("max_angle_deg", 90);
+    Require(deg > 0 && deg <= 120, cam.Name("max_angle_deg") + " must be in (0, 120]");
+    c.max_angle = deg * M_PI / 180;
+  }
   c.Validate(top.Name("camera"));
   return c;
 }
@@ -83,9 +95,9 @@ ScenePose ParsePose(const Json& j, const std::string& where) {
 
 // The scene's "pose_generator": how many views to draw, and within which limits.
 PoseGenerator ParseGenerator(const Fields& top) {
-  const Fields g(
-      top.Raw("pose_generator"), top.Name("pose_generator"),
-      {"count", "distance", "max_tilt_deg", "max_roll_deg", "margin_px", "in_view", "seed"});
+  const Fields g(top.Raw("pose_generator"), top.Name("pose_generator"),
+                 {"count", "distance", "max_tilt_deg", "max_roll_deg", "margin_px", "in_view",
+                  "seed", "facing"});
   PoseGenerator pg;
   pg.count = g.Integer("count", 0);
   Require(pg.count >= 1 && pg.count <= 1000, g.Name("count") + " must be 1..1000");
@@ -108,6 +120,10 @@ PoseGenerator ParseGenerator(const Fields& top) {
   const int seed = g.Integer("seed", 1);
   Require(seed >= 0, g.Name("seed") + " must be >= 0");
   pg.seed = static_cast<std::uint64_t>(seed);
+  const std::string facing = g.String("facing", "axis");
+  Require(facing == "axis" || facing == "line_of_sight",
+          g.Name("facing") + " must be axis or line_of_sight, got '" + facing + "'");
+  pg.face_line_of_sight = facing == "line_of_sight";
   return pg;
 }
 

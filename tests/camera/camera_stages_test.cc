@@ -35,7 +35,8 @@ constexpr double kNoise = 0.03;  // px per component on every corner
 const Progress kQuiet = [](const std::string&) {};
 
 // 16 views of the wide Brown–Conrady lens (800 × 600, k1 −0.28) with 0.03 px of noise, started
-// by OpenCV and converged once at a fixed shape: the state each stage after the start takes.
+// by orthocal's radial start and converged once at a fixed shape: the state each stage after the
+// start takes.
 class CameraStages : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
@@ -102,10 +103,20 @@ TEST_F(CameraStages, ScreeningExcludesViewsThatCannotGiveAPose) {
 }
 
 TEST_F(CameraStages, StartFindsThePrincipalPointAndPosesInFront) {
-  // OpenCV's rational model on thinned corners: within a few pixels of the truth's centre.
-  EXPECT_NEAR(start_->gauge.principal_point.x(), scene_->camera.cx, 3.0);
-  EXPECT_NEAR(start_->gauge.principal_point.y(), scene_->camera.cy, 3.0);
-  EXPECT_EQ(start_->initialisation, "opencv-rational-8");
+  // orthocal's radial start on thinned corners (a radial model, no decentring): within a pixel
+  // of the truth's centre. OpenCV's rational model, still a choice, gets there too.
+  EXPECT_NEAR(start_->gauge.principal_point.x(), scene_->camera.cx, 1.0);
+  EXPECT_NEAR(start_->gauge.principal_point.y(), scene_->camera.cy, 1.0);
+  EXPECT_EQ(start_->initialisation, "orthocal-radial");
+  std::vector<BoardView> views = ViewsOf(*detections_);
+  std::vector<std::string> notes;
+  CameraCalibrationOptions o = *options_;
+  o.initialisation = Initialisation::kRational;
+  const CameraStart opencv =
+      StartCamera(&views, ScreenViews(&views, "m", &notes), 800, 600, {1.0}, o, kQuiet);
+  EXPECT_EQ(opencv.initialisation, "opencv-rational-8");
+  EXPECT_NEAR(opencv.gauge.principal_point.x(), scene_->camera.cx, 3.0);
+  EXPECT_NEAR(opencv.gauge.principal_point.y(), scene_->camera.cy, 3.0);
   for (const model::ViewPose& p : start_->poses) EXPECT_GT(p.translation.z(), 0.1);
   // The scene's boards are 0.22–0.4 m away.
   for (const model::ViewPose& p : start_->poses) EXPECT_LT(p.translation.z(), 0.5);
@@ -340,10 +351,15 @@ TEST_F(CameraStages, UncertaintyScalesWithTheNoiseAndGrowsBeyondTheViews) {
   const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(one->covariance);
   EXPECT_GT(eig.eigenvalues().minCoeff(), -1e-9 * eig.eigenvalues().maxCoeff());
   // Near the axis, inside every view's reach, against far out where no corner was.
-  const double centre = std::sqrt(0.5 * one->AtU(Eigen::Vector2d(0, 0), 1.0).trace());
-  const double far = std::sqrt(0.5 * one->AtU(Eigen::Vector2d(2.5, 2.5), 1.0).trace());
-  EXPECT_GT(centre, 0.0);
-  EXPECT_GT(far, 10 * centre);
+  // In the gauge's frame the axis is pinned: nothing moves there (the frame's rotation, taken
+  // out over the covered frame with the summary, is projection_uncertainty_test.cc's). Inside
+  // every view's reach, against far out where no corner was.
+  EXPECT_LT(one->InGaugeFrame(Eigen::Vector2d(0, 0), 1.0).trace(),
+            1e-9 * one->InGaugeFrame(Eigen::Vector2d(0.3, 0.2), 1.0).trace());
+  const double inside = std::sqrt(0.5 * one->InGaugeFrame(Eigen::Vector2d(0.3, 0.2), 1.0).trace());
+  const double far = std::sqrt(0.5 * one->InGaugeFrame(Eigen::Vector2d(2.5, 2.5), 1.0).trace());
+  EXPECT_GT(inside, 0.0);
+  EXPECT_GT(far, 10 * inside);
 }
 
 TEST_F(CameraStages, JointRefinementAgreesWithTheAlternation) {

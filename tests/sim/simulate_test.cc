@@ -250,7 +250,7 @@ TEST(Simulate, RejectionsNameTheField) {
                                "camera": {"width": 100, "height": 100, "fx": 100, "model": "fisheye"}})",
                     "s.json", ".");
               }),
-              HasSubstr("must be pinhole, brown_conrady or kannala_brandt"));
+              HasSubstr("must be pinhole, brown_conrady, kannala_brandt or stereographic"));
   EXPECT_THAT(ErrorOf([] {
                 ParseScene(R"({"target": {"rows": 2, "cols": 2, "tag_size": 0.1, "tag_spacing": -1},
                                "camera": {"width": 100, "height": 100, "fx": 100}})",

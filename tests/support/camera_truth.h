@@ -18,9 +18,10 @@ namespace orthocal {
 
 struct TruthError {
   double rms = 0, max = 0;
-  double same_frame_rms = 0;  // before the rotation is fitted
-  double rotation_deg = 0;    // the fitted rotation between the frames
-  int points = 0;             // grid pixels compared
+  double same_frame_rms = 0;                           // before the rotation is fitted
+  double rotation_deg = 0;                             // the fitted rotation between the frames
+  Eigen::Vector3d rotation = Eigen::Vector3d::Zero();  // its angle-axis vector, applied to rays
+  int points = 0;                                      // grid pixels compared
 };
 
 // The error of `project`(Q·ray_i) against pixel_i, Q the rotation that minimises it (Gauss–Newton
@@ -61,6 +62,7 @@ TruthError RotationAlignedError(const std::vector<Eigen::Vector2d>& pixels,
   for (size_t i = 0; i < pixels.size(); ++i)
     out.max = std::max(out.max, std::hypot(r[2 * i], r[2 * i + 1]));
   out.rotation_deg = w.norm() * 180.0 / M_PI;
+  out.rotation = w;
   return out;
 }
 

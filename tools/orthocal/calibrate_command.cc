@@ -166,7 +166,8 @@ void PrintCameraJson(const CameraRun& r) {
        s.uncertainty_center ? Json({{"center", Number(*s.uncertainty_center)},
                                     {"corners", optional(s.uncertainty_corners)},
                                     {"covered_median", optional(s.uncertainty_covered_median)},
-                                    {"covered_max", optional(s.uncertainty_covered_max)}})
+                                    {"covered_max", optional(s.uncertainty_covered_max)},
+                                    {"rotation_deg", optional(s.uncertainty_rotation_deg)}})
                             : Json(nullptr)},
       {"photometry", m.photometry
                          ? Json({{"flats", m.photometry->flats},
@@ -220,13 +221,14 @@ void PrintCameraText(const CameraRun& r) {
     std::printf(
         "  uncertain  predicted projection error (1 sigma): centre %s px, covered frame median %s "
         "/ max %s px, "
-        "frame corners up to %s px%s\n",
+        "frame corners up to %s px%s; the camera frame's orientation %s deg\n",
         text(s.uncertainty_center).c_str(), text(s.uncertainty_covered_median).c_str(),
         text(s.uncertainty_covered_max).c_str(), text(s.uncertainty_corners).c_str(),
         s.uncertainty_corners && s.uncertainty_covered_median &&
                 *s.uncertainty_corners > 5 * *s.uncertainty_covered_median
             ? " (take views that reach the corners)"
-            : "");
+            : "",
+        s.uncertainty_rotation_deg ? Fixed(*s.uncertainty_rotation_deg, 5).c_str() : "-");
   }
   if (m.photometry) {
     const model::FramePhotometry& p = *m.photometry;
@@ -494,9 +496,10 @@ Command AddCalibrateCommand(CLI::App& app) {
                   "(chosen with the degree by cross-validation over views)")
       ->capture_default_str();
   sub->add_option("--init", a->init,
-                  "Many views: OpenCV's start, 'rational' (calibrateCamera), 'fisheye' "
-                  "(cv::fisheye) or 'auto' (fisheye too "
-                  "when the rational fit is poor or the views reach 60 degrees from the axis)")
+                  "Many views: the start. 'auto': orthocal's own (radial alignment and a "
+                  "generic radial model, any lens to past 180 degrees, no OpenCV); OpenCV's: "
+                  "'rational' (calibrateCamera), 'fisheye' (cv::fisheye) or 'opencv' (fisheye "
+                  "too when the rational fit is poor or the views reach 60 degrees)")
       ->capture_default_str();
   sub->add_flag("--crosscheck", a->crosscheck,
                 "Many views: also refine every pose and coefficient jointly with Ceres from the "

@@ -6,11 +6,11 @@
 //
 // Estimation, CalibrateCamera's stages in order (each in its own file of src/camera, with the
 // problem's types in lens_problem.h, and tested alone in tests/camera/camera_stages_test.cc):
-//  1. The start (camera_start.cc): the views screened for a pose each, then OpenCV's
-//     calibrateCamera with the rational model or, for wide lenses, cv::fisheye (automatic: the
-//     fisheye model is tried as well when the rational fit is poor or the views reach 60° from
-//     the axis, and the lower RMS wins; or forced; opencv_initialisation.cc). Only its poses and
-//     principal point are used.
+//  1. The start (camera_start.cc): the views screened for a pose each, then orthocal's own
+//     radial start (radial_start.h: radial alignment per view, the radial profile and depths in
+//     closed form, a generic radial model refined with the poses; any lens to past 180°), or
+//     OpenCV's calibrateCamera with the rational model or cv::fisheye when asked (or when the
+//     own start fails; opencv_initialisation.cc). Only its poses and principal point are used.
 //  2. The alternation (alternation.cc), until the RMS changes by less than `tolerance_px`:
 //      * P given the poses: closed form, in the basis orthonormal on the observed u points
 //        (FitScattered: (17) on the marginals, one Cholesky step, (13)/(14) in batch), with the
@@ -32,11 +32,11 @@
 //     (core/model_selection.h), and the fit is re-converged at that choice; a second search
 //     around it, at its own poses, follows the outliers. The pinhole core is a candidate while
 //     every ray is within 75° of the axis.
-//  4. Outliers (lens_outliers.cc): views whose RMS is beyond 3× the median and 10 robust
-//     spreads, and single corners whose studentised residual exceeds `outlier_sigma` robust
-//     sigmas, are reported and excluded, and the fit re-converged (three rounds at most, two
-//     after the second search); a round that would exclude over 5 % of the corners is taken
-//     back.
+//  4. Outliers (lens_outliers.cc): single corners whose studentised residual exceeds
+//     `outlier_sigma` robust sigmas, and whole views only when most of their corners do, are
+//     reported and excluded, corners that fit again restored, and the fit re-converged (three
+//     rounds at most, two after the second search); a round that would exclude over 5 % of the
+//     corners or an eighth of the views is taken back.
 //  5. The inverse Q (lens_inverse.cc): (pixel, level) → u on the forward estimates at the
 //     observed points and a grid over the views' hulls (conclusion 3), the lowest degree whose
 //     round trip is within 0.01 px, or the best up to 12.
@@ -66,9 +66,13 @@
 
 namespace orthocal::camera {
 
-enum class Initialisation { kAuto, kRational, kFisheye };
+// The start: orthocal's own radial start (kAuto, camera/radial_start.h: no OpenCV), or OpenCV's
+// (kOpenCv: the rational model, and cv::fisheye too when that is poor or the views are wide;
+// kRational, kFisheye: that model alone).
+enum class Initialisation { kAuto, kOpenCv, kRational, kFisheye };
 
-// "auto", "rational", "fisheye" → the enum; throws InputError naming `field` otherwise.
+// "auto" (or "radial"), "opencv", "rational", "fisheye" → the enum; throws InputError naming
+// `field` otherwise.
 Initialisation ParseInitialisation(const std::string& text, const std::string& field);
 
 struct CameraCalibrationOptions {
@@ -84,7 +88,7 @@ struct CameraCalibrationOptions {
   double q = 0;
   double outlier_sigma = 6;  // corners; 0 keeps every corner and view
   double tolerance_px = 1e-6;
-  int max_iterations = 500;
+  int max_iterations = 50;  // turns of the alternation at one shape; a note says when reached
   bool crosscheck = false;
   // A start of one's own instead of OpenCV's (tests of the gauge): one pose per view of
   // CameraViews(), and the principal point of the gauge.
@@ -99,21 +103,36 @@ struct CameraDegreeTrial {
   double cv_rms = 0;  // held-out views, px
 };
 
-// The predicted projection uncertainty, to first order: the covariance of the pixel that a fixed
-// camera-frame ray projects to, from the corners' noise (σ̂, the residuals over their degrees
-// of freedom) through the joint estimate of P and every view's pose (and the lens's axis) under
-// the gauge. With the poses fixed it would be σ̂² φ(u)ᵀφ(u) / n per component, φ the basis
-// orthonormal on the observed u; the poses add M Cov(poses) Mᵀ, M being how P's coefficients
-// follow the poses (the coupled step's elimination). Beyond the views φ grows fast, and so does
-// the uncertainty: it is what tells a user where more views are needed.
+// The predicted projection uncertainty, to first order: the covariance of the pixel that a point
+// fixed in the world projects to, from the corners' noise (σ̂, the residuals over their degrees
+// of freedom) through the joint estimate of P and every view's pose (and the lens's axis). With
+// the poses fixed it would be σ̂² φ(u)ᵀφ(u) / n per component, φ the basis orthonormal on the
+// observed u; the poses add M Cov(poses) Mᵀ, M being how P's coefficients follow the poses (the
+// coupled step's elimination). That is the covariance in the gauge's frame, which pins the axis
+// at the principal point: there the camera frame's own rotation shows as P bending everywhere but
+// at the axis. What a user sees (another calibration of the camera, the truth) is the pixel after
+// the best rotation between the two frames; the rotation that P's change implies over the
+// covered frame (least squares on a grid, `rotation`) is taken out, and its own covariance is the
+// frame's orientation uncertainty. Beyond the views φ grows fast, and so does the uncertainty: it
+// is what tells a user where more views are needed.
 struct ProjectionUncertainty {
   OrthonormalBasis basis;      // the final fit's, over (u1, u2, level)
   Eigen::MatrixXd covariance;  // P's coefficients in that basis, pixel_x's then pixel_y's, px²
   double sigma = 0;            // the σ̂ it was scaled with, px per component
-  // The pixel's 2×2 covariance (px²) for the ray whose core point is u.
-  Eigen::Matrix2d AtU(const Eigen::Vector2d& u, double level) const;
-  // At a pixel of `model`, through its ray: sqrt(trace / 2), the RMS per component (px); nullopt
-  // where no ray reaches the pixel.
+  model::CoreProjection core = model::CoreProjection::kPinhole;
+  // ω = rotation · δc: the camera frame's rotation (radians, about x, y, z) that best explains a
+  // change δc of P's coefficients over the covered frame (3 × 2m; set with the summary, empty
+  // before: then nothing is taken out).
+  Eigen::MatrixXd rotation;
+
+  // The pixel's 2×2 covariance (px²) in the gauge's frame, for the ray whose core point is u.
+  Eigen::Matrix2d InGaugeFrame(const Eigen::Vector2d& u, double level) const;
+  // The same once the frame's best rotation is taken out; dpdu = ∂pixel/∂u of P there.
+  Eigen::Matrix2d AtU(const Eigen::Vector2d& u, double level, const Eigen::Matrix2d& dpdu) const;
+  // The covariance of the camera frame's orientation (rad²).
+  Eigen::Matrix3d RotationCovariance() const;
+  // At a pixel of `model`, through its ray, the frame's rotation taken out: sqrt(trace / 2), the
+  // RMS per component (px); nullopt where no ray reaches the pixel.
   std::optional<double> SigmaAt(const model::CameraModel& model, const Eigen::Vector2d& pixel,
                                 double level) const;
 };

@@ -98,9 +98,10 @@ struct CameraSummary {
   std::optional<double> crosscheck_rms, crosscheck_max;
   // The predicted projection uncertainty (camera/camera_calibration.h), px per component: at the
   // frame's centre, the worst of its four corners (24 px in from each), and the median and the
-  // largest over the covered frame.
+  // largest over the covered frame (the frame's best rotation taken out); and the camera
+  // frame's own orientation uncertainty, degrees (RMS over its three axes).
   std::optional<double> uncertainty_center, uncertainty_corners, uncertainty_covered_median,
-      uncertainty_covered_max;
+      uncertainty_covered_max, uncertainty_rotation_deg;
 };
 
 // The camera's photometry over the whole frame, from the flats of every view (or the white gaps

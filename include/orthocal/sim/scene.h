@@ -38,6 +38,9 @@ struct PoseGenerator {
   double margin_px = 8;
   double in_view = 1.0;
   std::uint64_t seed = 1;
+  // The tilt is from a board facing the camera along its line of sight to the board's centre
+  // (what reaches the edge of a wide fisheye's field), not along the optical axis.
+  bool face_line_of_sight = false;
 };
 
 struct Scene {
