@@ -48,15 +48,27 @@ CameraStart FinishStart(std::vector<BoardView>* views, const std::vector<double>
 
 // orthocal's own start (radial_start.h) into *out; false, with the reason, when it fails.
 bool StartRadially(const std::vector<ViewCorners>& corners, const std::vector<int>& usable,
-                   int width, int height, CameraStart* out, std::string* failure) {
+                   int width, int height, std::vector<BoardView>* views, CameraStart* out,
+                   std::string* failure) {
   try {
     const RadialStart s = StartFromRadialModel(corners, width, height);
-    for (size_t i = 0; i < usable.size(); ++i)
+    for (size_t i = 0; i < usable.size(); ++i) {
       out->poses[static_cast<size_t>(usable[i])] = s.poses[i];
+      if (s.posed[i]) continue;
+      BoardView& v = (*views)[static_cast<size_t>(usable[i])];
+      v.excluded = true;
+      v.note =
+          "excluded: radial alignment could not place it (its corners on a line through the "
+          "image centre)";
+    }
     out->gauge.principal_point = s.centre;
     out->initialisation = "orthocal-radial";
     out->initial_rms = s.rms;
     out->note = s.note;
+    for (size_t i = 0; i < usable.size(); ++i) {
+      const BoardView& v = (*views)[static_cast<size_t>(usable[i])];
+      if (!s.posed[i]) out->note += "; view " + v.id + " " + v.note;
+    }
     return true;
   } catch (const Error& e) {
     *failure = e.what();
@@ -121,7 +133,7 @@ CameraStart StartCamera(std::vector<BoardView>* views, const std::vector<int>& u
   std::string radial_failure;
   if (options.initialisation == Initialisation::kAuto) {
     say("starting from orthocal's radial model on " + std::to_string(usable.size()) + " views");
-    if (StartRadially(corners, usable, width, height, &out, &radial_failure)) {
+    if (StartRadially(corners, usable, width, height, views, &out, &radial_failure)) {
       out.ms = ElapsedMs(t0);
       return FinishStart(views, levels, options, out);
     }

@@ -358,8 +358,10 @@ RadialStart StartFromRadialModel(const std::vector<ViewCorners>& corners, int wi
   double sum2 = 0;
   int count = 0;
   out.poses.resize(views.size());
+  out.posed.assign(views.size(), false);
   for (size_t v = 0; v < views.size(); ++v) {
     if (!al[v].ok) continue;
+    out.posed[v] = true;
     const double* pose = &params[kIntrinsics + 6 * v];
     out.poses[v] = PoseOf(pose);
     const Eigen::Matrix3d r = out.poses[v].RotationMatrix();

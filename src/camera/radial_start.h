@@ -38,6 +38,7 @@ struct RadialStart {
   double p[2] = {0, 0};  // decentring
   bool pinhole = false;  // d(tan θ) rather than d(θ): every ray within 60° at the linear poses
   std::vector<model::ViewPose> poses;  // one per view
+  std::vector<bool> posed;             // false for a view radial alignment could not place
   double rms = 0;                      // of the refined radial model on the corners it used, px
   double widest = 0;                   // the widest ray from the axis at the poses, radians
   int iterations = 0;                  // of the refinement
