@@ -24,6 +24,9 @@ constexpr int kCornersPerView = 40;
 // hardly pulls the start.
 constexpr double kCauchyPx = 2.0;
 constexpr int kMaxRefinementIterations = 60;
+// A start whose radial model is further than this from its corners (RMS, px) has not found the
+// lens (a lens that is not radially symmetric, or views it cannot place): OpenCV's is tried.
+constexpr double kPoorStartPx = 3.0;
 // The refined model's parameters: cx, cy, fx, fy, k1..k4, p1, p2.
 constexpr int kIntrinsics = 10;
 
@@ -377,10 +380,10 @@ RadialStart StartFromRadialModel(const std::vector<ViewCorners>& corners, int wi
     }
   }
   out.rms = count ? std::sqrt(sum2 / count) : 0.0;
-  bool ok = std::isfinite(out.rms) && out.fx > 0 && out.fy > 0 && out.centre.allFinite();
-  if (!ok) {
+  const bool ok = std::isfinite(out.rms) && out.fx > 0 && out.fy > 0 && out.centre.allFinite();
+  if (!ok || out.rms > kPoorStartPx) {
     throw NumericalFailure("orthocal's radial start did not converge (RMS " +
-                           std::to_string(out.rms) + " px)");
+                           std::to_string(out.rms) + " px on its corners)");
   }
   char note[200];
   std::snprintf(note, sizeof note,

@@ -46,7 +46,9 @@ struct RadialStart {
 };
 
 // Throws InputError when the views cannot give a start (fewer than 2 with a pose, or the linear
-// steps degenerate: boards all frontal, or all on one line).
+// steps degenerate: boards all frontal, or all on one line), and NumericalFailure when the
+// refined model does not converge or stays over 3 px RMS from its corners (the caller then tries
+// OpenCV's start).
 RadialStart StartFromRadialModel(const std::vector<ViewCorners>& views, int width, int height);
 
 }  // namespace orthocal::camera
