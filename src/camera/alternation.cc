@@ -110,8 +110,8 @@ CoupledSystem BuildCoupledSystem(const std::vector<BoardView>& views, const Lens
 }
 
 bool CoupledStep(std::vector<BoardView>* views, LensFit* f, Gauge* gauge, double q) {
-  const LensFit with_values = FitLens(*views, f->shape, *gauge, q, true);
-  const CoupledSystem system = BuildCoupledSystem(*views, with_values, *gauge, q);
+  const CoupledSystem system = BuildCoupledSystem(
+      *views, f->fit.values.size() ? *f : FitLens(*views, f->shape, *gauge, q, true), *gauge, q);
   const std::vector<int>& order = system.order;
   const std::map<int, int>& offset = system.offset;
   const bool free_axis = system.free_axis;
@@ -134,7 +134,7 @@ bool CoupledStep(std::vector<BoardView>* views, LensFit* f, Gauge* gauge, double
     }
     if (free_axis) gauge->principal_point += delta.tail<2>();
     try {
-      LensFit next = FitLens(*views, f->shape, *gauge, q, false);
+      LensFit next = FitLens(*views, f->shape, *gauge, q, true);  // the next step's values
       if (next.rms < f->rms) {
         *f = std::move(next);
         return true;
@@ -155,12 +155,19 @@ LensFit Converge(std::vector<BoardView>* views, const LensShape& shape, Gauge* g
   LensFit fit = FitLens(*views, shape, *gauge, options.q, false);
   history->clear();
   history->push_back(fit.rms);
+  bool coupled = false;
   for (int it = 0; it < options.max_iterations; ++it) {
     const double before = fit.rms;
     const Eigen::MatrixXd residuals_before = fit.fit.residuals;
-    SolvePoses(views, fit);                                  // the poses given P
-    fit = FitLens(*views, shape, *gauge, options.q, false);  // P given the poses
-    CoupledStep(views, &fit, gauge, options.q);  // the coupled correction (and the axis)
+    // The poses given P, then P given the poses, then the coupled correction of both (and the
+    // axis). Once a coupled step has been taken, the next one starts from its poses: solving
+    // each pose again first moves them by less than the step does (the RMS agrees to 1e-9 px
+    // over the sets of docs/comparison.md) at a third of a turn's time.
+    if (!coupled) {
+      SolvePoses(views, fit);
+      fit = FitLens(*views, shape, *gauge, options.q, true);
+    }
+    coupled = CoupledStep(views, &fit, gauge, options.q);
     history->push_back(fit.rms);
     // Converged when the RMS changes by less than the tolerance and no corner's fitted pixel
     // moves by more than 100 times it: near the minimum the RMS changes with the square of the

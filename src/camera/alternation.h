@@ -43,7 +43,7 @@ CoupledSystem BuildCoupledSystem(const std::vector<BoardView>& views, const Lens
 
 // One coupled correction of every pose (and the axis): taken, with Levenberg–Marquardt damping
 // where needed, only when it lowers the RMS. Returns whether it did; *views, *f and *gauge are
-// unchanged otherwise.
+// unchanged otherwise. *f is the fit at *views; its basis values are used when it has them.
 bool CoupledStep(std::vector<BoardView>* views, LensFit* f, Gauge* gauge, double q);
 
 // Alternation at a fixed shape until the RMS changes by less than options.tolerance_px and no

@@ -204,6 +204,14 @@ std::vector<CoreProjection> ShapeSearch::SampleCores(const std::vector<CoreProje
   return kept;
 }
 
+double ShapeSearch::ScoreOf(const LensShape& s) const {
+  if (!Allowed(s)) return kInfinity;
+  const auto tried = tried_.find(KeyOf(s));
+  if (tried != tried_.end()) return tried->second;
+  const auto ahead = ahead_.find(KeyOf(s));
+  return ahead != ahead_.end() ? ahead->second : Evaluate(s);
+}
+
 // Every total degree of each kept core, up to 7 always and beyond while within 4 of its best.
 void ShapeSearch::ScanDegrees(const std::vector<CoreProjection>& kept, int k) {
   core_best_.clear();
@@ -217,6 +225,13 @@ void ShapeSearch::ScanDegrees(const std::vector<CoreProjection>& kept, int k) {
     core_best_[core] = kInfinity;
     for (int d = 1; d <= options_.max_degree; ++d) {
       if (d > 7 && d - core_best_degree_[core] > 4) break;
+      if (d > 7 && !ahead_.count({static_cast<int>(core), d, d, k})) {
+        // The degrees the scan reaches unless one of them extends it, computed ahead together.
+        std::vector<LensShape> next;
+        for (int e = d; e <= std::min(options_.max_degree, core_best_degree_[core] + 4); ++e)
+          next.push_back({core, e, e, k});
+        Prefetch(next);
+      }
       const double score = Consider({core, d, d, k});
       if (score < core_best_[core]) core_best_[core] = score, core_best_degree_[core] = d;
     }
@@ -224,31 +239,42 @@ void ShapeSearch::ScanDegrees(const std::vector<CoreProjection>& kept, int k) {
 }
 
 // Radial extensions of the low total degrees of the cores within 3× the best, until two in a row
-// bring nothing.
+// bring nothing. The lines do not depend on each other: each is walked on its own core, and the
+// walks are then considered in order.
 void ShapeSearch::ScanRadial(const std::vector<CoreProjection>& kept, int k) {
+  std::vector<LensShape> lines;       // (core, d, d, k) for every line
   std::vector<LensShape> extensions;  // the first two radial degrees of each line are always tried
   for (CoreProjection core : kept) {
     if (!(core_best_[core] <= 3 * best_score_)) continue;
     for (int d = 1; d <= std::min(5, core_best_degree_[core]); ++d) {
       const int r0 = d + 1 + (d % 2 == 0 ? 0 : 1);
+      lines.push_back({core, d, d, k});
       extensions.push_back({core, d, r0, k});
       extensions.push_back({core, d, r0 + 2, k});
     }
   }
   Prefetch(extensions);
-  for (CoreProjection core : kept) {
-    if (!(core_best_[core] <= 3 * best_score_)) continue;
-    for (int d = 1; d <= std::min(5, core_best_degree_[core]); ++d) {
-      const Key line = {static_cast<int>(core), d, d, k};
-      double line_best = tried_.count(line) ? tried_[line] : kInfinity;
-      int misses = 0;
-      for (int r = d + 1 + (d % 2 == 0 ? 0 : 1); r <= kMaxRadial && misses < 2; r += 2) {
-        const double score = Consider({core, d, r, k});
-        if (score < line_best)
-          line_best = score, misses = 0;
-        else
-          ++misses;
-      }
+  std::vector<std::vector<std::pair<LensShape, double>>> walks(lines.size());
+  ParallelFor(static_cast<int>(lines.size()), [&](int i) {
+    const LensShape& line = lines[static_cast<size_t>(i)];
+    const auto found = tried_.find(KeyOf(line));
+    double line_best = found != tried_.end() ? found->second : kInfinity;
+    int misses = 0;
+    for (int r = line.degree + 1 + (line.degree % 2 == 0 ? 0 : 1); r <= kMaxRadial && misses < 2;
+         r += 2) {
+      const LensShape s{line.core, line.degree, r, k};
+      const double score = ScoreOf(s);
+      walks[static_cast<size_t>(i)].push_back({s, score});
+      if (score < line_best)
+        line_best = score, misses = 0;
+      else
+        ++misses;
+    }
+  });
+  for (const auto& walk : walks) {
+    for (const auto& [s, score] : walk) {
+      if (!tried_.count(KeyOf(s))) ahead_.emplace(KeyOf(s), score);
+      Consider(s);
     }
   }
 }

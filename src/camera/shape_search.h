@@ -54,6 +54,9 @@ class ShapeSearch {
   LensShape Run(const LensShape& start, const std::optional<LensShape>& around);
   bool Allowed(const LensShape& s) const;
   double Evaluate(const LensShape& s) const;
+  // The score Consider would give, without recording it (safe on several threads while nothing
+  // is recorded).
+  double ScoreOf(const LensShape& s) const;
   void Prefetch(const std::vector<LensShape>& shapes);
   double Consider(const LensShape& s);
   // The stages of the full search at level degree k.

@@ -276,10 +276,10 @@ int RunCameraCalibration(const CalibrateArgs& a, const detect::ManifestDetection
   o.outlier_sigma = a.outlier_sigma;
   o.crosscheck = a.crosscheck;
   const bool tty = isatty(fileno(stderr));
-  const auto say = [&](const std::string& m) {
-    if (tty) std::fprintf(stderr, "orthocal calibrate: %s\n", m.c_str());
-  };
   const auto t1 = std::chrono::steady_clock::now();
+  const auto say = [&](const std::string& m) {  // with the seconds since the fit began
+    if (tty) std::fprintf(stderr, "orthocal calibrate [%6.2f s]: %s\n", Ms(t1) / 1000, m.c_str());
+  };
   camera::CameraCalibration c = camera::CalibrateCamera(d, o, say);
   camera::AddFramePhotometry(manifest, d, &c, say);  // the photometry over the frame
   const double fit_ms = Ms(t1);
