@@ -126,10 +126,25 @@ orthocal_add_module(crosscheck
   PUBLIC orthocal::core
   PRIVATE Ceres::ceres)
 
+# OpenCV's image codecs live in a plugin that io opens on the first decode or encode
+# (src/io/image_codecs.h): linked, libopencv_imgcodecs and its ~120 libraries cost every run of
+# every program a tenth of a second to load. It is looked for in the build tree, then installed.
+add_library(orthocal_image_codecs MODULE src/io/image_codecs_plugin.cc)
+set_target_properties(orthocal_image_codecs PROPERTIES PREFIX ""
+  LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/lib CXX_VISIBILITY_PRESET hidden)
+target_include_directories(orthocal_image_codecs PRIVATE ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(orthocal_image_codecs PRIVATE opencv_imgcodecs opencv_core orthocal_warnings)
+install(TARGETS orthocal_image_codecs LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/orthocal)
+
 orthocal_add_module(io
-  SOURCES src/io/atomic_file.cc src/io/image_io.cc src/io/image_header.cc src/io/csv.cc src/io/exif.cc
+  SOURCES src/io/atomic_file.cc src/io/image_io.cc src/io/image_codecs.cc src/io/image_header.cc
+    src/io/csv.cc src/io/exif.cc
   PUBLIC orthocal::core orthocal::json opencv_core
-  PRIVATE opencv_imgcodecs opencv_imgproc)
+  PRIVATE opencv_imgproc ${CMAKE_DL_LIBS})
+target_compile_definitions(orthocal_io PRIVATE
+  ORTHOCAL_IMAGE_CODECS_BUILD="$<TARGET_FILE:orthocal_image_codecs>"
+  ORTHOCAL_IMAGE_CODECS_INSTALL="${CMAKE_INSTALL_FULL_LIBDIR}/orthocal/orthocal_image_codecs.so")
+add_dependencies(orthocal_io orthocal_image_codecs)
 
 orthocal_add_module(target
   SOURCES
@@ -160,7 +175,7 @@ orthocal_add_module(detect
     src/detect/corner_files.cc src/detect/manifest_init.cc
     src/detect/chessboard_detector.cc src/detect/corner_observations.cc
   PUBLIC orthocal::target orthocal::io opencv_core
-  PRIVATE opencv_imgproc opencv_imgcodecs opencv_calib3d nlohmann_json::nlohmann_json ${APRILTAG_LIBRARY} ${APRILTAG_UTILS_LIBRARY})
+  PRIVATE opencv_imgproc opencv_calib3d nlohmann_json::nlohmann_json ${APRILTAG_LIBRARY} ${APRILTAG_UTILS_LIBRARY})
 target_include_directories(orthocal_detect SYSTEM PRIVATE ${APRILTAG_INCLUDE_DIR})
 
 # The plane calibration: one fixed pose, the forward and inverse maps over the board and levels.

@@ -7,11 +7,11 @@
 #include <map>
 
 #include <nlohmann/json.hpp>
-#include <opencv2/imgcodecs.hpp>
 
 #include "orthocal/core/error.h"
 #include "orthocal/io/atomic_file.h"
 #include "orthocal/io/csv.h"
+#include "orthocal/io/image_io.h"
 #include "orthocal/json/json_input.h"
 
 namespace orthocal::detect {
@@ -37,8 +37,12 @@ void SetImageSizes(const std::string& path, const CornerFileOptions& options,
     const fs::path p = fs::path(c.image).is_absolute() ? fs::path(c.image) : base / c.image;
     std::error_code ec;
     if (!fs::is_regular_file(p, ec)) continue;
-    const cv::Mat image = cv::imread(p.string(), cv::IMREAD_UNCHANGED);
-    if (image.empty()) continue;
+    cv::Mat image;
+    try {
+      image = io::ReadImage(p.string());
+    } catch (const InputError&) {
+      continue;  // not an image orthocal reads: the next one, or --image-size
+    }
     bits = image.depth() == CV_16U ? 16 : 8;
     if (!options.width || !options.height) width = image.cols, height = image.rows;
     break;

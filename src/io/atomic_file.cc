@@ -13,8 +13,7 @@
 #include <system_error>
 #include <vector>
 
-#include <opencv2/imgcodecs.hpp>
-
+#include "io/image_codecs.h"
 #include "orthocal/core/error.h"
 #include "orthocal/core/text_file.h"
 
@@ -277,13 +276,7 @@ void OutputBatch::Commit() {
 void WriteImageAtomically(const std::string& path, const cv::Mat& image) {
   const std::string extension = fs::path(path).extension().string();
   std::vector<uchar> bytes;
-  bool ok = false;
-  try {
-    ok = cv::imencode(extension.empty() ? ".png" : extension, image, bytes);
-  } catch (const cv::Exception&) {
-    ok = false;
-  }
-  if (!ok) {
+  if (!Codecs().encode(extension.empty() ? ".png" : extension, image, &bytes)) {
     throw InputError(path + ": cannot encode a " + std::to_string(image.cols) + "x" +
                      std::to_string(image.rows) + " image as '" + extension +
                      "'; use .png (8/16-bit) or .tif (16-bit, float)");

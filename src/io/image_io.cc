@@ -9,9 +9,9 @@
 #include <mutex>
 #include <vector>
 
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "io/image_codecs.h"
 #include "orthocal/core/error.h"
 
 namespace orthocal::io {
@@ -77,14 +77,11 @@ cv::Mat ReadImage(const std::string& path) {
   }
   if (bytes.empty()) throw InputError(path + ": the file is empty; it is not an image");
   ReadImageHeader(bytes.data(), bytes.size(), path);
+  const ImageCodecs& codecs = Codecs();  // before the quiet: its failure is for the user to see
   cv::Mat image;
   {
     QuietStderr quiet;
-    try {
-      image = cv::imdecode(bytes, cv::IMREAD_UNCHANGED);
-    } catch (const cv::Exception&) {
-      image.release();
-    }
+    image = codecs.decode(bytes);
   }
   if (image.empty()) {
     throw InputError(path +
