@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "orthocal/core/error.h"
+#include "orthocal/core/parallel_for.h"
 
 namespace orthocal::camera {
 
@@ -67,35 +68,66 @@ ScatteredFit FitInverse(const LensFit& forward, int max_degree, int* degree_out)
   ScatteredFitOptions options;
   options.input_names = {"pixel_x", "pixel_y", "level"};
   options.output_names = {"u1", "u2"};
-  std::optional<ScatteredFit> best;
-  double best_max = std::numeric_limits<double>::infinity();
-  int since_best = 0;
-  for (int d = std::max(3, forward.shape.radial - 2); d <= max_degree && since_best < 3; ++d) {
-    if (LensTerms(d, forward.shape.level_degree) * 4 > y.rows()) break;
+  // A degree's fit and its round trip on the check points; `failed` when the points cannot
+  // support it.
+  struct Trial {
     ScatteredFit q;
+    bool failed = false;
+    double rms = 0, worst = 0;
+  };
+  auto attempt = [&](int d) {
+    Trial t;
     try {
-      q = FitScattered(LensExponents(d, forward.shape.level_degree), y, target,
-                       AxisScaling::FromPoints(y), options);
+      t.q = FitScattered(LensExponents(d, forward.shape.level_degree), y, target,
+                         AxisScaling::FromPoints(y), options);
     } catch (const NumericalFailure&) {
-      break;  // too few points for this degree: the lower ones are all there is
+      t.failed = true;
+      return t;
     }
     Eigen::MatrixXd u_back(y_check.rows(), 3);
-    u_back.leftCols(2) = q.map.EvaluateRows(y_check);
+    u_back.leftCols(2) = t.q.map.EvaluateRows(y_check);
     u_back.col(2) = y_check.col(2);
     const Eigen::MatrixXd p = forward.fit.map.EvaluateRows(u_back);
     const Eigen::VectorXd error = (p - y_check.leftCols(2)).rowwise().norm();
-    const double worst = error.size() ? error.maxCoeff() : 0.0;
-    const double rms =
-        error.size() ? std::sqrt(error.squaredNorm() / static_cast<double>(error.size())) : 0.0;
-    if (rms < best_max) {
-      best_max = rms;
-      best = std::move(q);
-      *degree_out = d;
-      since_best = 0;
-    } else {
-      ++since_best;
+    t.worst = error.size() ? error.maxCoeff() : 0.0;
+    t.rms = error.size() ? std::sqrt(error.squaredNorm() / static_cast<double>(error.size())) : 0.0;
+    return t;
+  };
+  // Up from the forward's degree until three in a row bring nothing or the round trip is within
+  // 0.01 px everywhere; two degrees at a time, one on each core, taken in order.
+  std::optional<ScatteredFit> best;
+  double best_rms = std::numeric_limits<double>::infinity();
+  int since_best = 0;
+  bool done = false;
+  for (int d = std::max(3, forward.shape.radial - 2); !done && d <= max_degree && since_best < 3;) {
+    std::vector<int> batch;
+    for (int e = d; e <= std::min(max_degree, d + 1); ++e) {
+      if (LensTerms(e, forward.shape.level_degree) * 4 > y.rows()) break;
+      batch.push_back(e);
     }
-    if (worst < 0.01) break;
+    if (batch.empty()) break;
+    std::vector<Trial> trials(batch.size());
+    ParallelFor(static_cast<int>(batch.size()), [&](int i) {
+      trials[static_cast<size_t>(i)] = attempt(batch[static_cast<size_t>(i)]);
+    });
+    for (size_t i = 0; i < batch.size() && !done; ++i) {
+      Trial& t = trials[i];
+      if (i > 0 && since_best >= 3) break;
+      if (t.failed) {
+        done = true;  // too few points for this degree: the lower ones are all there is
+        break;
+      }
+      if (t.rms < best_rms) {
+        best_rms = t.rms;
+        best = std::move(t.q);
+        *degree_out = batch[i];
+        since_best = 0;
+      } else {
+        ++since_best;
+      }
+      done = t.worst < 0.01;
+    }
+    d += static_cast<int>(batch.size());
   }
   if (!best) throw InputError("too few corners to fit the inverse of the lens; add views");
   return std::move(*best);

@@ -140,10 +140,11 @@ int MarkOutliers(std::vector<BoardView>* views, const detect::ManifestDetection&
 bool ExcludeOutliers(LensEstimate* e, int rounds, const detect::ManifestDetection& detections,
                      const CameraCalibrationOptions& options, const Progress& say) {
   if (!(options.outlier_sigma > 0)) return false;
-  auto mark = [&](LensEstimate* s) {
-    return MarkOutliers(&s->views, detections,
-                        FitLens(s->views, s->shape, s->gauge, options.q, true), options,
-                        &s->outliers, &s->notes);
+  auto mark = [&](LensEstimate* s) {  // at the converged fit, which has its basis values
+    return MarkOutliers(
+        &s->views, detections,
+        s->fit.fit.values.size() ? s->fit : FitLens(s->views, s->shape, s->gauge, options.q, true),
+        options, &s->outliers, &s->notes);
   };
   auto keep = [&](int found, const LensEstimate& before) {
     // A round judges views or corners; either way, too many at once is the model's fault.
