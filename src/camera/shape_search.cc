@@ -25,46 +25,102 @@ constexpr double kInfinity = std::numeric_limits<double>::infinity();
 constexpr int kMaxRadial = 11;
 
 // An orthonormal basis of the null space of A (m × (m − rank)): the coefficient directions the
-// gauge leaves free. With none, the identity.
+// gauge leaves free, and of its row space (m × rank): those it fixes. With no rows, the identity
+// and nothing.
 Eigen::MatrixXd NullSpace(const Eigen::MatrixXd& a, int m) {
   if (a.rows() == 0) return Eigen::MatrixXd::Identity(m, m);
   Eigen::HouseholderQR<Eigen::MatrixXd> qr(a.transpose());
   const Eigen::MatrixXd q = qr.householderQ() * Eigen::MatrixXd::Identity(m, m);
   return q.rightCols(m - a.rows());
 }
+Eigen::MatrixXd RowSpace(const Eigen::MatrixXd& a, int m) {
+  if (a.rows() == 0) return Eigen::MatrixXd(m, 0);
+  Eigen::HouseholderQR<Eigen::MatrixXd> qr(a.transpose());
+  return qr.householderQ() * Eigen::MatrixXd::Identity(m, a.rows());
+}
+
+// A view's residuals with the view left out of P, (I − H_GG)⁻¹ e_G per component. H = B Bᵀ /
+// (q + n), B = U (I − Π) the basis at the points in the directions the gauge leaves free, and by
+// Woodbury (I − H_GG)⁻¹ e_G = e_G + B_G ((q + n) I − B_Gᵀ B_G)⁻¹ B_Gᵀ e_G: a solve of the size
+// of P, not of the view. Two ways to the same numbers, the cheaper for the fit: where the gauge
+// fixes most directions (radial terms), B = U N in the free directions' coordinates, per
+// component; where it fixes a few, one Gram matrix U_Gᵀ U_G per view serves both components,
+// B_Gᵀ B_G = (I − Q Qᵀ) U_Gᵀ U_G (I − Q Qᵀ) with Q the fixed directions.
+class LeftOutResiduals {
+ public:
+  LeftOutResiduals(const LensFit& f, double q)
+      : f_(f), denominator_(q + static_cast<double>(f.rows.size())) {
+    const int m = static_cast<int>(f.fit.values.cols());
+    const Eigen::Index fixed =
+        std::max(f.fit.constraint_rows[0].rows(), f.fit.constraint_rows[1].rows());
+    by_component_ = 2 * fixed > m;
+    for (size_t c = 0; c < 2; ++c) {
+      if (by_component_)
+        free_[c] = f.fit.values * NullSpace(f.fit.constraint_rows[c], m);
+      else
+        fixed_[c] = RowSpace(f.fit.constraint_rows[c], m);
+    }
+  }
+
+  // The view's k rows from `first` (a view's rows are consecutive in the fit); false when the
+  // view alone determines part of P.
+  bool Of(Eigen::Index first, Eigen::Index k, Eigen::MatrixXd* r) const {
+    r->resize(k, 2);
+    const auto ug = f_.fit.values.middleRows(first, k);
+    Eigen::MatrixXd gram;
+    if (!by_component_) {
+      gram = Eigen::MatrixXd::Zero(ug.cols(), ug.cols());
+      gram.selfadjointView<Eigen::Lower>().rankUpdate(ug.transpose());
+      gram.triangularView<Eigen::StrictlyUpper>() = gram.transpose().eval();
+    }
+    for (size_t c = 0; c < 2; ++c) {
+      const auto e = f_.fit.residuals.col(static_cast<Eigen::Index>(c)).segment(first, k);
+      if (by_component_) {
+        const auto bg = free_[c].middleRows(first, k);
+        Eigen::MatrixXd inner = -bg.transpose() * bg;
+        inner.diagonal().array() += denominator_;
+        const Eigen::LLT<Eigen::MatrixXd> llt(inner);
+        if (llt.info() != Eigen::Success || llt.rcond() < 1e-12) return false;
+        r->col(static_cast<Eigen::Index>(c)) = e + bg * llt.solve(bg.transpose() * e);
+        continue;
+      }
+      const Eigen::MatrixXd& q = fixed_[c];
+      const Eigen::MatrixXd gq = gram * q;  // P G P = G − Q (G Q)ᵀ − (G Q) Qᵀ + Q (Qᵀ G Q) Qᵀ
+      Eigen::MatrixXd inner = -gram;
+      inner.noalias() += q * gq.transpose();
+      inner.noalias() += gq * q.transpose();
+      inner.noalias() -= q * (q.transpose() * gq) * q.transpose();
+      inner.diagonal().array() += denominator_;
+      const Eigen::LLT<Eigen::MatrixXd> llt(inner);
+      if (llt.info() != Eigen::Success || llt.rcond() < 1e-12) return false;
+      Eigen::VectorXd bte = ug.transpose() * e;
+      bte -= q * (q.transpose() * bte);
+      Eigen::VectorXd w = llt.solve(bte);
+      w -= q * (q.transpose() * w);
+      r->col(static_cast<Eigen::Index>(c)) = e + ug * w;
+    }
+    return true;
+  }
+
+ private:
+  const LensFit& f_;
+  const double denominator_;
+  bool by_component_ = true;
+  std::array<Eigen::MatrixXd, 2> free_;   // U N per component, by component
+  std::array<Eigen::MatrixXd, 2> fixed_;  // Q per component, otherwise
+};
 
 }  // namespace
 
 double ViewCrossValidation(const std::vector<BoardView>& views, const LensFit& f, double q) {
-  const double denominator = q + static_cast<double>(f.rows.size());
   const std::vector<double> jac = PoseJacobians(views, f);
   double sum2 = 0;
   int count = 0;
-  // Per component, B = U N: the basis at the points within the gauge's free directions. The
-  // constrained hat matrix is H = B Bᵀ / (q + n), and by Woodbury
-  // (I − H_GG)⁻¹ e_G = e_G + B_G ((q + n) I − B_Gᵀ B_G)⁻¹ B_Gᵀ e_G: a solve of the size of P, not
-  // of the view.
-  const int m = static_cast<int>(f.fit.values.cols());
-  const std::array<Eigen::MatrixXd, 2> b = {f.fit.values * NullSpace(f.fit.constraint_rows[0], m),
-                                            f.fit.values * NullSpace(f.fit.constraint_rows[1], m)};
+  const LeftOutResiduals left_out(f, q);
   for (const auto& [vi, rows] : RowsByView(f)) {
     const int k = static_cast<int>(rows.size());
-    Eigen::MatrixXd r(k, 2);  // left-out residuals z − P̃
-    for (int c = 0; c < 2; ++c) {
-      const Eigen::Index mc = b[static_cast<size_t>(c)].cols();
-      Eigen::MatrixXd bg(k, mc);
-      Eigen::VectorXd e(k);
-      for (int i = 0; i < k; ++i) {
-        bg.row(i) = b[static_cast<size_t>(c)].row(rows[static_cast<size_t>(i)]);
-        e[i] = f.fit.residuals(rows[static_cast<size_t>(i)], c);
-      }
-      Eigen::MatrixXd inner = -bg.transpose() * bg;
-      inner.diagonal().array() += denominator;
-      const Eigen::LLT<Eigen::MatrixXd> llt(inner);
-      if (llt.info() != Eigen::Success || llt.rcond() < 1e-12)
-        return std::numeric_limits<double>::infinity();
-      r.col(c) = e + bg * llt.solve(bg.transpose() * e);
-    }
+    Eigen::MatrixXd r;  // left-out residuals z − P̃
+    if (!left_out.Of(rows.front(), k, &r)) return std::numeric_limits<double>::infinity();
     const Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, 6, Eigen::RowMajor>> j(
         &jac[12 * rows.front()], 2 * k, 6);
     // Halves by physical corner: the same corner at several levels stays in one half.
@@ -212,7 +268,29 @@ double ShapeSearch::ScoreOf(const LensShape& s) const {
   return ahead != ahead_.end() ? ahead->second : Evaluate(s);
 }
 
-// Every total degree of each kept core, up to 7 always and beyond while within 4 of its best.
+// The degrees a core's scan still needs, walked on the scores known so far: the first it lacks
+// and the rest of its reach from there (none when it has them all).
+std::vector<LensShape> ShapeSearch::DegreesNeeded(CoreProjection core, int k) const {
+  double best = kInfinity;
+  int best_degree = 0;
+  for (int d = 1; d <= options_.max_degree; ++d) {
+    if (d > 7 && d - best_degree > 4) break;
+    const LensShape s{core, d, d, k};
+    if (Allowed(s) && !tried_.count(KeyOf(s)) && !ahead_.count(KeyOf(s))) {
+      std::vector<LensShape> needed;
+      for (int e = d; e <= std::min(options_.max_degree, std::max(d, best_degree + 4)); ++e)
+        needed.push_back({core, e, e, k});
+      return needed;
+    }
+    const double score = ScoreOf(s);
+    if (score < best) best = score, best_degree = d;
+  }
+  return {};
+}
+
+// Every total degree of each kept core, up to 7 always and beyond while within 4 of its best:
+// the scores computed ahead for every core at once until no scan needs more, then considered in
+// order.
 void ShapeSearch::ScanDegrees(const std::vector<CoreProjection>& kept, int k) {
   core_best_.clear();
   core_best_degree_.clear();
@@ -221,17 +299,19 @@ void ShapeSearch::ScanDegrees(const std::vector<CoreProjection>& kept, int k) {
     for (int d = 1; d <= std::min(7, options_.max_degree); ++d) scan.push_back({core, d, d, k});
   }
   Prefetch(scan);
+  for (;;) {
+    std::vector<LensShape> needed;
+    for (CoreProjection core : kept) {
+      const std::vector<LensShape> more = DegreesNeeded(core, k);
+      needed.insert(needed.end(), more.begin(), more.end());
+    }
+    if (needed.empty()) break;
+    Prefetch(needed);
+  }
   for (CoreProjection core : kept) {
     core_best_[core] = kInfinity;
     for (int d = 1; d <= options_.max_degree; ++d) {
       if (d > 7 && d - core_best_degree_[core] > 4) break;
-      if (d > 7 && !ahead_.count({static_cast<int>(core), d, d, k})) {
-        // The degrees the scan reaches unless one of them extends it, computed ahead together.
-        std::vector<LensShape> next;
-        for (int e = d; e <= std::min(options_.max_degree, core_best_degree_[core] + 4); ++e)
-          next.push_back({core, e, e, k});
-        Prefetch(next);
-      }
       const double score = Consider({core, d, d, k});
       if (score < core_best_[core]) core_best_[core] = score, core_best_degree_[core] = d;
     }

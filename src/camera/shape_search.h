@@ -62,6 +62,7 @@ class ShapeSearch {
   // The stages of the full search at level degree k.
   std::vector<model::CoreProjection> SampleCores(const std::vector<model::CoreProjection>& cores,
                                                  int k);
+  std::vector<LensShape> DegreesNeeded(model::CoreProjection core, int k) const;
   void ScanDegrees(const std::vector<model::CoreProjection>& kept, int k);
   void ScanRadial(const std::vector<model::CoreProjection>& kept, int k);
 
