@@ -214,6 +214,7 @@ orthocal_add_module(camera
     src/camera/lens_uncertainty.cc
     src/camera/joint_crosscheck.cc
     src/camera/frame_photometry.cc
+    src/camera/photometry_physics.cc
     src/camera/camera_summary.cc
   PUBLIC orthocal::model orthocal::detect
   PRIVATE orthocal::classical Ceres::ceres opencv_calib3d)

@@ -18,14 +18,12 @@
 #include "orthocal/core/scattered_fit.h"
 #include "orthocal/detect/board_detector.h"
 #include "orthocal/io/image_io.h"
+#include "photometry_physics.h"
 
 namespace orthocal::camera {
 namespace {
 
-struct Sample {
-  int view = 0;
-  double x = 0, y = 0, intensity = 0, level = 0;
-};
+using Sample = PhotometrySample;
 
 // The hull shrunk towards its centroid by `fraction`: the board's white reaches past its corners,
 // but the hull's own edge runs through tag corners.
@@ -84,22 +82,47 @@ Fit FitSamples(const std::vector<Sample>& samples, const std::vector<bool>& use,
   return out;
 }
 
-// The relative level error of `c` on the samples `use` selects.
-double RelativeError(const model::ModelComponent& c, const std::vector<Sample>& samples,
-                     const std::vector<bool>& use) {
+// The relative level error of a level model on the samples `use` selects.
+template <class LevelOf>
+double RelativeErrorOf(const LevelOf& level_of, const std::vector<Sample>& samples,
+                       const std::vector<bool>& use) {
   double sum = 0;
   int n = 0;
-  std::vector<double> scratch(static_cast<size_t>(c.map.scratch_size()));
   for (size_t i = 0; i < samples.size(); ++i) {
     if (!use[i]) continue;
     const Sample& s = samples[i];
-    const double x[3] = {s.x, s.y, s.intensity};
-    double level = 0;
-    c.map.Evaluate(x, &level, scratch.data());
-    sum += std::pow((level - s.level) / s.level, 2);
+    sum += std::pow((level_of(s) - s.level) / s.level, 2);
     ++n;
   }
   return std::sqrt(sum / std::max(1, n));
+}
+
+// A level component as a function of a sample (one thread).
+class ComponentLevel {
+ public:
+  explicit ComponentLevel(const model::ModelComponent& c)
+      : c_(c), scratch_(static_cast<size_t>(c.map.scratch_size())) {}
+  double operator()(const Sample& s) const {
+    const double x[3] = {s.x, s.y, s.intensity};
+    double level = 0;
+    c_.map.Evaluate(x, &level, scratch_.data());
+    return level;
+  }
+
+ private:
+  const model::ModelComponent& c_;
+  mutable std::vector<double> scratch_;
+};
+
+double RelativeError(const model::ModelComponent& c, const std::vector<Sample>& samples,
+                     const std::vector<bool>& use) {
+  return RelativeErrorOf(ComponentLevel(c), samples, use);
+}
+
+double RelativeError(const SeparableLevel& l, const std::vector<Sample>& samples,
+                     const std::vector<bool>& use) {
+  return RelativeErrorOf([&](const Sample& s) { return l.Level(s.x, s.y, s.intensity); }, samples,
+                         use);
 }
 
 // The flats of the used views at positive levels and, for a view without any, the white gaps of
@@ -203,25 +226,22 @@ std::vector<Sample> SampleFlats(const std::vector<Flat>& flats, const model::Cam
 }
 
 // Gross outliers first (a white-gap sample that caught some ink, a flat pixel at the board's
-// edge): relative residuals beyond 6 robust sigmas of a mid-degree fit, in two rounds; a round
-// that would drop half the samples is taken back. Returns how many were excluded.
-int ExcludeGrossOutliers(std::vector<Sample>* samples, int level_count) {
+// edge): relative residuals beyond 6 robust sigmas of a separable fit (pixel degree 4, log
+// intensity degree 2: the physics, right at any number of levels), in two rounds; a round that
+// would drop half the samples is taken back. Returns how many were excluded.
+int ExcludeGrossOutliers(std::vector<Sample>* samples) {
   auto mark = [&](std::vector<Sample>* s) {
     const std::vector<bool> every(s->size(), true);
-    const int k0 = std::max(1, std::min(2, level_count - 2));
-    Fit probe;
+    SeparableLevel probe;
     try {
-      probe = FitSamples(*s, every, 4, k0, false);
+      probe = FitSeparableLevel(*s, every, 4, 2);
     } catch (const NumericalFailure&) {
       return 0;  // too few samples for the probe: none can be judged
     }
     std::vector<double> relative(s->size());
-    std::vector<double> scratch(static_cast<size_t>(probe.component.map.scratch_size()));
     for (size_t i = 0; i < s->size(); ++i) {
-      const double x[3] = {(*s)[i].x, (*s)[i].y, (*s)[i].intensity};
-      double level = 0;
-      probe.component.map.Evaluate(x, &level, scratch.data());
-      relative[i] = (level - (*s)[i].level) / (*s)[i].level;
+      const Sample& x = (*s)[i];
+      relative[i] = (probe.Level(x.x, x.y, x.intensity) - x.level) / x.level;
     }
     const double sigma = MadSigma(relative);
     std::vector<Sample> kept;
@@ -239,50 +259,135 @@ int ExcludeGrossOutliers(std::vector<Sample>* samples, int level_count) {
   return RunOutlierRounds(samples, 2, mark, keep, refit).excluded;
 }
 
-// The degrees in pixel (d) and in intensity (k) of the level polynomial by two folds over views
-// (even views against odd ones), chosen by StepwiseChoice with kPhotometryDegreeMargin
-// (model_selection.h); the lowest held-out error goes to *best_error. nullopt when no degrees
-// can be fitted.
-std::optional<std::pair<int, int>> ChooseDegrees(const std::vector<Sample>& samples,
-                                                 int level_count,
-                                                 const FramePhotometryOptions& options,
-                                                 double* best_error) {
+// The samples' own scatter, relative: half the mean square difference of the residuals of
+// neighbouring samples (consecutive ones of a capture or flat, within 48 px, at one level),
+// whose model error is the same.
+template <class LevelOf>
+double SampleScatter(const LevelOf& level_of, const std::vector<Sample>& samples) {
+  double sum = 0;
+  int pairs = 0;
+  for (size_t i = 1; i < samples.size(); ++i) {
+    const Sample &a = samples[i - 1], &b = samples[i];
+    if (a.view != b.view || a.level != b.level || std::hypot(a.x - b.x, a.y - b.y) > 48) continue;
+    sum += std::pow((level_of(a) - a.level) / a.level - (level_of(b) - b.level) / b.level, 2);
+    ++pairs;
+  }
+  return pairs ? std::sqrt(sum / (2.0 * pairs)) : 0.0;
+}
+
+double SampleScatter(const model::ModelComponent& c, const std::vector<Sample>& samples) {
+  return SampleScatter(ComponentLevel(c), samples);
+}
+
+// A held-out error with the samples' scatter taken out: the model's own.
+double ModelError(double held_out, double scatter) {
+  return std::sqrt(std::max(0.0, held_out * held_out - scatter * scatter));
+}
+
+// The level model: the joint polynomial in (pixel, intensity) of degrees d and k, or the
+// separable one (photometry_physics.h) of degrees d in the pixel and k in the log intensity.
+struct LevelChoice {
+  bool separable = false;
+  int d = 0, k = 0;
+};
+
+// The level model by two folds over views (even views against odd ones), chosen by
+// StepwiseChoice with kPhotometryDegreeMargin (model_selection.h) within each structure, in order
+// of d, then k; the separable choice (fewer terms, and the physics) unless the joint one holds
+// out better by the margin. Its held-out error goes to *best_error. nullopt when no model can be
+// fitted.
+std::optional<LevelChoice> ChooseLevelModel(const std::vector<Sample>& samples, int level_count,
+                                            const FramePhotometryOptions& options,
+                                            double* best_error) {
   std::vector<bool> even(samples.size()), odd(samples.size());
   for (size_t i = 0; i < samples.size(); ++i) even[i] = samples[i].view % 2 == 0, odd[i] = !even[i];
   std::vector<int> ds =
       options.pixel_degree ? std::vector<int>{*options.pixel_degree} : std::vector<int>{2, 4, 6, 8};
-  // At a fixed pixel the samples sit at the captured levels only: a degree in intensity of
+  // At a fixed pixel the samples sit at the captured levels only: a joint degree in intensity of
   // levels − 1 would pass through them and swing between them, where a user's levels also fall.
-  // Two fewer than the levels (3 at most, which follows a gamma of 2.2 to 1e-4) keeps a fit.
-  std::vector<int> ks;
+  // Two fewer than the levels (3 at most, which follows a gamma of 2.2 to 1e-4) keeps a fit. The
+  // separable model's response is one curve for the whole frame, which vignetting spreads over
+  // many intensities: degrees 1 (a gamma curve) to 3.
+  std::vector<int> ks, separable_ks = {1, 2, 3};
   if (options.intensity_degree)
-    ks = {*options.intensity_degree};
+    ks = separable_ks = {*options.intensity_degree};
   else
     for (int k = 1; k <= std::max(1, std::min(3, level_count - 2)); ++k) ks.push_back(k);
-  auto terms_of = [](const std::pair<int, int>& dk) {
-    return (dk.first + 1) * (dk.first + 2) / 2 * (dk.second + 1);
+  using Key = std::tuple<int, int, int>;  // separable first (0), joint (1); d; k
+  auto terms_of = [](const Key& key) {
+    const auto [kind, d, k] = key;
+    return kind == 0 ? SeparableTerms(d, k) : (d + 1) * (d + 2) / 2 * (k + 1);
   };
-  std::vector<std::pair<std::pair<int, int>, double>> scores;  // in order of d, then k
-  for (int d : ds) {
-    for (int k : ks) {
-      if (terms_of({d, k}) * 4 > static_cast<int>(samples.size())) continue;
-      try {
-        const Fit a = FitSamples(samples, even, d, k, false),
-                  b = FitSamples(samples, odd, d, k, false);
-        scores.push_back({{d, k},
-                          std::hypot(RelativeError(a.component, samples, odd),
-                                     RelativeError(b.component, samples, even)) /
-                              std::sqrt(2.0)});
-      } catch (const NumericalFailure&) {
-        continue;  // a fold cannot support these degrees
+  auto held_out = [&](const auto& fit) {
+    const auto a = fit(even), b = fit(odd);
+    return std::hypot(RelativeError(a, samples, odd), RelativeError(b, samples, even)) /
+           std::sqrt(2.0);
+  };
+  std::vector<std::pair<Key, double>> scores[2];
+  for (int kind = 0; kind < 2; ++kind) {
+    for (int d : ds) {
+      for (int k : kind == 0 ? separable_ks : ks) {
+        if (terms_of({kind, d, k}) * 4 > static_cast<int>(samples.size())) continue;
+        try {
+          const double error = kind == 0 ? held_out([&](const std::vector<bool>& use) {
+            return FitSeparableLevel(samples, use, d, k);
+          })
+                                         : held_out([&](const std::vector<bool>& use) {
+                                             return FitSamples(samples, use, d, k, false).component;
+                                           });
+          scores[kind].push_back({{kind, d, k}, error});
+        } catch (const NumericalFailure&) {
+          continue;  // a fold cannot support these degrees
+        }
       }
     }
   }
-  if (scores.empty()) return std::nullopt;
-  const auto [choice, error] = StepwiseChoice(scores, kPhotometryDegreeMargin, terms_of);
-  if (!std::isfinite(error)) return std::nullopt;
+  // Each structure's choice, then the separable one unless the joint one's own error (the
+  // samples' scatter taken out of both) is lower by the margin: it has fewer terms.
+  std::optional<std::pair<Key, double>> chosen[2];
+  for (int kind = 0; kind < 2; ++kind) {
+    if (scores[kind].empty()) continue;
+    chosen[kind] = StepwiseChoice(scores[kind], kPhotometryDegreeMargin, terms_of);
+    if (!std::isfinite(chosen[kind]->second)) chosen[kind].reset();
+  }
+  if (!chosen[0] && !chosen[1]) return std::nullopt;
+  bool separable = chosen[0] && !chosen[1];
+  if (chosen[0] && chosen[1]) {
+    const std::vector<bool> all(samples.size(), true);
+    const SeparableLevel sep = FitSeparableLevel(samples, all, std::get<1>(chosen[0]->first),
+                                                 std::get<2>(chosen[0]->first));
+    const double scatter =
+        SampleScatter([&](const Sample& x) { return sep.Level(x.x, x.y, x.intensity); }, samples);
+    separable = ModelError(chosen[0]->second, scatter) <=
+                (1 + kPhotometryDegreeMargin) * ModelError(chosen[1]->second, scatter);
+  }
+  const auto& [choice, error] = *chosen[separable ? 0 : 1];
   *best_error = error;
-  return choice;
+  return LevelChoice{separable, std::get<1>(choice), std::get<2>(choice)};
+}
+
+// The joint polynomial that stands for a separable level in calib.json: fitted to samples of it
+// over its domain, of the fewest terms within 0.1 % of it (relative), or the closest.
+Fit JointOf(const SeparableLevel& separable, const std::vector<Sample>& samples, double level_min,
+            double level_max, std::vector<Sample>* dense_out) {
+  const int stride = std::max(1, static_cast<int>(samples.size() / 4000));
+  std::vector<Sample> dense = DenseSamples(separable, samples, level_min, level_max, stride, 16);
+  const std::vector<bool> all(dense.size(), true);
+  std::optional<Fit> best;
+  for (int d : {separable.pixel_degree, separable.pixel_degree + 2}) {
+    for (int k = 2; k <= 5; ++k) {
+      if ((d + 1) * (d + 2) / 2 * (k + 1) * 4 > static_cast<int>(dense.size())) continue;
+      try {
+        Fit f = FitSamples(dense, all, d, k, false);
+        if (!best || (best->rms > 1e-3 && f.rms < best->rms)) best = std::move(f);
+      } catch (const NumericalFailure&) {
+        continue;
+      }
+    }
+  }
+  if (!best) throw NumericalFailure("the separable level cannot be sampled densely enough");
+  *dense_out = std::move(dense);
+  return *best;
 }
 
 }  // namespace
@@ -311,20 +416,42 @@ std::optional<model::FramePhotometry> FitFramePhotometry(
   if (samples.size() < 200)
     return fail("too few unsaturated samples (" + std::to_string(samples.size()) + ")");
   const int level_count = static_cast<int>(sources.levels.size());
-  const int excluded = ExcludeGrossOutliers(&samples, level_count);
+  const int excluded = ExcludeGrossOutliers(&samples);
   double best = 0;
-  const auto degrees = ChooseDegrees(samples, level_count, options, &best);
-  if (!degrees)
+  const auto choice = ChooseLevelModel(samples, level_count, options, &best);
+  if (!choice)
     return fail("the flat samples cannot support a level polynomial of the lowest degrees");
-  const auto [best_d, best_k] = *degrees;
   model::FramePhotometry out;
   const std::vector<bool> all(samples.size(), true);
-  const Fit level = FitSamples(samples, all, best_d, best_k, false);
-  out.level = level.component;
+  const double level_min = *sources.levels.begin(), level_max = *sources.levels.rbegin();
+  if (choice->separable) {
+    std::vector<Sample> dense;
+    const Fit level = JointOf(FitSeparableLevel(samples, all, choice->d, choice->k), samples,
+                              level_min, level_max, &dense);
+    out.level = level.component;
+    // Its statistics on the samples, not on the separable level's samples it was fitted to.
+    const ComponentLevel level_of(out.level);
+    double sum2 = 0, worst = 0;
+    for (const Sample& x : samples) {
+      const double r = level_of(x) - x.level;
+      sum2 += r * r, worst = std::max(worst, std::abs(r));
+    }
+    out.level.stats.observations = static_cast<int>(samples.size());
+    out.level.stats.rms = std::sqrt(sum2 / static_cast<double>(samples.size()));
+    out.level.stats.max = worst;
+    out.intensity = FitSamples(dense, std::vector<bool>(dense.size(), true),
+                               level.component.degrees[0], 4, true)
+                        .component;
+  } else {
+    out.level = FitSamples(samples, all, choice->d, choice->k, false).component;
+    out.intensity =
+        FitSamples(samples, all, choice->d, std::min(5, level_count - 1), true).component;
+  }
+  out.structure = choice->separable ? "separable" : "joint";
   out.level.loo_rms = best;
   out.level.stats.loo_rms = best;
-  out.intensity = FitSamples(samples, all, best_d, std::min(5, level_count - 1), true).component;
-  out.level_rms = level.rms;
+  out.level_rms = RelativeError(out.level, samples, all);
+  out.level_noise_rms = SampleScatter(out.level, samples);
   out.level_cv_rms = best;
   out.samples = static_cast<int>(samples.size());
   out.flats = static_cast<int>(flats.size());

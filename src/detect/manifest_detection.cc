@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <mutex>
 #include <optional>
@@ -19,7 +20,28 @@
 namespace orthocal::detect {
 namespace {
 
-// White gaps, sampled in the capture through the nearest found tag's homography.
+// A white-gap sample is kept only where the gap is at least this wide in the image (px): the
+// 5 × 5 window and the blur of the black edges on either side stay apart.
+constexpr double kMinGapPixels = 8.0;
+// ... and where no pixel of its window is below this fraction of the window's median: a window
+// that reaches ink or the board's edge, or a gap the homography misplaced.
+constexpr double kMinWindowFraction = 0.75;
+
+// The smallest value of the 5 × 5 window at a pixel (what SampleFlat's median is of).
+double WindowMin(const cv::Mat& image, double pixel_x, double pixel_y) {
+  const int cx = static_cast<int>(std::lround(pixel_x)),
+            cy = static_cast<int>(std::lround(pixel_y));
+  double least = std::numeric_limits<double>::infinity();
+  for (int y = std::max(0, cy - 2); y <= std::min(image.rows - 1, cy + 2); ++y) {
+    for (int x = std::max(0, cx - 2); x <= std::min(image.cols - 1, cx + 2); ++x)
+      least = std::min(least, image.depth() == CV_16U ? double(image.at<uint16_t>(y, x))
+                                                      : double(image.at<uchar>(y, x)));
+  }
+  return least;
+}
+
+// White gaps, sampled in the capture through the nearest found tag's homography, where the gap
+// is wide enough in the image and its window uniform (the constants above).
 std::vector<WhiteSample> SampleWhiteGaps(const cv::Mat& image, const target::BoardGeometry& board,
                                          const ImageDetection& d, int* excluded) {
   std::map<int, cv::Matx33d> homographies;
@@ -51,11 +73,20 @@ std::vector<WhiteSample> SampleWhiteGaps(const cv::Mat& image, const target::Boa
     }
     if (best_d > 1.5 * spec.pitch()) continue;
     const cv::Matx33d& h = homographies.at(best);
-    const double s = h(2, 0) * w.x() + h(2, 1) * w.y() + h(2, 2);
-    const double px = (h(0, 0) * w.x() + h(0, 1) * w.y() + h(0, 2)) / s;
-    const double py = (h(1, 0) * w.x() + h(1, 1) * w.y() + h(1, 2)) / s;
-    const auto v = SampleFlat(image, px, py, excluded);
-    if (v) out.push_back({w.x(), w.y(), px, py, *v});
+    const auto project = [&](double bx, double by) {
+      const double s = h(2, 0) * bx + h(2, 1) * by + h(2, 2);
+      return Eigen::Vector2d((h(0, 0) * bx + h(0, 1) * by + h(0, 2)) / s,
+                             (h(1, 0) * bx + h(1, 1) * by + h(1, 2)) / s);
+    };
+    const Eigen::Vector2d p = project(w.x(), w.y());
+    const double half = 0.5 * spec.gap();
+    const double width =
+        std::min((project(w.x() + half, w.y()) - project(w.x() - half, w.y())).norm(),
+                 (project(w.x(), w.y() + half) - project(w.x(), w.y() - half)).norm());
+    if (!(width >= kMinGapPixels)) continue;
+    const auto v = SampleFlat(image, p.x(), p.y(), excluded);
+    if (v && WindowMin(image, p.x(), p.y()) >= kMinWindowFraction * *v)
+      out.push_back({w.x(), w.y(), p.x(), p.y(), *v});
   }
   return out;
 }

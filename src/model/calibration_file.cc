@@ -287,6 +287,10 @@ FramePhotometry ReadFramePhotometry(const Reader& r, const Json& p) {
   if (p.contains("level_cv_rms_relative") && p["level_cv_rms_relative"].is_number()) {
     f.level_cv_rms = p["level_cv_rms_relative"].get<double>();
   }
+  if (p.contains("level_noise_rms_relative") && p["level_noise_rms_relative"].is_number())
+    f.level_noise_rms = p["level_noise_rms_relative"].get<double>();
+  if (p.contains("structure") && p["structure"].is_string())
+    f.structure = p["structure"].get<std::string>();
   return f;
 }
 

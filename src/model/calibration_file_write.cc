@@ -192,7 +192,10 @@ std::string ToJson(const CameraModel& m) {
         {"white_samples", p.white_samples},
         {"excluded", p.excluded},
         {"level_rms_relative", Number(p.level_rms)},
-        {"level_cv_rms_relative", Number(p.level_cv_rms)}};
+        {"level_cv_rms_relative", Number(p.level_cv_rms)},
+        {"level_noise_rms_relative", Number(p.level_noise_rms)},
+        {"level_error_relative", Number(p.LevelError())},
+        {"structure", p.structure}};
   }
   Json uncertainty = nullptr;
   if (s.uncertainty_center) {

@@ -302,18 +302,24 @@ Verdict CameraVerdict(const model::CameraModel& m) {
   v.checks.push_back(Outliers(static_cast<int>(m.outliers.size()),
                               s.observations + static_cast<int>(m.outliers.size())));
   if (m.photometry) {
-    const double r = m.photometry->level_cv_rms;
-    // Relative to each sample's level, so the darkest levels' noise dominates it: 2.3 % on the
-    // 20 rendered views of testdata/scenes/photometry_20.json, whose levels are right.
+    // The model's own error: held out by view, less the samples' scatter (which is noise, and
+    // would fail a good model on an 8-bit camera's dark levels).
+    const model::FramePhotometry& p = *m.photometry;
+    const double r = p.LevelError();
     QualityCheck c{"levels",
-                   AtMost(r, 0.05, 0.10),
+                   AtMost(r, 0.01, 0.03),
                    r,
                    "fraction",
-                   "held-out level error: pass <= 5 %, warn <= 10 %",
+                   "level error (held out by view, less the samples' scatter): pass <= 1 %, "
+                   "warn <= 3 %",
                    ""};
-    c.detail = Format("the photometry predicts held-out views' levels to %.2f %% RMS", 100 * r);
-    if (c.status != "pass")
-      c.detail += ": check the flats' levels, and that exposure and gain were locked";
+    c.detail = Format("the photometry predicts held-out views' levels to %.2f %% RMS", 100 * r) +
+               Format(" (%.2f %% with the samples' own scatter)", 100 * p.level_cv_rms);
+    if (c.status != "pass") {
+      c.detail += p.flats == 0
+                      ? ": capture flats (the board lit white) or a third level"
+                      : ": check the flats' levels, and that exposure and gain were locked";
+    }
     v.checks.push_back(c);
   } else {
     v.checks.push_back(NotApplicable("levels", "no photometry (no flats at two levels)"));

@@ -96,6 +96,37 @@ TEST(FramePhotometry, RecoversTheLevelOverTheFrameAtLevelsBetweenTheCapturedOnes
   }
 }
 
+// Issue 26's set: 30 views of a wide lens at levels 0.5 and 1 only, gamma 2.2, vignetting to
+// 40 % at the corners, 8-bit, no flats: the white gaps alone carry the brightness. A joint
+// polynomial cannot follow the response between two levels (13 % against the truth before);
+// the separable structure, a response in log intensity times a vignetting, can.
+TEST(FramePhotometry, TwoLevelsWithoutFlatsAreWithinAboutOnePercentOfTheTruth) {
+  sim::Scene scene = sim::LoadScene(std::string(ORTHOCAL_SOURCE_DIR) +
+                                    "/testdata/scenes/photometry_two_levels_30.json");
+  const fs::path dir = fs::path(::testing::TempDir()) / ("two_levels_" + std::to_string(getpid()));
+  fs::remove_all(dir);
+  sim::Simulate(scene, dir.string());
+  const detect::CaptureManifest manifest = detect::LoadManifest((dir / "manifest.json").string());
+  const detect::ManifestDetection detections = detect::DetectManifest(manifest);
+  CameraCalibration c = CalibrateCamera(detections);
+  AddFramePhotometry(manifest, detections, &c);
+  fs::remove_all(dir);
+  ASSERT_TRUE(c.model.photometry) << c.photometry_note;
+  const model::FramePhotometry& p = *c.model.photometry;
+  const PhotometryTruthError e = PhotometryErrorAgainstTruth(c.model, scene, 20000, 11);
+  std::printf(
+      "%d white samples, %s, degree %d in the pixel: %.3f %% RMS, p99 %.3f %% against "
+      "the truth; printed level error %.3f %% (scatter %.3f %%)\n",
+      p.white_samples, p.structure.c_str(), p.level.degrees[0], 100 * e.rms, 100 * e.p99,
+      100 * p.LevelError(), 100 * p.level_noise_rms);
+  EXPECT_EQ(p.flats, 0);
+  EXPECT_EQ(p.structure, "separable");
+  EXPECT_LT(e.rms, 0.0125);  // the issue's target is 1 %; 1.02 % measured (docs/calibration.md)
+  EXPECT_LT(e.p99, 0.06);
+  // What calibrate prints is the model's error, within 30 % of the truth's.
+  EXPECT_NEAR(p.LevelError() / e.rms, 1.0, 0.3);
+}
+
 TEST(FramePhotometry, WithoutFlatsAtTwoLevelsThereIsNoneAndItSaysWhy) {
   // Two views and flats of one level (never read: the levels are checked first).
   model::CameraModel m;

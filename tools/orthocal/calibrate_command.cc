@@ -169,15 +169,18 @@ void PrintCameraJson(const CameraRun& r) {
                                     {"covered_max", optional(s.uncertainty_covered_max)},
                                     {"rotation_deg", optional(s.uncertainty_rotation_deg)}})
                             : Json(nullptr)},
-      {"photometry", m.photometry
-                         ? Json({{"flats", m.photometry->flats},
-                                 {"white_samples", m.photometry->white_samples},
-                                 {"samples", m.photometry->samples},
-                                 {"pixel_degree", m.photometry->level.degrees[0]},
-                                 {"intensity_degree", m.photometry->level.degrees[2]},
-                                 {"level_rms_relative", Number(m.photometry->level_rms)},
-                                 {"level_cv_rms_relative", Number(m.photometry->level_cv_rms)}})
-                         : Json(c.photometry_note)},
+      {"photometry",
+       m.photometry ? Json({{"flats", m.photometry->flats},
+                            {"white_samples", m.photometry->white_samples},
+                            {"samples", m.photometry->samples},
+                            {"pixel_degree", m.photometry->level.degrees[0]},
+                            {"intensity_degree", m.photometry->level.degrees[2]},
+                            {"level_rms_relative", Number(m.photometry->level_rms)},
+                            {"level_cv_rms_relative", Number(m.photometry->level_cv_rms)},
+                            {"level_noise_rms_relative", Number(m.photometry->level_noise_rms)},
+                            {"level_error_relative", Number(m.photometry->LevelError())},
+                            {"structure", m.photometry->structure}})
+                    : Json(c.photometry_note)},
       {"per_view", views},
       {"degree_trials", trials},
       {"outliers", outliers},
@@ -233,10 +236,14 @@ void PrintCameraText(const CameraRun& r) {
   if (m.photometry) {
     const model::FramePhotometry& p = *m.photometry;
     std::printf(
-        "  photometry level over (pixel, intensity) from %s (%d samples): degree %d in the pixel, "
-        "%d in intensity; level error %s %% RMS, held-out views %s %%\n",
-        r.f.photometry_source.c_str(), p.samples, p.level.degrees[0], p.level.degrees[2],
-        Fixed(100 * p.level_rms, 3).c_str(), Fixed(100 * p.level_cv_rms, 3).c_str());
+        "  photometry level over (pixel, intensity) from %s (%d samples)%s: degree %d in the "
+        "pixel, %d in intensity; level error %s %% (held out by view, less the samples' own "
+        "scatter of %s %%; fit %s %%, held-out samples %s %%)\n",
+        r.f.photometry_source.c_str(), p.samples,
+        p.structure == "separable" ? ", a response in log intensity times a vignetting" : "",
+        p.level.degrees[0], p.level.degrees[2], Fixed(100 * p.LevelError(), 3).c_str(),
+        Fixed(100 * p.level_noise_rms, 3).c_str(), Fixed(100 * p.level_rms, 3).c_str(),
+        Fixed(100 * p.level_cv_rms, 3).c_str());
   } else {
     std::printf("  photometry none: %s\n", c.photometry_note.c_str());
   }

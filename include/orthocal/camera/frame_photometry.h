@@ -6,13 +6,17 @@
 // corner hull, where the board is certain to be, as the 5 × 5 median at each point (saturated or
 // clipped pixels left out). Every view puts its board somewhere else, so together they reach
 // the frame the views cover, not one footprint. The samples (pixel_x, pixel_y, intensity) →
-// level are fitted with FitScattered, in the basis orthonormal on them, with every term up to
-// total degree d in the pixel and degree k in the intensity; (d, k) are chosen by two-fold
-// cross-validation by view (even views against odd ones) on the relative level error, d from
-// 2, 4, 6, 8 and k up to the number of levels less 2 (at most 3): the samples of a pixel lie at
-// the captured levels only, and a polynomial through all of them swings between them. The
-// intensity polynomial (pixel_x, pixel_y, level) → intensity is fitted to the same samples, as
-// the start of Newton on the level polynomial.
+// level are fitted with FitScattered, in the basis orthonormal on them, in one of two
+// structures: joint, every term up to total degree d in the pixel and degree k in the intensity
+// (k up to the number of levels less 2, at most 3: the samples of a pixel lie at the captured
+// levels only, and a polynomial through all of them swings between them); or separable, a
+// response in log intensity times a vignetting over the frame (photometry_physics.h), which two
+// levels determine. The degrees are chosen by two-fold cross-validation by view (even views
+// against odd ones) on the relative level error, d from 2, 4, 6, 8; the separable structure
+// unless the joint one's own error is lower by 2 %, and then stored as the joint polynomial it
+// stands for. The intensity polynomial (pixel_x, pixel_y, level) → intensity is fitted beside
+// it, as the start of Newton on the level polynomial. The printed level error is the model's
+// own: held out by view, the samples' scatter taken out (model::FramePhotometry::LevelError).
 
 #include <functional>
 #include <optional>

@@ -28,6 +28,8 @@
 // Pixel convention: OpenCV's, (0,0) is the centre of the top-left pixel. Camera frame: x right,
 // y down, z forward.
 
+#include <algorithm>
+#include <cmath>
 #include <optional>
 #include <string>
 #include <vector>
@@ -123,6 +125,17 @@ struct FramePhotometry {
   int excluded = 0;         // samples left out as gross outliers (beyond 6 robust sigmas)
   double level_rms = 0;     // the fit's residual, relative to the level (RMS)
   double level_cv_rms = 0;  // held out by view (two folds), relative
+  // The samples' own scatter (relative, RMS), from the differences of neighbouring samples'
+  // residuals, where the model's error is the same: noise, not the model's.
+  double level_noise_rms = 0;
+  // "joint": every term in (pixel, intensity); "separable": chosen as a response in log
+  // intensity times a vignetting over the frame, which the joint polynomial stands for.
+  std::string structure = "joint";
+  // The model's own level error: held out by view, the samples' scatter taken out.
+  double LevelError() const {
+    return std::sqrt(
+        std::max(0.0, level_cv_rms * level_cv_rms - level_noise_rms * level_noise_rms));
+  }
 };
 
 struct CameraModel {
