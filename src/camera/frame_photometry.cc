@@ -7,6 +7,7 @@
 #include <optional>
 #include <set>
 #include <string>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -117,12 +118,6 @@ class ComponentLevel {
 double RelativeError(const model::ModelComponent& c, const std::vector<Sample>& samples,
                      const std::vector<bool>& use) {
   return RelativeErrorOf(ComponentLevel(c), samples, use);
-}
-
-double RelativeError(const SeparableLevel& l, const std::vector<Sample>& samples,
-                     const std::vector<bool>& use) {
-  return RelativeErrorOf([&](const Sample& s) { return l.Level(s.x, s.y, s.intensity); }, samples,
-                         use);
 }
 
 // The flats of the used views at positive levels and, for a view without any, the white gaps of
@@ -284,6 +279,11 @@ double ModelError(double held_out, double scatter) {
   return std::sqrt(std::max(0.0, held_out * held_out - scatter * scatter));
 }
 
+// The separable structure's degrees are chosen by five folds over views: two, each on half of
+// them, leave the frame's edges to one half and favour too low a pixel degree there (4 where
+// 6 holds out better against the truth on testdata/scenes/photometry_two_levels_30.json).
+constexpr int kSeparableFolds = 5;
+
 // The level model: the joint polynomial in (pixel, intensity) of degrees d and k, or the
 // separable one (photometry_physics.h) of degrees d in the pixel and k in the log intensity.
 struct LevelChoice {
@@ -299,8 +299,6 @@ struct LevelChoice {
 std::optional<LevelChoice> ChooseLevelModel(const std::vector<Sample>& samples, int level_count,
                                             const FramePhotometryOptions& options,
                                             double* best_error) {
-  std::vector<bool> even(samples.size()), odd(samples.size());
-  for (size_t i = 0; i < samples.size(); ++i) even[i] = samples[i].view % 2 == 0, odd[i] = !even[i];
   std::vector<int> ds =
       options.pixel_degree ? std::vector<int>{*options.pixel_degree} : std::vector<int>{2, 4, 6, 8};
   // At a fixed pixel the samples sit at the captured levels only: a joint degree in intensity of
@@ -318,10 +316,30 @@ std::optional<LevelChoice> ChooseLevelModel(const std::vector<Sample>& samples, 
     const auto [kind, d, k] = key;
     return kind == 0 ? SeparableTerms(d, k) : (d + 1) * (d + 2) / 2 * (k + 1);
   };
-  auto held_out = [&](const auto& fit) {
-    const auto a = fit(even), b = fit(odd);
-    return std::hypot(RelativeError(a, samples, odd), RelativeError(b, samples, even)) /
-           std::sqrt(2.0);
+  auto error_of = [&](const auto& model, const std::vector<bool>& use) {
+    if constexpr (std::is_same_v<std::decay_t<decltype(model)>, SeparableLevel>) {
+      return RelativeErrorOf([&](const Sample& x) { return model.Level(x.x, x.y, x.intensity); },
+                             samples, use);
+    } else {
+      return RelativeErrorOf(ComponentLevel(model), samples, use);
+    }
+  };
+  // K folds by view (view mod K): the held-out RMS over all of them.
+  auto held_out_in = [&](int folds, const auto& fit) {
+    double sum = 0;
+    for (int f = 0; f < folds; ++f) {
+      std::vector<bool> in(samples.size()), out(samples.size());
+      for (size_t i = 0; i < samples.size(); ++i)
+        out[i] = samples[i].view % folds == f, in[i] = !out[i];
+      const double e = error_of(fit(in), out);
+      sum += e * e;
+    }
+    return std::sqrt(sum / folds);
+  };
+  auto separable_of = [&](int d, int k) {
+    return [&samples, d, k](const std::vector<bool>& use) {
+      return FitSeparableLevel(samples, use, d, k);
+    };
   };
   std::vector<std::pair<Key, double>> scores[2];
   for (int kind = 0; kind < 2; ++kind) {
@@ -329,10 +347,8 @@ std::optional<LevelChoice> ChooseLevelModel(const std::vector<Sample>& samples, 
       for (int k : kind == 0 ? separable_ks : ks) {
         if (terms_of({kind, d, k}) * 4 > static_cast<int>(samples.size())) continue;
         try {
-          const double error = kind == 0 ? held_out([&](const std::vector<bool>& use) {
-            return FitSeparableLevel(samples, use, d, k);
-          })
-                                         : held_out([&](const std::vector<bool>& use) {
+          const double error = kind == 0 ? held_out_in(kSeparableFolds, separable_of(d, k))
+                                         : held_out_in(2, [&](const std::vector<bool>& use) {
                                              return FitSamples(samples, use, d, k, false).component;
                                            });
           scores[kind].push_back({{kind, d, k}, error});
@@ -351,6 +367,11 @@ std::optional<LevelChoice> ChooseLevelModel(const std::vector<Sample>& samples, 
     if (!std::isfinite(chosen[kind]->second)) chosen[kind].reset();
   }
   if (!chosen[0] && !chosen[1]) return std::nullopt;
+  // The separable choice's error by the joint one's two folds, to compare them.
+  if (chosen[0]) {
+    chosen[0]->second =
+        held_out_in(2, separable_of(std::get<1>(chosen[0]->first), std::get<2>(chosen[0]->first)));
+  }
   bool separable = chosen[0] && !chosen[1];
   if (chosen[0] && chosen[1]) {
     const std::vector<bool> all(samples.size(), true);
@@ -367,22 +388,31 @@ std::optional<LevelChoice> ChooseLevelModel(const std::vector<Sample>& samples, 
 }
 
 // The joint polynomial that stands for a separable level in calib.json: fitted to samples of it
-// over its domain, of the fewest terms within 0.1 % of it (relative), or the closest.
+// over its domain (16 intensities at each of about 2000 of the samples' pixels), the first within
+// 0.02 % of it (relative RMS) in order of terms, or the closest.
 Fit JointOf(const SeparableLevel& separable, const std::vector<Sample>& samples, double level_min,
             double level_max, std::vector<Sample>* dense_out) {
-  const int stride = std::max(1, static_cast<int>(samples.size() / 4000));
+  const int stride = std::max(1, static_cast<int>(samples.size() / 2000));
   std::vector<Sample> dense = DenseSamples(separable, samples, level_min, level_max, stride, 16);
   const std::vector<bool> all(dense.size(), true);
-  std::optional<Fit> best;
+  std::vector<std::pair<int, int>> degrees;
   for (int d : {separable.pixel_degree, separable.pixel_degree + 2}) {
-    for (int k = 2; k <= 5; ++k) {
-      if ((d + 1) * (d + 2) / 2 * (k + 1) * 4 > static_cast<int>(dense.size())) continue;
-      try {
-        Fit f = FitSamples(dense, all, d, k, false);
-        if (!best || (best->rms > 1e-3 && f.rms < best->rms)) best = std::move(f);
-      } catch (const NumericalFailure&) {
-        continue;
-      }
+    for (int k = 2; k <= 5; ++k) degrees.push_back({d, k});
+  }
+  auto terms = [](const std::pair<int, int>& dk) {
+    return (dk.first + 1) * (dk.first + 2) / 2 * (dk.second + 1);
+  };
+  std::stable_sort(degrees.begin(), degrees.end(),
+                   [&](const auto& a, const auto& b) { return terms(a) < terms(b); });
+  std::optional<Fit> best;
+  for (const auto& [d, k] : degrees) {
+    if (terms({d, k}) * 4 > static_cast<int>(dense.size())) continue;
+    try {
+      Fit f = FitSamples(dense, all, d, k, false);
+      if (!best || f.rms < best->rms) best = std::move(f);
+      if (best->rms < 2e-4) break;
+    } catch (const NumericalFailure&) {
+      continue;
     }
   }
   if (!best) throw NumericalFailure("the separable level cannot be sampled densely enough");
