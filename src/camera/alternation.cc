@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <map>
+#include <optional>
 #include <utility>
 #include <vector>
 
@@ -110,8 +111,9 @@ CoupledSystem BuildCoupledSystem(const std::vector<BoardView>& views, const Lens
 }
 
 bool CoupledStep(std::vector<BoardView>* views, LensFit* f, Gauge* gauge, double q) {
-  const CoupledSystem system = BuildCoupledSystem(
-      *views, f->fit.values.size() ? *f : FitLens(*views, f->shape, *gauge, q, true), *gauge, q);
+  std::optional<LensFit> refit;
+  const CoupledSystem system =
+      BuildCoupledSystem(*views, WithValues(*f, *views, *gauge, q, &refit), *gauge, q);
   const std::vector<int>& order = system.order;
   const std::map<int, int>& offset = system.offset;
   const bool free_axis = system.free_axis;

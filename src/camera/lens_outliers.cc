@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -141,10 +142,10 @@ bool ExcludeOutliers(LensEstimate* e, int rounds, const detect::ManifestDetectio
                      const CameraCalibrationOptions& options, const Progress& say) {
   if (!(options.outlier_sigma > 0)) return false;
   auto mark = [&](LensEstimate* s) {  // at the converged fit, which has its basis values
-    return MarkOutliers(
-        &s->views, detections,
-        s->fit.fit.values.size() ? s->fit : FitLens(s->views, s->shape, s->gauge, options.q, true),
-        options, &s->outliers, &s->notes);
+    std::optional<LensFit> refit;
+    return MarkOutliers(&s->views, detections,
+                        WithValues(s->fit, s->views, s->gauge, options.q, &refit), options,
+                        &s->outliers, &s->notes);
   };
   auto keep = [&](int found, const LensEstimate& before) {
     // A round judges views or corners; either way, too many at once is the model's fault.

@@ -207,6 +207,13 @@ LensFit FitLens(const std::vector<BoardView>& views, const LensShape& shape, con
   return out;
 }
 
+const LensFit& WithValues(const LensFit& f, const std::vector<BoardView>& views, const Gauge& gauge,
+                          double q, std::optional<LensFit>* refit) {
+  if (f.fit.values.size()) return f;
+  *refit = FitLens(views, f.shape, gauge, q, true);
+  return **refit;
+}
+
 std::map<int, std::vector<int>> RowsByView(const LensFit& f) {
   std::map<int, std::vector<int>> out;
   for (size_t r = 0; r < f.rows.size(); ++r) out[f.rows[r].first].push_back(static_cast<int>(r));

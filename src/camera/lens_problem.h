@@ -11,6 +11,7 @@
 //   joint_crosscheck.h       the joint Ceres refinement that cross-checks the alternation
 
 #include <map>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -140,6 +141,10 @@ struct LensFit {
 // support the shape.
 LensFit FitLens(const std::vector<BoardView>& views, const LensShape& shape, const Gauge& gauge,
                 double q, bool values);
+// `f`, the fit of `shape` at the views, itself when it has its basis values; otherwise it fitted
+// again with them, into *refit. Not a copy of f either way.
+const LensFit& WithValues(const LensFit& f, const std::vector<BoardView>& views, const Gauge& gauge,
+                          double q, std::optional<LensFit>* refit);
 
 // Row indices of a fit, per view.
 std::map<int, std::vector<int>> RowsByView(const LensFit& f);

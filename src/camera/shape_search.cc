@@ -224,8 +224,7 @@ double ShapeSearch::Consider(const LensShape& s) {
   if (!Allowed(s)) return kInfinity;
   const Key key = KeyOf(s);
   if (!tried_.count(key)) {
-    const auto found = ahead_.find(key);
-    const double score = found != ahead_.end() ? found->second : Evaluate(s);
+    const double score = ScoreOf(s);
     tried_[key] = score;
     if (std::isfinite(score))
       trials_->push_back({s.core, s.degree, s.radial, s.level_degree, LensTerms(s), score});
