@@ -215,6 +215,7 @@ orthocal_add_module(camera
     src/camera/joint_crosscheck.cc
     src/camera/frame_photometry.cc
     src/camera/photometry_physics.cc
+    src/camera/photometry_samples.cc
     src/camera/camera_summary.cc
   PUBLIC orthocal::model orthocal::detect
   PRIVATE orthocal::classical Ceres::ceres opencv_calib3d)

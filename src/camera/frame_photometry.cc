@@ -1,40 +1,32 @@
 #include "orthocal/camera/frame_photometry.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <map>
+#include <memory>
 #include <optional>
 #include <set>
 #include <string>
+#include <tuple>
 #include <type_traits>
 #include <utility>
 #include <vector>
 
-#include <opencv2/core.hpp>
-
 #include "orthocal/core/error.h"
 #include "orthocal/core/model_selection.h"
+#include "orthocal/core/parallel_for.h"
 #include "orthocal/core/robust_statistics.h"
 #include "orthocal/core/scattered_fit.h"
-#include "orthocal/detect/board_detector.h"
-#include "orthocal/io/image_io.h"
 #include "photometry_physics.h"
+#include "photometry_samples.h"
 
 namespace orthocal::camera {
 namespace {
 
 using Sample = PhotometrySample;
-
-// The hull shrunk towards its centroid by `fraction`: the board's white reaches past its corners,
-// but the hull's own edge runs through tag corners.
-std::vector<Eigen::Vector2d> Shrunk(const std::vector<Eigen::Vector2d>& hull, double fraction) {
-  Eigen::Vector2d c = Eigen::Vector2d::Zero();
-  for (const Eigen::Vector2d& p : hull) c += p / static_cast<double>(hull.size());
-  std::vector<Eigen::Vector2d> out;
-  for (const Eigen::Vector2d& p : hull) out.push_back(c + (1.0 - fraction) * (p - c));
-  return out;
-}
 
 struct Fit {
   model::ModelComponent component;
@@ -120,125 +112,33 @@ double RelativeError(const model::ModelComponent& c, const std::vector<Sample>& 
   return RelativeErrorOf(ComponentLevel(c), samples, use);
 }
 
-// The flats of the used views at positive levels and, for a view without any, the white gaps of
-// its captures; with the levels they are at.
-struct Flat {
-  int view;
-  const detect::ManifestImage* image;
-};
-struct Sources {
-  std::vector<Flat> flats;
-  std::vector<Sample> white;
-  std::set<double> levels;
-};
-
-Sources FindSources(const detect::CaptureManifest& manifest, const model::CameraModel& m,
-                    const detect::ManifestDetection* detections) {
-  Sources out;
-  for (size_t v = 0; v < m.views.size(); ++v) {
-    const model::CameraView& view = m.views[v];
-    if (view.excluded || view.hull.size() < 3) continue;
-    const size_t before = out.flats.size();
-    for (const detect::ManifestImage& f : manifest.flats) {
-      if (f.pose == view.id && f.level > 0) {
-        out.flats.push_back({static_cast<int>(v), &f});
-        out.levels.insert(f.level);
-      }
-    }
-    if (out.flats.size() > before || !detections) continue;
-    for (const detect::CaptureDetection& c : detections->captures) {
-      if (c.pose != view.id || !(c.level > 0) || c.white_samples.empty()) continue;
-      for (const detect::WhiteSample& w : c.white_samples)
-        out.white.push_back({static_cast<int>(v), w.pixel_x, w.pixel_y, w.intensity, c.level});
-      out.levels.insert(c.level);
-    }
-  }
-  return out;
-}
-
-// The samples' step: as fine as options.step, coarse enough for options.max_samples over the
-// flats' hulls.
-double SampleStep(const std::vector<Flat>& flats, const model::CameraModel& m,
-                  const FramePhotometryOptions& options) {
-  double area = 0;
-  for (const Flat& f : flats) {
-    const auto& h = m.views[static_cast<size_t>(f.view)].hull;
-    for (size_t i = 0; i < h.size(); ++i) {
-      const Eigen::Vector2d& a = h[i];
-      const Eigen::Vector2d& b = h[(i + 1) % h.size()];
-      area += 0.5 * (a.x() * b.y() - b.x() * a.y());
-    }
-  }
-  double step = options.step;
-  while (std::abs(area) / (step * step) > options.max_samples) step *= 1.25;
-  return step;
-}
-
-// Every flat sampled on a grid `step` px apart within its view's hull (shrunk by 3 %), the flats
-// in parallel. Throws InputError for a flat that cannot be read or has another size.
-std::vector<Sample> SampleFlats(const std::vector<Flat>& flats, const model::CameraModel& m,
-                                double step) {
-  std::vector<std::vector<Sample>> per_flat(flats.size());
-  std::vector<std::string> errors(flats.size());
-  cv::parallel_for_(cv::Range(0, static_cast<int>(flats.size())), [&](const cv::Range& range) {
-    for (int i = range.start; i < range.end; ++i) {
-      const Flat& f = flats[static_cast<size_t>(i)];
-      try {
-        const cv::Mat image = io::ReadGrayImage(f.image->path);
-        if (image.cols != m.width || image.rows != m.height) {
-          errors[static_cast<size_t>(i)] = f.image->path + ": the flat is " +
-                                           std::to_string(image.cols) + "x" +
-                                           std::to_string(image.rows) + " but the camera is " +
-                                           std::to_string(m.width) + "x" + std::to_string(m.height);
-          continue;
-        }
-        const std::vector<Eigen::Vector2d> hull =
-            Shrunk(m.views[static_cast<size_t>(f.view)].hull, 0.03);
-        double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
-        for (const Eigen::Vector2d& p : hull)
-          x0 = std::min(x0, p.x()), y0 = std::min(y0, p.y()), x1 = std::max(x1, p.x()),
-          y1 = std::max(y1, p.y());
-        int excluded = 0;
-        for (double y = std::ceil(y0 / step) * step; y <= y1; y += step) {
-          for (double x = std::ceil(x0 / step) * step; x <= x1; x += step) {
-            if (!model::InsideConvexPolygon(hull, Eigen::Vector2d(x, y))) continue;
-            const auto v = detect::SampleFlat(image, x, y, &excluded);
-            if (v) per_flat[static_cast<size_t>(i)].push_back({f.view, x, y, *v, f.image->level});
-          }
-        }
-      } catch (const InputError& e) {
-        // the image cannot be read: reported below, after the other threads
-        errors[static_cast<size_t>(i)] = e.what();
-      }
-    }
-  });
-  for (const std::string& e : errors) {
-    if (!e.empty()) throw InputError(e);
-  }
-  std::vector<Sample> samples;
-  for (const auto& s : per_flat) samples.insert(samples.end(), s.begin(), s.end());
-  return samples;
-}
-
 // Gross outliers first (a white-gap sample that caught some ink, a flat pixel at the board's
 // edge): relative residuals beyond 6 robust sigmas of a separable fit (pixel degree 4, log
 // intensity degree 2: the physics, right at any number of levels), in two rounds; a round that
-// would drop half the samples is taken back. Returns how many were excluded.
+// would drop half the samples is taken back. The probe is first a gamma curve over a
+// vignetting of degree 2 and then fitted again on the samples within 3 robust sigmas of that: a
+// few samples of ink sit alone at low intensities, where a free response could bend to them.
+// Returns how many were excluded.
 int ExcludeGrossOutliers(std::vector<Sample>* samples) {
   auto mark = [&](std::vector<Sample>* s) {
-    const std::vector<bool> every(s->size(), true);
-    SeparableLevel probe;
-    try {
-      probe = FitSeparableLevel(*s, every, 4, 2);
-    } catch (const NumericalFailure&) {
-      return 0;  // too few samples for the probe: none can be judged
-    }
+    std::vector<bool> use(s->size(), true);
     std::vector<double> relative(s->size());
-    for (size_t i = 0; i < s->size(); ++i) {
-      const Sample& x = (*s)[i];
-      relative[i] = (probe.Level(x.x, x.y, x.intensity) - x.level) / x.level;
+    double sigma = 0;
+    for (int pass = 0; pass < 2; ++pass) {
+      SeparableLevel probe;
+      try {
+        probe = pass == 0 ? FitSeparableLevel(*s, use, 2, 1) : FitSeparableLevel(*s, use, 4, 2);
+      } catch (const NumericalFailure&) {
+        if (pass == 0) return 0;  // too few samples for the probe: none can be judged
+        break;                    // the first pass's residuals stand
+      }
+      for (size_t i = 0; i < s->size(); ++i) {
+        const Sample& x = (*s)[i];
+        relative[i] = (probe.Level(x.x, x.y, x.intensity) - x.level) / x.level;
+      }
+      sigma = MadSigma(relative);
+      for (size_t i = 0; i < s->size(); ++i) use[i] = std::abs(relative[i]) <= 3 * sigma;
     }
-    const double sigma = MadSigma(relative);
     std::vector<Sample> kept;
     for (size_t i = 0; i < s->size(); ++i) {
       if (std::abs(relative[i]) <= 6 * sigma) kept.push_back((*s)[i]);
@@ -305,12 +205,19 @@ std::optional<LevelChoice> ChooseLevelModel(const std::vector<Sample>& samples, 
   // levels − 1 would pass through them and swing between them, where a user's levels also fall.
   // Two fewer than the levels (3 at most, which follows a gamma of 2.2 to 1e-4) keeps a fit. The
   // separable model's response is one curve for the whole frame, which vignetting spreads over
-  // many intensities: degrees 1 (a gamma curve) to 3.
-  std::vector<int> ks, separable_ks = {1, 2, 3};
-  if (options.intensity_degree)
+  // many intensities: degrees 1 (a gamma curve) to 3, and at most the number of levels. Two
+  // levels tie the response across the gap between their intensities only through how far
+  // vignetting spreads each (Grossberg and Nayar's ambiguity: a response plus any function
+  // periodic in the levels' log ratio fits them as well); a cubic can follow such a wave, and
+  // the noise in the intensities, which the fit takes as exact, then bends it by about 1 %
+  // between the levels (on testdata/scenes/photometry_two_levels_30.json; a quadratic 0.17 %).
+  std::vector<int> ks, separable_ks;
+  if (options.intensity_degree) {
     ks = separable_ks = {*options.intensity_degree};
-  else
+  } else {
     for (int k = 1; k <= std::max(1, std::min(3, level_count - 2)); ++k) ks.push_back(k);
+    for (int k = 1; k <= std::min(3, level_count); ++k) separable_ks.push_back(k);
+  }
   using Key = std::tuple<int, int, int>;  // separable first (0), joint (1); d; k
   auto terms_of = [](const Key& key) {
     const auto [kind, d, k] = key;
@@ -341,22 +248,32 @@ std::optional<LevelChoice> ChooseLevelModel(const std::vector<Sample>& samples, 
       return FitSeparableLevel(samples, use, d, k);
     };
   };
-  std::vector<std::pair<Key, double>> scores[2];
+  // Every candidate's held-out error, two at a time (one per core), kept in this order.
+  std::vector<Key> candidates;
   for (int kind = 0; kind < 2; ++kind) {
     for (int d : ds) {
       for (int k : kind == 0 ? separable_ks : ks) {
-        if (terms_of({kind, d, k}) * 4 > static_cast<int>(samples.size())) continue;
-        try {
-          const double error = kind == 0 ? held_out_in(kSeparableFolds, separable_of(d, k))
-                                         : held_out_in(2, [&](const std::vector<bool>& use) {
-                                             return FitSamples(samples, use, d, k, false).component;
-                                           });
-          scores[kind].push_back({{kind, d, k}, error});
-        } catch (const NumericalFailure&) {
-          continue;  // a fold cannot support these degrees
-        }
+        if (terms_of({kind, d, k}) * 4 <= static_cast<int>(samples.size()))
+          candidates.push_back({kind, d, k});
       }
     }
+  }
+  std::vector<std::optional<double>> errors(candidates.size());
+  ParallelFor(static_cast<int>(candidates.size()), [&](int i) {
+    const auto [kind, d, k] = candidates[static_cast<size_t>(i)];
+    try {
+      errors[static_cast<size_t>(i)] =
+          kind == 0 ? held_out_in(kSeparableFolds, separable_of(d, k))
+                    : held_out_in(2, [&, d = d, k = k](const std::vector<bool>& use) {
+                        return FitSamples(samples, use, d, k, false).component;
+                      });
+    } catch (const NumericalFailure&) {
+      // a fold cannot support these degrees
+    }
+  });
+  std::vector<std::pair<Key, double>> scores[2];
+  for (size_t i = 0; i < candidates.size(); ++i) {
+    if (errors[i]) scores[std::get<0>(candidates[i])].push_back({candidates[i], *errors[i]});
   }
   // Each structure's choice, then the separable one unless the joint one's own error (the
   // samples' scatter taken out of both) is lower by the margin: it has fewer terms.
@@ -387,6 +304,112 @@ std::optional<LevelChoice> ChooseLevelModel(const std::vector<Sample>& samples, 
   return LevelChoice{separable, std::get<1>(choice), std::get<2>(choice)};
 }
 
+// Whether the response between two levels goes unmeasured: with two levels only, vignetting
+// spreads each level's intensities over a stretch of log intensity (from its darkest 2 % to its
+// brightest 2 %) where the response's shape is seen; between the two stretches it is only
+// interpolated, by the structure's curve. Where that gap is wider than the two stretches
+// together, the curve there is assumed rather than measured (a response bent between the
+// levels, as a gamma is not, is then missed by several per cent).
+bool ResponseAssumed(const std::vector<Sample>& samples, const std::set<double>& levels) {
+  if (levels.size() != 2) return false;
+  std::vector<double> lower, upper;
+  for (const Sample& x : samples)
+    (x.level == *levels.begin() ? lower : upper).push_back(std::log(x.intensity));
+  if (lower.empty() || upper.empty()) return true;
+  auto quantile = [](std::vector<double> v, double q) {
+    const auto k = static_cast<std::ptrdiff_t>(q * static_cast<double>(v.size() - 1));
+    std::nth_element(v.begin(), v.begin() + k, v.end());
+    return v[static_cast<size_t>(k)];
+  };
+  const double lo1 = quantile(lower, 0.02), hi1 = quantile(lower, 0.98);
+  const double lo2 = quantile(upper, 0.02), hi2 = quantile(upper, 0.98);
+  return lo2 - hi1 > (hi1 - lo1) + (hi2 - lo2);
+}
+
+// The number of terms of a level model.
+int TermsOf(const LevelChoice& c) {
+  return c.separable ? SeparableTerms(c.d, c.k) : (c.d + 1) * (c.d + 2) / 2 * (c.k + 1);
+}
+
+// The chosen level model fitted to the samples `use` selects, as a function of a sample.
+std::function<double(const Sample&)> LevelModelOn(const std::vector<Sample>& samples,
+                                                  const std::vector<bool>& use,
+                                                  const LevelChoice& c) {
+  if (c.separable) {
+    auto s = std::make_shared<const SeparableLevel>(FitSeparableLevel(samples, use, c.d, c.k));
+    return [s](const Sample& x) { return s->Level(x.x, x.y, x.intensity); };
+  }
+  auto component = std::make_shared<const model::ModelComponent>(
+      FitSamples(samples, use, c.d, c.k, false).component);
+  return [component](const Sample& x) { return ComponentLevel(*component)(x); };
+}
+
+// The cells of ModelLevelError's bias, as a fraction of the frame's longer side: the size over
+// which a structure's misfit (a vignetting one degree short) is one.
+constexpr double kLevelErrorCell = 1.0 / 6;
+
+// The model's own level error against the true levels, as calibrate prints it, from two parts
+// that the held-out RMS mixes with what is the samples' own (their noise, and each capture's
+// bias: the blur of the ink into a white gap, which depends on the view's scale), and which a
+// difference of two nearly equal RMS figures (held out less scatter) cannot separate on a noisy
+// camera:
+//  * the variance the samples' errors leave in the model: the noise σ over the n samples
+//    through its p terms, σ² p / n, and the captures' biases σ_c (the scatter of a capture's
+//    mean residual beyond its noise) over the N captures, σ_c² min(1, p / N);
+//  * its bias, where its structure cannot follow the truth: the mean product of the relative
+//    residuals of two samples at one level in one cell of the frame (`cell` px), one of an
+//    even view held out from the model of the odd views and one of an odd view held out from
+//    that of the even ones. The samples' own errors and the two models' variances are
+//    independent from one to the other and average out of the product; a bias is common to both.
+double ModelLevelError(const std::vector<Sample>& samples, const LevelChoice& choice,
+                       const std::function<double(const Sample&)>& level_of, double scatter,
+                       double cell) {
+  // The captures' biases.
+  std::map<std::pair<int, double>, std::pair<double, int>> captures;  // (view, level)
+  for (const Sample& x : samples) {
+    auto& [sum, count] = captures[{x.view, x.level}];
+    sum += (level_of(x) - x.level) / x.level, ++count;
+  }
+  double mean_square = 0, noise_share = 0;
+  for (const auto& [capture, sc] : captures) {
+    mean_square += std::pow(sc.first / sc.second, 2);
+    noise_share += scatter * scatter / sc.second;
+  }
+  const double n_captures = static_cast<double>(captures.size());
+  const double capture_variance = std::max(0.0, (mean_square - noise_share) / n_captures);
+  const double p = TermsOf(choice);
+  const double variance = scatter * scatter * p / static_cast<double>(samples.size()) +
+                          capture_variance * std::min(1.0, p / n_captures);
+  // The bias, by the two folds' cross products.
+  std::vector<double> residual(samples.size());
+  for (int fold = 0; fold < 2; ++fold) {
+    std::vector<bool> in(samples.size());
+    for (size_t i = 0; i < samples.size(); ++i) in[i] = samples[i].view % 2 != fold;
+    try {
+      const auto held_out = LevelModelOn(samples, in, choice);
+      for (size_t i = 0; i < samples.size(); ++i) {
+        if (!in[i]) residual[i] = (held_out(samples[i]) - samples[i].level) / samples[i].level;
+      }
+    } catch (const NumericalFailure&) {
+      return std::sqrt(variance);  // a half cannot support the model: its bias is not seen
+    }
+  }
+  std::map<std::tuple<double, long, long>, std::array<std::pair<double, double>, 2>> cells;
+  for (size_t i = 0; i < samples.size(); ++i) {
+    const Sample& x = samples[i];
+    auto& [sum, count] = cells[{x.level, std::lround(std::floor(x.x / cell)),
+                                std::lround(std::floor(x.y / cell))}][x.view % 2];
+    sum += residual[i], count += 1;
+  }
+  double products = 0, pairs = 0;
+  for (const auto& [key, folds] : cells) {
+    products += folds[0].first * folds[1].first;
+    pairs += folds[0].second * folds[1].second;
+  }
+  const double bias2 = pairs > 0 ? std::max(0.0, products / pairs) : 0.0;
+  return std::sqrt(variance + bias2);
+}
+
 // The joint polynomial that stands for a separable level in calib.json: fitted to samples of it
 // over its domain (16 intensities at each of about 2000 of the samples' pixels), the first within
 // 0.02 % of it (relative RMS) in order of terms, or the closest.
@@ -404,15 +427,25 @@ Fit JointOf(const SeparableLevel& separable, const std::vector<Sample>& samples,
   };
   std::stable_sort(degrees.begin(), degrees.end(),
                    [&](const auto& a, const auto& b) { return terms(a) < terms(b); });
+  degrees.erase(std::remove_if(
+                    degrees.begin(), degrees.end(),
+                    [&](const auto& dk) { return terms(dk) * 4 > static_cast<int>(dense.size()); }),
+                degrees.end());
+  // Two at a time (one per core), taken in order.
   std::optional<Fit> best;
-  for (const auto& [d, k] : degrees) {
-    if (terms({d, k}) * 4 > static_cast<int>(dense.size())) continue;
-    try {
-      Fit f = FitSamples(dense, all, d, k, false);
-      if (!best || f.rms < best->rms) best = std::move(f);
-      if (best->rms < 2e-4) break;
-    } catch (const NumericalFailure&) {
-      continue;
+  for (size_t first = 0; first < degrees.size() && !(best && best->rms < 2e-4); first += 2) {
+    std::optional<Fit> fits[2];
+    ParallelFor(static_cast<int>(std::min<size_t>(2, degrees.size() - first)), [&](int i) {
+      const auto [d, k] = degrees[first + static_cast<size_t>(i)];
+      try {
+        fits[i] = FitSamples(dense, all, d, k, false);
+      } catch (const NumericalFailure&) {
+        // not these degrees
+      }
+    });
+    for (std::optional<Fit>& f : fits) {
+      if (!f || (best && best->rms < 2e-4)) continue;
+      if (!best || f->rms < best->rms) best = std::move(f);
     }
   }
   if (!best) throw NumericalFailure("the separable level cannot be sampled densely enough");
@@ -430,8 +463,8 @@ std::optional<model::FramePhotometry> FitFramePhotometry(
     if (why) *why = reason;
     return std::nullopt;
   };
-  const Sources sources = FindSources(manifest, m, detections);
-  const std::vector<Flat>& flats = sources.flats;
+  const PhotometrySources sources = FindPhotometrySources(manifest, m, detections);
+  const std::vector<PhotometryFlat>& flats = sources.flats;
   const std::vector<Sample>& white = sources.white;
   if (flats.empty() && white.empty()) {
     return fail(
@@ -441,7 +474,8 @@ std::optional<model::FramePhotometry> FitFramePhotometry(
   if (sources.levels.size() < 2)
     return fail(
         "flats or white gaps at one level only; the level inverse needs two levels or more");
-  std::vector<Sample> samples = SampleFlats(flats, m, SampleStep(flats, m, options));
+  std::vector<Sample> samples =
+      SampleFlats(flats, m, PhotometrySampleStep(flats, m, options.step, options.max_samples));
   samples.insert(samples.end(), white.begin(), white.end());
   if (samples.size() < 200)
     return fail("too few unsaturated samples (" + std::to_string(samples.size()) + ")");
@@ -478,11 +512,16 @@ std::optional<model::FramePhotometry> FitFramePhotometry(
         FitSamples(samples, all, choice->d, std::min(5, level_count - 1), true).component;
   }
   out.structure = choice->separable ? "separable" : "joint";
+  out.structure_pixel_degree = choice->d, out.structure_intensity_degree = choice->k;
+  out.response_assumed = ResponseAssumed(samples, sources.levels);
   out.level.loo_rms = best;
   out.level.stats.loo_rms = best;
   out.level_rms = RelativeError(out.level, samples, all);
   out.level_noise_rms = SampleScatter(out.level, samples);
   out.level_cv_rms = best;
+  out.level_error =
+      ModelLevelError(samples, *choice, ComponentLevel(out.level), out.level_noise_rms,
+                      kLevelErrorCell * std::max(m.width, m.height));
   out.samples = static_cast<int>(samples.size());
   out.flats = static_cast<int>(flats.size());
   out.white_samples = static_cast<int>(white.size());

@@ -106,28 +106,55 @@ std::string PoseWarning(const target::BoardGeometry& board, const std::vector<in
   return "";
 }
 
-std::optional<double> SampleFlat(const cv::Mat& flat, double pixel_x, double pixel_y,
-                                 int* excluded) {
+namespace {
+
+// The unclipped pixels of the (2 half + 1)² window at a pixel: those at 0 or full scale are
+// counted in *clipped; nullopt when more than half of the window's pixels in the image are.
+std::optional<std::vector<double>> WindowValues(const cv::Mat& image, double pixel_x,
+                                                double pixel_y, int half, int* clipped) {
   const int cx = static_cast<int>(std::lround(pixel_x)),
             cy = static_cast<int>(std::lround(pixel_y));
-  const double full = flat.depth() == CV_16U ? 65535.0 : 255.0;
+  const double full = image.depth() == CV_16U ? 65535.0 : 255.0;
   std::vector<double> values;
-  int total = 0, clipped = 0;
-  for (int y = cy - 2; y <= cy + 2; ++y) {
-    for (int x = cx - 2; x <= cx + 2; ++x) {
-      if (x < 0 || y < 0 || x >= flat.cols || y >= flat.rows) continue;
+  int total = 0, out = 0;
+  for (int y = std::max(0, cy - half); y <= std::min(image.rows - 1, cy + half); ++y) {
+    for (int x = std::max(0, cx - half); x <= std::min(image.cols - 1, cx + half); ++x) {
       ++total;
-      const double v = flat.depth() == CV_16U ? flat.at<uint16_t>(y, x) : flat.at<uchar>(y, x);
+      const double v = image.depth() == CV_16U ? image.at<uint16_t>(y, x) : image.at<uchar>(y, x);
       if (v <= 0 || v >= full) {
-        ++clipped;
+        ++out;
         continue;
       }
       values.push_back(v);
     }
   }
-  if (excluded) *excluded += clipped;
+  if (clipped) *clipped += out;
   if (total == 0 || 2 * static_cast<int>(values.size()) <= total) return std::nullopt;
-  return Median(values);
+  return values;
+}
+
+}  // namespace
+
+std::optional<double> SampleFlat(const cv::Mat& flat, double pixel_x, double pixel_y,
+                                 int* excluded) {
+  auto values = WindowValues(flat, pixel_x, pixel_y, kFlatWindowHalf, excluded);
+  if (!values) return std::nullopt;
+  // The mean of the middle 80 %: a hot or dead pixel cannot move it, and unlike a median it is
+  // not held to whole DN where the noise is below one.
+  std::vector<double>& v = *values;
+  const auto trim = static_cast<std::ptrdiff_t>(v.size() / 10);
+  std::nth_element(v.begin(), v.begin() + trim, v.end());
+  std::nth_element(v.begin() + trim, v.end() - 1 - trim, v.end());
+  double sum = 0;
+  for (auto it = v.begin() + trim; it != v.end() - trim; ++it) sum += *it;
+  return sum / static_cast<double>(v.size() - 2 * static_cast<size_t>(trim));
+}
+
+std::optional<double> SampleWindowMedian(const cv::Mat& image, double pixel_x, double pixel_y,
+                                         int* excluded) {
+  auto values = WindowValues(image, pixel_x, pixel_y, 2, excluded);
+  if (!values) return std::nullopt;
+  return Median(*values);
 }
 
 }  // namespace orthocal::detect

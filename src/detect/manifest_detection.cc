@@ -26,8 +26,14 @@ constexpr double kMinGapPixels = 8.0;
 // ... and where no pixel of its window is below this fraction of the window's median: a window
 // that reaches ink or the board's edge, or a gap the homography misplaced.
 constexpr double kMinWindowFraction = 0.75;
+// ... and where it is at least this fraction of the capture's median white sample (the ink is
+// a twentieth of the white, vignetting over one board rarely below a third) and this fraction of
+// the median of its nearest samples in the capture.
+constexpr double kMinWhiteFraction = 0.3;
+constexpr double kMinLocalFraction = 0.8;
+constexpr size_t kLocalSamples = 8;
 
-// The smallest value of the 5 × 5 window at a pixel (what SampleFlat's median is of).
+// The smallest value of the 5 × 5 window at a pixel (what SampleWindowMedian's median is of).
 double WindowMin(const cv::Mat& image, double pixel_x, double pixel_y) {
   const int cx = static_cast<int>(std::lround(pixel_x)),
             cy = static_cast<int>(std::lround(pixel_y));
@@ -84,10 +90,34 @@ std::vector<WhiteSample> SampleWhiteGaps(const cv::Mat& image, const target::Boa
         std::min((project(w.x() + half, w.y()) - project(w.x() - half, w.y())).norm(),
                  (project(w.x(), w.y() + half) - project(w.x(), w.y() - half)).norm());
     if (!(width >= kMinGapPixels)) continue;
-    const auto v = SampleFlat(image, p.x(), p.y(), excluded);
+    const auto v = SampleWindowMedian(image, p.x(), p.y(), excluded);
     if (v && WindowMin(image, p.x(), p.y()) >= kMinWindowFraction * *v)
       out.push_back({w.x(), w.y(), p.x(), p.y(), *v});
   }
+  // A window wholly on ink passes the test above (a tag whose corners are wrong misplaces its
+  // gaps). Vignetting changes slowly: a sample below kMinLocalFraction of the median of its
+  // kLocalSamples nearest, or below kMinWhiteFraction of the capture's median, is not white.
+  std::vector<double> values;
+  for (const WhiteSample& s : out) values.push_back(s.intensity);
+  if (values.empty()) return out;
+  const double median = Median(values);
+  std::vector<WhiteSample> kept;
+  for (const WhiteSample& s : out) {
+    std::vector<std::pair<double, double>> near;  // squared distance, intensity
+    for (const WhiteSample& o : out) {
+      if (&o != &s)
+        near.push_back(
+            {std::pow(o.pixel_x - s.pixel_x, 2) + std::pow(o.pixel_y - s.pixel_y, 2), o.intensity});
+    }
+    const size_t k = std::min(near.size(), kLocalSamples);
+    std::partial_sort(near.begin(), near.begin() + static_cast<std::ptrdiff_t>(k), near.end());
+    std::vector<double> local;
+    for (size_t i = 0; i < k; ++i) local.push_back(near[i].second);
+    const bool white = s.intensity >= kMinWhiteFraction * median &&
+                       (local.empty() || s.intensity >= kMinLocalFraction * Median(local));
+    if (white) kept.push_back(s);
+  }
+  return kept;
   return out;
 }
 

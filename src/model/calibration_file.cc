@@ -289,8 +289,18 @@ FramePhotometry ReadFramePhotometry(const Reader& r, const Json& p) {
   }
   if (p.contains("level_noise_rms_relative") && p["level_noise_rms_relative"].is_number())
     f.level_noise_rms = p["level_noise_rms_relative"].get<double>();
+  if (p.contains("level_error_relative") && p["level_error_relative"].is_number())
+    f.level_error = p["level_error_relative"].get<double>();
+  if (p.contains("response_assumed") && p["response_assumed"].is_boolean())
+    f.response_assumed = p["response_assumed"].get<bool>();
   if (p.contains("structure") && p["structure"].is_string())
     f.structure = p["structure"].get<std::string>();
+  if (p.contains("structure_degrees") && p["structure_degrees"].is_array() &&
+      p["structure_degrees"].size() == 2 && p["structure_degrees"][0].is_number_integer() &&
+      p["structure_degrees"][1].is_number_integer()) {
+    f.structure_pixel_degree = p["structure_degrees"][0].get<int>();
+    f.structure_intensity_degree = p["structure_degrees"][1].get<int>();
+  }
   return f;
 }
 

@@ -194,8 +194,10 @@ std::string ToJson(const CameraModel& m) {
         {"level_rms_relative", Number(p.level_rms)},
         {"level_cv_rms_relative", Number(p.level_cv_rms)},
         {"level_noise_rms_relative", Number(p.level_noise_rms)},
-        {"level_error_relative", Number(p.LevelError())},
-        {"structure", p.structure}};
+        {"level_error_relative", Number(p.level_error)},
+        {"response_assumed", p.response_assumed},
+        {"structure", p.structure},
+        {"structure_degrees", {p.structure_pixel_degree, p.structure_intensity_degree}}};
   }
   Json uncertainty = nullptr;
   if (s.uncertainty_center) {

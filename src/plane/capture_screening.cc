@@ -214,7 +214,8 @@ void ScreenFlats(detect::ManifestDetection* d, std::vector<std::string>* notes) 
   std::set<std::string> said;
   for (detect::CaptureDetection& c : d->captures) {
     if (c.intensity_source != "flat" || c.detection.corners.empty()) continue;
-    const double sampled = 25.0 * static_cast<double>(c.detection.corners.size());
+    const double sampled =
+        detect::kFlatWindowPixels * static_cast<double>(c.detection.corners.size());
     const double fraction = c.intensity_excluded / sampled;
     if (fraction <= kMaxFlatClippedFraction) continue;
     for (detect::DetectedCorner& k : c.detection.corners)

@@ -198,7 +198,8 @@ QualityCheck SaturationCheck(const Kept& kept) {
   int clipped = 0, sampled = 0;
   for (const auto* c : kept) {
     clipped += c->intensity_excluded;
-    for (const auto& k : c->detection.corners) sampled += k.intensity ? 25 : 0;
+    for (const auto& k : c->detection.corners)
+      sampled += k.intensity ? detect::kFlatWindowPixels : 0;
   }
   if (sampled == 0) return NotApplicable("saturation", "no intensities sampled");
   const double f = static_cast<double>(clipped) / (sampled + clipped);
@@ -302,20 +303,26 @@ Verdict CameraVerdict(const model::CameraModel& m) {
   v.checks.push_back(Outliers(static_cast<int>(m.outliers.size()),
                               s.observations + static_cast<int>(m.outliers.size())));
   if (m.photometry) {
-    // The model's own error: held out by view, less the samples' scatter (which is noise, and
-    // would fail a good model on an 8-bit camera's dark levels).
+    // The model's own error against the true levels, not the samples' scatter (which is noise,
+    // and would fail a good model on an 8-bit camera's dark levels).
     const model::FramePhotometry& p = *m.photometry;
-    const double r = p.LevelError();
+    const double r = p.level_error;
     QualityCheck c{"levels",
                    AtMost(r, 0.01, 0.03),
                    r,
                    "fraction",
-                   "level error (held out by view, less the samples' scatter): pass <= 1 %, "
-                   "warn <= 3 %",
+                   "level error (the model's, against the true levels): pass <= 1 %, warn <= 3 % "
+                   "or where two levels' intensities lie far apart",
                    ""};
-    c.detail = Format("the photometry predicts held-out views' levels to %.2f %% RMS", 100 * r) +
-               Format(" (%.2f %% with the samples' own scatter)", 100 * p.level_cv_rms);
-    if (c.status != "pass") {
+    c.detail =
+        Format("the photometry's level error is %.2f %% RMS", 100 * r) +
+        Format(" (held-out views' samples %.2f %%, with their own scatter)", 100 * p.level_cv_rms);
+    if (p.response_assumed && c.status == "pass") {
+      c.status = "warn";
+      c.detail +=
+          "; but the two levels' intensities lie further apart than vignetting spreads each, so "
+          "the response between them is assumed, not measured: capture a third level between them";
+    } else if (c.status != "pass") {
       c.detail += p.flats == 0
                       ? ": capture flats (the board lit white) or a third level"
                       : ": check the flats' levels, and that exposure and gain were locked";

@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iterator>
 #include <string>
 
@@ -22,6 +23,7 @@
 #include "orthocal/report/camera_report.h"
 #include "orthocal/sim/scene.h"
 #include "orthocal/sim/simulate.h"
+#include "orthocal/verdict/quality_verdict.h"
 #include "support/photometry_truth.h"
 
 namespace orthocal::camera {
@@ -67,8 +69,14 @@ TEST(FramePhotometry, RecoversTheLevelOverTheFrameAtLevelsBetweenTheCapturedOnes
       m.photometry->flats, m.photometry->samples, m.photometry->level.degrees[0],
       m.photometry->level.degrees[2], 100 * e.rms, 100 * e.p99, 100 * e.max,
       100 * m.summary.coverage);
-  EXPECT_LT(e.rms, 0.005);
-  EXPECT_LT(e.p99, 0.015);
+  // Issue 26's target, 0.2 %; 0.040 % measured (0.19 % with the 5 × 5 medians before it).
+  EXPECT_LT(e.rms, 0.002);
+  EXPECT_LT(e.p99, 0.006);
+  // The printed level error is under the truth's here (0.56 of it measured: the regression of
+  // the level on a noisy intensity is biased in a way no held-out sample shows), and within a
+  // factor of 2 of it.
+  EXPECT_GT(m.photometry->level_error / e.rms, 0.5);
+  EXPECT_LT(m.photometry->level_error / e.rms, 2.0);
   EXPECT_GT(m.summary.coverage, 0.75);
   EXPECT_EQ(m.photometry->level_min, 0.2);
   EXPECT_EQ(m.photometry->level_max, 1.0);
@@ -96,38 +104,95 @@ TEST(FramePhotometry, RecoversTheLevelOverTheFrameAtLevelsBetweenTheCapturedOnes
   }
 }
 
+// A scene of testdata/scenes rendered, detected and calibrated as a user's images are, with its
+// photometry over the frame; `adjust` changes the scene first.
+struct Photometric {
+  sim::Scene scene;
+  CameraCalibration calibration;
+  PhotometryTruthError truth;
+};
+Photometric CalibratedScene(const std::string& name,
+                            const std::function<void(sim::Scene*)>& adjust = {}) {
+  Photometric out;
+  out.scene = sim::LoadScene(std::string(ORTHOCAL_SOURCE_DIR) + "/testdata/scenes/" + name);
+  if (adjust) adjust(&out.scene);
+  const fs::path dir = fs::path(::testing::TempDir()) / ("photometric_" + std::to_string(getpid()) +
+                                                         "_" + fs::path(name).stem().string());
+  fs::remove_all(dir);
+  sim::Simulate(out.scene, dir.string());
+  const detect::CaptureManifest manifest = detect::LoadManifest((dir / "manifest.json").string());
+  const detect::ManifestDetection detections = detect::DetectManifest(manifest);
+  out.calibration = CalibrateCamera(detections);
+  AddFramePhotometry(manifest, detections, &out.calibration);
+  fs::remove_all(dir);
+  if (out.calibration.model.photometry)
+    out.truth = PhotometryErrorAgainstTruth(out.calibration.model, out.scene, 20000, 11);
+  return out;
+}
+
+std::string LevelsStatus(const model::CameraModel& m) {
+  for (const verdict::QualityCheck& c : verdict::CameraVerdict(m).checks) {
+    if (c.name == "levels") return c.status;
+  }
+  return "";
+}
+
+void Print(const Photometric& r) {
+  const model::FramePhotometry& p = *r.calibration.model.photometry;
+  std::printf(
+      "%d samples (%d of white gaps), %s, degree %d in the pixel: %.3f %% RMS, p99 %.3f %% "
+      "against the truth; printed level error %.3f %% (%.2f of the truth's; scatter %.3f %%)\n",
+      p.samples, p.white_samples, p.structure.c_str(), p.level.degrees[0], 100 * r.truth.rms,
+      100 * r.truth.p99, 100 * p.level_error, p.level_error / r.truth.rms, 100 * p.level_noise_rms);
+}
+
 // Issue 26's set: 30 views of a wide lens at levels 0.5 and 1 only, gamma 2.2, vignetting to
 // 40 % at the corners, 8-bit, no flats: the white gaps alone carry the brightness. A joint
 // polynomial cannot follow the response between two levels (13 % against the truth before);
 // the separable structure, a response in log intensity times a vignetting, can.
 TEST(FramePhotometry, TwoLevelsWithoutFlatsAreWithinAboutOnePercentOfTheTruth) {
-  sim::Scene scene = sim::LoadScene(std::string(ORTHOCAL_SOURCE_DIR) +
-                                    "/testdata/scenes/photometry_two_levels_30.json");
-  const fs::path dir = fs::path(::testing::TempDir()) / ("two_levels_" + std::to_string(getpid()));
-  fs::remove_all(dir);
-  sim::Simulate(scene, dir.string());
-  const detect::CaptureManifest manifest = detect::LoadManifest((dir / "manifest.json").string());
-  const detect::ManifestDetection detections = detect::DetectManifest(manifest);
-  CameraCalibration c = CalibrateCamera(detections);
-  AddFramePhotometry(manifest, detections, &c);
-  fs::remove_all(dir);
-  ASSERT_TRUE(c.model.photometry) << c.photometry_note;
-  const model::FramePhotometry& p = *c.model.photometry;
-  const PhotometryTruthError e = PhotometryErrorAgainstTruth(c.model, scene, 20000, 11);
-  std::printf(
-      "%d white samples, %s, degree %d in the pixel: %.3f %% RMS, p99 %.3f %% against "
-      "the truth; printed level error %.3f %% (scatter %.3f %%)\n",
-      p.white_samples, p.structure.c_str(), p.level.degrees[0], 100 * e.rms, 100 * e.p99,
-      100 * p.LevelError(), 100 * p.level_noise_rms);
+  const Photometric r = CalibratedScene("photometry_two_levels_30.json");
+  ASSERT_TRUE(r.calibration.model.photometry) << r.calibration.photometry_note;
+  Print(r);
+  const model::FramePhotometry& p = *r.calibration.model.photometry;
   EXPECT_EQ(p.flats, 0);
   EXPECT_EQ(p.structure, "separable");
-  EXPECT_LT(e.rms, 0.01);  // the issue's targets; 0.48 % and 1.8 % measured (docs/calibration.md)
-  EXPECT_LT(e.p99, 0.03);
-  // What calibrate prints is the model's error: within a factor of 2 of the truth's (1.56 × over
-  // it here; the issue asks for 30 %, docs/calibration.md), where the held-out RMS of the samples
-  // was 4.8 times it.
-  EXPECT_GT(p.LevelError() / e.rms, 0.5);
-  EXPECT_LT(p.LevelError() / e.rms, 2.0);
+  // The issue's targets, 1 % and 3 %; 0.22 % and 0.64 % measured (docs/calibration.md).
+  EXPECT_LT(r.truth.rms, 0.01);
+  EXPECT_LT(r.truth.p99, 0.03);
+  // What calibrate prints is the model's error against the truth (0.74 of it measured; the
+  // issue asks for 30 %), where the held-out RMS of the samples is ten times it.
+  EXPECT_GT(p.level_error / r.truth.rms, 0.6);
+  EXPECT_LT(p.level_error / r.truth.rms, 1.4);
+  EXPECT_FALSE(p.response_assumed);  // vignetting spreads the two levels until they meet
+  EXPECT_EQ(LevelsStatus(r.calibration.model), "pass");
+}
+
+// Two levels far apart (0.3 and 1) with little vignetting and a response that is no gamma curve
+// (f(E) = 1.8 E − 0.8 E²): nothing measures the response between the levels, and the fit's
+// curve there is several per cent off. The verdict must not pass it, and says what to capture.
+TEST(FramePhotometry, TwoLevelsFarApartAreNotPassed) {
+  const Photometric r = CalibratedScene("photometry_two_levels_apart.json");
+  ASSERT_TRUE(r.calibration.model.photometry) << r.calibration.photometry_note;
+  Print(r);
+  EXPECT_GT(r.truth.rms, 0.03);  // the case the check is for: 3.3 % measured
+  EXPECT_TRUE(r.calibration.model.photometry->response_assumed);
+  EXPECT_NE(LevelsStatus(r.calibration.model), "pass");
+}
+
+// Three levels of a linear response (gamma 1) on a 16-bit camera, white gaps only: the path
+// where the response is easy stays exact (issue 26: 0.034 % before it, 0.023 % at 1920 × 1080).
+// Rendered at half the scene's size, for the test's time.
+TEST(FramePhotometry, ThreeLinearLevelsOnSixteenBitsStayExact) {
+  const Photometric r = CalibratedScene("photometry_linear_three.json", [](sim::Scene* s) {
+    s->camera.width /= 2, s->camera.height /= 2;
+    s->camera.fx /= 2, s->camera.fy /= 2, s->camera.cx /= 2, s->camera.cy /= 2;
+    s->supersample = 1;
+  });
+  ASSERT_TRUE(r.calibration.model.photometry) << r.calibration.photometry_note;
+  Print(r);
+  EXPECT_LT(r.truth.rms, 0.001);
+  EXPECT_EQ(LevelsStatus(r.calibration.model), "pass");
 }
 
 TEST(FramePhotometry, WithoutFlatsAtTwoLevelsThereIsNoneAndItSaysWhy) {

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <random>
 #include <set>
 #include <sstream>
 
@@ -411,6 +412,41 @@ TEST(PoseWarning, FlagsTooFewOrCollinearTags) {
   EXPECT_THAT(PoseWarning(board, {2, 8, 32}), ::testing::HasSubstr("one column"));
   EXPECT_EQ(PoseWarning(board, {0, 7}), "");
   EXPECT_EQ(PoseWarning(board, {0, 1, 6}), "");
+}
+
+// A flat's window: an 8-bit flat of 120.4 DN with 3 DN of noise, some hot pixels at full scale
+// and some dead ones. The 15 × 15 trimmed mean is within a fraction of a DN and at least twice as
+// steady as the 5 × 5 median a white gap takes; the hot pixels are counted as clipped, the dead
+// ones trimmed away.
+TEST(SampleFlat, AWideTrimmedMeanIsSteadierThanAMedianAndIgnoresBadPixels) {
+  std::mt19937 rng(7);
+  std::normal_distribution<double> noise(0.0, 3.0);
+  cv::Mat flat(200, 200, CV_8UC1);
+  for (int y = 0; y < flat.rows; ++y) {
+    for (int x = 0; x < flat.cols; ++x)
+      flat.at<uchar>(y, x) = cv::saturate_cast<uchar>(std::lround(120.4 + noise(rng)));
+  }
+  std::uniform_int_distribution<int> where(0, 199);
+  for (int i = 0; i < 60; ++i) flat.at<uchar>(where(rng), where(rng)) = i % 2 ? 255 : 3;
+  double mean2 = 0, median2 = 0;
+  int clipped = 0, n = 0;
+  for (int y = 20; y < 180; y += 16) {
+    for (int x = 20; x < 180; x += 16) {
+      const auto wide = SampleFlat(flat, x, y, &clipped);
+      const auto narrow = SampleWindowMedian(flat, x, y, nullptr);
+      ASSERT_TRUE(wide && narrow);
+      mean2 += std::pow(*wide - 120.4, 2), median2 += std::pow(*narrow - 120.4, 2), ++n;
+    }
+  }
+  const double wide_rms = std::sqrt(mean2 / n), narrow_rms = std::sqrt(median2 / n);
+  std::printf("15 x 15 trimmed mean %.3f DN RMS, 5 x 5 median %.3f DN RMS\n", wide_rms, narrow_rms);
+  EXPECT_LT(wide_rms, 0.4);
+  EXPECT_LT(wide_rms, 0.5 * narrow_rms);
+  EXPECT_GT(clipped, 0);  // a hot pixel inside some window
+  // At the image's corner the window is cut, and still gives the flat's value.
+  const auto corner = SampleFlat(flat, 0, 0, nullptr);
+  ASSERT_TRUE(corner);
+  EXPECT_NEAR(*corner, 120.4, 1.5);
 }
 
 }  // namespace

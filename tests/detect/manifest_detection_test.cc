@@ -24,7 +24,8 @@ TEST(ManifestDetection, DemoSetGivesACompleteLatticeWithTrueIntensities) {
     EXPECT_EQ(c.intensity_source, "flat");
   }
   // Intensities from the flats against the truth's expected DN. Per pixel the noise is
-  // √(1.5² + (DN − 6)/4), about 6 DN at 150 DN; the median of 25 pixels has 1.25·σ/5 ≈ 1.6 DN.
+  // √(1.5² + (DN − 6)/4), about 6 DN at 150 DN; the mean of the middle 80 % of the 15 × 15
+  // window has about σ/13 ≈ 0.5 DN (a 5 × 5 median had 1.25·σ/5 ≈ 1.6 DN).
   const auto truth = nlohmann::json::parse(io::ReadFile(kDemo + "/truth.json"));
   std::map<std::tuple<int, int, double>, double> expected;
   for (const auto& p : truth["points"]) {
@@ -43,8 +44,8 @@ TEST(ManifestDetection, DemoSetGivesACompleteLatticeWithTrueIntensities) {
     }
   }
   EXPECT_GT(n, 800);
-  EXPECT_LT(std::sqrt(sum2 / n), 2.0);
-  EXPECT_LT(std::abs(sum / n), 0.3);  // no bias: the median of a symmetric noise
+  EXPECT_LT(std::sqrt(sum2 / n), 0.8);
+  EXPECT_LT(std::abs(sum / n), 0.15);  // no bias: a trimmed mean of a symmetric noise
   // The lattice: 36 tags × 4 corners × 6 captures, complete, two cycles per level.
   const plane::LatticeObservations lattice = plane::AssembleLattice(d, true);
   EXPECT_EQ(lattice.x.rows() + lattice.dropped_without_intensity, 864);

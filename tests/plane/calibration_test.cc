@@ -14,6 +14,7 @@
 #include "orthocal/core/error.h"
 #include "orthocal/detect/capture_manifest.h"
 #include "orthocal/detect/manifest_detection.h"
+#include "orthocal/io/atomic_file.h"
 #include "orthocal/model/calibration_file.h"
 #include "orthocal/plane/plane_file.h"
 #include "orthocal/sim/ground_truth.h"
@@ -173,18 +174,38 @@ TEST_F(StrongBarrel, AMisplacedCornerIsReportedAndExcluded) {
   EXPECT_TRUE(Calibrate(d, keep).outliers.empty());
 }
 
-TEST(Calibration, WithoutFlatsTheWhiteGapsGiveTheBrightness) {
-  const Simulated s = SimulateAndDetect(StrongBarrelScene(false, true), "noflats");
+// A simulated set calibrated and measured at its levels, its brightness from `source`.
+Errors CalibrateAndMeasure(const Simulated& s, const std::string& source, const char* what) {
   const Calibration cal = Calibrate(s.detections);
-  EXPECT_EQ(cal.intensity_source, "white_gaps");
+  EXPECT_EQ(cal.intensity_source, source);
   const model::PlaneModel m = ModelOf(cal);
-  ASSERT_TRUE(m.has_level_inverse());
+  EXPECT_TRUE(m.has_level_inverse());
   const Errors e = Measure(m, *s.truth, cal.levels);
-  std::printf("without flats: forward %.4f px, brightness %.3f %% RMS (max %.3f %%)\n",
-              e.forward_rms, 100 * e.brightness_rms, 100 * e.brightness_max);
+  std::printf("%s: forward %.4f px, brightness %.3f %% RMS (max %.3f %%)\n", what, e.forward_rms,
+              100 * e.brightness_rms, 100 * e.brightness_max);
+  return e;
+}
+
+TEST(Calibration, WithoutFlatsTheWhiteGapsGiveTheBrightness) {
+  const Errors e = CalibrateAndMeasure(SimulateAndDetect(StrongBarrelScene(false, true), "noflats"),
+                                       "white_gaps", "without flats");
   EXPECT_LE(e.forward_rms, 0.05);
   // Measured 1.1 % RMS: the gaps sit between the corners, with blur from the tags beside them.
   EXPECT_LE(e.brightness_rms, 0.03);
+}
+
+// Issue 26's one-pose scene (testdata/scenes/one_pose_wide.json): a wide lens at 1280 × 960,
+// k1 −0.27, a Kalibr 6 × 8 grid, five levels with two repeats, flats and a dark frame, gamma 2.2,
+// 8-bit with shot noise, vignetting to 45 %. The corners' intensities come from the flats; with
+// a 5 × 5 median each carried about 1.7 DN of shot noise and the level was at 0.76 % against
+// the truth; the 15 × 15 trimmed mean brings it to 0.19 %.
+TEST(Calibration, OnePoseRecoversTheLevelWithinHalfAPercent) {
+  const std::string text =
+      io::ReadFile(std::string(ORTHOCAL_SOURCE_DIR) + "/testdata/scenes/one_pose_wide.json");
+  const Errors e =
+      CalibrateAndMeasure(SimulateAndDetect(text, "one_pose_wide"), "flat", "one pose, wide lens");
+  EXPECT_LE(e.brightness_rms, 0.005);  // the issue's target
+  EXPECT_LE(e.forward_rms, 0.1);
 }
 
 // Noise-free, the error is the polynomial's alone. Leave-one-tag-out chooses among tensor and

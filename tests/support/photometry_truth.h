@@ -19,9 +19,11 @@ struct PhotometryTruthError {
   int points = 0;
 };
 
+// `at_levels`: only at these levels (the captured ones, say) instead of across the range.
 inline PhotometryTruthError PhotometryErrorAgainstTruth(const model::CameraModel& m,
                                                         const sim::Scene& scene, int points = 20000,
-                                                        unsigned seed = 5) {
+                                                        unsigned seed = 5,
+                                                        const std::vector<double>& at_levels = {}) {
   const sim::CameraTruth truth(scene);
   const model::CoverageIndex coverage = model::CoverageIndex::OfViews(m.views);
   std::mt19937 rng(seed);
@@ -31,7 +33,9 @@ inline PhotometryTruthError PhotometryErrorAgainstTruth(const model::CameraModel
   while (static_cast<int>(errors.size()) < points) {
     const Eigen::Vector2d p(px(rng), py(rng));
     if (!coverage.Inside(p)) continue;
-    const double l = level(rng);
+    const double l = at_levels.empty()
+                         ? level(rng)
+                         : at_levels[static_cast<size_t>(level(rng) * 1e6) % at_levels.size()];
     const double intensity = truth.Response(l * truth.Vignetting(p));
     errors.push_back(std::abs(m.Level(p, intensity) - l) / l);
   }

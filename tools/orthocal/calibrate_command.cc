@@ -178,7 +178,7 @@ void PrintCameraJson(const CameraRun& r) {
                             {"level_rms_relative", Number(m.photometry->level_rms)},
                             {"level_cv_rms_relative", Number(m.photometry->level_cv_rms)},
                             {"level_noise_rms_relative", Number(m.photometry->level_noise_rms)},
-                            {"level_error_relative", Number(m.photometry->LevelError())},
+                            {"level_error_relative", Number(m.photometry->level_error)},
                             {"structure", m.photometry->structure}})
                     : Json(c.photometry_note)},
       {"per_view", views},
@@ -236,14 +236,24 @@ void PrintCameraText(const CameraRun& r) {
   if (m.photometry) {
     const model::FramePhotometry& p = *m.photometry;
     std::printf(
-        "  photometry level over (pixel, intensity) from %s (%d samples)%s: degree %d in the "
-        "pixel, %d in intensity; level error %s %% (held out by view, less the samples' own "
-        "scatter of %s %%; fit %s %%, held-out samples %s %%)\n",
+        "  photometry level over (pixel, intensity) from %s (%d samples)%s, degree %d in the "
+        "pixel and %d in intensity; level error %s %% (against the true levels: what the samples' "
+        "scatter of %s %% leaves in the model, and its bias between halves of the views; fit %s "
+        "%%, held-out samples %s %%)%s\n",
         r.f.photometry_source.c_str(), p.samples,
-        p.structure == "separable" ? ", a response in log intensity times a vignetting" : "",
-        p.level.degrees[0], p.level.degrees[2], Fixed(100 * p.LevelError(), 3).c_str(),
+        p.structure == "separable"
+            ? (", a response of degree " + std::to_string(p.structure_intensity_degree) +
+               " in log intensity times a vignetting of degree " +
+               std::to_string(p.structure_pixel_degree) + " (stored as a joint polynomial)")
+                  .c_str()
+            : "",
+        p.level.degrees[0], p.level.degrees[2], Fixed(100 * p.level_error, 3).c_str(),
         Fixed(100 * p.level_noise_rms, 3).c_str(), Fixed(100 * p.level_rms, 3).c_str(),
-        Fixed(100 * p.level_cv_rms, 3).c_str());
+        Fixed(100 * p.level_cv_rms, 3).c_str(),
+        p.response_assumed ? "; at the two levels only: their intensities lie further apart "
+                             "than vignetting spreads each, and the response between them is "
+                             "assumed"
+                           : "");
   } else {
     std::printf("  photometry none: %s\n", c.photometry_note.c_str());
   }

@@ -109,9 +109,21 @@ class BoardDetector {
   std::unique_ptr<Impl> impl_;
 };
 
-// The intensity at a pixel of a flat: the median of the 5 × 5 pixels around it, leaving out
-// saturated and clipped pixels (at 0 or full scale); nullopt when more than half are.
+// A flat's window: (2 kFlatWindowHalf + 1)² pixels, 15 × 15. A flat is smooth (vignetting), so
+// the window can be wide: on an 8-bit sensor with shot noise its mean is 3 times steadier than
+// a 5 × 5 median.
+constexpr int kFlatWindowHalf = 7;
+constexpr int kFlatWindowPixels = (2 * kFlatWindowHalf + 1) * (2 * kFlatWindowHalf + 1);
+
+// The intensity at a pixel of a flat (or a dark frame): the mean of the middle 80 % of the
+// window's pixels around it, leaving out saturated and clipped pixels (at 0 or full scale,
+// counted in *excluded); nullopt when more than half are.
 std::optional<double> SampleFlat(const cv::Mat& flat, double pixel_x, double pixel_y,
                                  int* excluded);
+
+// The median of the 5 × 5 pixels around a pixel of a capture, clipped ones left out as in
+// SampleFlat: a white gap of the target, which a flat's window would overreach.
+std::optional<double> SampleWindowMedian(const cv::Mat& image, double pixel_x, double pixel_y,
+                                         int* excluded);
 
 }  // namespace orthocal::detect

@@ -131,11 +131,17 @@ struct FramePhotometry {
   // "joint": every term in (pixel, intensity); "separable": chosen as a response in log
   // intensity times a vignetting over the frame, which the joint polynomial stands for.
   std::string structure = "joint";
-  // The model's own level error: held out by view, the samples' scatter taken out.
-  double LevelError() const {
-    return std::sqrt(
-        std::max(0.0, level_cv_rms * level_cv_rms - level_noise_rms * level_noise_rms));
-  }
+  // The chosen structure's own degrees: in the pixel, and in intensity (joint) or log intensity
+  // (separable; `level` then stands for it at degrees of its own).
+  int structure_pixel_degree = 0, structure_intensity_degree = 0;
+  // The model's own level error against the true levels (relative, RMS): the variance the
+  // samples' noise and the captures' biases leave in it, and its bias, seen in what held-out
+  // views of the two halves have in common (camera/frame_photometry.h).
+  double level_error = 0;
+  // Two levels only, whose intensities lie further apart (in log intensity) than vignetting
+  // spreads each: the response between them is not measured but assumed, the structure's curve
+  // through them. The verdict warns.
+  bool response_assumed = false;
 };
 
 struct CameraModel {
