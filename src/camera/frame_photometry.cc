@@ -410,6 +410,40 @@ double ModelLevelError(const std::vector<Sample>& samples, const LevelChoice& ch
   return std::sqrt(variance + bias2);
 }
 
+// Held out by level: each inner level's samples (neither the lowest nor the highest) against the
+// chosen structure fitted without that level, with its degree in intensity capped as for one
+// level fewer; the relative RMS over those levels with the samples' scatter taken out. It asks
+// what the model makes of a level between the captured ones, across twice the gap the
+// calibration has. nullopt with fewer than three levels or where a fit fails.
+std::optional<double> HeldOutByLevel(const std::vector<Sample>& samples,
+                                     const std::set<double>& levels, LevelChoice choice,
+                                     double scatter) {
+  if (levels.size() < 3) return std::nullopt;
+  const int fewer = static_cast<int>(levels.size()) - 1;
+  choice.k = std::min(choice.k, choice.separable ? std::min(3, fewer) : std::max(1, fewer - 2));
+  double sum = 0;
+  int count = 0;
+  try {
+    for (auto l = std::next(levels.begin()); l != std::prev(levels.end()); ++l) {
+      std::vector<bool> in(samples.size());
+      for (size_t i = 0; i < samples.size(); ++i) in[i] = samples[i].level != *l;
+      const auto level_of = LevelModelOn(samples, in, choice);
+      double sum2 = 0;
+      int n = 0;
+      for (size_t i = 0; i < samples.size(); ++i) {
+        if (in[i]) continue;
+        sum2 += std::pow((level_of(samples[i]) - samples[i].level) / samples[i].level, 2), ++n;
+      }
+      if (n == 0) continue;
+      sum += std::max(0.0, sum2 / n - scatter * scatter), ++count;
+    }
+  } catch (const NumericalFailure&) {
+    return std::nullopt;
+  }
+  if (count == 0) return std::nullopt;
+  return std::sqrt(sum / count);
+}
+
 // The joint polynomial that stands for a separable level in calib.json: fitted to samples of it
 // over its domain (16 intensities at each of about 2000 of the samples' pixels), the first within
 // 0.02 % of it (relative RMS) in order of terms, or the closest.
@@ -522,6 +556,7 @@ std::optional<model::FramePhotometry> FitFramePhotometry(
   out.level_error =
       ModelLevelError(samples, *choice, ComponentLevel(out.level), out.level_noise_rms,
                       kLevelErrorCell * std::max(m.width, m.height));
+  out.level_cv_by_level = HeldOutByLevel(samples, sources.levels, *choice, out.level_noise_rms);
   out.samples = static_cast<int>(samples.size());
   out.flats = static_cast<int>(flats.size());
   out.white_samples = static_cast<int>(white.size());

@@ -291,6 +291,8 @@ FramePhotometry ReadFramePhotometry(const Reader& r, const Json& p) {
     f.level_noise_rms = p["level_noise_rms_relative"].get<double>();
   if (p.contains("level_error_relative") && p["level_error_relative"].is_number())
     f.level_error = p["level_error_relative"].get<double>();
+  if (p.contains("level_cv_by_level_relative") && p["level_cv_by_level_relative"].is_number())
+    f.level_cv_by_level = p["level_cv_by_level_relative"].get<double>();
   if (p.contains("response_assumed") && p["response_assumed"].is_boolean())
     f.response_assumed = p["response_assumed"].get<bool>();
   if (p.contains("structure") && p["structure"].is_string())

@@ -195,6 +195,8 @@ std::string ToJson(const CameraModel& m) {
         {"level_cv_rms_relative", Number(p.level_cv_rms)},
         {"level_noise_rms_relative", Number(p.level_noise_rms)},
         {"level_error_relative", Number(p.level_error)},
+        {"level_cv_by_level_relative",
+         p.level_cv_by_level ? Number(*p.level_cv_by_level) : Json(nullptr)},
         {"response_assumed", p.response_assumed},
         {"structure", p.structure},
         {"structure_degrees", {p.structure_pixel_degree, p.structure_intensity_degree}}};

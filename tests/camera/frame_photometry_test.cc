@@ -77,6 +77,11 @@ TEST(FramePhotometry, RecoversTheLevelOverTheFrameAtLevelsBetweenTheCapturedOnes
   // factor of 2 of it.
   EXPECT_GT(m.photometry->level_error / e.rms, 0.5);
   EXPECT_LT(m.photometry->level_error / e.rms, 2.0);
+  // Each of the three inner levels held out from a model of the other four: across twice the
+  // gap, above the error between the captured levels (0.10 % measured) and still small.
+  ASSERT_TRUE(m.photometry->level_cv_by_level);
+  EXPECT_GT(*m.photometry->level_cv_by_level, e.rms);
+  EXPECT_LT(*m.photometry->level_cv_by_level, 0.005);
   EXPECT_GT(m.summary.coverage, 0.75);
   EXPECT_EQ(m.photometry->level_min, 0.2);
   EXPECT_EQ(m.photometry->level_max, 1.0);
@@ -164,7 +169,8 @@ TEST(FramePhotometry, TwoLevelsWithoutFlatsAreWithinAboutOnePercentOfTheTruth) {
   // issue asks for 30 %), where the held-out RMS of the samples is ten times it.
   EXPECT_GT(p.level_error / r.truth.rms, 0.6);
   EXPECT_LT(p.level_error / r.truth.rms, 1.4);
-  EXPECT_FALSE(p.response_assumed);  // vignetting spreads the two levels until they meet
+  EXPECT_FALSE(p.response_assumed);   // vignetting spreads the two levels until they meet
+  EXPECT_FALSE(p.level_cv_by_level);  // no inner level to hold out
   EXPECT_EQ(LevelsStatus(r.calibration.model), "pass");
 }
 

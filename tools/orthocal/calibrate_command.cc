@@ -170,17 +170,25 @@ void PrintCameraJson(const CameraRun& r) {
                                     {"rotation_deg", optional(s.uncertainty_rotation_deg)}})
                             : Json(nullptr)},
       {"photometry",
-       m.photometry ? Json({{"flats", m.photometry->flats},
-                            {"white_samples", m.photometry->white_samples},
-                            {"samples", m.photometry->samples},
-                            {"pixel_degree", m.photometry->level.degrees[0]},
-                            {"intensity_degree", m.photometry->level.degrees[2]},
-                            {"level_rms_relative", Number(m.photometry->level_rms)},
-                            {"level_cv_rms_relative", Number(m.photometry->level_cv_rms)},
-                            {"level_noise_rms_relative", Number(m.photometry->level_noise_rms)},
-                            {"level_error_relative", Number(m.photometry->level_error)},
-                            {"structure", m.photometry->structure}})
-                    : Json(c.photometry_note)},
+       m.photometry
+           ? Json({{"flats", m.photometry->flats},
+                   {"white_samples", m.photometry->white_samples},
+                   {"samples", m.photometry->samples},
+                   {"pixel_degree", m.photometry->level.degrees[0]},
+                   {"intensity_degree", m.photometry->level.degrees[2]},
+                   {"level_rms_relative", Number(m.photometry->level_rms)},
+                   {"level_cv_rms_relative", Number(m.photometry->level_cv_rms)},
+                   {"level_noise_rms_relative", Number(m.photometry->level_noise_rms)},
+                   {"level_error_relative", Number(m.photometry->level_error)},
+                   {"level_cv_by_level_relative", m.photometry->level_cv_by_level
+                                                      ? Number(*m.photometry->level_cv_by_level)
+                                                      : Json(nullptr)},
+                   {"response_assumed", m.photometry->response_assumed},
+                   {"structure", m.photometry->structure},
+                   {"structure_degrees",
+                    {m.photometry->structure_pixel_degree,
+                     m.photometry->structure_intensity_degree}}})
+           : Json(c.photometry_note)},
       {"per_view", views},
       {"degree_trials", trials},
       {"outliers", outliers},
@@ -239,7 +247,7 @@ void PrintCameraText(const CameraRun& r) {
         "  photometry level over (pixel, intensity) from %s (%d samples)%s, degree %d in the "
         "pixel and %d in intensity; level error %s %% (against the true levels: what the samples' "
         "scatter of %s %% leaves in the model, and its bias between halves of the views; fit %s "
-        "%%, held-out samples %s %%)%s\n",
+        "%%, held-out samples %s %%%s)%s\n",
         r.f.photometry_source.c_str(), p.samples,
         p.structure == "separable"
             ? (", a response of degree " + std::to_string(p.structure_intensity_degree) +
@@ -250,6 +258,10 @@ void PrintCameraText(const CameraRun& r) {
         p.level.degrees[0], p.level.degrees[2], Fixed(100 * p.level_error, 3).c_str(),
         Fixed(100 * p.level_noise_rms, 3).c_str(), Fixed(100 * p.level_rms, 3).c_str(),
         Fixed(100 * p.level_cv_rms, 3).c_str(),
+        p.level_cv_by_level
+            ? ("; each inner level held out, " + Fixed(100 * *p.level_cv_by_level, 3) + " %")
+                  .c_str()
+            : "",
         p.response_assumed ? "; at the two levels only: their intensities lie further apart "
                              "than vignetting spreads each, and the response between them is "
                              "assumed"

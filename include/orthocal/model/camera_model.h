@@ -142,6 +142,10 @@ struct FramePhotometry {
   // spreads each: the response between them is not measured but assumed, the structure's curve
   // through them. The verdict warns.
   bool response_assumed = false;
+  // Held out by level (three levels or more): each inner level against the model fitted without
+  // it, relative RMS less the samples' scatter; across twice the calibration's gap, so above what
+  // a level between the captured ones gets. nullopt with fewer levels.
+  std::optional<double> level_cv_by_level;
 };
 
 struct CameraModel {
