@@ -191,6 +191,11 @@ struct LevelChoice {
   int d = 0, k = 0;
 };
 
+// The number of terms of a level model.
+int TermsOf(const LevelChoice& c) {
+  return c.separable ? SeparableTerms(c.d, c.k) : (c.d + 1) * (c.d + 2) / 2 * (c.k + 1);
+}
+
 // The level model by two folds over views (even views against odd ones), chosen by
 // StepwiseChoice with kPhotometryDegreeMargin (model_selection.h) within each structure, in order
 // of d, then k; the separable choice (fewer terms, and the physics) unless the joint one holds
@@ -221,7 +226,7 @@ std::optional<LevelChoice> ChooseLevelModel(const std::vector<Sample>& samples, 
   using Key = std::tuple<int, int, int>;  // separable first (0), joint (1); d; k
   auto terms_of = [](const Key& key) {
     const auto [kind, d, k] = key;
-    return kind == 0 ? SeparableTerms(d, k) : (d + 1) * (d + 2) / 2 * (k + 1);
+    return TermsOf({kind == 0, d, k});
   };
   auto error_of = [&](const auto& model, const std::vector<bool>& use) {
     if constexpr (std::is_same_v<std::decay_t<decltype(model)>, SeparableLevel>) {
@@ -324,11 +329,6 @@ bool ResponseAssumed(const std::vector<Sample>& samples, const std::set<double>&
   const double lo1 = quantile(lower, 0.02), hi1 = quantile(lower, 0.98);
   const double lo2 = quantile(upper, 0.02), hi2 = quantile(upper, 0.98);
   return lo2 - hi1 > (hi1 - lo1) + (hi2 - lo2);
-}
-
-// The number of terms of a level model.
-int TermsOf(const LevelChoice& c) {
-  return c.separable ? SeparableTerms(c.d, c.k) : (c.d + 1) * (c.d + 2) / 2 * (c.k + 1);
 }
 
 // The chosen level model fitted to the samples `use` selects, as a function of a sample.
@@ -456,9 +456,7 @@ Fit JointOf(const SeparableLevel& separable, const std::vector<Sample>& samples,
   for (int d : {separable.pixel_degree, separable.pixel_degree + 2}) {
     for (int k = 2; k <= 5; ++k) degrees.push_back({d, k});
   }
-  auto terms = [](const std::pair<int, int>& dk) {
-    return (dk.first + 1) * (dk.first + 2) / 2 * (dk.second + 1);
-  };
+  auto terms = [](const std::pair<int, int>& dk) { return TermsOf({false, dk.first, dk.second}); };
   std::stable_sort(degrees.begin(), degrees.end(),
                    [&](const auto& a, const auto& b) { return terms(a) < terms(b); });
   degrees.erase(std::remove_if(
