@@ -1,12 +1,18 @@
 // Detection speed on a 1280 x 960 8-bit image: orthocal's whole per-image work (libapriltag,
 // checks, second pass, subpixel refinement, flat sampling) against libapriltag's bare detection
-// of the same image in the same process. docs/performance.md records the ratio.
+// of the same image in the same process; and on a chessboard frame (9 x 6 inner corners through
+// a fisheye), orthocal's chessboard detection (OpenCV's quadrilateral search, then orthocal's
+// refinement and check of every corner) against OpenCV's sample's findChessboardCorners +
+// cornerSubPix. docs/performance.md records the ratios.
 #include <cstdio>
 
 #include <benchmark/benchmark.h>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "bench_ratios.h"
 #include "orthocal/detect/board_detector.h"
+#include "orthocal/detect/chessboard_detector.h"
 #include "orthocal/sim/scene.h"
 #include "orthocal/sim/simulate.h"
 
@@ -61,6 +67,54 @@ void BM_OrthocalFull(benchmark::State& state) {
 }
 BENCHMARK(BM_OrthocalFull)->Name("Detect/orthocal_full")->Unit(benchmark::kMillisecond);
 
+struct ChessboardFrame {
+  sim::Scene scene;
+  cv::Mat image;
+};
+
+const ChessboardFrame& TheChessboard() {
+  static const ChessboardFrame f = [] {
+    ChessboardFrame f;
+    f.scene = sim::ParseScene(R"({
+      "target": {"type": "chessboard", "cols": 9, "rows": 6, "square": 0.05},
+      "camera": {"width": 1280, "height": 960, "fx": 420, "cx": 641, "cy": 479,
+                 "model": "kannala_brandt", "k1": 0.02, "k2": -0.01, "k3": 0.004, "k4": -0.001},
+      "pose": {"distance": 0.55, "rotation_deg": [20, -15, 8]},
+      "levels": [1.0], "vignetting": {"v2": -0.3},
+      "response": {"model": "gamma", "gamma": 2.2, "gain": 220, "dark": 6},
+      "noise": {"read": 1.5, "electrons_per_dn": 5, "seed": 4}, "blur_sigma": 0.8, "supersample": 2})",
+                              "bench", ".");
+    const sim::CameraTruth truth(f.scene);
+    const target::BoardGeometry board(f.scene.target);
+    f.image = sim::ExposeImage(truth, sim::RenderReflectance(truth, board, 1.0, false), 1.0, 5);
+    return f;
+  }();
+  return f;
+}
+
+void BM_ChessboardOpenCv(benchmark::State& state) {
+  const cv::Mat& image = TheChessboard().image;
+  for (auto _ : state) {
+    std::vector<cv::Point2f> corners;
+    const int flags =
+        cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_FAST_CHECK | cv::CALIB_CB_NORMALIZE_IMAGE;
+    if (cv::findChessboardCorners(image, cv::Size(9, 6), corners, flags)) {
+      cv::cornerSubPix(image, corners, cv::Size(11, 11), cv::Size(-1, -1),
+                       cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 30, 0.1));
+    }
+    benchmark::DoNotOptimize(corners);
+  }
+}
+BENCHMARK(BM_ChessboardOpenCv)
+    ->Name("Chessboard/opencv_find_subpix")
+    ->Unit(benchmark::kMillisecond);
+
+void BM_ChessboardOrthocal(benchmark::State& state) {
+  const ChessboardFrame& f = TheChessboard();
+  for (auto _ : state) benchmark::DoNotOptimize(detect::DetectChessboard(f.image, f.scene.target));
+}
+BENCHMARK(BM_ChessboardOrthocal)->Name("Chessboard/orthocal")->Unit(benchmark::kMillisecond);
+
 }  // namespace
 }  // namespace orthocal
 
@@ -69,8 +123,16 @@ int main(int argc, char** argv) {
       orthocal::Detector().Detect(orthocal::TheFrame().image);
   std::printf("check: orthocal finds %d of 36 tags, libapriltag alone %zu\n", d.tags_detected,
               orthocal::Detector().DetectRaw(orthocal::TheFrame().image, 1.0, true).size());
+  const orthocal::ChessboardFrame& cb = orthocal::TheChessboard();
+  orthocal::target::TargetSpec classic = cb.scene.target;
+  classic.detector = "classic";
+  std::printf("check: orthocal finds %zu of 54 chessboard corners, OpenCV's sample %zu\n",
+              orthocal::detect::DetectChessboard(cb.image, cb.scene.target).corners.size(),
+              orthocal::detect::DetectChessboard(cb.image, classic).corners.size());
   return orthocal::bench::RunWithRatios(
       argc, argv,
       {{"orthocal detect + refine + sample / libapriltag bare, 1280 x 960", "Detect/orthocal_full",
-        "Detect/libapriltag_bare"}});
+        "Detect/libapriltag_bare"},
+       {"orthocal chessboard / findChessboardCorners + cornerSubPix, 1280 x 960",
+        "Chessboard/orthocal", "Chessboard/opencv_find_subpix"}});
 }

@@ -23,6 +23,27 @@ std::string ErrorOf(F&& f) {
   return "(no error)";
 }
 
+// The detector sweeps' scene around a target (JSON text): 800 × 640, a pinhole (fx 640) or a
+// Kannala–Brandt fisheye (fx 285) at `distance`, vignetting, gamma 2.2, read and shot noise,
+// blur 0.7 px, rendered at `supersample`².
+inline std::string SweepSceneJson(const std::string& target, bool fisheye, double distance,
+                                  int supersample) {
+  const std::string camera =
+      fisheye
+          ? R"("width": 800, "height": 640, "fx": 285, "fy": 285.5, "cx": 401.3, "cy": 318.2,
+           "model": "kannala_brandt", "k1": 0.02, "k2": -0.01, "k3": 0.004, "k4": -0.001)"
+          : R"("width": 800, "height": 640, "fx": 640, "fy": 640.5, "cx": 401.3, "cy": 318.2, "model": "pinhole")";
+  return R"({"target": )" + target + R"(, "camera": {)" + camera + R"(},
+    "pose": {"distance": )" +
+         std::to_string(distance) + R"(},
+    "levels": [1.0],
+    "vignetting": {"v2": -0.3},
+    "response": {"model": "gamma", "gamma": 2.2, "gain": 225, "dark": 7},
+    "noise": {"read": 1.5, "electrons_per_dn": 6, "seed": 5},
+    "blur_sigma": 0.7, "supersample": )" +
+         std::to_string(supersample) + "}";
+}
+
 // `count` distinct values, unevenly spaced in [lo, hi], ascending.
 inline std::vector<double> RandomAxisValues(std::mt19937_64& rng, int count, double lo, double hi) {
   std::uniform_real_distribution<double> uniform(lo, hi);

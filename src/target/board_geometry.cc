@@ -9,6 +9,10 @@ namespace orthocal::target {
 
 BoardGeometry::BoardGeometry(const TargetSpec& spec) : spec_(spec) {
   Validate(spec_, "target");
+  if (spec_.is_chessboard()) {
+    LayOutChessboard();
+    return;
+  }
   family_ = GetTagFamily(spec_.family);
   const double s = spec_.tag_size, p = spec_.pitch(), g = spec_.gap();
   for (int i = 0; i < spec_.tag_count(); ++i) {
@@ -56,11 +60,30 @@ BoardGeometry::BoardGeometry(const TargetSpec& spec) : spec_(spec) {
   quiet_zone_ = std::max(g, 2.0 * cell);
 }
 
+// cols × rows inner corners at (col, row)·square; (cols + 1) × (rows + 1) squares around them,
+// the one below and left of corner (0, 0) black.
+void BoardGeometry::LayOutChessboard() {
+  const double q = spec_.square;
+  for (int row = 0; row < spec_.rows; ++row) {
+    for (int col = 0; col < spec_.cols; ++col)
+      corners_.push_back({row * spec_.cols + col, 0, col * q, row * q});
+  }
+  for (int col = 0; col < spec_.cols; ++col) x_values_.push_back(col * q);
+  for (int row = 0; row < spec_.rows; ++row) y_values_.push_back(row * q);
+  min_x_ = -q;
+  min_y_ = -q;
+  max_x_ = spec_.cols * q;
+  max_y_ = spec_.rows * q;
+  quiet_zone_ = q;
+}
+
 bool BoardGeometry::HasTag(int tag_id) const {
   return tag_id >= spec_.first_id && tag_id < spec_.first_id + spec_.tag_count();
 }
 
 int BoardGeometry::CornerIndex(int tag_id, int corner) const {
+  if (spec_.is_chessboard())
+    return tag_id >= 0 && tag_id < spec_.tag_count() && corner == 0 ? tag_id : -1;
   if (!HasTag(tag_id) || corner < 0 || corner > 3) return -1;
   return 4 * (tag_id - spec_.first_id) + corner;
 }
@@ -75,6 +98,12 @@ BoardCorner BoardGeometry::Corner(int tag_id, int corner) const {
 }
 
 double BoardGeometry::Reflectance(double x, double y) const {
+  if (spec_.is_chessboard()) {
+    if (x < min_x_ || y < min_y_ || x >= max_x_ || y >= max_y_) return 1.0;
+    const long i = static_cast<long>(std::floor(x / spec_.square)),
+               j = static_cast<long>(std::floor(y / spec_.square));
+    return (i + j) % 2 == 0 ? 0.0 : 1.0;
+  }
   const double s = spec_.tag_size, p = spec_.pitch(), g = spec_.gap();
   if (spec_.corner_squares) {
     const double cx = std::floor((x + g) / p), cy = std::floor((y + g) / p);
@@ -100,6 +129,15 @@ double BoardGeometry::Reflectance(double x, double y) const {
 
 std::vector<BlackRectangle> BoardGeometry::BlackRectangles() const {
   std::vector<BlackRectangle> out;
+  if (spec_.is_chessboard()) {
+    const double q = spec_.square;
+    for (int j = -1; j < spec_.rows; ++j) {
+      for (int i = -1; i < spec_.cols; ++i) {
+        if ((i + j + 2) % 2 == 0) out.push_back({i * q, j * q, (i + 1) * q, (j + 1) * q});
+      }
+    }
+    return out;
+  }
   const double s = spec_.tag_size, p = spec_.pitch(), g = spec_.gap();
   for (int row = 0; row < spec_.rows; ++row) {
     for (int col = 0; col < spec_.cols; ++col) {

@@ -130,7 +130,7 @@ TargetSpec ChessboardFromJson(const Json& j, const std::string& source) {
   spec.cols = o.Integer("cols", 0, 2, kMaxTargetSide);
   spec.square = o.Number("square", 0.0);
   spec.units = o.String("units", spec.units);
-  spec.detector = o.String("detector", "sb");
+  spec.detector = o.String("detector", "orthocal");
   spec.family.clear();
   spec.border_bits = 0;
   spec.corner_squares = false;
@@ -205,11 +205,11 @@ void Validate(const TargetSpec& spec, const std::string& source) {
                        ": square must be a positive length (the side of one square), got " +
                        std::to_string(spec.square));
     }
-    if (spec.detector != "sb" && spec.detector != "classic") {
-      throw InputError(
-          source + ": detector '" + spec.detector +
-          "' unknown; use \"sb\" (findChessboardCornersSB) or "
-          "\"classic\" (findChessboardCorners + cornerSubPix, as OpenCV's sample calibration)");
+    if (spec.detector != "orthocal" && spec.detector != "sb" && spec.detector != "classic") {
+      throw InputError(source + ": detector '" + spec.detector +
+                       "' unknown; use \"orthocal\" (the default), \"sb\" "
+                       "(findChessboardCornersSB) or \"classic\" (findChessboardCorners + "
+                       "cornerSubPix, as OpenCV's sample calibration)");
     }
     ValidateUnits(spec, source);
     return;

@@ -13,6 +13,7 @@
 #include "orthocal/sim/ground_truth.h"
 #include "orthocal/sim/scene.h"
 #include "orthocal/sim/simulate.h"
+#include "test_support.h"
 
 namespace orthocal::detect {
 namespace {
@@ -20,23 +21,12 @@ namespace {
 sim::Scene BaseScene(bool fisheye, int border_bits) {
   const std::string grid = border_bits == 2 ? R"("border_bits": 2, "corner_squares": true)"
                                             : R"("border_bits": 1, "corner_squares": false)";
-  const std::string camera =
-      fisheye
-          ? R"("width": 800, "height": 640, "fx": 285, "fy": 285.5, "cx": 401.3, "cy": 318.2,
-           "model": "kannala_brandt", "k1": 0.02, "k2": -0.01, "k3": 0.004, "k4": -0.001)"
-          : R"("width": 800, "height": 640, "fx": 640, "fy": 640.5, "cx": 401.3, "cy": 318.2, "model": "pinhole")";
-  return sim::ParseScene(R"({
-    "target": {"type": "aprilgrid", "rows": 6, "cols": 6, "tag_size": 0.088, "tag_spacing": 0.3, )" +
-                             grid + R"(},
-    "camera": {)" + camera + R"(},
-    "pose": {"distance": )" + std::string(fisheye ? "0.55" : "1.05") +
-                             R"(},
-    "levels": [1.0],
-    "vignetting": {"v2": -0.3},
-    "response": {"model": "gamma", "gamma": 2.2, "gain": 225, "dark": 7},
-    "noise": {"read": 1.5, "electrons_per_dn": 6, "seed": 5},
-    "blur_sigma": 0.7, "supersample": 4})",
-                         "scene", ".");
+  return sim::ParseScene(
+      testing::SweepSceneJson(
+          R"({"type": "aprilgrid", "rows": 6, "cols": 6, "tag_size": 0.088, "tag_spacing": 0.3, )" +
+              grid + "}",
+          fisheye, fisheye ? 0.55 : 1.05, 4),
+      "scene", ".");
 }
 
 struct Outcome {

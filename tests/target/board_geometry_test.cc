@@ -31,6 +31,42 @@ TEST(BoardGeometry, CornersFormAFullCartesianLattice) {
   }
 }
 
+// A chessboard: its inner corners are the "tags" (one corner each, id row·cols + col), and every
+// corner is where four squares meet, two black on one diagonal: checked by point samples a
+// tenth of a square away on each side, independent of how the squares are laid out.
+TEST(BoardGeometry, AChessboardsCornersAreWhereFourSquaresMeet) {
+  TargetSpec spec;
+  spec.type = "chessboard";
+  spec.cols = 9;
+  spec.rows = 6;
+  spec.square = 0.02;
+  const BoardGeometry b(spec);
+  ASSERT_EQ(b.corners().size(), 54u);
+  EXPECT_EQ(b.x_values().size(), 9u);
+  EXPECT_EQ(b.y_values().size(), 6u);
+  const double d = 0.1 * spec.square;
+  for (const BoardCorner& c : b.corners()) {
+    EXPECT_EQ(c.corner, 0);
+    EXPECT_EQ(b.CornerIndex(c.tag_id, 0), c.tag_id);
+    EXPECT_DOUBLE_EQ(c.x, (c.tag_id % 9) * spec.square);
+    EXPECT_DOUBLE_EQ(c.y, (c.tag_id / 9) * spec.square);
+    const double ne = b.Reflectance(c.x + d, c.y + d), sw = b.Reflectance(c.x - d, c.y - d);
+    const double nw = b.Reflectance(c.x - d, c.y + d), se = b.Reflectance(c.x + d, c.y - d);
+    EXPECT_EQ(ne, sw) << c.tag_id;
+    EXPECT_EQ(nw, se) << c.tag_id;
+    EXPECT_NE(ne, nw) << c.tag_id;
+  }
+  EXPECT_EQ(b.CornerIndex(0, 1), -1);
+  EXPECT_EQ(b.CornerIndex(54, 0), -1);
+  // (cols + 1) × (rows + 1) squares, half of them black (rounded up), and white beyond them.
+  const std::vector<BlackRectangle> black = b.BlackRectangles();
+  EXPECT_EQ(black.size(), 35u);
+  for (const BlackRectangle& r : black)
+    EXPECT_EQ(b.Reflectance(0.5 * (r.x0 + r.x1), 0.5 * (r.y0 + r.y1)), 0.0);
+  EXPECT_EQ(b.Reflectance(-1.5 * spec.square, 0.5 * spec.square), 1.0);
+  EXPECT_EQ(b.Reflectance(9.5 * spec.square, 0.5 * spec.square), 1.0);
+}
+
 TEST(BoardGeometry, FollowsKalibrsConvention) {
   const BoardGeometry b(Kalibr());
   const double s = 0.088, p = 0.088 * 1.3;

@@ -146,7 +146,7 @@ TEST(TargetSpec, ReadsAChessboardAndWritesItBack) {
   EXPECT_EQ(s.cols, 9);
   EXPECT_EQ(s.rows, 6);
   EXPECT_DOUBLE_EQ(s.square, 0.025);
-  EXPECT_EQ(s.detector, "sb");
+  EXPECT_EQ(s.detector, "orthocal");
   const TargetSpec again = ParseTargetSpec(ToJson(s), "again");
   EXPECT_TRUE(again.is_chessboard());
   EXPECT_DOUBLE_EQ(again.square, 0.025);

@@ -98,15 +98,24 @@ int RunDetect(const DetectArgs& a) {
     return kExitOk;
   }
   const int tags = manifest.target.tag_count();
-  std::printf("orthocal detect: %zu captures of a %d x %d %s grid (%d tags)\n", d.captures.size(),
-              manifest.target.rows, manifest.target.cols, manifest.target.family.c_str(), tags);
+  if (manifest.target.is_chessboard()) {
+    std::printf(
+        "orthocal detect: %zu captures of a %d x %d chessboard (%d inner corners, each "
+        "counted as a tag below)\n",
+        d.captures.size(), manifest.target.cols, manifest.target.rows, tags);
+  } else {
+    std::printf("orthocal detect: %zu captures of a %d x %d %s grid (%d tags)\n", d.captures.size(),
+                manifest.target.rows, manifest.target.cols, manifest.target.family.c_str(), tags);
+  }
   std::printf("  %-36s %7s %7s %9s %8s %8s %8s %7s  %s\n", "image", "level", "tags", "recovered",
               "rejected", "corners", "refined", "dropped", "intensity");
   int all_tags = 0, all_recovered = 0, all_rejected = 0, all_corners = 0, all_refined = 0,
       all_repaired = 0, all_dropped = 0, weak = 0;
   for (const detect::CaptureDetection& c : d.captures) {
     const detect::ImageDetection& e = c.detection;
-    std::string intensity = c.intensity_source == "flat" ? "flat" : "white gaps";
+    std::string intensity = c.intensity_source == "flat"   ? "flat"
+                            : c.intensity_source == "none" ? "none"
+                                                           : "white gaps";
     if (c.intensity_excluded)
       intensity += " (" + std::to_string(c.intensity_excluded) + " clipped px left out)";
     std::printf("  %-36s %7.4g %3d/%-3d %9d %8d %8zu %8d %7d  %s\n", c.image.c_str(), c.level,

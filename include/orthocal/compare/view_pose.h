@@ -18,7 +18,9 @@ using Projection = std::function<std::optional<Eigen::Vector2d>(const Eigen::Vec
 
 // (Rodrigues rotation, translation), camera_from_board. `normalised` holds each corner's (x/z, y/z)
 // under the method (nullopt where it cannot say: those corners are left out of the start only).
-// Throws InputError for fewer than 4 corners with a start, or when PnP fails.
+// Where fewer than 4 have one, the others are placed by inverting `project` numerically. Throws
+// InputError for fewer than 4 corners with a start even then, or when PnP fails (IPPE, then
+// SQPnP).
 std::array<double, 6> FitViewPose(const Projection& project,
                                   const std::vector<Eigen::Vector3d>& board,
                                   const std::vector<std::optional<Eigen::Vector2d>>& normalised,

@@ -1,8 +1,11 @@
 #pragma once
-// Chessboard targets (the classical solvers' baseline): OpenCV's findChessboardCornersSB (or,
-// with "detector": "classic", findChessboardCorners + cornerSubPix over 11 × 11 px as OpenCV's
-// sample calibration does) on an 8-bit view of the image, corners numbered as OpenCV orders
-// them, row by row.
+// Chessboard targets. With "detector": "orthocal" (the default), OpenCV's quadrilateral search
+// (its sector-based one where that fails) finds the grid on an 8-bit view of the image, and
+// orthocal refines every inner corner on the image itself and drops those that do not check out
+// against their neighbours (src/detect/saddle_refinement.h; docs/detection.md, "Chessboards").
+// "sb" is findChessboardCornersSB alone, "classic" findChessboardCorners + cornerSubPix over
+// 11 × 11 px as OpenCV's sample calibration does. Corners are numbered as OpenCV orders them,
+// row by row.
 //
 // Corner (row, col) of the cols × rows inner corners becomes DetectedCorner{tag_id = row·cols +
 // col, corner 0} at board (col, row)·square: each inner corner plays the part of a tag in the

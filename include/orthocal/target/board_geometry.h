@@ -1,5 +1,7 @@
 #pragma once
-// The geometry of an aprilgrid target in its board frame (docs/targets.md, Kalibr convention):
+// The geometry of an aprilgrid target (or a chessboard: its inner corners, as "tags" with one
+// corner each, id row·cols + col, and its squares) in its board frame (docs/targets.md, Kalibr
+// convention):
 //
 //  * tag id = first_id + row·cols + col;
 //  * tag (row, col) has corner 0 at (col, row)·(1 + spacing)·size;
@@ -38,7 +40,10 @@ class BoardGeometry {
 
   const TargetSpec& spec() const { return spec_; }
   const TagFamilyInfo& family() const { return family_; }
-  double cell_size() const { return spec_.tag_size / cells_.front().border_cells; }
+  // A tag's cell (a chessboard's square).
+  double cell_size() const {
+    return spec_.is_chessboard() ? spec_.square : spec_.tag_size / cells_.front().border_cells;
+  }
 
   // All corners, tag by tag in id order, corners 0..3 within a tag.
   const std::vector<BoardCorner>& corners() const { return corners_; }
@@ -69,6 +74,7 @@ class BoardGeometry {
   std::vector<BlackRectangle> BlackRectangles() const;
 
  private:
+  void LayOutChessboard();
   TargetSpec spec_;
   TagFamilyInfo family_;
   std::vector<TagCells> cells_;  // per tag, in id order

@@ -18,8 +18,9 @@
 //
 // with cols × rows inner corners; corner (row, col) is at (col, row)·square in the board frame,
 // in OpenCV's order (row by row). The tag fields are unused for it. "detector" (optional) is
-// "sb" (findChessboardCornersSB, the default) or "classic" (findChessboardCorners with
-// cornerSubPix over 11 × 11 pixels, as OpenCV's sample calibration program does).
+// "orthocal" (the default: OpenCV finds the grid, orthocal refines and checks every corner),
+// "sb" (findChessboardCornersSB alone) or "classic" (findChessboardCorners with cornerSubPix
+// over 11 × 11 pixels, as OpenCV's sample calibration program does).
 
 #include <string>
 
@@ -40,8 +41,8 @@ struct TargetSpec {
   bool corner_squares = true;
   int first_id = 0;
   std::string units = "m";
-  double square = 0.0;          // chessboard only: the side of one square
-  std::string detector = "sb";  // chessboard only: "sb" or "classic"
+  double square = 0.0;                // chessboard only: the side of one square
+  std::string detector = "orthocal";  // chessboard only: "orthocal", "sb" or "classic"
 
   bool is_chessboard() const { return type == "chessboard"; }
   // "points": a target known only by the board points of its corners, as a corner file from
