@@ -208,6 +208,79 @@ std::optional<Eigen::Vector3d> LineParabola(const std::vector<Eigen::Vector2d>& 
   return Eigen::Vector3d(a.colPivHouseholderQr().solve(b));
 }
 
+// Each half-edge's usable length (in squares), its black and white levels, and which side of
+// the edge (along `normal`) its black square is.
+struct HalfEdges {
+  double black[2], white[2], polarity[2], usable[2];
+};
+
+std::optional<HalfEdges> MeasureHalfEdges(const cv::Mat& gray, double full_scale,
+                                          const NearMap& map, const Eigen::Vector2d& b0,
+                                          const Eigen::Vector2d& dir, const Eigen::Vector2d& side,
+                                          const Eigen::Vector2d& m0, const Eigen::Vector2d& normal,
+                                          double white_depth) {
+  HalfEdges e;
+  for (int h = 0; h < 2; ++h) {
+    const Eigen::Vector2d d = h == 0 ? dir : Eigen::Vector2d(-dir);
+    e.usable[h] = UsableReach(gray, map, b0, d, side, full_scale);
+    if (e.usable[h] < 0.3) return std::nullopt;
+    const auto l = SquareLevel(gray, map, b0, d, side, white_depth, e.usable[h]);
+    const auto r = SquareLevel(gray, map, b0, d, -side, white_depth, e.usable[h]);
+    if (!l || !r || std::abs(*l - *r) < 0.05 * full_scale) return std::nullopt;
+    // Black at the black square's centre (a ChArUco marker sits in the white one).
+    const auto dark =
+        SquareLevel(gray, map, b0, d, *l < *r ? side : Eigen::Vector2d(-side), 0.5, e.usable[h]);
+    if (!dark) return std::nullopt;
+    e.black[h] = *dark;
+    e.white[h] = std::max(*l, *r);
+    if (e.white[h] - e.black[h] < 0.05 * full_scale) return std::nullopt;
+    const Eigen::Vector2d bs = b0 + 0.5 * d + (*l < *r ? 0.5 : -0.5) * side;
+    e.polarity[h] = (map(bs.x(), bs.y()) - m0).dot(normal) > 0 ? 1.0 : -1.0;
+  }
+  return e;
+}
+
+// The ramp pixels of the band around `band` (across as a function of along, px) over the
+// stretch each side, into `s`.
+template <typename Band>
+void SampleBand(const cv::Mat& gray, const Eigen::Vector2d& start, const SaddleEdge& edge,
+                const Band& band, const double (&stretch)[2], double t_min, double search,
+                const HalfEdges& e, SaddleSamples* s) {
+  // Step along the edge's major image axis; at each step only the pixels of the band's width
+  // across it (the exact tests below decide).
+  const int major = std::abs(edge.along.x()) >= std::abs(edge.along.y()) ? 0 : 1;
+  const double am = edge.along[major];
+  const auto curve = [&](double al) {
+    return Eigen::Vector2d(start + al * edge.along + band(al) * edge.normal);
+  };
+  const Eigen::Vector2d end_a = curve(stretch[0]), end_b = curve(-stretch[1]);
+  const int m0i = static_cast<int>(std::floor(std::min(end_a[major], end_b[major]))) - 1,
+            m1i = static_cast<int>(std::ceil(std::max(end_a[major], end_b[major]))) + 1;
+  const int size[2] = {gray.cols, gray.rows};
+  const double half_width = search / std::abs(am) + 1.0;
+  for (int m = std::max(0, m0i); m <= std::min(size[major] - 1, m1i); ++m) {
+    double al = (m - start[major]) / am;
+    for (int it = 0; it < 2; ++it) al -= (curve(al)[major] - m) / am;
+    const double centre = curve(al)[1 - major];
+    const int n0 = std::max(0, static_cast<int>(std::floor(centre - half_width))),
+              n1 = std::min(size[1 - major] - 1, static_cast<int>(std::ceil(centre + half_width)));
+    for (int n = n0; n <= n1; ++n) {
+      const int xx = major == 0 ? m : n, yy = major == 0 ? n : m;
+      const Eigen::Vector2d d = Eigen::Vector2d(xx, yy) - start;
+      const double al = d.dot(edge.along), ac = d.dot(edge.normal);
+      const int h = al >= 0 ? 0 : 1;
+      if (std::abs(al) < t_min || std::abs(al) > stretch[h]) continue;
+      if (std::abs(ac - band(al)) > search) continue;
+      const double frac = (e.white[h] - Pixel(gray, xx, yy)) / (e.white[h] - e.black[h]);
+      if (!(frac > 0.04 && frac < 0.96)) continue;
+      s->t.push_back(al / edge.px_per_square);
+      s->across.push_back(ac);
+      s->polarity.push_back(e.polarity[h]);
+      s->probit.push_back(CentralProbit(frac));
+    }
+  }
+}
+
 std::optional<SaddleEdge> FitSaddleEdge(const cv::Mat& gray, double full_scale, const NearMap& map,
                                         const Eigen::Vector2d& b0, const Eigen::Vector2d& start,
                                         const Eigen::Vector2d& dir, double white_depth,
@@ -251,25 +324,11 @@ std::optional<SaddleEdge> FitSaddleEdge(const cv::Mat& gray, double full_scale, 
   if (!(sine > 0.2 && std::min(reach[0], reach[1]) * sine > 6.0)) return std::nullopt;
   const double search = std::clamp(0.12 * edge.px_per_square, 1.5, 5.0);
   const double t_min = (search + 1.5) / sine;
-  // Each half-edge's usable length and levels, and which side of the edge its black square is.
-  double black[2], white[2], polarity[2], usable[2];
-  for (int h = 0; h < 2; ++h) {
-    const Eigen::Vector2d d = h == 0 ? dir : Eigen::Vector2d(-dir);
-    usable[h] = UsableReach(gray, map, b0, d, side, full_scale);
-    if (usable[h] < 0.3) return std::nullopt;
-    const auto l = SquareLevel(gray, map, b0, d, side, white_depth, usable[h]);
-    const auto r = SquareLevel(gray, map, b0, d, -side, white_depth, usable[h]);
-    if (!l || !r || std::abs(*l - *r) < 0.05 * full_scale) return std::nullopt;
-    // Black at the black square's centre (a ChArUco marker sits in the white one).
-    const auto dark =
-        SquareLevel(gray, map, b0, d, *l < *r ? side : Eigen::Vector2d(-side), 0.5, usable[h]);
-    if (!dark) return std::nullopt;
-    black[h] = *dark;
-    white[h] = std::max(*l, *r);
-    if (white[h] - black[h] < 0.05 * full_scale) return std::nullopt;
-    const Eigen::Vector2d bs = b0 + 0.5 * d + (*l < *r ? 0.5 : -0.5) * side;
-    polarity[h] = (map(bs.x(), bs.y()) - m0).dot(edge.normal) > 0 ? 1.0 : -1.0;
-  }
+  const std::optional<HalfEdges> halves =
+      MeasureHalfEdges(gray, full_scale, map, b0, dir, side, m0, edge.normal, white_depth);
+  if (!halves) return std::nullopt;
+  const double(&polarity)[2] = halves->polarity;
+  const double(&usable)[2] = halves->usable;
   if (polarity[0] == polarity[1]) return std::nullopt;  // not a chessboard's crossing
   SaddleSamples s;
   // The pixels to look at: around the band's curve over the stretch used (a fisheye's row can
@@ -280,39 +339,7 @@ std::optional<SaddleEdge> FitSaddleEdge(const cv::Mat& gray, double full_scale, 
     stretch[h] = std::min(end, t_min + 36.0);
     if (stretch[h] < t_min + 3.0) return std::nullopt;
   }
-  // Step along the edge's major image axis; at each step only the pixels of the band's width
-  // across it (the exact tests below decide).
-  const int major = std::abs(edge.along.x()) >= std::abs(edge.along.y()) ? 0 : 1;
-  const double am = edge.along[major];
-  const auto curve = [&](double al) {
-    return Eigen::Vector2d(start + al * edge.along + band(al) * edge.normal);
-  };
-  const Eigen::Vector2d end_a = curve(stretch[0]), end_b = curve(-stretch[1]);
-  const int m0i = static_cast<int>(std::floor(std::min(end_a[major], end_b[major]))) - 1,
-            m1i = static_cast<int>(std::ceil(std::max(end_a[major], end_b[major]))) + 1;
-  const int size[2] = {gray.cols, gray.rows};
-  const double half_width = search / std::abs(am) + 1.0;
-  for (int m = std::max(0, m0i); m <= std::min(size[major] - 1, m1i); ++m) {
-    double al = (m - start[major]) / am;
-    for (int it = 0; it < 2; ++it) al -= (curve(al)[major] - m) / am;
-    const double centre = curve(al)[1 - major];
-    const int n0 = std::max(0, static_cast<int>(std::floor(centre - half_width))),
-              n1 = std::min(size[1 - major] - 1, static_cast<int>(std::ceil(centre + half_width)));
-    for (int n = n0; n <= n1; ++n) {
-      const int xx = major == 0 ? m : n, yy = major == 0 ? n : m;
-      const Eigen::Vector2d d = Eigen::Vector2d(xx, yy) - start;
-      const double al = d.dot(edge.along), ac = d.dot(edge.normal);
-      const int h = al >= 0 ? 0 : 1;
-      if (std::abs(al) < t_min || std::abs(al) > stretch[h]) continue;
-      if (std::abs(ac - band(al)) > search) continue;
-      const double frac = (white[h] - Pixel(gray, xx, yy)) / (white[h] - black[h]);
-      if (!(frac > 0.04 && frac < 0.96)) continue;
-      s.t.push_back(al / edge.px_per_square);
-      s.across.push_back(ac);
-      s.polarity.push_back(polarity[h]);
-      s.probit.push_back(CentralProbit(frac));
-    }
-  }
+  SampleBand(gray, start, edge, band, stretch, t_min, search, *halves, &s);
   const bool bent = parabola.has_value();
   const double bend = bent ? (*parabola)[2] : 0.0;
   for (size_t i = 0; i < s.t.size(); ++i) s.across[i] -= bend * s.t[i] * s.t[i];

@@ -73,12 +73,14 @@ int RunTarget(const TargetArgs& a) {
   if (a.px_per_unit > 0 && a.dpi > 0) throw InputError("give --px-per-unit or --dpi, not both");
   double ppu = a.px_per_unit;
   if (a.dpi > 0) ppu = a.dpi / 25.4 * target::MillimetresPerUnit(spec.units);
-  if (ppu <= 0) ppu = 10.0 / board.cell_size();  // ten pixels per tag cell
+  // Ten pixels per tag cell; a chessboard's cell is its square, a hundred pixels each.
+  if (ppu <= 0) ppu = (spec.is_chessboard() ? 100.0 : 10.0) / board.cell_size();
   const cv::Mat image = target::RenderTargetImage(board, ppu, a.margin);
   io::WriteImageAtomically(a.output, image);
   std::printf(
-      "orthocal target: wrote %s (%d x %d px, 8-bit gray; %.4g px per %s, %.2f px per cell)\n",
-      a.output.c_str(), image.cols, image.rows, ppu, spec.units.c_str(), ppu * board.cell_size());
+      "orthocal target: wrote %s (%d x %d px, 8-bit gray; %.4g px per %s, %.2f px per %s)\n",
+      a.output.c_str(), image.cols, image.rows, ppu, spec.units.c_str(), ppu * board.cell_size(),
+      spec.is_chessboard() ? "square" : "cell");
   return kExitOk;
 }
 
@@ -93,8 +95,9 @@ Command AddTargetCommand(CLI::App& app) {
       "image. The format follows the extension of -o.");
   sub->add_option("spec", a->spec, "Target spec: .json, or Kalibr .yaml")->required();
   sub->add_option("-o,--output", a->output, "Output file: .png, .svg or .pdf")->required();
-  sub->add_option("--px-per-unit", a->px_per_unit,
-                  "PNG: pixels per board unit (default: 10 per tag cell)")
+  sub->add_option(
+         "--px-per-unit", a->px_per_unit,
+         "PNG: pixels per board unit (default: 10 per tag cell, 100 per chessboard square)")
       ->check(NumberIn(1e-9, 1e9));
   sub->add_option("--dpi", a->dpi, "PNG: dots per inch at true scale")->check(NumberIn(1, 100000));
   sub->add_option("--paper", a->paper, "SVG/PDF: none (board plus margins), A4, A3 or letter")
