@@ -34,7 +34,8 @@ std::optional<double> Sample(const cv::Mat& image, double x, double y) {
 
 std::optional<LocalMap> LocalMap::Fit(const std::vector<cv::Point2d>& board,
                                       const std::vector<cv::Point2d>& pixel,
-                                      const Eigen::Vector2d& at, double scale) {
+                                      const Eigen::Vector2d& at, double scale,
+                                      double weight_sigma) {
   LocalMap map;
   map.at_ = at;
   map.scale_ = scale;
@@ -45,12 +46,17 @@ std::optional<LocalMap> LocalMap::Fit(const std::vector<cv::Point2d>& board,
     if (use.size() < (round == 0 ? 16u : 12u)) return std::nullopt;
     Eigen::MatrixXd a(use.size(), 10), b(use.size(), 2);
     for (size_t i = 0; i < use.size(); ++i) {
-      a.row(i) = map.Basis(Eigen::Vector2d(board[use[i]].x, board[use[i]].y));
-      b.row(i) << pixel[use[i]].x, pixel[use[i]].y;
+      const Eigen::Vector2d bi(board[use[i]].x, board[use[i]].y);
+      const double w = weight_sigma > 0
+                           ? std::exp(-(bi - at).squaredNorm() / (4 * weight_sigma * weight_sigma))
+                           : 1.0;
+      a.row(i) = w * map.Basis(bi);
+      b.row(i) << w * pixel[use[i]].x, w * pixel[use[i]].y;
     }
     map.coef_ = a.colPivHouseholderQr().solve(b);
     if (round == 1) {
       map.residual_rms_ = std::sqrt((a * map.coef_ - b).squaredNorm() / (2.0 * (use.size() - 10)));
+      map.normal_inverse_ = (a.transpose() * a).inverse();
       break;
     }
     const Eigen::VectorXd r = (a * map.coef_ - b).rowwise().norm();
@@ -67,6 +73,11 @@ std::optional<LocalMap> LocalMap::Fit(const std::vector<cv::Point2d>& board,
 
 Eigen::Vector2d LocalMap::operator()(const Eigen::Vector2d& board) const {
   return (Basis(board) * coef_).transpose();
+}
+
+double LocalMap::Leverage(const Eigen::Vector2d& board) const {
+  const Eigen::Matrix<double, 1, 10> row = Basis(board);
+  return std::sqrt(1.0 + (row * normal_inverse_ * row.transpose())(0, 0));
 }
 
 Eigen::Matrix<double, 1, 10> LocalMap::Basis(const Eigen::Vector2d& board) const {
@@ -98,12 +109,12 @@ Eigen::Vector2d BoardFrame::Centre(int id) const {
   return {col * pitch_ + 0.5 * tag_size_, row * pitch_ + 0.5 * tag_size_};
 }
 
-std::vector<int> BoardFrame::Neighbours(int id) const {
+std::vector<int> BoardFrame::Neighbours(int id, int radius) const {
   const target::TargetSpec& s = spec();
   std::vector<int> out;
   const auto [row, col] = RowCol(id);
-  for (int dr = -1; dr <= 1; ++dr) {
-    for (int dc = -1; dc <= 1; ++dc) {
+  for (int dr = -radius; dr <= radius; ++dr) {
+    for (int dc = -radius; dc <= radius; ++dc) {
       if ((dr || dc) && row + dr >= 0 && row + dr < s.rows && col + dc >= 0 && col + dc < s.cols) {
         out.push_back(s.first_id + (row + dr) * s.cols + col + dc);
       }
@@ -122,9 +133,9 @@ std::optional<cv::Matx33d> BoardFrame::TagHomography(const FoundTag& tag) const 
 }
 
 void BoardFrame::NeighbourCorners(const TagSet& tags, int id, bool with_self,
-                                  std::vector<cv::Point2d>* board,
-                                  std::vector<cv::Point2d>* image) const {
-  std::vector<int> ids = Neighbours(id);
+                                  std::vector<cv::Point2d>* board, std::vector<cv::Point2d>* image,
+                                  int radius) const {
+  std::vector<int> ids = Neighbours(id, radius);
   if (with_self) ids.push_back(id);
   for (int n : ids) {
     const auto it = tags.find(n);
@@ -142,11 +153,11 @@ std::optional<cv::Matx33d> BoardFrame::NeighbourHomography(const TagSet& tags, i
   return FitHomography(b, i);
 }
 
-std::optional<LocalMap> BoardFrame::NeighbourhoodMap(const TagSet& tags, int id,
-                                                     bool with_self) const {
+std::optional<LocalMap> BoardFrame::NeighbourhoodMap(const TagSet& tags, int id, bool with_self,
+                                                     int radius) const {
   std::vector<cv::Point2d> b, i;
-  NeighbourCorners(tags, id, with_self, &b, &i);
-  return LocalMap::Fit(b, i, Centre(id), pitch_);
+  NeighbourCorners(tags, id, with_self, &b, &i, radius);
+  return LocalMap::Fit(b, i, Centre(id), radius * pitch_, radius > 1 ? pitch_ : 0.0);
 }
 
 double BoardFrame::TagPixels(const FoundTag& tag) {

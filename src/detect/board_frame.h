@@ -62,11 +62,16 @@ class LocalMap {
   // `scale`: the board distance that maps to one unit. nullopt with fewer than 16 pairs.
   static std::optional<LocalMap> Fit(const std::vector<cv::Point2d>& board,
                                      const std::vector<cv::Point2d>& pixel,
-                                     const Eigen::Vector2d& at, double scale);
+                                     const Eigen::Vector2d& at, double scale,
+                                     double weight_sigma = 0);
   Eigen::Vector2d operator()(const Eigen::Vector2d& board) const;
   // The RMS residual (px, per coordinate) of the pairs the final fit kept, corrected for the 10
   // coefficients: how well the map follows the corners it was fitted to.
   double residual_rms() const { return residual_rms_; }
+  // The leverage of a board point: how much larger than the residual a prediction's error is
+  // expected to be there (1 where the fit's pairs are dense, growing as it extrapolates):
+  // sqrt(1 + bᵀ(AᵀA)⁻¹b) for the point's basis row b.
+  double Leverage(const Eigen::Vector2d& board) const;
 
  private:
   Eigen::Matrix<double, 1, 10> Basis(const Eigen::Vector2d& board) const;
@@ -74,6 +79,7 @@ class LocalMap {
   double scale_ = 1;
   Eigen::Matrix<double, 10, 2> coef_ = Eigen::Matrix<double, 10, 2>::Zero();
   double residual_rms_ = 0;
+  Eigen::Matrix<double, 10, 10> normal_inverse_ = Eigen::Matrix<double, 10, 10>::Zero();
 };
 
 class BoardFrame {
@@ -91,18 +97,22 @@ class BoardFrame {
   std::pair<int, int> RowCol(int id) const;
   // The board point at the tag's centre.
   Eigen::Vector2d Centre(int id) const;
-  // The up to 8 tags around `id` on the board.
-  std::vector<int> Neighbours(int id) const;
+  // The tags around `id` on the board within `radius` rows and columns (up to 8 at radius 1).
+  std::vector<int> Neighbours(int id, int radius = 1) const;
 
   // One tag's board → image homography from its four corners.
   std::optional<cv::Matx33d> TagHomography(const FoundTag& tag) const;
   // The board and image corners of the found tags around `id` (and of `id` itself if asked).
   void NeighbourCorners(const TagSet& tags, int id, bool with_self, std::vector<cv::Point2d>* board,
-                        std::vector<cv::Point2d>* image) const;
+                        std::vector<cv::Point2d>* image, int radius = 1) const;
   // Their homography (nullopt with none found).
   std::optional<cv::Matx33d> NeighbourHomography(const TagSet& tags, int id) const;
-  // The smooth map of the neighbourhood, centred on the tag (nullopt with too few corners).
-  std::optional<LocalMap> NeighbourhoodMap(const TagSet& tags, int id, bool with_self) const;
+  // The smooth map of the neighbourhood (3 × 3 tags at radius 1, 5 × 5 at 2), centred on the tag
+  // (nullopt with too few corners). At radius 2 the pairs are weighted by their board distance
+  // from the tag's centre (a Gaussian of √2 pitches), so that the cubic follows the lens near the
+  // tag rather than over the whole neighbourhood.
+  std::optional<LocalMap> NeighbourhoodMap(const TagSet& tags, int id, bool with_self,
+                                           int radius = 1) const;
 
   // A tag's size in the image, px (its diagonal over √2).
   static double TagPixels(const FoundTag& tag);

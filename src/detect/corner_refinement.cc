@@ -164,6 +164,9 @@ struct EdgeSamples {
   std::vector<Eigen::Vector2d> points;
   std::vector<double> polarity, offset, probit;
   std::vector<char> outer;
+  std::vector<int> stretch;       // which stretch each pixel is from
+  std::vector<double> shortfall;  // per stretch
+  std::vector<char> square;       // per stretch: on a corner square
 };
 
 // Adds the ramp pixels of candidate `cand`'s stretch of edge to `out`.
@@ -220,8 +223,17 @@ void SampleStretch(const CornerContext& x, const TagLevels& levels, const Eigen:
     const Eigen::Vector3d at(1.0, q.x(), q.y());
     black_level = at.dot(*levels.black);
     white_level = at.dot(*levels.white);
-    if (!(white_level - black_level > 0.05 * x.full_scale)) return;
+    const double range = white_level - black_level;
+    if (!(range > 0.05 * x.full_scale)) return;
   }
+  // How far this stretch's sides fall short of the tag's black and white, as a fraction of the
+  // contrast (see DropUnlikeStretches).
+  const double shortfall =
+      std::max(std::min(lo_end, hi_end) - black_level, white_level - std::max(lo_end, hi_end)) /
+      (white_level - black_level);
+  const int stretch = out->shortfall.empty() ? 0 : static_cast<int>(out->shortfall.size());
+  out->shortfall.push_back(shortfall);
+  out->square.push_back(cand.t < 0);
   const double towards_black = cand.black_side * nq.dot(curve.normal);
   const double pol = towards_black > 0 ? 1.0 : -1.0;
   // Where this sample's edge lies relative to the outer edge, across it, in px.
@@ -237,7 +249,29 @@ void SampleStretch(const CornerContext& x, const TagLevels& levels, const Eigen:
     out->outer.push_back(cand.depth == 0 && cand.black_side > 0);
     out->offset.push_back(off);
     out->probit.push_back(InverseNormal(frac));
+    out->stretch.push_back(stretch);
   }
+}
+
+// A stretch whose sides fall short of the tag's black and white by more than the others' do is
+// not the board's edge: a card or a shadow over a corner square, a neighbour hidden. Blur and
+// small cells make every stretch fall short alike, so each is judged against the edge's median.
+void DropUnlikeStretches(EdgeSamples* e) {
+  if (e->shortfall.size() < 3) return;
+  const double typical = UpperMedian(e->shortfall);
+  EdgeSamples kept;
+  kept.shortfall = e->shortfall;
+  kept.square = e->square;
+  for (size_t i = 0; i < e->points.size(); ++i) {
+    if (e->shortfall[e->stretch[i]] > typical + 0.2) continue;
+    kept.points.push_back(e->points[i]);
+    kept.polarity.push_back(e->polarity[i]);
+    kept.offset.push_back(e->offset[i]);
+    kept.probit.push_back(e->probit[i]);
+    kept.outer.push_back(e->outer[i]);
+    kept.stretch.push_back(e->stretch[i]);
+  }
+  *e = std::move(kept);
 }
 
 // A line where the corner squares continue the edge through the corner, so that the fit
@@ -370,6 +404,9 @@ bool FitEdge(const CornerContext& x, const TagLevels& levels, int e, std::option
   EdgeSamples samples;
   for (const Candidate& cand : EdgeCandidates(x, d, inward))
     SampleStretch(x, levels, d, inward, curve, cand, &samples);
+  // From a start already refined (the passes given δ): a start some px off the corner moves
+  // every stretch off its structure, and the comparison means nothing.
+  if (delta) DropUnlikeStretches(&samples);
   if (samples.points.size() < 8) return false;
   const std::vector<double>& polarity = samples.polarity;
   bool both = false;  // fit δ here, where both polarities are seen
@@ -482,8 +519,9 @@ CornerFlags RefineAllCorners(const BoardFrame& frame, const CornerRefiner& refin
       // The homography of the neighbours' corners, to repair a corner libapriltag misplaced.
       const std::optional<cv::Matx33d> neighbour_h =
           pass == 0 ? frame.NeighbourHomography(*tags, id) : std::nullopt;
-      const std::optional<LocalMap> bend =
+      std::optional<LocalMap> bend =
           pass == 2 ? frame.NeighbourhoodMap(*tags, id, true) : std::nullopt;
+      if (pass == 2 && !bend) bend = frame.NeighbourhoodMap(*tags, id, true, 2);
       std::array<Eigen::Vector2d, 4> next;
       for (int k = 0; k < 4; ++k) {
         std::optional<Eigen::Vector2d> x =

@@ -22,8 +22,14 @@ std::vector<int> RejectInconsistentTags(const BoardFrame& frame, TagSet* tags,
 // corners only). A corner farther from the prediction than max(0.35 px, 7 % of a cell, 4 × the
 // map's own residual RMS, which is larger in a noisy image of small tags) locked onto the wrong
 // structure: it is refined again from the prediction, and dropped when that fails
-// too: a wrong corner costs a calibration far more than a missing one. `refined` is updated for
-// corners refined again; returns the corners dropped and counts the repaired ones.
+// too: a wrong corner costs a calibration far more than a missing one. A corner the refinement
+// could not place (libapriltag's own) is held to the limit without the residual's term.
+// A tag with too few neighbours for that map (at the board's corner, beside the frame's edge or
+// a fisheye's image circle) is checked corner by corner against a map of its 5 × 5
+// neighbourhood and its other three corners, weighted towards the corner; its unrefined corners
+// are dropped, and a refined one that is not repaired is kept unless it is a tenth of the tag
+// off. All maps come from the corners as they arrive. `refined` is updated for corners refined
+// again; returns the corners dropped and counts the repaired ones.
 CornerFlags CheckCornersAgainstNeighbours(const BoardFrame& frame, const CornerRefiner& refiner,
                                           TagSet* tags, CornerFlags* refined, int* repaired);
 

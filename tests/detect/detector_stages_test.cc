@@ -1,12 +1,14 @@
 // Each stage of the aprilgrid detector alone (src/detect/*.h), on rendered images, against the
 // simulator's truth.
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <random>
 #include <string>
 
 #include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
 
 #include "apriltag_runner.h"
 #include "board_frame.h"
@@ -158,6 +160,30 @@ TEST(NeighbourCheck, RepairsACornerMovedOffTheGridAndKeepsTheRest) {
   EXPECT_LT((tags[14].corners[2] - r.Truth(14, 2)).norm(), 0.15);
 }
 
+// Tag 0 sits at the board's corner with three neighbours: too few for the 3 × 3 map, so its
+// corners are checked against the 5 × 5 neighbourhood and its own other corners. Before, such a
+// tag was not checked at all, and a corner on the wrong structure went through.
+TEST(NeighbourCheck, ChecksATagAtTheBoardsCornerCornerByCorner) {
+  const Rendered r(Scene());
+  const BoardFrame frame(r.board);
+  const CornerRefiner refiner(frame, r.gray, 255.0);
+  TagSet tags = TruthTags(r);
+  tags[0].corners[0] += Eigen::Vector2d(3.0, -2.0);  // the board's own corner, locked off
+  CornerFlags refined;
+  for (const auto& [id, t] : tags) refined[id] = {true, true, true, true};
+  refined[0][2] = false;  // libapriltag's corner, not refined: no map to hold it to
+  int repaired = 0;
+  const CornerFlags dropped =
+      CheckCornersAgainstNeighbours(frame, refiner, &tags, &refined, &repaired);
+  EXPECT_EQ(repaired, 1);
+  EXPECT_FALSE(dropped.at(0)[0]);
+  EXPECT_LT((tags[0].corners[0] - r.Truth(0, 0)).norm(), 0.15);
+  EXPECT_TRUE(dropped.at(0)[2]);
+  int drops = 0;
+  for (const auto& [id, flags] : dropped) drops += flags[0] + flags[1] + flags[2] + flags[3];
+  EXPECT_EQ(drops, 1);
+}
+
 TEST(TagRecovery, RecoversTagsRemovedFromTheSearchResult) {
   const Rendered r(Scene());
   const BoardFrame frame(r.board);
@@ -242,6 +268,45 @@ TEST(CornerRefinement, RefinesDisplacedCornersToTheTruth) {
     EXPECT_EQ(ok, n);
     EXPECT_LT(rms, 0.05);
   }
+}
+
+// A grey card over one tag, its corner squares and half its gaps (as a hand or a clamp would
+// be): the corners of the tags beside it are refined from their own edges, the stretches whose
+// sides are not the tag's black and white left out. Before, the card's edge pulled them by up
+// to a quarter of a pixel.
+TEST(CornerRefinement, ACardOverANeighbourDoesNotMoveTheCornersBesideIt) {
+  const Rendered r(Scene(0.0));
+  const BoardFrame frame(r.board);
+  const int hidden = 14;
+  std::vector<cv::Point> card;
+  Eigen::Vector2d centre = Eigen::Vector2d::Zero();
+  for (int k = 0; k < 4; ++k) centre += r.Truth(hidden, k) / 4.0;
+  for (int k = 0; k < 4; ++k) {
+    const Eigen::Vector2d q = centre + 1.25 * (r.Truth(hidden, k) - centre);
+    card.emplace_back(static_cast<int>(std::lround(q.x())), static_cast<int>(std::lround(q.y())));
+  }
+  cv::Mat image = r.image.clone();
+  cv::fillConvexPoly(image, card, cv::Scalar::all(110), cv::LINE_AA);
+  cv::Mat gray;
+  image.convertTo(gray, CV_32F);
+  const CornerRefiner refiner(frame, gray, 255.0);
+  TagSet tags = TruthTags(r);
+  tags.erase(hidden);
+  const CornerFlags refined = RefineAllCorners(frame, refiner, &tags);
+  double worst = 0;
+  int beside = 0;
+  for (int n : frame.Neighbours(hidden)) {
+    for (int k = 0; k < 4; ++k) {
+      if ((r.Truth(n, k) - centre).norm() > 1.6 * (r.Truth(hidden, 0) - centre).norm()) continue;
+      ++beside;
+      EXPECT_TRUE(refined.at(n)[k]) << "tag " << n << " corner " << k;
+      worst = std::max(worst, (tags.at(n).corners[k] - r.Truth(n, k)).norm());
+    }
+  }
+  std::printf("card over tag %d: %d corners beside it, the worst %.3f px from the truth\n", hidden,
+              beside, worst);
+  EXPECT_GE(beside, 8);
+  EXPECT_LT(worst, 0.1);
 }
 
 TEST(CornerRefinement, GivesUpOnATagTooSmallToRefine) {
