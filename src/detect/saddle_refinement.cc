@@ -88,6 +88,7 @@ double CentralProbit(double p) {
 struct SaddleEdge {
   Eigen::Vector2d along, normal;
   double px_per_square = 0;
+  double b0_se = 0;  // the standard error of its offset at the corner, px
   Eigen::Vector3d b = Eigen::Vector3d::Zero();
   Eigen::Vector2d Point(const Eigen::Vector2d& start, double al) const {
     const double t = al / px_per_square;
@@ -373,6 +374,7 @@ std::optional<SaddleEdge> FitSaddleEdge(const cv::Mat& gray, double full_scale, 
   // edge, blur that swamps it) gives no corner: 1 % of edges on a real fisheye set.
   if (!fit.ok || fit.b0_se > 0.25) return std::nullopt;
   edge.b << -fit.c[0] / fit.beta, -fit.c[1] / fit.beta, bent ? bend : -fit.c[2] / fit.beta;
+  edge.b0_se = fit.b0_se;
   return edge;
 }
 
@@ -415,6 +417,12 @@ std::optional<Eigen::Vector2d> RefineSaddle(const cv::Mat& gray, double full_sca
   }
   const double square = std::min(edges[0].px_per_square, edges[1].px_per_square);
   if (!x.allFinite() || (x - start).norm() > std::max(2.0, 0.04 * square)) return std::nullopt;
+  // The corner's own standard error, from its edges' offsets: a steep crossing multiplies them
+  // by 1 / sin θ. Beyond 0.2 px the fit is not to be trusted (a fisheye's sheared squares at
+  // the image circle: one such corner was 1.65 px off; 0.02–0.04 px is typical).
+  const Eigen::Vector2d d0 = edges[0].Tangent(a0), d1 = edges[1].Tangent(a1);
+  const double sine = std::abs(d0.x() * d1.y() - d0.y() * d1.x());
+  if (!(std::hypot(edges[0].b0_se, edges[1].b0_se) <= 0.2 * sine)) return std::nullopt;
   return x;
 }
 

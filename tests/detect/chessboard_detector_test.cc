@@ -6,6 +6,7 @@
 #include "orthocal/detect/chessboard_detector.h"
 
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -110,6 +111,41 @@ TEST_P(RenderedChessboard, EveryCornerNearTheTruthAndNearerThanCornerSubPix) {
 
 INSTANTIATE_TEST_SUITE_P(Lenses, RenderedChessboard, ::testing::Values(false, true),
                          [](const auto& info) { return info.param ? "KannalaBrandt" : "Pinhole"; });
+
+// A fisheye view (the 4th of fisheye_kb_30's generated poses, with a 9 × 6 board of 3 cm
+// squares) whose board the image circle's edge cuts and shears: a corner whose edges cross so
+// steeply that their offsets' errors place it to worse than 0.2 px is dropped. It came out
+// 1.65 px from the truth in the generated set before.
+TEST(Chessboard, ASteepCornerAtTheImageCircleIsDroppedNotKeptFarOff) {
+  const sim::Scene scene = sim::ParseScene(R"({
+    "type": "camera",
+    "target": {"type": "chessboard", "cols": 9, "rows": 6, "square": 0.03},
+    "camera": {"width": 800, "height": 640, "fx": 300.0, "fy": 300.5, "cx": 401.3, "cy": 318.2,
+               "model": "kannala_brandt", "k1": 0.02, "k2": -0.01, "k3": 0.004, "k4": -0.001},
+    "pose": {"distance": 0.2982399741749974,
+             "rotation_deg": [-39.867440787286135, 9.822430772330877, -1.5000033622546134],
+             "offset": [0.0624138571115717, -0.17488476563837863]},
+    "levels": [1.0], "black_reflectance": 0.05, "vignetting": {"v2": -0.35, "v4": 0.04},
+    "response": {"model": "gamma", "gamma": 2.2, "gain": 230.0, "dark": 6.0},
+    "noise": {"read": 1.5, "electrons_per_dn": 4.0, "seed": 2028}, "blur_sigma": 0.7,
+    "supersample": 4})",
+                                           "scene", ".");
+  const sim::CameraTruth truth(scene);
+  const target::BoardGeometry board(scene.target);
+  // The noise of `orthocal simulate`'s first image with the scene's seed, 2028: OpenCV's grid
+  // search finds this board under few noise draws (1 of the 6 tried), this one among them.
+  std::uint64_t z = 2028 * 0x9E3779B97F4A7C15ULL + 1;
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+  const cv::Mat image =
+      sim::ExposeImage(truth, sim::RenderReflectance(truth, board, 1.0, false), 1.0, z ^ (z >> 31));
+  const Scored o = Score(scene, DetectChessboard(image, scene.target));
+  std::printf("the cut fisheye view: %d corners (%d dropped), rms %.4f max %.3f px\n", o.corners,
+              o.dropped, o.rms, o.max);
+  EXPECT_GE(o.corners, 20);
+  // Measured 0.53 px; 1.00 px with the steep corner kept (and 1.65 px in the 30-view set).
+  EXPECT_LE(o.max, 0.75);
+}
 
 // camodocal's 63 real fisheye views (9 × 6 inner corners, the board often filling the frame's
 // edge): OpenCV's sector-based detector alone finds 58, its quadrilateral search 60; orthocal
