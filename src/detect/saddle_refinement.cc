@@ -152,29 +152,51 @@ struct EdgeRows {
 
 // y = polarity·probit = β (across − w(t)) + β δ polarity, w = b0 + b1 t (+ b2 t²), weighted by
 // the normal density at the probit (corner_refinement.cc, EdgeRegression, for the model).
-EdgeRows SolveEdge(const SaddleSamples& s, const std::vector<int>& rows, bool quadratic) {
+// The normal equations of all five columns (1, t, t², across, polarity), accumulated once over
+// the rows: the line's are the same without the t² column. No matrix of the rows is built (a
+// QR of them, twice per fit, was most of the chessboard's refinement time).
+struct EdgeSums {
+  Eigen::Matrix<double, 5, 5> ata = Eigen::Matrix<double, 5, 5>::Zero();
+  Eigen::Matrix<double, 5, 1> aty = Eigen::Matrix<double, 5, 1>::Zero();
+  double yty = 0;
+  int rows = 0;
+};
+
+EdgeSums SumEdge(const SaddleSamples& s, const std::vector<int>& rows) {
+  EdgeSums sums;
+  for (int i : rows) {
+    const double w = std::exp(-0.5 * s.probit[i] * s.probit[i]);
+    const Eigen::Matrix<double, 5, 1> row(w, w * s.t[i], w * s.t[i] * s.t[i], w * s.across[i],
+                                          w * s.polarity[i]);
+    const double y = w * s.polarity[i] * s.probit[i];
+    sums.ata.noalias() += row * row.transpose();
+    sums.aty.noalias() += y * row;
+    sums.yty += y * y;
+  }
+  sums.rows = static_cast<int>(rows.size());
+  return sums;
+}
+
+EdgeRows SolveEdge(const EdgeSums& sums, bool quadratic) {
   EdgeRows out;
   const int n = quadratic ? 5 : 4;
-  if (static_cast<int>(rows.size()) < 12) return out;
-  Eigen::MatrixXd a(rows.size(), n);
-  Eigen::VectorXd y(rows.size());
-  for (size_t k = 0; k < rows.size(); ++k) {
-    const int i = rows[k];
-    const double w = std::exp(-0.5 * s.probit[i] * s.probit[i]);
-    int j = 0;
-    a(k, j++) = w;
-    a(k, j++) = w * s.t[i];
-    if (quadratic) a(k, j++) = w * s.t[i] * s.t[i];
-    a(k, j++) = w * s.across[i];
-    a(k, j++) = w * s.polarity[i];
-    y[k] = w * s.polarity[i] * s.probit[i];
-  }
-  const Eigen::VectorXd c = a.colPivHouseholderQr().solve(y);
+  if (sums.rows < 12) return out;
+  using Small = Eigen::MatrixXd;
+  using SmallVector = Eigen::VectorXd;
+  const std::vector<int> use =
+      quadratic ? std::vector<int>{0, 1, 2, 3, 4} : std::vector<int>{0, 1, 3, 4};
+  const Small ata = sums.ata(use, use);
+  const SmallVector aty = sums.aty(use);
+  const Eigen::LDLT<Small> normal(ata);
+  if (normal.info() != Eigen::Success) return out;
+  const SmallVector c = normal.solve(aty);
+  if (!c.allFinite()) return out;
   out.c << c[0], c[1], quadratic ? c[2] : 0.0, c[n - 2], c[n - 1];
   out.beta = out.c[3];
   // The edge's place at the corner, b0 = −c0/β: its standard error from the residuals.
-  const double s2 = (a * c - y).squaredNorm() / static_cast<double>(rows.size() - n);
-  const Eigen::MatrixXd cov = s2 * (a.transpose() * a).inverse();
+  const double residual2 = std::max(0.0, sums.yty - 2 * c.dot(aty) + c.dot(ata * c));
+  const double s2 = residual2 / static_cast<double>(sums.rows - n);
+  const Small cov = s2 * normal.solve(Small::Identity(n, n));
   out.b0_se = std::sqrt(std::max(0.0, cov(0, 0))) / std::abs(out.beta);
   if (quadratic) out.curvature_t = std::abs(c[2]) / std::sqrt(std::max(1e-300, cov(2, 2)));
   out.ok = out.beta > 0.1;  // an edge sharper than σ = 10 px, rising towards black
@@ -184,10 +206,10 @@ EdgeRows SolveEdge(const SaddleSamples& s, const std::vector<int>& rows, bool qu
 // The quadratic where its curvature is significant (a fisheye's), else the line: the curvature
 // is nearly collinear with the place at the corner, and fitting it where there is none costs
 // that place twice its noise.
-EdgeRows SolveEdge(const SaddleSamples& s, const std::vector<int>& rows) {
-  const EdgeRows bent = SolveEdge(s, rows, true);
+EdgeRows SolveEdge(const EdgeSums& sums) {
+  const EdgeRows bent = SolveEdge(sums, true);
   if (!bent.ok || bent.curvature_t >= 3.0) return bent;
-  return SolveEdge(s, rows, false);
+  return SolveEdge(sums, false);
 }
 
 // The grid's line through the corner in the edge's frame: a parabola across = q0 + q1 t + q2 t²
@@ -345,7 +367,8 @@ std::optional<SaddleEdge> FitSaddleEdge(const cv::Mat& gray, double full_scale, 
   const double bend = bent ? (*parabola)[2] : 0.0;
   for (size_t i = 0; i < s.t.size(); ++i) s.across[i] -= bend * s.t[i] * s.t[i];
   const auto solve = [&](const std::vector<int>& rows) {
-    return bent ? SolveEdge(s, rows, false) : SolveEdge(s, rows);
+    const EdgeSums sums = SumEdge(s, rows);
+    return bent ? SolveEdge(sums, false) : SolveEdge(sums);
   };
   std::vector<int> rows(s.t.size());
   for (size_t i = 0; i < rows.size(); ++i) rows[i] = static_cast<int>(i);
