@@ -166,7 +166,6 @@ struct EdgeSamples {
   std::vector<char> outer;
   std::vector<int> stretch;       // which stretch each pixel is from
   std::vector<double> shortfall;  // per stretch
-  std::vector<char> square;       // per stretch: on a corner square
 };
 
 // Adds the ramp pixels of candidate `cand`'s stretch of edge to `out`.
@@ -231,9 +230,8 @@ void SampleStretch(const CornerContext& x, const TagLevels& levels, const Eigen:
   const double shortfall =
       std::max(std::min(lo_end, hi_end) - black_level, white_level - std::max(lo_end, hi_end)) /
       (white_level - black_level);
-  const int stretch = out->shortfall.empty() ? 0 : static_cast<int>(out->shortfall.size());
+  const int stretch = static_cast<int>(out->shortfall.size());
   out->shortfall.push_back(shortfall);
-  out->square.push_back(cand.t < 0);
   const double towards_black = cand.black_side * nq.dot(curve.normal);
   const double pol = towards_black > 0 ? 1.0 : -1.0;
   // Where this sample's edge lies relative to the outer edge, across it, in px.
@@ -261,7 +259,6 @@ void DropUnlikeStretches(EdgeSamples* e) {
   const double typical = UpperMedian(e->shortfall);
   EdgeSamples kept;
   kept.shortfall = e->shortfall;
-  kept.square = e->square;
   for (size_t i = 0; i < e->points.size(); ++i) {
     if (e->shortfall[e->stretch[i]] > typical + 0.2) continue;
     kept.points.push_back(e->points[i]);
