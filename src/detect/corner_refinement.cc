@@ -342,11 +342,12 @@ class EdgeRegression {
   std::vector<int> Trimmed(const std::vector<int>& rows, const EdgeFit& fit, bool both,
                            std::optional<double> delta) const {
     std::vector<double> r(rows.size());
-    for (size_t i = 0; i < rows.size(); ++i) {
-      const double tt = Along(static_cast<int>(i));
+    for (size_t k = 0; k < rows.size(); ++k) {
+      const int i = rows[k];  // the residual of row k is that of sample i
+      const double tt = Along(i);
       const double edge = fit.curve[0] + tt * (fit.curve[1] + tt * fit.curve[2]) +
                           (both ? fit.delta : delta.value_or(0.0)) * e_.polarity[i];
-      r[i] = std::abs((e_.points[i] - x_.start).dot(curve_.normal) - e_.offset[i] - edge -
+      r[k] = std::abs((e_.points[i] - x_.start).dot(curve_.normal) - e_.offset[i] - edge -
                       e_.polarity[i] * e_.probit[i] / fit.beta);
     }
     const double limit = std::max(0.1, 3.0 * kMadToSigma * UpperMedian(r));
