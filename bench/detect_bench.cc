@@ -4,6 +4,7 @@
 // a fisheye), orthocal's chessboard detection (OpenCV's quadrilateral search, then orthocal's
 // refinement and check of every corner) against OpenCV's sample's findChessboardCorners +
 // cornerSubPix. docs/performance.md records the ratios.
+#include <cstdint>
 #include <cstdio>
 
 #include <benchmark/benchmark.h>
@@ -24,6 +25,14 @@ struct Frame {
   cv::Mat image, flat;
 };
 
+// One image of the scene at level 1: the board (`flat` false) or its flat field, with the
+// scene's noise drawn from `seed`.
+cv::Mat RenderFrame(const sim::Scene& scene, bool flat, std::uint64_t seed) {
+  const sim::CameraTruth truth(scene);
+  const target::BoardGeometry board(scene.target);
+  return sim::ExposeImage(truth, sim::RenderReflectance(truth, board, 1.0, flat), 1.0, seed);
+}
+
 const Frame& TheFrame() {
   static const Frame f = [] {
     Frame f;
@@ -35,10 +44,8 @@ const Frame& TheFrame() {
       "response": {"model": "gamma", "gamma": 2.2, "gain": 220, "dark": 6},
       "noise": {"read": 1.5, "electrons_per_dn": 5, "seed": 3}, "blur_sigma": 0.7, "supersample": 2})",
                               "bench", ".");
-    const sim::CameraTruth truth(f.scene);
-    const target::BoardGeometry board(f.scene.target);
-    f.image = sim::ExposeImage(truth, sim::RenderReflectance(truth, board, 1.0, false), 1.0, 1);
-    f.flat = sim::ExposeImage(truth, sim::RenderReflectance(truth, board, 1.0, true), 1.0, 2);
+    f.image = RenderFrame(f.scene, false, 1);
+    f.flat = RenderFrame(f.scene, true, 2);
     return f;
   }();
   return f;
@@ -84,9 +91,7 @@ const ChessboardFrame& TheChessboard() {
       "response": {"model": "gamma", "gamma": 2.2, "gain": 220, "dark": 6},
       "noise": {"read": 1.5, "electrons_per_dn": 5, "seed": 4}, "blur_sigma": 0.8, "supersample": 2})",
                               "bench", ".");
-    const sim::CameraTruth truth(f.scene);
-    const target::BoardGeometry board(f.scene.target);
-    f.image = sim::ExposeImage(truth, sim::RenderReflectance(truth, board, 1.0, false), 1.0, 5);
+    f.image = RenderFrame(f.scene, false, 5);
     return f;
   }();
   return f;
