@@ -26,7 +26,7 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(Ceres 2.1 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
-find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d photo)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d photo aruco)
 find_path(APRILTAG_INCLUDE_DIR apriltag/apriltag.h REQUIRED)
 find_library(APRILTAG_LIBRARY apriltag REQUIRED)
 find_library(APRILTAG_UTILS_LIBRARY apriltag-utils REQUIRED)  # image_u8 helpers live here
@@ -151,9 +151,11 @@ orthocal_add_module(target
     src/target/target_spec.cc
     src/target/tag_family.cc
     src/target/board_geometry.cc
+    src/target/charuco_geometry.cc
+    src/target/aruco_dictionary.cc
     src/target/target_render.cc
   PUBLIC orthocal::core orthocal::io opencv_core
-  PRIVATE nlohmann_json::nlohmann_json ${APRILTAG_LIBRARY} ${APRILTAG_UTILS_LIBRARY})
+  PRIVATE nlohmann_json::nlohmann_json opencv_aruco ${APRILTAG_LIBRARY} ${APRILTAG_UTILS_LIBRARY})
 target_include_directories(orthocal_target SYSTEM PRIVATE ${APRILTAG_INCLUDE_DIR})
 
 orthocal_add_module(sim
@@ -173,10 +175,10 @@ orthocal_add_module(detect
     src/detect/board_frame.cc src/detect/apriltag_runner.cc src/detect/tag_search.cc
     src/detect/neighbour_check.cc src/detect/tag_recovery.cc src/detect/corner_refinement.cc
     src/detect/corner_files.cc src/detect/manifest_init.cc
-    src/detect/chessboard_detector.cc src/detect/saddle_refinement.cc
-    src/detect/corner_observations.cc
+    src/detect/chessboard_detector.cc src/detect/saddle_refinement.cc src/detect/saddle_check.cc
+    src/detect/charuco_detector.cc src/detect/corner_observations.cc
   PUBLIC orthocal::target orthocal::io opencv_core
-  PRIVATE opencv_imgproc opencv_calib3d nlohmann_json::nlohmann_json ${APRILTAG_LIBRARY} ${APRILTAG_UTILS_LIBRARY})
+  PRIVATE opencv_imgproc opencv_calib3d opencv_aruco nlohmann_json::nlohmann_json ${APRILTAG_LIBRARY} ${APRILTAG_UTILS_LIBRARY})
 target_include_directories(orthocal_detect SYSTEM PRIVATE ${APRILTAG_INCLUDE_DIR})
 
 # The plane calibration: one fixed pose, the forward and inverse maps over the board and levels.

@@ -55,6 +55,7 @@ add_dependencies(cli_target_command_test orthocal)
 orthocal_add_test(detect board_detector LIBS orthocal::detect orthocal::sim opencv_imgcodecs opencv_imgproc)
 orthocal_add_test(detect detector_sweep LIBS orthocal::detect orthocal::sim)
 orthocal_add_test(detect chessboard_detector LIBS orthocal::detect orthocal::sim opencv_imgcodecs)
+orthocal_add_test(detect charuco_detector LIBS orthocal::detect orthocal::sim opencv_aruco)
 orthocal_add_test(detect detector_stages LIBS orthocal::detect orthocal::sim)
 # The stages are internal: their headers are in src/detect.
 target_include_directories(detect_detector_stages_test PRIVATE ${PROJECT_SOURCE_DIR}/src/detect)

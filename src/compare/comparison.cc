@@ -400,7 +400,7 @@ Comparison Compare(const detect::CaptureManifest& manifest,
   if (options.folds < 2 || options.folds > out.tags) {
     throw InputError("folds " + std::to_string(options.folds) + ": give 2 to " +
                      std::to_string(out.tags) + " (the number of " +
-                     (detections.target.is_chessboard() ? "corners" : "tags") + " detected)");
+                     (detections.target.is_checkered() ? "corners" : "tags") + " detected)");
   }
   int rank = 0;
   for (int tag : tags) data.fold_of_tag[tag] = rank++ % options.folds;

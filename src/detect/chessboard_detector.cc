@@ -65,46 +65,55 @@ std::vector<cv::Point2f> FindGrid(const cv::Mat& gray8, const target::TargetSpec
 
 }  // namespace
 
-ImageDetection DetectChessboard(const cv::Mat& image, const target::TargetSpec& spec) {
-  cv::Mat gray8 = image;
-  if (image.depth() == CV_16U) image.convertTo(gray8, CV_8U, 1.0 / 257.0);
-  const std::vector<cv::Point2f> found = FindGrid(gray8, spec);
+namespace internal {
+
+ImageDetection SaddleDetection(const cv::Mat& image, double white_depth, bool refine,
+                               const target::BoardGeometry& board, SaddleGrid grid) {
   ImageDetection out;
-  if (static_cast<int>(found.size()) != spec.rows * spec.cols) return out;
-  internal::SaddleGrid grid;
-  grid.rows = spec.rows;
-  grid.cols = spec.cols;
-  for (const cv::Point2f& p : found) grid.at.emplace_back(Eigen::Vector2d(p.x, p.y));
-  std::vector<bool> refined(found.size(), true);
-  if (spec.detector == "orthocal") {
+  std::vector<bool> refined(grid.at.size(), true);
+  if (refine) {
     const double full_scale = image.depth() == CV_16U ? 65535.0 : 255.0;
-    internal::RefineSaddles(image, full_scale, 0.5, &grid, &refined);
-    out.corners_dropped = internal::CheckSaddles(image, full_scale, 0.5, &grid, &refined);
-    // A corner that could not be refined (its squares cut by the frame's edge or the image
-    // circle's, or too faint) cannot be checked either: OpenCV's place for it is often a pixel
-    // or more off there. Dropped with the others.
+    RefineSaddles(image, full_scale, white_depth, &grid, &refined);
+    out.corners_dropped = CheckSaddles(image, full_scale, white_depth, &grid, &refined);
+    // A corner that could not be refined cannot be checked either. Dropped with the others.
     for (size_t i = 0; i < grid.at.size(); ++i) {
       if (!grid.at[i] || refined[i]) continue;
       grid.at[i] = std::nullopt;
       ++out.corners_dropped;
     }
   }
-  for (int i = 0; i < static_cast<int>(found.size()); ++i) {
+  for (int i = 0; i < static_cast<int>(grid.at.size()); ++i) {
     if (!grid.at[i]) continue;
+    const target::BoardCorner& b = board.corners()[i];
     DetectedCorner c;
-    c.tag_id = i;
+    c.tag_id = b.tag_id;
     c.corner = 0;
-    c.board_x = (i % spec.cols) * spec.square;
-    c.board_y = (i / spec.cols) * spec.square;
+    c.board_x = b.x;
+    c.board_y = b.y;
     c.pixel_x = grid.at[i]->x();
     c.pixel_y = grid.at[i]->y();
     c.refined = refined[i];
     out.corners_refined += refined[i] ? 1 : 0;
     out.corners.push_back(c);
-    out.tag_ids.push_back(i);
+    out.tag_ids.push_back(b.tag_id);
   }
   out.tags_detected = static_cast<int>(out.tag_ids.size());
   return out;
+}
+
+}  // namespace internal
+
+ImageDetection DetectChessboard(const cv::Mat& image, const target::TargetSpec& spec) {
+  cv::Mat gray8 = image;
+  if (image.depth() == CV_16U) image.convertTo(gray8, CV_8U, 1.0 / 257.0);
+  const std::vector<cv::Point2f> found = FindGrid(gray8, spec);
+  if (static_cast<int>(found.size()) != spec.rows * spec.cols) return ImageDetection();
+  internal::SaddleGrid grid;
+  grid.rows = spec.rows;
+  grid.cols = spec.cols;
+  for (const cv::Point2f& p : found) grid.at.emplace_back(Eigen::Vector2d(p.x, p.y));
+  return internal::SaddleDetection(image, 0.5, spec.detector == "orthocal",
+                                   target::BoardGeometry(spec), std::move(grid));
 }
 
 }  // namespace orthocal::detect

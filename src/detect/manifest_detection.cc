@@ -14,6 +14,7 @@
 
 #include "orthocal/core/error.h"
 #include "orthocal/core/robust_statistics.h"
+#include "orthocal/detect/charuco_detector.h"
 #include "orthocal/detect/chessboard_detector.h"
 #include "orthocal/io/image_io.h"
 
@@ -139,8 +140,9 @@ void CheckSameFormat(const cv::Mat& other, const std::string& other_path, const 
 
 ManifestDetection DetectManifest(const CaptureManifest& manifest, const DetectorOptions& options,
                                  const std::function<void(int, int)>& progress) {
-  // Aprilgrids through the board detector; chessboards through OpenCV (no white gaps to sample).
-  const bool chessboard = manifest.target.is_chessboard();
+  // Aprilgrids through the board detector; chessboards and ChArUco boards through their own
+  // (no white gaps to sample).
+  const bool chessboard = manifest.target.is_checkered();
   std::optional<target::BoardGeometry> board;
   std::optional<BoardDetector> detector;
   if (!chessboard) {
@@ -185,8 +187,10 @@ ManifestDetection DetectManifest(const CaptureManifest& manifest, const Detector
             c.width = image.cols;
             c.height = image.rows;
             c.bit_depth = image.depth() == CV_16U ? 16 : 8;
-            c.detection =
-                chessboard ? DetectChessboard(image, manifest.target) : detector->Detect(image);
+            c.detection = manifest.target.is_charuco() ? DetectCharuco(image, manifest.target)
+                          : manifest.target.is_chessboard()
+                              ? DetectChessboard(image, manifest.target)
+                              : detector->Detect(image);
             for (int id = manifest.target.first_id;
                  id < manifest.target.first_id + manifest.target.tag_count(); ++id) {
               if (!std::binary_search(c.detection.tag_ids.begin(), c.detection.tag_ids.end(), id))

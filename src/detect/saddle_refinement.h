@@ -20,6 +20,9 @@
 #include <Eigen/Core>
 #include <opencv2/core/mat.hpp>
 
+#include "orthocal/detect/board_detector.h"
+#include "orthocal/target/board_geometry.h"
+
 namespace orthocal::detect::internal {
 
 // The inner corners of a chessboard in one image, rows × cols in OpenCV's order (row by row);
@@ -52,5 +55,13 @@ void RefineSaddles(const cv::Mat& gray, double full_scale, double white_depth, S
 // disagrees. Returns how many were dropped.
 int CheckSaddles(const cv::Mat& gray, double full_scale, double white_depth, SaddleGrid* grid,
                  std::vector<bool>* refined);
+
+// The detection of a chessboard or ChArUco board from where its corners were first found
+// (`grid`, row by row as board.corners() lists them; nullopt where not found): with `refine`,
+// every corner refined and checked as above, and those that could not be refined dropped (their
+// first place is often a pixel or more off: squares cut by the frame's edge or the image
+// circle's, or too faint); without, kept as given. (chessboard_detector.cc)
+ImageDetection SaddleDetection(const cv::Mat& image, double white_depth, bool refine,
+                               const target::BoardGeometry& board, SaddleGrid grid);
 
 }  // namespace orthocal::detect::internal

@@ -371,9 +371,9 @@ Calibration Calibrate(const detect::ManifestDetection& detections,
         "'orthocal compare'; orthocal's maps are for one fixed pose: calibrate each pose's "
         "manifest on its own");
   }
-  if (detections.target.is_chessboard()) {
-    throw InputError(detections.manifest +
-                     ": chessboard targets are for the classical baselines of 'orthocal compare'; "
+  if (detections.target.is_checkered()) {
+    throw InputError(detections.manifest + ": " + detections.target.type +
+                     " targets are for the classical baselines of 'orthocal compare'; "
                      "calibrate needs an aprilgrid (draw one with 'orthocal target')");
   }
   if (options.screen_captures) {

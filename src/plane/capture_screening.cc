@@ -233,7 +233,7 @@ void ScreenFlats(detect::ManifestDetection* d, std::vector<std::string>* notes) 
 }
 
 void NoteCoverage(const detect::ManifestDetection& d, std::vector<std::string>* notes) {
-  if (d.target.is_chessboard() || d.target.is_points()) return;
+  if (d.target.is_checkered() || d.target.is_points()) return;
   std::set<int> seen;
   for (const detect::CaptureDetection& c : d.captures) {
     for (const detect::DetectedCorner& k : c.detection.corners) seen.insert(k.tag_id);

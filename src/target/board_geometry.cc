@@ -13,6 +13,10 @@ BoardGeometry::BoardGeometry(const TargetSpec& spec) : spec_(spec) {
     LayOutChessboard();
     return;
   }
+  if (spec_.is_charuco()) {
+    LayOutCharuco();
+    return;
+  }
   family_ = GetTagFamily(spec_.family);
   const double s = spec_.tag_size, p = spec_.pitch(), g = spec_.gap();
   for (int i = 0; i < spec_.tag_count(); ++i) {
@@ -82,7 +86,7 @@ bool BoardGeometry::HasTag(int tag_id) const {
 }
 
 int BoardGeometry::CornerIndex(int tag_id, int corner) const {
-  if (spec_.is_chessboard())
+  if (spec_.is_checkered())
     return tag_id >= 0 && tag_id < spec_.tag_count() && corner == 0 ? tag_id : -1;
   if (!HasTag(tag_id) || corner < 0 || corner > 3) return -1;
   return 4 * (tag_id - spec_.first_id) + corner;
@@ -98,6 +102,7 @@ BoardCorner BoardGeometry::Corner(int tag_id, int corner) const {
 }
 
 double BoardGeometry::Reflectance(double x, double y) const {
+  if (spec_.is_charuco()) return CharucoReflectance(x, y);
   if (spec_.is_chessboard()) {
     if (x < min_x_ || y < min_y_ || x >= max_x_ || y >= max_y_) return 1.0;
     const long i = static_cast<long>(std::floor(x / spec_.square)),
@@ -128,6 +133,7 @@ double BoardGeometry::Reflectance(double x, double y) const {
 }
 
 std::vector<BlackRectangle> BoardGeometry::BlackRectangles() const {
+  if (spec_.is_charuco()) return CharucoRectangles();
   std::vector<BlackRectangle> out;
   if (spec_.is_chessboard()) {
     const double q = spec_.square;

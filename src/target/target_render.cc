@@ -77,7 +77,7 @@ Page Layout(const BoardGeometry& board, const std::string& paper) {
                        Format(page.height_mm) + " mm with its margins and does not fit " + paper +
                        " (" + Format(w) + " x " + Format(h) +
                        " mm); use --paper none, a larger paper, or a smaller " +
-                       (board.spec().is_chessboard() ? "square" : "tag_size"));
+                       (board.spec().is_checkered() ? "square" : "tag_size"));
     }
     page.width_mm = w;
     page.height_mm = h;

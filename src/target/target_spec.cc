@@ -11,6 +11,7 @@
 #include "orthocal/core/text_file.h"
 #include "orthocal/io/atomic_file.h"
 #include "orthocal/json/json_input.h"
+#include "orthocal/target/aruco_dictionary.h"
 #include "orthocal/target/tag_family.h"
 
 namespace orthocal::target {
@@ -118,16 +119,10 @@ TargetSpec FromKalibrYaml(const std::string& text, const std::string& source) {
   return spec;
 }
 
-// {"type": "chessboard", "cols": 9, "rows": 6, "square": 0.025, "units": "m"}: cols × rows inner
-// corners.
-TargetSpec ChessboardFromJson(const Json& j, const std::string& source) {
-  const json::Object o(j, source, {"type", "rows", "cols", "square", "units", "detector"});
-  const std::string hint = "chessboard: cols x rows inner corners, square side";
-  for (const char* required : {"rows", "cols", "square"}) o.Require(required, hint);
+// The fields a chessboard and a ChArUco board share: the square, units and detector; no tags.
+TargetSpec CheckeredSpec(const json::Object& o, const std::string& type) {
   TargetSpec spec;
-  spec.type = "chessboard";
-  spec.rows = o.Integer("rows", 0, 2, kMaxTargetSide);
-  spec.cols = o.Integer("cols", 0, 2, kMaxTargetSide);
+  spec.type = type;
   spec.square = o.Number("square", 0.0);
   spec.units = o.String("units", spec.units);
   spec.detector = o.String("detector", "orthocal");
@@ -137,9 +132,41 @@ TargetSpec ChessboardFromJson(const Json& j, const std::string& source) {
   return spec;
 }
 
+// {"type": "chessboard", "cols": 9, "rows": 6, "square": 0.025, "units": "m"}: cols × rows inner
+// corners.
+TargetSpec ChessboardFromJson(const Json& j, const std::string& source) {
+  const json::Object o(j, source, {"type", "rows", "cols", "square", "units", "detector"});
+  const std::string hint = "chessboard: cols x rows inner corners, square side";
+  for (const char* required : {"rows", "cols", "square"}) o.Require(required, hint);
+  TargetSpec spec = CheckeredSpec(o, "chessboard");
+  spec.rows = o.Integer("rows", 0, 2, kMaxTargetSide);
+  spec.cols = o.Integer("cols", 0, 2, kMaxTargetSide);
+  return spec;
+}
+
+// {"type": "charuco", "squares_x": 5, "squares_y": 7, "square": 0.04, "marker": 0.02,
+//  "dictionary": "DICT_4X4_50"}: stored as (squares_x − 1) × (squares_y − 1) inner corners.
+TargetSpec CharucoFromJson(const Json& j, const std::string& source) {
+  const json::Object o(
+      j, source,
+      {"type", "squares_x", "squares_y", "square", "marker", "dictionary", "units", "detector"});
+  const std::string hint =
+      "charuco: squares_x, squares_y (squares, as cv::aruco::CharucoBoard), square and marker "
+      "sides, dictionary";
+  for (const char* required : {"squares_x", "squares_y", "square", "marker", "dictionary"})
+    o.Require(required, hint);
+  TargetSpec spec = CheckeredSpec(o, "charuco");
+  spec.cols = o.Integer("squares_x", 0, 2, kMaxTargetSide + 1) - 1;
+  spec.rows = o.Integer("squares_y", 0, 2, kMaxTargetSide + 1) - 1;
+  spec.marker = o.Number("marker", 0.0);
+  spec.dictionary = o.String("dictionary", "");
+  return spec;
+}
+
 TargetSpec FromJson(const Json& j, const std::string& source) {
   if (!j.is_object()) throw InputError(source + ": a target spec must be a JSON object");
   if (j.contains("type") && j.at("type") == "chessboard") return ChessboardFromJson(j, source);
+  if (j.contains("type") && j.at("type") == "charuco") return CharucoFromJson(j, source);
   const json::Object o(j, source,
                        {"type", "family", "rows", "cols", "tag_size", "tag_spacing", "border_bits",
                         "corner_squares", "first_id", "units"});
@@ -190,9 +217,49 @@ void ValidateUnits(const TargetSpec& spec, const std::string& source) {
   }
 }
 
+void ValidateCharuco(const TargetSpec& spec, const std::string& source) {
+  if (spec.rows < 1 || spec.cols < 1 || spec.rows > kMaxTargetSide || spec.cols > kMaxTargetSide) {
+    throw InputError(source + ": a ChArUco board needs 2.." + std::to_string(kMaxTargetSide + 1) +
+                     " squares each way (squares_x, squares_y), got " +
+                     std::to_string(spec.cols + 1) + " x " + std::to_string(spec.rows + 1));
+  }
+  if (!(std::isfinite(spec.square) && spec.square > 0)) {
+    throw InputError(source + ": square must be a positive length (the side of one square), got " +
+                     std::to_string(spec.square));
+  }
+  if (!(std::isfinite(spec.marker) && spec.marker > 0 && spec.marker < spec.square)) {
+    throw InputError(source + ": marker must be a positive length below square (" +
+                     std::to_string(spec.square) + "), got " + std::to_string(spec.marker));
+  }
+  ArucoDictionaryInfo dictionary;
+  try {
+    dictionary = GetArucoDictionary(spec.dictionary);
+  } catch (const InputError& e) {
+    throw InputError(source + ": dictionary: " + e.what());
+  }
+  const long markers = static_cast<long>(spec.cols + 1) * (spec.rows + 1) / 2;
+  if (markers > dictionary.markers) {
+    throw InputError(source + ": a " + std::to_string(spec.cols + 1) + " x " +
+                     std::to_string(spec.rows + 1) + " board needs " + std::to_string(markers) +
+                     " markers but " + spec.dictionary + " has " +
+                     std::to_string(dictionary.markers) +
+                     "; use a larger dictionary (DICT_4X4_1000, ...) or fewer squares");
+  }
+  if (spec.detector != "orthocal" && spec.detector != "opencv") {
+    throw InputError(source + ": detector '" + spec.detector +
+                     "' unknown for a ChArUco board; use \"orthocal\" (the default) or "
+                     "\"opencv\" (interpolateCornersCharuco)");
+  }
+  ValidateUnits(spec, source);
+}
+
 }  // namespace
 
 void Validate(const TargetSpec& spec, const std::string& source) {
+  if (spec.type == "charuco") {
+    ValidateCharuco(spec, source);
+    return;
+  }
   if (spec.type == "chessboard") {
     if (spec.rows < 2 || spec.cols < 2 || spec.rows > kMaxTargetSide ||
         spec.cols > kMaxTargetSide) {
@@ -216,7 +283,7 @@ void Validate(const TargetSpec& spec, const std::string& source) {
   }
   if (spec.type != "aprilgrid") {
     throw InputError(source + ": type '" + spec.type +
-                     "' is not supported; use \"aprilgrid\" or \"chessboard\"");
+                     "' is not supported; use \"aprilgrid\", \"chessboard\" or \"charuco\"");
   }
   TagFamilyInfo family;
   try {
@@ -283,6 +350,13 @@ std::string ToJson(const TargetSpec& spec) {
     const nlohmann::ordered_json j = {{"type", spec.type},   {"cols", spec.cols},
                                       {"rows", spec.rows},   {"square", spec.square},
                                       {"units", spec.units}, {"detector", spec.detector}};
+    return j.dump(2);
+  }
+  if (spec.type == "charuco") {
+    const nlohmann::ordered_json j = {{"type", spec.type},          {"squares_x", spec.cols + 1},
+                                      {"squares_y", spec.rows + 1}, {"square", spec.square},
+                                      {"marker", spec.marker},      {"dictionary", spec.dictionary},
+                                      {"units", spec.units},        {"detector", spec.detector}};
     return j.dump(2);
   }
   nlohmann::ordered_json j = {{"type", spec.type},

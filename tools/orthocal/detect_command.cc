@@ -103,6 +103,12 @@ int RunDetect(const DetectArgs& a) {
         "orthocal detect: %zu captures of a %d x %d chessboard (%d inner corners, each "
         "counted as a tag below)\n",
         d.captures.size(), manifest.target.cols, manifest.target.rows, tags);
+  } else if (manifest.target.is_charuco()) {
+    std::printf(
+        "orthocal detect: %zu captures of a %d x %d ChArUco board (%s, %d inner corners, each "
+        "counted as a tag below)\n",
+        d.captures.size(), manifest.target.cols + 1, manifest.target.rows + 1,
+        manifest.target.dictionary.c_str(), tags);
   } else {
     std::printf("orthocal detect: %zu captures of a %d x %d %s grid (%d tags)\n", d.captures.size(),
                 manifest.target.rows, manifest.target.cols, manifest.target.family.c_str(), tags);

@@ -73,14 +73,17 @@ int RunTarget(const TargetArgs& a) {
   if (a.px_per_unit > 0 && a.dpi > 0) throw InputError("give --px-per-unit or --dpi, not both");
   double ppu = a.px_per_unit;
   if (a.dpi > 0) ppu = a.dpi / 25.4 * target::MillimetresPerUnit(spec.units);
-  // Ten pixels per tag cell; a chessboard's cell is its square, a hundred pixels each.
+  // Ten pixels per tag cell (a ChArUco board's: its markers'); a chessboard's cell is its
+  // square, a hundred pixels each.
   if (ppu <= 0) ppu = (spec.is_chessboard() ? 100.0 : 10.0) / board.cell_size();
   const cv::Mat image = target::RenderTargetImage(board, ppu, a.margin);
   io::WriteImageAtomically(a.output, image);
   std::printf(
       "orthocal target: wrote %s (%d x %d px, 8-bit gray; %.4g px per %s, %.2f px per %s)\n",
       a.output.c_str(), image.cols, image.rows, ppu, spec.units.c_str(), ppu * board.cell_size(),
-      spec.is_chessboard() ? "square" : "cell");
+      spec.is_chessboard() ? "square"
+      : spec.is_charuco()  ? "marker cell"
+                           : "cell");
   return kExitOk;
 }
 
@@ -95,9 +98,9 @@ Command AddTargetCommand(CLI::App& app) {
       "image. The format follows the extension of -o.");
   sub->add_option("spec", a->spec, "Target spec: .json, or Kalibr .yaml")->required();
   sub->add_option("-o,--output", a->output, "Output file: .png, .svg or .pdf")->required();
-  sub->add_option(
-         "--px-per-unit", a->px_per_unit,
-         "PNG: pixels per board unit (default: 10 per tag cell, 100 per chessboard square)")
+  sub->add_option("--px-per-unit", a->px_per_unit,
+                  "PNG: pixels per board unit (default: 10 per tag or ChArUco marker cell, 100 per "
+                  "chessboard square)")
       ->check(NumberIn(1e-9, 1e9));
   sub->add_option("--dpi", a->dpi, "PNG: dots per inch at true scale")->check(NumberIn(1, 100000));
   sub->add_option("--paper", a->paper, "SVG/PDF: none (board plus margins), A4, A3 or letter")
@@ -114,7 +117,9 @@ Command AddTargetCommand(CLI::App& app) {
       "Examples:\n"
       "  orthocal target target.json --paper A4 -o board.pdf          # print at true scale\n"
       "  orthocal target target.json --display 1920x1080 --level 128 -o level_128.png   # a "
-      "monitor at one level");
+      "monitor at one level\n"
+      "  orthocal target charuco.json -o charuco.pdf   # {\"type\": \"charuco\", \"squares_x\": 8, "
+      "\"squares_y\": 6, \"square\": 0.04, \"marker\": 0.03, \"dictionary\": \"DICT_4X4_50\"}");
   return {sub, [a]() { return RunTarget(*a); }};
 }
 

@@ -12,6 +12,11 @@
 // With every tag visible, the corners form a full Cartesian lattice: 2·cols x values times
 // 2·rows y values. Corner squares (Kalibr) are black squares of the gap's size at all
 // (rows + 1)·(cols + 1) crossings of the gaps, touching the tags' corners diagonally.
+//
+// A ChArUco board of squares_x × squares_y squares spans [0, squares_x] × [0, squares_y]
+// squares, board y up: OpenCV's charuco corner i, in its board frame (y down, from the top left)
+// at ((i mod cols) + 1, (i div cols) + 1) squares, is here at ((i mod cols) + 1,
+// squares_y − 1 − (i div cols)) squares.
 
 #include <vector>
 
@@ -28,6 +33,13 @@ struct BoardCorner {
   double x = 0.0, y = 0.0;
 };
 
+// A ChArUco board's marker: its dictionary id and its black square's corners in OpenCV's order
+// (top left, top right, bottom right, bottom left of the upright marker, clockwise on the page).
+struct BoardMarker {
+  int id = 0;
+  Eigen::Vector2d corners[4];
+};
+
 // An axis-aligned black rectangle in board units, [x0, x1] × [y0, y1].
 struct BlackRectangle {
   double x0, y0, x1, y1;
@@ -41,9 +53,14 @@ class BoardGeometry {
   const TargetSpec& spec() const { return spec_; }
   const TagFamilyInfo& family() const { return family_; }
   // A tag's cell (a chessboard's square).
+  // A ChArUco board's cell is a marker's.
   double cell_size() const {
-    return spec_.is_chessboard() ? spec_.square : spec_.tag_size / cells_.front().border_cells;
+    if (spec_.is_chessboard()) return spec_.square;
+    if (spec_.is_charuco()) return spec_.marker / marker_cells_;
+    return spec_.tag_size / cells_.front().border_cells;
   }
+  // A ChArUco board's markers, in id order (empty for other targets).
+  const std::vector<BoardMarker>& markers() const { return markers_; }
 
   // All corners, tag by tag in id order, corners 0..3 within a tag.
   const std::vector<BoardCorner>& corners() const { return corners_; }
@@ -75,12 +92,20 @@ class BoardGeometry {
 
  private:
   void LayOutChessboard();
+  void LayOutCharuco();
+  double CharucoReflectance(double x, double y) const;
+  std::vector<BlackRectangle> CharucoRectangles() const;
   TargetSpec spec_;
   TagFamilyInfo family_;
   std::vector<TagCells> cells_;  // per tag, in id order
   std::vector<BoardCorner> corners_;
   std::vector<double> x_values_, y_values_;
   std::vector<Eigen::Vector2d> white_points_;
+  // ChArUco: per square (row-major from the top left) its marker or -1; per marker its cells.
+  std::vector<int> marker_of_square_;
+  std::vector<std::vector<int>> marker_bits_;
+  std::vector<BoardMarker> markers_;
+  int marker_cells_ = 1;
   double min_x_ = 0, min_y_ = 0, max_x_ = 0, max_y_ = 0, quiet_zone_ = 0;
 };
 

@@ -21,6 +21,18 @@
 // "orthocal" (the default: OpenCV finds the grid, orthocal refines and checks every corner),
 // "sb" (findChessboardCornersSB alone) or "classic" (findChessboardCorners with cornerSubPix
 // over 11 × 11 pixels, as OpenCV's sample calibration program does).
+//
+// The third is a ChArUco board, laid out as OpenCV 4.6's cv::aruco::CharucoBoard:
+//
+//   { "type": "charuco", "squares_x": 5, "squares_y": 7, "square": 0.04, "marker": 0.02,
+//     "dictionary": "DICT_4X4_50", "units": "m" }
+//
+// squares_x × squares_y squares, the top-left one black, marker k of the dictionary in the k-th
+// white square row by row from the top; its (squares_x − 1) × (squares_y − 1) inner corners are
+// numbered as OpenCV numbers them (row by row from the top left). They are stored as cols × rows
+// inner corners, as a chessboard's. "detector" is "orthocal" (the default: OpenCV finds the
+// markers, orthocal places and refines every corner) or "opencv" (interpolateCornersCharuco
+// from the markers, as OpenCV's samples do).
 
 #include <string>
 
@@ -42,9 +54,16 @@ struct TargetSpec {
   int first_id = 0;
   std::string units = "m";
   double square = 0.0;                // chessboard only: the side of one square
-  std::string detector = "orthocal";  // chessboard only: "orthocal", "sb" or "classic"
+  std::string detector = "orthocal";  // chessboard: "orthocal", "sb" or "classic"; ChArUco:
+                                      // "orthocal" or "opencv"
+  double marker = 0.0;                // ChArUco only: the side of a marker's black square
+  std::string dictionary;             // ChArUco only: OpenCV's name, "DICT_4X4_50"
 
   bool is_chessboard() const { return type == "chessboard"; }
+  bool is_charuco() const { return type == "charuco"; }
+  // A chessboard or a ChArUco board: its corners are the squares' inner crossings, one per
+  // "tag" (id = corner number, corner 0), and no white gaps run between them.
+  bool is_checkered() const { return is_chessboard() || is_charuco(); }
   // "points": a target known only by the board points of its corners, as a corner file from
   // another detector gives them (no spec file names this type).
   bool is_points() const { return type == "points"; }
