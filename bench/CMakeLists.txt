@@ -10,7 +10,7 @@ target_link_libraries(fit_bench PRIVATE orthocal::core orthocal::crosscheck orth
 
 add_executable(detect_bench detect_bench.cc)
 target_link_libraries(detect_bench PRIVATE orthocal::detect orthocal::sim orthocal_bench_support orthocal_warnings
-  opencv_calib3d opencv_imgproc)
+  opencv_calib3d opencv_imgproc opencv_aruco)
 
 add_executable(undistort_bench undistort_bench.cc)
 target_link_libraries(undistort_bench PRIVATE orthocal::correct orthocal::camera orthocal::plane orthocal::sim opencv_calib3d opencv_imgproc

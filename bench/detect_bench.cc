@@ -3,16 +3,22 @@
 // of the same image in the same process; and on a chessboard frame (9 x 6 inner corners through
 // a fisheye), orthocal's chessboard detection (OpenCV's quadrilateral search, then orthocal's
 // refinement and check of every corner) against OpenCV's sample's findChessboardCorners +
-// cornerSubPix. docs/performance.md records the ratios.
+// cornerSubPix; and on a ChArUco frame (8 x 6 squares through the same fisheye), orthocal's
+// (OpenCV's marker detection, then orthocal's placing, refinement and check of every corner)
+// against OpenCV's detectMarkers + interpolateCornersCharuco. docs/performance.md records the
+// ratios.
 #include <cstdint>
 #include <cstdio>
+#include <string>
 
 #include <benchmark/benchmark.h>
+#include <opencv2/aruco/charuco.hpp>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "bench_ratios.h"
 #include "orthocal/detect/board_detector.h"
+#include "orthocal/detect/charuco_detector.h"
 #include "orthocal/detect/chessboard_detector.h"
 #include "orthocal/sim/scene.h"
 #include "orthocal/sim/simulate.h"
@@ -79,21 +85,32 @@ struct ChessboardFrame {
   cv::Mat image;
 };
 
-const ChessboardFrame& TheChessboard() {
-  static const ChessboardFrame f = [] {
-    ChessboardFrame f;
-    f.scene = sim::ParseScene(R"({
-      "target": {"type": "chessboard", "cols": 9, "rows": 6, "square": 0.05},
+// A fisheye frame of `target` (a chessboard or ChArUco board about 0.5 x 0.35 m).
+ChessboardFrame FisheyeFrame(const std::string& target) {
+  ChessboardFrame f;
+  f.scene = sim::ParseScene(R"({
+      "target": )" + target + R"(,
       "camera": {"width": 1280, "height": 960, "fx": 420, "cx": 641, "cy": 479,
                  "model": "kannala_brandt", "k1": 0.02, "k2": -0.01, "k3": 0.004, "k4": -0.001},
       "pose": {"distance": 0.55, "rotation_deg": [20, -15, 8]},
       "levels": [1.0], "vignetting": {"v2": -0.3},
       "response": {"model": "gamma", "gamma": 2.2, "gain": 220, "dark": 6},
       "noise": {"read": 1.5, "electrons_per_dn": 5, "seed": 4}, "blur_sigma": 0.8, "supersample": 2})",
-                              "bench", ".");
-    f.image = RenderFrame(f.scene, false, 5);
-    return f;
-  }();
+                            "bench", ".");
+  f.image = RenderFrame(f.scene, false, 5);
+  return f;
+}
+
+const ChessboardFrame& TheChessboard() {
+  static const ChessboardFrame f =
+      FisheyeFrame(R"({"type": "chessboard", "cols": 9, "rows": 6, "square": 0.05})");
+  return f;
+}
+
+const ChessboardFrame& TheCharuco() {
+  static const ChessboardFrame f =
+      FisheyeFrame(R"({"type": "charuco", "squares_x": 8, "squares_y": 6, "square": 0.06,
+                       "marker": 0.045, "dictionary": "DICT_4X4_50"})");
   return f;
 }
 
@@ -120,6 +137,31 @@ void BM_ChessboardOrthocal(benchmark::State& state) {
 }
 BENCHMARK(BM_ChessboardOrthocal)->Name("Chessboard/orthocal")->Unit(benchmark::kMillisecond);
 
+void BM_CharucoOpenCv(benchmark::State& state) {
+  const cv::Mat& image = TheCharuco().image;
+  const cv::Ptr<cv::aruco::Dictionary> dictionary =
+      cv::aruco::getPredefinedDictionary(cv::aruco::DICT_4X4_50);
+  const cv::Ptr<cv::aruco::CharucoBoard> board =
+      cv::aruco::CharucoBoard::create(8, 6, 0.06f, 0.045f, dictionary);
+  for (auto _ : state) {
+    std::vector<std::vector<cv::Point2f>> markers;
+    std::vector<int> ids;
+    cv::aruco::detectMarkers(image, dictionary, markers, ids);
+    std::vector<cv::Point2f> corners;
+    std::vector<int> corner_ids;
+    if (!ids.empty())
+      cv::aruco::interpolateCornersCharuco(markers, ids, image, board, corners, corner_ids);
+    benchmark::DoNotOptimize(corners);
+  }
+}
+BENCHMARK(BM_CharucoOpenCv)->Name("Charuco/opencv_interpolate")->Unit(benchmark::kMillisecond);
+
+void BM_CharucoOrthocal(benchmark::State& state) {
+  const ChessboardFrame& f = TheCharuco();
+  for (auto _ : state) benchmark::DoNotOptimize(detect::DetectCharuco(f.image, f.scene.target));
+}
+BENCHMARK(BM_CharucoOrthocal)->Name("Charuco/orthocal")->Unit(benchmark::kMillisecond);
+
 }  // namespace
 }  // namespace orthocal
 
@@ -134,10 +176,18 @@ int main(int argc, char** argv) {
   std::printf("check: orthocal finds %zu of 54 chessboard corners, OpenCV's sample %zu\n",
               orthocal::detect::DetectChessboard(cb.image, cb.scene.target).corners.size(),
               orthocal::detect::DetectChessboard(cb.image, classic).corners.size());
+  const orthocal::ChessboardFrame& ch = orthocal::TheCharuco();
+  orthocal::target::TargetSpec opencv = ch.scene.target;
+  opencv.detector = "opencv";
+  std::printf("check: orthocal finds %zu of 35 ChArUco corners, OpenCV %zu\n",
+              orthocal::detect::DetectCharuco(ch.image, ch.scene.target).corners.size(),
+              orthocal::detect::DetectCharuco(ch.image, opencv).corners.size());
   return orthocal::bench::RunWithRatios(
       argc, argv,
       {{"orthocal detect + refine + sample / libapriltag bare, 1280 x 960", "Detect/orthocal_full",
         "Detect/libapriltag_bare"},
        {"orthocal chessboard / findChessboardCorners + cornerSubPix, 1280 x 960",
-        "Chessboard/orthocal", "Chessboard/opencv_find_subpix"}});
+        "Chessboard/orthocal", "Chessboard/opencv_find_subpix"},
+       {"orthocal ChArUco / detectMarkers + interpolateCornersCharuco, 1280 x 960",
+        "Charuco/orthocal", "Charuco/opencv_interpolate"}});
 }
