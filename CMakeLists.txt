@@ -175,7 +175,8 @@ orthocal_add_module(detect
     src/detect/board_frame.cc src/detect/apriltag_runner.cc src/detect/tag_search.cc
     src/detect/neighbour_check.cc src/detect/tag_recovery.cc src/detect/corner_refinement.cc
     src/detect/corner_files.cc src/detect/manifest_init.cc
-    src/detect/chessboard_detector.cc src/detect/saddle_refinement.cc src/detect/saddle_check.cc
+    src/detect/chessboard_detector.cc src/detect/chessboard_growth.cc src/detect/saddle_refinement.cc
+    src/detect/saddle_check.cc
     src/detect/charuco_detector.cc src/detect/corner_observations.cc
   PUBLIC orthocal::target orthocal::io opencv_core
   PRIVATE opencv_imgproc opencv_calib3d opencv_aruco nlohmann_json::nlohmann_json ${APRILTAG_LIBRARY} ${APRILTAG_UTILS_LIBRARY})

@@ -7,13 +7,16 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "chessboard_growth.h"
 #include "saddle_refinement.h"
 
 namespace orthocal::detect {
 namespace {
 
-// The board's inner corners as OpenCV finds them, row by row; empty where it does not.
-std::vector<cv::Point2f> FindGrid(const cv::Mat& gray8, const target::TargetSpec& spec) {
+// The board's inner corners as OpenCV finds them (or, with orthocal's detector, as grown from
+// the part OpenCV finds), row by row; empty where it does not.
+std::vector<cv::Point2f> FindGrid(const cv::Mat& image, const cv::Mat& gray8,
+                                  const target::TargetSpec& spec) {
   std::vector<cv::Point2f> found;
   const cv::Size size(spec.cols, spec.rows);
   if (spec.detector == "classic") {
@@ -28,6 +31,7 @@ std::vector<cv::Point2f> FindGrid(const cv::Mat& gray8, const target::TargetSpec
   // ACCURACY upsamples for subpixel corners; EXHAUSTIVE tries harder before giving up.
   const int sb_flags = cv::CALIB_CB_EXHAUSTIVE | cv::CALIB_CB_ACCURACY;
   if (spec.detector == "sb") {
+    internal::SeedOpenCvRandom();
     if (!cv::findChessboardCornersSB(gray8, size, found, sb_flags)) return {};
     return found;
   }
@@ -59,8 +63,11 @@ std::vector<cv::Point2f> FindGrid(const cv::Mat& gray8, const target::TargetSpec
     return found;
   }
   found.clear();
-  if (!cv::findChessboardCornersSB(gray8, size, found, sb_flags)) return {};
-  return found;
+  internal::SeedOpenCvRandom();
+  if (cv::findChessboardCornersSB(gray8, size, found, sb_flags)) return found;
+  // Neither finds the whole board (it bends too far through a fisheye): grown from the part the
+  // sector-based search follows.
+  return internal::GrowChessboard(image, gray8, spec);
 }
 
 }  // namespace
@@ -106,7 +113,7 @@ ImageDetection SaddleDetection(const cv::Mat& image, double white_depth, bool re
 ImageDetection DetectChessboard(const cv::Mat& image, const target::TargetSpec& spec) {
   cv::Mat gray8 = image;
   if (image.depth() == CV_16U) image.convertTo(gray8, CV_8U, 1.0 / 257.0);
-  const std::vector<cv::Point2f> found = FindGrid(gray8, spec);
+  const std::vector<cv::Point2f> found = FindGrid(image, gray8, spec);
   if (static_cast<int>(found.size()) != spec.rows * spec.cols) return ImageDetection();
   internal::SaddleGrid grid;
   grid.rows = spec.rows;

@@ -18,6 +18,7 @@
 #include "orthocal/sim/simulate.h"
 #include "orthocal/target/aruco_dictionary.h"
 #include "orthocal/target/target_render.h"
+#include "support/rendered_view.h"
 #include "test_support.h"
 
 namespace orthocal::detect {
@@ -124,10 +125,7 @@ TEST_P(RenderedCharuco, TheCornersOpenCVFindsNearerTheTruth) {
                                 fisheye, fisheye ? 0.45 : 0.95, 3),
         "scene", ".");
     scene.rotation_deg = r;
-    const sim::CameraTruth truth(scene);
-    const target::BoardGeometry board(scene.target);
-    const cv::Mat image =
-        sim::ExposeImage(truth, sim::RenderReflectance(truth, board, 1.0, false), 1.0, 9);
+    const cv::Mat image = testing::RenderBoardImage(scene, 9);
     target::TargetSpec opencv = scene.target;
     opencv.detector = "opencv";
     Scored view;
@@ -175,10 +173,7 @@ TEST(Charuco, APartialBoardGivesTheCornersInViewAndNoOthers) {
        {Eigen::Vector2d(0.35, 0.0), Eigen::Vector2d(-0.3, 0.2), Eigen::Vector2d(0.0, -0.25)}) {
     scene.offset = offset;
     scene.rotation_deg = Eigen::Vector3d(10, -15, 20);
-    const sim::CameraTruth truth(scene);
-    const target::BoardGeometry board(scene.target);
-    const cv::Mat image =
-        sim::ExposeImage(truth, sim::RenderReflectance(truth, board, 1.0, false), 1.0, 4);
+    const cv::Mat image = testing::RenderBoardImage(scene, 4);
     Scored s;
     target::TargetSpec opencv = scene.target;
     opencv.detector = "opencv";

@@ -18,6 +18,7 @@
 #include "orthocal/sim/ground_truth.h"
 #include "orthocal/sim/scene.h"
 #include "orthocal/sim/simulate.h"
+#include "support/rendered_view.h"
 #include "test_support.h"
 
 namespace orthocal::detect {
@@ -76,10 +77,7 @@ TEST_P(RenderedChessboard, EveryCornerNearTheTruthAndNearerThanCornerSubPix) {
   for (const Eigen::Vector3d& r : poses) {
     sim::Scene scene = ChessboardScene(fisheye);
     scene.rotation_deg = r;
-    const sim::CameraTruth truth(scene);
-    const target::BoardGeometry board(scene.target);
-    const cv::Mat image =
-        sim::ExposeImage(truth, sim::RenderReflectance(truth, board, 1.0, false), 1.0, 9);
+    const cv::Mat image = testing::RenderBoardImage(scene, 9);
     target::TargetSpec classic = scene.target;
     classic.detector = "classic";
     const Scored o = Score(scene, DetectChessboard(image, scene.target));
@@ -145,6 +143,46 @@ TEST(Chessboard, ASteepCornerAtTheImageCircleIsDroppedNotKeptFarOff) {
   EXPECT_GE(o.corners, 20);
   // Measured 0.53 px; 1.00 px with the steep corner kept (and 1.65 px in the 30-view set).
   EXPECT_LE(o.max, 0.75);
+}
+
+// A fisheye view (the 21st of fisheye_kb_30's generated poses, with a 9 × 6 board of 3 cm
+// squares) whose rows bend too far for OpenCV's detectors, which find none of it: the grid is
+// grown from the part OpenCV's sector-based search follows, and every corner kept is near the
+// truth.
+TEST(Chessboard, ABoardBentPastOpenCVsSearchesIsGrownFromItsPart) {
+  sim::Scene scene = sim::ParseScene(R"({
+    "type": "camera",
+    "target": {"type": "chessboard", "cols": 9, "rows": 6, "square": 0.03},
+    "camera": {"width": 800, "height": 640, "fx": 300.0, "fy": 300.5, "cx": 401.3, "cy": 318.2,
+               "model": "kannala_brandt", "k1": 0.02, "k2": -0.01, "k3": 0.004, "k4": -0.001},
+    "pose": {"distance": 0.17959204903654422,
+             "rotation_deg": [-4.483775271400522, 16.87303595401505, 11.390754992470265],
+             "offset": [-0.18962639967917308, 0.15128206209320375]},
+    "levels": [1.0], "black_reflectance": 0.05, "vignetting": {"v2": -0.35, "v4": 0.04},
+    "response": {"model": "gamma", "gamma": 2.2, "gain": 230.0, "dark": 6.0},
+    "noise": {"read": 1.5, "electrons_per_dn": 4.0, "seed": 2028}, "blur_sigma": 0.7,
+    "supersample": 4})",
+                                     "scene", ".");
+  // Noise draws 1 and 2 are grown (36 and 35 corners), 3 is not (its seed grid does not grow to
+  // the board); each search that fails costs OpenCV's quadrilateral search seconds, so one here.
+  const cv::Mat image = testing::RenderBoardImage(scene, 1);
+  target::TargetSpec sb = scene.target;
+  sb.detector = "sb";
+  EXPECT_TRUE(DetectChessboard(image, sb).corners.empty());
+  const ImageDetection d = DetectChessboard(image, scene.target);
+  const Scored o = Score(scene, d);
+  std::printf("orthocal %d corners (%d dropped), rms %.4f max %.3f px\n", o.corners, o.dropped,
+              o.rms, o.max);
+  EXPECT_EQ(o.far_off, 0);
+  EXPECT_GE(o.corners, 30);
+  EXPECT_EQ(o.corners + o.dropped, 54);
+  // The same image, the same corners (the sector-based search's random draws are seeded).
+  const ImageDetection again = DetectChessboard(image, scene.target);
+  ASSERT_EQ(again.corners.size(), d.corners.size());
+  for (size_t i = 0; i < d.corners.size(); ++i) {
+    EXPECT_EQ(again.corners[i].pixel_x, d.corners[i].pixel_x);
+    EXPECT_EQ(again.corners[i].tag_id, d.corners[i].tag_id);
+  }
 }
 
 // camodocal's 63 real fisheye views (9 × 6 inner corners, the board often filling the frame's
