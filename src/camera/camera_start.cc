@@ -140,7 +140,15 @@ CameraStart StartCamera(std::vector<BoardView>* views, const std::vector<int>& u
     say("orthocal's radial start failed (" + radial_failure + "); trying OpenCV's");
   }
   say("initialising from OpenCV on " + std::to_string(usable.size()) + " views");
-  const OpenCvStart s = StartFromOpenCv(corners, width, height, options.initialisation);
+  const OpenCvStart s = [&] {
+    try {
+      return StartFromOpenCv(corners, width, height, options.initialisation);
+    } catch (const InputError& e) {
+      // Both starts failed: say why the first did too.
+      if (radial_failure.empty()) throw;
+      throw InputError("orthocal's radial start failed (" + radial_failure + "), and " + e.what());
+    }
+  }();
   for (size_t i = 0; i < usable.size(); ++i) out.poses[static_cast<size_t>(usable[i])] = s.poses[i];
   out.gauge.principal_point = s.principal_point;
   out.initialisation = s.model;
