@@ -1,7 +1,9 @@
 #include "orthocal/detect/charuco_detector.h"
 
 #include <algorithm>
+#include <cmath>
 #include <map>
+#include <optional>
 #include <utility>
 
 #include <opencv2/aruco/charuco.hpp>
@@ -44,14 +46,13 @@ Markers FindMarkers(const cv::Mat& gray8, const cv::Ptr<cv::aruco::Dictionary>& 
 // 4 × 4 squares about it, through a fisheye), or of the one found beside it and those of the
 // 4 × 4 squares. nullopt without a marker beside it.
 std::optional<Eigen::Vector2d> PredictCorner(
-    const target::TargetSpec& spec, const std::vector<int>& marker_of_square,
-    const std::vector<const std::vector<cv::Point2f>*>& found, int r, int c) {
-  const int sx = spec.cols + 1, sy = spec.rows + 1;
+    const target::BoardGeometry& board, const std::vector<const std::vector<cv::Point2f>*>& found,
+    int r, int c) {
+  const target::TargetSpec& spec = board.spec();
   const double inset = 0.5 * (1.0 - spec.marker / spec.square), m = spec.marker / spec.square;
-  std::vector<cv::Point2f> board, image;
+  std::vector<cv::Point2f> local, image;
   const auto add = [&](int i, int j) {
-    if (i < 0 || j < 0 || i >= sx || j >= sy) return false;
-    const int id = marker_of_square[static_cast<size_t>(j) * sx + i];
+    const int id = board.MarkerAt(i, j);
     if (id < 0 || !found[id]) return false;
     // Relative to the corner, in squares: top left, top right, bottom right, bottom left.
     const double x0 = i - (c + 1) + inset, y0 = j - (r + 1) + inset;
@@ -60,7 +61,7 @@ std::optional<Eigen::Vector2d> PredictCorner(
                               {float(x0 + m), float(y0 + m)},
                               {float(x0), float(y0 + m)}};
     for (int k = 0; k < 4; ++k) {
-      board.push_back(b[k]);
+      local.push_back(b[k]);
       image.push_back((*found[id])[k]);
     }
     return true;
@@ -76,8 +77,8 @@ std::optional<Eigen::Vector2d> PredictCorner(
       }
     }
   }
-  if (beside == 0 || board.size() < 8) return std::nullopt;
-  const cv::Mat h = cv::findHomography(board, image, 0);
+  if (beside == 0 || local.size() < 8) return std::nullopt;
+  const cv::Mat h = cv::findHomography(local, image, 0);
   if (h.empty()) return std::nullopt;
   const double w = h.at<double>(2, 2);
   if (!(std::abs(w) > 1e-12)) return std::nullopt;
@@ -114,19 +115,11 @@ ImageDetection DetectCharuco(const cv::Mat& image, const target::TargetSpec& spe
     }
     return internal::SaddleDetection(image, 0.5, false, board, std::move(grid));
   }
-  // Marker id → square, row by row from the top left (OpenCV's frame).
-  std::vector<int> marker_of_square(static_cast<size_t>(sx) * sy, -1);
-  for (int j = 0, id = 0; j < sy; ++j) {
-    for (int i = 0; i < sx; ++i) {
-      if ((i + j) % 2 == 1) marker_of_square[static_cast<size_t>(j) * sx + i] = id++;
-    }
-  }
   std::vector<const std::vector<cv::Point2f>*> found(board.markers().size(), nullptr);
   for (size_t k = 0; k < markers.ids.size(); ++k) found[markers.ids[k]] = &markers.corners[k];
   for (int r = 0; r < spec.rows; ++r) {
     for (int c = 0; c < spec.cols; ++c)
-      grid.at[static_cast<size_t>(r) * spec.cols + c] =
-          PredictCorner(spec, marker_of_square, found, r, c);
+      grid.at[static_cast<size_t>(r) * spec.cols + c] = PredictCorner(board, found, r, c);
   }
   // The white level is read halfway across the strip between a square's edge and its marker.
   const double white_depth = 0.25 * (1.0 - spec.marker / spec.square);

@@ -87,16 +87,9 @@ Grid Turn(const Grid& g, int side) {
   }
 }
 Grid TurnBack(const Grid& g, int side) {
-  switch (side) {
-    case 1:
-      return Grid(g.rbegin(), g.rend());
-    case 2:
-      return Transposed(g);
-    case 3:
-      return Transposed(Grid(g.rbegin(), g.rend()));
-    default:
-      return g;
-  }
+  // Reversing the rows and transposing are each their own inverse; only side 3 composes them.
+  if (side != 3) return Turn(g, side);
+  return Transposed(Grid(g.rbegin(), g.rend()));
 }
 
 }  // namespace

@@ -46,22 +46,26 @@ ArucoDictionaryInfo GetArucoDictionary(const std::string& name) {
                    list + ")");
 }
 
-std::vector<int> ArucoMarkerCells(const std::string& name, int id) {
+std::vector<std::vector<int>> ArucoMarkerCells(const std::string& name, int count) {
   const ArucoDictionaryInfo info = GetArucoDictionary(name);
-  if (id < 0 || id >= info.markers) {
-    throw InputError(name + " has markers 0.." + std::to_string(info.markers - 1) + ", not " +
-                     std::to_string(id));
+  if (count < 0 || count > info.markers) {
+    throw InputError(name + " has " + std::to_string(info.markers) + " markers, not " +
+                     std::to_string(count));
   }
-  // One pixel per cell: OpenCV's own drawing of the marker, white 255.
-  cv::Mat image;
-  Predefined(info.opencv_id)->drawMarker(id, info.bits + 2, image, 1);
-  std::vector<int> cells;
-  cells.reserve(image.total());
-  for (int r = 0; r < image.rows; ++r) {
-    for (int c = 0; c < image.cols; ++c)
-      cells.push_back(image.at<unsigned char>(r, c) < 128 ? 1 : 0);
+  const cv::Ptr<cv::aruco::Dictionary> dictionary = Predefined(info.opencv_id);
+  std::vector<std::vector<int>> out(static_cast<size_t>(count));
+  for (int id = 0; id < count; ++id) {
+    // One pixel per cell: OpenCV's own drawing of the marker, white 255.
+    cv::Mat image;
+    dictionary->drawMarker(id, info.bits + 2, image, 1);
+    std::vector<int>& cells = out[static_cast<size_t>(id)];
+    cells.reserve(image.total());
+    for (int r = 0; r < image.rows; ++r) {
+      for (int c = 0; c < image.cols; ++c)
+        cells.push_back(image.at<unsigned char>(r, c) < 128 ? 1 : 0);
+    }
   }
-  return cells;
+  return out;
 }
 
 }  // namespace orthocal::target

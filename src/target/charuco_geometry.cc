@@ -29,7 +29,6 @@ void BoardGeometry::LayOutCharuco() {
       if ((i + j) % 2 == 0) continue;
       const int id = static_cast<int>(markers_.size());
       marker_of_square_[static_cast<size_t>(j) * sx + i] = id;
-      marker_bits_.push_back(ArucoMarkerCells(spec_.dictionary, id));
       const double left = i * q + inset, top = height - (j * q + inset);
       BoardMarker marker;
       marker.id = id;
@@ -40,6 +39,7 @@ void BoardGeometry::LayOutCharuco() {
       markers_.push_back(marker);
     }
   }
+  marker_bits_ = ArucoMarkerCells(spec_.dictionary, static_cast<int>(markers_.size()));
   min_x_ = 0;
   min_y_ = 0;
   max_x_ = sx * q;

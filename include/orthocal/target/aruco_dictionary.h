@@ -20,9 +20,9 @@ const std::vector<std::string>& ArucoDictionaryNames();
 // Throws InputError naming the known dictionaries when `name` is not one of them.
 ArucoDictionaryInfo GetArucoDictionary(const std::string& name);
 
-// Marker `id`'s cells, (bits + 2) × (bits + 2) row-major with row 0 at the top of the upright
-// marker, a black border one cell wide: 1 black, 0 white (OpenCV's drawMarker with one border
-// bit). Throws InputError for an id beyond the dictionary.
-std::vector<int> ArucoMarkerCells(const std::string& name, int id);
+// The cells of markers 0 .. count − 1, each (bits + 2) × (bits + 2) row-major with row 0 at the
+// top of the upright marker, a black border one cell wide: 1 black, 0 white (OpenCV's drawMarker
+// with one border bit). Throws InputError for a count beyond the dictionary.
+std::vector<std::vector<int>> ArucoMarkerCells(const std::string& name, int count);
 
 }  // namespace orthocal::target

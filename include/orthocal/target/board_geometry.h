@@ -61,6 +61,13 @@ class BoardGeometry {
   }
   // A ChArUco board's markers, in id order (empty for other targets).
   const std::vector<BoardMarker>& markers() const { return markers_; }
+  // The marker in square (i, j) of a ChArUco board, counted in OpenCV's frame (column i from the
+  // left, row j from the top), or -1 for a black square or one off the board.
+  int MarkerAt(int i, int j) const {
+    const int sx = spec_.cols + 1;
+    if (!spec_.is_charuco() || i < 0 || j < 0 || i >= sx || j > spec_.rows) return -1;
+    return marker_of_square_[static_cast<size_t>(j) * sx + i];
+  }
 
   // All corners, tag by tag in id order, corners 0..3 within a tag.
   const std::vector<BoardCorner>& corners() const { return corners_; }
