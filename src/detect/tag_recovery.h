@@ -23,8 +23,9 @@ struct RecoveryOptions {
 // predicted with its found neighbours' homography, and where that reads too many cells wrong,
 // with its corners refined on the image's edges from there (`refiner`, when given), then by
 // libapriltag on the predicted region, enlarged and upsampled, and last with the smooth map of
-// the neighbourhood, which bends with a fisheye (read directly, then refined). A tag any of whose
-// cells the homography puts outside the image is never recovered. Returns the number of tags
+// the neighbourhood (3 × 3 tags, then 5 × 5), which bends with a fisheye (read directly, then
+// refined, then shifted by up to a cell and a half to where its cells read best). A tag any of
+// whose cells the homography puts outside the image is never recovered. Returns the number of tags
 // added.
 int RecoverMissingTags(const BoardFrame& frame, const AprilTagRunner& apriltag, const cv::Mat& gray,
                        const cv::Mat& view8, double full_scale, const RecoveryOptions& options,

@@ -166,13 +166,13 @@ std::optional<std::array<Eigen::Vector2d, 4>> FromNeighbours(const target::Board
 TEST(RealImages, FindsEveryTagTheirOwnDetectorFinds) {
   if (!RealData()) GTEST_SKIP() << "ORTHOCAL_REALDATA is not set; skipping the real-image counts";
   const std::map<std::string, std::pair<target::TargetSpec, int>> expected = {
-      // The peer detector's counts are 36 on every 6 x 6 frame and 66 on iphone.png. top.png is
-      // not there yet (33 now; 22 before issue 13's thinned search pass and smooth-map recovery;
-      // libapriltag alone finds 19 at its best); its floor keeps what works.
+      // The peer detector's counts: 36 on every 6 x 6 frame and 66 on iphone.png (top.png: 22
+      // before issue 13's thinned search pass and smooth-map recovery, 33 before issue 27's
+      // shifted read of the 5 x 5 map; libapriltag alone finds 19 at its best).
       {"EuRoC.png", {KalibrGrid(6, 6), 36}},
       {"TUM_VI.png", {KalibrGrid(6, 6), 36}},
       {"right.png", {KalibrGrid(6, 6), 36}},
-      {"top.png", {KalibrGrid(6, 6), 33}},
+      {"top.png", {KalibrGrid(6, 6), 36}},
       {"iphone.png", {KalibrGrid(6, 11), 66}}};
   for (const auto& [name, e] : expected) {
     const std::string path = std::string(RealData()) + "/aprilgrid-rs/" + name;
@@ -204,11 +204,7 @@ TEST(RealImages, FindsEveryTagTheirOwnDetectorFinds) {
         name.c_str(), d.tags_detected, d.tags_recovered, d.tags_rejected,
         static_cast<int>(d.corners.size()), d.corners_refined, d.corners_repaired,
         d.corners_dropped, checked, worst);
-    if (e.second == 36 || e.second == 66) {
-      EXPECT_EQ(d.tags_detected, e.second) << name;
-    } else {
-      EXPECT_GE(d.tags_detected, e.second) << name;
-    }
+    EXPECT_EQ(d.tags_detected, e.second) << name;
     EXPECT_LE(worst, 1.0) << name;
     EXPECT_GE(checked, static_cast<int>(d.corners.size()) / 2) << name;
     for (const DetectedCorner& c : d.corners) ASSERT_TRUE(board.HasTag(c.tag_id));
@@ -263,9 +259,10 @@ TEST(RealImages, FindsTheSameTagsInTheFramesTurned) {
           name.c_str(), angle, d.tags_detected, found, expected, worst);
       if (name == std::string("right.png") && angle != 90.0) {
         // Not met yet: turned off the pixel grid, right.png's tags in the fisheye's corner are
-        // lost (measured 29, 28 and 26 of the upright frame's 36, 36 and 31 at 45°, 135° and
-        // 200°; 24, 21 and 12 before the thinned search pass). The floor keeps what works.
-        EXPECT_GE(found, expected - 8) << name << " turned " << angle;
+        // lost (measured 35, 30 and 30 of the upright frame's 36, 36 and 31 at 45°, 135° and
+        // 200°; 29, 28 and 26 before issue 27's shifted read, 24, 21 and 12 before the thinned
+        // search pass). The floor keeps what works.
+        EXPECT_GE(found, expected - 6) << name << " turned " << angle;
       } else {
         EXPECT_EQ(found, expected) << name << " turned " << angle;
       }
