@@ -5,6 +5,8 @@
 #include <cmath>
 #include <filesystem>
 #include <map>
+#include <set>
+#include <tuple>
 
 #include <nlohmann/json.hpp>
 
@@ -115,6 +117,7 @@ ManifestDetection ReadDetectionsJson(const std::string& path) {
         throw InputError(where + ".level must be a finite number >= 0");
       if (c.width < 1 || c.height < 1)
         throw InputError(where + ": width and height must be positive");
+      std::set<std::pair<int, int>> seen;  // (tag, corner)
       for (const Json& k : im.at("corners")) {
         DetectedCorner corner;
         corner.tag_id = k.at("tag_id").get<int>();
@@ -131,6 +134,11 @@ ManifestDetection ReadDetectionsJson(const std::string& path) {
              {corner.board_x, corner.board_y, corner.board_z, corner.pixel_x, corner.pixel_y}) {
           if (!std::isfinite(v)) throw InputError(where + ": a corner has a non-finite coordinate");
         }
+        if (!seen.insert({corner.tag_id, corner.corner}).second) {
+          throw InputError(where + ": corner " + std::to_string(corner.corner) + " of tag " +
+                           std::to_string(corner.tag_id) +
+                           " is given twice; a view has each corner once");
+        }
         c.detection.corners.push_back(corner);
       }
       d.captures.push_back(c);
@@ -144,8 +152,31 @@ ManifestDetection ReadDetectionsJson(const std::string& path) {
   return d;
 }
 
+// A corners CSV's columns: every one is read, and one the reader does not know is refused
+// rather than ignored (a `camera` column ignored merged a rig's cameras into one).
+void CheckCsvColumns(const std::string& path, const io::TextTable& t) {
+  static const std::vector<std::string> kKnown = {"image",   "board_x", "board_y", "board_z",
+                                                  "pixel_x", "pixel_y", "level",   "pose",
+                                                  "tag_id",  "corner"};
+  for (const std::string& name : t.header) {
+    if (std::find(kKnown.begin(), kKnown.end(), name) != kKnown.end()) continue;
+    if (name == "camera") {
+      throw InputError(path +
+                       ": the column 'camera' names the cameras of a rig, which orthocal does not "
+                       "calibrate together yet; write one corners file per camera and calibrate "
+                       "each");
+    }
+    const std::string near = json::Nearest(name, kKnown);
+    throw InputError(path + ": unknown column '" + name + "'" +
+                     (near.empty() ? "" : " (did you mean '" + near + "'?)") +
+                     "; a corners CSV has image, board_x, board_y, board_z, pixel_x, pixel_y and "
+                     "may have level, pose, tag_id, corner: rename or remove the column");
+  }
+}
+
 ManifestDetection ReadCornersCsv(const std::string& path, const CornerFileOptions& options) {
   const io::TextTable t = io::ReadTextTable(path, ',');
+  CheckCsvColumns(path, t);
   auto column = [&](const char* name, bool required) {
     const int c = t.Column(name);
     if (required && c < 0) {
@@ -177,6 +208,7 @@ ManifestDetection ReadCornersCsv(const std::string& path, const CornerFileOption
   d.manifest = path;
   d.target = PointsTarget(options);
   std::map<std::string, size_t> capture_of;
+  std::set<std::tuple<size_t, int, int>> seen;  // (capture, tag, corner)
   for (size_t r = 0; r < t.rows.size(); ++r) {
     const std::string& name = t.rows[r][static_cast<size_t>(image)];
     if (name.empty())
@@ -212,6 +244,13 @@ ManifestDetection ReadCornersCsv(const std::string& path, const CornerFileOption
       k.corner = 0;
     }
     k.refined = true;
+    if (!seen.insert({it->second, k.tag_id, k.corner}).second) {
+      throw InputError(path + ":" + std::to_string(t.lines[r]) + ": image " + name +
+                       " gives the corner at board (" + t.rows[r][static_cast<size_t>(bx)] + ", " +
+                       t.rows[r][static_cast<size_t>(by)] +
+                       ") a second time; a view has each corner once (two cameras' corners in "
+                       "one file? write one file per camera)");
+    }
     c.detection.corners.push_back(k);
   }
   if (d.captures.empty()) throw InputError(path + ": no corners");

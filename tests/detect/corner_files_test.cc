@@ -163,5 +163,45 @@ TEST_F(CornerFiles, BadFilesAreRefusedNamingTheProblem) {
               HasSubstr("not a corner file"));
 }
 
+// Issue 28: a `camera` column was ignored and a rig's two cameras merged into one view per image,
+// every corner twice. Until rigs are calibrated, both are refused, and so is any column the
+// reader does not know.
+TEST_F(CornerFiles, UnknownColumnsAndACornerGivenTwiceInAViewAreRefused) {
+  const std::string header = "image,board_x,board_y,board_z,pixel_x,pixel_y";
+  const std::string rig = Write("rig.csv", header + ",tag_id,corner,camera\n" +
+                                               "a.png,0,0,0,1,2,0,0,cam0\n"
+                                               "a.png,0,0,0,5,2,0,0,cam1\n");
+  EXPECT_THAT(ErrorOf([&] { LoadCornerFile(rig, Size(10, 10)); }),
+              HasSubstr("rig.csv: the column 'camera' names the cameras of a rig"));
+  const std::string typo = Write("typo.csv", header + ",levl\na.png,0,0,0,1,2,1\n");
+  EXPECT_THAT(ErrorOf([&] { LoadCornerFile(typo, Size(10, 10)); }),
+              HasSubstr("typo.csv: unknown column 'levl' (did you mean 'level'?)"));
+  // The same corner twice in one image: by its ids, and by its board point where there are none.
+  const std::string twice = Write("twice.csv", header + ",tag_id,corner\n" +
+                                                   "a.png,0,0,0,1,2,3,1\n"
+                                                   "b.png,0,0,0,1,2,3,1\n"
+                                                   "a.png,0,0,0,5,2,3,1\n");
+  EXPECT_THAT(ErrorOf([&] { LoadCornerFile(twice, Size(10, 10)); }),
+              HasSubstr("twice.csv:4: image a.png gives the corner at board (0, 0) a second time"));
+  const std::string point = Write("point.csv", header + "\n" +
+                                                   "a.png,0,0,0,1,2\n"
+                                                   "a.png,1,0,0,3,2\n"
+                                                   "a.png,0,0,0,5,2\n");
+  EXPECT_THAT(ErrorOf([&] { LoadCornerFile(point, Size(10, 10)); }),
+              HasSubstr("point.csv:4: image a.png gives the corner at board (0, 0) a second time"));
+  const std::string json = Write("twice.json", R"({"format": "orthocal-detections",
+      "target": {"type": "aprilgrid", "rows": 2, "cols": 2, "tag_size": 0.1, "tag_spacing": 0.3},
+      "images": [{"image": "a.png", "width": 10, "height": 10, "corners": [
+        {"tag_id": 1, "corner": 2, "board_x": 0, "board_y": 0, "pixel_x": 1, "pixel_y": 2},
+        {"tag_id": 1, "corner": 2, "board_x": 0, "board_y": 0, "pixel_x": 5, "pixel_y": 2}]}]})");
+  EXPECT_THAT(ErrorOf([&] { LoadCornerFile(json); }),
+              HasSubstr("twice.json: images[0]: corner 2 of tag 1 is given twice"));
+  // Different images may of course see the same corner.
+  const std::string fine = Write("fine.csv", header + ",tag_id,corner\n" +
+                                                 "a.png,0,0,0,1,2,3,1\n"
+                                                 "b.png,0,0,0,1,2,3,1\n");
+  EXPECT_EQ(LoadCornerFile(fine, Size(10, 10)).captures.size(), 2u);
+}
+
 }  // namespace
 }  // namespace orthocal::detect
