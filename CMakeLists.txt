@@ -221,6 +221,7 @@ orthocal_add_module(camera
     src/camera/photometry_physics.cc
     src/camera/photometry_samples.cc
     src/camera/camera_summary.cc
+    src/camera/rig_calibration.cc
   PUBLIC orthocal::model orthocal::detect
   PRIVATE orthocal::classical Ceres::ceres opencv_calib3d)
 

@@ -76,6 +76,7 @@ orthocal_add_test(classical opencv_camera LIBS orthocal::classical orthocal::sim
 orthocal_add_test(model camera_model LIBS orthocal::model)
 orthocal_add_test(camera camera_calibration LIBS orthocal::camera orthocal::classical orthocal::sim)
 orthocal_add_test(camera camera_stages LIBS orthocal::camera orthocal::sim)
+orthocal_add_test(camera rig_calibration LIBS orthocal::camera orthocal::sim)
 # The stages are internal: their headers are in src/camera.
 target_include_directories(camera_camera_stages_test PRIVATE ${PROJECT_SOURCE_DIR}/src/camera
   ${PROJECT_SOURCE_DIR}/src)

@@ -187,15 +187,6 @@ void StoreViews(std::vector<BoardView>* views, const LensFit& fit, model::Camera
   }
 }
 
-// The lens of a camera model's two forward components as one two-output map.
-PolynomialMap LensMapOf(const model::CameraModel& m) {
-  const PolynomialMap& px = m.forward[0].map;
-  Eigen::MatrixXd a(px.exponents().size(), 2);
-  a.col(0) = px.coefficients().col(0);
-  a.col(1) = m.forward[1].map.coefficients().col(0);
-  return PolynomialMap(px.exponents(), px.scaling(), a);
-}
-
 // The summary over the covered frame: coverage, and the inverse's round trip alone and with
 // Newton.
 void SummariseFrame(model::CameraModel* m) {

@@ -16,6 +16,14 @@
 
 namespace orthocal::camera {
 
+PolynomialMap LensMapOf(const model::CameraModel& m) {
+  const PolynomialMap& px = m.forward[0].map;
+  Eigen::MatrixXd a(px.exponents().size(), 2);
+  a.col(0) = px.coefficients().col(0);
+  a.col(1) = m.forward[1].map.coefficients().col(0);
+  return PolynomialMap(px.exponents(), px.scaling(), a);
+}
+
 std::vector<int> ThinnedRows(const ViewCorners& view, int most) {
   std::vector<int> rows;
   std::set<std::array<double, 3>> seen;

@@ -45,6 +45,9 @@ struct Lens {
                 double* scratch) const;
 };
 
+// The lens of a camera model's two forward components as one two-output map (for Lens::Of).
+PolynomialMap LensMapOf(const model::CameraModel& m);
+
 // A pose as the 6 parameters the solvers use, (angle-axis, translation), and back.
 void PoseArray(const model::ViewPose& p, double* out);
 model::ViewPose PoseOf(const double* in);

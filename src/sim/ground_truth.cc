@@ -27,6 +27,9 @@ CameraTruth::CameraTruth(const Scene& scene) : scene_(scene) {
   double distance = scene.distance;
   if (distance <= 0) distance = scene.camera.fx * width / (0.7 * scene.camera.width);
   translation_ = Eigen::Vector3d(scene.offset.x(), scene.offset.y(), distance) - rotation_ * centre;
+  // A rig's camera sees the board through its extrinsics.
+  translation_ = scene.rig_rotation * translation_ + scene.rig_translation;
+  rotation_ = scene.rig_rotation * rotation_;
   vignetting_center_ =
       scene.vignetting_center_set
           ? scene.vignetting_center

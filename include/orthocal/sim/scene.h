@@ -54,6 +54,11 @@ struct Scene {
   double distance = 0.0;
   Eigen::Vector3d rotation_deg = Eigen::Vector3d::Zero();
   Eigen::Vector2d offset = Eigen::Vector2d::Zero();
+  // A camera of a rig: the poses above are the board's in the rig's reference frame, and this
+  // camera sees p_camera = rig_rotation · p_reference + rig_translation (identity: the reference
+  // camera itself). Not in the scene file yet; set by the rig tests.
+  Eigen::Matrix3d rig_rotation = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d rig_translation = Eigen::Vector3d::Zero();
   // Many views ("poses" or "pose_generator"): every level and repeat is captured from each. Empty:
   // the single pose above.
   std::vector<ScenePose> views;

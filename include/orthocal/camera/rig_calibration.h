@@ -1,0 +1,82 @@
+#pragma once
+// Calibrating a rig: several cameras that see one board at the same moments. Each camera keeps
+// its own lens model (its own core and degrees, CalibrateCamera's), and the rig adds its
+// extrinsics, each camera's frame from the reference camera's:
+//
+//   p_c = R_c (R_m b + t_m) + t_c   (moment m's board pose in the reference frame, camera c's
+//                                     extrinsics; the reference camera's are the identity)
+//
+// Estimation (issue 28, its first stage):
+//  1. Each camera calibrated alone (CalibrateCamera), which gives its lens and a board pose for
+//     every view it used.
+//  2. The extrinsics' start: at every moment two cameras both used, R_c = R_c,m R_ref,mᵀ and
+//     t_c = t_c,m − R_c t_ref,m; the median moment's (the one nearest to the others in rotation
+//     and translation) is taken, so that a moment with a bad pose does not pull it.
+//  3. The extrinsics and one board pose per moment refined jointly on every camera's corners
+//     (Ceres, Levenberg–Marquardt, each camera's lens fixed), a moment seen by one camera only
+//     keeping its pose from that camera.
+//  4. The extrinsics' uncertainty: their covariance at the solution, σ̂² (JᵀJ)⁻¹ with σ̂ from the
+//     residuals over their degrees of freedom. With the lenses fixed it leaves out the lenses'
+//     own uncertainty, so it is a lower bound.
+// Each camera's frame is its lens model's (its gauge puts the axis at the principal point), so
+// a principal point off by δ px tilts that camera's frame, and the extrinsic rotation with it,
+// by about δ / f.
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "orthocal/camera/camera_calibration.h"
+#include "orthocal/detect/manifest_detection.h"
+#include "orthocal/model/camera_model.h"
+
+namespace orthocal::camera {
+
+// One camera's corners; its views' pose ids name the moments, and match across cameras.
+struct RigCameraInput {
+  std::string id;
+  detect::ManifestDetection detections;
+};
+
+struct RigCalibrationOptions {
+  CameraCalibrationOptions camera;  // for each camera's own calibration
+  int reference = 0;                // the camera whose frame is the rig's
+};
+
+struct RigCamera {
+  std::string id;
+  CameraCalibration calibration;  // alone (stage 1)
+  // This camera's frame from the reference camera's (identity for the reference).
+  model::ViewPose camera_from_reference;
+  // Of (angle-axis, translation), rad and board units; zero for the reference.
+  Eigen::Matrix<double, 6, 6> covariance = Eigen::Matrix<double, 6, 6>::Zero();
+  int moments_shared = 0;  // moments it and the reference camera both used
+  int corners = 0;         // its corners in the joint refinement
+  double rms = 0;          // their residual RMS there, px
+};
+
+struct RigCalibration {
+  std::vector<RigCamera> cameras;
+  int reference = 0;
+  std::vector<std::string> moments;                   // every moment some camera used
+  std::vector<model::ViewPose> reference_from_board;  // per moment, in the reference frame
+  double rms = 0;                                     // all corners of the joint refinement, px
+  double sigma = 0;                                   // σ̂, px per component
+  int iterations = 0;
+  std::vector<std::string> notes;
+};
+
+// Throws InputError for fewer than two cameras, a reference out of range, two cameras with one
+// id, a camera that cannot be calibrated (CalibrateCamera's errors, named by the camera), or a
+// camera that shares no moment with the reference (directly: a chain through a third camera is
+// not used yet). `progress` may be empty.
+RigCalibration CalibrateRig(const std::vector<RigCameraInput>& cameras,
+                            const RigCalibrationOptions& options = {},
+                            const std::function<void(const std::string&)>& progress = {});
+
+// The angle of the rotation between two poses' rotations, degrees: for comparing extrinsics.
+double RotationDifferenceDeg(const model::ViewPose& a, const model::ViewPose& b);
+
+}  // namespace orthocal::camera
