@@ -31,15 +31,9 @@ std::pair<double, double> ProjectionDifference(const model::CameraModel& a, cons
 
 }  // namespace
 
-JointCrossCheck CrossCheckJointly(const std::vector<BoardView>& views,
-                                  const std::vector<model::ViewPose>& start, const LensShape& shape,
-                                  const Gauge& gauge, double q,
-                                  const model::CameraModel& alternated) {
-  std::vector<BoardView> joint_views = views;
-  for (size_t v = 0; v < views.size(); ++v) joint_views[v].pose = start[v];
-  const LensFit first = FitLens(joint_views, shape, gauge, q, false);
-  // The gauge in the first fit's monomials: e(t0)ᵀa = value, ∂e/∂u1(t0)ᵀa = 0.
-  const PolynomialMap& shape_map = first.fit.map;
+std::vector<Eigen::MatrixXd> GaugeRows(const PolynomialMap& shape_map, const LensShape& shape,
+                                       const Gauge& gauge) {
+  // The gauge in the map's monomials: e(t0)ᵀa = value, ∂e/∂u1(t0)ᵀa = 0.
   const int mt = shape_map.exponents().size();
   const double t0v[3] = {shape_map.scaling().ToUnit(0, 0.0), shape_map.scaling().ToUnit(1, 0.0),
                          shape_map.scaling().ToUnit(2, gauge.level)};
@@ -58,6 +52,18 @@ JointCrossCheck CrossCheckJointly(const std::vector<BoardView>& views,
   rows[1].row(0) = e0.transpose();
   rows[1].row(1) = e1.transpose() / shape_map.scaling().half_range()[0];
   rows[1].bottomRows(radial_y.rows()) = radial_y;
+  return rows;
+}
+
+JointCrossCheck CrossCheckJointly(const std::vector<BoardView>& views,
+                                  const std::vector<model::ViewPose>& start, const LensShape& shape,
+                                  const Gauge& gauge, double q,
+                                  const model::CameraModel& alternated) {
+  std::vector<BoardView> joint_views = views;
+  for (size_t v = 0; v < views.size(); ++v) joint_views[v].pose = start[v];
+  const LensFit first = FitLens(joint_views, shape, gauge, q, false);
+  const PolynomialMap& shape_map = first.fit.map;
+  const std::vector<Eigen::MatrixXd> rows = GaugeRows(shape_map, shape, gauge);
   const std::vector<Eigen::VectorXd> values = {
       Eigen::VectorXd::Constant(1, gauge.principal_point.x()),
       Eigen::Vector2d(gauge.principal_point.y(), 0.0)};

@@ -16,6 +16,13 @@ struct JointCrossCheck {
   std::string note;          // the iterations, and whether Ceres reported convergence
 };
 
+// P's gauge (P(0, level) = the principal point, ∂pixel_y/∂u1 = 0 there) and its radial rows (the
+// terms beyond the total degree that are not radial are zero) as linear constraints A_k a_k = d_k
+// on each component's coefficients in `shape_map`'s monomials: A_x, then A_y. d_x = (pp_x, 0…),
+// d_y = (pp_y, 0, 0…).
+std::vector<Eigen::MatrixXd> GaugeRows(const PolynomialMap& shape_map, const LensShape& shape,
+                                       const Gauge& gauge);
+
 // The joint refinement of the shape's P from the start poses (`start`, one per view) and the P
 // fitted at them, keeping the gauge (P(0, level) = the principal point, ∂pixel_y/∂u1 = 0 there)
 // and the radial rows as an affine-subspace manifold; compared with the alternation's model

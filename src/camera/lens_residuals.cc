@@ -11,6 +11,7 @@
 #include <ceres/ceres.h>
 #include <ceres/rotation.h>
 
+#include "affine_subspace.h"
 #include "crosscheck/solver_options.h"
 #include "orthocal/core/monomials.h"
 
@@ -109,14 +110,7 @@ class JointCost final : public ceres::CostFunction {
     }
     if (!want) return true;
     for (int axis = 0; axis < 2; ++axis) {
-      double* jac = jacobians[1 + axis];
-      if (!jac) continue;
-      Eigen::Map<RowMajor> j(jac, 2 * n, m);
-      j.setZero();
-      for (int i = 0; i < n; ++i) {
-        j.row(2 * i + axis) =
-            Eigen::Map<const Eigen::RowVectorXd>(&monomials[static_cast<size_t>(i) * m], m);
-      }
+      if (jacobians[1 + axis]) CoefficientJacobian(monomials, n, m, axis, jacobians[1 + axis]);
     }
     return true;
   }
@@ -127,47 +121,17 @@ class JointCost final : public ceres::CostFunction {
   const ViewCorners& view_;
 };
 
-// {a : A a = d}: a = a0 + N δ with N an orthonormal basis of A's null space.
-class AffineSubspace final : public ceres::Manifold {
- public:
-  explicit AffineSubspace(const Eigen::MatrixXd& a) {
-    const int m = static_cast<int>(a.cols());
-    if (a.rows() == 0) {
-      null_ = Eigen::MatrixXd::Identity(m, m);
-      return;
-    }
-    Eigen::HouseholderQR<Eigen::MatrixXd> qr(a.transpose());
-    const Eigen::MatrixXd q = qr.householderQ() * Eigen::MatrixXd::Identity(m, m);
-    null_ = q.rightCols(m - a.rows());
-  }
-  int AmbientSize() const override { return static_cast<int>(null_.rows()); }
-  int TangentSize() const override { return static_cast<int>(null_.cols()); }
-  bool Plus(const double* x, const double* delta, double* x_plus_delta) const override {
-    Eigen::Map<Eigen::VectorXd>(x_plus_delta, AmbientSize()) =
-        Eigen::Map<const Eigen::VectorXd>(x, AmbientSize()) +
-        null_ * Eigen::Map<const Eigen::VectorXd>(delta, TangentSize());
-    return true;
-  }
-  bool PlusJacobian(const double*, double* jacobian) const override {
-    Eigen::Map<RowMajor>(jacobian, AmbientSize(), TangentSize()) = null_;
-    return true;
-  }
-  bool Minus(const double* y, const double* x, double* y_minus_x) const override {
-    Eigen::Map<Eigen::VectorXd>(y_minus_x, TangentSize()) =
-        null_.transpose() * (Eigen::Map<const Eigen::VectorXd>(y, AmbientSize()) -
-                             Eigen::Map<const Eigen::VectorXd>(x, AmbientSize()));
-    return true;
-  }
-  bool MinusJacobian(const double*, double* jacobian) const override {
-    Eigen::Map<RowMajor>(jacobian, TangentSize(), AmbientSize()) = null_.transpose();
-    return true;
-  }
-
- private:
-  Eigen::MatrixXd null_;
-};
-
 }  // namespace
+
+void CoefficientJacobian(const std::vector<double>& monomials, int n, int m, int axis,
+                         double* jacobian) {
+  Eigen::Map<RowMajor> j(jacobian, 2 * n, m);
+  j.setZero();
+  for (int i = 0; i < n; ++i) {
+    j.row(2 * i + axis) =
+        Eigen::Map<const Eigen::RowVectorXd>(&monomials[static_cast<size_t>(i) * m], m);
+  }
+}
 
 void PoseArray(const model::ViewPose& p, double* out) {
   for (int k = 0; k < 3; ++k) {

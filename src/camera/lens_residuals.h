@@ -57,6 +57,11 @@ model::ViewPose PoseOf(const double* in);
 void ViewResiduals(const Lens& lens, const ViewCorners& view, const double* pose, double* residuals,
                    double* jacobian, double* monomials);
 
+// ∂r/∂a_axis for the residuals above, from their monomials (N × m, row-major): row 2i + axis is
+// e(t_i), the other rows zero (2N × m, row-major).
+void CoefficientJacobian(const std::vector<double>& monomials, int n, int m, int axis,
+                         double* jacobian);
+
 // Poses given P: Levenberg–Marquardt (Ceres, dense QR) on one view's corners from `start`.
 model::ViewPose SolvePose(const Lens& lens, const ViewCorners& view, const model::ViewPose& start);
 

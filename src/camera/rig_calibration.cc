@@ -12,7 +12,9 @@
 #include <ceres/ceres.h>
 #include <ceres/rotation.h>
 
+#include "affine_subspace.h"
 #include "crosscheck/solver_options.h"
+#include "joint_crosscheck.h"
 #include "lens_residuals.h"
 #include "orthocal/core/error.h"
 
@@ -52,36 +54,49 @@ void Compose(const double* extrinsic, const double* moment, double* out, double*
 }
 
 // One camera's corners at one moment: residuals P_c(core(E (M b))) − pixel over the extrinsics E
-// (absent for the reference camera) and the moment's pose M.
+// (absent for the reference camera), the moment's pose M and P_c's two coefficient vectors (in
+// `shape`'s monomials and scaling).
 class RigCost final : public ceres::CostFunction {
  public:
-  RigCost(const Lens& lens, const ViewCorners& view, bool reference)
-      : lens_(lens), view_(view), reference_(reference) {
+  RigCost(model::CoreProjection core, const PolynomialMap& shape, const ViewCorners& view,
+          bool reference)
+      : core_(core), shape_(shape), view_(view), reference_(reference) {
     set_num_residuals(2 * view.size());
+    const int m = shape.exponents().size();
     if (!reference) mutable_parameter_block_sizes()->push_back(6);
-    mutable_parameter_block_sizes()->push_back(6);
+    for (const int size : {6, m, m}) mutable_parameter_block_sizes()->push_back(size);
   }
   bool Evaluate(double const* const* parameters, double* residuals,
                 double** jacobians) const override {
-    const int n = view_.size();
-    if (reference_) {
-      ViewResiduals(lens_, view_, parameters[0], residuals, jacobians ? jacobians[0] : nullptr,
-                    nullptr);
-      return AllFinite(residuals);
+    const int n = view_.size(), m = shape_.exponents().size();
+    const int first = reference_ ? 0 : 1;  // the moment's block
+    const Lens lens{core_, &shape_.exponents(), &shape_.scaling(), parameters[first + 1],
+                    parameters[first + 2]};
+    double composed[6], dpose[72];
+    const double* pose = parameters[first];
+    if (!reference_) {
+      Compose(parameters[0], parameters[1], composed, jacobians ? dpose : nullptr);
+      pose = composed;
     }
-    double pose[6], dpose[72];
-    Compose(parameters[0], parameters[1], pose, jacobians ? dpose : nullptr);
     if (!jacobians) {
-      ViewResiduals(lens_, view_, pose, residuals, nullptr, nullptr);
+      ViewResiduals(lens, view_, pose, residuals, nullptr, nullptr);
       return AllFinite(residuals);
     }
-    std::vector<double> j(static_cast<size_t>(2 * n) * 6);
-    ViewResiduals(lens_, view_, pose, residuals, j.data(), nullptr);
+    std::vector<double> j(static_cast<size_t>(2 * n) * 6), monomials(static_cast<size_t>(n) * m);
+    ViewResiduals(lens, view_, pose, residuals, j.data(), monomials.data());
     const Eigen::Map<const RowMajor> jp(j.data(), 2 * n, 6);
-    const Eigen::Map<const Eigen::Matrix<double, 6, 12, Eigen::RowMajor>> d(dpose);
-    for (int block = 0; block < 2; ++block) {
-      if (!jacobians[block]) continue;
-      Eigen::Map<RowMajor>(jacobians[block], 2 * n, 6) = jp * d.middleCols<6>(6 * block);
+    if (reference_) {
+      if (jacobians[0]) Eigen::Map<RowMajor>(jacobians[0], 2 * n, 6) = jp;
+    } else {
+      const Eigen::Map<const Eigen::Matrix<double, 6, 12, Eigen::RowMajor>> d(dpose);
+      for (int block = 0; block < 2; ++block) {
+        if (jacobians[block])
+          Eigen::Map<RowMajor>(jacobians[block], 2 * n, 6) = jp * d.middleCols<6>(6 * block);
+      }
+    }
+    for (int axis = 0; axis < 2; ++axis) {
+      double* jac = jacobians[first + 1 + axis];
+      if (jac) CoefficientJacobian(monomials, n, m, axis, jac);
     }
     return AllFinite(residuals);
   }
@@ -93,7 +108,8 @@ class RigCost final : public ceres::CostFunction {
     }
     return true;
   }
-  const Lens& lens_;
+  model::CoreProjection core_;
+  const PolynomialMap& shape_;
   const ViewCorners& view_;
   bool reference_;
 };
@@ -183,6 +199,144 @@ double RotationDifferenceDeg(const model::ViewPose& a, const model::ViewPose& b)
   return Eigen::AngleAxisd(d).angle() * 180.0 / M_PI;
 }
 
+namespace {
+
+// The parameters of the joint problem in two buffers (Ceres orders the blocks of an elimination
+// group by address, so one buffer per group keeps the solve's order of operations, and its last
+// bits, the same from run to run): the moments' poses, eliminated first; then every camera's
+// extrinsics (6 each, the reference's unused) followed by each camera's P, pixel_x's coefficients
+// then pixel_y's.
+struct JointParameters {
+  std::vector<double> moments, rest;
+  std::vector<size_t> lens;  // where camera c's coefficients start in `rest`
+  double* extrinsic(int c) { return &rest[6 * static_cast<size_t>(c)]; }
+};
+
+// Stages 3 and 4: every camera's lens, the extrinsics and the moments' poses refined at once on
+// every camera's corners, each lens keeping its gauge and radial rows (an affine-subspace
+// manifold), and the extrinsics' covariance at the solution.
+void RefineJointly(const std::vector<RigCameraInput>& inputs, int reference,
+                   const std::map<std::string, int>& moment_index,
+                   std::vector<std::array<double, 6>>* moment_params, RigCalibration* rig) {
+  const int cameras = static_cast<int>(inputs.size());
+  std::vector<PolynomialMap> shapes;
+  std::vector<std::map<std::string, ViewCorners>> corners;
+  JointParameters x;
+  for (const auto& p : *moment_params) x.moments.insert(x.moments.end(), p.begin(), p.end());
+  x.rest.assign(6 * static_cast<size_t>(cameras), 0.0);
+  for (int c = 0; c < cameras; ++c)
+    PoseArray(rig->cameras[c].camera_from_reference, x.extrinsic(c));
+  std::vector<std::vector<Eigen::MatrixXd>> gauges;
+  for (int c = 0; c < cameras; ++c) {
+    const CameraCalibration& cal = rig->cameras[static_cast<size_t>(c)].calibration;
+    shapes.push_back(LensMapOf(cal.model));
+    corners.push_back(UsedCorners(inputs[static_cast<size_t>(c)].detections, cal.model));
+    Gauge gauge;
+    gauge.principal_point = cal.model.principal_point;
+    gauge.level = cal.model.gauge_level;
+    LensShape shape;
+    shape.core = cal.model.core;
+    shape.degree = cal.degree, shape.radial = cal.radial, shape.level_degree = cal.level_degree;
+    std::vector<Eigen::MatrixXd> rows = GaugeRows(shapes.back(), shape, gauge);
+    if (shape.radial > shape.degree) {
+      // Radial terms single out the lens's axis: the principal point moves with the poses (as
+      // in the coupled step of one camera's alternation), only the roll stays pinned.
+      for (Eigen::MatrixXd& r : rows) r = r.bottomRows(r.rows() - 1).eval();
+    }
+    gauges.push_back(rows);
+    x.lens.push_back(x.rest.size());
+    const Eigen::MatrixXd& a = shapes.back().coefficients();
+    for (int k = 0; k < 2; ++k)
+      x.rest.insert(x.rest.end(), a.col(k).data(), a.col(k).data() + a.rows());
+  }
+  ceres::Problem::Options problem_options;
+  problem_options.cost_function_ownership = ceres::TAKE_OWNERSHIP;
+  problem_options.manifold_ownership = ceres::TAKE_OWNERSHIP;
+  ceres::Problem problem(problem_options);
+  auto* ordering = new ceres::ParameterBlockOrdering;
+  int residuals = 0, parameters = 0;
+  std::vector<std::pair<int, ceres::ResidualBlockId>> blocks;  // camera, block
+  for (int c = 0; c < cameras; ++c) {
+    const bool is_reference = c == reference;
+    const int m = shapes[static_cast<size_t>(c)].exponents().size();
+    double* ax = &x.rest[x.lens[static_cast<size_t>(c)]];
+    double* ay = ax + m;
+    for (const auto& [id, view] : corners[static_cast<size_t>(c)]) {
+      if (view.size() == 0) continue;
+      double* moment = &x.moments[6 * static_cast<size_t>(moment_index.at(id))];
+      auto* cost = new RigCost(rig->cameras[c].calibration.model.core,
+                               shapes[static_cast<size_t>(c)], view, is_reference);
+      const ceres::ResidualBlockId b =
+          is_reference ? problem.AddResidualBlock(cost, nullptr, moment, ax, ay)
+                       : problem.AddResidualBlock(cost, nullptr, x.extrinsic(c), moment, ax, ay);
+      blocks.emplace_back(c, b);
+      residuals += 2 * view.size();
+      rig->cameras[static_cast<size_t>(c)].corners += view.size();
+      ordering->AddElementToGroup(moment, 0);
+      if (!is_reference) ordering->AddElementToGroup(x.extrinsic(c), 1);
+    }
+    problem.SetManifold(ax, new AffineSubspace(gauges[static_cast<size_t>(c)][0]));
+    problem.SetManifold(ay, new AffineSubspace(gauges[static_cast<size_t>(c)][1]));
+    ordering->AddElementToGroup(ax, 1);
+    ordering->AddElementToGroup(ay, 1);
+    parameters += 2 * m - static_cast<int>(gauges[static_cast<size_t>(c)][0].rows() +
+                                           gauges[static_cast<size_t>(c)][1].rows());
+    if (!is_reference) parameters += 6;
+  }
+  parameters += static_cast<int>(x.moments.size());
+  ceres::Solver::Options solver = QuietSolverOptions(ceres::DENSE_SCHUR, 200, 1e-16, 1e-14);
+  solver.linear_solver_ordering.reset(ordering);
+  ceres::Solver::Summary summary;
+  ceres::Solve(solver, &problem, &summary);
+  rig->iterations = static_cast<int>(summary.iterations.size());
+  if (!summary.IsSolutionUsable())
+    throw NumericalFailure("the rig's joint refinement failed: " + summary.message);
+  std::vector<double> sum2(static_cast<size_t>(cameras), 0.0);
+  double total2 = 0;
+  for (const auto& [c, b] : blocks) {
+    double cost = 0;
+    problem.EvaluateResidualBlock(b, false, &cost, nullptr, nullptr);
+    sum2[static_cast<size_t>(c)] += 2 * cost;
+    total2 += 2 * cost;
+  }
+  rig->rms = std::sqrt(total2 / std::max(1, residuals / 2));
+  rig->sigma = std::sqrt(total2 / std::max(1, residuals - parameters));
+  for (int c = 0; c < cameras; ++c) {
+    RigCamera& cam = rig->cameras[static_cast<size_t>(c)];
+    cam.rms = cam.corners ? std::sqrt(sum2[static_cast<size_t>(c)] / cam.corners) : 0.0;
+    cam.camera_from_reference = c == reference ? model::ViewPose{} : PoseOf(x.extrinsic(c));
+  }
+  for (size_t i = 0; i < moment_params->size(); ++i)
+    rig->reference_from_board.push_back(PoseOf(&x.moments[6 * i]));
+  // The extrinsics' covariance, the lenses' and the moments' uncertainty included.
+  ceres::Covariance::Options covariance_options;
+  covariance_options.algorithm_type = ceres::DENSE_SVD;
+  covariance_options.num_threads = 1;
+  // A high-degree lens has combinations of raw monomials its corners barely determine; they are
+  // left out (a pseudo-inverse), as they do not reach the extrinsics.
+  covariance_options.null_space_rank = -1;
+  ceres::Covariance covariance(covariance_options);
+  std::vector<std::pair<const double*, const double*>> wanted;
+  for (int c = 0; c < cameras; ++c) {
+    if (c != reference) wanted.emplace_back(x.extrinsic(c), x.extrinsic(c));
+  }
+  if (!covariance.Compute(wanted, &problem)) {
+    rig->notes.push_back(
+        "the extrinsics' covariance could not be computed (a rank-deficient problem: too few "
+        "shared moments?)");
+    return;
+  }
+  for (int c = 0; c < cameras; ++c) {
+    if (c == reference) continue;
+    double cov[36];
+    covariance.GetCovarianceBlock(x.extrinsic(c), x.extrinsic(c), cov);
+    rig->cameras[static_cast<size_t>(c)].covariance =
+        Eigen::Map<Eigen::Matrix<double, 6, 6, Eigen::RowMajor>>(cov) * (rig->sigma * rig->sigma);
+  }
+}
+
+}  // namespace
+
 RigCalibration CalibrateRig(const std::vector<RigCameraInput>& inputs,
                             const RigCalibrationOptions& options,
                             const std::function<void(const std::string&)>& progress) {
@@ -250,96 +404,8 @@ RigCalibration CalibrateRig(const std::vector<RigCameraInput>& inputs,
       }
     }
   }
-  // 3. The joint refinement.
-  std::vector<std::array<double, 6>> extrinsic_params(static_cast<size_t>(cameras));
-  for (int c = 0; c < cameras; ++c)
-    PoseArray(rig.cameras[static_cast<size_t>(c)].camera_from_reference,
-              extrinsic_params[static_cast<size_t>(c)].data());
-  std::vector<std::unique_ptr<PolynomialMap>> maps;
-  std::vector<std::unique_ptr<Lens>> lenses;
-  std::vector<std::map<std::string, ViewCorners>> corners;
-  for (int c = 0; c < cameras; ++c) {
-    const model::CameraModel& m = rig.cameras[static_cast<size_t>(c)].calibration.model;
-    maps.push_back(std::make_unique<PolynomialMap>(LensMapOf(m)));
-    lenses.push_back(std::make_unique<Lens>(Lens::Of(m.core, *maps.back())));
-    corners.push_back(UsedCorners(inputs[static_cast<size_t>(c)].detections, m));
-  }
-  ceres::Problem::Options problem_options;
-  problem_options.cost_function_ownership = ceres::TAKE_OWNERSHIP;
-  ceres::Problem problem(problem_options);
-  auto* ordering = new ceres::ParameterBlockOrdering;
-  int residuals = 0;
-  std::vector<std::pair<int, ceres::ResidualBlockId>> blocks;  // camera, block
-  for (int c = 0; c < cameras; ++c) {
-    const bool reference = c == options.reference;
-    for (const auto& [id, view] : corners[static_cast<size_t>(c)]) {
-      if (view.size() == 0) continue;
-      double* moment = moment_params[static_cast<size_t>(moment_index.at(id))].data();
-      auto* cost = new RigCost(*lenses[static_cast<size_t>(c)], view, reference);
-      const ceres::ResidualBlockId b =
-          reference ? problem.AddResidualBlock(cost, nullptr, moment)
-                    : problem.AddResidualBlock(
-                          cost, nullptr, extrinsic_params[static_cast<size_t>(c)].data(), moment);
-      blocks.emplace_back(c, b);
-      residuals += 2 * view.size();
-      rig.cameras[static_cast<size_t>(c)].corners += view.size();
-      ordering->AddElementToGroup(moment, 0);
-      if (!reference)
-        ordering->AddElementToGroup(extrinsic_params[static_cast<size_t>(c)].data(), 1);
-    }
-  }
-  ceres::Solver::Options solver = QuietSolverOptions(ceres::DENSE_SCHUR, 200, 1e-16, 1e-14);
-  solver.linear_solver_ordering.reset(ordering);
-  ceres::Solver::Summary summary;
-  ceres::Solve(solver, &problem, &summary);
-  rig.iterations = static_cast<int>(summary.iterations.size());
-  if (!summary.IsSolutionUsable())
-    throw NumericalFailure("the rig's joint refinement failed: " + summary.message);
-  // Residuals per camera.
-  std::vector<double> sum2(static_cast<size_t>(cameras), 0.0);
-  double total2 = 0;
-  for (const auto& [c, b] : blocks) {
-    double cost = 0;
-    problem.EvaluateResidualBlock(b, false, &cost, nullptr, nullptr);
-    sum2[static_cast<size_t>(c)] += 2 * cost;
-    total2 += 2 * cost;
-  }
-  const int parameters = 6 * static_cast<int>(rig.moments.size()) + 6 * (cameras - 1);
-  rig.rms = std::sqrt(total2 / std::max(1, residuals / 2));
-  rig.sigma = std::sqrt(total2 / std::max(1, residuals - parameters));
-  for (int c = 0; c < cameras; ++c) {
-    RigCamera& cam = rig.cameras[static_cast<size_t>(c)];
-    cam.rms = cam.corners ? std::sqrt(sum2[static_cast<size_t>(c)] / cam.corners) : 0.0;
-    cam.camera_from_reference = c == options.reference
-                                    ? model::ViewPose{}
-                                    : PoseOf(extrinsic_params[static_cast<size_t>(c)].data());
-  }
-  for (const auto& p : moment_params) rig.reference_from_board.push_back(PoseOf(p.data()));
-  // 4. The extrinsics' covariance.
-  ceres::Covariance::Options covariance_options;
-  covariance_options.algorithm_type = ceres::DENSE_SVD;
-  covariance_options.num_threads = 1;
-  ceres::Covariance covariance(covariance_options);
-  std::vector<std::pair<const double*, const double*>> wanted;
-  for (int c = 0; c < cameras; ++c) {
-    if (c == options.reference) continue;
-    const double* e = extrinsic_params[static_cast<size_t>(c)].data();
-    wanted.emplace_back(e, e);
-  }
-  if (covariance.Compute(wanted, &problem)) {
-    for (int c = 0; c < cameras; ++c) {
-      if (c == options.reference) continue;
-      double cov[36];
-      const double* e = extrinsic_params[static_cast<size_t>(c)].data();
-      covariance.GetCovarianceBlock(e, e, cov);
-      rig.cameras[static_cast<size_t>(c)].covariance =
-          Eigen::Map<Eigen::Matrix<double, 6, 6, Eigen::RowMajor>>(cov) * (rig.sigma * rig.sigma);
-    }
-  } else {
-    rig.notes.push_back(
-        "the extrinsics' covariance could not be computed (a rank-deficient "
-        "problem: too few shared moments?)");
-  }
+  // 3. and 4.
+  RefineJointly(inputs, options.reference, moment_index, &moment_params, &rig);
   say("rig: " + std::to_string(cameras) + " cameras, " + std::to_string(rig.moments.size()) +
       " moments, joint refinement " + std::to_string(rig.iterations) + " iterations, RMS " +
       std::to_string(rig.rms) + " px");

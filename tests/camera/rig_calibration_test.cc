@@ -69,6 +69,8 @@ struct RigErrors {
   // points), degrees: what the extrinsic rotation inherits.
   double frame_deg = 0;
   int shared = 0;
+  // Of the 6-vector error (rotation vector, translation) under the reported covariance.
+  double mahalanobis2 = 0;
 };
 
 // The rotation of a calibrated camera's frame against the simulator's, averaged over its views.
@@ -85,12 +87,13 @@ double FrameRotationDeg(const CameraCalibration& cal, const sim::Scene& scene) {
   return (mean / std::max(n, 1)).norm() * 180 / M_PI;
 }
 
-RigErrors Calibrate(double noise) {
-  const sim::Scene first = Reference(30, 11);
+RigErrors Calibrate(double noise, int seed = 11) {
+  const sim::Scene first = Reference(30, seed);
   const model::ViewPose truth = TrueExtrinsics();
   const sim::Scene second = Second(first, truth);
-  const std::vector<RigCameraInput> inputs = {{"cam0", TruthDetections(first, noise, 3)},
-                                              {"cam1", TruthDetections(second, noise, 4)}};
+  const std::vector<RigCameraInput> inputs = {
+      {"cam0", TruthDetections(first, noise, 3 + 2 * static_cast<unsigned>(seed - 11))},
+      {"cam1", TruthDetections(second, noise, 4 + 2 * static_cast<unsigned>(seed - 11))}};
   const RigCalibration rig = CalibrateRig(inputs);
   EXPECT_EQ(rig.cameras.size(), 2u);
   const RigCamera& cam1 = rig.cameras[1];
@@ -104,6 +107,11 @@ RigErrors Calibrate(double noise) {
   e.frame_deg = std::max(FrameRotationDeg(rig.cameras[0].calibration, first),
                          FrameRotationDeg(cam1.calibration, second));
   e.shared = cam1.moments_shared;
+  Eigen::Matrix<double, 6, 1> error;
+  const Eigen::AngleAxisd turn(cam1.camera_from_reference.RotationMatrix() *
+                               truth.RotationMatrix().transpose());
+  error << turn.angle() * turn.axis(), cam1.camera_from_reference.translation - truth.translation;
+  if (noise > 0) e.mahalanobis2 = error.dot(cam1.covariance.ldlt().solve(error));
   std::printf(
       "noise %.2f px: %zu moments, %d + %d corners, sigma %.4f px; cam1 from cam0 %.4f deg off "
       "(sd %.4f), %.3f mm off (sd %.3f), baseline %.6f m (truth %.6f); frames %.4f deg off\n",
@@ -122,19 +130,43 @@ TEST(RigCalibration, RecoversASimulatedStereoPairsExtrinsicsExactlyFromExactCorn
   EXPECT_LT(e.translation_mm, 1e-4);
 }
 
-// With noise of 0.1 px the targets (0.01°, 0.1 mm) are not met yet by this first stage,
-// where each lens is calibrated alone and held fixed (measured: 0.040° and 0.80 mm; at 0.03 px,
-// 0.012° and 0.24 mm). Each camera's frame is its own lens model's, tilted against the truth by
-// its principal point's error (0.009–0.012° here), and the lenses' errors do not average over
-// the shared moments; the bounds hold what is reached. The reported uncertainty leaves the
-// lenses' out and is 20× too small: it is a lower bound.
+// The extrinsics' covariance against their errors over six simulated rigs: the squared
+// Mahalanobis distance of the 6-vector error follows χ² with 6 degrees of freedom (measured:
+// 3.7–12.2, mean 6.7; the errors 0.010–0.032° and 0.016–0.132 mm). With other noise draws two of
+// six rigs chose lenses of total degree 1 (with their radial terms), which cannot follow the
+// truth's tangential distortion: their translations were 0.4 mm off, 5 of their standard
+// deviations (distance² 100 and 162), the bias of a lens a little too simple, which no covariance
+// shows. The median holds the honest case.
+TEST(RigCalibration, TheExtrinsicsUncertaintyMatchesTheirErrors) {
+  std::vector<double> d2;
+  for (int seed = 21; seed < 27; ++seed) {
+    d2.push_back(Calibrate(0.1, seed).mahalanobis2);
+    std::printf("seed %d: Mahalanobis distance² %.2f\n", seed, d2.back());
+  }
+  std::sort(d2.begin(), d2.end());
+  const double median = 0.5 * (d2[2] + d2[3]);
+  std::printf("median %.2f (χ²₆: 5.35, its 95th percentile 12.6)\n", median);
+  EXPECT_LT(median, 12.6);
+  EXPECT_GT(median, 1.6);  // not so wide as to say nothing (χ²₆'s 5th percentile)
+}
+
+// With noise of 0.1 px per corner (measured: rotation 0.040° off with a reported sd of 0.032°,
+// translation 0.044 mm with 0.10 mm; at 0.03 px 0.012° and 0.013 mm). The targets are
+// 0.01° and 0.1 mm: the translation's is met, the rotation's is not at this noise. A generic lens
+// finds its axis only through its radial terms, and each camera's frame, so the extrinsic
+// rotation, turns with its principal point (0.01–0.02° here); the reported uncertainty says so.
 TEST(RigCalibration, RecoversASimulatedStereoPairsExtrinsicsFromNoisyCorners) {
   const RigErrors e = Calibrate(0.1);
   EXPECT_EQ(e.shared, 30);
   EXPECT_LT(e.rotation_deg, 0.06);
-  EXPECT_LT(e.translation_mm, 1.2);
+  EXPECT_LT(e.translation_mm, 0.1);
   EXPECT_NEAR(e.sigma, 0.1, 0.01);  // the residuals are the corners' noise
-  EXPECT_LT(e.rotation_sd_deg, e.rotation_deg);
+  // The uncertainty is honest here: the errors within three of its standard deviations, and it
+  // is not so wide as to say nothing.
+  EXPECT_LT(e.rotation_deg, 3 * e.rotation_sd_deg);
+  EXPECT_LT(e.translation_mm, 3 * e.translation_sd_mm);
+  EXPECT_LT(e.rotation_sd_deg, 0.06);
+  EXPECT_LT(e.translation_sd_mm, 0.3);
 }
 
 // EuRoC's stereo pair from yac's corners of both cameras at the same 30 timestamps, against the
@@ -162,6 +194,8 @@ TEST(RigCalibration, FindsEuRoCsBaselineFromYacsCorners) {
       "rotation %.4f deg (Kalibr 0.818, sd %.4f), RMS %.4f px\n",
       cam1.moments_shared, baseline, sd.tail<3>().norm(), angle, sd.head<3>().norm() * 180 / M_PI,
       rig.rms);
+  for (const std::string& n : rig.notes) std::printf("note: %s\n", n.c_str());
+  EXPECT_TRUE(rig.notes.empty());
   EXPECT_GE(cam1.moments_shared, 25);
   EXPECT_NEAR(baseline, 0.110078, 0.001);  // the target: within 1 mm
   EXPECT_NEAR(angle, 0.818, 0.1);          // and 0.1°

@@ -6,21 +6,27 @@
 //   p_c = R_c (R_m b + t_m) + t_c   (moment m's board pose in the reference frame, camera c's
 //                                     extrinsics; the reference camera's are the identity)
 //
-// Estimation (issue 28, its first stage):
+// Estimation (issue 28; the command line, exports and reports are still to come):
 //  1. Each camera calibrated alone (CalibrateCamera), which gives its lens and a board pose for
 //     every view it used.
 //  2. The extrinsics' start: at every moment two cameras both used, R_c = R_c,m R_ref,mᵀ and
 //     t_c = t_c,m − R_c t_ref,m; the median moment's (the one nearest to the others in rotation
 //     and translation) is taken, so that a moment with a bad pose does not pull it.
-//  3. The extrinsics and one board pose per moment refined jointly on every camera's corners
-//     (Ceres, Levenberg–Marquardt, each camera's lens fixed), a moment seen by one camera only
-//     keeping its pose from that camera.
-//  4. The extrinsics' uncertainty: their covariance at the solution, σ̂² (JᵀJ)⁻¹ with σ̂ from the
-//     residuals over their degrees of freedom. With the lenses fixed it leaves out the lenses'
-//     own uncertainty, so it is a lower bound.
-// Each camera's frame is its lens model's (its gauge puts the axis at the principal point), so
-// a principal point off by δ px tilts that camera's frame, and the extrinsic rotation with it,
-// by about δ / f.
+//  3. Every camera's lens, the extrinsics and one board pose per moment refined at once on every
+//     camera's corners (Ceres, Levenberg–Marquardt, the moments' poses eliminated first): each
+//     lens keeps its gauge's roll (∂pixel_y/∂u1 = 0 at its axis) and its radial rows as an
+//     affine-subspace manifold; where it has radial terms its principal point moves with the
+//     poses (radial terms single out the lens's axis, as in one camera's coupled step), and
+//     without them it stays where the camera's own calibration put it. A moment seen by one
+//     camera only still helps that camera's lens.
+//  4. The extrinsics' uncertainty: their covariance at the solution, σ̂² (JᵀJ)⁻¹ over every
+//     parameter (the lenses and the moments included; directions of a high-degree lens that its
+//     corners barely determine are left out, a pseudo-inverse), σ̂ from the residuals over their
+//     degrees of freedom.
+// Each camera's frame is its lens model's: where the lens finds its axis only weakly (through
+// its radial terms), the frame, and the extrinsic rotation with it, turns with the principal
+// point's error, by about δ / f; the covariance includes it. The lenses refined here stay inside
+// the rig's estimate for now: RigCamera::calibration is each camera's own.
 
 #include <functional>
 #include <string>
@@ -47,10 +53,10 @@ struct RigCalibrationOptions {
 
 struct RigCamera {
   std::string id;
-  CameraCalibration calibration;  // alone (stage 1)
+  CameraCalibration calibration;  // alone (stage 1); the joint lens is not exported yet
   // This camera's frame from the reference camera's (identity for the reference).
   model::ViewPose camera_from_reference;
-  // Of (angle-axis, translation), rad and board units; zero for the reference.
+  // Of (angle-axis, translation): rad² and board units²; zero for the reference.
   Eigen::Matrix<double, 6, 6> covariance = Eigen::Matrix<double, 6, 6>::Zero();
   int moments_shared = 0;  // moments it and the reference camera both used
   int corners = 0;         // its corners in the joint refinement
