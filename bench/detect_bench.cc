@@ -170,18 +170,20 @@ int main(int argc, char** argv) {
       orthocal::Detector().Detect(orthocal::TheFrame().image);
   std::printf("check: orthocal finds %d of 36 tags, libapriltag alone %zu\n", d.tags_detected,
               orthocal::Detector().DetectRaw(orthocal::TheFrame().image, 1.0, true).size());
-  const orthocal::ChessboardFrame& cb = orthocal::TheChessboard();
-  orthocal::target::TargetSpec classic = cb.scene.target;
-  classic.detector = "classic";
-  std::printf("check: orthocal finds %zu of 54 chessboard corners, OpenCV's sample %zu\n",
-              orthocal::detect::DetectChessboard(cb.image, cb.scene.target).corners.size(),
-              orthocal::detect::DetectChessboard(cb.image, classic).corners.size());
-  const orthocal::ChessboardFrame& ch = orthocal::TheCharuco();
-  orthocal::target::TargetSpec opencv = ch.scene.target;
-  opencv.detector = "opencv";
-  std::printf("check: orthocal finds %zu of 35 ChArUco corners, OpenCV %zu\n",
-              orthocal::detect::DetectCharuco(ch.image, ch.scene.target).corners.size(),
-              orthocal::detect::DetectCharuco(ch.image, opencv).corners.size());
+  // orthocal's corners and its peer's (the spec's `detector` set to `peer`) on a bench frame.
+  const auto check = [](const orthocal::ChessboardFrame& f, const char* peer, const char* format,
+                        const auto& detect) {
+    orthocal::target::TargetSpec theirs = f.scene.target;
+    theirs.detector = peer;
+    std::printf(format, detect(f.image, f.scene.target).corners.size(),
+                detect(f.image, theirs).corners.size());
+  };
+  check(orthocal::TheChessboard(), "classic",
+        "check: orthocal finds %zu of 54 chessboard corners, OpenCV's sample %zu\n",
+        orthocal::detect::DetectChessboard);
+  check(orthocal::TheCharuco(), "opencv",
+        "check: orthocal finds %zu of 35 ChArUco corners, OpenCV %zu\n",
+        orthocal::detect::DetectCharuco);
   return orthocal::bench::RunWithRatios(
       argc, argv,
       {{"orthocal detect + refine + sample / libapriltag bare, 1280 x 960", "Detect/orthocal_full",

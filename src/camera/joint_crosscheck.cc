@@ -32,7 +32,7 @@ std::pair<double, double> ProjectionDifference(const model::CameraModel& a, cons
 }  // namespace
 
 std::vector<Eigen::MatrixXd> GaugeRows(const PolynomialMap& shape_map, const LensShape& shape,
-                                       const Gauge& gauge) {
+                                       const Gauge& gauge, bool with_principal_point) {
   // The gauge in the map's monomials: e(t0)ᵀa = value, ∂e/∂u1(t0)ᵀa = 0.
   const int mt = shape_map.exponents().size();
   const double t0v[3] = {shape_map.scaling().ToUnit(0, 0.0), shape_map.scaling().ToUnit(1, 0.0),
@@ -45,12 +45,13 @@ std::vector<Eigen::MatrixXd> GaugeRows(const PolynomialMap& shape_map, const Len
       radial ? RadialConstraints(shape_map.exponents(), shape, 0) : Eigen::MatrixXd(0, mt);
   const Eigen::MatrixXd radial_y =
       radial ? RadialConstraints(shape_map.exponents(), shape, 1) : Eigen::MatrixXd(0, mt);
-  std::vector<Eigen::MatrixXd> rows = {Eigen::MatrixXd(1 + radial_x.rows(), mt),
-                                       Eigen::MatrixXd(2 + radial_y.rows(), mt)};
-  rows[0].row(0) = e0.transpose();
+  const int pp = with_principal_point ? 1 : 0;
+  std::vector<Eigen::MatrixXd> rows = {Eigen::MatrixXd(pp + radial_x.rows(), mt),
+                                       Eigen::MatrixXd(pp + 1 + radial_y.rows(), mt)};
+  if (pp) rows[0].row(0) = e0.transpose();
   rows[0].bottomRows(radial_x.rows()) = radial_x;
-  rows[1].row(0) = e0.transpose();
-  rows[1].row(1) = e1.transpose() / shape_map.scaling().half_range()[0];
+  if (pp) rows[1].row(0) = e0.transpose();
+  rows[1].row(pp) = e1.transpose() / shape_map.scaling().half_range()[0];
   rows[1].bottomRows(radial_y.rows()) = radial_y;
   return rows;
 }

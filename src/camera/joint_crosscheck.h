@@ -19,9 +19,10 @@ struct JointCrossCheck {
 // P's gauge (P(0, level) = the principal point, ∂pixel_y/∂u1 = 0 there) and its radial rows (the
 // terms beyond the total degree that are not radial are zero) as linear constraints A_k a_k = d_k
 // on each component's coefficients in `shape_map`'s monomials: A_x, then A_y. d_x = (pp_x, 0…),
-// d_y = (pp_y, 0, 0…).
+// d_y = (pp_y, 0, 0…). Without `with_principal_point` the rows of P(0) are left out (the axis free,
+// as where radial terms find it): d_x = (0…), d_y = (0, 0…).
 std::vector<Eigen::MatrixXd> GaugeRows(const PolynomialMap& shape_map, const LensShape& shape,
-                                       const Gauge& gauge);
+                                       const Gauge& gauge, bool with_principal_point = true);
 
 // The joint refinement of the shape's P from the start poses (`start`, one per view) and the P
 // fitted at them, keeping the gauge (P(0, level) = the principal point, ∂pixel_y/∂u1 = 0 there)

@@ -75,10 +75,7 @@ class ViewCost final : public ceres::CostFunction {
                 double** jacobians) const override {
     ViewResiduals(lens_, view_, parameters[0], residuals, jacobians ? jacobians[0] : nullptr,
                   nullptr);
-    for (int i = 0; i < num_residuals(); ++i) {
-      if (!std::isfinite(residuals[i])) return false;
-    }
-    return true;
+    return AllFinite(residuals, num_residuals());
   }
 
  private:
@@ -105,9 +102,7 @@ class JointCost final : public ceres::CostFunction {
     std::vector<double> monomials(want ? static_cast<size_t>(n) * m : 0);
     ViewResiduals(lens, view_, parameters[0], residuals, want ? jacobians[0] : nullptr,
                   want ? monomials.data() : nullptr);
-    for (int i = 0; i < 2 * n; ++i) {
-      if (!std::isfinite(residuals[i])) return false;
-    }
+    if (!AllFinite(residuals, 2 * n)) return false;
     if (!want) return true;
     for (int axis = 0; axis < 2; ++axis) {
       if (jacobians[1 + axis]) CoefficientJacobian(monomials, n, m, axis, jacobians[1 + axis]);

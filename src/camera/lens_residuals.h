@@ -3,6 +3,7 @@
 // joint refinement (both Ceres) and the closed-form cross-validation by view. Private to the
 // camera module.
 
+#include <cmath>
 #include <vector>
 
 #include <Eigen/Core>
@@ -47,6 +48,15 @@ struct Lens {
 
 // The lens of a camera model's two forward components as one two-output map (for Lens::Of).
 PolynomialMap LensMapOf(const model::CameraModel& m);
+
+// Whether every residual is finite (a cost function's answer to Ceres: false where a corner
+// leaves the core).
+inline bool AllFinite(const double* values, int n) {
+  for (int i = 0; i < n; ++i) {
+    if (!std::isfinite(values[i])) return false;
+  }
+  return true;
+}
 
 // A pose as the 6 parameters the solvers use, (angle-axis, translation), and back.
 void PoseArray(const model::ViewPose& p, double* out);

@@ -4,7 +4,6 @@
 #include <array>
 #include <cmath>
 #include <map>
-#include <memory>
 #include <set>
 #include <tuple>
 
@@ -15,6 +14,7 @@
 #include "affine_subspace.h"
 #include "crosscheck/solver_options.h"
 #include "joint_crosscheck.h"
+#include "lens_problem.h"
 #include "lens_residuals.h"
 #include "orthocal/core/error.h"
 
@@ -80,7 +80,7 @@ class RigCost final : public ceres::CostFunction {
     }
     if (!jacobians) {
       ViewResiduals(lens, view_, pose, residuals, nullptr, nullptr);
-      return AllFinite(residuals);
+      return AllFinite(residuals, num_residuals());
     }
     std::vector<double> j(static_cast<size_t>(2 * n) * 6), monomials(static_cast<size_t>(n) * m);
     ViewResiduals(lens, view_, pose, residuals, j.data(), monomials.data());
@@ -98,16 +98,10 @@ class RigCost final : public ceres::CostFunction {
       double* jac = jacobians[first + 1 + axis];
       if (jac) CoefficientJacobian(monomials, n, m, axis, jac);
     }
-    return AllFinite(residuals);
+    return AllFinite(residuals, num_residuals());
   }
 
  private:
-  bool AllFinite(const double* r) const {
-    for (int i = 0; i < num_residuals(); ++i) {
-      if (!std::isfinite(r[i])) return false;
-    }
-    return true;
-  }
   model::CoreProjection core_;
   const PolynomialMap& shape_;
   const ViewCorners& view_;
@@ -131,8 +125,8 @@ model::ViewPose Then(const model::ViewPose& second, const model::ViewPose& first
   return PoseOf(c);
 }
 
-// Each camera's used corners per view id: the corners of its captures at that pose, less the
-// corners its calibration excluded.
+// Each camera's used corners per view id: its calibration's views (ViewsOf), less the views and
+// the corners that calibration excluded.
 std::map<std::string, ViewCorners> UsedCorners(const detect::ManifestDetection& d,
                                                const model::CameraModel& m) {
   std::set<std::string> used;
@@ -142,15 +136,11 @@ std::map<std::string, ViewCorners> UsedCorners(const detect::ManifestDetection& 
   std::set<std::tuple<std::string, int, int>> outliers;
   for (const model::Outlier& o : m.outliers) outliers.insert({o.image, o.tag_id, o.corner});
   std::map<std::string, ViewCorners> out;
-  for (const detect::CaptureDetection& c : d.captures) {
-    if (!used.count(c.pose)) continue;
-    ViewCorners& v = out[c.pose];
-    for (const detect::DetectedCorner& k : c.detection.corners) {
-      if (outliers.count({c.image, k.tag_id, k.corner})) continue;
-      v.board.emplace_back(k.board_x, k.board_y, k.board_z);
-      v.level.push_back(c.level);
-      v.pixel.emplace_back(k.pixel_x, k.pixel_y);
-    }
+  for (BoardView& v : ViewsOf(d)) {
+    if (!used.count(v.id)) continue;
+    for (Observation& o : v.obs)
+      o.used = !outliers.count({d.captures[static_cast<size_t>(o.capture)].image, o.tag, o.corner});
+    out[v.id] = v.Used();
   }
   return out;
 }
@@ -237,13 +227,9 @@ void RefineJointly(const std::vector<RigCameraInput>& inputs, int reference,
     LensShape shape;
     shape.core = cal.model.core;
     shape.degree = cal.degree, shape.radial = cal.radial, shape.level_degree = cal.level_degree;
-    std::vector<Eigen::MatrixXd> rows = GaugeRows(shapes.back(), shape, gauge);
-    if (shape.radial > shape.degree) {
-      // Radial terms single out the lens's axis: the principal point moves with the poses (as
-      // in the coupled step of one camera's alternation), only the roll stays pinned.
-      for (Eigen::MatrixXd& r : rows) r = r.bottomRows(r.rows() - 1).eval();
-    }
-    gauges.push_back(rows);
+    // Radial terms single out the lens's axis: there the principal point moves with the poses (as
+    // in the coupled step of one camera's alternation), and only the roll stays pinned.
+    gauges.push_back(GaugeRows(shapes.back(), shape, gauge, shape.radial <= shape.degree));
     x.lens.push_back(x.rest.size());
     const Eigen::MatrixXd& a = shapes.back().coefficients();
     for (int k = 0; k < 2; ++k)

@@ -73,10 +73,6 @@ std::optional<std::array<Eigen::Vector2d, 4>> DetectInPatch(const BoardFrame& fr
   return std::nullopt;
 }
 
-}  // namespace
-
-namespace {
-
 // Tag `id`'s code cells sampled where `to_image` puts them: (intensity, expected: 1 black, 0
 // white); nullopt when a cell falls outside the image.
 std::optional<std::vector<std::pair<double, int>>> CodeSamples(
@@ -162,10 +158,6 @@ std::optional<Eigen::Vector2d> ShiftOntoCode(const BoardFrame& frame, const cv::
   }
   return best;
 }
-
-}  // namespace
-
-namespace {
 
 using Corners = std::array<Eigen::Vector2d, 4>;
 
@@ -271,9 +263,11 @@ class TagReader {
     return better.corners;
   }
 
-  // Read where `predict` puts the cells, or else refined from there.
-  std::optional<Corners> Read(int id, const ToImage& predict) const {
-    const std::optional<int> m = Mismatches(id, predict);
+  // Read where `predict` puts the cells (`mismatches`: their count there, when already known),
+  // or else refined from there.
+  std::optional<Corners> Read(int id, const ToImage& predict,
+                              std::optional<int> mismatches = std::nullopt) const {
+    const std::optional<int> m = mismatches ? mismatches : Mismatches(id, predict);
     if (m && *m <= options_.max_code_mismatches) return Predicted(id, predict);
     return Refined(id, predict);
   }
@@ -297,8 +291,9 @@ int RecoverMissingTags(const BoardFrame& frame, const AprilTagRunner& apriltag, 
   // The reads in the order they are tried: the neighbours' homography (read, refined), libapriltag
   // on the predicted region, the neighbourhood's smooth map, which bends with the lens (3 × 3
   // tags, then 5 × 5: it needs four found neighbours).
-  const auto read = [&](int id, const cv::Matx33d& h) -> std::optional<Corners> {
-    if (const auto c = reader.Read(id, [&](double x, double y) { return Apply(h, x, y); }))
+  const auto read = [&](int id, const cv::Matx33d& h, int mismatches) -> std::optional<Corners> {
+    if (const auto c = reader.Read(
+            id, [&](double x, double y) { return Apply(h, x, y); }, mismatches))
       return c;
     // The homography is too rough to read the cells (a fisheye bends the grid between
     // neighbours): libapriltag in the predicted region, enlarged.
@@ -354,8 +349,11 @@ int RecoverMissingTags(const BoardFrame& frame, const AprilTagRunner& apriltag, 
       if (!h) continue;
       // A tag the homography puts partly outside the image (or on a blank region) is not looked
       // for at all: nothing is invented beyond the frame's edge.
-      if (!reader.Mismatches(id, [&](double x, double y) { return Apply(*h, x, y); })) continue;
-      const std::optional<Corners> corners = shifting ? read_shifted(id) : read(id, *h);
+      const std::optional<int> mismatches =
+          reader.Mismatches(id, [&](double x, double y) { return Apply(*h, x, y); });
+      if (!mismatches) continue;
+      const std::optional<Corners> corners =
+          shifting ? read_shifted(id) : read(id, *h, *mismatches);
       if (!corners) continue;
       FoundTag t;
       t.id = id;
