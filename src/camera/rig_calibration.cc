@@ -191,15 +191,17 @@ double RotationDifferenceDeg(const model::ViewPose& a, const model::ViewPose& b)
 
 namespace {
 
-// The parameters of the joint problem in two buffers (Ceres orders the blocks of an elimination
-// group by address, so one buffer per group keeps the solve's order of operations, and its last
-// bits, the same from run to run): the moments' poses, eliminated first; then every camera's
-// extrinsics (6 each, the reference's unused) followed by each camera's P, pixel_x's coefficients
-// then pixel_y's.
+// The parameters of the joint problem in one buffer (Ceres orders parameter blocks by address, in
+// the solver's elimination groups and in the covariance, so separate allocations would make the
+// order of operations, and the last bits of the results, depend on where the heap put them): the
+// moments' poses, eliminated first; then every camera's extrinsics (6 each, the reference's
+// unused); then each camera's P, pixel_x's coefficients then pixel_y's.
 struct JointParameters {
-  std::vector<double> moments, rest;
-  std::vector<size_t> lens;  // where camera c's coefficients start in `rest`
-  double* extrinsic(int c) { return &rest[6 * static_cast<size_t>(c)]; }
+  std::vector<double> values;
+  size_t extrinsics = 0;     // where the extrinsics start
+  std::vector<size_t> lens;  // where camera c's coefficients start
+  double* moment(size_t m) { return &values[6 * m]; }
+  double* extrinsic(int c) { return &values[extrinsics + 6 * static_cast<size_t>(c)]; }
 };
 
 // Stages 3 and 4: every camera's lens, the extrinsics and the moments' poses refined at once on
@@ -212,8 +214,9 @@ void RefineJointly(const std::vector<RigCameraInput>& inputs, int reference,
   std::vector<PolynomialMap> shapes;
   std::vector<std::map<std::string, ViewCorners>> corners;
   JointParameters x;
-  for (const auto& p : *moment_params) x.moments.insert(x.moments.end(), p.begin(), p.end());
-  x.rest.assign(6 * static_cast<size_t>(cameras), 0.0);
+  for (const auto& p : *moment_params) x.values.insert(x.values.end(), p.begin(), p.end());
+  x.extrinsics = x.values.size();
+  x.values.resize(x.extrinsics + 6 * static_cast<size_t>(cameras), 0.0);
   for (int c = 0; c < cameras; ++c)
     PoseArray(rig->cameras[c].camera_from_reference, x.extrinsic(c));
   std::vector<std::vector<Eigen::MatrixXd>> gauges;
@@ -230,10 +233,10 @@ void RefineJointly(const std::vector<RigCameraInput>& inputs, int reference,
     // Radial terms single out the lens's axis: there the principal point moves with the poses (as
     // in the coupled step of one camera's alternation), and only the roll stays pinned.
     gauges.push_back(GaugeRows(shapes.back(), shape, gauge, shape.radial <= shape.degree));
-    x.lens.push_back(x.rest.size());
+    x.lens.push_back(x.values.size());
     const Eigen::MatrixXd& a = shapes.back().coefficients();
     for (int k = 0; k < 2; ++k)
-      x.rest.insert(x.rest.end(), a.col(k).data(), a.col(k).data() + a.rows());
+      x.values.insert(x.values.end(), a.col(k).data(), a.col(k).data() + a.rows());
   }
   ceres::Problem::Options problem_options;
   problem_options.cost_function_ownership = ceres::TAKE_OWNERSHIP;
@@ -245,11 +248,11 @@ void RefineJointly(const std::vector<RigCameraInput>& inputs, int reference,
   for (int c = 0; c < cameras; ++c) {
     const bool is_reference = c == reference;
     const int m = shapes[static_cast<size_t>(c)].exponents().size();
-    double* ax = &x.rest[x.lens[static_cast<size_t>(c)]];
+    double* ax = &x.values[x.lens[static_cast<size_t>(c)]];
     double* ay = ax + m;
     for (const auto& [id, view] : corners[static_cast<size_t>(c)]) {
       if (view.size() == 0) continue;
-      double* moment = &x.moments[6 * static_cast<size_t>(moment_index.at(id))];
+      double* moment = x.moment(static_cast<size_t>(moment_index.at(id)));
       auto* cost = new RigCost(rig->cameras[c].calibration.model.core,
                                shapes[static_cast<size_t>(c)], view, is_reference);
       const ceres::ResidualBlockId b =
@@ -269,7 +272,7 @@ void RefineJointly(const std::vector<RigCameraInput>& inputs, int reference,
                                            gauges[static_cast<size_t>(c)][1].rows());
     if (!is_reference) parameters += 6;
   }
-  parameters += static_cast<int>(x.moments.size());
+  parameters += static_cast<int>(x.extrinsics);  // the moments' 6 each
   ceres::Solver::Options solver = QuietSolverOptions(ceres::DENSE_SCHUR, 200, 1e-16, 1e-14);
   solver.linear_solver_ordering.reset(ordering);
   ceres::Solver::Summary summary;
@@ -293,7 +296,7 @@ void RefineJointly(const std::vector<RigCameraInput>& inputs, int reference,
     cam.camera_from_reference = c == reference ? model::ViewPose{} : PoseOf(x.extrinsic(c));
   }
   for (size_t i = 0; i < moment_params->size(); ++i)
-    rig->reference_from_board.push_back(PoseOf(&x.moments[6 * i]));
+    rig->reference_from_board.push_back(PoseOf(x.moment(i)));
   // The extrinsics' covariance, the lenses' and the moments' uncertainty included.
   ceres::Covariance::Options covariance_options;
   covariance_options.algorithm_type = ceres::DENSE_SVD;
