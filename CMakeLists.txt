@@ -237,6 +237,7 @@ set_source_files_properties(
 
 orthocal_add_module(correct
   SOURCES src/correct/undistort.cc src/correct/camera_undistort.cc src/correct/smooth_maps.cc
+    src/correct/stereo_rectify.cc
   PUBLIC orthocal::model opencv_core
   PRIVATE opencv_imgproc)
 
@@ -267,9 +268,9 @@ target_compile_definitions(orthocal_report PRIVATE ORTHOCAL_VERSION="${PROJECT_V
 
 # Exports into other tools' formats: classical models fitted to orthocal's projection, remap maps.
 orthocal_add_module(interop
-  SOURCES src/interop/camera_export.cc src/interop/remap_maps.cc
+  SOURCES src/interop/camera_export.cc src/interop/remap_maps.cc src/interop/rig_export.cc
   PUBLIC orthocal::model opencv_core
-  PRIVATE orthocal::correct Ceres::ceres)
+  PRIVATE orthocal::correct Ceres::ceres opencv_calib3d)
 
 orthocal_add_module(paper
   SOURCES src/paper/paper_example.cc
@@ -285,6 +286,7 @@ add_executable(orthocal
   tools/orthocal/simulate_command.cc
   tools/orthocal/detect_command.cc
   tools/orthocal/calibrate_command.cc
+  tools/orthocal/rig_calibrate.cc
   tools/orthocal/undistort_command.cc
   tools/orthocal/map_command.cc
   tools/orthocal/compare_command.cc
@@ -308,6 +310,7 @@ set_source_files_properties(
   tools/orthocal/cli_support.cc tools/orthocal/undistort_command.cc
   tools/orthocal/detect_command.cc tools/orthocal/map_command.cc
   tools/orthocal/export_command.cc tools/orthocal/compare_command.cc
+  tools/orthocal/rig_calibrate.cc
   TARGET_DIRECTORY orthocal PROPERTIES UNITY_GROUP commands_b)
 # What tools/demo runs, and so all it builds: the CLI, and the Python module (below).
 add_custom_target(demo)

@@ -15,6 +15,7 @@
 #include <opencv2/core.hpp>
 
 #include "alternation.h"
+#include "camera_refit.h"
 #include "camera_start.h"
 #include "joint_crosscheck.h"
 #include "lens_inverse.h"
@@ -229,6 +230,41 @@ void SummariseFit(const LensEstimate& e, double view_cv, double dof, model::Came
   s.corners = static_cast<int>(corners.size());
 }
 
+// Steps 5 and 6: P fitted at the estimate's poses, the inverse, the views, the uncertainty and
+// the summary, into out->model (whose core, gauge, outliers and frame are set).
+void FinishModel(LensEstimate* estimate, double q, const Progress& say, CameraCalibration* out) {
+  LensEstimate& e = *estimate;
+  model::CameraModel& m = out->model;
+  const LensShape& shape = e.shape;
+  e.fit = FitLens(e.views, shape, e.gauge, q, true);
+  const LensFit& fit = e.fit;
+  const double view_cv = ViewCrossValidation(e.views, fit, q);
+  for (size_t r = 0; r < fit.rows.size(); ++r) {
+    const auto [vi, k] = fit.rows[r];
+    out->residuals.push_back({vi,
+                              e.views[static_cast<size_t>(vi)].obs[static_cast<size_t>(k)].pixel,
+                              fit.fit.residuals.row(static_cast<Eigen::Index>(r)).transpose()});
+  }
+
+  // 5. The inverse, and the model.
+  say("fitting the inverse");
+  const ScatteredFit inverse = FitInverse(fit, 12, &out->inverse_degree);
+  const int n = static_cast<int>(fit.rows.size());
+  const double dof = 2.0 * n - (2.0 * LensTerms(shape) - 3.0) - 6.0 * UsedViews(e.views);
+  StoreMaps(fit, inverse, out->inverse_degree, view_cv, dof, &m);
+  StoreViews(&e.views, fit, &m);
+
+  // 6. The uncertainty, and the summary over the frame.
+  if (dof > 0) {
+    say("predicting the projection uncertainty");
+    out->uncertainty =
+        UncertaintyOf(e.views, fit, e.gauge, q, std::sqrt(fit.fit.residuals.squaredNorm() / dof));
+  }
+  SummariseFit(e, view_cv, dof, &m);
+  SummariseFrame(&m);
+  if (out->uncertainty) SummariseUncertainty(&*out->uncertainty, &m, &out->uncertainty_grid);
+}
+
 }  // namespace
 
 Initialisation ParseInitialisation(const std::string& text, const std::string& field) {
@@ -291,32 +327,7 @@ CameraCalibration CalibrateCamera(const detect::ManifestDetection& detections,
   out.level_degree = shape.level_degree;
   out.terms = LensTerms(shape);
   KeepLatestTrials(&out.trials);
-  e.fit = FitLens(e.views, shape, e.gauge, options.q, true);
-  const LensFit& fit = e.fit;
-  const double view_cv = ViewCrossValidation(e.views, fit, options.q);
-  for (size_t r = 0; r < fit.rows.size(); ++r) {
-    const auto [vi, k] = fit.rows[r];
-    out.residuals.push_back({vi, e.views[static_cast<size_t>(vi)].obs[static_cast<size_t>(k)].pixel,
-                             fit.fit.residuals.row(static_cast<Eigen::Index>(r)).transpose()});
-  }
-
-  // 5. The inverse, and the model.
-  say("fitting the inverse");
-  const ScatteredFit inverse = FitInverse(fit, 12, &out.inverse_degree);
-  const int n = static_cast<int>(fit.rows.size());
-  const double dof = 2.0 * n - (2.0 * LensTerms(shape) - 3.0) - 6.0 * UsedViews(e.views);
-  StoreMaps(fit, inverse, out.inverse_degree, view_cv, dof, &m);
-  StoreViews(&e.views, fit, &m);
-
-  // 6. The uncertainty, and the summary over the frame.
-  if (dof > 0) {
-    say("predicting the projection uncertainty");
-    out.uncertainty = UncertaintyOf(e.views, fit, e.gauge, options.q,
-                                    std::sqrt(fit.fit.residuals.squaredNorm() / dof));
-  }
-  SummariseFit(e, view_cv, dof, &m);
-  SummariseFrame(&m);
-  if (out.uncertainty) SummariseUncertainty(&*out.uncertainty, &m, &out.uncertainty_grid);
+  FinishModel(&e, options.q, say, &out);
   out.fit_ms = MsSince(t_start);
 
   // 7. The cross-check: every pose and coefficient at once, from the start.
@@ -329,6 +340,64 @@ CameraCalibration CalibrateCamera(const detect::ManifestDetection& detections,
     out.joint = std::move(joint.model);
     out.crosscheck_ms = MsSince(t0);
     out.notes.push_back(joint.note);
+  }
+  return out;
+}
+
+CameraCalibration RefitAtPoses(const detect::ManifestDetection& detections,
+                               const CameraCalibration& alone,
+                               const std::map<std::string, model::ViewPose>& poses,
+                               const Eigen::Vector2d& principal_point,
+                               const std::function<void(const std::string&)>& progress) {
+  const Progress say = [&](const std::string& m) {
+    if (progress) progress(m);
+  };
+  const model::CameraModel& was = alone.model;
+  LensEstimate e;
+  e.views = ViewsOf(detections);
+  std::map<std::string, const model::CameraView*> old;
+  for (const model::CameraView& v : was.views) old[v.id] = &v;
+  std::set<std::tuple<std::string, int, int>> outliers;
+  for (const model::Outlier& o : was.outliers) outliers.insert({o.image, o.tag_id, o.corner});
+  for (BoardView& v : e.views) {
+    const auto it = old.find(v.id);
+    if (it == old.end()) {  // a view the camera's own calibration screened out
+      v.excluded = true;
+      continue;
+    }
+    v.excluded = it->second->excluded;
+    v.note = it->second->note;
+    const auto pose = poses.find(v.id);
+    v.pose = pose != poses.end() ? pose->second : it->second->camera_from_board;
+    for (Observation& o : v.obs) {
+      o.used = !outliers.count(
+          {detections.captures[static_cast<size_t>(o.capture)].image, o.tag, o.corner});
+    }
+  }
+  e.gauge.principal_point = principal_point;
+  e.gauge.level = was.gauge_level;
+  e.shape.core = was.core;
+  e.shape.degree = alone.degree, e.shape.radial = alone.radial;
+  e.shape.level_degree = alone.level_degree;
+  e.history = alone.rms_history;
+  e.outliers = was.outliers;
+  CameraCalibration out = alone;
+  out.residuals.clear();
+  out.uncertainty.reset();
+  out.uncertainty_grid = {};
+  out.joint.reset();
+  model::CameraModel& m = out.model;
+  m.principal_point = principal_point;
+  m.views.clear();
+  const model::CameraSummary before = m.summary;
+  m.summary = {};
+  m.summary.initialisation = before.initialisation;
+  m.summary.initial_rms = before.initial_rms;
+  try {
+    FinishModel(&e, was.q, say, &out);
+  } catch (const NumericalFailure& failure) {
+    throw InputError(detections.manifest + ": the lens cannot be fitted at the rig's poses (" +
+                     failure.what() + ")");
   }
   return out;
 }

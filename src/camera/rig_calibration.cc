@@ -12,6 +12,7 @@
 #include <ceres/rotation.h>
 
 #include "affine_subspace.h"
+#include "camera_refit.h"
 #include "crosscheck/solver_options.h"
 #include "joint_crosscheck.h"
 #include "lens_problem.h"
@@ -184,6 +185,32 @@ model::ViewPose StartExtrinsics(const std::map<std::string, model::ViewPose>& re
 
 }  // namespace
 
+model::RigModel RigModelOf(const RigCalibration& rig, const std::string& manifest) {
+  model::RigModel out;
+  out.manifest = manifest;
+  out.source = manifest;
+  out.reference = rig.reference;
+  for (const RigCamera& c : rig.cameras) {
+    model::RigModel::Camera m;
+    m.id = c.id;
+    m.model = c.calibration.model;
+    m.camera_from_reference = c.camera_from_reference;
+    m.covariance = c.covariance;
+    m.moments_shared = c.moments_shared;
+    m.corners = c.corners;
+    m.rms = c.rms;
+    m.alone_rms = c.alone_rms;
+    out.cameras.push_back(std::move(m));
+  }
+  out.moments = rig.moments;
+  out.reference_from_board = rig.reference_from_board;
+  out.rms = rig.rms;
+  out.sigma = rig.sigma;
+  out.iterations = rig.iterations;
+  out.notes = rig.notes;
+  return out;
+}
+
 double RotationDifferenceDeg(const model::ViewPose& a, const model::ViewPose& b) {
   const Eigen::Matrix3d d = a.RotationMatrix() * b.RotationMatrix().transpose();
   return Eigen::AngleAxisd(d).angle() * 180.0 / M_PI;
@@ -204,12 +231,54 @@ struct JointParameters {
   double* extrinsic(int c) { return &values[extrinsics + 6 * static_cast<size_t>(c)]; }
 };
 
+// P(0, 0, level) of a lens in `shape`'s monomials with the coefficients at `a` (pixel_x's, then
+// pixel_y's): where its axis meets the image.
+Eigen::Vector2d AxisPixel(const PolynomialMap& shape, const double* a, double level) {
+  const Eigen::Index m = shape.coefficients().rows();
+  Eigen::MatrixXd c(m, 2);
+  for (int k = 0; k < 2; ++k) c.col(k) = Eigen::Map<const Eigen::VectorXd>(a + k * m, m);
+  return PolynomialMap(shape.exponents(), shape.scaling(), c)
+      .Evaluate(Eigen::Vector3d(0, 0, level));
+}
+
+// Stage 4: the extrinsics' covariance at the joint solution, the lenses' and the moments'
+// uncertainty included, scaled by σ̂².
+void ExtrinsicsCovariance(ceres::Problem* problem, JointParameters* x, int reference,
+                          RigCalibration* rig) {
+  const int cameras = static_cast<int>(rig->cameras.size());
+  ceres::Covariance::Options covariance_options;
+  covariance_options.algorithm_type = ceres::DENSE_SVD;
+  covariance_options.num_threads = 1;
+  // A high-degree lens has combinations of raw monomials its corners barely determine; they are
+  // left out (a pseudo-inverse), as they do not reach the extrinsics.
+  covariance_options.null_space_rank = -1;
+  ceres::Covariance covariance(covariance_options);
+  std::vector<std::pair<const double*, const double*>> wanted;
+  for (int c = 0; c < cameras; ++c) {
+    if (c != reference) wanted.emplace_back(x->extrinsic(c), x->extrinsic(c));
+  }
+  if (!covariance.Compute(wanted, problem)) {
+    rig->notes.push_back(
+        "the extrinsics' covariance could not be computed (a rank-deficient problem: too few "
+        "shared moments?)");
+    return;
+  }
+  for (int c = 0; c < cameras; ++c) {
+    if (c == reference) continue;
+    double cov[36];
+    covariance.GetCovarianceBlock(x->extrinsic(c), x->extrinsic(c), cov);
+    rig->cameras[static_cast<size_t>(c)].covariance =
+        Eigen::Map<Eigen::Matrix<double, 6, 6, Eigen::RowMajor>>(cov) * (rig->sigma * rig->sigma);
+  }
+}
+
 // Stages 3 and 4: every camera's lens, the extrinsics and the moments' poses refined at once on
 // every camera's corners, each lens keeping its gauge and radial rows (an affine-subspace
 // manifold), and the extrinsics' covariance at the solution.
 void RefineJointly(const std::vector<RigCameraInput>& inputs, int reference,
                    const std::map<std::string, int>& moment_index,
-                   std::vector<std::array<double, 6>>* moment_params, RigCalibration* rig) {
+                   std::vector<std::array<double, 6>>* moment_params,
+                   std::vector<Eigen::Vector2d>* principal_points, RigCalibration* rig) {
   const int cameras = static_cast<int>(inputs.size());
   std::vector<PolynomialMap> shapes;
   std::vector<std::map<std::string, ViewCorners>> corners;
@@ -297,31 +366,13 @@ void RefineJointly(const std::vector<RigCameraInput>& inputs, int reference,
   }
   for (size_t i = 0; i < moment_params->size(); ++i)
     rig->reference_from_board.push_back(PoseOf(x.moment(i)));
-  // The extrinsics' covariance, the lenses' and the moments' uncertainty included.
-  ceres::Covariance::Options covariance_options;
-  covariance_options.algorithm_type = ceres::DENSE_SVD;
-  covariance_options.num_threads = 1;
-  // A high-degree lens has combinations of raw monomials its corners barely determine; they are
-  // left out (a pseudo-inverse), as they do not reach the extrinsics.
-  covariance_options.null_space_rank = -1;
-  ceres::Covariance covariance(covariance_options);
-  std::vector<std::pair<const double*, const double*>> wanted;
+  // Each lens where the joint solution put its axis: P(0, 0, gauge level).
   for (int c = 0; c < cameras; ++c) {
-    if (c != reference) wanted.emplace_back(x.extrinsic(c), x.extrinsic(c));
+    principal_points->push_back(AxisPixel(shapes[static_cast<size_t>(c)],
+                                          &x.values[x.lens[static_cast<size_t>(c)]],
+                                          rig->cameras[c].calibration.model.gauge_level));
   }
-  if (!covariance.Compute(wanted, &problem)) {
-    rig->notes.push_back(
-        "the extrinsics' covariance could not be computed (a rank-deficient problem: too few "
-        "shared moments?)");
-    return;
-  }
-  for (int c = 0; c < cameras; ++c) {
-    if (c == reference) continue;
-    double cov[36];
-    covariance.GetCovarianceBlock(x.extrinsic(c), x.extrinsic(c), cov);
-    rig->cameras[static_cast<size_t>(c)].covariance =
-        Eigen::Map<Eigen::Matrix<double, 6, 6, Eigen::RowMajor>>(cov) * (rig->sigma * rig->sigma);
-  }
+  ExtrinsicsCovariance(&problem, &x, reference, rig);
 }
 
 }  // namespace
@@ -394,7 +445,24 @@ RigCalibration CalibrateRig(const std::vector<RigCameraInput>& inputs,
     }
   }
   // 3. and 4.
-  RefineJointly(inputs, options.reference, moment_index, &moment_params, &rig);
+  std::vector<Eigen::Vector2d> principal_points;
+  RefineJointly(inputs, options.reference, moment_index, &moment_params, &principal_points, &rig);
+  // 5. Each camera's model at the joint solution: its views at the rig's poses of their moments.
+  for (int c = 0; c < cameras; ++c) {
+    RigCamera& cam = rig.cameras[static_cast<size_t>(c)];
+    std::map<std::string, model::ViewPose> at;
+    for (const auto& [id, pose] : poses[static_cast<size_t>(c)]) {
+      const model::ViewPose& m = rig.reference_from_board[static_cast<size_t>(moment_index.at(id))];
+      at[id] = c == options.reference ? m : Then(cam.camera_from_reference, m);
+    }
+    say("camera " + cam.id + ": its model at the rig's solution");
+    cam.alone_rms = cam.calibration.model.summary.rms;
+    cam.alone_view_cv_rms = cam.calibration.model.summary.view_cv_rms;
+    cam.calibration =
+        RefitAtPoses(inputs[static_cast<size_t>(c)].detections, cam.calibration, at,
+                     principal_points[static_cast<size_t>(c)],
+                     [&](const std::string& s) { say("camera " + cam.id + ": " + s); });
+  }
   say("rig: " + std::to_string(cameras) + " cameras, " + std::to_string(rig.moments.size()) +
       " moments, joint refinement " + std::to_string(rig.iterations) + " iterations, RMS " +
       std::to_string(rig.rms) + " px");

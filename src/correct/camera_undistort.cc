@@ -29,9 +29,14 @@ struct LensAtLevel {
     x = collapse(m.forward[0].map);
     y = collapse(m.forward[1].map);
   }
-  // The source pixel of the pinhole ray through output pixel (i, v).
-  Eigen::Vector2d SourcePixel(const Eigen::Matrix3d& k, double i, double v) const {
-    const Eigen::Vector3d ray((i - k(0, 2)) / k(0, 0), (v - k(1, 2)) / k(1, 1), 1.0);
+  // The source pixel of the pinhole ray through output pixel (i, v), the output's frame turned by
+  // `rotation` from the camera's (p_output = R p_camera).
+  Eigen::Vector2d SourcePixel(const Eigen::Matrix3d& k, const Eigen::Matrix3d& rotation, double i,
+                              double v) const {
+    const Eigen::Vector3d ray =
+        rotation.transpose() *
+        Eigen::Vector3d((i - k(0, 2)) / k(0, 0) - k(0, 1) * (v - k(1, 2)) / (k(0, 0) * k(1, 1)),
+                        (v - k(1, 2)) / k(1, 1), 1.0);
     const Eigen::Vector2d u = model::CoreFromPoint(core, ray);
     return Eigen::Vector2d(Evaluate(x, u.x(), u.y()), Evaluate(y, u.x(), u.y()));
   }
@@ -116,7 +121,8 @@ CameraUndistorter::CameraUndistorter(const model::CameraModel& model,
                      ": this camera model has no photometry over the frame (calibrate it from "
                      "captures with flats at two levels or more); --photometric cannot be applied");
   }
-  k_ = OptimalNewCameraMatrix(model, options.alpha, size_, level_);
+  k_ = options.camera_matrix ? *options.camera_matrix
+                             : OptimalNewCameraMatrix(model, options.alpha, size_, level_);
   // The covered source pixels: the used views' hulls, filled once on the source frame.
   cv::Mat hulls;
   if (options.coverage || options.fill_uncovered)
@@ -133,7 +139,7 @@ CameraUndistorter::CameraUndistorter(const model::CameraModel& model,
   }
   const LensAtLevel lens(model_, level_);
   const MaskCounts counts = BuildSmoothMaps(
-      size_, [&](int i, int v) { return lens.SourcePixel(k_, i, v); },
+      size_, [&](int i, int v) { return lens.SourcePixel(k_, options.rotation, i, v); },
       [&](int) { return std::make_pair(0, size_.width - 1); }, options.float_maps, &map_x_, &map_y_,
       hulls.empty() ? nullptr : &covered_, &fixed_xy_, &fixed_frac_,
       hulls.empty() ? nullptr : &hulls);

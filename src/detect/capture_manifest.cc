@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <set>
+#include <tuple>
 
 #include <nlohmann/json.hpp>
 
@@ -17,7 +19,8 @@ using Json = nlohmann::json;
 namespace fs = std::filesystem;
 
 std::vector<ManifestImage> ReadList(const Json& j, const char* key, const std::string& source,
-                                    const fs::path& base, int* with_level, int* with_pose) {
+                                    const fs::path& base, int* with_level, int* with_pose,
+                                    int* with_camera) {
   std::vector<ManifestImage> out;
   if (!j.contains(key)) return out;
   if (!j.at(key).is_array()) throw InputError(source + ": '" + key + "' must be a list");
@@ -27,7 +30,7 @@ std::vector<ManifestImage> ReadList(const Json& j, const char* key, const std::s
     if (!item.is_object() || !item.contains("image") || !item.at("image").is_string()) {
       throw InputError(where + " needs an \"image\" path");
     }
-    const json::Object fields(item, where, {"image", "level", "pose"});
+    const json::Object fields(item, where, {"image", "level", "pose", "camera"});
     if (item.at("image").get<std::string>().empty())
       throw InputError(where + ".image is empty; give the image's path");
     ManifestImage m;
@@ -53,6 +56,13 @@ std::vector<ManifestImage> ReadList(const Json& j, const char* key, const std::s
       }
       ++*with_pose;
     }
+    if (item.contains("camera")) {
+      const Json& c = item.at("camera");
+      if (!c.is_string() || c.get<std::string>().empty())
+        throw InputError(where + ".camera must be a non-empty string (the id of a rig's camera)");
+      m.camera = c.get<std::string>();
+      ++*with_camera;
+    }
     out.push_back(m);
   }
   return out;
@@ -60,10 +70,11 @@ std::vector<ManifestImage> ReadList(const Json& j, const char* key, const std::s
 
 }  // namespace
 
-const ManifestImage* CaptureManifest::FlatAt(double level, const std::string& pose) const {
+const ManifestImage* CaptureManifest::FlatAt(double level, const std::string& pose,
+                                             const std::string& camera) const {
   const ManifestImage* shared = nullptr;
   for (const ManifestImage& f : flats) {
-    if (f.level != level) continue;
+    if (f.level != level || f.camera != camera) continue;
     if (!pose.empty() && f.pose == pose) return &f;
     if (f.pose.empty() && !shared) shared = &f;
   }
@@ -92,9 +103,10 @@ CaptureManifest LoadManifest(const std::string& path) {
   } else {
     m.target = target::ParseTargetSpec(j.at("target").dump(), path + ": target");
   }
-  int with_level = 0, flat_levels = 0, with_pose = 0, flat_poses = 0;
-  m.captures = ReadList(j, "captures", path, base, &with_level, &with_pose);
-  m.flats = ReadList(j, "flats", path, base, &flat_levels, &flat_poses);
+  int with_level = 0, flat_levels = 0, with_pose = 0, flat_poses = 0, with_camera = 0,
+      flat_cameras = 0;
+  m.captures = ReadList(j, "captures", path, base, &with_level, &with_pose, &with_camera);
+  m.flats = ReadList(j, "flats", path, base, &flat_levels, &flat_poses, &flat_cameras);
   if (m.captures.empty()) throw InputError(path + ": 'captures' must list at least one image");
   if (with_level != 0 && with_level != static_cast<int>(m.captures.size())) {
     throw InputError(path +
@@ -123,7 +135,33 @@ CaptureManifest LoadManifest(const std::string& path) {
             ": \"poses\": \"multi\" gives every capture a pose of its own; remove it, or the "
             "captures' \"pose\" ids");
       }
-      for (ManifestImage& c : m.captures) c.pose = c.name;
+      // A rig's cameras see one moment in images of one file name (cam0/0001.png and
+      // cam1/0001.png): the moment is the name without its folder and extension.
+      for (ManifestImage& c : m.captures)
+        c.pose = with_camera > 0 ? fs::path(c.name).stem().string() : c.name;
+    }
+  }
+  if (with_camera != 0 && with_camera != static_cast<int>(m.captures.size())) {
+    throw InputError(path +
+                     ": some captures have a \"camera\" and some do not; in a rig every capture "
+                     "names its camera");
+  }
+  if (with_camera == 0 && flat_cameras > 0)
+    throw InputError(path + ": a flat names a \"camera\" but no capture does; remove it");
+  if (with_camera > 0) {
+    if (with_pose == 0 && !(j.contains("poses") && j.at("poses") == "multi")) {
+      throw InputError(path +
+                       ": a rig's captures need their moments: a \"pose\" id per capture (one "
+                       "id for the images the cameras took together), or \"poses\": \"multi\" "
+                       "(the moment is the image's file name without folder and extension)");
+    }
+    std::set<std::tuple<std::string, std::string, double>> seen;  // camera, moment, level
+    for (const ManifestImage& c : m.captures) {
+      if (!seen.insert({c.camera, c.pose, c.level}).second) {
+        throw InputError(path + ": camera " + c.camera + " has two captures of moment '" + c.pose +
+                         "' at level " + std::to_string(c.level) + " (the second " + c.name +
+                         "); give each its own moment");
+      }
     }
   }
   if (with_pose != 0 && with_pose != static_cast<int>(m.captures.size())) {

@@ -29,37 +29,58 @@ std::string Extension(const std::string& path) {
   return e;
 }
 
-// Every capture's size and bit depth: the first image the file names that can be read
-// (relative to the file's folder), the size given in the options over it.
+// Every capture's size and bit depth: the first image of its camera that the file names and
+// that can be read (relative to the file's folder), the size given in the options over it.
 void SetImageSizes(const std::string& path, const CornerFileOptions& options,
                    ManifestDetection* d) {
-  int width = options.width.value_or(0), height = options.height.value_or(0), bits = 8;
   const fs::path base = fs::path(path).parent_path();
-  for (const CaptureDetection& c : d->captures) {
-    const fs::path p = fs::path(c.image).is_absolute() ? fs::path(c.image) : base / c.image;
-    std::error_code ec;
-    if (!fs::is_regular_file(p, ec)) continue;
-    cv::Mat image;
-    try {
-      image = io::ReadImage(p.string());
-    } catch (const InputError&) {
-      continue;  // not an image orthocal reads: the next one, or --image-size
+  std::set<std::string> cameras;
+  for (const CaptureDetection& c : d->captures) cameras.insert(c.camera);
+  for (const std::string& camera : cameras) {
+    int width = options.width.value_or(0), height = options.height.value_or(0), bits = 8;
+    for (const CaptureDetection& c : d->captures) {
+      if (c.camera != camera) continue;
+      const fs::path p = fs::path(c.image).is_absolute() ? fs::path(c.image) : base / c.image;
+      std::error_code ec;
+      if (!fs::is_regular_file(p, ec)) continue;
+      cv::Mat image;
+      try {
+        image = io::ReadImage(p.string());
+      } catch (const InputError&) {
+        continue;  // not an image orthocal reads: the next one, or --image-size
+      }
+      bits = image.depth() == CV_16U ? 16 : 8;
+      if (!options.width || !options.height) width = image.cols, height = image.rows;
+      break;
     }
-    bits = image.depth() == CV_16U ? 16 : 8;
-    if (!options.width || !options.height) width = image.cols, height = image.rows;
-    break;
-  }
-  if (width < 1 || height < 1) {
-    throw InputError(path +
-                     ": the image size is unknown (the images it names are not beside it); give it "
-                     "with --image-size WxH");
-  }
-  for (CaptureDetection& c : d->captures) {
-    c.width = width, c.height = height, c.bit_depth = bits;
+    if (width < 1 || height < 1) {
+      throw InputError(path + ": the image size" + (camera.empty() ? "" : " of camera " + camera) +
+                       " is unknown (the images it names are not beside it); give it with "
+                       "--image-size WxH");
+    }
+    for (CaptureDetection& c : d->captures) {
+      if (c.camera == camera) c.width = width, c.height = height, c.bit_depth = bits;
+    }
   }
 }
 
 void Finish(ManifestDetection* d) {
+  // A rig: every capture names its camera, and a camera has one capture per moment and level.
+  if (IsRig(*d)) {
+    std::set<std::tuple<std::string, std::string, double>> seen;  // camera, moment, level
+    for (const CaptureDetection& c : d->captures) {
+      if (c.camera.empty()) {
+        throw InputError(d->manifest + ": image " + c.image +
+                         " names no camera, and others do; in a rig every capture names its "
+                         "camera");
+      }
+      if (!seen.insert({c.camera, c.pose, c.level}).second) {
+        throw InputError(d->manifest + ": camera " + c.camera + " has two images of moment '" +
+                         c.pose + "' (the second " + c.image +
+                         "); give each image its own moment (a pose column)");
+      }
+    }
+  }
   std::vector<std::string> poses;
   for (const CaptureDetection& c : d->captures) {
     if (std::find(poses.begin(), poses.end(), c.pose) == poses.end()) poses.push_back(c.pose);
@@ -102,6 +123,7 @@ ManifestDetection ReadDetectionsJson(const std::string& path) {
       CaptureDetection c;
       c.image = im.at("image").get<std::string>();
       c.pose = im.value("pose", std::string());
+      c.camera = im.value("camera", std::string());
       c.level = im.value("level", 1.0);
       c.width = im.at("width").get<int>();
       c.height = im.at("height").get<int>();
@@ -153,24 +175,18 @@ ManifestDetection ReadDetectionsJson(const std::string& path) {
 }
 
 // A corners CSV's columns: every one is read, and one the reader does not know is refused
-// rather than ignored (a `camera` column ignored merged a rig's cameras into one).
+// rather than ignored (a `camera` column ignored once merged a rig's cameras into one).
 void CheckCsvColumns(const std::string& path, const io::TextTable& t) {
   static const std::vector<std::string> kKnown = {"image",   "board_x", "board_y", "board_z",
                                                   "pixel_x", "pixel_y", "level",   "pose",
-                                                  "tag_id",  "corner"};
+                                                  "tag_id",  "corner",  "camera"};
   for (const std::string& name : t.header) {
     if (std::find(kKnown.begin(), kKnown.end(), name) != kKnown.end()) continue;
-    if (name == "camera") {
-      throw InputError(path +
-                       ": the column 'camera' names the cameras of a rig, which orthocal does not "
-                       "calibrate together yet; write one corners file per camera and calibrate "
-                       "each");
-    }
     const std::string near = json::Nearest(name, kKnown);
     throw InputError(path + ": unknown column '" + name + "'" +
                      (near.empty() ? "" : " (did you mean '" + near + "'?)") +
                      "; a corners CSV has image, board_x, board_y, board_z, pixel_x, pixel_y and "
-                     "may have level, pose, tag_id, corner: rename or remove the column");
+                     "may have level, pose, tag_id, corner, camera: rename or remove the column");
   }
 }
 
@@ -191,7 +207,8 @@ ManifestDetection ReadCornersCsv(const std::string& path, const CornerFileOption
             by = column("board_y", true), bz = column("board_z", true),
             px = column("pixel_x", true), py = column("pixel_y", true);
   const int level = column("level", false), pose = column("pose", false),
-            tag = column("tag_id", false), corner = column("corner", false);
+            tag = column("tag_id", false), corner = column("corner", false),
+            camera = column("camera", false);
   if ((tag < 0) != (corner < 0))
     throw InputError(path + ": give both tag_id and corner columns, or neither");
   // Ids of board points, where the file has none: distinct points in sorted order.
@@ -207,22 +224,30 @@ ManifestDetection ReadCornersCsv(const std::string& path, const CornerFileOption
   ManifestDetection d;
   d.manifest = path;
   d.target = PointsTarget(options);
-  std::map<std::string, size_t> capture_of;
-  std::set<std::tuple<size_t, int, int>> seen;  // (capture, tag, corner)
+  std::map<std::pair<std::string, std::string>, size_t> capture_of;  // (camera, image)
+  std::set<std::tuple<size_t, int, int>> seen;                       // (capture, tag, corner)
   for (size_t r = 0; r < t.rows.size(); ++r) {
     const std::string& name = t.rows[r][static_cast<size_t>(image)];
-    if (name.empty())
-      throw InputError(path + ":" + std::to_string(t.lines[r]) + ": the image name is empty");
-    auto it = capture_of.find(name);
+    const std::string line = path + ":" + std::to_string(t.lines[r]);
+    if (name.empty()) throw InputError(line + ": the image name is empty");
+    const std::string cam = camera >= 0 ? t.rows[r][static_cast<size_t>(camera)] : "";
+    if (camera >= 0 && cam.empty())
+      throw InputError(line + ": the camera is empty; every row of a rig's file names its camera");
+    auto it = capture_of.find({cam, name});
     const double l = level >= 0 ? io::CellNumber(t, r, level, path) : 1.0;
-    if (l < 0) throw InputError(path + ":" + std::to_string(t.lines[r]) + ": level must be >= 0");
-    const std::string p = pose >= 0 ? t.rows[r][static_cast<size_t>(pose)] : name;
+    if (l < 0) throw InputError(line + ": level must be >= 0");
+    // A rig's moment without a pose column: the image's name without folder and extension, so
+    // that cam0/0001.png and cam1/0001.png (or a timestamp in both) are one moment.
+    const std::string p = pose >= 0     ? t.rows[r][static_cast<size_t>(pose)]
+                          : camera >= 0 ? fs::path(name).stem().string()
+                                        : name;
     if (it == capture_of.end()) {
       CaptureDetection c;
       c.image = name;
       c.level = l;
       c.pose = p;
-      it = capture_of.emplace(name, d.captures.size()).first;
+      c.camera = cam;
+      it = capture_of.emplace(std::make_pair(cam, name), d.captures.size()).first;
       d.captures.push_back(c);
     }
     CaptureDetection& c = d.captures[it->second];
@@ -249,7 +274,7 @@ ManifestDetection ReadCornersCsv(const std::string& path, const CornerFileOption
                        " gives the corner at board (" + t.rows[r][static_cast<size_t>(bx)] + ", " +
                        t.rows[r][static_cast<size_t>(by)] +
                        ") a second time; a view has each corner once (two cameras' corners in "
-                       "one file? write one file per camera)");
+                       "one file? name each row's camera in a 'camera' column)");
     }
     c.detection.corners.push_back(k);
   }

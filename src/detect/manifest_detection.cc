@@ -138,6 +138,61 @@ void CheckSameFormat(const cv::Mat& other, const std::string& other_path, const 
 
 }  // namespace
 
+namespace {
+
+// One camera, one format: every capture of the size and bit depth of its camera's first.
+void CheckOneFormatPerCamera(const std::string& path, const ManifestDetection& out) {
+  std::map<std::string, const CaptureDetection*> first;
+  for (const CaptureDetection& c : out.captures) {
+    const CaptureDetection& f = *first.emplace(c.camera, &c).first->second;
+    if (c.width != f.width || c.height != f.height || c.bit_depth != f.bit_depth) {
+      throw InputError(path + ": " + c.image + " is " + std::to_string(c.width) + "x" +
+                       std::to_string(c.height) + " " + std::to_string(c.bit_depth) + "-bit but " +
+                       f.image + " is " + std::to_string(f.width) + "x" + std::to_string(f.height) +
+                       " " + std::to_string(f.bit_depth) +
+                       "-bit; every capture must come from one camera in one format");
+    }
+  }
+}
+
+}  // namespace
+
+ImageDetection DetectTarget(const cv::Mat& image, const target::TargetSpec& target,
+                            const DetectorOptions& options) {
+  if (target.is_charuco()) return DetectCharuco(image, target);
+  if (target.is_chessboard()) return DetectChessboard(image, target);
+  return BoardDetector(target::BoardGeometry(target), options).Detect(image);
+}
+
+bool IsRig(const ManifestDetection& detections) {
+  return std::any_of(detections.captures.begin(), detections.captures.end(),
+                     [](const CaptureDetection& c) { return !c.camera.empty(); });
+}
+
+std::vector<std::pair<std::string, ManifestDetection>> SplitByCamera(const ManifestDetection& d) {
+  std::vector<std::pair<std::string, ManifestDetection>> out;
+  for (const CaptureDetection& c : d.captures) {
+    auto it =
+        std::find_if(out.begin(), out.end(), [&](const auto& e) { return e.first == c.camera; });
+    if (it == out.end()) {
+      ManifestDetection one;
+      one.manifest = d.manifest + (c.camera.empty() ? "" : " (camera " + c.camera + ")");
+      one.target = d.target;
+      out.emplace_back(c.camera, std::move(one));
+      it = out.end() - 1;
+    }
+    it->second.captures.push_back(c);
+  }
+  for (auto& [id, one] : out) {
+    std::vector<std::string> poses;
+    for (const CaptureDetection& c : one.captures) {
+      if (std::find(poses.begin(), poses.end(), c.pose) == poses.end()) poses.push_back(c.pose);
+    }
+    one.multi_pose = poses.size() > 1;
+  }
+  return out;
+}
+
 ManifestDetection DetectManifest(const CaptureManifest& manifest, const DetectorOptions& options,
                                  const std::function<void(int, int)>& progress) {
   // Aprilgrids through the board detector; chessboards and ChArUco boards through their own
@@ -157,8 +212,8 @@ ManifestDetection DetectManifest(const CaptureManifest& manifest, const Detector
   // Flats are read once each, on demand.
   std::mutex flat_mutex;
   std::map<std::string, cv::Mat> flats;
-  auto flat_at = [&](double level, const std::string& pose) -> cv::Mat {
-    const ManifestImage* f = manifest.FlatAt(level, pose);
+  auto flat_at = [&](double level, const ManifestImage& capture) -> cv::Mat {
+    const ManifestImage* f = manifest.FlatAt(level, capture.pose, capture.camera);
     if (!f) return cv::Mat();
     std::lock_guard<std::mutex> lock(flat_mutex);
     auto it = flats.find(f->path);
@@ -184,6 +239,7 @@ ManifestDetection DetectManifest(const CaptureManifest& manifest, const Detector
             c.image = m.name;
             c.level = m.level;
             c.pose = m.pose;
+            c.camera = m.camera;
             c.width = image.cols;
             c.height = image.rows;
             c.bit_depth = image.depth() == CV_16U ? 16 : 8;
@@ -196,20 +252,21 @@ ManifestDetection DetectManifest(const CaptureManifest& manifest, const Detector
               if (!std::binary_search(c.detection.tag_ids.begin(), c.detection.tag_ids.end(), id))
                 c.missing_tags.push_back(id);
             }
-            const cv::Mat flat = flat_at(m.level, m.pose);
+            const cv::Mat flat = flat_at(m.level, m);
             if (!flat.empty()) {
-              CheckSameFormat(flat, manifest.FlatAt(m.level, m.pose)->path, "flat", image, m.path);
+              const ManifestImage* f = manifest.FlatAt(m.level, m.pose, m.camera);
+              CheckSameFormat(flat, f->path, "flat", image, m.path);
               c.intensity_source = "flat";
-              c.flat = manifest.FlatAt(m.level, m.pose)->name;
+              c.flat = f->name;
               for (DetectedCorner& corner : c.detection.corners) {
                 corner.intensity =
                     SampleFlat(flat, corner.pixel_x, corner.pixel_y, &c.intensity_excluded);
               }
               // The dark frame at the same pixels: the level-0 plane of the intensity lattice.
-              const cv::Mat dark = m.level > 0 ? flat_at(0.0, m.pose) : cv::Mat();
+              const cv::Mat dark = m.level > 0 ? flat_at(0.0, m) : cv::Mat();
               if (!dark.empty()) {
-                CheckSameFormat(dark, manifest.FlatAt(0.0, m.pose)->path, "dark frame", image,
-                                m.path);
+                CheckSameFormat(dark, manifest.FlatAt(0.0, m.pose, m.camera)->path, "dark frame",
+                                image, m.path);
                 int ignored = 0;
                 for (DetectedCorner& corner : c.detection.corners) {
                   corner.dark_intensity =
@@ -244,17 +301,7 @@ ManifestDetection DetectManifest(const CaptureManifest& manifest, const Detector
         }
       });
   if (!first_error.empty()) throw InputError(first_error);
-  // One camera, one format: every capture of the size and bit depth of the first.
-  for (const CaptureDetection& c : out.captures) {
-    const CaptureDetection& f = out.captures.front();
-    if (c.width != f.width || c.height != f.height || c.bit_depth != f.bit_depth) {
-      throw InputError(manifest.path + ": " + c.image + " is " + std::to_string(c.width) + "x" +
-                       std::to_string(c.height) + " " + std::to_string(c.bit_depth) + "-bit but " +
-                       f.image + " is " + std::to_string(f.width) + "x" + std::to_string(f.height) +
-                       " " + std::to_string(f.bit_depth) +
-                       "-bit; every capture must come from one camera in one format");
-    }
-  }
+  CheckOneFormatPerCamera(manifest.path, out);
   return out;
 }
 
@@ -280,6 +327,7 @@ std::string ToJson(const ManifestDetection& d) {
       rejections.push_back({{"tag_id", r.tag_id}, {"reason", r.reason}});
     Json image = {{"image", c.image}};
     if (!c.pose.empty()) image["pose"] = c.pose;
+    if (!c.camera.empty()) image["camera"] = c.camera;
     image.update(Json{{"level", c.level},
                       {"width", c.width},
                       {"height", c.height},

@@ -10,6 +10,7 @@
 #include <opencv2/core.hpp>
 
 #include "crosscheck/solver_options.h"
+#include "export_text.h"
 #include "orthocal/core/error.h"
 
 namespace orthocal::interop {
@@ -145,6 +146,8 @@ std::string Number(double v) {
   return s;
 }
 
+}  // namespace
+
 std::string List(const std::vector<double>& values) {
   std::string s = "[";
   for (size_t i = 0; i < values.size(); ++i) s += (i ? ", " : "") + Number(values[i]);
@@ -182,8 +185,6 @@ void Require(const ClassicalFit& f, std::initializer_list<ClassicalModel> allowe
   throw InputError(std::string("--model ") + model::ClassicalModelName(f.model) +
                    " cannot be written as " + format + ": give one of " + names);
 }
-
-}  // namespace
 
 std::optional<ClassicalModel> ExportModelFromName(const std::string& name) {
   const std::optional<ClassicalModel> m = model::ClassicalModelFromName(name);
@@ -312,22 +313,44 @@ std::string OpenCvYaml(const ClassicalFit& f, const std::string& source) {
   return fs.releaseAndGetString();
 }
 
-std::string KalibrCamchain(const ClassicalFit& f, const std::string& source) {
+std::string KalibrCamchainEntry(const ClassicalFit& f, int index, const std::string& overlaps,
+                                const Eigen::Matrix4d* cn_from_cnm1) {
   Require(f, {ClassicalModel::kRadtan4, ClassicalModel::kFisheye4}, "a Kalibr camchain");
-  std::string s = Provenance(f, source, "#");
-  s += "cam0:\n";
+  const std::string cam = "cam" + std::to_string(index);
+  std::string s = cam + ":\n";
+  if (cn_from_cnm1) {
+    s += "  T_cn_cnm1:\n";
+    for (int r = 0; r < 4; ++r) {
+      const Eigen::Vector4d row = cn_from_cnm1->row(r).transpose();
+      s += "  - " + List({row[0], row[1], row[2], row[3]}) + "\n";
+    }
+  }
   s += "  camera_model: pinhole\n";
   s += "  intrinsics: " + List({f.fx, f.fy, f.cx, f.cy}) + "\n";
   s += std::string("  distortion_model: ") +
        (f.model == ClassicalModel::kFisheye4 ? "equidistant" : "radtan") + "\n";
   s += "  distortion_coeffs: " + List(f.dist) + "\n";
   s += "  resolution: [" + std::to_string(f.width) + ", " + std::to_string(f.height) + "]\n";
-  s += "  cam_overlaps: []\n";
-  s += "  rostopic: /cam0/image_raw\n";
+  s += "  cam_overlaps: [" + overlaps + "]\n";
+  s += "  rostopic: /" + cam + "/image_raw\n";
   return s;
 }
 
+std::string KalibrCamchain(const ClassicalFit& f, const std::string& source) {
+  Require(f, {ClassicalModel::kRadtan4, ClassicalModel::kFisheye4}, "a Kalibr camchain");
+  return Provenance(f, source, "#") + KalibrCamchainEntry(f, 0, "", nullptr);
+}
+
 std::string MrcalCameraModel(const ClassicalFit& f, const std::string& source) {
+  return MrcalCameraModel(f, source,
+                          {f.rotation.x(), f.rotation.y(), f.rotation.z(), 0.0, 0.0, 0.0},
+                          "the reference is orthocal's camera frame, this camera at its origin, "
+                          "rotated by\n    # the fit's rotation (Rodrigues), no translation");
+}
+
+std::string MrcalCameraModel(const ClassicalFit& f, const std::string& source,
+                             const std::array<double, 6>& rt_cam_ref,
+                             const std::string& reference) {
   Require(f, {ClassicalModel::kRational8, ClassicalModel::kBrown5}, "an mrcal .cameramodel");
   std::vector<double> intrinsics = {f.fx, f.fy, f.cx, f.cy};
   intrinsics.insert(intrinsics.end(), f.dist.begin(), f.dist.end());
@@ -337,18 +360,22 @@ std::string MrcalCameraModel(const ClassicalFit& f, const std::string& source) {
        (f.model == ClassicalModel::kRational8 ? "LENSMODEL_OPENCV8" : "LENSMODEL_OPENCV5") + "',\n";
   s += "    # fx, fy, cx, cy, then the distortion coefficients in OpenCV's order\n";
   s += "    'intrinsics': " + List(intrinsics) + ",\n";
-  s += "    # rt_cam_ref: the reference is orthocal's camera frame, this camera at its origin, "
-       "rotated by\n";
-  s += "    # the fit's rotation (Rodrigues), no translation\n";
-  s +=
-      "    'extrinsics': " + List({f.rotation.x(), f.rotation.y(), f.rotation.z(), 0.0, 0.0, 0.0}) +
-      ",\n";
+  s += "    # rt_cam_ref: " + reference + "\n";
+  s += "    'extrinsics': " + List(std::vector<double>(rt_cam_ref.begin(), rt_cam_ref.end())) +
+       ",\n";
   s += "    'imagersize': [" + std::to_string(f.width) + ", " + std::to_string(f.height) + "],\n";
   s += "}\n";
   return s;
 }
 
 std::string RosCameraInfo(const ClassicalFit& f, const std::string& source) {
+  return RosCameraInfo(f, source, "orthocal", {1, 0, 0, 0, 1, 0, 0, 0, 1},
+                       {f.fx, 0, f.cx, 0, 0, f.fy, f.cy, 0, 0, 0, 1, 0});
+}
+
+std::string RosCameraInfo(const ClassicalFit& f, const std::string& source, const std::string& name,
+                          const std::array<double, 9>& rectification,
+                          const std::array<double, 12>& projection) {
   Require(f, {ClassicalModel::kBrown5, ClassicalModel::kRational8, ClassicalModel::kFisheye4},
           "a ROS camera_info");
   const char* model = f.model == ClassicalModel::kBrown5      ? "plumb_bob"
@@ -361,12 +388,13 @@ std::string RosCameraInfo(const ClassicalFit& f, const std::string& source) {
   std::string s = Provenance(f, source, "#");
   s += "image_width: " + std::to_string(f.width) + "\n";
   s += "image_height: " + std::to_string(f.height) + "\n";
-  s += "camera_name: orthocal\n";
+  s += "camera_name: " + name + "\n";
   s += matrix("camera_matrix", 3, 3, CameraMatrixRowMajor(f));
   s += std::string("distortion_model: ") + model + "\n";
   s += matrix("distortion_coefficients", 1, static_cast<int>(f.dist.size()), f.dist);
-  s += matrix("rectification_matrix", 3, 3, {1, 0, 0, 0, 1, 0, 0, 0, 1});
-  s += matrix("projection_matrix", 3, 4, {f.fx, 0, f.cx, 0, 0, f.fy, f.cy, 0, 0, 0, 1, 0});
+  s += matrix("rectification_matrix", 3, 3,
+              std::vector<double>(rectification.begin(), rectification.end()));
+  s += matrix("projection_matrix", 3, 4, std::vector<double>(projection.begin(), projection.end()));
   return s;
 }
 

@@ -399,7 +399,100 @@ CameraModel ReadCamera(const Reader& r, const Json& j) {
   return m;
 }
 
+ViewPose ReadPose(const Reader& r, const Json& j, const std::string& where) {
+  ViewPose p;
+  p.rotation = r.Vector(r.At(j, "rotation", where), where + "rotation", 3);
+  p.translation = r.Vector(r.At(j, "translation", where), where + "translation", 3);
+  return p;
+}
+
+RigModel ReadRig(const Reader& r, const Json& j) {
+  RigModel rig;
+  rig.source = r.path;
+  if (j.contains("manifest") && j["manifest"].is_string())
+    rig.manifest = j["manifest"].get<std::string>();
+  const Json& cameras = r.At(j, "cameras", "");
+  if (!cameras.is_array() || cameras.size() < 2)
+    throw InputError(r.path + ": cameras must list the rig's cameras (two or more)");
+  const std::string reference = r.At(j, "reference", "").get<std::string>();
+  rig.reference = -1;
+  for (size_t i = 0; i < cameras.size(); ++i) {
+    const std::string where = "cameras[" + std::to_string(i) + "].";
+    const Json& c = cameras[i];
+    RigModel::Camera cam;
+    cam.id = r.At(c, "id", where).get<std::string>();
+    for (const RigModel::Camera& other : rig.cameras) {
+      if (other.id == cam.id) throw InputError(r.path + ": two cameras are named " + cam.id);
+    }
+    if (cam.id == reference) rig.reference = static_cast<int>(i);
+    cam.camera_from_reference =
+        ReadPose(r, r.At(c, "camera_from_reference", where), where + "camera_from_reference.");
+    const Json& cov = r.At(c, "covariance", where);
+    if (!cov.is_array() || cov.size() != 6)
+      throw InputError(r.path + ": " + where + "covariance must be 6 rows of 6 numbers");
+    for (int k = 0; k < 6; ++k) {
+      cam.covariance.row(k) =
+          r.Vector(cov[static_cast<size_t>(k)], where + "covariance[" + std::to_string(k) + "]", 6)
+              .transpose();
+    }
+    cam.moments_shared = c.value("moments_shared", 0);
+    cam.corners = c.value("corners", 0);
+    if (c.contains("rms") && c["rms"].is_number()) cam.rms = c["rms"].get<double>();
+    if (c.contains("alone_rms") && c["alone_rms"].is_number())
+      cam.alone_rms = c["alone_rms"].get<double>();
+    cam.model = ReadCamera(r, r.At(c, "calibration", where));
+    cam.model.source = r.path + " (camera " + cam.id + ")";
+    rig.cameras.push_back(std::move(cam));
+  }
+  if (rig.reference < 0)
+    throw InputError(r.path + ": reference '" + reference + "' is none of the rig's cameras");
+  if (j.contains("moments") && j["moments"].is_array()) {
+    for (size_t i = 0; i < j["moments"].size(); ++i) {
+      const Json& m = j["moments"][i];
+      const std::string where = "moments[" + std::to_string(i) + "].";
+      rig.moments.push_back(r.At(m, "id", where).get<std::string>());
+      rig.reference_from_board.push_back(ReadPose(r, m, where));
+    }
+  }
+  if (j.contains("estimate") && j["estimate"].is_object()) {
+    const Json& e = j["estimate"];
+    if (e.contains("rms") && e["rms"].is_number()) rig.rms = e["rms"].get<double>();
+    if (e.contains("sigma") && e["sigma"].is_number()) rig.sigma = e["sigma"].get<double>();
+    rig.iterations = e.value("iterations", 0);
+  }
+  if (j.contains("notes") && j["notes"].is_array())
+    rig.notes = j["notes"].get<std::vector<std::string>>();
+  return rig;
+}
+
 }  // namespace
+
+const RigModel::Camera& RigModel::Find(const std::string& id, const std::string& flag) const {
+  for (const Camera& c : cameras) {
+    if (c.id == id) return c;
+  }
+  throw InputError(flag + " " + id + ": " + source + " has the cameras " + Ids() +
+                   "; give one of them");
+}
+
+std::string RigModel::Ids() const {
+  std::string out;
+  for (const Camera& c : cameras) out += (out.empty() ? "" : ", ") + c.id;
+  return out;
+}
+
+ViewPose RigModel::Between(size_t a, size_t b) const {
+  // p_b = R_b R_aᵀ (p_a − t_a) + t_b
+  const Eigen::Matrix3d ra = cameras[a].camera_from_reference.RotationMatrix();
+  const Eigen::Matrix3d rb = cameras[b].camera_from_reference.RotationMatrix();
+  const Eigen::Matrix3d r = rb * ra.transpose();
+  ViewPose out;
+  const Eigen::AngleAxisd aa(r);
+  out.rotation = aa.angle() * aa.axis();
+  out.translation = cameras[b].camera_from_reference.translation -
+                    r * cameras[a].camera_from_reference.translation;
+  return out;
+}
 
 CalibrationFile LoadCalibration(const std::string& path) {
   const Json j = json::ParseOrdered(ReadTextFile(path), path);
@@ -426,13 +519,29 @@ CalibrationFile LoadCalibration(const std::string& path) {
       f.model = ReadPlane(r, j);
     } else if (model == "camera") {
       f.model = ReadCamera(r, j);
+    } else if (model == "rig") {
+      f.model = ReadRig(r, j);
     } else {
       throw InputError(path +
-                       ": \"model\" must be \"plane\" or \"camera\" in a version 2 calibration");
+                       ": \"model\" must be \"plane\", \"camera\" or \"rig\" in a version 2 "
+                       "calibration");
     }
   } catch (const nlohmann::json::exception& e) {
     throw InputError(path + ": a field has the wrong type (" + std::string(e.what()) + ")");
   }
+  return f;
+}
+
+CalibrationFile LoadCalibration(const std::string& path, const std::string& camera,
+                                const std::string& flag) {
+  CalibrationFile f = LoadCalibration(path);
+  if (camera.empty()) return f;
+  if (f.kind() != ModelKind::kRig) {
+    throw InputError(flag + " " + camera + ": " + path +
+                     " is one camera's calibration, not a rig's; leave " + flag + " out");
+  }
+  CameraModel one = f.rig().Find(camera, flag).model;
+  f.model = std::move(one);
   return f;
 }
 
@@ -449,6 +558,10 @@ PlaneModel LoadPlaneCalibration(const std::string& path) {
 
 CameraModel LoadCameraCalibration(const std::string& path) {
   CalibrationFile f = LoadCalibration(path);
+  if (f.kind() == ModelKind::kRig) {
+    throw InputError(path + ": this is a rig of the cameras " + f.rig().Ids() +
+                     "; this needs one camera's model: choose it with --camera");
+  }
   if (f.kind() != ModelKind::kCamera) {
     throw InputError(path +
                      ": this is a plane model of one board pose; this needs a camera model "
@@ -456,6 +569,16 @@ CameraModel LoadCameraCalibration(const std::string& path) {
                      "with several poses)");
   }
   return std::get<CameraModel>(std::move(f.model));
+}
+
+RigModel LoadRigCalibration(const std::string& path) {
+  CalibrationFile f = LoadCalibration(path);
+  if (f.kind() != ModelKind::kRig) {
+    throw InputError(path +
+                     ": this is one camera's calibration; this needs a rig's (calibrate "
+                     "captures that name their cameras)");
+  }
+  return std::get<RigModel>(std::move(f.model));
 }
 
 }  // namespace orthocal::model

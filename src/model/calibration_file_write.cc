@@ -140,7 +140,9 @@ std::string ToJson(const PlaneModel& m) {
   return j.dump(2) + "\n";
 }
 
-std::string ToJson(const CameraModel& m) {
+namespace {
+
+Json CameraJson(const CameraModel& m) {
   Json forward = Json::array(), inverse = Json::array();
   for (const ModelComponent& c : m.forward) forward.push_back(ComponentJson(c));
   for (const ModelComponent& c : m.inverse) inverse.push_back(ComponentJson(c));
@@ -254,6 +256,61 @@ std::string ToJson(const CameraModel& m) {
       {"photometry", photometry},
       {"views", views},
       {"outliers", OutliersJson(m.outliers)}};
+  return j;
+}
+
+Json PoseJson(const ViewPose& p) {
+  return {{"rotation", Vec(p.rotation)}, {"translation", Vec(p.translation)}};
+}
+
+}  // namespace
+
+std::string ToJson(const CameraModel& m) { return CameraJson(m).dump(2) + "\n"; }
+
+std::string ToJson(const RigModel& rig) {
+  Json cameras = Json::array();
+  for (const RigModel::Camera& c : rig.cameras) {
+    Json covariance = Json::array();
+    for (int i = 0; i < 6; ++i) covariance.push_back(VectorJson(c.covariance.row(i).transpose()));
+    const double baseline = c.camera_from_reference.translation.norm();
+    cameras.push_back({{"id", c.id},
+                       {"camera_from_reference", PoseJson(c.camera_from_reference)},
+                       {"baseline", baseline},
+                       {"angle_deg", c.camera_from_reference.rotation.norm() * 180 / M_PI},
+                       {"covariance", covariance},
+                       {"moments_shared", c.moments_shared},
+                       {"corners", c.corners},
+                       {"rms", Number(c.rms)},
+                       {"alone_rms", Number(c.alone_rms)},
+                       {"calibration", CameraJson(c.model)}});
+  }
+  Json moments = Json::array();
+  for (size_t i = 0; i < rig.moments.size(); ++i) {
+    Json m = PoseJson(rig.reference_from_board[i]);
+    m["id"] = rig.moments[i];
+    moments.push_back(m);
+  }
+  const Json j = {
+      {"format", kCalibrationFormat},
+      {"version", 2},
+      {"model", "rig"},
+      {"pixel_convention", kPixelConvention},
+      {"extrinsics_convention",
+       "p_camera = R(rotation) p_reference + translation (angle-axis radians, board units); the "
+       "reference camera's is the identity. covariance: of (rotation, translation), rad² and "
+       "board units²"},
+      {"manifest", rig.manifest},
+      {"reference", rig.cameras.empty() ? "" : rig.cameras[static_cast<size_t>(rig.reference)].id},
+      {"estimate",
+       {{"method",
+         "each camera alone, then every lens, the extrinsics and one board pose per moment "
+         "refined jointly (Ceres); each camera's model made again at that solution"},
+        {"rms", Number(rig.rms)},
+        {"sigma", Number(rig.sigma)},
+        {"iterations", rig.iterations}}},
+      {"cameras", cameras},
+      {"moments", moments},
+      {"notes", rig.notes}};
   return j.dump(2) + "\n";
 }
 

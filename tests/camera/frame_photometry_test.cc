@@ -213,7 +213,7 @@ TEST(FramePhotometry, WithoutFlatsAtTwoLevelsThereIsNoneAndItSaysWhy) {
   }
   detect::CaptureManifest one;
   for (const char* id : {"0", "1"})
-    one.flats.push_back({"flat.png", "/nonexistent/flat.png", 1.0, id});
+    one.flats.push_back({"flat.png", "/nonexistent/flat.png", 1.0, id, ""});
   std::string why;
   EXPECT_FALSE(FitFramePhotometry(one, m, {}, &why));
   EXPECT_NE(why.find("one level"), std::string::npos) << why;
@@ -223,7 +223,7 @@ TEST(FramePhotometry, WithoutFlatsAtTwoLevelsThereIsNoneAndItSaysWhy) {
   EXPECT_NE(why.find("no flats tied to the views"), std::string::npos) << why;
   // At two levels the flats are read, and a missing one is an error naming it.
   detect::CaptureManifest two = one;
-  two.flats.push_back({"flat2.png", "/nonexistent/flat2.png", 0.5, "0"});
+  two.flats.push_back({"flat2.png", "/nonexistent/flat2.png", 0.5, "0", ""});
   EXPECT_THROW(FitFramePhotometry(two, m), InputError);
 }
 

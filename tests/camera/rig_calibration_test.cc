@@ -18,6 +18,7 @@
 #include "orthocal/detect/corner_files.h"
 #include "orthocal/sim/ground_truth.h"
 #include "orthocal/sim/scene.h"
+#include "support/rig_scene.h"
 #include "support/truth_detections.h"
 #include "support/yac_corners.h"
 #include "test_support.h"
@@ -26,41 +27,6 @@ namespace orthocal::camera {
 namespace {
 
 using ::orthocal::testing::ErrorOf;
-
-// Two wide lenses of EuRoC's kind, 30 moments, a 6 × 6 Kalibr grid.
-sim::Scene Reference(int moments, int seed) {
-  return sim::ParseScene(R"({"type": "camera",
-    "target": {"type": "aprilgrid", "family": "tag36h11", "rows": 6, "cols": 6, "tag_size": 0.088,
-               "tag_spacing": 0.3, "border_bits": 2, "corner_squares": true},
-    "camera": {"width": 752, "height": 480, "fx": 458.7, "fy": 457.3, "cx": 367.2, "cy": 248.4,
-               "model": "brown_conrady", "k1": -0.28, "k2": 0.073, "p1": 0.0002, "p2": 0.00002},
-    "pose_generator": {"count": )" +
-                             std::to_string(moments) +
-                             R"(, "distance": [0.9, 1.6], "max_tilt_deg": 40, "max_roll_deg": 12,
-                       "margin_px": 8, "in_view": 0.8, "seed": )" +
-                             std::to_string(seed) + R"(},
-    "levels": [1.0]})",
-                         "rig", ".");
-}
-
-// The second camera: its own intrinsics, 0.110 m to the right of the first and turned 1° (mostly
-// about y, as EuRoC's cam1 is).
-sim::Scene Second(const sim::Scene& reference, const model::ViewPose& extrinsics) {
-  sim::Scene s = reference;
-  s.camera.fx = 457.6, s.camera.fy = 456.1, s.camera.cx = 379.9, s.camera.cy = 255.2;
-  s.camera.k1 = -0.283, s.camera.k2 = 0.074, s.camera.p1 = -0.0001, s.camera.p2 = -0.00004;
-  s.rig_rotation = extrinsics.RotationMatrix();
-  s.rig_translation = extrinsics.translation;
-  return s;
-}
-
-model::ViewPose TrueExtrinsics() {
-  model::ViewPose e;
-  const Eigen::Vector3d axis = Eigen::Vector3d(0.25, 0.95, 0.18).normalized();
-  e.rotation = axis * (1.0 * M_PI / 180);
-  e.translation = -(e.RotationMatrix() * Eigen::Vector3d(0.110, -0.0004, 0.0006));
-  return e;
-}
 
 struct RigErrors {
   double rotation_deg = 0, translation_mm = 0, sigma = 0;
@@ -88,15 +54,39 @@ double FrameRotationDeg(const CameraCalibration& cal, const sim::Scene& scene) {
 }
 
 RigErrors Calibrate(double noise, int seed = 11) {
-  const sim::Scene first = Reference(30, seed);
-  const model::ViewPose truth = TrueExtrinsics();
-  const sim::Scene second = Second(first, truth);
+  const sim::Scene first = RigReference(30, seed);
+  const model::ViewPose truth = RigTruth();
+  const sim::Scene second = RigSecond(first, truth);
   const std::vector<RigCameraInput> inputs = {
       {"cam0", TruthDetections(first, noise, 3 + 2 * static_cast<unsigned>(seed - 11))},
       {"cam1", TruthDetections(second, noise, 4 + 2 * static_cast<unsigned>(seed - 11))}};
   const RigCalibration rig = CalibrateRig(inputs);
   EXPECT_EQ(rig.cameras.size(), 2u);
   const RigCamera& cam1 = rig.cameras[1];
+  // Each camera's model made again at the joint solution (closed form, the orthonormal basis)
+  // reproduces the joint Ceres solution's residuals on that camera's corners, and its views sit
+  // at the rig's poses.
+  for (const RigCamera& c : rig.cameras) {
+    EXPECT_NEAR(c.calibration.model.summary.rms, c.rms, 1e-7 + 1e-4 * c.rms) << c.id;
+    EXPECT_EQ(c.calibration.model.summary.corners, c.corners) << c.id;
+  }
+  for (const model::CameraView& v : cam1.calibration.model.views) {
+    if (v.excluded) continue;
+    const auto m = std::find(rig.moments.begin(), rig.moments.end(), v.id);
+    if (m == rig.moments.end()) {
+      ADD_FAILURE() << v.id << " is no moment of the rig";
+      continue;
+    }
+    const model::ViewPose& board =
+        rig.reference_from_board[static_cast<size_t>(m - rig.moments.begin())];
+    const Eigen::Vector3d p =
+        cam1.camera_from_reference.RotationMatrix() *
+            (board.RotationMatrix() * Eigen::Vector3d(0.3, 0.2, 0) + board.translation) +
+        cam1.camera_from_reference.translation;
+    const Eigen::Vector3d q = v.camera_from_board.RotationMatrix() * Eigen::Vector3d(0.3, 0.2, 0) +
+                              v.camera_from_board.translation;
+    EXPECT_LT((p - q).norm(), 1e-9) << v.id;
+  }
   RigErrors e;
   e.rotation_deg = RotationDifferenceDeg(cam1.camera_from_reference, truth);
   e.translation_mm = 1000 * (cam1.camera_from_reference.translation - truth.translation).norm();
@@ -202,7 +192,7 @@ TEST(RigCalibration, FindsEuRoCsBaselineFromYacsCorners) {
 }
 
 TEST(RigCalibration, RefusesWhatIsNotARig) {
-  const sim::Scene first = Reference(6, 12);
+  const sim::Scene first = RigReference(6, 12);
   const detect::ManifestDetection d = TruthDetections(first, 0.1, 3);
   EXPECT_NE(ErrorOf([&] {
               CalibrateRig({{"cam0", d}});
@@ -213,7 +203,7 @@ TEST(RigCalibration, RefusesWhatIsNotARig) {
             }).find("both named 'cam0'"),
             std::string::npos);
   // The second camera's moments named apart from the first's: nothing is shared.
-  detect::ManifestDetection apart = TruthDetections(Second(first, TrueExtrinsics()), 0.1, 4);
+  detect::ManifestDetection apart = TruthDetections(RigSecond(first, RigTruth()), 0.1, 4);
   for (detect::CaptureDetection& c : apart.captures) c.pose = "other_" + c.pose;
   EXPECT_NE(ErrorOf([&] {
               CalibrateRig({{"cam0", d}, {"cam1", apart}});

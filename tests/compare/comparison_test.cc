@@ -39,9 +39,9 @@ detect::CaptureManifest NoFiles(const detect::ManifestDetection& d, const sim::S
   m.path = d.manifest;
   m.target = d.target;
   for (const detect::CaptureDetection& c : d.captures)
-    m.captures.push_back({c.image, "/nonexistent/" + c.image, c.level, c.pose});
-  for (double l : scene.levels) m.flats.push_back({"flat", "/nonexistent/flat", l, ""});
-  m.flats.push_back({"dark", "/nonexistent/dark", 0.0, ""});
+    m.captures.push_back({c.image, "/nonexistent/" + c.image, c.level, c.pose, ""});
+  for (double l : scene.levels) m.flats.push_back({"flat", "/nonexistent/flat", l, "", ""});
+  m.flats.push_back({"dark", "/nonexistent/dark", 0.0, "", ""});
   return m;
 }
 

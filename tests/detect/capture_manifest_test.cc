@@ -119,5 +119,39 @@ TEST(CaptureManifest, PoseIdsGroupCapturesIntoViews) {
               HasSubstr("'poses' must be"));
 }
 
+// A rig: each capture names its camera; its moments are the pose ids, or with "poses": "multi"
+// the images' names without folder and extension; a flat serves the camera it names.
+TEST(CaptureManifest, ARigsCapturesNameTheirCamerasAndShareMoments) {
+  const fs::path dir = fs::path(::testing::TempDir()) / "manifest_rig_test";
+  fs::create_directories(dir);
+  const std::string path = (dir / "m.json").string();
+  const std::string target =
+      R"("target": {"rows": 2, "cols": 2, "tag_size": 0.1, "tag_spacing": 0.3})";
+  io::WriteFileAtomically(path, "{" + target + R"(, "poses": "multi", "captures": [
+      {"image": "cam0/0001.png", "camera": "cam0"}, {"image": "cam1/0001.png", "camera": "cam1"},
+      {"image": "cam0/0002.png", "camera": "cam0"}],
+    "flats": [{"image": "f0.png", "level": 1, "camera": "cam0"}]})");
+  const CaptureManifest m = LoadManifest(path);
+  EXPECT_TRUE(m.multi_pose);
+  EXPECT_EQ(m.PoseIds(), (std::vector<std::string>{"0001", "0002"}));
+  EXPECT_EQ(m.captures[1].camera, "cam1");
+  ASSERT_NE(m.FlatAt(1.0, "0001", "cam0"), nullptr);
+  EXPECT_EQ(m.FlatAt(1.0, "0001", "cam1"), nullptr);  // cam0's flat is not cam1's
+  auto error = [&](const std::string& captures) {
+    io::WriteFileAtomically(path, "{" + target + ", " + captures + "}");
+    return ErrorOf([&] { LoadManifest(path); });
+  };
+  EXPECT_THAT(error(R"("poses": "multi", "captures": [{"image": "a.png", "camera": "cam0"},
+                                                   {"image": "b.png"}])"),
+              HasSubstr("some captures have a \"camera\" and some do not"));
+  EXPECT_THAT(error(R"("captures": [{"image": "a.png", "camera": "cam0"}])"),
+              HasSubstr("a rig's captures need their moments"));
+  EXPECT_THAT(error(R"("captures": [{"image": "a.png", "camera": "", "pose": 1}])"),
+              HasSubstr("captures[0].camera must be a non-empty string"));
+  EXPECT_THAT(error(R"("poses": "multi", "captures": [{"image": "x/1.png", "camera": "c"},
+                                                   {"image": "y/1.png", "camera": "c"}])"),
+              HasSubstr("camera c has two captures of moment '1'"));
+}
+
 }  // namespace
 }  // namespace orthocal::detect

@@ -168,11 +168,6 @@ TEST_F(CornerFiles, BadFilesAreRefusedNamingTheProblem) {
 // reader does not know.
 TEST_F(CornerFiles, UnknownColumnsAndACornerGivenTwiceInAViewAreRefused) {
   const std::string header = "image,board_x,board_y,board_z,pixel_x,pixel_y";
-  const std::string rig = Write("rig.csv", header + ",tag_id,corner,camera\n" +
-                                               "a.png,0,0,0,1,2,0,0,cam0\n"
-                                               "a.png,0,0,0,5,2,0,0,cam1\n");
-  EXPECT_THAT(ErrorOf([&] { LoadCornerFile(rig, Size(10, 10)); }),
-              HasSubstr("rig.csv: the column 'camera' names the cameras of a rig"));
   const std::string typo = Write("typo.csv", header + ",levl\na.png,0,0,0,1,2,1\n");
   EXPECT_THAT(ErrorOf([&] { LoadCornerFile(typo, Size(10, 10)); }),
               HasSubstr("typo.csv: unknown column 'levl' (did you mean 'level'?)"));
@@ -201,6 +196,44 @@ TEST_F(CornerFiles, UnknownColumnsAndACornerGivenTwiceInAViewAreRefused) {
                                                  "a.png,0,0,0,1,2,3,1\n"
                                                  "b.png,0,0,0,1,2,3,1\n");
   EXPECT_EQ(LoadCornerFile(fine, Size(10, 10)).captures.size(), 2u);
+}
+
+// A rig's corners in one file: a camera column names each row's camera; one image name of two
+// cameras is one moment (the name without folder and extension), and each camera's corners are
+// its own view.
+TEST_F(CornerFiles, ACameraColumnGivesARigsCamerasTheirMoments) {
+  const std::string header = "camera,image,board_x,board_y,board_z,pixel_x,pixel_y,tag_id,corner";
+  const std::string rig = Write("rig.csv", header + "\n" +
+                                               "cam0,cam0/0001.png,0,0,0,1,2,0,0\n"
+                                               "cam1,cam1/0001.png,0,0,0,5,2,0,0\n"
+                                               "cam0,cam0/0002.png,0,0,0,1,3,0,0\n");
+  const ManifestDetection d = LoadCornerFile(rig, Size(10, 10));
+  ASSERT_TRUE(IsRig(d));
+  const auto cameras = SplitByCamera(d);
+  ASSERT_EQ(cameras.size(), 2u);
+  EXPECT_EQ(cameras[0].first, "cam0");
+  ASSERT_EQ(cameras[0].second.captures.size(), 2u);
+  EXPECT_EQ(cameras[0].second.captures[0].pose, "0001");
+  EXPECT_EQ(cameras[1].second.captures[0].pose, "0001");  // the same moment
+  EXPECT_TRUE(cameras[0].second.multi_pose);
+  EXPECT_FALSE(cameras[1].second.multi_pose);
+  // Without the camera column the same rows are one camera's two images.
+  const std::string header1 = "image,board_x,board_y,board_z,pixel_x,pixel_y,tag_id,corner";
+  EXPECT_FALSE(
+      IsRig(LoadCornerFile(Write("one.csv", header1 + "\na.png,0,0,0,1,2,0,0\n"), Size(10, 10))));
+  // A row of no camera, and one camera's two images of one moment.
+  EXPECT_THAT(ErrorOf([&] {
+                LoadCornerFile(Write("hole.csv", header + "\ncam0,a.png,0,0,0,1,2,0,0\n"
+                                                          ",a.png,1,0,0,1,2,1,0\n"),
+                               Size(10, 10));
+              }),
+              HasSubstr("hole.csv:3: the camera is empty"));
+  EXPECT_THAT(ErrorOf([&] {
+                LoadCornerFile(Write("two.csv", header + "\ncam0,a/1.png,0,0,0,1,2,0,0\n"
+                                                         "cam0,b/1.png,0,0,0,1,2,0,0\n"),
+                               Size(10, 10));
+              }),
+              HasSubstr("camera cam0 has two images of moment '1'"));
 }
 
 }  // namespace

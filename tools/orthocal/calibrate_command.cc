@@ -1,17 +1,22 @@
 // orthocal calibrate: detect → lattice → forward and inverse fits → calib.json [+ report].
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <memory>
 #include <string>
 
 #include <nlohmann/json.hpp>
 
+#include "calibrate_support.h"
 #include "cli_support.h"
 #include "orthocal/camera/camera_calibration.h"
 #include "orthocal/camera/camera_summary.h"
 #include "orthocal/camera/frame_photometry.h"
+#include "orthocal/camera/rig_calibration.h"
 #include "orthocal/core/error.h"
 #include "orthocal/core/fixed_text.h"
 #include "orthocal/detect/manifest_detection.h"
@@ -24,55 +29,13 @@
 #include "orthocal/verdict/quality_verdict.h"
 
 namespace orthocal::cli {
-namespace {
 
-struct CalibrateArgs {
-  std::string manifest;
-  std::string output;
-  std::string degrees = "auto";
-  std::string inverse_degrees = "auto";
-  double q = 0;
-  double outlier_sigma = 6;
-  std::string report;
-  bool json = false;
-  bool no_dark = false;
-  InputOptions input;
-  // The camera model (many views).
-  std::string core = "auto";
-  std::string init = "auto";
-  bool crosscheck = false;
-};
-
-using Json = nlohmann::ordered_json;
-
-Json Number(double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); }
-
-Json ComponentSummary(const plane::FittedComponent& c) {
-  const ComponentDiagnostics& d = c.fit.diagnostics()[0];
-  return {{"name", c.name},
-          {"unit", c.unit},
-          {"degrees", c.degrees},
-          {"board_total_degree", c.board_total >= 0 ? Json(c.board_total) : Json(nullptr)},
-          {"terms", c.fit.map().exponents().size()},
-          {"observations", c.fit.observations()},
-          {"rms", Number(d.rms)},
-          {"max", Number(d.max_abs)},
-          {"loo_rms", Number(c.loo_rms)},
-          {"noise_sigma", d.noise_sigma ? Number(*d.noise_sigma) : Json(nullptr)},
-          {"outliers", c.outliers}};
-}
-
-double Ms(std::chrono::steady_clock::time_point since) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - since)
-      .count();
-}
-
-Json VerdictJson(const verdict::Verdict& v) {
-  Json checks = Json::array();
+CalibrateJson VerdictJson(const verdict::Verdict& v) {
+  CalibrateJson checks = CalibrateJson::array();
   for (const verdict::QualityCheck& c : v.checks) {
     checks.push_back({{"name", c.name},
                       {"status", c.status},
-                      {"value", Number(c.value)},
+                      {"value", JsonNumber(c.value)},
                       {"unit", c.unit},
                       {"threshold", c.threshold},
                       {"detail", c.detail}});
@@ -89,6 +52,38 @@ void PrintVerdict(const verdict::Verdict& v) {
     if (c.status == "n/a") continue;
     std::printf("    %-4s %-10s %s\n", c.status.c_str(), c.name.c_str(), c.detail.c_str());
   }
+}
+
+camera::CameraCalibrationOptions CameraOptionsOf(const CalibrateArgs& a) {
+  camera::CameraCalibrationOptions o;
+  ParseCameraOptions(a.degrees, a.core, &o);
+  if (a.inverse_degrees != "auto")
+    throw InputError(
+        "--inverse-degrees is for one pose; a camera model chooses its inverse's degree");
+  o.initialisation = camera::ParseInitialisation(a.init, "--init");
+  o.q = a.q;
+  o.outlier_sigma = a.outlier_sigma;
+  o.crosscheck = a.crosscheck;
+  return o;
+}
+
+namespace {
+
+using Json = CalibrateJson;
+
+Json ComponentSummary(const plane::FittedComponent& c) {
+  const ComponentDiagnostics& d = c.fit.diagnostics()[0];
+  return {{"name", c.name},
+          {"unit", c.unit},
+          {"degrees", c.degrees},
+          {"board_total_degree", c.board_total >= 0 ? Json(c.board_total) : Json(nullptr)},
+          {"terms", c.fit.map().exponents().size()},
+          {"observations", c.fit.observations()},
+          {"rms", JsonNumber(d.rms)},
+          {"max", JsonNumber(d.max_abs)},
+          {"loo_rms", JsonNumber(c.loo_rms)},
+          {"noise_sigma", d.noise_sigma ? JsonNumber(*d.noise_sigma) : Json(nullptr)},
+          {"outliers", c.outliers}};
 }
 
 // What the printers of a camera calibration need.
@@ -111,7 +106,7 @@ void PrintCameraJson(const CameraRun& r) {
   for (const model::CameraView& v : m.views) {
     views.push_back({{"id", v.id},
                      {"corners", v.corners},
-                     {"rms", Number(v.rms)},
+                     {"rms", JsonNumber(v.rms)},
                      {"excluded", v.excluded},
                      {"note", v.note}});
   }
@@ -122,7 +117,7 @@ void PrintCameraJson(const CameraRun& r) {
                       {"radial_degree", t.radial},
                       {"level_degree", t.level_degree},
                       {"terms", t.terms},
-                      {"view_cv_rms", Number(t.cv_rms)}});
+                      {"view_cv_rms", JsonNumber(t.cv_rms)}});
   }
   Json outliers = Json::array();
   for (const model::Outlier& x : m.outliers) {
@@ -132,7 +127,7 @@ void PrintCameraJson(const CameraRun& r) {
                         {"corner", x.corner},
                         {"studentised_residual", x.loo_residual}});
   }
-  auto optional = [](const std::optional<double>& v) { return v ? Number(*v) : Json(nullptr); };
+  auto optional = [](const std::optional<double>& v) { return v ? JsonNumber(*v) : Json(nullptr); };
   Json j = {
       {"calibration", r.a.output},
       {"model", "camera"},
@@ -141,29 +136,29 @@ void PrintCameraJson(const CameraRun& r) {
       {"views_excluded", r.f.views_excluded},
       {"observations", s.observations},
       {"initialisation", s.initialisation},
-      {"initial_rms", Number(s.initial_rms)},
+      {"initial_rms", JsonNumber(s.initial_rms)},
       {"core", model::CoreName(m.core)},
       {"degree", c.degree},
       {"radial_degree", c.radial},
       {"level_degree", c.level_degree},
       {"inverse_degree", c.inverse_degree},
       {"iterations", s.iterations},
-      {"rms", Number(s.rms)},
+      {"rms", JsonNumber(s.rms)},
       {"noise_sigma_px", optional(s.noise_sigma)},
-      {"view_cv_rms", Number(s.view_cv_rms)},
-      {"coverage", Number(s.coverage)},
+      {"view_cv_rms", JsonNumber(s.view_cv_rms)},
+      {"coverage", JsonNumber(s.coverage)},
       {"principal_point", {m.principal_point.x(), m.principal_point.y()}},
       {"pinhole_at_axis",
        {{"fx", r.f.fx()}, {"fy", r.f.fy()}, {"cx", r.f.axis.x()}, {"cy", r.f.axis.y()}}},
       {"round_trip",
-       {{"polynomial_rms", Number(s.round_trip_rms)},
-        {"polynomial_max", Number(s.round_trip_max)},
-        {"newton_max", Number(s.newton_max)}}},
-      {"crosscheck", s.crosscheck_rms ? Json({{"rms", Number(*s.crosscheck_rms)},
-                                              {"max", Number(*s.crosscheck_max)}})
+       {{"polynomial_rms", JsonNumber(s.round_trip_rms)},
+        {"polynomial_max", JsonNumber(s.round_trip_max)},
+        {"newton_max", JsonNumber(s.newton_max)}}},
+      {"crosscheck", s.crosscheck_rms ? Json({{"rms", JsonNumber(*s.crosscheck_rms)},
+                                              {"max", JsonNumber(*s.crosscheck_max)}})
                                       : Json(nullptr)},
       {"projection_uncertainty",
-       s.uncertainty_center ? Json({{"center", Number(*s.uncertainty_center)},
+       s.uncertainty_center ? Json({{"center", JsonNumber(*s.uncertainty_center)},
                                     {"corners", optional(s.uncertainty_corners)},
                                     {"covered_median", optional(s.uncertainty_covered_median)},
                                     {"covered_max", optional(s.uncertainty_covered_max)},
@@ -176,12 +171,12 @@ void PrintCameraJson(const CameraRun& r) {
                    {"samples", m.photometry->samples},
                    {"pixel_degree", m.photometry->level.degrees[0]},
                    {"intensity_degree", m.photometry->level.degrees[2]},
-                   {"level_rms_relative", Number(m.photometry->level_rms)},
-                   {"level_cv_rms_relative", Number(m.photometry->level_cv_rms)},
-                   {"level_noise_rms_relative", Number(m.photometry->level_noise_rms)},
-                   {"level_error_relative", Number(m.photometry->level_error)},
+                   {"level_rms_relative", JsonNumber(m.photometry->level_rms)},
+                   {"level_cv_rms_relative", JsonNumber(m.photometry->level_cv_rms)},
+                   {"level_noise_rms_relative", JsonNumber(m.photometry->level_noise_rms)},
+                   {"level_error_relative", JsonNumber(m.photometry->level_error)},
                    {"level_cv_by_level_relative", m.photometry->level_cv_by_level
-                                                      ? Number(*m.photometry->level_cv_by_level)
+                                                      ? JsonNumber(*m.photometry->level_cv_by_level)
                                                       : Json(nullptr)},
                    {"response_assumed", m.photometry->response_assumed},
                    {"structure", m.photometry->structure},
@@ -295,23 +290,16 @@ void PrintCameraText(const CameraRun& r) {
 // Many views: the camera model (calib.json version 2).
 int RunCameraCalibration(const CalibrateArgs& a, const detect::ManifestDetection& d,
                          const detect::CaptureManifest& manifest, double detect_ms) {
-  camera::CameraCalibrationOptions o;
-  ParseCameraOptions(a.degrees, a.core, &o);
-  if (a.inverse_degrees != "auto")
-    throw InputError(
-        "--inverse-degrees is for one pose; a camera model chooses its inverse's degree");
-  o.initialisation = camera::ParseInitialisation(a.init, "--init");
-  o.q = a.q;
-  o.outlier_sigma = a.outlier_sigma;
-  o.crosscheck = a.crosscheck;
+  const camera::CameraCalibrationOptions o = CameraOptionsOf(a);
   const bool tty = isatty(fileno(stderr));
   const auto t1 = std::chrono::steady_clock::now();
   const auto say = [&](const std::string& m) {  // with the seconds since the fit began
-    if (tty) std::fprintf(stderr, "orthocal calibrate [%6.2f s]: %s\n", Ms(t1) / 1000, m.c_str());
+    if (tty)
+      std::fprintf(stderr, "orthocal calibrate [%6.2f s]: %s\n", MsSince(t1) / 1000, m.c_str());
   };
   camera::CameraCalibration c = camera::CalibrateCamera(d, o, say);
   camera::AddFramePhotometry(manifest, d, &c, say);  // the photometry over the frame
-  const double fit_ms = Ms(t1);
+  const double fit_ms = MsSince(t1);
   io::WriteFileAtomically(a.output, model::ToJson(c.model));
   const verdict::Verdict verdict = verdict::CameraVerdict(c.model);
   std::string report_index;
@@ -377,7 +365,7 @@ void PrintPlaneJson(const PlaneRun& r) {
             {"complete_lattice", cal.complete},
             {"intensity_source", cal.intensity_source},
             {"noise_sigma_px", px.fit.diagnostics()[0].noise_sigma
-                                   ? Number(*px.fit.diagnostics()[0].noise_sigma)
+                                   ? JsonNumber(*px.fit.diagnostics()[0].noise_sigma)
                                    : Json(nullptr)},
             {"forward", forward},
             {"inverse", inverse},
@@ -440,7 +428,7 @@ void PrintPlaneText(const PlaneRun& r) {
 
 int RunCalibrate(const CalibrateArgs& a) {
   const auto t0 = std::chrono::steady_clock::now();
-  auto ms = [](std::chrono::steady_clock::time_point since) { return Ms(since); };
+  auto ms = [](std::chrono::steady_clock::time_point since) { return MsSince(since); };
   plane::CalibrationOptions options;
   if (!(a.q >= 0) || !std::isfinite(a.q))
     throw InputError("--q must be a finite number >= 0 (the prior's weight in observations)");
@@ -457,6 +445,9 @@ int RunCalibrate(const CalibrateArgs& a) {
   const detect::ManifestDetection d = ReadDetections(a.manifest, a.input, "calibrate", &manifest);
   for (const detect::ManifestImage& m : manifest.captures) io::CheckNotAnInput(a.output, m.path);
   const double detect_ms = ms(t0);
+  if (detect::IsRig(d)) return RunRigCalibration(a, d, detect_ms);
+  if (!a.reference.empty())
+    throw InputError("--reference " + a.reference + ": the input is one camera's, not a rig's");
   if (d.multi_pose) return RunCameraCalibration(a, d, manifest, detect_ms);
   options.forward_degrees = plane::ParseDegrees(a.degrees, "--degrees");
   options.inverse_degrees = plane::ParseDegrees(a.inverse_degrees, "--inverse-degrees");
@@ -530,6 +521,9 @@ Command AddCalibrateCommand(CLI::App& app) {
                   "'rational' (calibrateCamera), 'fisheye' (cv::fisheye) or 'opencv' (fisheye "
                   "too when the rational fit is poor or the views reach 60 degrees)")
       ->capture_default_str();
+  sub->add_option("--reference", a->reference,
+                  "A rig (captures that name their camera): the camera whose frame is the rig's "
+                  "(default: the first camera named)");
   sub->add_flag("--crosscheck", a->crosscheck,
                 "Many views: also refine every pose and coefficient jointly with Ceres from the "
                 "same start, and report how far "

@@ -112,6 +112,42 @@ CLI::Validator IntegerIn(long long lo, long long hi) {
       std::to_string(lo) + ".." + std::to_string(hi), "INTEGER");
 }
 
+model::CalibrationFile LoadCalibrationFor(const std::string& path, const std::string& camera,
+                                          bool rig_ok) {
+  model::CalibrationFile f = model::LoadCalibration(path, camera, "--camera");
+  if (f.kind() == model::ModelKind::kRig && !rig_ok) {
+    throw InputError(path + " is a rig of the cameras " + f.rig().Ids() +
+                     "; choose one with --camera " + f.rig().cameras.front().id);
+  }
+  return f;
+}
+
+std::pair<size_t, size_t> StereoPairOf(const model::RigModel& rig, const std::string& pair,
+                                       const std::string& calibration) {
+  auto index = [&](const std::string& id) {
+    return static_cast<size_t>(&rig.Find(id, "--pair") - rig.cameras.data());
+  };
+  if (!pair.empty()) {
+    const size_t comma = pair.find(',');
+    if (comma == std::string::npos)
+      throw InputError("--pair " + pair + ": give two camera ids, e.g. --pair " + rig.Ids());
+    const size_t first = index(pair.substr(0, comma)), second = index(pair.substr(comma + 1));
+    if (first == second) throw InputError("--pair " + pair + ": give two different cameras");
+    return {first, second};
+  }
+  if (rig.cameras.size() != 2) {
+    throw InputError(calibration + " is a rig of " + std::to_string(rig.cameras.size()) +
+                     " cameras (" + rig.Ids() + "); choose the stereo pair with --pair A,B");
+  }
+  const size_t ref = static_cast<size_t>(rig.reference);
+  return {ref, 1 - ref};
+}
+
+void AddCameraOption(CLI::App* app, std::string* camera) {
+  app->add_option("--camera", *camera,
+                  "A rig's calib.json: the camera (its id) whose model to use");
+}
+
 void AddInputOptions(CLI::App* app, InputOptions* options) {
   app->add_option("--image-size", options->image_size,
                   "For a corner file: the images' size WxH (default: read from the images it "

@@ -5,12 +5,14 @@
 
 #include <functional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <CLI/CLI.hpp>
 
 #include "orthocal/camera/camera_calibration.h"
 #include "orthocal/detect/manifest_detection.h"
+#include "orthocal/model/calibration_file.h"
 
 namespace orthocal::cli {
 
@@ -58,6 +60,18 @@ void ParseCameraOptions(const std::string& degrees, const std::string& core,
 CLI::Validator NumberIn(double lo, double hi);
 // A whole number in [lo, hi] (refuses "-1" for a seed, "2.5", "1e3").
 CLI::Validator IntegerIn(long long lo, long long hi);
+
+// A calib.json, one camera of a rig taken out when `camera` (--camera) is given. A rig's file
+// without --camera is an InputError saying to give it, unless `rig_ok` (the command reads rigs).
+model::CalibrationFile LoadCalibrationFor(const std::string& path, const std::string& camera,
+                                          bool rig_ok = false);
+// A rig's stereo pair (left, right): the cameras of --pair "A,B" (`pair`), or without it the
+// rig's two cameras, the reference first. InputError for ids not in the rig, one camera twice, or
+// a rig of more cameras without --pair; `calibration` names the file.
+std::pair<size_t, size_t> StereoPairOf(const model::RigModel& rig, const std::string& pair,
+                                       const std::string& calibration);
+// Registers --camera (one camera of a rig's calib.json) on a subcommand.
+void AddCameraOption(CLI::App* app, std::string* camera);
 
 // Registers --image-size and --target on a subcommand.
 void AddInputOptions(CLI::App* app, InputOptions* options);

@@ -2,13 +2,17 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <memory>
 #include <string>
 #include <vector>
 
+#include <Eigen/Geometry>
+
 #include "cli_support.h"
 #include "orthocal/core/error.h"
 #include "orthocal/interop/camera_export.h"
+#include "orthocal/interop/rig_export.h"
 #include "orthocal/io/atomic_file.h"
 #include "orthocal/model/calibration_file.h"
 
@@ -17,6 +21,7 @@ namespace {
 
 struct ExportArgs {
   std::string calibration;
+  std::string camera;  // one camera of a rig
   std::string format;
   std::string output;
   std::string model = "auto";
@@ -24,6 +29,7 @@ struct ExportArgs {
   bool force = false;
   double level = NAN;
   double alpha = 0;
+  std::string pair;  // a rig's stereo pair "A,B"
 };
 
 using interop::ClassicalModel;
@@ -76,14 +82,102 @@ int ExportMaps(const ExportArgs& a, const model::CalibrationFile& file) {
   return kExitOk;
 }
 
+std::vector<ClassicalModel> Candidates(const ExportArgs& a) {
+  if (a.model == "auto") return interop::ExportCandidates(a.format, "--format");
+  const auto chosen = interop::ExportModelFromName(a.model);
+  if (!chosen) {
+    throw InputError(
+        "--model '" + a.model +
+        "': give auto, opencv-radtan-4, opencv-5, opencv-rational-8 or opencv-fisheye-4");
+  }
+  return {*chosen};
+}
+
+// A rig: opencv a stereo yml and kalibr one camchain (-o a file), mrcal and ros a file per
+// camera (-o a folder).
+int ExportRig(const ExportArgs& a, const model::RigModel& rig) {
+  if (a.format == "maps") {
+    throw InputError(a.calibration + " is a rig of the cameras " + rig.Ids() +
+                     "; --format maps writes one camera's maps: choose it with --camera");
+  }
+  const bool per_camera = a.format == "mrcal" || a.format == "ros";
+  if (per_camera) {
+    io::CheckOutputFolder(a.output, "-o");
+  } else {
+    io::CheckOutputFile(a.output, "-o");
+  }
+  const interop::RigClassical r = interop::FitRigClassical(rig, a.level, Candidates(a));
+  for (size_t c = 0; c < r.ids.size(); ++c) {
+    const model::CameraModel& m = rig.cameras[c].model;
+    CheckedLevel(a, m.levels, m.DefaultLevel());
+    const interop::ClassicalFit& f = r.fit(c);
+    std::printf(
+        "  %-10s %s %.4f px RMS, %.4f px max from orthocal's projection (%.0f %% of the "
+        "frame); fx %.4f fy %.4f cx %.4f cy %.4f\n",
+        r.ids[c].c_str(), model::ClassicalModelName(f.model).c_str(), f.rms, f.max,
+        100 * f.covered_fraction, f.fx, f.fy, f.cx, f.cy);
+    if (!(f.rms <= a.max_rms) && !a.force) {
+      char buf[512];
+      std::snprintf(buf, sizeof buf,
+                    "camera %s: %s is %.4f px RMS from orthocal's projection over the covered "
+                    "frame, beyond --max-rms %g px; nothing was written. Give --force to write it "
+                    "anyway, or --model another model",
+                    r.ids[c].c_str(), model::ClassicalModelName(f.model).c_str(), f.rms, a.max_rms);
+      throw InputError(buf);
+    }
+  }
+  for (size_t c = 0; c < r.ids.size(); ++c) {
+    if (static_cast<int>(c) == r.reference) continue;
+    const Eigen::AngleAxisd turn(r.R(static_cast<size_t>(r.reference), c));
+    std::printf("  %s from %s in the exported frames: |T| %.6f %s, rotation %.4f deg\n",
+                r.ids[c].c_str(), r.ids[static_cast<size_t>(r.reference)].c_str(),
+                r.T(static_cast<size_t>(r.reference), c).norm(), r.units.c_str(),
+                turn.angle() * 180 / M_PI);
+  }
+  std::vector<std::pair<std::string, std::string>> files;  // path, text
+  if (a.format == "kalibr") {
+    files.emplace_back(a.output, interop::KalibrRigCamchain(r, a.calibration));
+  } else if (a.format == "mrcal") {
+    for (size_t c = 0; c < r.ids.size(); ++c) {
+      files.emplace_back((std::filesystem::path(a.output) / (r.ids[c] + ".cameramodel")).string(),
+                         interop::MrcalRigCameraModel(r, c, a.calibration));
+    }
+  } else {
+    const auto [left, right] = StereoPairOf(rig, a.pair, a.calibration);
+    const interop::StereoRectification s = interop::RectifyStereo(r, left, right, a.alpha);
+    if (a.format == "opencv") {
+      files.emplace_back(a.output, interop::OpenCvStereoYaml(r, left, right, s, a.calibration));
+    } else {
+      for (int side = 0; side < 2; ++side) {
+        const std::string& id = r.ids[side == 0 ? left : right];
+        files.emplace_back((std::filesystem::path(a.output) / (id + ".yaml")).string(),
+                           interop::RosRigCameraInfo(r, left, right, side, s, a.calibration));
+      }
+    }
+    std::printf("  rectified (OpenCV's stereoRectify, alpha %g): P2's baseline term %.4f px·%s\n",
+                a.alpha, s.P2(0, 3), r.units.c_str());
+  }
+  if (per_camera) std::filesystem::create_directories(a.output);
+  for (const auto& [path, text] : files) {
+    io::CheckNotAnInput(path, a.calibration);
+    io::WriteFileAtomically(path, text);
+    std::printf("wrote %s\n", io::Shown(path).c_str());
+  }
+  return kExitOk;
+}
+
 int RunExport(const ExportArgs& a) {
   const std::vector<std::string> formats = {"opencv", "kalibr", "mrcal", "ros", "maps"};
   if (std::find(formats.begin(), formats.end(), a.format) == formats.end()) {
     throw InputError("--format '" + a.format + "': give opencv, kalibr, mrcal, ros or maps");
   }
-  io::CheckOutputFile(a.output, "-o");
   io::CheckNotAnInput(a.output, a.calibration);
-  const model::CalibrationFile file = model::LoadCalibration(a.calibration);
+  const model::CalibrationFile file =
+      LoadCalibrationFor(a.calibration, a.camera, a.format != "maps");
+  if (file.kind() == model::ModelKind::kRig) return ExportRig(a, file.rig());
+  if (!a.pair.empty())
+    throw InputError("--pair " + a.pair + ": " + a.calibration + " is not a rig's calibration");
+  io::CheckOutputFile(a.output, "-o");
   if (a.format == "maps") return ExportMaps(a, file);
   if (file.kind() != model::ModelKind::kCamera) {
     throw InputError(
@@ -93,16 +187,7 @@ int RunExport(const ExportArgs& a) {
   }
   const model::CameraModel& m = file.camera();
   const double level = CheckedLevel(a, m.levels, m.DefaultLevel());
-  std::vector<ClassicalModel> candidates = interop::ExportCandidates(a.format, "--format");
-  if (a.model != "auto") {
-    const auto chosen = interop::ExportModelFromName(a.model);
-    if (!chosen) {
-      throw InputError(
-          "--model '" + a.model +
-          "': give auto, opencv-radtan-4, opencv-5, opencv-rational-8 or opencv-fisheye-4");
-    }
-    candidates = {*chosen};
-  }
+  const std::vector<ClassicalModel> candidates = Candidates(a);
   const interop::ClassicalChoice choice = interop::ChooseClassical(m, level, candidates);
   const std::vector<interop::ClassicalFit>& fits = choice.fits;
   const size_t pick = choice.chosen;
@@ -158,6 +243,7 @@ Command AddExportCommand(CLI::App& app) {
       "nothing is "
       "written unless --force. maps writes orthocal's projection itself, for cv2.remap.");
   sub->add_option("calibration", a->calibration, "calib.json from orthocal calibrate")->required();
+  AddCameraOption(sub, &a->camera);
   sub->add_option("--format", a->format,
                   "opencv (FileStorage yml), kalibr (camchain yaml), mrcal (.cameramodel), ros "
                   "(camera_info yaml), "
@@ -175,6 +261,9 @@ Command AddExportCommand(CLI::App& app) {
       ->capture_default_str()
       ->check(NumberIn(0, 1e6));
   sub->add_flag("--force", a->force, "Write the classical model even beyond --max-rms");
+  sub->add_option("--pair", a->pair,
+                  "A rig of more than two cameras: the stereo pair A,B (left, right) that "
+                  "--format opencv and ros write");
   sub->add_option("--level", a->level, "The level of the geometry (default: the top level)")
       ->check(NumberIn(-1e12, 1e12));
   sub->add_option("--alpha", a->alpha,
@@ -188,7 +277,12 @@ Command AddExportCommand(CLI::App& app) {
       "  orthocal export calib.json --format kalibr --model opencv-fisheye-4 -o camchain.yaml\n"
       "  orthocal export calib.json --format maps -o maps.npy   # then cv2.remap(img, "
       "numpy.load('maps.npy'), None, "
-      "cv2.INTER_LINEAR)");
+      "cv2.INTER_LINEAR)\n"
+      "  orthocal export rig.json --format opencv -o stereo.yml  # a rig: K1 D1 K2 D2 R T E F R1 "
+      "R2 P1 P2 Q\n"
+      "  orthocal export rig.json --format kalibr -o camchain.yaml  # every camera, T_cn_cnm1\n"
+      "  orthocal export rig.json --format mrcal -o models/  # models/<camera>.cameramodel\n"
+      "  orthocal export rig.json --camera cam1 --format opencv -o cam1.yml  # one camera");
   return {sub, [a]() { return RunExport(*a); }};
 }
 

@@ -17,6 +17,7 @@ namespace {
 
 struct MapArgs {
   std::string calibration;
+  std::string camera;  // one camera of a rig
   bool forward = false;
   bool inverse = false;
   bool project = false;
@@ -129,7 +130,7 @@ int RunMap(const MapArgs& a) {
   io::CheckOutputFile(a.output, "-o");
   io::CheckNotAnInput(a.output, a.input);
   io::CheckNotAnInput(a.output, a.calibration);
-  const model::CalibrationFile file = model::LoadCalibration(a.calibration);
+  const model::CalibrationFile file = LoadCalibrationFor(a.calibration, a.camera);
   if (file.kind() == model::ModelKind::kCamera) return RunCameraMap(a, file.camera());
   if (a.project || a.unproject) {
     throw InputError("--project and --unproject need a camera model (many views); " +
@@ -210,6 +211,7 @@ Command AddMapCommand(CLI::App& app) {
       "--unproject instead. "
       "Columns are found by their header names.");
   sub->add_option("calibration", a->calibration, "calib.json from orthocal calibrate")->required();
+  AddCameraOption(sub, &a->camera);
   sub->add_flag("--forward", a->forward, "board -> pixel");
   sub->add_flag("--inverse", a->inverse, "pixel -> board");
   sub->add_flag(

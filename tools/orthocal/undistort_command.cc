@@ -6,13 +6,17 @@
 #include <filesystem>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "cli_support.h"
 #include "orthocal/core/error.h"
 #include "orthocal/correct/camera_undistort.h"
+#include "orthocal/correct/stereo_rectify.h"
 #include "orthocal/correct/undistort.h"
+#include "orthocal/detect/manifest_detection.h"
 #include "orthocal/io/atomic_file.h"
 #include "orthocal/io/image_io.h"
 #include "orthocal/model/calibration_file.h"
@@ -25,6 +29,7 @@ namespace fs = std::filesystem;
 
 struct UndistortArgs {
   std::string calibration;
+  std::string camera;  // one camera of a rig
   std::vector<std::string> inputs;
   std::string output;
   std::string geometry = "camera";
@@ -38,7 +43,23 @@ struct UndistortArgs {
   std::string size;
   bool fill_uncovered = false;
   std::string mask;
+  bool rectify = false;  // a rig's stereo pair
+  std::string pair;      // its cameras "A,B"
+  std::string target;    // the board to check a rectified pair on
 };
+
+// --size WxH, when given.
+std::optional<cv::Size> ParseSize(const std::string& size) {
+  if (size.empty()) return std::nullopt;
+  int w = 0, h = 0;
+  char x = 0, extra = 0;
+  if (std::sscanf(size.c_str(), "%d%c%d%c", &w, &x, &h, &extra) != 3 || (x != 'x' && x != 'X') ||
+      w < 4 || h < 4) {
+    throw InputError("--size '" + size +
+                     "': write the output size as WIDTHxHEIGHT, e.g. 1920x1080");
+  }
+  return cv::Size(w, h);
+}
 
 bool HasImageExtension(const fs::path& p) {
   const std::string e = p.extension().string();
@@ -156,16 +177,7 @@ int RunCameraUndistort(const UndistortArgs& a, const model::CameraModel& model) 
   options.fill = a.fill;
   options.fill_uncovered = a.fill_uncovered;
   options.photometric = a.photometric;
-  if (!a.size.empty()) {
-    int w = 0, h = 0;
-    char x = 0, extra = 0;
-    if (std::sscanf(a.size.c_str(), "%d%c%d%c", &w, &x, &h, &extra) != 3 ||
-        (x != 'x' && x != 'X') || w < 4 || h < 4) {
-      throw InputError("--size '" + a.size +
-                       "': write the output size as WIDTHxHEIGHT, e.g. 1920x1080");
-    }
-    options.size = cv::Size(w, h);
-  }
+  options.size = ParseSize(a.size);
   bool single = false;
   const std::vector<std::string> outputs = OutputPaths(a, &single);
   if (!a.mask.empty()) {
@@ -213,8 +225,134 @@ int RunCameraUndistort(const UndistortArgs& a, const model::CameraModel& model) 
   return kExitOk;
 }
 
+// The board's corners in two images, matched by tag and corner.
+void SharedCorners(const cv::Mat& left, const cv::Mat& right, const target::TargetSpec& target,
+                   std::vector<Eigen::Vector2d>* a, std::vector<Eigen::Vector2d>* b) {
+  const detect::ImageDetection da = detect::DetectTarget(left, target);
+  const detect::ImageDetection db = detect::DetectTarget(right, target);
+  std::map<std::pair<int, int>, Eigen::Vector2d> in_b;
+  for (const detect::DetectedCorner& k : db.corners)
+    in_b[{k.tag_id, k.corner}] = Eigen::Vector2d(k.pixel_x, k.pixel_y);
+  for (const detect::DetectedCorner& k : da.corners) {
+    const auto it = in_b.find({k.tag_id, k.corner});
+    if (it == in_b.end()) continue;
+    a->emplace_back(k.pixel_x, k.pixel_y);
+    b->push_back(it->second);
+  }
+}
+
+// --rectify: a rig's stereo pair, rectified with orthocal's own models, and the epipolar check
+// on the board's corners where the images show it.
+int RunRectify(const UndistortArgs& a, const model::RigModel& rig) {
+  if (a.photometric || a.geometry != "camera" || a.alpha != 0 || !a.mask.empty() || a.margin != 0)
+    throw InputError(
+        "--rectify takes --pair, --size, --fill and --fill-uncovered; leave out --photometric, "
+        "--geometry, --alpha, --margin and --mask");
+  if (a.inputs.size() % 2 != 0) {
+    throw InputError("--rectify takes the images in pairs (left right left right …); " +
+                     std::to_string(a.inputs.size()) + " were given");
+  }
+  const auto [left, right] = StereoPairOf(rig, a.pair, a.calibration);
+  const correct::PairRectification r = correct::RectifyPair(rig, left, right, ParseSize(a.size));
+  io::CheckOutputFolder(a.output, "-o");
+  std::vector<std::string> outputs;
+  for (size_t i = 0; i < a.inputs.size(); ++i) {
+    const std::string& id = rig.cameras[i % 2 == 0 ? left : right].id;
+    outputs.push_back((fs::path(a.output) / id /
+                       (fs::path(a.inputs[i]).stem().string() + "_rectified" +
+                        fs::path(a.inputs[i]).extension().string()))
+                          .string());
+    for (const std::string& in : a.inputs) io::CheckNotAnInput(outputs.back(), in);
+    io::CheckNotAnInput(outputs.back(), a.calibration);
+  }
+  std::vector<std::unique_ptr<correct::CameraUndistorter>> undistorters;
+  for (int side = 0; side < 2; ++side) {
+    correct::CameraUndistortOptions o;
+    o.camera_matrix = r.k;
+    o.rotation = side == 0 ? r.rect_from_a : r.rect_from_b;
+    o.size = r.size;
+    o.fill = a.fill;
+    o.fill_uncovered = a.fill_uncovered;
+    undistorters.push_back(std::make_unique<correct::CameraUndistorter>(
+        rig.cameras[side == 0 ? left : right].model, o));
+  }
+  // The board to check the pair on: --target, else the calibration's own (none for corners
+  // from a file without a board spec).
+  std::optional<target::TargetSpec> target;
+  if (!a.target.empty()) {
+    target = target::LoadTargetSpec(a.target);
+  } else {
+    const target::TargetSpec own = target::ParseTargetSpec(
+        rig.cameras[left].model.target_json.empty() ? "{\"type\": \"points\"}"
+                                                    : rig.cameras[left].model.target_json,
+        a.calibration + ": the target");
+    if (own.type != "points") target = own;
+  }
+  std::printf(
+      "orthocal undistort --rectify: %s (left) and %s (right), baseline %.6f %s; both rectified "
+      "%dx%d with fx = fy %.4f, cx %.4f, cy %.4f\n",
+      rig.cameras[left].id.c_str(), rig.cameras[right].id.c_str(), r.baseline,
+      rig.cameras[left].model.board_units.c_str(), r.size.width, r.size.height, r.k(0, 0),
+      r.k(0, 2), r.k(1, 2));
+  std::vector<Eigen::Vector2d> corners_a, corners_b;
+  for (size_t p = 0; p < a.inputs.size() / 2; ++p) {
+    cv::Mat images[2];
+    for (int side = 0; side < 2; ++side) {
+      const size_t i = 2 * p + static_cast<size_t>(side);
+      images[side] = io::ReadImage(a.inputs[i]);
+      cv::Mat out;
+      try {
+        out = undistorters[static_cast<size_t>(side)]->Apply(images[side]);
+      } catch (const InputError& e) {
+        throw InputError(a.inputs[i] + ": " + e.what());
+      }
+      fs::create_directories(fs::path(outputs[i]).parent_path());
+      io::WriteImageAtomically(outputs[i], out);
+      std::printf("wrote %s\n", outputs[i].c_str());
+    }
+    cv::Mat gray[2];
+    for (int side = 0; side < 2; ++side) {
+      gray[side] = images[side];
+      if (gray[side].channels() == 3) cv::cvtColor(gray[side], gray[side], cv::COLOR_BGR2GRAY);
+    }
+    if (target) SharedCorners(gray[0], gray[1], *target, &corners_a, &corners_b);
+  }
+  const correct::EpipolarCheck check = correct::CheckEpipolar(rig, r, corners_a, corners_b);
+  if (!target) {
+    std::printf(
+        "  epipolar check: not made: %s was calibrated from corners without a board spec; give "
+        "the board with --target to check the pair on it\n",
+        a.calibration.c_str());
+  } else if (check.points == 0) {
+    std::printf(
+        "  epipolar check: no board corner was found in both images of a pair; give pairs that "
+        "show the board to check the rectification\n");
+  } else {
+    std::printf(
+        "  epipolar check: %d board corners seen in both images, rectified from their detected "
+        "pixels: vertical disparity %.4f px RMS, %.4f px median (of its size), %.4f px max, "
+        "%+.4f px mean (the two detections' errors are in it)%s\n",
+        check.points, check.rms, check.median, check.max, check.mean,
+        check.uncovered > 0
+            ? ("; " + std::to_string(check.uncovered) +
+               " more lie outside a camera's covered frame, where its model extrapolates, and are "
+               "not counted")
+                  .c_str()
+            : "");
+  }
+  return kExitOk;
+}
+
 int RunUndistort(const UndistortArgs& a) {
-  const model::CalibrationFile file = model::LoadCalibration(a.calibration);
+  const model::CalibrationFile file = LoadCalibrationFor(a.calibration, a.camera, a.rectify);
+  if (file.kind() == model::ModelKind::kRig) return RunRectify(a, file.rig());
+  if (!a.pair.empty() || !a.target.empty())
+    throw InputError("--pair and --target are for --rectify with a rig's calibration");
+  if (a.rectify) {
+    throw InputError("--rectify: " + a.calibration +
+                     " is one camera's calibration; rectifying needs a rig's (calibrate captures "
+                     "that name their cameras)");
+  }
   if (file.kind() == model::ModelKind::kCamera) return RunCameraUndistort(a, file.camera());
   if (a.alpha != 0 || !a.size.empty() || a.fill_uncovered || !a.mask.empty()) {
     throw InputError(
@@ -291,6 +429,7 @@ Command AddUndistortCommand(CLI::App& app) {
       "relative radiance). "
       "A camera model (many views) gives a pinhole image over the whole frame (--alpha).");
   sub->add_option("calibration", a->calibration, "calib.json from orthocal calibrate")->required();
+  AddCameraOption(sub, &a->camera);
   sub->add_option("inputs", a->inputs, "Images to correct (8/16-bit, gray or colour)")->required();
   sub->add_option("-o,--output", a->output, "Output image (one input) or folder")->required();
   sub->add_option("--geometry", a->geometry, "camera, plane or none")->capture_default_str();
@@ -326,10 +465,20 @@ Command AddUndistortCommand(CLI::App& app) {
                 "extrapolates) to --fill");
   sub->add_option("--mask", a->mask,
                   "Camera model: write the coverage mask here (PNG, 255 = covered)");
+  sub->add_flag("--rectify", a->rectify,
+                "A rig: rectify stereo pairs (the inputs as left right left right ...) with "
+                "orthocal's own lens models into -o/<camera>/, and check the board's corners' "
+                "vertical disparity");
+  sub->add_option("--pair", a->pair,
+                  "--rectify on a rig of more than two cameras: the pair A,B (left, right)");
+  sub->add_option("--target", a->target,
+                  "--rectify: the board (a target spec) whose corners check the rectified pair "
+                  "(default: the calibration's own)");
   sub->footer(
       "Examples:\n"
       "  orthocal undistort calib.json frame.png -o frame_undistorted.png\n"
-      "  orthocal undistort calib.json captures/*.png --photometric --float -o corrected/");
+      "  orthocal undistort calib.json captures/*.png --photometric --float -o corrected/\n"
+      "  orthocal undistort rig.json --rectify cam0/0001.png cam1/0001.png -o rectified/");
   return {sub, [a]() { return RunUndistort(*a); }};
 }
 

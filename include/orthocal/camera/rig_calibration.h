@@ -25,8 +25,10 @@
 //     degrees of freedom.
 // Each camera's frame is its lens model's: where the lens finds its axis only weakly (through
 // its radial terms), the frame, and the extrinsic rotation with it, turns with the principal
-// point's error, by about δ / f; the covariance includes it. The lenses refined here stay inside
-// the rig's estimate for now: RigCamera::calibration is each camera's own.
+// point's error, by about δ / f; the covariance includes it.
+//  5. Each camera's model made again at the joint solution (its P in closed form at the rig's
+//     poses of its views, which is the joint P, then its inverse, uncertainty and summary as
+//     CalibrateCamera makes them): what RigCamera::calibration holds, and calib.json writes.
 
 #include <functional>
 #include <string>
@@ -37,6 +39,7 @@
 #include "orthocal/camera/camera_calibration.h"
 #include "orthocal/detect/manifest_detection.h"
 #include "orthocal/model/camera_model.h"
+#include "orthocal/model/rig_model.h"
 
 namespace orthocal::camera {
 
@@ -53,7 +56,9 @@ struct RigCalibrationOptions {
 
 struct RigCamera {
   std::string id;
-  CameraCalibration calibration;  // alone (stage 1); the joint lens is not exported yet
+  // Its model at the rig's solution: the joint lens, its views at the rig's poses (stage 5).
+  CameraCalibration calibration;
+  double alone_rms = 0, alone_view_cv_rms = 0;  // its own calibration's (stage 1), px
   // This camera's frame from the reference camera's (identity for the reference).
   model::ViewPose camera_from_reference;
   // Of (angle-axis, translation): rad² and board units²; zero for the reference.
@@ -81,6 +86,9 @@ struct RigCalibration {
 RigCalibration CalibrateRig(const std::vector<RigCameraInput>& cameras,
                             const RigCalibrationOptions& options = {},
                             const std::function<void(const std::string&)>& progress = {});
+
+// What calib.json holds of a rig (model/rig_model.h); `manifest` names its source.
+model::RigModel RigModelOf(const RigCalibration& rig, const std::string& manifest);
 
 // The angle of the rotation between two poses' rotations, degrees: for comparing extrinsics.
 double RotationDifferenceDeg(const model::ViewPose& a, const model::ViewPose& b);

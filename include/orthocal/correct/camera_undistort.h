@@ -38,6 +38,10 @@ struct CameraUndistortOptions {
   bool photometric = false;      // intensity → level (needs the model's photometry)
   bool float_maps = false;       // keep the float maps too
   bool coverage = true;          // compute covered() and the counts (off: the maps alone)
+  // A given new camera matrix instead of the alpha's, and the output's frame turned from the
+  // camera's (p_output = rotation · p_camera): a rectified image (correct/stereo_rectify.h).
+  std::optional<Eigen::Matrix3d> camera_matrix;
+  Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();
 };
 
 // The new camera matrix for `size` (see above). Throws InputError when too little of the border

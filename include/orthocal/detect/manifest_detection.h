@@ -13,6 +13,7 @@
 #include <functional>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "orthocal/detect/board_detector.h"
@@ -27,7 +28,8 @@ struct WhiteSample {
 struct CaptureDetection {
   std::string image;  // as named in the manifest
   double level = 1.0;
-  std::string pose;  // the manifest's pose id ("" without poses)
+  std::string pose;    // the manifest's pose id ("" without poses); a rig's moment
+  std::string camera;  // a rig's camera ("" for one camera's captures)
   int width = 0, height = 0, bit_depth = 8;
   ImageDetection detection;
   std::vector<int> missing_tags;
@@ -46,6 +48,17 @@ struct ManifestDetection {
   bool multi_pose = false;  // more than one pose (the manifest's pose ids, or "poses": "multi")
   std::vector<CaptureDetection> captures;
 };
+
+// A rig's detections: some capture names its camera.
+bool IsRig(const ManifestDetection& detections);
+// A rig's detections by camera, in order of each camera's first capture: each one camera's
+// captures (their moments as pose ids, multi_pose when it has more than one).
+std::vector<std::pair<std::string, ManifestDetection>> SplitByCamera(
+    const ManifestDetection& detections);
+
+// The target's corners in one image, by the detector its type takes (tags, chessboard, ChArUco).
+ImageDetection DetectTarget(const cv::Mat& image, const target::TargetSpec& target,
+                            const DetectorOptions& options = {});
 
 // The smallest capture side: 32 px.
 constexpr int kMinCaptureSide = 32;

@@ -22,6 +22,7 @@
 //   interop::ClassicalFit f = interop::FitClassical(model, interop::ClassicalModel::kBrown5,
 //   level); std::string yml = interop::OpenCvYaml(f);
 
+#include <array>
 #include <optional>
 #include <string>
 #include <vector>
@@ -118,9 +119,18 @@ std::string KalibrCamchain(const ClassicalFit& fit, const std::string& source);
 // mrcal's .cameramodel: kRational8 (LENSMODEL_OPENCV8) or kBrown5 (LENSMODEL_OPENCV5), identity
 // extrinsics.
 std::string MrcalCameraModel(const ClassicalFit& fit, const std::string& source);
+// The same with the camera's extrinsics rt_cam_ref (mrcal's: Rodrigues r, then t, p_cam =
+// R(r) p_ref + t), `reference` saying in a comment what the reference frame is.
+std::string MrcalCameraModel(const ClassicalFit& fit, const std::string& source,
+                             const std::array<double, 6>& rt_cam_ref, const std::string& reference);
 // ROS's camera_info yaml (camera_calibration_parsers' layout): plumb_bob (kBrown5),
 // rational_polynomial (kRational8) or equidistant (kFisheye4).
 std::string RosCameraInfo(const ClassicalFit& fit, const std::string& source);
+// The same with the camera's name, its rectification R and its projection P (row by row): a
+// rectified stereo pair's camera (rig_export.h).
+std::string RosCameraInfo(const ClassicalFit& fit, const std::string& source,
+                          const std::string& name, const std::array<double, 9>& rectification,
+                          const std::array<double, 12>& projection);
 
 // remap maps: the source pixel of every output pixel, CV_32FC1 each.
 struct RemapMaps {
