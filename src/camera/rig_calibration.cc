@@ -7,6 +7,7 @@
 #include <set>
 #include <tuple>
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <ceres/ceres.h>
 #include <ceres/rotation.h>
@@ -225,8 +226,9 @@ namespace {
 // unused); then each camera's P, pixel_x's coefficients then pixel_y's.
 struct JointParameters {
   std::vector<double> values;
-  size_t extrinsics = 0;     // where the extrinsics start
-  std::vector<size_t> lens;  // where camera c's coefficients start
+  size_t extrinsics = 0;          // where the extrinsics start
+  std::vector<size_t> lens;       // where camera c's coefficients start
+  std::vector<size_t> lens_size;  // and how many they are (both components')
   double* moment(size_t m) { return &values[6 * m]; }
   double* extrinsic(int c) { return &values[extrinsics + 6 * static_cast<size_t>(c)]; }
 };
@@ -242,33 +244,67 @@ Eigen::Vector2d AxisPixel(const PolynomialMap& shape, const double* a, double le
 }
 
 // Stage 4: the extrinsics' covariance at the joint solution, the lenses' and the moments'
-// uncertainty included, scaled by σ̂².
+// uncertainty included, scaled by σ̂²: the extrinsics' block of (JᵀJ)⁺ over every parameter
+// (each lens in its manifold's tangent space). A high-degree lens has combinations of raw
+// monomials its corners barely determine; the pseudo-inverse leaves out eigen-directions below
+// 1e-14 of the largest (as Ceres's DENSE_SVD covariance with null_space_rank −1 does), as they do
+// not reach the extrinsics. JᵀJ is formed from the sparse Jacobian and decomposed once; Ceres's
+// dense SVD of the whole problem took three times the refinement itself.
 void ExtrinsicsCovariance(ceres::Problem* problem, JointParameters* x, int reference,
                           RigCalibration* rig) {
   const int cameras = static_cast<int>(rig->cameras.size());
-  ceres::Covariance::Options covariance_options;
-  covariance_options.algorithm_type = ceres::DENSE_SVD;
-  covariance_options.num_threads = 1;
-  // A high-degree lens has combinations of raw monomials its corners barely determine; they are
-  // left out (a pseudo-inverse), as they do not reach the extrinsics.
-  covariance_options.null_space_rank = -1;
-  ceres::Covariance covariance(covariance_options);
-  std::vector<std::pair<const double*, const double*>> wanted;
+  ceres::Problem::EvaluateOptions options;
+  options.apply_loss_function = false;
+  options.num_threads = 1;
+  for (size_t m = 0; m < x->extrinsics / 6; ++m) options.parameter_blocks.push_back(x->moment(m));
+  std::vector<int> extrinsic_column(static_cast<size_t>(cameras), -1);
+  int columns = static_cast<int>(x->extrinsics);
   for (int c = 0; c < cameras; ++c) {
-    if (c != reference) wanted.emplace_back(x->extrinsic(c), x->extrinsic(c));
+    if (c == reference || !problem->HasParameterBlock(x->extrinsic(c))) continue;
+    options.parameter_blocks.push_back(x->extrinsic(c));
+    extrinsic_column[static_cast<size_t>(c)] = columns;
+    columns += 6;
   }
-  if (!covariance.Compute(wanted, problem)) {
+  for (int c = 0; c < cameras; ++c) {
+    for (int k = 0; k < 2; ++k) {
+      double* block = &x->values[x->lens[static_cast<size_t>(c)]] +
+                      k * (x->lens_size[static_cast<size_t>(c)] / 2);
+      options.parameter_blocks.push_back(block);
+      columns += problem->ParameterBlockTangentSize(block);
+    }
+  }
+  ceres::CRSMatrix jacobian;
+  problem->Evaluate(options, nullptr, nullptr, nullptr, &jacobian);
+  Eigen::MatrixXd jtj = Eigen::MatrixXd::Zero(columns, columns);
+  for (int r = 0; r < jacobian.num_rows; ++r) {
+    const int begin = jacobian.rows[static_cast<size_t>(r)];
+    const int end = jacobian.rows[static_cast<size_t>(r) + 1];
+    for (int i = begin; i < end; ++i) {
+      const double v = jacobian.values[static_cast<size_t>(i)];
+      const int ci = jacobian.cols[static_cast<size_t>(i)];
+      for (int j = begin; j < end; ++j)
+        jtj(ci, jacobian.cols[static_cast<size_t>(j)]) +=
+            v * jacobian.values[static_cast<size_t>(j)];
+    }
+  }
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(jtj);
+  if (eigen.info() != Eigen::Success || !(eigen.eigenvalues().maxCoeff() > 0)) {
     rig->notes.push_back(
         "the extrinsics' covariance could not be computed (a rank-deficient problem: too few "
         "shared moments?)");
     return;
   }
+  const double floor = 1e-14 * eigen.eigenvalues().maxCoeff();
+  Eigen::VectorXd inverse = Eigen::VectorXd::Zero(columns);
+  for (int i = 0; i < columns; ++i) {
+    if (eigen.eigenvalues()[i] > floor) inverse[i] = 1.0 / eigen.eigenvalues()[i];
+  }
   for (int c = 0; c < cameras; ++c) {
-    if (c == reference) continue;
-    double cov[36];
-    covariance.GetCovarianceBlock(x->extrinsic(c), x->extrinsic(c), cov);
+    const int at = extrinsic_column[static_cast<size_t>(c)];
+    if (at < 0) continue;
+    const Eigen::MatrixXd v = eigen.eigenvectors().middleRows(at, 6);
     rig->cameras[static_cast<size_t>(c)].covariance =
-        Eigen::Map<Eigen::Matrix<double, 6, 6, Eigen::RowMajor>>(cov) * (rig->sigma * rig->sigma);
+        v * inverse.asDiagonal() * v.transpose() * (rig->sigma * rig->sigma);
   }
 }
 
@@ -303,6 +339,7 @@ void RefineJointly(const std::vector<RigCameraInput>& inputs, int reference,
     // in the coupled step of one camera's alternation), and only the roll stays pinned.
     gauges.push_back(GaugeRows(shapes.back(), shape, gauge, shape.radial <= shape.degree));
     x.lens.push_back(x.values.size());
+    x.lens_size.push_back(2 * static_cast<size_t>(shapes.back().coefficients().rows()));
     const Eigen::MatrixXd& a = shapes.back().coefficients();
     for (int k = 0; k < 2; ++k)
       x.values.insert(x.values.end(), a.col(k).data(), a.col(k).data() + a.rows());
