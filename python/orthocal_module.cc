@@ -114,8 +114,14 @@ py::array ArrayOf(const cv::Mat& m) {
 
 class Calibration {
  public:
-  explicit Calibration(const std::string& path)
-      : path_(path), file_(model::LoadCalibration(path)) {}
+  explicit Calibration(const std::string& path, const std::string& camera = "")
+      : path_(path), file_(model::LoadCalibration(path, camera, "camera")) {
+    if (file_.kind() == model::ModelKind::kRig) {
+      throw InputError(path + " is a rig of the cameras " + file_.rig().Ids() +
+                       ": open one with camera='" + file_.rig().cameras.front().id +
+                       "', or the rig with orthocal.Rig()");
+    }
+  }
 
   std::string kind() const { return camera() ? "camera" : "plane"; }
   int width() const { return camera() ? file_.camera().width : file_.plane().width; }
@@ -304,6 +310,53 @@ class Calibration {
   model::CalibrationFile file_;
 };
 
+// A rig's calib.json: its cameras (each a Calibration) and its extrinsics.
+class Rig {
+ public:
+  explicit Rig(const std::string& path) : path_(path), rig_(model::LoadRigCalibration(path)) {}
+  std::vector<std::string> cameras() const {
+    std::vector<std::string> ids;
+    for (const model::RigModel::Camera& c : rig_.cameras) ids.push_back(c.id);
+    return ids;
+  }
+  std::string reference() const { return rig_.cameras[static_cast<size_t>(rig_.reference)].id; }
+  Calibration Camera(const std::string& id) const {
+    rig_.Find(id, "camera");
+    return Calibration(path_, id);
+  }
+  // Camera b's frame from camera a's (default: the reference's): {"rotation": 3×3 R,
+  // "rotation_vector", "translation", and "covariance" (6×6, of camera b from the reference)}.
+  py::dict Extrinsics(const std::string& b, const std::string& a) const {
+    const size_t ib = Index(b), ia = a.empty() ? static_cast<size_t>(rig_.reference) : Index(a);
+    const model::ViewPose p = rig_.Between(ia, ib);
+    const Eigen::Matrix3d r = p.RotationMatrix();
+    Doubles rotation = Output(3, 3), covariance = Output(6, 6);
+    Doubles vector({static_cast<py::ssize_t>(3)}), translation({static_cast<py::ssize_t>(3)});
+    for (int i = 0; i < 3; ++i) {
+      for (int j = 0; j < 3; ++j) rotation.mutable_at(i, j) = r(i, j);
+      vector.mutable_at(i) = p.rotation[i];
+      translation.mutable_at(i) = p.translation[i];
+    }
+    for (int i = 0; i < 6; ++i) {
+      for (int j = 0; j < 6; ++j) covariance.mutable_at(i, j) = rig_.cameras[ib].covariance(i, j);
+    }
+    py::dict out;
+    out["rotation"] = rotation;
+    out["rotation_vector"] = vector;
+    out["translation"] = translation;
+    out["covariance"] = covariance;
+    out["units"] = rig_.cameras[ib].model.board_units;
+    return out;
+  }
+
+ private:
+  size_t Index(const std::string& id) const {
+    return static_cast<size_t>(&rig_.Find(id, "camera") - rig_.cameras.data());
+  }
+  std::string path_;
+  model::RigModel rig_;
+};
+
 }  // namespace
 }  // namespace orthocal::python
 
@@ -313,7 +366,8 @@ PYBIND11_MODULE(orthocal, m) {
   py::register_exception<orthocal::InputError>(m, "InputError", PyExc_ValueError);
   py::register_exception<orthocal::NumericalFailure>(m, "NumericalFailure", PyExc_RuntimeError);
   py::class_<Calibration>(m, "Calibration")
-      .def(py::init<const std::string&>(), py::arg("path"))
+      .def(py::init<const std::string&, const std::string&>(), py::arg("path"),
+           py::arg("camera") = "", "Read calib.json; camera='ID' takes one camera of a rig's")
       .def_property_readonly("kind", &Calibration::kind,
                              "'camera' (many views) or 'plane' (one board pose)")
       .def_property_readonly("width", &Calibration::width)
@@ -344,6 +398,19 @@ PYBIND11_MODULE(orthocal, m) {
            py::arg("alpha") = 0.0, py::arg("level") = py::none(),
            "The image undistorted; photometric=True also maps intensities to levels (float32)");
   m.def(
-      "load", [](const std::string& path) { return Calibration(path); }, py::arg("path"),
-      "Read calib.json (either model)");
+      "load",
+      [](const std::string& path, const std::string& camera) { return Calibration(path, camera); },
+      py::arg("path"), py::arg("camera") = "",
+      "Read calib.json (a plane or camera model; camera='ID' takes one camera of a rig's)");
+  using orthocal::python::Rig;
+  py::class_<Rig>(m, "Rig")
+      .def(py::init<const std::string&>(), py::arg("path"), "Read a rig's calib.json")
+      .def_property_readonly("cameras", &Rig::cameras, "the cameras' ids, in the rig's order")
+      .def_property_readonly("reference", &Rig::reference, "the camera whose frame is the rig's")
+      .def("camera", &Rig::Camera, py::arg("id"),
+           "One camera's model as a Calibration (project, unproject, correct, export, ...)")
+      .def("extrinsics", &Rig::Extrinsics, py::arg("camera"), py::arg("from_camera") = "",
+           "Camera's frame from from_camera's (default the reference): p = R p_from + t, as a "
+           "dict: rotation (3×3), rotation_vector, translation (board units), covariance (6×6 "
+           "of (rotation vector, translation) from the reference), units");
 }

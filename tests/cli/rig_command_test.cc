@@ -249,6 +249,38 @@ TEST_F(RigCommand, RectifiesARenderedPairAndChecksItsCornersRows) {
   EXPECT_THAT(odd.err, HasSubstr("takes the images in pairs"));
 }
 
+// The Python module (build/python) on the rig: its extrinsics and its second camera's model put
+// a point of the first camera's frame where orthocal's C++ does.
+TEST_F(RigCommand, ThePythonModuleReadsTheRig) {
+  ASSERT_EQ(run_->exit_code, 0) << run_->err;
+  const fs::path module_dir = fs::path(ORTHOCAL_BINARY).parent_path() / "python";
+  if (!fs::exists(module_dir))
+    GTEST_SKIP() << "the Python module was not built (pybind11-dev and python3-dev missing at "
+                    "configure time)";
+  if (std::system("/usr/bin/python3 -c 'import numpy' > /dev/null 2>&1") != 0)
+    GTEST_SKIP() << "python3-numpy is not installed";
+  const orthocal::model::RigModel rig = orthocal::model::LoadRigCalibration(At("rig.json"));
+  const SharedPoints s = Shared(rig);
+  {
+    std::ofstream p(At("points.csv"));
+    p.precision(17);
+    p << "x,y,z\n";
+    for (const Eigen::Vector3d& q : s.points) p << q.x() << "," << q.y() << "," << q.z() << "\n";
+  }
+  const std::string run = "PYTHONPATH=" + module_dir.string() + " /usr/bin/python3 " +
+                          std::string(ORTHOCAL_SOURCE_DIR) + "/tests/python/rig_check.py " +
+                          At("rig.json") + " " + dir_->string() + " > " + At("py.out") + " 2>&1";
+  ASSERT_EQ(std::system(run.c_str()), 0) << ReadWholeFile(At("py.out"));
+  const orthocal::io::TextTable t = orthocal::io::ReadTextTable(At("py_right.csv"), ',');
+  ASSERT_EQ(t.rows.size(), s.right.size());
+  double worst = 0;
+  for (size_t i = 0; i < t.rows.size(); ++i) {
+    const Eigen::Vector2d got(std::stod(t.rows[i][0]), std::stod(t.rows[i][1]));
+    worst = std::max(worst, (got - s.right[i]).norm());
+  }
+  EXPECT_LT(worst, 1e-8);
+}
+
 TEST_F(RigCommand, RefusesWhatARigCannotBe) {
   ASSERT_EQ(run_->exit_code, 0) << run_->err;
   // A row without its camera.
