@@ -253,6 +253,7 @@ file(WRITE ${PROJECT_BINARY_DIR}/generated/mrcal_baseline_script.h
 orthocal_add_module(compare
   SOURCES src/compare/comparison.cc src/compare/comparison_text.cc
     src/compare/photometry_comparison.cc src/compare/view_pose.cc src/compare/view_comparison.cc
+    src/compare/rig_comparison.cc
   PUBLIC orthocal::plane orthocal::camera orthocal::classical opencv_core
   PRIVATE orthocal::crosscheck orthocal::io opencv_imgproc opencv_calib3d nlohmann_json::nlohmann_json)
 

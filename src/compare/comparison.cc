@@ -19,6 +19,7 @@
 #include "orthocal/detect/corner_observations.h"
 #include "orthocal/io/image_io.h"
 #include "photometry_comparison.h"
+#include "rig_comparison.h"
 #include "scoring.h"
 #include "view_comparison.h"
 
@@ -390,6 +391,14 @@ Comparison Compare(const detect::CaptureManifest& manifest,
   for (const Obs& o : data.obs) tags.insert(o.tag);
   out.tags = static_cast<int>(tags.size());
   out.observations = static_cast<int>(data.obs.size());
+  if (detect::IsRig(detections)) {
+    // A rig: folded by moment, each camera's pose carried into the others.
+    if (options.geometry) CompareRig(detections, options, &out, say);
+    if (options.photometry)
+      out.notes.push_back("photometry: skipped, a rig's photometry is each camera's own");
+    out.multi_pose = true;
+    return out;
+  }
   if (detections.multi_pose) {
     // Many views: the camera models, folded by view; no brightness lattice.
     if (options.geometry) CompareViews(detections, options, &out, say);

@@ -66,6 +66,8 @@ std::string ToJson(const Comparison& c) {
             {"captures", c.captures},
             {"tags", c.tags},
             {"views", c.views},
+            {"rig", c.rig},
+            {"cameras", c.cameras},
             {"observations", c.observations},
             {"folds", c.folds},
             {"heldout_levels", c.heldout_levels},
@@ -77,16 +79,19 @@ std::string ToJson(const Comparison& c) {
 }
 
 std::string ToText(const Comparison& c) {
-  std::string s = c.manifest + ": " + std::to_string(c.captures) + " capture(s), " +
-                  std::to_string(c.tags) + " tags or corners, " + std::to_string(c.observations) +
-                  " corner observations, " +
-                  (c.multi_pose ? std::to_string(c.views) + " views" : "one pose") + "\n";
+  std::string s =
+      c.manifest + ": " + std::to_string(c.captures) + " capture(s), " + std::to_string(c.tags) +
+      " tags or corners, " + std::to_string(c.observations) + " corner observations, " +
+      (c.rig ? std::to_string(c.views) + " moments of " + std::to_string(c.cameras) + " cameras"
+       : c.multi_pose ? std::to_string(c.views) + " views"
+                      : "one pose") +
+      "\n";
   auto table = [&](const std::string& kind, const std::string& title) {
     bool any = false;
     for (const ComparisonRow& r : c.rows) any = any || r.kind == kind;
     if (!any) return;
     const bool geometry = kind == "geometry";
-    char line[256];
+    char line[1024];
     std::snprintf(line, sizeof line, "\n%s\n  %-20s %8s %9s %12s %12s %s%9s\n", title.c_str(),
                   "method", "params", "fit RMS", "held-out RMS", "held-out max",
                   geometry ? " outside RMS" : "", "fit ms");
@@ -110,13 +115,19 @@ std::string ToText(const Comparison& c) {
       s += line;
     }
   };
-  table("geometry", c.multi_pose ? "geometry, px (" + std::to_string(c.folds) +
-                                       "-fold by view over " + std::to_string(c.views) +
-                                       " views; a held-out view's pose from half its corners, "
-                                       "scored on the other half, and back)"
-                                 : "geometry, px (" + std::to_string(c.folds) +
-                                       "-fold by tag; held-out: corners inside the training "
-                                       "corners' hull; outside: beyond it)");
+  table("geometry", c.rig
+                        ? "geometry, px (" + std::to_string(c.folds) + "-fold by moment over " +
+                              std::to_string(c.views) + " moments of " + std::to_string(c.cameras) +
+                              " cameras; at a held-out moment each camera's pose of the board, "
+                              "from its own corners, carried by the extrinsics into the other "
+                              "cameras and scored on their corners)"
+                    : c.multi_pose ? "geometry, px (" + std::to_string(c.folds) +
+                                         "-fold by view over " + std::to_string(c.views) +
+                                         " views; a held-out view's pose from half its corners, "
+                                         "scored on the other half, and back)"
+                                   : "geometry, px (" + std::to_string(c.folds) +
+                                         "-fold by tag; held-out: corners inside the training "
+                                         "corners' hull; outside: beyond it)");
   std::string levels;
   for (double l : c.heldout_levels) levels += (levels.empty() ? "" : ", ") + Fixed(l, 3);
   table("photometry", "photometry, % of the true level (leave-one-level-out over " + levels + ")");

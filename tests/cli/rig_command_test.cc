@@ -10,11 +10,13 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <string>
 #include <vector>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 
 #include "cli/cli_runner.h"
@@ -279,6 +281,35 @@ TEST_F(RigCommand, ThePythonModuleReadsTheRig) {
     worst = std::max(worst, (got - s.right[i]).norm());
   }
   EXPECT_LT(worst, 1e-8);
+}
+
+// compare on the rig: folded by moment, each camera's pose carried into the other. The lenses are
+// Brown–Conrady, OpenCV's 5-coefficient model exactly, so every method is near the corners' noise
+// (0.05 px a coordinate: about 0.07 px from the other camera's corners, and its pose's error);
+// orthocal's rig is scored beside them on the same held-out moments.
+TEST_F(RigCommand, CompareScoresHeldOutMomentsAcrossTheCameras) {
+  ASSERT_EQ(run_->exit_code, 0) << run_->err;
+  const auto r = RunOrthocal("compare " + At("rig.csv") + " --image-size 752x480 --folds 3 --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  EXPECT_TRUE(j.at("rig").get<bool>());
+  EXPECT_EQ(j.at("cameras"), 2);
+  EXPECT_EQ(j.at("views"), 30);
+  std::map<std::string, double> held;
+  for (const auto& row : j.at("rows")) {
+    ASSERT_FALSE(row.contains("error")) << row.dump();
+    held[row.at("method")] = row.at("heldout_rms").get<double>();
+    EXPECT_GT(row.at("heldout_points").get<int>(), 3000) << row.dump();
+    std::printf("%-16s held-out %.4f px\n", row.at("method").get<std::string>().c_str(),
+                held[row.at("method")]);
+  }
+  ASSERT_EQ(held.size(), 3u);
+  for (const auto& [method, rms] : held) {
+    EXPECT_GT(rms, 0.05) << method;  // no method can beat the corners' own noise
+    EXPECT_LT(rms, 0.1) << method;
+  }
+  EXPECT_LT(held.at("orthocal-rig"),
+            1.1 * std::min(held.at("opencv-stereo-5"), held.at("opencv-stereo-8")));
 }
 
 TEST_F(RigCommand, RefusesWhatARigCannotBe) {

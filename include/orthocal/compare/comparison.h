@@ -89,7 +89,9 @@ struct Comparison {
   bool multi_pose = false;
   int width = 0, height = 0;
   int captures = 0, tags = 0, observations = 0;
-  int views = 0;  // multi-view sets: the poses, folded by view
+  int views = 0;     // multi-view sets: the poses, folded by view; a rig: its moments
+  bool rig = false;  // a rig's corners: folded by moment, scored across cameras
+  int cameras = 0;   // a rig's
   std::vector<double> heldout_levels;
   std::vector<ComparisonRow> rows;
   std::vector<std::string> notes;  // why a part was skipped, and similar

@@ -1,0 +1,301 @@
+#include "rig_comparison.h"
+
+#include <algorithm>
+#include <array>
+#include <map>
+#include <set>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Geometry>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core.hpp>
+
+#include "orthocal/camera/camera_calibration.h"
+#include "orthocal/camera/rig_calibration.h"
+#include "orthocal/core/error.h"
+#include "scoring.h"
+
+namespace orthocal::compare {
+namespace {
+
+// One camera's corners at one moment (its first capture of it: the top level's, where a moment
+// was taken at several).
+struct Seen {
+  std::vector<Eigen::Vector3d> board;
+  std::vector<Eigen::Vector2d> pixel;
+  std::vector<double> level;
+};
+using Moments = std::map<std::string, Seen>;  // by moment
+
+Moments SeenBy(const detect::ManifestDetection& d) {
+  Moments out;
+  std::map<std::string, double> level_of;
+  for (const detect::CaptureDetection& c : d.captures) {
+    auto it = level_of.find(c.pose);
+    if (it != level_of.end() && it->second >= c.level) continue;
+    level_of[c.pose] = c.level;
+    Seen s;
+    for (const detect::DetectedCorner& k : c.detection.corners) {
+      s.board.emplace_back(k.board_x, k.board_y, k.board_z);
+      s.pixel.emplace_back(k.pixel_x, k.pixel_y);
+      s.level.push_back(c.level);
+    }
+    out[c.pose] = s;
+  }
+  return out;
+}
+
+// A camera's detections without the held-out moments.
+detect::ManifestDetection Without(const detect::ManifestDetection& d,
+                                  const std::set<std::string>& held) {
+  detect::ManifestDetection out = d;
+  out.captures.clear();
+  for (const detect::CaptureDetection& c : d.captures) {
+    if (!held.count(c.pose)) out.captures.push_back(c);
+  }
+  std::set<std::string> poses;
+  for (const detect::CaptureDetection& c : out.captures) poses.insert(c.pose);
+  out.multi_pose = poses.size() > 1;
+  return out;
+}
+
+// A rig's prediction: from camera a's corners at a moment, camera b's pixels of its own board
+// points; nullopt where a's pose cannot be found.
+struct RigPredictor {
+  virtual ~RigPredictor() = default;
+  virtual std::optional<std::vector<Eigen::Vector2d>> Predict(size_t a, const Seen& in_a, size_t b,
+                                                              const Seen& in_b) const = 0;
+};
+
+struct OrthocalRig final : RigPredictor {
+  model::RigModel rig;
+  std::optional<std::vector<Eigen::Vector2d>> Predict(size_t a, const Seen& in_a, size_t b,
+                                                      const Seen& in_b) const override {
+    model::ViewPose pose;
+    try {
+      pose = camera::FitPose(rig.cameras[a].model, in_a.board, in_a.pixel, in_a.level);
+    } catch (const InputError&) {
+      return std::nullopt;
+    }
+    const model::ViewPose ab = rig.Between(a, b);
+    const model::CameraModel& mb = rig.cameras[b].model;
+    std::vector<Eigen::Vector2d> out;
+    for (size_t i = 0; i < in_b.board.size(); ++i) {
+      const auto q = mb.Project(ab.Apply(pose.Apply(in_b.board[i])), in_b.level[i]);
+      out.push_back(q ? *q : Eigen::Vector2d(1e9, 1e9));
+    }
+    return out;
+  }
+};
+
+cv::Mat K(const CameraFit& f) {
+  return (cv::Mat_<double>(3, 3) << f.fx, 0, f.cx, 0, f.fy, f.cy, 0, 0, 1);
+}
+
+struct OpenCvRig final : RigPredictor {
+  std::vector<CameraFit> cameras;
+  std::vector<cv::Mat> r, t;  // camera c from the reference (identity for it)
+  std::optional<std::vector<Eigen::Vector2d>> Predict(size_t a, const Seen& in_a, size_t b,
+                                                      const Seen& in_b) const override {
+    std::vector<cv::Point3d> obj;
+    std::vector<cv::Point2d> img;
+    for (size_t i = 0; i < in_a.board.size(); ++i) {
+      obj.emplace_back(in_a.board[i].x(), in_a.board[i].y(), in_a.board[i].z());
+      img.emplace_back(in_a.pixel[i].x(), in_a.pixel[i].y());
+    }
+    cv::Mat rvec, tvec;
+    if (obj.size() < 4 ||
+        !cv::solvePnP(obj, img, K(cameras[a]), cv::Mat(cameras[a].dist), rvec, tvec))
+      return std::nullopt;
+    cv::Mat ra;
+    cv::Rodrigues(rvec, ra);
+    const cv::Mat rab = r[b] * r[a].t(), tab = t[b] - rab * t[a];
+    cv::Mat rb;
+    cv::Rodrigues(rab * ra, rb);
+    const cv::Mat tb = rab * tvec + tab;
+    std::array<double, 6> pose = {rb.at<double>(0), rb.at<double>(1), rb.at<double>(2),
+                                  tb.at<double>(0), tb.at<double>(1), tb.at<double>(2)};
+    return ProjectWithPose(cameras[b], pose, in_b.board);
+  }
+};
+
+// OpenCV's rig: each camera alone (FitCamera, compare's protocol), then each camera with the
+// reference by stereoCalibrate on the moments both saw (corners matched by board point), the
+// intrinsics refined from there.
+OpenCvRig FitOpenCvRig(ClassicalModel kind, const std::vector<Moments>& seen,
+                       const std::set<std::string>& held, int reference, int width, int height) {
+  OpenCvRig out;
+  FitCameraOptions fo;
+  fo.use_lu = true;
+  fo.max_iterations = 1000;
+  fo.start_from_brown5 = true;
+  for (const Moments& m : seen) {
+    std::vector<View> views;
+    for (const auto& [id, s] : m) {
+      if (held.count(id) || s.board.size() < 6) continue;
+      View v;
+      for (size_t i = 0; i < s.board.size(); ++i) {
+        v.board.emplace_back(s.board[i].x(), s.board[i].y());
+        v.pixel.push_back(s.pixel[i]);
+      }
+      views.push_back(v);
+    }
+    out.cameras.push_back(FitCamera(kind, views, width, height, fo));
+  }
+  const int flags = cv::CALIB_USE_INTRINSIC_GUESS |
+                    (kind == ClassicalModel::kRational8 ? cv::CALIB_RATIONAL_MODEL : 0);
+  for (size_t c = 0; c < seen.size(); ++c) {
+    if (static_cast<int>(c) == reference) {
+      out.r.push_back(cv::Mat::eye(3, 3, CV_64F));
+      out.t.push_back(cv::Mat::zeros(3, 1, CV_64F));
+      continue;
+    }
+    std::vector<std::vector<cv::Point3f>> obj;
+    std::vector<std::vector<cv::Point2f>> ia, ib;
+    for (const auto& [id, sa] : seen[static_cast<size_t>(reference)]) {
+      const auto it = seen[c].find(id);
+      if (held.count(id) || it == seen[c].end()) continue;
+      std::map<std::array<double, 3>, Eigen::Vector2d> in_b;
+      for (size_t i = 0; i < it->second.board.size(); ++i) {
+        const Eigen::Vector3d& p = it->second.board[i];
+        in_b[{p.x(), p.y(), p.z()}] = it->second.pixel[i];
+      }
+      std::vector<cv::Point3f> o;
+      std::vector<cv::Point2f> a, b;
+      for (size_t i = 0; i < sa.board.size(); ++i) {
+        const Eigen::Vector3d& p = sa.board[i];
+        const auto q = in_b.find({p.x(), p.y(), p.z()});
+        if (q == in_b.end()) continue;
+        o.emplace_back(static_cast<float>(p.x()), static_cast<float>(p.y()), 0.f);
+        a.emplace_back(static_cast<float>(sa.pixel[i].x()), static_cast<float>(sa.pixel[i].y()));
+        b.emplace_back(static_cast<float>(q->second.x()), static_cast<float>(q->second.y()));
+      }
+      if (o.size() < 6) continue;
+      obj.push_back(o), ia.push_back(a), ib.push_back(b);
+    }
+    if (obj.empty()) throw NumericalFailure("no moment shared with the reference camera");
+    CameraFit& fa = out.cameras[static_cast<size_t>(reference)];
+    CameraFit& fb = out.cameras[c];
+    cv::Mat ka = K(fa), kb = K(fb), da(fa.dist, true), db(fb.dist, true), r, t, e, f;
+    cv::stereoCalibrate(
+        obj, ia, ib, ka, da, kb, db, cv::Size(width, height), r, t, e, f, flags,
+        cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 200, 1e-12));
+    for (CameraFit* fit : {&fa, &fb}) {
+      const cv::Mat& k = fit == &fa ? ka : kb;
+      fit->fx = k.at<double>(0, 0), fit->fy = k.at<double>(1, 1);
+      fit->cx = k.at<double>(0, 2), fit->cy = k.at<double>(1, 2);
+      const cv::Mat& d = fit == &fa ? da : db;
+      fit->dist.assign(d.begin<double>(), d.end<double>());
+    }
+    out.r.push_back(r);
+    out.t.push_back(t);
+  }
+  return out;
+}
+
+}  // namespace
+
+void CompareRig(const detect::ManifestDetection& detections, const CompareOptions& options,
+                Comparison* out, const std::function<void(const std::string&)>& say) {
+  const auto split = detect::SplitByCamera(detections);
+  if (split.size() < 2) throw InputError(detections.manifest + ": a rig needs two cameras");
+  std::vector<Moments> seen;
+  std::vector<std::string> moments;
+  for (const auto& [id, d] : split) {
+    seen.push_back(SeenBy(d));
+    for (const detect::CaptureDetection& c : d.captures) {
+      if (std::find(moments.begin(), moments.end(), c.pose) == moments.end())
+        moments.push_back(c.pose);
+    }
+  }
+  out->rig = true;
+  out->cameras = static_cast<int>(split.size());
+  out->views = static_cast<int>(moments.size());
+  const int k = options.folds;
+  if (k < 2 || k > static_cast<int>(moments.size())) {
+    throw InputError("--folds " + std::to_string(k) + ": give 2 to " +
+                     std::to_string(moments.size()) + " (the rig's moments)");
+  }
+  const int width = split.front().second.captures.front().width;
+  const int height = split.front().second.captures.front().height;
+  const std::vector<std::string> methods = {"orthocal-rig", "opencv-stereo-5", "opencv-stereo-8"};
+  std::map<std::string, Accumulator> rows;
+  for (const std::string& m : methods) {
+    rows[m].row.method = m;
+    rows[m].row.kind = "geometry";
+    rows[m].row.unit = "px";
+  }
+  for (int fold = -1; fold < k; ++fold) {
+    say(fold < 0 ? "rig: fitting every method to every moment"
+                 : "rig: fold " + std::to_string(fold + 1) + " of " + std::to_string(k));
+    std::set<std::string> held;
+    for (size_t i = 0; i < moments.size(); ++i) {
+      if (static_cast<int>(i) % k == fold) held.insert(moments[i]);
+    }
+    for (const std::string& method : methods) {
+      Accumulator& acc = rows[method];
+      if (!acc.row.error.empty()) continue;
+      std::unique_ptr<RigPredictor> predictor;
+      const auto t0 = Clock::now();
+      try {
+        if (method == "orthocal-rig") {
+          std::vector<camera::RigCameraInput> inputs;
+          for (const auto& [id, d] : split) inputs.push_back({id, Without(d, held)});
+          camera::RigCalibrationOptions ro;
+          ro.camera = options.camera;
+          auto p = std::make_unique<OrthocalRig>();
+          p->rig = camera::RigModelOf(camera::CalibrateRig(inputs, ro), detections.manifest);
+          if (fold < 0) {
+            int params = 6 * static_cast<int>(p->rig.moments.size()) +
+                         6 * (static_cast<int>(p->rig.cameras.size()) - 1);
+            for (const auto& c : p->rig.cameras)
+              params += 2 * c.model.forward[0].map.exponents().size() - 3;
+            acc.row.params = params;
+          }
+          predictor = std::move(p);
+        } else {
+          const ClassicalModel kind =
+              method == "opencv-stereo-5" ? ClassicalModel::kBrown5 : ClassicalModel::kRational8;
+          auto p = std::make_unique<OpenCvRig>(FitOpenCvRig(kind, seen, held, 0, width, height));
+          if (fold < 0) {
+            int params = 0;
+            for (const CameraFit& f : p->cameras) params += 4 + static_cast<int>(f.dist.size());
+            acc.row.params = params + 6 * static_cast<int>(moments.size()) +
+                             6 * (static_cast<int>(seen.size()) - 1);
+          }
+          predictor = std::move(p);
+        }
+      } catch (const std::exception& e) {
+        acc.Fail(e.what());
+        continue;
+      }
+      if (fold < 0) acc.row.fit_ms = MsSince(t0);
+      // Score: every ordered pair of cameras at each scored moment (every moment for the full
+      // fit, the held-out ones for a fold).
+      for (const std::string& m : moments) {
+        if (fold >= 0 && !held.count(m)) continue;
+        for (size_t a = 0; a < seen.size(); ++a) {
+          const auto in_a = seen[a].find(m);
+          if (in_a == seen[a].end() || in_a->second.board.size() < 6) continue;
+          for (size_t b = 0; b < seen.size(); ++b) {
+            const auto in_b = seen[b].find(m);
+            if (b == a || in_b == seen[b].end()) continue;
+            const auto predicted = predictor->Predict(a, in_a->second, b, in_b->second);
+            if (!predicted) continue;
+            for (size_t i = 0; i < predicted->size(); ++i) {
+              const double e = ((*predicted)[i] - in_b->second.pixel[i]).norm();
+              (fold < 0 ? acc.fit : acc.held).Add(e);
+            }
+          }
+        }
+      }
+    }
+  }
+  for (const std::string& m : methods) out->rows.push_back(rows[m].Finish());
+  out->notes.push_back(
+      "rig: mrcal's multi-camera solve is not in compare yet (bench/rig_speed.py runs it beside "
+      "orthocal)");
+}
+
+}  // namespace orthocal::compare
