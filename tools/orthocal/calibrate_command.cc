@@ -445,7 +445,7 @@ int RunCalibrate(const CalibrateArgs& a) {
   const detect::ManifestDetection d = ReadDetections(a.manifest, a.input, "calibrate", &manifest);
   for (const detect::ManifestImage& m : manifest.captures) io::CheckNotAnInput(a.output, m.path);
   const double detect_ms = ms(t0);
-  if (detect::IsRig(d)) return RunRigCalibration(a, d, detect_ms);
+  if (detect::IsRig(d)) return RunRigCalibration(a, d, manifest, detect_ms);
   if (!a.reference.empty())
     throw InputError("--reference " + a.reference + ": the input is one camera's, not a rig's");
   if (d.multi_pose) return RunCameraCalibration(a, d, manifest, detect_ms);

@@ -10,6 +10,7 @@
 
 #include "cli_support.h"
 #include "orthocal/camera/camera_calibration.h"
+#include "orthocal/detect/capture_manifest.h"
 #include "orthocal/detect/manifest_detection.h"
 #include "orthocal/verdict/quality_verdict.h"
 
@@ -53,6 +54,8 @@ void PrintVerdict(const verdict::Verdict& v);
 camera::CameraCalibrationOptions CameraOptionsOf(const CalibrateArgs& a);
 
 // Captures that name their cameras: a rig (calib.json version 2, "model": "rig").
-int RunRigCalibration(const CalibrateArgs& a, const detect::ManifestDetection& d, double detect_ms);
+// `manifest` has no path for a corners file.
+int RunRigCalibration(const CalibrateArgs& a, const detect::ManifestDetection& d,
+                      const detect::CaptureManifest& manifest, double detect_ms);
 
 }  // namespace orthocal::cli

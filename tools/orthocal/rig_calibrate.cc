@@ -15,6 +15,7 @@
 
 #include "calibrate_support.h"
 #include "cli_support.h"
+#include "orthocal/camera/frame_photometry.h"
 #include "orthocal/camera/rig_calibration.h"
 #include "orthocal/core/error.h"
 #include "orthocal/core/fixed_text.h"
@@ -132,6 +133,14 @@ void PrintRig(const CalibrateArgs& a, const model::RigModel& rig,
         cal.radial > cal.degree ? (" + radial to " + std::to_string(cal.radial)).c_str() : "",
         c.corners, Fixed(c.rms, 4).c_str(), Fixed(c.alone_rms, 4).c_str(),
         Fixed(c.model.summary.view_cv_rms, 4).c_str());
+    if (c.model.photometry) {
+      std::printf(
+          "             photometry from %d flats and %d white-gap samples: level error %s %%\n",
+          c.model.photometry->flats, c.model.photometry->white_samples,
+          Fixed(100 * c.model.photometry->level_error, 3).c_str());
+    } else if (!cal.photometry_note.empty()) {
+      std::printf("             photometry none: %s\n", cal.photometry_note.c_str());
+    }
   }
   for (size_t i = 0; i < rig.cameras.size(); ++i) {
     if (static_cast<int>(i) == rig.reference) continue;
@@ -166,7 +175,7 @@ void PrintRig(const CalibrateArgs& a, const model::RigModel& rig,
 }  // namespace
 
 int RunRigCalibration(const CalibrateArgs& a, const detect::ManifestDetection& d,
-                      double detect_ms) {
+                      const detect::CaptureManifest& manifest, double detect_ms) {
   camera::RigCalibrationOptions o;
   o.camera = CameraOptionsOf(a);
   std::vector<camera::RigCameraInput> inputs;
@@ -184,10 +193,25 @@ int RunRigCalibration(const CalibrateArgs& a, const detect::ManifestDetection& d
   }
   const bool tty = isatty(fileno(stderr));
   const auto t1 = std::chrono::steady_clock::now();
-  const camera::RigCalibration rig = camera::CalibrateRig(inputs, o, [&](const std::string& m) {
+  const auto say = [&](const std::string& m) {
     if (tty)
       std::fprintf(stderr, "orthocal calibrate [%6.2f s]: %s\n", MsSince(t1) / 1000, m.c_str());
-  });
+  };
+  camera::RigCalibration rig = camera::CalibrateRig(inputs, o, say);
+  // Each camera's photometry over its frame, from its own flats (or its captures' white gaps).
+  for (size_t c = 0; c < rig.cameras.size(); ++c) {
+    detect::CaptureManifest own = manifest;
+    own.captures.clear();
+    own.flats.clear();
+    for (const detect::ManifestImage& m : manifest.captures) {
+      if (m.camera == rig.cameras[c].id) own.captures.push_back(m);
+    }
+    for (const detect::ManifestImage& f : manifest.flats) {
+      if (f.camera == rig.cameras[c].id) own.flats.push_back(f);
+    }
+    camera::AddFramePhotometry(own, inputs[c].detections, &rig.cameras[c].calibration,
+                               [&](const std::string& m) { say(rig.cameras[c].id + ": " + m); });
+  }
   const double fit_ms = MsSince(t1);
   const model::RigModel m = camera::RigModelOf(rig, a.manifest);
   io::WriteFileAtomically(a.output, model::ToJson(m));
