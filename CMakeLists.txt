@@ -262,8 +262,9 @@ target_include_directories(orthocal_compare PRIVATE ${PROJECT_BINARY_DIR}/genera
 orthocal_add_module(report
   SOURCES src/report/calibration_report.cc src/report/comparison_report.cc src/report/camera_report.cc
     src/report/camera_figures.cc
+    src/report/rig_report.cc
     src/report/provenance.cc src/report/thumbnail.cc src/report/drawing.cc
-  PUBLIC orthocal::plane orthocal::compare orthocal::camera orthocal::verdict
+  PUBLIC orthocal::plane orthocal::compare orthocal::camera orthocal::verdict orthocal::correct
   PRIVATE opencv_imgproc orthocal::io)
 target_compile_definitions(orthocal_report PRIVATE ORTHOCAL_VERSION="${PROJECT_VERSION}")
 

@@ -478,15 +478,7 @@ std::string WriteCameraReport(const std::string& dir, const camera::CameraCalibr
        "over views.</p>\n"
     << "<img src=\"degrees.png\" alt=\"degree search\">\n";
   WriteOutlierTable(h, "Outlier corners excluded", "studentised residual, px", m.outliers);
-  if (!c.notes.empty()) {
-    h << "<h2>Notes</h2>\n<ul>\n";
-    for (const std::string& n : c.notes) h << "<li>" << Html(n) << "</li>\n";
-    h << "</ul>\n";
-  }
-  h << "</body></html>\n";
-  const std::string index = (fs::path(dir) / "index.html").string();
-  io::WriteFileAtomically(index, h.str());
-  return index;
+  return FinishPage(&h, dir, c.notes);
 }
 
 }  // namespace orthocal::report

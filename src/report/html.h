@@ -2,11 +2,13 @@
 // What the reports share: number formatting, HTML escaping and the style sheet.
 
 #include <cstdio>
+#include <filesystem>
 #include <sstream>
 #include <string>
 #include <vector>
 
 #include "orthocal/core/fixed_text.h"
+#include "orthocal/io/atomic_file.h"
 #include "orthocal/model/plane_model.h"
 #include "orthocal/verdict/quality_verdict.h"
 
@@ -60,6 +62,21 @@ inline std::string& CommandLine() {
   return line;
 }
 std::string ProvenanceHtml(const std::string& report_dir, const std::string& manifest);
+
+// A page's end: its notes (if any) as a list, then the closing tags; written to dir/index.html,
+// whose path it returns.
+inline std::string FinishPage(std::ostringstream* h, const std::string& dir,
+                              const std::vector<std::string>& notes) {
+  if (!notes.empty()) {
+    *h << "<h2>Notes</h2>\n<ul>\n";
+    for (const std::string& n : notes) *h << "<li>" << Html(n) << "</li>\n";
+    *h << "</ul>\n";
+  }
+  *h << "</body></html>\n";
+  const std::string index = (std::filesystem::path(dir) / "index.html").string();
+  io::WriteFileAtomically(index, h->str());
+  return index;
+}
 
 // The verdict's checks as a table (docs/calibration.md, "The verdict").
 inline void WriteVerdictTable(std::ostringstream& h, const verdict::Verdict& v) {

@@ -66,7 +66,8 @@ class RigCommand : public ::testing::Test {
     WriteRigCsv(At("rig.csv"), {{"left", orthocal::TruthDetections(first, 0.05, 7)},
                                 {"right", orthocal::TruthDetections(second, 0.05, 8)}});
     run_ = new orthocal::testing::RunResult(
-        RunOrthocal("calibrate " + At("rig.csv") + " --image-size 752x480 -o " + At("rig.json")));
+        RunOrthocal("calibrate " + At("rig.csv") + " --image-size 752x480 -o " + At("rig.json") +
+                    " --report " + At("report")));
   }
   static void TearDownTestSuite() {
     if (!std::getenv("KEEP")) fs::remove_all(*dir_);
@@ -99,6 +100,20 @@ TEST_F(RigCommand, CalibratesAStereoPairFromOneCornersFileWithACameraColumn) {
   for (const orthocal::model::RigModel::Camera& c : rig.cameras) {
     EXPECT_EQ(c.model.views.size(), 30u) << c.id;
     EXPECT_NEAR(c.model.summary.rms, c.rms, 1e-6 + 1e-4 * c.rms) << c.id;
+  }
+  // The rectified pair's check on the rig's own corners: their noise, and no offset.
+  const size_t at = run_->out.find("px RMS apart in rows");
+  ASSERT_NE(at, std::string::npos) << run_->out;
+  const double rows_rms = std::stod(run_->out.substr(run_->out.rfind(" lie ", at) + 5));
+  EXPECT_LT(rows_rms, 0.1);  // 0.05 px a coordinate in each camera
+  // The report: the rig's page, each camera's beside it, every image it shows there.
+  const std::string index = ReadWholeFile(At("report/index.html"));
+  EXPECT_THAT(index, HasSubstr("<h2>Extrinsics</h2>"));
+  EXPECT_THAT(index, HasSubstr("The rectified pair"));
+  for (const std::string cam : {"left", "right"}) {
+    EXPECT_TRUE(fs::exists(At("report/" + cam + "/index.html"))) << cam;
+    EXPECT_TRUE(fs::exists(At("report/" + cam + "/coverage.png"))) << cam;
+    EXPECT_THAT(index, HasSubstr("src=\"" + cam + "/coverage.png\""));
   }
   // One camera of it, for the commands that take one camera.
   const auto one = RunOrthocal("export " + At("rig.json") + " --camera right --format opencv -o " +

@@ -7,7 +7,9 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <map>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include <Eigen/Core>
@@ -19,9 +21,10 @@
 #include "orthocal/camera/rig_calibration.h"
 #include "orthocal/core/error.h"
 #include "orthocal/core/fixed_text.h"
+#include "orthocal/correct/stereo_rectify.h"
 #include "orthocal/io/atomic_file.h"
 #include "orthocal/model/calibration_file.h"
-#include "orthocal/report/camera_report.h"
+#include "orthocal/report/rig_report.h"
 #include "orthocal/verdict/quality_verdict.h"
 
 namespace orthocal::cli {
@@ -74,9 +77,39 @@ ExtrinsicsText ExtrinsicsOf(const model::RigModel::Camera& c) {
   return e;
 }
 
+// The epipolar check of the rig's first pair (the reference and the next camera), rectified with
+// orthocal's models, on the corners both saw at each moment (matched by moment, level, tag and
+// corner).
+report::RigEpipolar CheckRigPair(const model::RigModel& rig,
+                                 const std::vector<camera::RigCameraInput>& inputs) {
+  report::RigEpipolar out;
+  const size_t a = static_cast<size_t>(rig.reference), b = a == 0 ? 1 : 0;
+  const correct::PairRectification r = correct::RectifyPair(rig, a, b);
+  std::map<std::tuple<std::string, double, int, int>, Eigen::Vector2d> in_b;
+  for (const detect::CaptureDetection& c : inputs[b].detections.captures) {
+    for (const detect::DetectedCorner& k : c.detection.corners)
+      in_b[{c.pose, c.level, k.tag_id, k.corner}] = Eigen::Vector2d(k.pixel_x, k.pixel_y);
+  }
+  std::vector<Eigen::Vector2d> pa, pb;
+  for (const detect::CaptureDetection& c : inputs[a].detections.captures) {
+    for (const detect::DetectedCorner& k : c.detection.corners) {
+      const auto it = in_b.find({c.pose, c.level, k.tag_id, k.corner});
+      if (it == in_b.end()) continue;
+      pa.emplace_back(k.pixel_x, k.pixel_y);
+      pb.push_back(it->second);
+    }
+  }
+  out.pair_checked = true;
+  out.left = rig.cameras[a].id;
+  out.right = rig.cameras[b].id;
+  out.check = correct::CheckEpipolar(rig, r, pa, pb);
+  return out;
+}
+
 void PrintRig(const CalibrateArgs& a, const model::RigModel& rig,
               const std::vector<camera::RigCamera>& cams, const verdict::Verdict& verdict,
-              const std::string& report_index, double detect_ms, double fit_ms) {
+              const report::RigEpipolar& epipolar, const std::string& report_index,
+              double detect_ms, double fit_ms) {
   const model::RigModel::Camera& ref = rig.cameras[static_cast<size_t>(rig.reference)];
   const std::string units = ref.model.board_units.empty() ? "board units" : ref.model.board_units;
   if (a.json) {
@@ -115,6 +148,14 @@ void PrintRig(const CalibrateArgs& a, const model::RigModel& rig,
                     {"sigma", JsonNumber(rig.sigma)},
                     {"iterations", rig.iterations},
                     {"cameras", cameras},
+                    {"epipolar",
+                     {{"left", epipolar.left},
+                      {"right", epipolar.right},
+                      {"corners", epipolar.check.points},
+                      {"vertical_disparity_rms", JsonNumber(epipolar.check.rms)},
+                      {"vertical_disparity_median", JsonNumber(epipolar.check.median)},
+                      {"vertical_disparity_max", JsonNumber(epipolar.check.max)},
+                      {"vertical_disparity_mean", JsonNumber(epipolar.check.mean)}}},
                     {"notes", rig.notes},
                     {"verdict", VerdictJson(verdict)},
                     {"timings_ms", {{"detect", detect_ms}, {"fit", fit_ms}}}};
@@ -165,6 +206,14 @@ void PrintRig(const CalibrateArgs& a, const model::RigModel& rig,
       "  joint      every lens, the extrinsics and %zu board poses refined at once: RMS %s px, "
       "sigma %s px, %d iterations; uncertainties 1 sigma\n",
       rig.moments.size(), Fixed(rig.rms, 4).c_str(), Fixed(rig.sigma, 4).c_str(), rig.iterations);
+  if (epipolar.check.points > 0) {
+    std::printf(
+        "  rectified  %s and %s by orthocal's models: the %d corners both saw at a moment lie "
+        "%s px RMS apart in rows (median %s, max %s, mean %+.4f; their detection noise is in it)\n",
+        epipolar.left.c_str(), epipolar.right.c_str(), epipolar.check.points,
+        Fixed(epipolar.check.rms, 4).c_str(), Fixed(epipolar.check.median, 4).c_str(),
+        Fixed(epipolar.check.max, 4).c_str(), epipolar.check.mean);
+  }
   for (const std::string& n : rig.notes) std::printf("  note       %s\n", n.c_str());
   PrintVerdict(verdict);
   std::printf("  detection %.0f ms, calibration %.0f ms\n", detect_ms, fit_ms);
@@ -216,17 +265,15 @@ int RunRigCalibration(const CalibrateArgs& a, const detect::ManifestDetection& d
   const model::RigModel m = camera::RigModelOf(rig, a.manifest);
   io::WriteFileAtomically(a.output, model::ToJson(m));
   const verdict::Verdict verdict = RigVerdict(m);
+  const report::RigEpipolar epipolar = CheckRigPair(m, inputs);
   std::string report_index;
   if (!a.report.empty()) {
-    // One camera report per camera, in a folder of its own.
-    for (size_t i = 0; i < rig.cameras.size(); ++i) {
-      const std::string dir = (std::filesystem::path(a.report) / rig.cameras[i].id).string();
-      const std::string index = report::WriteCameraReport(
-          dir, rig.cameras[i].calibration, verdict::CameraVerdict(m.cameras[i].model));
-      if (report_index.empty()) report_index = index;
-    }
+    std::vector<verdict::Verdict> verdicts;
+    for (const model::RigModel::Camera& c : m.cameras)
+      verdicts.push_back(verdict::CameraVerdict(c.model));
+    report_index = report::WriteRigReport(a.report, rig, m, verdict, verdicts, epipolar);
   }
-  PrintRig(a, m, rig.cameras, verdict, report_index, detect_ms, fit_ms);
+  PrintRig(a, m, rig.cameras, verdict, epipolar, report_index, detect_ms, fit_ms);
   return kExitOk;
 }
 
