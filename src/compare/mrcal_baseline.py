@@ -5,6 +5,10 @@
 #      "held": [{"board", "pixel", "half": [0|1...]}...], "seed": {"fx","fy","cx","cy","dist":[5, 8 or 12]},
 #      "models": ["opencv8", "splined"]}
 # OUT: {"opencv8": {"fit_rms", "params", "errors": [...], "ms"}, "splined": {...}} or {"error": "..."}.
+# A rig ("rig": true; rig_main below): {"width", "height", "step", "nx", "ny", "seeds": [per
+# camera], "extrinsics": [[6] per camera but the first], "frames": [[6] per training moment],
+# "train": [{"frame", "camera", "board", "pixel"}...], "held": [{"a", "b", "board_a", "pixel_a",
+# "board_b", "pixel_b"}...]} gives {"opencv8": {"errors", "ms", "params"}}.
 #
 # The board is the reference frame and every view a camera pose sharing one intrinsics (a moving
 # camera before a fixed board is the same geometry as a fixed camera before a moving board), so
@@ -153,8 +157,63 @@ def held_out_errors(lensmodel, intrinsics, held):
     return errors
 
 
+def rig_main(spec):
+    """A rig: every camera's OPENCV8 intrinsics, the extrinsics and a board pose per training
+    moment in one solve (mrcal's board mode: the board's corners on a regular grid of `step`, the
+    nodes no corner occupies missing). A held-out moment: the board's pose in camera a from a's
+    corners, carried by the extrinsics into camera b, scored on b's corners."""
+    w, h = spec["width"], spec["height"]
+    step, nx, ny = spec["step"], spec["nx"], spec["ny"]
+    lensmodel = "LENSMODEL_OPENCV8"
+    intr = np.array([[s["fx"], s["fy"], s["cx"], s["cy"]] + (list(s["dist"]) + [0.0] * 8)[:8]
+                     for s in spec["seeds"]], dtype=float)
+    ext = np.array(spec["extrinsics"], dtype=float).reshape(-1, 6)
+    frames = np.array(spec["frames"], dtype=float).reshape(-1, 6)
+    train = sorted(spec["train"], key=lambda v: (v["frame"], v["camera"]))
+    obs, idx = [], []
+    for v in train:
+        grid = np.zeros((ny, nx, 3))
+        grid[:, :, 2] = -1.0
+        for b, q in zip(v["board"], v["pixel"]):
+            grid[int(round(b[1] / step)), int(round(b[0] / step))] = [q[0], q[1], 1.0]
+        obs.append(grid)
+        idx.append([v["frame"], v["camera"], v["camera"] - 1])
+    obs = np.array(obs)
+    t0 = time.time()
+    mrcal.optimize(intr, ext, frames, None, obs, np.array(idx, dtype=np.int32), None, None,
+                   lensmodel=lensmodel, imagersizes=np.array([[w, h]] * len(intr), dtype=np.int32),
+                   calibration_object_spacing=step, do_optimize_intrinsics_core=True,
+                   do_optimize_intrinsics_distortions=True, do_optimize_extrinsics=True,
+                   do_optimize_frames=True, do_optimize_calobject_warp=False,
+                   do_apply_outlier_rejection=False, do_apply_regularization=True, verbose=False)
+    ms = (time.time() - t0) * 1000
+    ref = np.zeros(6)
+
+    def cam_from_ref(c):
+        return ref if c == 0 else ext[c - 1]
+
+    errors = []
+    for m in spec["held"]:
+        a, b = m["a"], m["b"]
+        board_a, pixel_a = np.array(m["board_a"], float), np.array(m["pixel_a"], float)
+        board_b, pixel_b = np.array(m["board_b"], float), np.array(m["pixel_b"], float)
+        try:
+            rt_a = fit_pose(board_a, pixel_a, lensmodel, intr[a], pnp_start(board_a, pixel_a, lensmodel, intr[a]))
+        except RuntimeError:
+            continue
+        rt_ba = mrcal.compose_rt(cam_from_ref(b), mrcal.invert_rt(cam_from_ref(a)))
+        q = mrcal.project(mrcal.transform_point_rt(mrcal.compose_rt(rt_ba, rt_a), board_b), lensmodel, intr[b])
+        e = np.linalg.norm(q - pixel_b, axis=1)
+        errors.extend(np.where(np.isfinite(e), e, 1e3).tolist())
+    return {"opencv8": {"errors": errors, "ms": ms,
+                        "params": int(intr.size + ext.size + frames.size)}}
+
+
 def main():
     spec = json.load(open(sys.argv[1]))
+    if spec.get("rig"):
+        json.dump(rig_main(spec), open(sys.argv[2], "w"), allow_nan=False)
+        return
     w, h = spec["width"], spec["height"]
     train = spec["train"]
     seed = spec["seed"]

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <array>
 #include <map>
+#include <memory>
+#include <optional>
 #include <set>
 #include <utility>
 #include <vector>
@@ -15,6 +17,7 @@
 #include "orthocal/camera/rig_calibration.h"
 #include "orthocal/core/error.h"
 #include "scoring.h"
+#include "view_comparison.h"
 
 namespace orthocal::compare {
 namespace {
@@ -194,6 +197,121 @@ OpenCvRig FitOpenCvRig(ClassicalModel kind, const std::vector<Moments>& seen,
   return out;
 }
 
+// The step of a regular grid every board point lies on (a chessboard's square, a tenth of a
+// Kalibr tag); 0 when there is none (mrcal's board mode needs one).
+double GridStep(const std::vector<Moments>& seen) {
+  std::vector<double> v;
+  for (const Moments& m : seen) {
+    for (const auto& [id, s] : m) {
+      for (const Eigen::Vector3d& b : s.board) v.push_back(b.x()), v.push_back(b.y());
+    }
+  }
+  std::sort(v.begin(), v.end());
+  double d = 0;
+  for (size_t i = 1; i < v.size(); ++i) {
+    if (v[i] - v[i - 1] > 1e-9 && (d == 0 || v[i] - v[i - 1] < d)) d = v[i] - v[i - 1];
+  }
+  if (!(d > 0) || v.front() < -1e-9) return 0;
+  for (int k = 1; k < 50; ++k) {
+    const double step = d / k;
+    bool on = true;
+    for (double x : v) on = on && std::abs(x / step - std::round(x / step)) < 1e-6;
+    if (on) return step;
+  }
+  return 0;
+}
+
+// A camera's corners at a moment as JSON lists.
+std::pair<nlohmann::json, nlohmann::json> PointsJson(const Seen& s) {
+  nlohmann::json board = nlohmann::json::array(), pixel = nlohmann::json::array();
+  for (size_t i = 0; i < s.board.size(); ++i) {
+    board.push_back({s.board[i].x(), s.board[i].y(), s.board[i].z()});
+    pixel.push_back({s.pixel[i].x(), s.pixel[i].y()});
+  }
+  return {board, pixel};
+}
+
+// mrcal's solve of the fold (src/compare/mrcal_baseline.py, rig_main) from OpenCV's rational
+// rig: its intrinsics and extrinsics, each training moment's board pose by PnP in the reference
+// camera (moments it did not see are left out); the errors of the scored moments, or an error.
+nlohmann::json RunMrcalRig(const std::string& python, const OpenCvRig& seed,
+                           const std::vector<Moments>& seen,
+                           const std::vector<std::string>& moments,
+                           const std::set<std::string>& held, bool full, double step, int width,
+                           int height) {
+  nlohmann::json in;
+  in["rig"] = true;
+  in["width"] = width, in["height"] = height, in["step"] = step;
+  double max_x = 0, max_y = 0;
+  for (const Moments& m : seen) {
+    for (const auto& [id, s] : m) {
+      for (const Eigen::Vector3d& b : s.board)
+        max_x = std::max(max_x, b.x()), max_y = std::max(max_y, b.y());
+    }
+  }
+  in["nx"] = static_cast<int>(std::lround(max_x / step)) + 1;
+  in["ny"] = static_cast<int>(std::lround(max_y / step)) + 1;
+  for (const CameraFit& f : seed.cameras)
+    in["seeds"].push_back(
+        {{"fx", f.fx}, {"fy", f.fy}, {"cx", f.cx}, {"cy", f.cy}, {"dist", f.dist}});
+  in["extrinsics"] = nlohmann::json::array();
+  for (size_t c = 1; c < seed.cameras.size(); ++c) {
+    cv::Mat w;
+    cv::Rodrigues(seed.r[c], w);
+    in["extrinsics"].push_back({w.at<double>(0), w.at<double>(1), w.at<double>(2),
+                                seed.t[c].at<double>(0), seed.t[c].at<double>(1),
+                                seed.t[c].at<double>(2)});
+  }
+  in["frames"] = nlohmann::json::array();
+  in["train"] = nlohmann::json::array();
+  int frame = 0;
+  for (const std::string& m : moments) {
+    const auto in_ref = seen[0].find(m);
+    if (held.count(m) || in_ref == seen[0].end() || in_ref->second.board.size() < 6) continue;
+    std::vector<cv::Point3d> obj;
+    std::vector<cv::Point2d> img;
+    for (size_t i = 0; i < in_ref->second.board.size(); ++i) {
+      const Eigen::Vector3d& b = in_ref->second.board[i];
+      obj.emplace_back(b.x(), b.y(), b.z());
+      img.emplace_back(in_ref->second.pixel[i].x(), in_ref->second.pixel[i].y());
+    }
+    cv::Mat rvec, tvec;
+    if (!cv::solvePnP(obj, img, K(seed.cameras[0]), cv::Mat(seed.cameras[0].dist), rvec, tvec))
+      continue;
+    in["frames"].push_back({rvec.at<double>(0), rvec.at<double>(1), rvec.at<double>(2),
+                            tvec.at<double>(0), tvec.at<double>(1), tvec.at<double>(2)});
+    for (size_t c = 0; c < seen.size(); ++c) {
+      const auto it = seen[c].find(m);
+      if (it == seen[c].end()) continue;
+      const auto [board, pixel] = PointsJson(it->second);
+      in["train"].push_back(
+          {{"frame", frame}, {"camera", static_cast<int>(c)}, {"board", board}, {"pixel", pixel}});
+    }
+    ++frame;
+  }
+  in["held"] = nlohmann::json::array();
+  for (const std::string& m : moments) {
+    if (!full && !held.count(m)) continue;
+    for (size_t a = 0; a < seen.size(); ++a) {
+      const auto ia = seen[a].find(m);
+      if (ia == seen[a].end() || ia->second.board.size() < 6) continue;
+      for (size_t b = 0; b < seen.size(); ++b) {
+        const auto ib = seen[b].find(m);
+        if (b == a || ib == seen[b].end()) continue;
+        const auto [board_a, pixel_a] = PointsJson(ia->second);
+        const auto [board_b, pixel_b] = PointsJson(ib->second);
+        in["held"].push_back({{"a", static_cast<int>(a)},
+                              {"b", static_cast<int>(b)},
+                              {"board_a", board_a},
+                              {"pixel_a", pixel_a},
+                              {"board_b", board_b},
+                              {"pixel_b", pixel_b}});
+      }
+    }
+  }
+  return RunMrcalJson(python, in);
+}
+
 }  // namespace
 
 void CompareRig(const detect::ManifestDetection& detections, const CompareOptions& options,
@@ -219,7 +337,15 @@ void CompareRig(const detect::ManifestDetection& detections, const CompareOption
   }
   const int width = split.front().second.captures.front().width;
   const int height = split.front().second.captures.front().height;
-  const std::vector<std::string> methods = {"orthocal-rig", "opencv-stereo-5", "opencv-stereo-8"};
+  std::vector<std::string> methods = {"orthocal-rig", "opencv-stereo-5", "opencv-stereo-8"};
+  const std::string python = MrcalPython();
+  const double step = GridStep(seen);
+  if (!python.empty() && step > 0) methods.push_back("mrcal-stereo-8");
+  if (python.empty())
+    out->notes.push_back("rig: mrcal not compared, Debian's python3 with mrcal is not installed");
+  else if (!(step > 0))
+    out->notes.push_back(
+        "rig: mrcal not compared: its board mode needs the corners on a regular grid");
   std::map<std::string, Accumulator> rows;
   for (const std::string& m : methods) {
     rows[m].row.method = m;
@@ -233,11 +359,34 @@ void CompareRig(const detect::ManifestDetection& detections, const CompareOption
     for (size_t i = 0; i < moments.size(); ++i) {
       if (static_cast<int>(i) % k == fold) held.insert(moments[i]);
     }
+    std::optional<OpenCvRig> opencv8;  // mrcal's seed
     for (const std::string& method : methods) {
       Accumulator& acc = rows[method];
       if (!acc.row.error.empty()) continue;
       std::unique_ptr<RigPredictor> predictor;
       const auto t0 = Clock::now();
+      if (method == "mrcal-stereo-8") {
+        if (!opencv8) {
+          acc.Fail("no OpenCV rig to seed mrcal from");
+          continue;
+        }
+        say(fold < 0 ? "rig: mrcal on every moment"
+                     : "rig: mrcal, fold " + std::to_string(fold + 1));
+        const nlohmann::json r =
+            RunMrcalRig(python, *opencv8, seen, moments, held, fold < 0, step, width, height);
+        if (r.contains("error")) {
+          acc.Fail("mrcal: " + r["error"].get<std::string>());
+          continue;
+        }
+        const nlohmann::json& o = r["opencv8"];
+        for (double e : o["errors"]) (fold < 0 ? acc.fit : acc.held).Add(e);
+        if (fold < 0) {
+          acc.row.fit_ms = o["ms"].get<double>();
+          acc.row.params = o["params"].get<int>();
+          acc.row.note = "mrcal LENSMODEL_OPENCV8 per camera, from OpenCV's rational rig";
+        }
+        continue;
+      }
       try {
         if (method == "orthocal-rig") {
           std::vector<camera::RigCameraInput> inputs;
@@ -258,6 +407,7 @@ void CompareRig(const detect::ManifestDetection& detections, const CompareOption
           const ClassicalModel kind =
               method == "opencv-stereo-5" ? ClassicalModel::kBrown5 : ClassicalModel::kRational8;
           auto p = std::make_unique<OpenCvRig>(FitOpenCvRig(kind, seen, held, 0, width, height));
+          if (kind == ClassicalModel::kRational8) opencv8 = *p;
           if (fold < 0) {
             int params = 0;
             for (const CameraFit& f : p->cameras) params += 4 + static_cast<int>(f.dist.size());
@@ -293,9 +443,6 @@ void CompareRig(const detect::ManifestDetection& detections, const CompareOption
     }
   }
   for (const std::string& m : methods) out->rows.push_back(rows[m].Finish());
-  out->notes.push_back(
-      "rig: mrcal's multi-camera solve is not in compare yet (bench/rig_speed.py runs it beside "
-      "orthocal)");
 }
 
 }  // namespace orthocal::compare

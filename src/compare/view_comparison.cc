@@ -127,6 +127,8 @@ detect::ManifestDetection Training(const detect::ManifestDetection& d,
   return out;
 }
 
+}  // namespace
+
 // Debian's python3 with mrcal (python3-mrcal) and OpenCV's bindings (python3-opencv), or "".
 std::string MrcalPython() {
   static const std::string python = [] {
@@ -138,6 +140,8 @@ std::string MrcalPython() {
   }();
   return python;
 }
+
+namespace {
 
 // mrcal's OPENCV8 and splined stereographic models on one fold (src/compare/mrcal_baseline.py):
 // the training views seeded with OpenCV's rational fit, the held-out views scored by the same
@@ -169,6 +173,13 @@ nlohmann::json RunMrcal(const std::string& python, const std::vector<View>& trai
     }
     in["held"].push_back({{"board", board}, {"pixel", pixel}, {"half", h.half}});
   }
+  return RunMrcalJson(python, in);
+}
+
+}  // namespace
+
+nlohmann::json RunMrcalJson(const std::string& python, const nlohmann::json& in) {
+  namespace fs = std::filesystem;
   const fs::path dir = fs::temp_directory_path() / ("orthocal_mrcal_" + std::to_string(::getpid()));
   fs::create_directories(dir);
   const fs::path script = dir / "mrcal_baseline.py", input = dir / "in.json",
@@ -191,6 +202,8 @@ nlohmann::json RunMrcal(const std::string& python, const std::vector<View>& trai
   fs::remove_all(dir, ec);
   return out;
 }
+
+namespace {
 
 // One fold of the multi-view comparison: the held-out views (none at the full fit, fold −1).
 struct ViewFold {

@@ -6,10 +6,17 @@
 #include <functional>
 #include <string>
 
+#include <nlohmann/json.hpp>
+
 #include "orthocal/compare/comparison.h"
 #include "orthocal/detect/manifest_detection.h"
 
 namespace orthocal::compare {
+
+// Debian's python3 with mrcal (python3-mrcal) and OpenCV's bindings (python3-opencv), or "".
+std::string MrcalPython();
+// src/compare/mrcal_baseline.py on `in` with that python: its JSON output, or {"error": …}.
+nlohmann::json RunMrcalJson(const std::string& python, const nlohmann::json& in);
 
 // Adds the geometry rows of orthocal, ceres-joint and OpenCV's four models to `out`. Throws
 // InputError for folds outside [2, views].

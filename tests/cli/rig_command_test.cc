@@ -318,7 +318,11 @@ TEST_F(RigCommand, CompareScoresHeldOutMomentsAcrossTheCameras) {
     std::printf("%-16s held-out %.4f px\n", row.at("method").get<std::string>().c_str(),
                 held[row.at("method")]);
   }
-  ASSERT_EQ(held.size(), 3u);
+  // mrcal's row where Debian's python3 has mrcal (its board mode holds a Kalibr grid's corners as
+  // nodes of a grid a tenth of a tag apart).
+  const bool mrcal = std::system("/usr/bin/python3 -c 'import mrcal, cv2' > /dev/null 2>&1") == 0;
+  ASSERT_EQ(held.size(), mrcal ? 4u : 3u);
+  if (!mrcal) std::printf("python3-mrcal is not installed: no mrcal row\n");
   for (const auto& [method, rms] : held) {
     EXPECT_GT(rms, 0.05) << method;  // no method can beat the corners' own noise
     EXPECT_LT(rms, 0.1) << method;
