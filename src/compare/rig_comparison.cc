@@ -312,6 +312,28 @@ nlohmann::json RunMrcalRig(const std::string& python, const OpenCvRig& seed,
   return RunMrcalJson(python, in);
 }
 
+// A predictor's errors at the scored moments (every moment for the full fit, the held-out ones
+// for a fold): every ordered pair of cameras that saw one, a's pose carried into b.
+void Score(const RigPredictor& predictor, const std::vector<Moments>& seen,
+           const std::vector<std::string>& moments, const std::set<std::string>& held, bool full,
+           Accumulator* acc) {
+  for (const std::string& m : moments) {
+    if (!full && !held.count(m)) continue;
+    for (size_t a = 0; a < seen.size(); ++a) {
+      const auto in_a = seen[a].find(m);
+      if (in_a == seen[a].end() || in_a->second.board.size() < 6) continue;
+      for (size_t b = 0; b < seen.size(); ++b) {
+        const auto in_b = seen[b].find(m);
+        if (b == a || in_b == seen[b].end()) continue;
+        const auto predicted = predictor.Predict(a, in_a->second, b, in_b->second);
+        if (!predicted) continue;
+        for (size_t i = 0; i < predicted->size(); ++i)
+          (full ? acc->fit : acc->held).Add(((*predicted)[i] - in_b->second.pixel[i]).norm());
+      }
+    }
+  }
+}
+
 }  // namespace
 
 void CompareRig(const detect::ManifestDetection& detections, const CompareOptions& options,
@@ -421,25 +443,7 @@ void CompareRig(const detect::ManifestDetection& detections, const CompareOption
         continue;
       }
       if (fold < 0) acc.row.fit_ms = MsSince(t0);
-      // Score: every ordered pair of cameras at each scored moment (every moment for the full
-      // fit, the held-out ones for a fold).
-      for (const std::string& m : moments) {
-        if (fold >= 0 && !held.count(m)) continue;
-        for (size_t a = 0; a < seen.size(); ++a) {
-          const auto in_a = seen[a].find(m);
-          if (in_a == seen[a].end() || in_a->second.board.size() < 6) continue;
-          for (size_t b = 0; b < seen.size(); ++b) {
-            const auto in_b = seen[b].find(m);
-            if (b == a || in_b == seen[b].end()) continue;
-            const auto predicted = predictor->Predict(a, in_a->second, b, in_b->second);
-            if (!predicted) continue;
-            for (size_t i = 0; i < predicted->size(); ++i) {
-              const double e = ((*predicted)[i] - in_b->second.pixel[i]).norm();
-              (fold < 0 ? acc.fit : acc.held).Add(e);
-            }
-          }
-        }
-      }
+      Score(*predictor, seen, moments, held, fold < 0, &acc);
     }
   }
   for (const std::string& m : methods) out->rows.push_back(rows[m].Finish());
