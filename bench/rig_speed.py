@@ -28,6 +28,7 @@ walks in full.
 import argparse
 import csv
 import os
+import shutil
 import subprocess
 import tempfile
 import time
@@ -127,7 +128,8 @@ def main():
     a = p.parse_args()
     w, h = (int(v) for v in a.size.lower().split("x"))
     tmpdir = tempfile.TemporaryDirectory()
-    if a.corners == "simulate":
+    a.simulated = a.corners == "simulate"
+    if a.simulated:
         a.corners = os.path.join(tmpdir.name, "chessboard_rig.csv")
         simulate_chessboard_rig(a.corners)
     order, cams = read_rig(a.corners)
@@ -237,6 +239,34 @@ def main():
                      float(np.degrees(np.linalg.norm(e[0, :3])))))
         rows.append(("the same with its seeds (OpenCV rational per camera)", t + t_seed,
                      float(np.linalg.norm(e[0, 3:])), float(np.degrees(np.linalg.norm(e[0, :3])))))
+    if a.simulated and shutil.which("mrcal-calibrate-cameras"):
+        # mrcal's own tool, as its users run it, from the same corners: its own seed (--focal), its
+        # solves, its outlier rejection, and writing its models.
+        vnl = os.path.join(tmpdir.name, "corners.vnl")
+        with open(vnl, "w") as f:
+            f.write("# filename x y level\n")
+            for c in order:
+                for m in sorted(cams[c]):
+                    at = {(int(round(b[0] / 0.04)), int(round(b[1] / 0.04))): q for b, q in cams[c][m]}
+                    for iy in range(7):
+                        for ix in range(10):
+                            q = at.get((ix, iy))
+                            f.write("%s-%s.png %s\n" % (c, m, "%.6f %.6f 0" % tuple(q) if q else "- - -"))
+        out = os.path.join(tmpdir.name, "mrcal_out")
+        os.makedirs(out, exist_ok=True)
+        cmd = ["mrcal-calibrate-cameras", "--corners-cache", vnl, "--lensmodel", "LENSMODEL_OPENCV8",
+               "--focal", "458", "--object-spacing", "0.04", "--object-width-n", "10",
+               "--object-height-n", "7", "--imagersize", str(w), str(h), "--outdir", out,
+               "%s-*.png" % order[0], "%s-*.png" % order[1]]
+        t, r = fastest(a.repeats, lambda: subprocess.run(cmd, capture_output=True, text=True))
+        if r.returncode == 0:
+            import mrcal
+            m1 = mrcal.cameramodel(os.path.join(out, "camera-1.cameramodel"))
+            rt = m1.extrinsics_rt_fromref()
+            rows.append(("mrcal-calibrate-cameras (its whole run)", t, float(np.linalg.norm(rt[3:])),
+                         float(np.degrees(np.linalg.norm(rt[:3])))))
+        else:
+            print("mrcal-calibrate-cameras failed:", r.stderr.strip().splitlines()[-1:])
     base = rows[0][1]
     print("%-56s %8s %9s %10s %9s" % ("method", "seconds", "/orthocal", "baseline", "angle deg"))
     for name, t, b, ang in rows:

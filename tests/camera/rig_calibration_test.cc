@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <set>
 #include <string>
 
 #include <Eigen/Geometry>
@@ -189,6 +190,32 @@ TEST(RigCalibration, FindsEuRoCsBaselineFromYacsCorners) {
   EXPECT_GE(cam1.moments_shared, 25);
   EXPECT_NEAR(baseline, 0.110078, 0.001);  // the target: within 1 mm
   EXPECT_NEAR(angle, 0.818, 0.1);          // and 0.1°
+}
+
+// A moment only the reference camera saw still enters the joint refinement (its lens uses it);
+// the extrinsics come from the moments both saw.
+TEST(RigCalibration, AMomentOneCameraSawAloneStillEntersTheRig) {
+  const sim::Scene first = RigReference(30, 11);
+  const model::ViewPose truth = RigTruth();
+  const detect::ManifestDetection a = TruthDetections(first, 0.05, 3);
+  detect::ManifestDetection b = TruthDetections(RigSecond(first, truth), 0.05, 4);
+  const std::set<std::string> gone = {"0", "7", "14", "21", "28"};
+  b.captures.erase(
+      std::remove_if(b.captures.begin(), b.captures.end(),
+                     [&](const detect::CaptureDetection& c) { return gone.count(c.pose) > 0; }),
+      b.captures.end());
+  const RigCalibration rig = CalibrateRig({{"cam0", a}, {"cam1", b}});
+  EXPECT_EQ(rig.moments.size(), 30u);
+  EXPECT_GE(rig.cameras[1].moments_shared, 24);
+  EXPECT_LE(rig.cameras[1].moments_shared, 25);
+  int shared_corners = 0;
+  for (const detect::CaptureDetection& c : a.captures) {
+    if (!gone.count(c.pose)) shared_corners += static_cast<int>(c.detection.corners.size());
+  }
+  EXPECT_GT(rig.cameras[0].corners, shared_corners);  // cam0's five moments alone are in
+  EXPECT_LT(RotationDifferenceDeg(rig.cameras[1].camera_from_reference, truth), 0.05);
+  EXPECT_LT(1000 * (rig.cameras[1].camera_from_reference.translation - truth.translation).norm(),
+            0.1);
 }
 
 TEST(RigCalibration, RefusesWhatIsNotARig) {
