@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <map>
 #include <set>
 #include <tuple>
@@ -350,7 +351,13 @@ void RefineJointly(const std::vector<RigCameraInput>& inputs, int reference,
   ceres::Problem problem(problem_options);
   auto* ordering = new ceres::ParameterBlockOrdering;
   int residuals = 0, parameters = 0;
-  std::vector<std::pair<int, ceres::ResidualBlockId>> blocks;  // camera, block
+  struct Block {
+    int camera;
+    const std::string* moment;
+    int corners;
+    ceres::ResidualBlockId id;
+  };
+  std::vector<Block> blocks;
   for (int c = 0; c < cameras; ++c) {
     const bool is_reference = c == reference;
     const int m = shapes[static_cast<size_t>(c)].exponents().size();
@@ -364,7 +371,7 @@ void RefineJointly(const std::vector<RigCameraInput>& inputs, int reference,
       const ceres::ResidualBlockId b =
           is_reference ? problem.AddResidualBlock(cost, nullptr, moment, ax, ay)
                        : problem.AddResidualBlock(cost, nullptr, x.extrinsic(c), moment, ax, ay);
-      blocks.emplace_back(c, b);
+      blocks.push_back({c, &id, view.size(), b});
       residuals += 2 * view.size();
       rig->cameras[static_cast<size_t>(c)].corners += view.size();
       ordering->AddElementToGroup(moment, 0);
@@ -388,11 +395,12 @@ void RefineJointly(const std::vector<RigCameraInput>& inputs, int reference,
     throw NumericalFailure("the rig's joint refinement failed: " + summary.message);
   std::vector<double> sum2(static_cast<size_t>(cameras), 0.0);
   double total2 = 0;
-  for (const auto& [c, b] : blocks) {
+  for (const Block& b : blocks) {
     double cost = 0;
-    problem.EvaluateResidualBlock(b, false, &cost, nullptr, nullptr);
-    sum2[static_cast<size_t>(c)] += 2 * cost;
+    problem.EvaluateResidualBlock(b.id, false, &cost, nullptr, nullptr);
+    sum2[static_cast<size_t>(b.camera)] += 2 * cost;
     total2 += 2 * cost;
+    rig->fits.push_back({*b.moment, b.camera, b.corners, std::sqrt(2 * cost / b.corners)});
   }
   rig->rms = std::sqrt(total2 / std::max(1, residuals / 2));
   rig->sigma = std::sqrt(total2 / std::max(1, residuals - parameters));
@@ -410,6 +418,37 @@ void RefineJointly(const std::vector<RigCameraInput>& inputs, int reference,
                                           rig->cameras[c].calibration.model.gauge_level));
   }
   ExtrinsicsCovariance(&problem, &x, reference, rig);
+}
+
+// Each moment's corners in the rig against the same view in its camera's own calibration (before
+// stage 5 replaces it): a moment whose joint RMS is above 3 × its own and beyond it by 5 times the
+// moments' median joint RMS (one bad moment pulls the others too) was not seen by the cameras at
+// one board pose.
+void CheckMoments(RigCalibration* rig) {
+  std::set<std::string> flagged;
+  std::vector<double> all;
+  for (const RigMomentFit& f : rig->fits) all.push_back(f.rms);
+  std::nth_element(all.begin(), all.begin() + all.size() / 2, all.end());
+  const double typical = all.empty() ? 0.0 : all[all.size() / 2];
+  for (RigMomentFit& f : rig->fits) {
+    const model::CameraModel& alone = rig->cameras[static_cast<size_t>(f.camera)].calibration.model;
+    for (const model::CameraView& v : alone.views) {
+      if (v.id == f.moment) f.alone_rms = v.rms;
+    }
+    if (f.rms > 3 * f.alone_rms && f.rms > f.alone_rms + 5 * typical && !flagged.count(f.moment)) {
+      flagged.insert(f.moment);
+      rig->inconsistent_moments.push_back(f.moment);
+      char buf[512];
+      std::snprintf(
+          buf, sizeof buf,
+          "moment %s: camera %s's corners are %.3f px RMS in the rig against %.3f px "
+          "alone; were the cameras not taken together (their synchronisation), or did "
+          "the board move between the exposures? Left out of the rig but for the reference camera",
+          f.moment.c_str(), rig->cameras[static_cast<size_t>(f.camera)].id.c_str(), f.rms,
+          f.alone_rms);
+      rig->notes.push_back(buf);
+    }
+  }
 }
 
 }  // namespace
@@ -484,6 +523,30 @@ RigCalibration CalibrateRig(const std::vector<RigCameraInput>& inputs,
   // 3. and 4.
   std::vector<Eigen::Vector2d> principal_points;
   RefineJointly(inputs, options.reference, moment_index, &moment_params, &principal_points, &rig);
+  CheckMoments(&rig);
+  if (!rig.inconsistent_moments.empty() && options.leave_out_inconsistent_moments) {
+    // Once more without them (but in the reference camera, whose lens they still serve).
+    std::vector<RigCameraInput> kept = inputs;
+    const std::set<std::string> drop(rig.inconsistent_moments.begin(),
+                                     rig.inconsistent_moments.end());
+    for (int c = 0; c < cameras; ++c) {
+      if (c == options.reference) continue;
+      auto& captures = kept[static_cast<size_t>(c)].detections.captures;
+      captures.erase(
+          std::remove_if(captures.begin(), captures.end(),
+                         [&](const detect::CaptureDetection& x) { return drop.count(x.pose) > 0; }),
+          captures.end());
+    }
+    RigCalibrationOptions again = options;
+    again.leave_out_inconsistent_moments = false;
+    say("rig: " + std::to_string(drop.size()) + " moments left out, the rig again");
+    RigCalibration out = CalibrateRig(kept, again, progress);
+    out.notes.insert(out.notes.begin(), rig.notes.begin(), rig.notes.end());
+    out.inconsistent_moments.insert(out.inconsistent_moments.begin(),
+                                    rig.inconsistent_moments.begin(),
+                                    rig.inconsistent_moments.end());
+    return out;
+  }
   // 5. Each camera's model at the joint solution: its views at the rig's poses of their moments.
   for (int c = 0; c < cameras; ++c) {
     RigCamera& cam = rig.cameras[static_cast<size_t>(c)];

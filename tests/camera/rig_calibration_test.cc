@@ -64,6 +64,7 @@ RigErrors Calibrate(double noise, int seed = 11) {
   const RigCalibration rig = CalibrateRig(inputs);
   EXPECT_EQ(rig.cameras.size(), 2u);
   const RigCamera& cam1 = rig.cameras[1];
+  EXPECT_TRUE(rig.inconsistent_moments.empty()) << rig.notes.front();
   // Each camera's model made again at the joint solution (closed form, the orthonormal basis)
   // reproduces the joint Ceres solution's residuals on that camera's corners, and its views sit
   // at the rig's poses.
@@ -216,6 +217,32 @@ TEST(RigCalibration, AMomentOneCameraSawAloneStillEntersTheRig) {
   EXPECT_LT(RotationDifferenceDeg(rig.cameras[1].camera_from_reference, truth), 0.05);
   EXPECT_LT(1000 * (rig.cameras[1].camera_from_reference.translation - truth.translation).norm(),
             0.1);
+}
+
+// Two moments of the second camera swapped (a rig out of sync: its images paired with the other
+// camera's of another moment): each camera alone fits them, the rig cannot (the two moments 30–50
+// px RMS, and every other pulled to 3 px), says which, and leaves them out of the second camera.
+TEST(RigCalibration, MomentsTheCamerasDidNotTakeTogetherAreNamed) {
+  const sim::Scene first = RigReference(30, 11);
+  const detect::ManifestDetection a = TruthDetections(first, 0.05, 3);
+  detect::ManifestDetection b = TruthDetections(RigSecond(first, RigTruth()), 0.05, 4);
+  for (detect::CaptureDetection& c : b.captures) {
+    if (c.pose == "5" || c.pose == "6") c.pose = c.pose == "5" ? "6" : "5";
+  }
+  const RigCalibration rig = CalibrateRig({{"cam0", a}, {"cam1", b}});
+  std::vector<std::string> named = rig.inconsistent_moments;
+  std::sort(named.begin(), named.end());
+  EXPECT_EQ(named, (std::vector<std::string>{"5", "6"}));
+  ASSERT_FALSE(rig.notes.empty());
+  EXPECT_NE(rig.notes.front().find("were the cameras not taken together"), std::string::npos)
+      << rig.notes.front();
+  // Without them (in the second camera) the rig is what it would have been.
+  EXPECT_EQ(rig.cameras[1].moments_shared, 28);
+  EXPECT_LT(rig.rms, 0.1);
+  EXPECT_LT(RotationDifferenceDeg(rig.cameras[1].camera_from_reference, RigTruth()), 0.05);
+  EXPECT_LT(
+      1000 * (rig.cameras[1].camera_from_reference.translation - RigTruth().translation).norm(),
+      0.1);
 }
 
 TEST(RigCalibration, RefusesWhatIsNotARig) {

@@ -79,9 +79,10 @@ ExtrinsicsText ExtrinsicsOf(const model::RigModel::Camera& c) {
 
 // The epipolar check of the rig's first pair (the reference and the next camera), rectified with
 // orthocal's models, on the corners both saw at each moment (matched by moment, level, tag and
-// corner).
+// corner), the moments the rig left out excepted.
 report::RigEpipolar CheckRigPair(const model::RigModel& rig,
-                                 const std::vector<camera::RigCameraInput>& inputs) {
+                                 const std::vector<camera::RigCameraInput>& inputs,
+                                 const std::vector<std::string>& left_out) {
   report::RigEpipolar out;
   const size_t a = static_cast<size_t>(rig.reference), b = a == 0 ? 1 : 0;
   const correct::PairRectification r = correct::RectifyPair(rig, a, b);
@@ -92,6 +93,7 @@ report::RigEpipolar CheckRigPair(const model::RigModel& rig,
   }
   std::vector<Eigen::Vector2d> pa, pb;
   for (const detect::CaptureDetection& c : inputs[a].detections.captures) {
+    if (std::find(left_out.begin(), left_out.end(), c.pose) != left_out.end()) continue;
     for (const detect::DetectedCorner& k : c.detection.corners) {
       const auto it = in_b.find({c.pose, c.level, k.tag_id, k.corner});
       if (it == in_b.end()) continue;
@@ -265,7 +267,7 @@ int RunRigCalibration(const CalibrateArgs& a, const detect::ManifestDetection& d
   const model::RigModel m = camera::RigModelOf(rig, a.manifest);
   io::WriteFileAtomically(a.output, model::ToJson(m));
   const verdict::Verdict verdict = RigVerdict(m);
-  const report::RigEpipolar epipolar = CheckRigPair(m, inputs);
+  const report::RigEpipolar epipolar = CheckRigPair(m, inputs, rig.inconsistent_moments);
   std::string report_index;
   if (!a.report.empty()) {
     std::vector<verdict::Verdict> verdicts;

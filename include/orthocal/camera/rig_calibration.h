@@ -52,6 +52,9 @@ struct RigCameraInput {
 struct RigCalibrationOptions {
   CameraCalibrationOptions camera;  // for each camera's own calibration
   int reference = 0;                // the camera whose frame is the rig's
+  // Moments the joint fit finds inconsistent (RigCalibration::inconsistent_moments): calibrated
+  // again without them in every camera but the reference.
+  bool leave_out_inconsistent_moments = true;
 };
 
 struct RigCamera {
@@ -68,6 +71,15 @@ struct RigCamera {
   double rms = 0;          // their residual RMS there, px
 };
 
+// One camera's corners at one moment in the joint refinement.
+struct RigMomentFit {
+  std::string moment;
+  int camera = 0;
+  int corners = 0;
+  double rms = 0;        // in the joint refinement, px
+  double alone_rms = 0;  // of the same view in the camera's own calibration, px
+};
+
 struct RigCalibration {
   std::vector<RigCamera> cameras;
   int reference = 0;
@@ -76,6 +88,11 @@ struct RigCalibration {
   double rms = 0;                                     // all corners of the joint refinement, px
   double sigma = 0;                                   // σ̂, px per component
   int iterations = 0;
+  std::vector<RigMomentFit> fits;  // every camera's corners at every moment it used
+  // Moments whose corners fit far worse in the rig than in their camera's own calibration
+  // (joint RMS above 3 × alone and 5 σ̂ above it): cameras not taken together (their
+  // synchronisation), or a board that moved between the exposures. Each is named in `notes`.
+  std::vector<std::string> inconsistent_moments;
   std::vector<std::string> notes;
 };
 
