@@ -531,11 +531,8 @@ RigCalibration CalibrateRig(const std::vector<RigCameraInput>& inputs,
                                      rig.inconsistent_moments.end());
     for (int c = 0; c < cameras; ++c) {
       if (c == options.reference) continue;
-      auto& captures = kept[static_cast<size_t>(c)].detections.captures;
-      captures.erase(
-          std::remove_if(captures.begin(), captures.end(),
-                         [&](const detect::CaptureDetection& x) { return drop.count(x.pose) > 0; }),
-          captures.end());
+      kept[static_cast<size_t>(c)].detections =
+          detect::WithoutPoses(inputs[static_cast<size_t>(c)].detections, drop);
     }
     RigCalibrationOptions again = options;
     again.leave_out_inconsistent_moments = false;

@@ -49,20 +49,6 @@ Moments SeenBy(const detect::ManifestDetection& d) {
   return out;
 }
 
-// A camera's detections without the held-out moments.
-detect::ManifestDetection Without(const detect::ManifestDetection& d,
-                                  const std::set<std::string>& held) {
-  detect::ManifestDetection out = d;
-  out.captures.clear();
-  for (const detect::CaptureDetection& c : d.captures) {
-    if (!held.count(c.pose)) out.captures.push_back(c);
-  }
-  std::set<std::string> poses;
-  for (const detect::CaptureDetection& c : out.captures) poses.insert(c.pose);
-  out.multi_pose = poses.size() > 1;
-  return out;
-}
-
 // A rig's prediction: from camera a's corners at a moment, camera b's pixels of its own board
 // points; nullopt where a's pose cannot be found.
 struct RigPredictor {
@@ -412,7 +398,7 @@ void CompareRig(const detect::ManifestDetection& detections, const CompareOption
       try {
         if (method == "orthocal-rig") {
           std::vector<camera::RigCameraInput> inputs;
-          for (const auto& [id, d] : split) inputs.push_back({id, Without(d, held)});
+          for (const auto& [id, d] : split) inputs.push_back({id, detect::WithoutPoses(d, held)});
           camera::RigCalibrationOptions ro;
           ro.camera = options.camera;
           auto p = std::make_unique<OrthocalRig>();

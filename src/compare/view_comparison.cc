@@ -113,20 +113,6 @@ Method OfOpenCv(const CameraFit& fit) {
   return out;
 }
 
-// The detections of the views not in `held`.
-detect::ManifestDetection Training(const detect::ManifestDetection& d,
-                                   const std::set<std::string>& held) {
-  detect::ManifestDetection out = d;
-  out.captures.clear();
-  for (const detect::CaptureDetection& c : d.captures) {
-    if (!held.count(c.pose)) out.captures.push_back(c);
-  }
-  std::set<std::string> poses;
-  for (const detect::CaptureDetection& c : out.captures) poses.insert(c.pose);
-  out.multi_pose = poses.size() > 1;
-  return out;
-}
-
 }  // namespace
 
 // Debian's python3 with mrcal (python3-mrcal) and OpenCV's bindings (python3-opencv), or "".
@@ -411,7 +397,8 @@ void CompareViews(const detect::ManifestDetection& detections, const CompareOpti
         f.held_views.push_back(static_cast<int>(v));
       }
     }
-    const detect::ManifestDetection training = f.full ? detections : Training(detections, f.held);
+    const detect::ManifestDetection training =
+        f.full ? detections : detect::WithoutPoses(detections, f.held);
     const std::optional<CameraFit> orthocal_seed =
         ScoreOrthocalViews(training, options, f, obs, acc);
     const std::vector<View> views = TrainingViews(obs, ids, f);

@@ -7,6 +7,7 @@
 #include <map>
 #include <mutex>
 #include <optional>
+#include <set>
 
 #include <nlohmann/json.hpp>
 #include <opencv2/calib3d.hpp>
@@ -156,6 +157,18 @@ void CheckOneFormatPerCamera(const std::string& path, const ManifestDetection& o
 }
 
 }  // namespace
+
+ManifestDetection WithoutPoses(const ManifestDetection& d, const std::set<std::string>& poses) {
+  ManifestDetection out = d;
+  out.captures.clear();
+  for (const CaptureDetection& c : d.captures) {
+    if (!poses.count(c.pose)) out.captures.push_back(c);
+  }
+  std::set<std::string> left;
+  for (const CaptureDetection& c : out.captures) left.insert(c.pose);
+  out.multi_pose = left.size() > 1;
+  return out;
+}
 
 ImageDetection DetectTarget(const cv::Mat& image, const target::TargetSpec& target,
                             const DetectorOptions& options) {

@@ -12,6 +12,7 @@
 
 #include <functional>
 #include <optional>
+#include <set>
 #include <string>
 #include <utility>
 #include <vector>
@@ -55,6 +56,11 @@ bool IsRig(const ManifestDetection& detections);
 // captures (their moments as pose ids, multi_pose when it has more than one).
 std::vector<std::pair<std::string, ManifestDetection>> SplitByCamera(
     const ManifestDetection& detections);
+
+// The detections without the captures of `poses` (held-out views, a rig's moments left out),
+// multi_pose as the rest have it.
+ManifestDetection WithoutPoses(const ManifestDetection& detections,
+                               const std::set<std::string>& poses);
 
 // The target's corners in one image, by the detector its type takes (tags, chessboard, ChArUco).
 ImageDetection DetectTarget(const cv::Mat& image, const target::TargetSpec& target,
